@@ -1,0 +1,561 @@
+"""Lumped-mass towed cable: parameters, forces, tension solve and host-coupled stepping.
+
+The cable is the paper's chain of n inextensible links (DESIGN.md section 2). Node 0 is the tow
+point, whose motion the host prescribes; nodes 1..n hang below it, node n carries the drogue.
+This module never imports JSBSim: it is usable and testable on its own, and is coupled to a
+host (the towplane) through :meth:`CableModel.init` and :meth:`CableModel.step` in the manner of
+MoorDyn.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import cable_kernels as K
+from .atmosphere import GRAVITY_M_S2, Atmosphere, WindField
+
+#: Largest RK4 step as a fraction of the fastest cable time constant (omega*dt <= this).
+RK4_STABILITY_FRACTION = 1.5
+
+
+@dataclass(frozen=True)
+class CableParameters:
+    """Physical description of the cable line.
+
+    Parameters
+    ----------
+    length_m : float
+        Unstretched length L [m].
+    links : int
+        Number of lumped links n (node count below the tow point).
+    linear_density_kg_m : float
+        Mass per unit length mu [kg/m].
+    diameter_m : float
+        Line diameter d [m].
+    drag_normal : float
+        Normal drag coefficient C_n.
+    drag_tangential : float
+        Tangential (skin-friction) drag coefficient C_t.
+    """
+
+    length_m: float = 2250.0
+    links: int = 20
+    linear_density_kg_m: float = 0.0095
+    diameter_m: float = 0.0023
+    drag_normal: float = 1.2
+    drag_tangential: float = 0.01
+
+    def __post_init__(self) -> None:
+        _require_positive("cable.length_m", self.length_m)
+        if int(self.links) != self.links or self.links < 1:
+            raise ValueError(f"cable.links must be an integer >= 1, not {self.links!r}")
+        _require_positive("cable.linear_density_kg_m", self.linear_density_kg_m)
+        _require_non_negative("cable.diameter_m", self.diameter_m)
+        _require_non_negative("cable.drag_normal", self.drag_normal)
+        _require_non_negative("cable.drag_tangential", self.drag_tangential)
+
+    @property
+    def link_length_m(self) -> float:
+        """Length of one link, L/n [m]."""
+        return self.length_m / self.links
+
+
+@dataclass(frozen=True)
+class DrogueParameters:
+    """The body on the end of the cable, modelled as a sphere.
+
+    Parameters
+    ----------
+    mass_kg : float
+        Drogue mass [kg].
+    diameter_m : float
+        Sphere diameter D [m]; the drag reference area is pi D^2 / 4.
+    drag_coefficient : float
+        Drag coefficient C_D.
+    """
+
+    mass_kg: float = 5.0
+    diameter_m: float = 0.35
+    drag_coefficient: float = 1.0
+
+    def __post_init__(self) -> None:
+        _require_non_negative("drogue.mass_kg", self.mass_kg)
+        _require_non_negative("drogue.diameter_m", self.diameter_m)
+        _require_non_negative("drogue.drag_coefficient", self.drag_coefficient)
+
+    @property
+    def drag_area_m2(self) -> float:
+        """C_D times the frontal area pi D^2/4 [m^2]."""
+        return self.drag_coefficient * math.pi * self.diameter_m**2 / 4.0
+
+
+def _require_positive(key: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{key} must be a positive number, not {value!r}")
+
+
+def _require_non_negative(key: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{key} must be a non-negative number, not {value!r}")
+
+
+@dataclass(frozen=True)
+class SlackEvent:
+    """A link whose tension went negative (the cable would have to push)."""
+
+    time_s: float
+    link: int
+    tension_N: float
+
+
+@dataclass
+class CableStep:
+    """What :meth:`CableModel.step` returns to the host.
+
+    Attributes
+    ----------
+    force_on_towplane_N : numpy.ndarray
+        F_tow = -tau_1 t_1 in ENU [N], at the end of the step.
+    tensions_N : numpy.ndarray
+        Link tensions tau_1..tau_n [N] at the end of the step.
+    slack : bool
+        True if any link tension went negative during the step.
+    """
+
+    force_on_towplane_N: np.ndarray
+    tensions_N: np.ndarray
+    slack: bool
+
+
+@dataclass
+class CableHistory:
+    """Sampled time history of a cable simulation under prescribed top motion."""
+
+    time_s: np.ndarray
+    top_position_m: np.ndarray
+    positions_m: np.ndarray
+    velocities_m_s: np.ndarray
+    tensions_N: np.ndarray
+    slack_events: list[SlackEvent] = field(default_factory=list)
+    status: str = "ok"
+
+    @property
+    def drogue_m(self) -> np.ndarray:
+        """Drogue position history (N, 3) [m]."""
+        return self.positions_m[:, -1, :]
+
+
+class CableModel:
+    """The lumped-mass inextensible cable with the paper's lumping.
+
+    Parameters
+    ----------
+    cable : CableParameters
+        The line.
+    drogue : DrogueParameters
+        The end body.
+    atmosphere : Atmosphere, optional
+        Density model (ISA by default).
+    wind : WindField, optional
+        Steady wind w(z) (calm by default).
+    gravity : float, optional
+        Gravitational acceleration [m/s^2].
+    baumgarte_omega : float, optional
+        Natural frequency [rad/s] of the critically damped Baumgarte stabilisation of the
+        length constraints. 0 disables it.
+    slack : {"stop", "allow"}, optional
+        ``"stop"``: a negative tension is recorded as a :class:`SlackEvent` and the model's
+        `status` becomes ``"slack"`` (the host decides to stop). ``"allow"``: slack links are
+        re-solved with zero tension (a rope that cannot push) and events are still recorded.
+    kernel : {"compiled", "reference"}, optional
+        numba-compiled kernels, or the same source run as plain Python.
+
+    Notes
+    -----
+    Node j (1..n) carries the mass mu*l of link j, and node n also the drogue mass. The drag
+    of link j is evaluated with node j's air-relative velocity and the tangent of link j.
+    """
+
+    def __init__(
+        self,
+        cable: CableParameters,
+        drogue: DrogueParameters,
+        atmosphere: Atmosphere | None = None,
+        wind: WindField | None = None,
+        *,
+        gravity: float = GRAVITY_M_S2,
+        baumgarte_omega: float = 5.0,
+        slack: str = "stop",
+        kernel: str = "compiled",
+    ) -> None:
+        if slack not in ("stop", "allow"):
+            raise ValueError(f"slack must be 'stop' or 'allow', not {slack!r}")
+        if kernel not in ("compiled", "reference"):
+            raise ValueError(f"kernel must be 'compiled' or 'reference', not {kernel!r}")
+        self.cable = cable
+        self.drogue = drogue
+        self.atmosphere = atmosphere or Atmosphere()
+        self.wind = wind or WindField()
+        self.gravity = float(gravity)
+        self.slack_mode = slack
+        self._k = K.COMPILED if kernel == "compiled" else K.REFERENCE
+        n = cable.links
+        self.masses_kg = np.full(n, cable.linear_density_kg_m * cable.link_length_m)
+        self.masses_kg[-1] += drogue.mass_kg
+        par = np.zeros(K.N_PARAMS)
+        par[K.P_LINK_LENGTH] = cable.link_length_m
+        par[K.P_DIAMETER] = cable.diameter_m
+        par[K.P_DRAG_NORMAL] = cable.drag_normal
+        par[K.P_DRAG_TANGENTIAL] = cable.drag_tangential
+        par[K.P_DROGUE_CDA] = drogue.drag_area_m2
+        par[K.P_GRAVITY] = self.gravity
+        par[K.P_CONSTANT_DENSITY] = self.atmosphere.constant_density
+        par[K.P_BAUMGARTE_OMEGA] = baumgarte_omega
+        par[K.P_ALLOW_SLACK] = 1.0 if slack == "allow" else 0.0
+        code, east, north, zref, expo, floor, tz, te, tn = self.wind.kernel_args()
+        par[K.P_WIND_CODE : K.P_WIND_FLOOR + 1] = (code, east, north, zref, expo, floor)
+        self._par = par
+        self._table = (np.ascontiguousarray(tz), np.ascontiguousarray(te), np.ascontiguousarray(tn))
+        self.positions_m = np.zeros((n, 3))
+        self.velocities_m_s = np.zeros((n, 3))
+        self.tensions_N = np.zeros(n)
+        self.time_s = 0.0
+        self.slack_events: list[SlackEvent] = []
+        self.status = "uninitialised"
+        self.steps_taken = 0
+        self.rk4_steps_taken = 0
+        self._top_array = np.zeros((3, 3))
+        self._top_has_acceleration = False
+        self._rate_limit = 0.0
+        self._tau_buffer = np.zeros(n)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def links(self) -> int:
+        """Number of links n."""
+        return self.cable.links
+
+    @property
+    def link_length_m(self) -> float:
+        """Link length l = L/n [m]."""
+        return self.cable.link_length_m
+
+    @property
+    def drogue_position_m(self) -> np.ndarray:
+        """Current drogue position (ENU) [m]."""
+        return self.positions_m[-1].copy()
+
+    # ------------------------------------------------------------------ physics
+    def accelerations(
+        self,
+        top_position: np.ndarray,
+        top_velocity: np.ndarray,
+        top_acceleration: np.ndarray,
+        positions: np.ndarray,
+        velocities: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Node accelerations and link tensions for a given state.
+
+        Parameters
+        ----------
+        top_position, top_velocity, top_acceleration : array_like, shape (3,)
+            Tow-point motion [m, m/s, m/s^2].
+        positions, velocities : array_like, shape (n, 3)
+            Nodes 1..n.
+
+        Returns
+        -------
+        acc : numpy.ndarray, shape (n, 3)
+            Node accelerations [m/s^2].
+        tensions : numpy.ndarray, shape (n,)
+            Link tensions [N] (raw: negative means slack, unless ``slack="allow"``).
+        """
+        n = self.links
+        acc = np.empty((n, 3))
+        tau = np.empty(n)
+        self._k.accelerations(
+            _vec(positions, (n, 3)), _vec(velocities, (n, 3)), _vec(top_position, (3,)),
+            _vec(top_velocity, (3,)), _vec(top_acceleration, (3,)), self.masses_kg, self._par,
+            *self._table, acc, tau,
+        )
+        return acc, tau
+
+    def external_forces(self, top_position: np.ndarray, positions: np.ndarray,
+                        velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """External force on each node (weight and drag) and the unit link tangents.
+
+        Returns
+        -------
+        forces : numpy.ndarray, shape (n, 3)
+        tangents : numpy.ndarray, shape (n, 3)
+            u_j, pointing up the cable from node j to node j-1.
+        """
+        n = self.links
+        f = np.empty((n, 3))
+        u = np.empty((n, 3))
+        self._k.node_forces(_vec(positions, (n, 3)), _vec(velocities, (n, 3)), _vec(top_position, (3,)),
+                            self.masses_kg, self._par, *self._table, f, u, np.empty(n))
+        return f, u
+
+    def energy_J(self, positions: np.ndarray | None = None, velocities: np.ndarray | None = None) -> float:
+        """Kinetic plus gravitational potential energy of the lumped masses [J]."""
+        q = self.positions_m if positions is None else positions
+        v = self.velocities_m_s if velocities is None else velocities
+        return float(0.5 * np.sum(self.masses_kg * np.sum(v * v, axis=1))
+                     + self.gravity * np.sum(self.masses_kg * q[:, 2]))
+
+    def constraint_error_m(self, top_position: np.ndarray | None = None,
+                           positions: np.ndarray | None = None) -> np.ndarray:
+        """Link length errors |q_{j-1} - q_j| - l [m]."""
+        q = self.positions_m if positions is None else positions
+        top = self._top_array[0] if top_position is None else top_position
+        chain = np.vstack([np.asarray(top, float)[None, :], q])
+        return np.linalg.norm(chain[:-1] - chain[1:], axis=1) - self.link_length_m
+
+    # ------------------------------------------------------------------ host coupling
+    def init(
+        self,
+        tow_position: np.ndarray,
+        tow_velocity: np.ndarray,
+        positions: np.ndarray,
+        velocities: np.ndarray,
+        *,
+        time_s: float = 0.0,
+        tow_acceleration: np.ndarray | None = None,
+    ) -> CableStep:
+        """Set the cable state and the tow-point state at `time_s`.
+
+        Parameters
+        ----------
+        tow_position, tow_velocity : array_like, shape (3,)
+            Tow point (node 0) in ENU [m, m/s].
+        positions, velocities : array_like, shape (n, 3)
+            Nodes 1..n.
+        time_s : float
+            Time of this state [s].
+        tow_acceleration : array_like, optional
+            Tow-point acceleration [m/s^2]; zero if not given.
+
+        Returns
+        -------
+        CableStep
+            Force on the towplane and tensions in the initial state.
+        """
+        n = self.links
+        self.positions_m = np.array(_vec(positions, (n, 3)))
+        self.velocities_m_s = np.array(_vec(velocities, (n, 3)))
+        a0 = np.zeros(3) if tow_acceleration is None else _vec(tow_acceleration, (3,))
+        self._top_array = np.array([_vec(tow_position, (3,)), _vec(tow_velocity, (3,)), a0])
+        self._top_has_acceleration = tow_acceleration is not None
+        self.time_s = float(time_s)
+        self.status = "ok"
+        self.slack_events = []
+        acc, tau = self.accelerations(*self._top_array, self.positions_m, self.velocities_m_s)
+        self.tensions_N = tau
+        self._update_rate_limit(tau)
+        self._record_slack(tau)
+        return self._result(slack=bool(np.any(tau < 0)))
+
+    def step(
+        self,
+        time_s: float,
+        dt_s: float,
+        tow_position: np.ndarray,
+        tow_velocity: np.ndarray,
+        tow_acceleration: np.ndarray | None = None,
+    ) -> CableStep:
+        """Advance the cable from `time_s` to `time_s + dt_s`.
+
+        Parameters
+        ----------
+        time_s : float
+            Start of the step; must equal the model's current time.
+        dt_s : float
+            Host step [s]. The cable sub-steps internally when its stable RK4 step is shorter.
+        tow_position, tow_velocity : array_like, shape (3,)
+            Tow-point state at the **end** of the step, ``time_s + dt_s`` (ENU).
+        tow_acceleration : array_like, optional
+            Tow-point acceleration at the end of the step. If given (and at the start), the
+            tow point follows a quintic Hermite interpolant over the step, otherwise a cubic one
+            through the positions and velocities at both ends.
+
+        Returns
+        -------
+        CableStep
+            Force on the towplane and tensions at the end of the step.
+        """
+        if self.status == "uninitialised":
+            raise RuntimeError("CableModel.step() called before init()")
+        if abs(time_s - self.time_s) > 1e-9 * max(1.0, abs(time_s)):
+            raise ValueError(f"step starts at t={time_s} but the cable is at t={self.time_s}")
+        if not dt_s > 0:
+            raise ValueError("dt_s must be positive")
+        top1 = np.empty((3, 3))
+        top1[0] = tow_position
+        top1[1] = tow_velocity
+        has_acc = tow_acceleration is not None and self._top_has_acceleration
+        if has_acc:
+            top1[2] = tow_acceleration
+        substeps = max(1, math.ceil(dt_s * self._rate_limit / RK4_STABILITY_FRACTION))
+        tau = self.tensions_N
+        min_tau, self._rate_limit = self._k.host_step(
+            self.positions_m, self.velocities_m_s, self._top_array, top1, has_acc, dt_s, substeps,
+            self.masses_kg, self._par, *self._table, tau,
+        )
+        self._top_array = top1
+        self._top_has_acceleration = tow_acceleration is not None
+        self.time_s += dt_s
+        self.steps_taken += 1
+        self.rk4_steps_taken += substeps
+        slack = min_tau < 0.0
+        if slack:
+            self._record_slack(tau, min_tau)
+        return self._result(slack)
+
+    def advance_prescribed(self, dt_s: float, top_samples: np.ndarray) -> bool:
+        """Advance one RK4 step of exactly `dt_s` under exactly known top motion.
+
+        Parameters
+        ----------
+        dt_s : float
+            Step [s]; the caller is responsible for stability (see :meth:`stable_step_s`).
+        top_samples : numpy.ndarray, shape (3, 3, 3)
+            ``[stage, quantity, xyz]``: position, velocity, acceleration of the tow point at
+            t, t + dt/2 and t + dt.
+
+        Returns
+        -------
+        bool
+            True if a link went slack during the step.
+        """
+        slack = self._rk4(np.ascontiguousarray(top_samples, dtype=float), dt_s)
+        self._top_array = np.array(top_samples[2])
+        return slack
+
+    def stable_step_s(self) -> float:
+        """The largest RK4 step currently considered stable [s]."""
+        return RK4_STABILITY_FRACTION / max(self._rate_limit, 1e-12)
+
+    def simulate(
+        self,
+        top_motion: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
+        duration_s: float,
+        dt_s: float,
+        *,
+        output_every: int = 1,
+        stop_on_slack: bool = True,
+        progress: Callable[[float], None] | None = None,
+    ) -> CableHistory:
+        """Integrate under prescribed tow-point motion from the current state.
+
+        Parameters
+        ----------
+        top_motion : callable
+            ``top_motion(t) -> (position, velocity, acceleration)`` for an array of times `t`
+            (shape (k,)), each returned array of shape (k, 3).
+        duration_s, dt_s : float
+            Length of the run and the RK4 step [s] (sub-divided if unstable).
+        output_every : int
+            Record every this many steps.
+        stop_on_slack : bool
+            Stop at the first slack link (status ``"slack"``), keeping the history so far.
+        progress : callable, optional
+            Called with the fraction done.
+
+        Returns
+        -------
+        CableHistory
+        """
+        steps = int(round(duration_s / dt_s))
+        t0 = self.time_s
+        records_t = [t0]
+        records_q = [self.positions_m.copy()]
+        records_v = [self.velocities_m_s.copy()]
+        records_tau = [self.tensions_N.copy()]
+        records_top = [self._top_array[0].copy()]
+        status = "ok"
+        for k in range(steps):
+            t_start = t0 + k * dt_s
+            sub = max(1, math.ceil(dt_s / self.stable_step_s()))
+            h = dt_s / sub
+            slack = False
+            for i in range(sub):
+                ts = t_start + h * np.array([i, i + 0.5, i + 1.0])
+                p, v, a = top_motion(ts)
+                slack |= self.advance_prescribed(h, np.stack([p, v, a], axis=1))
+            self.time_s = t_start + dt_s
+            if not np.all(np.isfinite(self.positions_m)):
+                status = "nan"
+            elif slack and stop_on_slack:
+                status = "slack"
+            if (k + 1) % output_every == 0 or status != "ok":
+                records_t.append(self.time_s)
+                records_q.append(self.positions_m.copy())
+                records_v.append(self.velocities_m_s.copy())
+                records_tau.append(self.tensions_N.copy())
+                records_top.append(self._top_array[0].copy())
+            if progress is not None and k % 200 == 0:
+                progress((k + 1) / steps)
+            if status != "ok":
+                break
+        return CableHistory(np.array(records_t), np.array(records_top), np.array(records_q),
+                            np.array(records_v), np.array(records_tau), list(self.slack_events), status)
+
+    # ------------------------------------------------------------------ internals
+    def _rk4(self, samples: np.ndarray, h: float) -> bool:
+        tau = self._tau_buffer
+        top = np.ascontiguousarray(samples.transpose(1, 0, 2))
+        min_tau, drag_rate = self._k.rk4(
+            self.positions_m, self.velocities_m_s, top[0], top[1], top[2], h,
+            self.masses_kg, self._par, *self._table, tau,
+        )
+        self.tensions_N = tau.copy()
+        self.time_s += h
+        self.rk4_steps_taken += 1
+        self._update_rate_limit(tau, drag_rate)
+        if min_tau < 0.0:
+            self._record_slack(tau, min_tau)
+            return True
+        return False
+
+    def _update_rate_limit(self, tau: np.ndarray, drag_rate: float = 0.0) -> None:
+        # Fastest transverse mode of the top links ~ 2 sqrt(tau/(m l)); Baumgarte ~ 2 omega_b.
+        m_l = self.masses_kg * self.link_length_m
+        omega = 2.0 * math.sqrt(max(float(np.max(np.abs(tau) / m_l)), 0.0))
+        self._rate_limit = max(omega, drag_rate, 2.0 * self._par[K.P_BAUMGARTE_OMEGA])
+
+    def _record_slack(self, tau: np.ndarray, min_tau: float | None = None) -> None:
+        if min_tau is None:
+            min_tau = float(np.min(tau))
+        if min_tau >= 0.0:
+            return
+        link = int(np.argmin(tau)) + 1 if np.min(tau) < 0 else 0
+        self.slack_events.append(SlackEvent(self.time_s, link, float(min_tau)))
+        if self.slack_mode == "stop":
+            self.status = "slack"
+
+    def _result(self, slack: bool) -> CableStep:
+        d = self._top_array[0] - self.positions_m[0]
+        tau1 = self.tensions_N[0]
+        scale = -tau1 / math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        return CableStep(d * scale, self.tensions_N.copy(), slack)
+
+
+def _vec(value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.shape != shape:
+        raise ValueError(f"expected an array of shape {shape}, got {arr.shape}")
+    return arr
+
+
+def straight_hanging_state(top_position: np.ndarray, cable: CableParameters) -> tuple[np.ndarray, np.ndarray]:
+    """A cable hanging straight down from `top_position`, at rest: (positions, velocities)."""
+    n = cable.links
+    depth = cable.link_length_m * np.arange(1, n + 1)
+    q = np.tile(np.asarray(top_position, float), (n, 1))
+    q[:, 2] -= depth
+    return q, np.zeros((n, 3))
