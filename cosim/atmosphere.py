@@ -60,7 +60,9 @@ def density_formula(z, constant_density):
 WIND_CODES = {"none": 0, "uniform": 1, "power_law": 2, "table": 3}
 
 
-def wind_formula(z, code, east, north, reference_altitude, exponent, floor_altitude, table_z, table_e, table_n):
+def wind_formula(
+    z, code, east, north, reference_altitude, exponent, floor_altitude, table_z, table_e, table_n
+):
     """Wind (east, north) at altitude `z` for the model with integer `code` (see WIND_CODES).
 
     Like :func:`density_formula`, this works on scalars and arrays and compiles under numba.
@@ -202,9 +204,20 @@ class WindField:
     def kernel_args(self) -> tuple:
         """The trailing arguments of :func:`wind_formula` for this field."""
         table = (
-            (np.asarray(self.table_altitude_m, float), np.asarray(self.table_east_m_s, float),
-             np.asarray(self.table_north_m_s, float))
-            if self.model == "table" else (np.zeros(1), np.zeros(1), np.zeros(1))
+            (
+                np.asarray(self.table_altitude_m, float),
+                np.asarray(self.table_east_m_s, float),
+                np.asarray(self.table_north_m_s, float),
+            )
+            if self.model == "table"
+            else (np.zeros(1), np.zeros(1), np.zeros(1))
         )
-        return (WIND_CODES[self.model], float(self.east_m_s), float(self.north_m_s),
-                float(self.reference_altitude_m), float(self.exponent), float(self.floor_altitude_m), *table)
+        return (
+            WIND_CODES[self.model],
+            float(self.east_m_s),
+            float(self.north_m_s),
+            float(self.reference_altitude_m),
+            float(self.exponent),
+            float(self.floor_altitude_m),
+            *table,
+        )

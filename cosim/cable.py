@@ -278,14 +278,22 @@ class CableModel:
         acc = np.empty((n, 3))
         tau = np.empty(n)
         self._k.accelerations(
-            _vec(positions, (n, 3)), _vec(velocities, (n, 3)), _vec(top_position, (3,)),
-            _vec(top_velocity, (3,)), _vec(top_acceleration, (3,)), self.masses_kg, self._par,
-            *self._table, acc, tau,
+            _vec(positions, (n, 3)),
+            _vec(velocities, (n, 3)),
+            _vec(top_position, (3,)),
+            _vec(top_velocity, (3,)),
+            _vec(top_acceleration, (3,)),
+            self.masses_kg,
+            self._par,
+            *self._table,
+            acc,
+            tau,
         )
         return acc, tau
 
-    def external_forces(self, top_position: np.ndarray, positions: np.ndarray,
-                        velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def external_forces(
+        self, top_position: np.ndarray, positions: np.ndarray, velocities: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """External force on each node (weight and drag) and the unit link tangents.
 
         Returns
@@ -297,19 +305,31 @@ class CableModel:
         n = self.links
         f = np.empty((n, 3))
         u = np.empty((n, 3))
-        self._k.node_forces(_vec(positions, (n, 3)), _vec(velocities, (n, 3)), _vec(top_position, (3,)),
-                            self.masses_kg, self._par, *self._table, f, u, np.empty(n))
+        self._k.node_forces(
+            _vec(positions, (n, 3)),
+            _vec(velocities, (n, 3)),
+            _vec(top_position, (3,)),
+            self.masses_kg,
+            self._par,
+            *self._table,
+            f,
+            u,
+            np.empty(n),
+        )
         return f, u
 
     def energy_J(self, positions: np.ndarray | None = None, velocities: np.ndarray | None = None) -> float:
         """Kinetic plus gravitational potential energy of the lumped masses [J]."""
         q = self.positions_m if positions is None else positions
         v = self.velocities_m_s if velocities is None else velocities
-        return float(0.5 * np.sum(self.masses_kg * np.sum(v * v, axis=1))
-                     + self.gravity * np.sum(self.masses_kg * q[:, 2]))
+        return float(
+            0.5 * np.sum(self.masses_kg * np.sum(v * v, axis=1))
+            + self.gravity * np.sum(self.masses_kg * q[:, 2])
+        )
 
-    def constraint_error_m(self, top_position: np.ndarray | None = None,
-                           positions: np.ndarray | None = None) -> np.ndarray:
+    def constraint_error_m(
+        self, top_position: np.ndarray | None = None, positions: np.ndarray | None = None
+    ) -> np.ndarray:
         """Link length errors |q_{j-1} - q_j| - l [m]."""
         q = self.positions_m if positions is None else positions
         top = self._top_array[0] if top_position is None else top_position
@@ -403,8 +423,17 @@ class CableModel:
         substeps = max(1, math.ceil(dt_s * self._rate_limit / RK4_STABILITY_FRACTION))
         tau = self.tensions_N
         min_tau, self._rate_limit = self._k.host_step(
-            self.positions_m, self.velocities_m_s, self._top_array, top1, has_acc, dt_s, substeps,
-            self.masses_kg, self._par, *self._table, tau,
+            self.positions_m,
+            self.velocities_m_s,
+            self._top_array,
+            top1,
+            has_acc,
+            dt_s,
+            substeps,
+            self.masses_kg,
+            self._par,
+            *self._table,
+            tau,
         )
         self._top_array = top1
         self._top_has_acceleration = tow_acceleration is not None
@@ -502,16 +531,31 @@ class CableModel:
                 progress((k + 1) / steps)
             if status != "ok":
                 break
-        return CableHistory(np.array(records_t), np.array(records_top), np.array(records_q),
-                            np.array(records_v), np.array(records_tau), list(self.slack_events), status)
+        return CableHistory(
+            np.array(records_t),
+            np.array(records_top),
+            np.array(records_q),
+            np.array(records_v),
+            np.array(records_tau),
+            list(self.slack_events),
+            status,
+        )
 
     # ------------------------------------------------------------------ internals
     def _rk4(self, samples: np.ndarray, h: float) -> bool:
         tau = self._tau_buffer
         top = np.ascontiguousarray(samples.transpose(1, 0, 2))
         min_tau, drag_rate = self._k.rk4(
-            self.positions_m, self.velocities_m_s, top[0], top[1], top[2], h,
-            self.masses_kg, self._par, *self._table, tau,
+            self.positions_m,
+            self.velocities_m_s,
+            top[0],
+            top[1],
+            top[2],
+            h,
+            self.masses_kg,
+            self._par,
+            *self._table,
+            tau,
         )
         self.tensions_N = tau.copy()
         self.time_s += h

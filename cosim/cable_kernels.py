@@ -75,8 +75,18 @@ def _build(jit):
             u[j, 2] = uz
             z = q[j, 2]
             rho = density(z, par[P_CONSTANT_DENSITY])
-            we, wn = wind(z, code, par[P_WIND_EAST], par[P_WIND_NORTH], par[P_WIND_REF_ALT],
-                          par[P_WIND_EXPONENT], par[P_WIND_FLOOR], tz, te, tn)
+            we, wn = wind(
+                z,
+                code,
+                par[P_WIND_EAST],
+                par[P_WIND_NORTH],
+                par[P_WIND_REF_ALT],
+                par[P_WIND_EXPONENT],
+                par[P_WIND_FLOOR],
+                tz,
+                te,
+                tn,
+            )
             rx = v[j, 0] - we
             ry = v[j, 1] - wn
             rz = v[j, 2]
@@ -257,15 +267,30 @@ def _build(jit):
         else:
             s4 = s3 * s
             s5 = s4 * s
-            b = (1 - 10 * s3 + 15 * s4 - 6 * s5, (s - 6 * s3 + 8 * s4 - 3 * s5) * T,
-                 (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T * T, 10 * s3 - 15 * s4 + 6 * s5,
-                 (-4 * s3 + 7 * s4 - 3 * s5) * T, (0.5 * s3 - s4 + 0.5 * s5) * T * T)
-            db = ((-30 * s2 + 60 * s3 - 30 * s4) / T, 1 - 18 * s2 + 32 * s3 - 15 * s4,
-                  (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * T, (30 * s2 - 60 * s3 + 30 * s4) / T,
-                  -12 * s2 + 28 * s3 - 15 * s4, (1.5 * s2 - 4 * s3 + 2.5 * s4) * T)
-            ddb = ((-60 * s + 180 * s2 - 120 * s3) / T**2, (-36 * s + 96 * s2 - 60 * s3) / T,
-                   1 - 9 * s + 18 * s2 - 10 * s3, (60 * s - 180 * s2 + 120 * s3) / T**2,
-                   (-24 * s + 84 * s2 - 60 * s3) / T, 3 * s - 12 * s2 + 10 * s3)
+            b = (
+                1 - 10 * s3 + 15 * s4 - 6 * s5,
+                (s - 6 * s3 + 8 * s4 - 3 * s5) * T,
+                (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T * T,
+                10 * s3 - 15 * s4 + 6 * s5,
+                (-4 * s3 + 7 * s4 - 3 * s5) * T,
+                (0.5 * s3 - s4 + 0.5 * s5) * T * T,
+            )
+            db = (
+                (-30 * s2 + 60 * s3 - 30 * s4) / T,
+                1 - 18 * s2 + 32 * s3 - 15 * s4,
+                (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * T,
+                (30 * s2 - 60 * s3 + 30 * s4) / T,
+                -12 * s2 + 28 * s3 - 15 * s4,
+                (1.5 * s2 - 4 * s3 + 2.5 * s4) * T,
+            )
+            ddb = (
+                (-60 * s + 180 * s2 - 120 * s3) / T**2,
+                (-36 * s + 96 * s2 - 60 * s3) / T,
+                1 - 9 * s + 18 * s2 - 10 * s3,
+                (60 * s - 180 * s2 + 120 * s3) / T**2,
+                (-24 * s + 84 * s2 - 60 * s3) / T,
+                3 * s - 12 * s2 + 10 * s3,
+            )
         for k in range(3):
             c0 = top0[0, k]
             c1 = top0[1, k]
@@ -322,8 +347,14 @@ def _build(jit):
     rk4 = jit(rk4)
     hermite = jit(hermite)
     host_step = jit(host_step)
-    return SimpleNamespace(node_forces=node_forces, accelerations=accelerations, rk4=rk4,
-                           solve_tridiagonal=solve_tridiagonal, hermite=hermite, host_step=host_step)
+    return SimpleNamespace(
+        node_forces=node_forces,
+        accelerations=accelerations,
+        rk4=rk4,
+        solve_tridiagonal=solve_tridiagonal,
+        hermite=hermite,
+        host_step=host_step,
+    )
 
 
 def _identity(func):
