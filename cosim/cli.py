@@ -1,0 +1,149 @@
+"""The ``cosim`` command line: ``equilibrium``, ``plan``, ``run`` and ``sweep``.
+
+Exit codes (DESIGN.md section 5): 0 success; 2 bad input (one line on stderr, no traceback);
+1 internal failure. ``--json`` prints one JSON object on stdout; logs and progress go to stderr.
+Set ``COSIM_DEBUG=1`` to see the traceback of an internal failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import InputError
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as bad input (exit 2, one line)."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        raise InputError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``cosim`` command."""
+    parser = _Parser(prog="cosim", description="Towed-cable co-simulation (SI units, ENU frame).")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    def common(p: argparse.ArgumentParser, scenario_required: bool = False) -> None:
+        p.add_argument(
+            "scenario",
+            nargs=None if scenario_required else "?",
+            default=None,
+            help="scenario TOML file (default: scenarios/paper_orbit.toml)",
+        )
+        p.add_argument(
+            "--set",
+            dest="overrides",
+            action="append",
+            default=[],
+            metavar="TABLE.KEY=VALUE",
+            help="override a scenario key (repeatable)",
+        )
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        p.add_argument("-o", "--output", type=Path, default=None, help="output directory")
+
+    eq = sub.add_parser("equilibrium", help="relative equilibria of the towplane's nominal orbit")
+    common(eq)
+    eq.add_argument("--model", choices=("lumped", "continuum"), default="lumped")
+    eq.add_argument(
+        "--drogue-radius",
+        type=float,
+        default=None,
+        metavar="R_M",
+        help="give the towplane orbit for this drogue radius [m] at the path's period",
+    )
+    eq.add_argument("--plot", action="store_true", help="draw the cable shape (side and top views)")
+
+    plan = sub.add_parser("plan", help="plan the towplane path for the drogue command (flatness)")
+    common(plan)
+    plan.add_argument("--strict", action="store_true", help="exit 2 if the plan is infeasible")
+
+    run = sub.add_parser("run", help="fly the JSBSim towplane with the cable (the main job)")
+    common(run)
+    run.add_argument("--strict", action="store_true", help="exit 2 if the plan is infeasible")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sweep = sub.add_parser("sweep", help="parameter sweep over scenario keys")
+    sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
+    sweep.add_argument("-o", "--output", type=Path, default=None, help="output directory")
+    sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    sweep.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    sweep.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    try:
+        parser = build_parser()
+        if not args_list:
+            args_list = ["run"]
+        args = parser.parse_args(args_list)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return EXIT_BAD_INPUT
+        result = _dispatch(args)
+    except InputError as exc:
+        sys.stderr.write(f"cosim: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("cosim: interrupted\n")
+        return EXIT_INTERNAL
+    except Exception as exc:  # internal failure: one line, traceback on request
+        if os.environ.get("COSIM_DEBUG"):
+            traceback.print_exc()
+        sys.stderr.write(f"cosim: internal error: {type(exc).__name__}: {exc}\n")
+        return EXIT_INTERNAL
+    if getattr(args, "json", False):
+        sys.stdout.write(json.dumps(result.payload, indent=2, default=_json_default) + "\n")
+    elif result.text:
+        sys.stdout.write(result.text + "\n")
+    return result.exit_code
+
+
+def _dispatch(args: argparse.Namespace):
+    from . import jobs
+
+    if args.command == "sweep":
+        return jobs.sweep_job(
+            args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler
+        )
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    if args.command == "equilibrium":
+        return jobs.equilibrium_job(
+            scenario, model=args.model, drogue_radius_m=args.drogue_radius, output=args.output, plot=args.plot
+        )
+    if args.command == "plan":
+        return jobs.plan_job(scenario, output=args.output, strict=args.strict)
+    if args.command == "run":
+        return jobs.run_job(scenario, output=args.output, strict=args.strict, progress=not args.quiet)
+    raise InputError(f"unknown command {args.command!r}")
+
+
+def _json_default(value):
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
