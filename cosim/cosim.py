@@ -1,0 +1,509 @@
+"""The coupling loop: a host (the JSBSim towplane, or prescribed motion) and the cable, every step.
+
+Each host step of ``dt_s`` (1/120 s by default) does::
+
+    host.advance()                       # autopilot -> controls -> fdm.run(), or prescribed motion
+    p, v, a = host.hitch_state()         # tow point at the end of the step (ENU)
+    step = cable.step(t, dt, p, v, a)    # the cable follows (sub-stepping inside if needed)
+    host.set_tow_force(F)                # the tow force goes back to the host
+
+**One-frame lag.** JSBSim applies a force written before ``run()`` number k only from step
+k + 1 (DESIGN.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
+the one-step linear extrapolation ``2 F(t_k) - F(t_{k-1})``, which is a second-order estimate
+of the force at the start of the frame in which JSBSim uses it; the residual force error is
+O(dt^2 F'') instead of O(dt F'). ``force_lag="ignore"`` writes ``F(t_k)`` as it is (a pure
+one-frame delay). A host declares its lag in ``force_lag_steps`` (1 for JSBSim, 0 for
+prescribed motion, which ignores the force anyway).
+
+**Stopping.** The loop stops at the end of the step in which it meets, and reports as
+``status``: ``"slack"`` (a link tension went negative), ``"nan"`` (a non-finite state or
+force), ``"ground"`` (the towplane or the drogue below the ground), ``"stall"`` or
+``"saturation"`` (reported by the host: see :meth:`Host.check`). Otherwise ``"completed"``.
+Everything logged until the stop is kept, and the stopping sample is always logged.
+
+The hot path allocates nothing per step beyond what :meth:`CableModel.step` does; the log is
+written at the output rate, the cable shape at the shape rate, the host checks at the output
+rate.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from .atmosphere import GRAVITY_M_S2, WindField
+from .cable import CableModel
+from .results import COLUMN_INDEX, TOWPLANE_SLICE, RunLog, run_metrics
+
+#: Statuses a run can end with; all but "completed" mean the run stopped early.
+STATUSES = ("completed", "slack", "nan", "ground", "stall", "saturation")
+
+_C = COLUMN_INDEX
+
+
+class Host(Protocol):
+    """What the coupling loop needs from the towplane side.
+
+    Attributes
+    ----------
+    time_s : float
+        Current host time [s].
+    dt_s : float
+        Host step [s].
+    force_lag_steps : int
+        0 if a force set now acts during the next :meth:`advance`, 1 if it acts one step later.
+    """
+
+    time_s: float
+    dt_s: float
+    force_lag_steps: int
+
+    def advance(self) -> None:
+        """Advance one step of ``dt_s`` (controls included)."""
+
+    def hitch_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Tow-point position, velocity (ENU) and acceleration (or None) now."""
+
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """The force of the cable on the towplane (ENU) [N]."""
+
+    def telemetry(self, out: np.ndarray) -> None:
+        """Fill the towplane channels of a log row in place.
+
+        `out` is the slice ``x_m .. throttle`` of :data:`cosim.results.TIMESERIES_COLUMNS`:
+        CG position, velocity, roll/pitch/heading [deg], airspeed, bank [deg], throttle.
+        """
+
+    def check(self) -> tuple[str, str] | None:
+        """``(status, message)`` if the host cannot go on (stall, ground, saturation), else None."""
+
+
+# --------------------------------------------------------------------------- prescribed motion
+@dataclass(frozen=True)
+class OrbitGeometry:
+    """A (possibly shifted and tilted) circular towplane orbit.
+
+    Position at orbit phase theta::
+
+        x = cx + R cos(theta),  y = cy + R sin(theta),
+        z = z0 + A cos(theta - theta_A)
+
+    A tilt of amplitude A about the axis at phase theta_A + pi/2 tilts the orbit plane by
+    atan(A / R); the towplane is highest at phase theta_A.
+
+    Parameters
+    ----------
+    radius_m : float
+    altitude_m : float
+        Mean altitude z0 [m].
+    center_m : tuple of float
+        (cx, cy) [m].
+    tilt_amplitude_m : float
+        A [m].
+    tilt_phase_rad : float
+        theta_A [rad].
+    """
+
+    radius_m: float
+    altitude_m: float
+    center_m: tuple[float, float] = (0.0, 0.0)
+    tilt_amplitude_m: float = 0.0
+    tilt_phase_rad: float = 0.0
+
+    def point(self, theta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position and its first and second derivatives with respect to theta."""
+        c, s = math.cos(theta), math.sin(theta)
+        ct, st = math.cos(theta - self.tilt_phase_rad), math.sin(theta - self.tilt_phase_rad)
+        r, a = self.radius_m, self.tilt_amplitude_m
+        p = np.array([self.center_m[0] + r * c, self.center_m[1] + r * s, self.altitude_m + a * ct])
+        dp = np.array([-r * s, r * c, -a * st])
+        ddp = np.array([-r * c, -r * s, -a * ct])
+        return p, dp, ddp
+
+
+class PrescribedHost:
+    """A tow point moved along an :class:`OrbitGeometry`, ignoring the tow force.
+
+    The phase rate is either constant (``speed_mode="ground"``: ground speed `speed_m_s` on
+    the horizontal circle, an exact relative-equilibrium orbit in calm air) or set so that the
+    airspeed is `speed_m_s` in the wind at the towplane (``speed_mode="airspeed"``, what an
+    aircraft holding airspeed on a ground-referenced orbit does).
+
+    Parameters
+    ----------
+    geometry : OrbitGeometry
+    speed_m_s : float
+    dt_s : float
+        Host step [s].
+    direction : int
+        +1 counter-clockwise seen from above, -1 clockwise.
+    phase_rad : float
+        Orbit phase theta at `time_s`.
+    time_s : float
+        Start time [s].
+    speed_mode : {"ground", "airspeed"}
+    wind : WindField, optional
+        The wind (for airspeed and for ``speed_mode="airspeed"``).
+    mass_kg : float
+        Point mass used for the bank-angle estimate in the telemetry (the project's towplane,
+        750 kg): bank is the angle, about the air-relative velocity, of the aerodynamic force
+        m (a + g z) - F_tow that the aircraft would have to produce.
+    force_lag_steps : int
+        Emulate a host that applies a force one step late (as JSBSim does); the force the
+        host "feels" during each step is kept in :attr:`applied_forces_N` for tests.
+    record_forces : bool
+        Keep :attr:`applied_forces_N` (a list of (time_s, force)).
+    """
+
+    def __init__(
+        self,
+        geometry: OrbitGeometry,
+        speed_m_s: float,
+        dt_s: float,
+        *,
+        direction: int = 1,
+        phase_rad: float = 0.0,
+        time_s: float = 0.0,
+        speed_mode: str = "ground",
+        wind: WindField | None = None,
+        mass_kg: float = 750.0,
+        force_lag_steps: int = 0,
+        record_forces: bool = False,
+    ) -> None:
+        if speed_mode not in ("ground", "airspeed"):
+            raise ValueError(f"speed_mode must be 'ground' or 'airspeed', not {speed_mode!r}")
+        if direction not in (1, -1):
+            raise ValueError("direction must be +1 or -1")
+        self.geometry = geometry
+        self.speed_m_s = float(speed_m_s)
+        self.dt_s = float(dt_s)
+        self.direction = direction
+        self.speed_mode = speed_mode
+        self.wind = wind or WindField()
+        self._wind_top = self.wind.velocity(geometry.altitude_m)  # wind at the orbit's altitude
+        self.mass_kg = float(mass_kg)
+        self.force_lag_steps = int(force_lag_steps)
+        self.time_s = float(time_s)
+        self.theta = float(phase_rad)
+        self._queue = [np.zeros(3) for _ in range(self.force_lag_steps + 1)]
+        self.position_m = np.zeros(3)
+        self.velocity_m_s = np.zeros(3)
+        self.acceleration_m_s2 = np.zeros(3)
+        self.record_forces = record_forces
+        self.applied_forces_N: list[tuple[float, np.ndarray]] = []
+        self._update_state()
+
+    # ------------------------------------------------------------------ kinematics
+    def phase_rate(self, theta: float) -> float:
+        """d theta / dt at phase `theta` [rad/s] (signed by the direction)."""
+        if self.speed_mode == "ground":
+            return self.direction * self.speed_m_s / self.geometry.radius_m
+        g = self.geometry
+        r, amp = g.radius_m, g.tilt_amplitude_m
+        dx, dy, dz = -r * math.sin(theta), r * math.cos(theta), -amp * math.sin(theta - g.tilt_phase_rad)
+        norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+        # |s t - w| = V with t the unit path tangent in the direction of motion.
+        wx, wy = self._wind_top[0], self._wind_top[1]
+        wt = self.direction * (wx * dx + wy * dy) / norm
+        disc = self.speed_m_s**2 - (wx * wx + wy * wy) + wt * wt
+        if disc <= 0:
+            raise ValueError("the wind is faster than the airspeed: the orbit cannot be flown")
+        return self.direction * (wt + math.sqrt(disc)) / norm
+
+    def _update_state(self) -> None:
+        theta = self.theta
+        rate = self.phase_rate(theta)
+        if self.speed_mode == "ground":
+            d_rate = 0.0
+        else:
+            h = 1e-5
+            d_rate = (self.phase_rate(theta + h) - self.phase_rate(theta - h)) / (2 * h)
+        g = self.geometry
+        c, s = math.cos(theta), math.sin(theta)
+        ct, st = math.cos(theta - g.tilt_phase_rad), math.sin(theta - g.tilt_phase_rad)
+        r, amp = g.radius_m, g.tilt_amplitude_m
+        acc_t = d_rate * rate  # theta double dot
+        rr = rate * rate
+        p, v, a = self.position_m, self.velocity_m_s, self.acceleration_m_s2
+        p[0], p[1], p[2] = g.center_m[0] + r * c, g.center_m[1] + r * s, g.altitude_m + amp * ct
+        v[0], v[1], v[2] = -r * s * rate, r * c * rate, -amp * st * rate
+        a[0] = -r * c * rr - r * s * acc_t
+        a[1] = -r * s * rr + r * c * acc_t
+        a[2] = -amp * ct * rr - amp * st * acc_t
+
+    def advance(self) -> None:
+        """Advance the phase by one step (RK4 on d theta/dt), then apply the queued force."""
+        h = self.dt_s
+        th = self.theta
+        if self.speed_mode == "ground":
+            self.theta = th + h * self.direction * self.speed_m_s / self.geometry.radius_m
+        else:
+            f = self.phase_rate
+            k1 = f(th)
+            k2 = f(th + 0.5 * h * k1)
+            k3 = f(th + 0.5 * h * k2)
+            k4 = f(th + h * k3)
+            self.theta = th + h * (k1 + 2 * k2 + 2 * k3 + k4) / 6.0
+        if self.record_forces:
+            self.applied_forces_N.append((self.time_s, self._queue[0].copy()))
+        self.time_s += h
+        self._update_state()
+
+    def hitch_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tow-point position, velocity and acceleration (exact)."""
+        return self.position_m, self.velocity_m_s, self.acceleration_m_s2
+
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """Queue the force; it acts after `force_lag_steps` further steps."""
+        if self.force_lag_steps:
+            self._queue.pop(0)
+            self._queue.append(np.array(force_enu_N, float))
+        else:
+            self._queue[0] = np.array(force_enu_N, float)
+
+    @property
+    def tow_force_N(self) -> np.ndarray:
+        """The force acting on the host now."""
+        return self._queue[0]
+
+    def telemetry(self, out: np.ndarray) -> None:
+        """Position, velocity, attitude estimate, airspeed and bank (throttle is NaN)."""
+        p, v, a = self.position_m, self.velocity_m_s, self.acceleration_m_s2
+        out[0:3] = p
+        out[3:6] = v
+        air = v - self._wind_top
+        speed = float(np.linalg.norm(air))
+        bank = point_mass_bank_rad(air, a, self._queue[0], self.mass_kg)
+        out[6] = math.degrees(bank)
+        out[7] = math.degrees(math.asin(max(-1.0, min(1.0, air[2] / speed)))) if speed > 0 else 0.0
+        out[8] = math.degrees(math.atan2(air[0], air[1])) % 360.0
+        out[9] = speed
+        out[10] = out[6]
+        out[11] = math.nan
+
+    def check(self) -> tuple[str, str] | None:
+        """Prescribed motion never stalls."""
+        return None
+
+
+def point_mass_bank_rad(
+    air_velocity: np.ndarray, acceleration: np.ndarray, tow_force_N: np.ndarray, mass_kg: float
+) -> float:
+    """Bank angle of a point-mass aircraft that flies `acceleration` with the tow force applied.
+
+    The aerodynamic force is F = m (a + g z) - F_tow; its part normal to the air-relative
+    velocity is the lift, and the bank is the lift's angle from the vertical plane through the
+    velocity (positive right wing down, i.e. a turn to the right).
+    """
+    speed = float(np.linalg.norm(air_velocity))
+    if speed == 0.0:
+        return 0.0
+    e_v = air_velocity / speed
+    force = mass_kg * (acceleration + np.array([0.0, 0.0, GRAVITY_M_S2])) - tow_force_N
+    lift = force - (force @ e_v) * e_v
+    up = np.array([0.0, 0.0, 1.0])
+    up_n = up - e_v[2] * e_v
+    norm = float(np.linalg.norm(up_n))
+    if norm == 0.0:
+        return 0.0
+    up_n /= norm
+    right = np.cross(e_v, up_n)  # right wing (for level flight: velocity x up points right)
+    return math.atan2(float(lift @ right), float(lift @ up_n))
+
+
+# --------------------------------------------------------------------------- the loop
+@dataclass
+class RunResult:
+    """What :meth:`CoSimulation.run` returns.
+
+    Attributes
+    ----------
+    log : RunLog
+        Everything recorded up to the end (or the stop).
+    status : str
+        One of :data:`STATUSES`.
+    message : str
+        Why it stopped (empty when completed).
+    wall_time_s : float
+        Wall-clock time of the loop [s].
+    steps : int
+        Host steps taken.
+    """
+
+    log: RunLog
+    status: str
+    message: str
+    wall_time_s: float
+    steps: int
+
+    @property
+    def completed(self) -> bool:
+        """True if the run reached its end time."""
+        return self.status == "completed"
+
+    def metrics(self, *, settle_s: float = 0.0, max_revolutions: int = 3) -> dict[str, object]:
+        """:func:`cosim.results.run_metrics` of this run."""
+        out = run_metrics(
+            self.log, settle_s=settle_s, max_revolutions=max_revolutions, wall_time_s=self.wall_time_s,
+            status=self.status,
+        )  # fmt: skip
+        out["message"] = self.message
+        out["steps"] = self.steps
+        return out
+
+
+class CoSimulation:
+    """Couple a host and a :class:`~cosim.cable.CableModel` at the host rate.
+
+    Parameters
+    ----------
+    host : Host
+        The towplane (JSBSim) or a :class:`PrescribedHost`.
+    cable : CableModel
+        Initialised by the caller (:meth:`CableModel.init`) at the host's time and tow point,
+        or by :meth:`initialise` here.
+    output_dt_s : float
+        Time-series sample interval [s] (rounded to a whole number of host steps).
+    shape_dt_s : float
+        Cable-shape sample interval [s].
+    force_lag : {"compensate", "ignore"}
+        How to treat a host's one-frame force lag (module docstring).
+    """
+
+    def __init__(
+        self,
+        host: Host,
+        cable: CableModel,
+        *,
+        output_dt_s: float = 0.1,
+        shape_dt_s: float = 2.0,
+        force_lag: str = "compensate",
+    ) -> None:
+        if force_lag not in ("compensate", "ignore"):
+            raise ValueError(f"force_lag must be 'compensate' or 'ignore', not {force_lag!r}")
+        self.host = host
+        self.cable = cable
+        self.dt_s = float(host.dt_s)
+        self.output_every = max(1, int(round(output_dt_s / self.dt_s)))
+        self.shape_every = max(1, int(round(shape_dt_s / self.dt_s)))
+        self.force_lag = force_lag
+        self._force = np.zeros(3)
+        self._force_prev = np.zeros(3)
+        self._command = np.zeros(3)
+
+    def initialise(self, positions_m: np.ndarray, velocities_m_s: np.ndarray) -> None:
+        """Start the cable in the given node state under the host's current tow point."""
+        p, v, a = self.host.hitch_state()
+        step = self.cable.init(p, v, positions_m, velocities_m_s, time_s=self.host.time_s, tow_acceleration=a)
+        self._force[:] = step.force_on_towplane_N
+        self._force_prev[:] = self._force
+        self.host.set_tow_force(self._force)
+        if getattr(self.host, "force_lag_steps", 0):
+            self.host.set_tow_force(self._force)  # fill the host's queue: no start-up transient
+
+    def run(
+        self,
+        duration_s: float,
+        *,
+        progress: Callable[[float, str], None] | None = None,
+        log: RunLog | None = None,
+    ) -> RunResult:
+        """Co-simulate for `duration_s` from the current state.
+
+        Parameters
+        ----------
+        duration_s : float
+        progress : callable, optional
+            ``progress(fraction, detail)``, called about every simulated second.
+        log : RunLog, optional
+            Continue an existing log.
+
+        Returns
+        -------
+        RunResult
+        """
+        host, cable = self.host, self.cable
+        dt = self.dt_s
+        steps = int(round(duration_s / dt))
+        if log is None:
+            log = RunLog(cable.links, capacity=steps // self.output_every + 2)
+        compensate = self.force_lag == "compensate" and getattr(host, "force_lag_steps", 0) > 0
+        force, prev, command = self._force, self._force_prev, self._command
+        out_every, shape_every = self.output_every, self.shape_every
+        progress_every = max(1, int(round(1.0 / dt)))
+        status, message = "completed", ""
+        self._record(log, shapes=True)
+        start = time.perf_counter()
+        k = 0
+        for k in range(1, steps + 1):
+            host.advance()
+            p, v, a = host.hitch_state()
+            result = cable.step(cable.time_s, dt, p, v, a)
+            prev[:] = force
+            force[:] = result.force_on_towplane_N
+            if compensate:
+                np.multiply(force, 2.0, out=command)
+                command -= prev
+                host.set_tow_force(command)
+            else:
+                host.set_tow_force(force)
+            if result.slack:
+                ev = cable.slack_events[-1] if cable.slack_events else None
+                status = "slack"
+                message = (
+                    f"link {ev.link} went slack (tension {ev.tension_N:.3g} N) at t = {ev.time_s:.3f} s"
+                    if ev else "a link went slack"
+                )  # fmt: skip
+            elif not (math.isfinite(force[0]) and math.isfinite(force[1]) and math.isfinite(force[2])):
+                status, message = "nan", f"non-finite tow force at t = {cable.time_s:.3f} s"
+            if k % out_every == 0 or status != "completed":
+                if status == "completed":
+                    status, message = self._checks()
+                self._record(log, shapes=k % shape_every == 0 or status != "completed")
+            if status != "completed":
+                break
+            if progress is not None and k % progress_every == 0:
+                progress(k / steps, f"t = {cable.time_s:6.1f} s")
+        wall = time.perf_counter() - start
+        if progress is not None:
+            progress(1.0 if status == "completed" else k / max(steps, 1), status)
+        return RunResult(log, status, message, wall, k)
+
+    # ------------------------------------------------------------------ internals
+    def _checks(self) -> tuple[str, str]:
+        cable, host = self.cable, self.host
+        t = cable.time_s
+        if not (np.all(np.isfinite(cable.positions_m)) and np.all(np.isfinite(cable.velocities_m_s))):
+            return "nan", f"non-finite cable state at t = {t:.3f} s"
+        p, _, _ = host.hitch_state()
+        if not np.all(np.isfinite(p)):
+            return "nan", f"non-finite towplane state at t = {t:.3f} s"
+        if p[2] <= 0.0:
+            return "ground", f"towplane at the ground (z = {p[2]:.1f} m) at t = {t:.3f} s"
+        zd = cable.positions_m[-1, 2]
+        if zd <= 0.0:
+            return "ground", f"drogue at the ground (z = {zd:.1f} m) at t = {t:.3f} s"
+        found = host.check()
+        if found is not None:
+            return found
+        return "completed", ""
+
+    def _record(self, log: RunLog, shapes: bool) -> None:
+        row = log.next_row()
+        cable = self.cable
+        p, v, _ = self.host.hitch_state()
+        row[0] = cable.time_s
+        self.host.telemetry(row[TOWPLANE_SLICE])
+        row[_C["hitch_x_m"] : _C["hitch_z_m"] + 1] = p
+        row[_C["hitch_vx_m_s"] : _C["hitch_vz_m_s"] + 1] = v
+        row[_C["drogue_x_m"] : _C["drogue_z_m"] + 1] = cable.positions_m[-1]
+        row[_C["drogue_vx_m_s"] : _C["drogue_vz_m_s"] + 1] = cable.velocities_m_s[-1]
+        row[_C["tension_top_N"]] = cable.tensions_N[0]
+        row[_C["tow_fx_N"] : _C["tow_fz_N"] + 1] = self._force
+        if shapes:
+            log.add_shape(cable.time_s, p, cable.positions_m)
