@@ -507,3 +507,104 @@ class CoSimulation:
         row[_C["tow_fx_N"] : _C["tow_fz_N"] + 1] = self._force
         if shapes:
             log.add_shape(cable.time_s, p, cable.positions_m)
+
+
+# --------------------------------------------------------------------------- JSBSim host
+class JSBSimHost:
+    """The JSBSim towplane flown by an autopilot, as a :class:`Host`.
+
+    Parameters
+    ----------
+    towplane : cosim.towplane.Towplane
+        Trimmed on its initial orbit by the caller.
+    autopilot : object
+        ``update(time_s) -> Controls`` (see :mod:`cosim.autopilot`); may expose ``saturated``
+        (bool) for the saturation check.
+    wind : WindField, optional
+        Set at the towplane's altitude before every step.
+    stall_alpha_rad : float
+        Angle of attack at C_L,max of the project's towplane (0.29 rad, aircraft XML): at or
+        above it the run stops with status ``"stall"``.
+    min_airspeed_m_s : float
+        Below this airspeed the run also stops with ``"stall"`` (0 disables).
+    saturation_limit_s : float
+        The run stops with ``"saturation"`` when the autopilot has reported saturation
+        continuously for longer than this.
+    """
+
+    force_lag_steps = 1  # JSBSim: a force written before run() k acts from step k + 1
+
+    def __init__(
+        self,
+        towplane,
+        autopilot,
+        *,
+        wind: WindField | None = None,
+        stall_alpha_rad: float = 0.29,
+        min_airspeed_m_s: float = 0.0,
+        saturation_limit_s: float = 10.0,
+    ) -> None:
+        self.towplane = towplane
+        self.autopilot = autopilot
+        self.fdm = towplane.fdm
+        self.dt_s = float(towplane.dt_s)
+        self.wind = wind if (wind is not None and not wind.is_calm) else None
+        self.stall_alpha_rad = float(stall_alpha_rad)
+        self.min_airspeed_m_s = float(min_airspeed_m_s)
+        self.saturation_limit_s = float(saturation_limit_s)
+        self.time_s = float(towplane.time_s)
+        self._saturated_since: float | None = None
+        self._p, self._v = towplane.hitch_state()
+
+    def advance(self) -> None:
+        """Autopilot -> controls -> wind at the towplane -> one JSBSim frame."""
+        tp = self.towplane
+        tp.set_controls(self.autopilot.update(self.time_s))
+        if self.wind is not None:
+            tp.set_wind(self.wind, float(self._p[2]))
+        tp.run()
+        self.time_s += self.dt_s
+        self._p, self._v = tp.hitch_state()
+
+    def hitch_state(self) -> tuple[np.ndarray, np.ndarray, None]:
+        """Hitch position and velocity (ENU); JSBSim gives no hitch acceleration here."""
+        return self._p, self._v, None
+
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """Write the tow force (it acts one frame later)."""
+        self.towplane.set_tow_force(force_enu_N)
+
+    def telemetry(self, out: np.ndarray) -> None:
+        """CG state, Euler angles, true airspeed, bank and throttle from JSBSim."""
+        f = self.fdm
+        p, v = self.towplane.cg_state()
+        out[0:3] = p
+        out[3:6] = v
+        out[6] = math.degrees(f["attitude/phi-rad"])
+        out[7] = math.degrees(f["attitude/theta-rad"])
+        out[8] = math.degrees(f["attitude/psi-rad"]) % 360.0
+        out[9] = f["velocities/vt-fps"] * 0.3048
+        out[10] = out[6]
+        out[11] = f["fcs/throttle-pos-norm"]
+
+    def check(self) -> tuple[str, str] | None:
+        """Stall (alpha or airspeed) and autopilot saturation beyond the time limit."""
+        f = self.fdm
+        alpha = f["aero/alpha-rad"]
+        if alpha >= self.stall_alpha_rad:
+            return "stall", f"angle of attack {math.degrees(alpha):.1f} deg at t = {self.time_s:.2f} s"
+        speed = f["velocities/vt-fps"] * 0.3048
+        if speed < self.min_airspeed_m_s:
+            limit = self.min_airspeed_m_s
+            return "stall", f"airspeed {speed:.1f} m/s below {limit:.1f} at t = {self.time_s:.2f} s"
+        if getattr(self.autopilot, "saturated", False):
+            if self._saturated_since is None:
+                self._saturated_since = self.time_s
+            elif self.time_s - self._saturated_since > self.saturation_limit_s:
+                return "saturation", (
+                    f"autopilot saturated for more than {self.saturation_limit_s:g} s "
+                    f"(since t = {self._saturated_since:.1f} s)"
+                )
+        else:
+            self._saturated_since = None
+        return None

@@ -54,3 +54,100 @@ def plot_equilibrium(solutions: Sequence, path: Path, title: str = "") -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
+    """The figures of a co-simulation run.
+
+    Parameters
+    ----------
+    log : cosim.results.RunLog
+    directory : Path
+        Where to write the PNG files.
+    title : str
+
+    Returns
+    -------
+    dict
+        Figure name -> file: ``top_view``, ``side_view``, ``drogue_altitude``, ``tension``,
+        ``bank_airspeed``, ``cable_3d``.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    c = log.column
+    t = c("t_s")
+    times, shapes = log.shapes()
+    out: dict[str, Path] = {}
+
+    def save(fig, name: str) -> None:
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        path = directory / f"{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        out[name] = path
+
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, label="tow point")
+    ax.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, label="drogue")
+    ax.plot(c("drogue_x_m")[-1:], c("drogue_y_m")[-1:], "ro")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title("top view")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    save(fig, "top_view")
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for k in range(len(times)):
+        ax.plot(shapes[k, :, 0], shapes[k, :, 2], color="0.7", lw=0.5)
+    if len(times):
+        ax.plot(shapes[-1, :, 0], shapes[-1, :, 2], "k.-", lw=1.0, label=f"cable at t = {times[-1]:.0f} s")
+    ax.plot(c("hitch_x_m"), c("hitch_z_m"), lw=0.8, label="tow point")
+    ax.plot(c("drogue_x_m"), c("drogue_z_m"), lw=0.8, label="drogue")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("altitude [m]")
+    ax.set_title("side view (looking north)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, "side_view")
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(t, c("drogue_z_m"))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("drogue altitude [m]")
+    ax.grid(True, alpha=0.3)
+    save(fig, "drogue_altitude")
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(t, c("tension_top_N"))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("top-link tension [N]")
+    ax.grid(True, alpha=0.3)
+    save(fig, "tension")
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    a1.plot(t, c("bank_deg"))
+    a1.set_ylabel("bank [deg]")
+    a1.grid(True, alpha=0.3)
+    a2.plot(t, c("airspeed_m_s"))
+    a2.set_ylabel("true airspeed [m/s]")
+    a2.set_xlabel("time [s]")
+    a2.grid(True, alpha=0.3)
+    save(fig, "bank_airspeed")
+
+    if len(times):
+        fig = plt.figure(figsize=(7, 7))
+        ax = fig.add_subplot(projection="3d")
+        shape = shapes[-1]
+        ax.plot(shape[:, 0], shape[:, 1], shape[:, 2], "k.-", lw=1.0, label=f"cable at t = {times[-1]:.0f} s")
+        ax.plot(c("hitch_x_m"), c("hitch_y_m"), c("hitch_z_m"), lw=0.6, label="tow point")
+        ax.plot(c("drogue_x_m"), c("drogue_y_m"), c("drogue_z_m"), lw=0.6, label="drogue")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+        ax.legend(fontsize=8)
+        save(fig, "cable_3d")
+    return out

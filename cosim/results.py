@@ -352,7 +352,8 @@ class Comparison:
             if d.ratio > 1.0:
                 lines.append(
                     f"{d.column}: |diff| {d.max_difference:.6g} at t = {d.time_s:.3f} s "
-                    f"(reference {d.reference_value:.6g}, got {d.candidate_value:.6g}, {d.ratio:.2f} x tolerance)"
+                    f"(reference {d.reference_value:.6g}, got {d.candidate_value:.6g}, "
+                    f"{d.ratio:.2f} x tolerance)"
                 )
         if self.worst is not None:
             w = self.worst
@@ -407,7 +408,8 @@ def compare_tables(
         both_nan = np.isnan(can) & np.isnan(ref)
         diff = np.where(both_nan, 0.0, np.where(np.isnan(diff), np.inf, diff))
         allowed = tol.allowed(np.nan_to_num(ref))
-        ratio = np.where(allowed > 0, diff / np.where(allowed > 0, allowed, 1.0), np.where(diff > 0, np.inf, 0.0))
+        safe = np.where(allowed > 0, allowed, 1.0)
+        ratio = np.where(allowed > 0, diff / safe, np.where(diff > 0, np.inf, 0.0))
         if ratio.size == 0:
             continue
         i = int(np.argmax(ratio))

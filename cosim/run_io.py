@@ -1,0 +1,352 @@
+"""The ``cosim run`` job: choose the towplane orbit, start the cable in equilibrium, co-simulate, write.
+
+How the towplane's path is chosen (per ``[path] kind``):
+
+- ``"circle"`` (the default scenario: the drogue on a 10 m circle at 32 s). The towplane orbit
+  is the one of the lumped relative equilibrium for that drogue circle
+  (:func:`cosim.equilibrium.lumped_from_drogue`, calm air), flown in the autopilot's
+  constant-orbit mode. The flatness inverse of a circular drogue path *is* that equilibrium
+  (DESIGN.md section 7, to 1e-6), so planning it would give the same circle; the planner is
+  only needed for non-stationary commands. ``path.center_m`` shifts the orbit centre.
+- ``"orbit"``: fly the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
+  ``path.center_m`` (default the origin); the cable starts in the equilibrium of that orbit
+  with the smallest drogue radius (:func:`cosim.equilibrium.solve_orbit`, calm air).
+- ``"transition"`` and ``"equilibrium_transition"`` need the flatness planner's towplane path;
+  they are refused with a clear message while the planner is not wired in here.
+
+In wind the cable still starts in the calm equilibrium and settles under the wind during the
+run (use ``simulation.settle_s`` to exclude the transient from the metrics).
+
+Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"``
+(the tow point moved exactly along the orbit: the cable-only check and the cheap model used
+to optimise compensated orbits). ``"auto"`` uses JSBSim when the autopilot is available.
+
+Exit codes: 0 for a completed run; 1 for a run that stopped early (slack cable, NaN, stall,
+ground contact, autopilot saturation). A stopped run still writes every file, with the data up
+to the stop, and its ``status`` and ``message`` in ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .cable import CableModel
+from .cosim import CoSimulation, JSBSimHost, OrbitGeometry, PrescribedHost, RunResult
+from .errors import InputError
+from .jobs import JobResult, write_json
+from .progress import Progress, log
+from .scenario import Scenario
+
+#: Metrics copied into the payload and summary.json, in this order.
+SUMMARY_KEYS = (
+    "status",
+    "message",
+    "drogue_radius_m",
+    "drogue_center_m",
+    "drogue_altitude_excursion_m",
+    "drogue_mean_altitude_m",
+    "drogue_fit_rms_m",
+    "towplane_radius_m",
+    "towplane_center_m",
+    "window_s",
+    "revolutions",
+    "max_bank_deg",
+    "min_airspeed_m_s",
+    "max_airspeed_m_s",
+    "max_tension_N",
+    "realtime_factor",
+    "wall_time_s",
+    "duration_s",
+    "steps",
+)
+
+
+@dataclass
+class OrbitPlan:
+    """The towplane orbit to fly and the equilibrium the cable starts in.
+
+    Attributes
+    ----------
+    geometry : OrbitGeometry
+    airspeed_m_s : float
+    direction : int
+        +1 counter-clockwise, -1 clockwise.
+    equilibrium : cosim.equilibrium.RelativeEquilibrium
+        Calm-air equilibrium about the origin (shift by the geometry's centre to use it).
+    source : str
+        How the orbit was chosen.
+    """
+
+    geometry: OrbitGeometry
+    airspeed_m_s: float
+    direction: int
+    equilibrium: Any
+    source: str
+
+    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Orbit phase of the tow point and the cable state at t = 0 (ENU, centre applied)."""
+        top_p, top_v, _, q, v = self.equilibrium.inertial_state(0.0)
+        shift = np.array([self.geometry.center_m[0], self.geometry.center_m[1], 0.0])
+        phase = math.atan2(top_p[1], top_p[0])
+        return phase, top_p + shift, top_v, q + shift, v
+
+
+def calm_cable_model(scenario: Scenario) -> CableModel:
+    """The scenario's cable in calm air (for equilibria)."""
+    return CableModel(scenario.cable, scenario.drogue, scenario.environment.atmosphere)
+
+
+def plan_orbit(scenario: Scenario) -> OrbitPlan:
+    """Choose the towplane orbit and the starting equilibrium for the scenario (module docstring)."""
+    from . import equilibrium as eq
+
+    kind = scenario.path.kind
+    altitude = scenario.environment.altitude_m
+    direction = scenario.towplane.direction
+    center = tuple(float(c) for c in scenario.path.get("center_m", (0.0, 0.0))[:2])
+    model = calm_cable_model(scenario)
+    if kind == "circle":
+        radius = float(scenario.path.get("radius_m", 10.0))
+        period = float(scenario.path.get("period_s", 32.0))
+        omega = direction * 2 * math.pi / period
+        sol = eq.lumped_from_drogue(model, radius, omega, altitude)
+        source = f"lumped equilibrium for the drogue circle r = {radius:g} m, T = {period:g} s"
+    elif kind == "orbit":
+        tp = scenario.towplane
+        solutions = eq.solve_orbit(model, tp.airspeed_m_s, tp.orbit_radius_m, altitude, kind="lumped")
+        if not solutions:
+            raise InputError(
+                f"{scenario.source}: no relative equilibrium for the towplane orbit "
+                f"{tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
+            )
+        stable = [s for s in solutions if s.stable is not False] or solutions
+        sol = min(stable, key=lambda s: s.drogue_radius_m)
+        if direction < 0:
+            sol = eq.lumped_from_drogue(model, sol.drogue_radius_m, -abs(sol.omega_rad_s), altitude)
+        source = f"[towplane] orbit {tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
+    else:
+        raise InputError(
+            f"{scenario.source}: path.kind '{kind}' needs the flatness planner's towplane path, "
+            "which `cosim run` does not fly yet; use kind 'circle' or 'orbit'"
+        )
+    geometry = OrbitGeometry(sol.towplane_radius_m, float(sol.top_position_m[2]), center)
+    return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
+
+
+def autopilot_available() -> bool:
+    """True when the JSBSim towplane and its autopilot can be imported."""
+    try:
+        from . import autopilot, towplane  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def build_simulation(
+    scenario: Scenario,
+    plan: OrbitPlan | None = None,
+    *,
+    host: str = "auto",
+    force_lag: str = "compensate",
+) -> tuple[CoSimulation, OrbitPlan]:
+    """The host, the cable and the coupling, initialised at t = 0.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    plan : OrbitPlan, optional
+        Default :func:`plan_orbit`.
+    host : {"auto", "jsbsim", "prescribed"}
+    force_lag : {"compensate", "ignore"}
+    """
+    plan = plan or plan_orbit(scenario)
+    if host == "auto":
+        host = "jsbsim" if autopilot_available() else "prescribed"
+    if host not in ("jsbsim", "prescribed"):
+        raise InputError(f"host must be 'jsbsim' or 'prescribed', not {host!r}")
+    _warm_up_kernels(scenario)
+    sim = scenario.simulation
+    wind = scenario.environment.wind
+    phase, top_p, top_v, q, v = plan.initial_state()
+    cable = scenario.cable_model()
+    if host == "prescribed":
+        the_host = PrescribedHost(
+            plan.geometry,
+            plan.airspeed_m_s,
+            sim.dt_s,
+            direction=plan.direction,
+            phase_rad=phase,
+            speed_mode="ground" if wind.is_calm else "airspeed",
+            wind=wind,
+        )
+    else:
+        the_host = _jsbsim_host(scenario, plan, phase, top_p, q)
+        hitch, _, _ = the_host.hitch_state()
+        q = q + (hitch - top_p)  # hang the equilibrium shape from the hitch actually trimmed
+    co = CoSimulation(
+        the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
+    )
+    co.initialise(q, v)
+    return co, plan
+
+
+def _warm_up_kernels(scenario: Scenario) -> None:
+    """Compile (or load) the cable kernels before the timed loop, so the realtime factor is the loop's."""
+    from .cable import CableParameters, straight_hanging_state
+
+    small = CableParameters(length_m=10.0, links=2)
+    model = CableModel(small, scenario.drogue, scenario.environment.atmosphere, scenario.environment.wind)
+    top = np.array([0.0, 0.0, 100.0])
+    q, v = straight_hanging_state(top, small)
+    model.init(top, np.zeros(3), q, v, tow_acceleration=np.zeros(3))
+    model.step(0.0, 0.01, top, np.zeros(3), np.zeros(3))
+    model.step(0.01, 0.01, top, np.zeros(3))
+
+
+def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.ndarray, q: np.ndarray):
+    from .autopilot import Autopilot
+    from .towplane import Towplane
+
+    tp_cfg = scenario.towplane
+    wind = scenario.environment.wind
+    towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
+    # The force of the equilibrium cable on the tow point: -tau_1 t_1.
+    up = top_p - q[0]
+    force = -plan.equilibrium.top_tension_N * up / np.linalg.norm(up)
+    geo = plan.geometry
+    trim = towplane.initialize_orbit(
+        geo.radius_m,
+        plan.airspeed_m_s,
+        geo.altitude_m,
+        phase,
+        tow_force_enu_N=force,
+        center_enu_m=geo.center_m,
+        direction=plan.direction,
+        wind=None if wind.is_calm else wind,
+    )
+    if not trim.success:
+        log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
+    autopilot = Autopilot(
+        towplane,
+        max_bank_rad=tp_cfg.max_bank_rad,
+        min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
+        max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
+    )
+    autopilot.command_orbit(
+        radius_m=geo.radius_m,
+        airspeed_m_s=plan.airspeed_m_s,
+        altitude_m=geo.altitude_m,
+        center_enu_m=geo.center_m,
+        direction=plan.direction,
+    )
+    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
+
+
+def run_scenario(
+    scenario: Scenario,
+    *,
+    host: str = "auto",
+    plan: OrbitPlan | None = None,
+    duration_s: float | None = None,
+    force_lag: str = "compensate",
+    progress: Progress | None = None,
+) -> tuple[RunResult, OrbitPlan]:
+    """Build and run the co-simulation of a scenario (no files written)."""
+    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag)
+    duration = scenario.simulation.duration_s if duration_s is None else duration_s
+    result = co.run(duration, progress=progress)
+    return result, plan
+
+
+def run_job(
+    scenario: Scenario,
+    *,
+    output: Path | None = None,
+    strict: bool = False,
+    progress: bool = True,
+    host: str = "auto",
+    plots: bool = True,
+) -> JobResult:
+    """Co-simulate a scenario and write ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, plots.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    output : Path, optional
+        Output directory (default ``runs/<scenario name>``).
+    strict : bool
+        Accepted for the CLI contract (the orbit modes used here are always feasible).
+    progress : bool
+        Progress bar on stderr.
+    host : {"auto", "jsbsim", "prescribed"}
+    plots : bool
+        Draw the figures.
+
+    Returns
+    -------
+    JobResult
+        Exit code 0 when completed, 1 when the run stopped early (files are written either way).
+    """
+    del strict
+    directory = Path(output) if output is not None else Path("runs") / scenario.name
+    bar = Progress(f"cosim run {scenario.name}", enabled=progress)
+    result, plan = run_scenario(scenario, host=host, progress=bar)
+    bar.done(result.status if result.completed else f"stopped: {result.status}: {result.message}")
+    metrics = result.metrics(settle_s=scenario.simulation.settle_s)
+    directory.mkdir(parents=True, exist_ok=True)
+    files = {
+        "timeseries": str(result.log.write_timeseries(directory / "timeseries.csv")),
+        "cable_shapes": str(result.log.write_shapes(directory / "cable_shapes.csv")),
+    }
+    if plots:
+        from .plots import plot_run
+
+        for name, path in plot_run(result.log, directory, title=scenario.name).items():
+            files[name] = str(path)
+    payload: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source}
+    payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
+    payload["host"] = _host_name(host)
+    payload["orbit"] = {
+        "source": plan.source,
+        "radius_m": plan.geometry.radius_m,
+        "altitude_m": plan.geometry.altitude_m,
+        "center_m": list(plan.geometry.center_m),
+        "airspeed_m_s": plan.airspeed_m_s,
+        "direction": "ccw" if plan.direction > 0 else "cw",
+        "equilibrium_drogue_radius_m": plan.equilibrium.drogue_radius_m,
+        "equilibrium_top_tension_N": plan.equilibrium.top_tension_N,
+    }
+    payload["files"] = files
+    write_json(directory / "summary.json", payload)
+    files["summary"] = str(directory / "summary.json")
+    exit_code = 0 if result.completed else 1
+    return JobResult(payload, _summary_text(payload, directory), exit_code)
+
+
+def _host_name(host: str) -> str:
+    if host == "auto":
+        return "jsbsim" if autopilot_available() else "prescribed"
+    return host
+
+
+def _summary_text(p: dict[str, Any], directory: Path) -> str:
+    lines = [
+        f"cosim run {p['scenario']}: {p['status']}" + (f" ({p['message']})" if p.get("message") else ""),
+        f"  towplane orbit      {p['orbit']['radius_m']:.2f} m at {p['orbit']['airspeed_m_s']:.2f} m/s "
+        f"({p['orbit']['source']}; host {p['host']})",
+        f"  drogue radius       {p['drogue_radius_m']:.3f} m about ({p['drogue_center_m'][0]:.2f}, "
+        f"{p['drogue_center_m'][1]:.2f}) m over {p['revolutions']} revolution(s)",
+        f"  drogue altitude     {p['drogue_mean_altitude_m']:.1f} m, "
+        f"excursion {p['drogue_altitude_excursion_m']:.3f} m",
+        f"  max bank            {p['max_bank_deg']:.1f} deg; airspeed {p['min_airspeed_m_s']:.1f} .. "
+        f"{p['max_airspeed_m_s']:.1f} m/s",
+        f"  max top tension     {p['max_tension_N']:.1f} N",
+        f"  realtime factor     {p['realtime_factor']:.0f} x",
+        f"  output              {directory}",
+    ]
+    return "\n".join(lines)
