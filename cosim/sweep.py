@@ -1,0 +1,659 @@
+"""Parameter sweeps: many scenario variants run as ``equilibrium``, ``plan`` or ``run`` jobs.
+
+``cosim sweep SWEEP.toml [-o DIR] [--workers N] [--scheduler ADDRESS] [--json]``
+
+Sweep file
+----------
+A TOML file::
+
+    name = "bank-airspeed"            # optional; names the default output directory
+    description = "..."               # optional
+    scenario = "paper_orbit.toml"     # base scenario: relative to this file, else scenarios/
+    mode = "plan"                     # "equilibrium" | "plan" | "run"
+    orbit_at_bank_limit = false       # optional, see below
+    metrics = ["drogue_radius_m"]     # optional: the summary columns (default: per mode)
+
+    [fixed]                           # optional: overrides applied to every case
+    "environment.wind.model" = "none"
+
+    [grid]                            # optional: cartesian product of these value lists
+    "towplane.max_bank_deg" = [20, 25, 30]
+    "towplane.airspeed_m_s" = [30, 35, 40]
+
+    [[cases]]                         # optional: explicit cases (each a table of overrides)
+    "cable.length_m" = 2000.0
+
+    [options]                         # optional: keyword options of the job
+    model = "lumped"                  # equilibrium: "lumped" | "continuum"
+    strict = false                    # plan / run
+
+    [plot]                            # optional: the heat maps
+    x = "towplane.max_bank_deg"       # default: the first two grid keys
+    y = "towplane.airspeed_m_s"
+    metrics = ["drogue_radius_m", "drogue_altitude_excursion_m"]
+
+Keys are the scenario's ``table.key`` names, quoted because they contain dots; values are TOML
+values in the scenario's units. The cases are every combination of one ``[[cases]]`` entry
+(one empty case when there are none) with one grid point, with ``[fixed]`` applied first. Each
+case is a list of ``table.key=value`` override strings, exactly as ``--set`` takes them.
+
+``orbit_at_bank_limit = true`` flies the towplane's nominal orbit at its bank limit: each case
+gets ``towplane.orbit_radius_m = V^2 / (g tan(max_bank))`` from its own airspeed and bank limit
+(a level coordinated turn, see :mod:`cosim.limits`). It is what makes a bank-limit sweep of the
+relative equilibrium (mode ``equilibrium``) meaningful.
+
+Execution
+---------
+Cases run in worker processes, one per core by default (:class:`concurrent.futures.
+ProcessPoolExecutor`), or, with ``--scheduler ADDRESS``, on an existing Dask distributed cluster
+(:class:`distributed.Client`). Both go through the same ``submit`` / ``as_completed`` interface
+(:class:`LocalBackend`, :class:`DaskBackend`) and run the same :func:`run_case`.
+
+Output
+------
+``DIR/results.csv``: one row per case: ``case_id``, one column per swept key, ``status``,
+``error``, ``elapsed_s``, ``attempt``, then the summary metrics. A row is appended and flushed as
+soon as its case finishes. Status is ``ok``, ``infeasible`` (the job ran but the request is not
+achievable: an infeasible plan, or no relative equilibrium), ``invalid`` (bad input, e.g. a
+negative cable length; ``error`` says why) or ``error`` (an internal failure). A failing case
+never stops the others.
+
+The case id is a hash of the mode, the job options and the case's overrides, so a rerun into
+the same directory recognises finished cases and skips them; only ``error`` cases are run
+again. Each case also has ``DIR/cases/<id>/``: the job's own files, ``case.json`` (the row
+and the full payload) and ``attempts.log`` (one line per time the case was started).
+
+Plots: ``DIR/sweep_<metric>.png`` heat maps of each plot metric over the two plot axes, with
+infeasible cases boxed (orange) and failed ones crossed out (red).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import math
+import os
+import time
+from collections.abc import Iterable, Iterator, Mapping
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+from .jobs import JobResult
+from .progress import log
+
+MODES = ("equilibrium", "plan", "run")
+STATUSES = ("ok", "infeasible", "invalid", "error")
+#: Statuses of a case that a rerun does not compute again.
+FINISHED = ("ok", "infeasible", "invalid")
+
+#: Default summary columns per mode (looked up in the job payload, see :func:`find_metric`).
+DEFAULT_METRICS: dict[str, tuple[str, ...]] = {
+    "equilibrium": (
+        "drogue_radius_m",
+        "towplane_radius_m",
+        "towplane_airspeed_m_s",
+        "bank_deg",
+        "period_s",
+        "drogue_altitude_m",
+        "top_tension_N",
+        "stable",
+        "solutions",
+    ),
+    "plan": (
+        "feasible",
+        "drogue_radius_m",
+        "drogue_altitude_excursion_m",
+        "towplane_radius_m",
+        "max_bank_deg",
+        "min_airspeed_m_s",
+        "max_airspeed_m_s",
+        "max_load_factor",
+        "max_tension_N",
+    ),
+    "run": (
+        "feasible",
+        "drogue_radius_m",
+        "drogue_altitude_excursion_m",
+        "drogue_mean_altitude_m",
+        "towplane_radius_m",
+        "max_bank_deg",
+        "min_airspeed_m_s",
+        "max_airspeed_m_s",
+        "max_tension_N",
+    ),
+}
+DEFAULT_PLOT_METRICS = ("drogue_radius_m", "drogue_altitude_excursion_m")
+_TOP_KEYS = {"name", "description", "scenario", "mode", "orbit_at_bank_limit", "metrics"}
+_TABLES = {"fixed", "grid", "cases", "options", "plot"}
+_OPTIONS = {"equilibrium": {"model", "drogue_radius_m"}, "plan": {"strict"}, "run": {"strict"}}
+
+
+# --------------------------------------------------------------------------- sweep definition
+@dataclass(frozen=True)
+class CaseSpec:
+    """One case: what a worker needs to run it (picklable)."""
+
+    case_id: str
+    scenario: str
+    mode: str
+    overrides: tuple[str, ...]
+    params: dict[str, Any]
+    options: dict[str, Any]
+    orbit_at_bank_limit: bool
+    metrics: tuple[str, ...]
+    output: str
+
+
+@dataclass
+class Sweep:
+    """A parsed sweep file."""
+
+    name: str
+    source: Path
+    scenario: Path
+    mode: str
+    parameters: list[str]
+    cases: list[dict[str, Any]]
+    grid_keys: list[str] = field(default_factory=list)
+    fixed: dict[str, Any] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+    orbit_at_bank_limit: bool = False
+    metrics: tuple[str, ...] = ()
+    plot: dict[str, Any] = field(default_factory=dict)
+
+    def specs(self, output: Path) -> list[CaseSpec]:
+        """The case specifications, with stable ids, writing under `output`/cases."""
+        specs = []
+        for params in self.cases:
+            values = {**self.fixed, **params}
+            overrides = tuple(f"{k}={toml_value(v)}" for k, v in values.items())
+            case_id = case_identifier(self.mode, self.options, overrides, self.orbit_at_bank_limit)
+            specs.append(
+                CaseSpec(
+                    case_id=case_id,
+                    scenario=str(self.scenario),
+                    mode=self.mode,
+                    overrides=overrides,
+                    params=dict(params),
+                    options=dict(self.options),
+                    orbit_at_bank_limit=self.orbit_at_bank_limit,
+                    metrics=self.metrics,
+                    output=str(output / "cases" / case_id),
+                )
+            )
+        return specs
+
+
+def toml_value(value: Any) -> str:
+    """A TOML literal for an override value (what ``--set`` parses back)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise InputError(f"sweep value {value!r} is not a number, string, boolean or list")
+
+
+def case_identifier(mode: str, options: Mapping[str, Any], overrides: Iterable[str], derived: bool) -> str:
+    """A stable id of a case: a short hash of the mode, options and sorted overrides."""
+    key = json.dumps(
+        {"mode": mode, "options": dict(sorted(options.items())), "set": sorted(overrides), "bank": derived},
+        sort_keys=True,
+    )
+    return "c" + hashlib.sha1(key.encode()).hexdigest()[:12]
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file (format in the module docstring).
+
+    Raises
+    ------
+    InputError
+        One line naming the file and the problem.
+    """
+    from .scenario import read_toml, resolve_scenario_path
+
+    file = Path(path)
+    if not file.exists():
+        raise InputError(f"{file}: no such sweep file")
+    data = read_toml(file)
+    unknown = set(data) - _TOP_KEYS - _TABLES
+    if unknown:
+        raise InputError(f"{file}: unknown key(s) {', '.join(sorted(unknown))} in the sweep file")
+    mode = data.get("mode", "equilibrium")
+    if mode not in MODES:
+        raise InputError(f"{file}: mode must be one of {', '.join(MODES)}, not {mode!r}")
+    if "scenario" not in data or not isinstance(data["scenario"], str):
+        raise InputError(f"{file}: 'scenario' (the base scenario file) is required")
+    base = file.parent / data["scenario"]
+    scenario = base if base.exists() else resolve_scenario_path(data["scenario"])
+
+    def table(name: str) -> dict[str, Any]:
+        value = data.get(name, {})
+        if not isinstance(value, dict):
+            raise InputError(f"{file}: [{name}] must be a table")
+        return value
+
+    fixed, grid, options, plot = table("fixed"), table("grid"), table("options"), table("plot")
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise InputError(f"{file}: grid key '{key}' must be a non-empty list of values")
+    explicit = data.get("cases", [{}])
+    if not isinstance(explicit, list) or not all(isinstance(c, dict) for c in explicit):
+        raise InputError(f"{file}: [[cases]] must be an array of tables")
+    bad_options = set(options) - _OPTIONS[mode]
+    if bad_options:
+        raise InputError(f"{file}: unknown option(s) {', '.join(sorted(bad_options))} for mode '{mode}'")
+    for key in list(fixed) + list(grid) + [k for c in explicit for k in c]:
+        if "." not in key:
+            raise InputError(f"{file}: sweep key '{key}' must look like table.key")
+    grid_points = [dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
+    cases = [{**c, **g} for c in (explicit or [{}]) for g in grid_points]
+    parameters: list[str] = []
+    for case in cases:
+        parameters.extend(k for k in case if k not in parameters)
+    metrics = data.get("metrics", DEFAULT_METRICS[mode])
+    if not isinstance(metrics, list | tuple) or not all(isinstance(m, str) for m in metrics):
+        raise InputError(f"{file}: metrics must be a list of names")
+    return Sweep(
+        name=str(data.get("name", file.stem)),
+        source=file,
+        scenario=scenario,
+        mode=mode,
+        parameters=parameters,
+        cases=cases,
+        grid_keys=list(grid),
+        fixed=fixed,
+        options=options,
+        orbit_at_bank_limit=bool(data.get("orbit_at_bank_limit", False)),
+        metrics=tuple(metrics),
+        plot=plot,
+    )
+
+
+# --------------------------------------------------------------------------- one case (in a worker)
+def run_case(spec: CaseSpec) -> dict[str, Any]:
+    """Run one case and return its result row; never raises for a failure of the case itself.
+
+    Writes the job's files, ``case.json`` and a line of ``attempts.log`` in ``spec.output``.
+    """
+    from .scenario import load_scenario
+
+    out = Path(spec.output)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "attempts.log", "a") as handle:
+        handle.write(f"{time.time():.6f} pid={os.getpid()}\n")
+    start = time.perf_counter()
+    row: dict[str, Any] = {"case_id": spec.case_id, **spec.params}
+    payload: dict[str, Any] = {}
+    try:
+        overrides = list(spec.overrides)
+        scenario = load_scenario(spec.scenario, overrides)
+        if spec.orbit_at_bank_limit:
+            tp = scenario.towplane
+            radius = tp.airspeed_m_s**2 / (9.81 * math.tan(tp.max_bank_rad))
+            scenario = load_scenario(spec.scenario, overrides + [f"towplane.orbit_radius_m={radius!r}"])
+        result = _run_job(scenario, spec.mode, spec.options, out)
+        payload = result.payload
+        metrics = case_metrics(spec.mode, payload, spec.metrics)
+        infeasible = metrics.get("feasible") is False or (
+            spec.mode == "equilibrium" and not payload.get("solutions")
+        )
+        status = "infeasible" if infeasible or result.exit_code == 2 else "ok"
+        if result.exit_code not in (0, 2):
+            status = "error"
+        row.update(status=status, error="", **metrics)
+    except InputError as exc:
+        row.update(status="invalid", error=str(exc))
+    except Exception as exc:  # a case's internal failure is data, not the sweep's end
+        row.update(status="error", error=f"{type(exc).__name__}: {exc}")
+    row["elapsed_s"] = time.perf_counter() - start
+    from .jobs import write_json
+
+    write_json(out / "case.json", {"row": row, "overrides": list(spec.overrides), "payload": payload})
+    return row
+
+
+def _run_job(scenario, mode: str, options: Mapping[str, Any], output: Path) -> JobResult:
+    from . import jobs
+
+    if mode == "equilibrium":
+        return jobs.equilibrium_job(scenario, output=output, **options)
+    if mode == "plan":
+        return jobs.plan_job(scenario, output=output, **options)
+    return jobs.run_job(scenario, output=output, progress=False, **options)
+
+
+def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) -> dict[str, Any]:
+    """The summary columns of a job payload.
+
+    For ``equilibrium`` the row describes one solution (the stable one of smallest drogue
+    radius, else the smallest), with ``solutions`` the number found and ``bank_deg`` the
+    towplane's coordinated-turn bank atan(V^2/(g R)). Other names are looked up with
+    :func:`find_metric`.
+    """
+    source: Mapping[str, Any] = payload
+    if mode == "equilibrium":
+        solutions = list(payload.get("solutions", []))
+        chosen = sorted(solutions, key=lambda s: (s.get("stable") is False, s["drogue_radius_m"]))
+        source = dict(chosen[0]) if chosen else {}
+        source["solutions"] = len(solutions)
+        if chosen:
+            v, r = source["towplane_airspeed_m_s"], source["towplane_radius_m"]
+            source["bank_deg"] = math.degrees(math.atan(v**2 / (9.81 * r)))
+    return {name: find_metric(source, name) for name in names}
+
+
+def find_metric(payload: Any, name: str) -> Any:
+    """A scalar from a nested payload: a dotted path, else the first key `name`, breadth first.
+
+    Returns None when absent; lists and tables are not columns.
+    """
+    node = payload
+    for part in name.split("."):
+        if isinstance(node, Mapping) and part in node:
+            node = node[part]
+        else:
+            node = None
+            break
+    if node is None and "." not in name:
+        queue = [payload]
+        while queue:
+            current = queue.pop(0)
+            if isinstance(current, Mapping):
+                if name in current and not isinstance(current[name], Mapping | list):
+                    node = current[name]
+                    break
+                queue.extend(v for v in current.values() if isinstance(v, Mapping))
+    return node if isinstance(node, str | int | float | bool) or node is None else None
+
+
+# --------------------------------------------------------------------------- backends
+class LocalBackend:
+    """Worker processes on this machine (one per core by default)."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        import multiprocessing
+
+        self.workers = workers or os.cpu_count() or 1
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+
+    def submit(self, fn, arg) -> Future:
+        """Start ``fn(arg)`` in a worker."""
+        return self._pool.submit(fn, arg)
+
+    def as_completed(self, futures: list) -> Iterator:
+        """Yield the futures as they finish."""
+        from concurrent.futures import as_completed
+
+        return as_completed(futures)
+
+    def close(self) -> None:
+        """Shut the workers down (cancelling cases not started)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def describe(self) -> str:
+        """One line for the log."""
+        return f"{self.workers} local worker process(es)"
+
+
+class DaskBackend:
+    """An existing Dask distributed cluster, reached through its scheduler address."""
+
+    def __init__(self, address: str) -> None:
+        from distributed import Client
+
+        try:
+            self._client = Client(address, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {address}: cannot connect: {exc}") from None
+        self.address = address
+
+    def submit(self, fn, arg):
+        """Start ``fn(arg)`` on the cluster."""
+        return self._client.submit(fn, arg, pure=False, key=f"cosim-case-{arg.case_id}-{time.time_ns()}")
+
+    def as_completed(self, futures: list) -> Iterator:
+        """Yield the futures as they finish."""
+        from distributed import as_completed
+
+        return iter(as_completed(futures))
+
+    def close(self) -> None:
+        """Disconnect from the cluster (the cluster keeps running)."""
+        self._client.close()
+
+    def describe(self) -> str:
+        """One line for the log."""
+        workers = len(self._client.scheduler_info().get("workers", {}))
+        return f"Dask cluster at {self.address} ({workers} worker(s))"
+
+
+# --------------------------------------------------------------------------- the results table
+class ResultsTable:
+    """``results.csv``: read what is there, append rows as cases finish (flushed each time)."""
+
+    def __init__(self, path: Path, columns: list[str]) -> None:
+        self.path = path
+        self.columns = columns
+        self.rows: dict[str, dict[str, str]] = {}
+        if path.exists():
+            with open(path, newline="") as handle:
+                reader = csv.DictReader(handle)
+                if reader.fieldnames and list(reader.fieldnames) != columns:
+                    raise InputError(
+                        f"{path}: its columns differ from this sweep's; choose another output directory"
+                    )
+                for row in reader:
+                    if row.get("status") in STATUSES and None not in row.values():
+                        self.rows[row["case_id"]] = row  # later rows win
+        # rewrite cleanly (drops a torn last line from an interrupted run, duplicates)
+        tmp = path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, columns)
+            writer.writeheader()
+            writer.writerows(self.rows.values())
+        tmp.replace(path)
+        self._handle = open(path, "a", newline="")
+        self._writer = csv.DictWriter(self._handle, columns, extrasaction="ignore")
+
+    def finished(self) -> set[str]:
+        """Ids of cases a rerun skips."""
+        return {cid for cid, row in self.rows.items() if row["status"] in FINISHED}
+
+    def append(self, row: Mapping[str, Any]) -> None:
+        """Write one row and flush it to disk."""
+        clean = {k: _cell(row.get(k)) for k in self.columns}
+        self._writer.writerow(clean)
+        self._handle.flush()
+        os.fsync(self._handle.fileno())
+        self.rows[str(row["case_id"])] = clean
+
+    def close(self) -> None:
+        """Close the file."""
+        self._handle.close()
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+# --------------------------------------------------------------------------- the job
+def sweep_job(
+    sweep_file: str | Path,
+    *,
+    output: Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> JobResult:
+    """Run a sweep (see the module docstring) and return the CLI's :class:`JobResult`.
+
+    Parameters
+    ----------
+    sweep_file : path
+        The sweep TOML file.
+    output : Path, optional
+        Output directory (default ``./sweep-<name>``).
+    workers : int, optional
+        Local worker processes (default: one per core). Ignored with `scheduler`.
+    scheduler : str, optional
+        Address of a Dask distributed scheduler (``tcp://host:port``).
+    progress : bool
+        One stderr line per finished case.
+    """
+    sweep = load_sweep(sweep_file)
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be at least 1, not {workers}")
+    out = Path(output) if output is not None else Path(f"sweep-{sweep.name}")
+    out.mkdir(parents=True, exist_ok=True)
+    specs = sweep.specs(out)
+    ids = [s.case_id for s in specs]
+    if len(set(ids)) != len(ids):
+        raise InputError(f"{sweep.source}: some cases are identical (same overrides)")
+    columns = ["case_id", *sweep.parameters, "status", "error", "elapsed_s", *sweep.metrics]
+    table = ResultsTable(out / "results.csv", columns)
+    done = table.finished()
+    todo = [s for s in specs if s.case_id not in done]
+    counts = dict.fromkeys(STATUSES, 0)
+    start = time.perf_counter()
+    backend = None
+    try:
+        if todo:
+            backend = DaskBackend(scheduler) if scheduler else LocalBackend(workers)
+            log(
+                f"sweep {sweep.name}: {len(specs)} case(s), {len(done)} already finished, "
+                f"{len(todo)} to run on {backend.describe()}"
+            )
+            futures = {backend.submit(run_case, s): s for s in todo}
+            for k, future in enumerate(backend.as_completed(list(futures)), start=1):
+                spec = futures[future]
+                try:
+                    row = future.result()
+                except Exception as exc:  # the worker itself died
+                    row = {"case_id": spec.case_id, **spec.params, "status": "error", "error": repr(exc)}
+                table.append(row)
+                counts[row["status"]] += 1
+                if progress:
+                    params = ", ".join(f"{k2}={v}" for k2, v in spec.params.items())
+                    note = f": {row['error']}" if row.get("error") else ""
+                    log(f"[{k}/{len(todo)}] {spec.case_id} {row['status']} ({params}){note}")
+        else:
+            log(f"sweep {sweep.name}: all {len(specs)} case(s) already finished")
+    finally:
+        if backend is not None:
+            backend.close()
+        table.close()
+    wall = time.perf_counter() - start
+    rows = [table.rows[i] for i in ids if i in table.rows]
+    plots = plot_sweep(sweep, rows, out)
+    totals = dict.fromkeys(STATUSES, 0)
+    for row in rows:
+        totals[row["status"]] += 1
+    payload = {
+        "sweep": sweep.name,
+        "mode": sweep.mode,
+        "scenario": str(sweep.scenario),
+        "output": str(out),
+        "results_csv": str(out / "results.csv"),
+        "cases": len(specs),
+        "computed": len(todo),
+        "skipped": len(specs) - len(todo),
+        "status": totals,
+        "computed_status": counts,
+        "wall_time_s": wall,
+        "plots": [str(p) for p in plots],
+        "rows": rows,
+    }
+    text = (
+        f"sweep {sweep.name} ({sweep.mode}): {len(specs)} case(s), computed {len(todo)} in {wall:.1f} s; "
+        + ", ".join(f"{k} {v}" for k, v in totals.items())
+        + f"\nresults: {out / 'results.csv'}"
+    )
+    return JobResult(payload, text, 0)
+
+
+# --------------------------------------------------------------------------- plots
+def plot_sweep(sweep: Sweep, rows: list[Mapping[str, str]], output: Path) -> list[Path]:
+    """Heat maps of the plot metrics over the two plot axes; returns the files written."""
+    axes = [sweep.plot.get("x"), sweep.plot.get("y")]
+    varying = [k for k in sweep.parameters if len({r.get(k) for r in rows}) > 1]
+    if axes[0] is None or axes[1] is None:
+        candidates = [k for k in sweep.grid_keys if k in varying] + [
+            k for k in varying if k not in sweep.grid_keys
+        ]
+        if len(candidates) < 2:
+            return []
+        axes = candidates[:2]
+    others = [k for k in varying if k not in axes]
+    if others:
+        log(f"sweep plots: {', '.join(others)} also vary; plotting their first value only")
+        first = {k: rows[0].get(k) for k in others}
+        rows = [r for r in rows if all(r.get(k) == v for k, v in first.items())]
+    names = [m for m in sweep.plot.get("metrics", DEFAULT_PLOT_METRICS) if m in sweep.metrics]
+    written = []
+    for metric in names:
+        target = output / f"sweep_{metric}.png"
+        if _heat_map(rows, axes[0], axes[1], metric, target, sweep.name):
+            written.append(target)
+    return written
+
+
+def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: str) -> bool:
+    import numpy as np
+
+    from .plots import plt
+
+    def number(text: str | None) -> float:
+        try:
+            return float(text) if text not in (None, "") else math.nan
+        except ValueError:
+            return math.nan
+
+    xs = sorted({v for v in (number(r.get(x_key)) for r in rows) if math.isfinite(v)})
+    ys = sorted({v for v in (number(r.get(y_key)) for r in rows) if math.isfinite(v)})
+    if not xs or not ys:
+        return False
+    values = np.full((len(ys), len(xs)), np.nan)
+    status = np.full((len(ys), len(xs)), "", dtype=object)
+    for r in rows:
+        x, y = number(r.get(x_key)), number(r.get(y_key))
+        if x in xs and y in ys:
+            i, j = ys.index(y), xs.index(x)
+            values[i, j] = number(r.get(metric))
+            status[i, j] = r.get("status", "")
+    if not np.any(np.isfinite(values)) and not np.any(status != "ok"):
+        return False
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(values), shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label=metric)
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            if np.isfinite(values[i, j]):
+                ax.text(x, y, f"{values[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+            if status[i, j] == "infeasible":
+                ax.plot(x, y, "s", ms=22, mfc="none", mec="orange", mew=1.5)
+            elif status[i, j] in ("invalid", "error"):
+                ax.plot(x, y, "x", ms=14, color="red", mew=2)
+    ax.plot([], [], "s", mfc="none", mec="orange", label="infeasible")
+    ax.plot([], [], "x", color="red", label="failed")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.8)
+    ax.set_xlabel(x_key)
+    ax.set_ylabel(y_key)
+    ax.set_title(f"{title}: {metric}")
+    fig.tight_layout()
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+    return True
