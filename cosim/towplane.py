@@ -1,0 +1,844 @@
+"""JSBSim towplane wrapper: load, trim in a steady turn with the tow force, step, read the hitch.
+
+This module is the JSBSim boundary. Everything outside it is SI in the project's flat-earth ENU
+frame (x east, y north, z up, origin on the ground below the orbit centre); everything inside
+JSBSim is ft, lbf, slug and a round, rotating WGS84 earth. All conversions happen here, in the
+small set of helpers at the top of this file.
+
+Frames
+------
+- **ENU.** The local tangent plane at a fixed geodetic origin (``origin_lat_deg``,
+  ``origin_lon_deg``, height 0 on the WGS84 ellipsoid). ECEF positions and velocities from JSBSim
+  are rotated into it with one constant matrix. Over the few kilometres of a towed-cable orbit
+  the flat-earth approximation costs little: the tangent plane drops below the ellipsoid by
+  d^2 / (2 R_earth), 2.5 mm at 178 m from the origin and 0.8 m at 3.2 km. The ENU altitude is
+  therefore the height above the tangent plane, not the height above sea level; JSBSim's
+  atmosphere uses its own geodetic altitude, which differs from ENU z by that same amount.
+- **NED.** JSBSim's LOCAL frame, used for the tow force. At the aircraft it differs from the
+  fixed ENU axes by the angle subtended at the earth's centre (about 3e-5 rad at 178 m); the
+  force is converted with the simple axis swap (N, E, D) = (y, x, -z).
+- **Body.** x forward, y right, z down, origin at the CG. The structural frame of the XML
+  (x aft, y right, z up, inches in JSBSim's properties) maps to it by (-dx, dy, -dz).
+
+Earth rotation stays on in JSBSim (Coriolis acceleration 2 Omega_e V ~ 5e-3 m/s^2 at 35 m/s);
+the trim absorbs it.
+
+One-frame lag of the tow force
+------------------------------
+A value written to ``external_reactions/tow/*`` before ``run()`` number k is first used in the
+derivatives of step k + 1: JSBSim evaluates the external force before the flight-control and
+property updates of the frame in which it was written. The coupling loop must therefore either
+accept a 1/120 s lag or extrapolate the force by one frame; ``tests/test_towplane.py`` measures
+it (``TOW_FORCE_LAG_FRAMES``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .atmosphere import WindField
+
+os.environ.setdefault("JSBSIM_DEBUG", "0")
+import jsbsim  # noqa: E402  (JSBSIM_DEBUG must be set before the import)
+
+# ---------------------------------------------------------------------------------------------
+# Units and frames: the only place where JSBSim's units and axes are converted.
+# ---------------------------------------------------------------------------------------------
+M_PER_FT = 0.3048
+N_PER_LBF = 4.4482216152605
+KG_PER_SLUG = 14.593902937206364
+M_PER_IN = 0.0254
+
+#: WGS84 ellipsoid (JSBSim's default planet model).
+WGS84_A_M = 6378137.0
+WGS84_F = 1.0 / 298.257223563
+WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
+
+#: Frames by which a tow force written before run() k lags: it acts from step k + 1.
+TOW_FORCE_LAG_FRAMES = 1
+
+#: Default geodetic origin of the ENU frame (an arbitrary mid-latitude site, on the ellipsoid).
+DEFAULT_ORIGIN_LAT_DEG = 45.0
+DEFAULT_ORIGIN_LON_DEG = 0.0
+
+
+def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> np.ndarray:
+    """WGS84 geodetic latitude, longitude and ellipsoidal height to ECEF [m]."""
+    s, c = math.sin(lat_rad), math.cos(lat_rad)
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
+    return np.array(
+        [
+            (n + height_m) * c * math.cos(lon_rad),
+            (n + height_m) * c * math.sin(lon_rad),
+            (n * (1.0 - WGS84_E2) + height_m) * s,
+        ]
+    )
+
+
+def ecef_to_geodetic(r_ecef_m: np.ndarray) -> tuple[float, float, float]:
+    """ECEF [m] to WGS84 geodetic (latitude [rad], longitude [rad], height [m]).
+
+    Fixed-point iteration on the latitude; converges to 1e-12 rad in a few steps near the surface.
+    """
+    x, y, z = (float(v) for v in r_ecef_m)
+    lon = math.atan2(y, x)
+    p = math.hypot(x, y)
+    lat = math.atan2(z, p * (1.0 - WGS84_E2))
+    for _ in range(10):
+        s = math.sin(lat)
+        n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
+        h = p / math.cos(lat) - n
+        new = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+        if abs(new - lat) < 1e-13:
+            lat = new
+            break
+        lat = new
+    s = math.sin(lat)
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
+    return lat, lon, p / math.cos(lat) - n
+
+
+def ecef_to_enu_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
+    """Rotation matrix taking ECEF vectors to ENU at geodetic (lat, lon)."""
+    sl, cl = math.sin(lat_rad), math.cos(lat_rad)
+    so, co = math.sin(lon_rad), math.cos(lon_rad)
+    return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
+
+
+def enu_to_ned(v: np.ndarray) -> np.ndarray:
+    """ENU vector to NED (axis swap)."""
+    v = np.asarray(v, dtype=float)
+    return np.array([v[1], v[0], -v[2]])
+
+
+def ned_to_enu(v: np.ndarray) -> np.ndarray:
+    """NED vector to ENU (axis swap; it is its own inverse)."""
+    return enu_to_ned(v)
+
+
+def structural_in_to_body_m(d_in: np.ndarray) -> np.ndarray:
+    """Offset in the structural frame [in] (x aft, y right, z up) to body axes [m]."""
+    d = np.asarray(d_in, dtype=float) * M_PER_IN
+    return np.array([-d[0], d[1], -d[2]])
+
+
+def local_to_body(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
+    """Rotation matrix taking NED vectors to body axes for Euler angles (phi, theta, psi)."""
+    sf, cf = math.sin(roll_rad), math.cos(roll_rad)
+    st, ct = math.sin(pitch_rad), math.cos(pitch_rad)
+    sp, cp = math.sin(heading_rad), math.cos(heading_rad)
+    return np.array(
+        [
+            [ct * cp, ct * sp, -st],
+            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
+            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
+        ]
+    )
+
+
+def level_flight_attitude(
+    alpha_rad: float, beta_rad: float, roll_rad: float, track_rad: float
+) -> tuple[float, float]:
+    """Pitch and heading [rad] for level flight (gamma = 0) along an air-relative track.
+
+    The air velocity in body axes is V (cos a cos b, sin b, sin a cos b). Its vertical NED
+    component vanishes for tan(theta) = (sin(phi) sin(b) + cos(phi) sin(a) cos(b)) / (cos a cos b);
+    the heading then rotates its horizontal direction onto `track_rad` (from north, clockwise).
+    """
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
+    cb, sb = math.cos(beta_rad), math.sin(beta_rad)
+    v_b = np.array([ca * cb, sb, sa * cb])
+    theta = math.atan2(math.sin(roll_rad) * sb + math.cos(roll_rad) * sa * cb, ca * cb)
+    d = local_to_body(roll_rad, theta, 0.0).T @ v_b
+    psi = (track_rad - math.atan2(d[1], d[0])) % (2.0 * math.pi)
+    return theta, psi
+
+
+def default_aircraft_dir() -> Path:
+    """The repository's ``aircraft/`` directory, located relative to the package."""
+    return Path(__file__).resolve().parent.parent / "aircraft"
+
+
+# ---------------------------------------------------------------------------------------------
+# Results
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Controls:
+    """Normalised control commands.
+
+    Parameters
+    ----------
+    throttle : float
+        0 (idle) .. 1 (full).
+    elevator : float
+        -1 .. 1, positive = trailing edge down (nose down); full scale 25 deg.
+    aileron : float
+        -1 .. 1, positive rolls right (right wing down); full scale 20 deg.
+    rudder : float
+        -1 .. 1, positive = trailing edge left (nose left); full scale 25 deg.
+    """
+
+    throttle: float = 0.6
+    elevator: float = 0.0
+    aileron: float = 0.0
+    rudder: float = 0.0
+
+
+@dataclass(frozen=True)
+class TrimResult:
+    """Outcome of :meth:`Towplane.initialize_orbit`.
+
+    Attributes
+    ----------
+    controls : Controls
+        The trimmed controls (already applied to the model).
+    alpha_rad, beta_rad, bank_rad, pitch_rad, heading_rad : float
+        Trimmed aerodynamic and Euler angles (bank positive right wing down; a counter-clockwise
+        orbit has a negative bank).
+    throttle : float
+        Same as ``controls.throttle``.
+    turn_rate_rad_s : float
+        Commanded rate of turn about ENU +z (positive counter-clockwise).
+    residual_norm : float
+        Norm of the scaled residual vector (body accelerations in m/s^2, angular accelerations
+        in rad/s^2 times 10 m, turn-rate error in rad/s times the airspeed).
+    residuals : numpy.ndarray
+        The residuals (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], psidot error [rad/s]).
+    success : bool
+        True when the residual norm is below ``tolerance`` and no control is saturated.
+    evaluations : int
+        Number of model evaluations used.
+    message : str
+        Solver message.
+    """
+
+    controls: Controls
+    alpha_rad: float
+    beta_rad: float
+    bank_rad: float
+    pitch_rad: float
+    heading_rad: float
+    throttle: float
+    turn_rate_rad_s: float
+    residual_norm: float
+    residuals: np.ndarray
+    success: bool
+    evaluations: int
+    message: str
+
+
+@dataclass(frozen=True)
+class TowplaneState:
+    """Snapshot of the towplane in SI and ENU (see :meth:`Towplane.state`)."""
+
+    time_s: float
+    position_enu_m: np.ndarray
+    velocity_enu_m_s: np.ndarray
+    roll_rad: float
+    pitch_rad: float
+    heading_rad: float
+    body_rates_rad_s: np.ndarray
+    airspeed_m_s: float
+    alpha_rad: float
+    beta_rad: float
+    throttle: float
+    altitude_m: float
+    load_factor: float
+    engine_rpm: float
+    thrust_N: float
+    mass_kg: float
+    hitch_position_enu_m: np.ndarray
+    hitch_velocity_enu_m_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """Linear model dx/dt = A x + B u, y = C x + D u about a trim point, in SI.
+
+    States and outputs follow JSBSim's FGLinearization order; speeds are in m/s, altitude in m,
+    angles in rad, rates in rad/s, engine speed in rpm. Inputs are the normalised commands
+    (throttle, aileron, elevator, rudder) with the sign conventions of :class:`Controls`.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    x_names: tuple[str, ...]
+    u_names: tuple[str, ...]
+    y_names: tuple[str, ...]
+    x0: np.ndarray
+    u0: np.ndarray
+
+    def index(self, name: str) -> int:
+        """Index of a state name in ``x_names``."""
+        return self.x_names.index(name)
+
+
+#: JSBSim linearisation names -> (SI name, factor from JSBSim unit to SI).
+_LIN_UNITS = {
+    "Vt": ("airspeed_m_s", M_PER_FT),
+    "Alpha": ("alpha_rad", 1.0),
+    "Theta": ("pitch_rad", 1.0),
+    "Q": ("q_rad_s", 1.0),
+    "Rpm0": ("engine_rpm", 1.0),
+    "Beta": ("beta_rad", 1.0),
+    "Phi": ("roll_rad", 1.0),
+    "P": ("p_rad_s", 1.0),
+    "Psi": ("heading_rad", 1.0),
+    "R": ("r_rad_s", 1.0),
+    "Latitude": ("latitude_rad", 1.0),
+    "Longitude": ("longitude_rad", 1.0),
+    "Alt": ("altitude_m", M_PER_FT),
+}
+#: Engine settling with the airframe frozen: step, frames per convergence check, tolerance.
+_SETTLE_DT_S = 1.0 / 120.0
+_SETTLE_CHUNK = 30
+_SETTLE_MAX_CHUNKS = 200
+_SETTLE_RPM_TOL = 1e-4
+
+_INTEGRATORS = (
+    "simulation/integrator/rate/rotational",
+    "simulation/integrator/rate/translational",
+    "simulation/integrator/position/rotational",
+    "simulation/integrator/position/translational",
+)
+_LIN_INPUTS = {"ThtlCmd": "throttle", "DaCmd": "aileron", "DeCmd": "elevator", "DrCmd": "rudder"}
+
+
+@dataclass
+class _OrbitSpec:
+    radius_m: float
+    airspeed_m_s: float
+    altitude_m: float
+    azimuth_rad: float
+    center_enu_m: np.ndarray
+    direction: int
+    tow_force_enu_N: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+# ---------------------------------------------------------------------------------------------
+# The wrapper
+# ---------------------------------------------------------------------------------------------
+class Towplane:
+    """The project's JSBSim towplane, in SI and ENU.
+
+    Parameters
+    ----------
+    model : str
+        Aircraft name (directory and XML file under ``aircraft_dir``).
+    aircraft_dir : path, optional
+        Directory that holds ``<model>/<model>.xml``; default: the repository's ``aircraft/``.
+    dt_s : float
+        JSBSim time step (default 1/120 s).
+    origin_lat_deg, origin_lon_deg : float
+        Geodetic origin of the ENU frame (on the WGS84 ellipsoid, height 0).
+    mixture : float
+        Mixture command (0.85 is best power at 2500 m for the IO-360 model).
+    prop_advance : float
+        Propeller governor command (1 = maximum rpm, 2700).
+
+    Raises
+    ------
+    FileNotFoundError, RuntimeError
+        When the aircraft file is missing or JSBSim refuses to load it.
+    """
+
+    def __init__(
+        self,
+        model: str = "towplane",
+        aircraft_dir: str | os.PathLike | None = None,
+        *,
+        dt_s: float = 1.0 / 120.0,
+        origin_lat_deg: float = DEFAULT_ORIGIN_LAT_DEG,
+        origin_lon_deg: float = DEFAULT_ORIGIN_LON_DEG,
+        mixture: float = 0.85,
+        prop_advance: float = 1.0,
+    ) -> None:
+        directory = Path(aircraft_dir) if aircraft_dir is not None else default_aircraft_dir()
+        xml = directory / model / f"{model}.xml"
+        if not xml.is_file():
+            raise FileNotFoundError(f"aircraft file not found: {xml}")
+        root = jsbsim.get_default_root_dir()
+        fdm = jsbsim.FGFDMExec(root)
+        fdm.set_debug_level(0)
+        fdm.set_aircraft_path(str(directory))
+        fdm.set_engine_path(os.path.join(root, "engine"))
+        fdm.set_systems_path(os.path.join(root, "systems"))
+        if not fdm.load_model(model):
+            raise RuntimeError(f"JSBSim could not load aircraft {model!r} from {directory}")
+        fdm.set_dt(dt_s)
+        self.fdm = fdm
+        self.model = model
+        self.dt_s = float(dt_s)
+        self.mixture = float(mixture)
+        self.prop_advance = float(prop_advance)
+        self._origin_lat = math.radians(origin_lat_deg)
+        self._origin_lon = math.radians(origin_lon_deg)
+        self._origin_ecef = geodetic_to_ecef(self._origin_lat, self._origin_lon, 0.0)
+        self._ecef_to_enu = ecef_to_enu_matrix(self._origin_lat, self._origin_lon)
+        self._propagate = fdm.get_propagate()
+        self._controls = Controls()
+        self._tow_enu = np.zeros(3)
+        self._wind_field: WindField | None = None
+        self._orbit: _OrbitSpec | None = None
+        #: Frames run so far to settle the engine (a cost counter).
+        self.settle_frames = 0
+        self.set_tow_force(np.zeros(3))
+
+    # ----- conversions that need the origin --------------------------------------------------
+    def enu_to_geodetic(self, position_enu_m: np.ndarray) -> tuple[float, float, float]:
+        """ENU position [m] to geodetic (lat [rad], lon [rad], ellipsoidal height [m])."""
+        r = self._origin_ecef + self._ecef_to_enu.T @ np.asarray(position_enu_m, dtype=float)
+        return ecef_to_geodetic(r)
+
+    def _cg_ecef_m(self) -> np.ndarray:
+        f = self.fdm
+        return M_PER_FT * np.array(
+            [f["position/ecef-x-ft"], f["position/ecef-y-ft"], f["position/ecef-z-ft"]]
+        )
+
+    def _cg_velocity_ecef_m_s(self) -> np.ndarray:
+        f = self.fdm
+        return M_PER_FT * np.array(
+            [f["velocities/ecef-x-fps"], f["velocities/ecef-y-fps"], f["velocities/ecef-z-fps"]]
+        )
+
+    def _hitch_body_m(self) -> np.ndarray:
+        f = self.fdm
+        hitch = np.array(
+            [
+                f["external_reactions/tow/location-x-in"],
+                f["external_reactions/tow/location-y-in"],
+                f["external_reactions/tow/location-z-in"],
+            ]
+        )
+        cg = np.array([f["inertia/cg-x-in"], f["inertia/cg-y-in"], f["inertia/cg-z-in"]])
+        return structural_in_to_body_m(hitch - cg)
+
+    def _body_rates(self) -> np.ndarray:
+        f = self.fdm
+        return np.array([f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]])
+
+    # ----- read-out ---------------------------------------------------------------------------
+    def cg_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """CG position [m] and velocity [m/s] in ENU."""
+        p = self._ecef_to_enu @ (self._cg_ecef_m() - self._origin_ecef)
+        v = self._ecef_to_enu @ self._cg_velocity_ecef_m_s()
+        return p, v
+
+    def hitch_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tow-hitch position [m] and velocity [m/s] in ENU.
+
+        Position: CG (ECEF) plus the body-to-ECEF rotation of the hitch offset. Velocity: the CG's
+        earth-relative velocity plus omega x r_hitch, with omega the body rate relative to the
+        earth (``velocities/p|q|r-rad_sec``).
+        """
+        b2ec = np.asarray(self._propagate.get_Tec2b()).T
+        r_b = self._hitch_body_m()
+        omega = self._body_rates()
+        p_ecef = self._cg_ecef_m() + b2ec @ r_b
+        v_ecef = self._cg_velocity_ecef_m_s() + b2ec @ np.cross(omega, r_b)
+        return self._ecef_to_enu @ (p_ecef - self._origin_ecef), self._ecef_to_enu @ v_ecef
+
+    def state(self) -> TowplaneState:
+        """Current state in SI and ENU."""
+        f = self.fdm
+        p, v = self.cg_state()
+        hp, hv = self.hitch_state()
+        return TowplaneState(
+            time_s=f["simulation/sim-time-sec"],
+            position_enu_m=p,
+            velocity_enu_m_s=v,
+            roll_rad=f["attitude/phi-rad"],
+            pitch_rad=f["attitude/theta-rad"],
+            heading_rad=f["attitude/psi-rad"],
+            body_rates_rad_s=self._body_rates(),
+            airspeed_m_s=f["velocities/vt-fps"] * M_PER_FT,
+            alpha_rad=f["aero/alpha-rad"],
+            beta_rad=f["aero/beta-rad"],
+            throttle=f["fcs/throttle-pos-norm"],
+            altitude_m=float(p[2]),
+            load_factor=f["accelerations/Nz"],
+            engine_rpm=f["propulsion/engine/engine-rpm"],
+            thrust_N=f["propulsion/engine/thrust-lbs"] * N_PER_LBF,
+            mass_kg=self.mass_kg,
+            hitch_position_enu_m=hp,
+            hitch_velocity_enu_m_s=hv,
+        )
+
+    @property
+    def mass_kg(self) -> float:
+        """Current mass [kg] (changes slowly as fuel burns)."""
+        return self.fdm["inertia/mass-slugs"] * KG_PER_SLUG
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time [s]."""
+        return self.fdm["simulation/sim-time-sec"]
+
+    def air_density_kg_m3(self) -> float:
+        """JSBSim's air density at the aircraft [kg/m^3]."""
+        return self.fdm["atmosphere/rho-slugs_ft3"] * KG_PER_SLUG / M_PER_FT**3
+
+    def gravity_m_s2(self) -> float:
+        """JSBSim's local gravity magnitude [m/s^2] (WGS84 with J2)."""
+        return self.fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
+
+    # ----- inputs -----------------------------------------------------------------------------
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """Set the force the cable puts on the towplane, in ENU [N].
+
+        It is converted once to NED lbf and written as direction components with magnitude 1
+        (JSBSim does not renormalise the direction). It acts from the next frame but one; see the
+        module docstring.
+        """
+        force = np.asarray(force_enu_N, dtype=float)
+        self._tow_enu = force.copy()
+        ned_lbf = enu_to_ned(force) / N_PER_LBF
+        f = self.fdm
+        f["external_reactions/tow/magnitude"] = 1.0
+        f["external_reactions/tow/x"] = ned_lbf[0]
+        f["external_reactions/tow/y"] = ned_lbf[1]
+        f["external_reactions/tow/z"] = ned_lbf[2]
+
+    @property
+    def tow_force_enu_N(self) -> np.ndarray:
+        """The tow force last set [N, ENU]."""
+        return self._tow_enu.copy()
+
+    def set_controls(
+        self,
+        controls: Controls | None = None,
+        *,
+        throttle: float | None = None,
+        elevator: float | None = None,
+        aileron: float | None = None,
+        rudder: float | None = None,
+    ) -> Controls:
+        """Set the normalised commands (a :class:`Controls` or individual keywords); returns them.
+
+        Values are clipped to their ranges (throttle 0..1, surfaces -1..1).
+        """
+        c = controls or self._controls
+        new = Controls(
+            throttle=float(np.clip(c.throttle if throttle is None else throttle, 0.0, 1.0)),
+            elevator=float(np.clip(c.elevator if elevator is None else elevator, -1.0, 1.0)),
+            aileron=float(np.clip(c.aileron if aileron is None else aileron, -1.0, 1.0)),
+            rudder=float(np.clip(c.rudder if rudder is None else rudder, -1.0, 1.0)),
+        )
+        f = self.fdm
+        f["fcs/throttle-cmd-norm"] = new.throttle
+        f["fcs/elevator-cmd-norm"] = new.elevator
+        f["fcs/aileron-cmd-norm"] = new.aileron
+        f["fcs/rudder-cmd-norm"] = new.rudder
+        f["fcs/mixture-cmd-norm"] = self.mixture
+        f["fcs/advance-cmd-norm"] = self.prop_advance
+        self._controls = new
+        return new
+
+    @property
+    def controls(self) -> Controls:
+        """The commands last set."""
+        return self._controls
+
+    def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray:
+        """Set JSBSim's wind to the field's value at the towplane's altitude; returns it (ENU m/s).
+
+        Call it every step: the field varies with altitude. ``None`` means calm air.
+        """
+        self._wind_field = wind
+        if altitude_m is None:
+            altitude_m = float(self.cg_state()[0][2])
+        w = np.zeros(3) if wind is None else np.asarray(wind.velocity(altitude_m), dtype=float)
+        ned = enu_to_ned(w) / M_PER_FT
+        f = self.fdm
+        f["atmosphere/wind-north-fps"] = ned[0]
+        f["atmosphere/wind-east-fps"] = ned[1]
+        f["atmosphere/wind-down-fps"] = ned[2]
+        return w
+
+    # ----- stepping ---------------------------------------------------------------------------
+    def run(self, steps: int = 1) -> None:
+        """Advance JSBSim by `steps` frames of ``dt_s``.
+
+        Raises
+        ------
+        RuntimeError
+            If JSBSim reports a failure.
+        """
+        for _ in range(steps):
+            if not self.fdm.run():
+                raise RuntimeError("JSBSim run() returned False")
+
+    # ----- initial conditions and trim -------------------------------------------------------
+    def _set_ic(
+        self, spec: _OrbitSpec, alpha: float, beta: float, bank: float, controls: Controls
+    ) -> tuple[float, float]:
+        """Write the IC for the orbit point and angles, run_ic, settle the engine, return (psi, psidot)."""
+        f = self.fdm
+        theta_pos = spec.azimuth_rad
+        radial = np.array([math.cos(theta_pos), math.sin(theta_pos), 0.0])
+        pos = np.array([spec.center_enu_m[0], spec.center_enu_m[1], spec.altitude_m]) + spec.radius_m * radial
+        tangent = spec.direction * np.array([-math.sin(theta_pos), math.cos(theta_pos), 0.0])
+        lat, lon, h = self.enu_to_geodetic(pos)
+        # Course over ground along the tangent, in the NED frame at the aircraft.
+        tangent_ecef = self._ecef_to_enu.T @ tangent
+        t_local = ecef_to_enu_matrix(lat, lon) @ tangent_ecef
+        wind = np.zeros(3) if self._wind_field is None else np.asarray(self._wind_field.velocity(pos[2]))
+        # Air-relative velocity direction: ground velocity V_g t minus wind with |v_air| = V.
+        v_air_dir = self._air_direction(t_local, wind, spec.airspeed_m_s)
+        chi_air = math.atan2(v_air_dir[0], v_air_dir[1])
+        psidot = -spec.direction * spec.airspeed_m_s / spec.radius_m
+        theta, psi = level_flight_attitude(alpha, beta, bank, chi_air)
+        # Ground velocity in body axes: air velocity plus wind (the propagated state is
+        # earth-relative; JSBSim's airspeed is that minus the atmosphere's wind).
+        v_body_air = spec.airspeed_m_s * np.array(
+            [math.cos(alpha) * math.cos(beta), math.sin(beta), math.sin(alpha) * math.cos(beta)]
+        )
+        v_body = v_body_air + local_to_body(bank, theta, psi) @ enu_to_ned(wind)
+        f["ic/lat-geod-rad"] = lat
+        f["ic/long-gc-rad"] = lon
+        f["ic/h-sl-ft"] = h / M_PER_FT
+        self.set_wind(self._wind_field, pos[2])
+        # Attitude first, then all three body velocities, so that nothing depends on the previous IC.
+        f["ic/phi-rad"] = bank
+        f["ic/theta-rad"] = theta
+        f["ic/psi-true-rad"] = psi
+        f["ic/u-fps"] = v_body[0] / M_PER_FT
+        f["ic/v-fps"] = v_body[1] / M_PER_FT
+        f["ic/w-fps"] = v_body[2] / M_PER_FT
+        f["ic/p-rad_sec"] = -psidot * math.sin(theta)
+        f["ic/q-rad_sec"] = psidot * math.cos(theta) * math.sin(bank)
+        f["ic/r-rad_sec"] = psidot * math.cos(theta) * math.cos(bank)
+        self.set_controls(controls)
+        if not f.run_ic():
+            raise RuntimeError("JSBSim run_ic() failed")
+        if not f["propulsion/engine/set-running"]:
+            # Starting the engine resets the throttle and mixture commands: apply them again.
+            f["propulsion/set-running"] = -1
+            self.set_controls(controls)
+        self._settle_engine()
+        # The settling ran with the airframe frozen in inertial space while the earth turned
+        # beneath it: apply the IC again (the engine state is kept) and restart the clock.
+        if not f.run_ic():
+            raise RuntimeError("JSBSim run_ic() failed")
+        f.set_sim_time(0.0)
+        return psi, psidot
+
+    def _settle_engine(self) -> None:
+        """Bring the engine and propeller to their steady state at the current flight condition.
+
+        The airframe integrators are frozen and JSBSim is run (with a longer step) until the
+        engine speed stops changing. ``FGPropulsion.get_steady_state`` is not used: right after
+        ``run_ic()`` the engine sees a zero time step and it does not converge.
+        """
+        f = self.fdm
+        saved = [f[name] for name in _INTEGRATORS]
+        for name in _INTEGRATORS:
+            f[name] = 0
+        f["propulsion/fuel_freeze"] = 1
+        f.set_dt(_SETTLE_DT_S)
+        rpm = f["propulsion/engine/engine-rpm"]
+        frames = 0
+        for _ in range(_SETTLE_MAX_CHUNKS):
+            for _ in range(_SETTLE_CHUNK):
+                f.run()
+            frames += _SETTLE_CHUNK
+            new = f["propulsion/engine/engine-rpm"]
+            if abs(new - rpm) < _SETTLE_RPM_TOL:
+                break
+            rpm = new
+        f.set_dt(self.dt_s)
+        f["propulsion/fuel_freeze"] = 0
+        for name, value in zip(_INTEGRATORS, saved, strict=True):
+            f[name] = value
+        self.settle_frames += frames
+
+    @staticmethod
+    def _air_direction(ground_dir: np.ndarray, wind: np.ndarray, airspeed: float) -> np.ndarray:
+        """Unit air-relative velocity direction for a ground track along `ground_dir` (ENU)."""
+        w_along = float(wind @ ground_dir)
+        w_perp = wind - w_along * ground_dir
+        disc = airspeed**2 - float(w_perp @ w_perp)
+        if disc <= 0.0:
+            raise ValueError("wind too strong for the requested airspeed")
+        vg = w_along + math.sqrt(disc)
+        v_air = vg * ground_dir - wind
+        return v_air / np.linalg.norm(v_air)
+
+    def _derivatives(self) -> np.ndarray:
+        """Body accelerations and turn rate at the current state, without advancing time."""
+        f = self.fdm
+        # JSBSim's alpha-dot and beta-dot use the previous pass's body accelerations: iterate the
+        # zero-time-step evaluation to its fixed point so that the result depends on the state only.
+        f.suspend_integration()
+        for _ in range(3):
+            f.run()
+        f.resume_integration()
+        return np.array(
+            [
+                f["accelerations/udot-ft_sec2"] * M_PER_FT,
+                f["accelerations/vdot-ft_sec2"] * M_PER_FT,
+                f["accelerations/wdot-ft_sec2"] * M_PER_FT,
+                f["accelerations/pdot-rad_sec2"],
+                f["accelerations/qdot-rad_sec2"],
+                f["accelerations/rdot-rad_sec2"],
+                f["velocities/psidot-rad_sec"],
+            ]
+        )
+
+    def initialize_orbit(
+        self,
+        radius_m: float,
+        airspeed_m_s: float,
+        altitude_m: float,
+        azimuth_rad: float = 0.0,
+        tow_force_enu_N: np.ndarray | None = None,
+        center_enu_m: tuple[float, float] = (0.0, 0.0),
+        direction: int = 1,
+        wind: WindField | None = None,
+        *,
+        beta_rad: float = 0.0,
+        tolerance: float = 1e-3,
+        initial_controls: Controls | None = None,
+    ) -> TrimResult:
+        """Place the towplane on a level circular orbit and trim it there with the tow force applied.
+
+        Parameters
+        ----------
+        radius_m, airspeed_m_s, altitude_m : float
+            Orbit radius, true airspeed and ENU altitude.
+        azimuth_rad : float
+            Position angle on the orbit, from east towards north, about the centre.
+        tow_force_enu_N : array_like (3,), optional
+            Tow force acting at the IC [N, ENU]; it stays applied after the trim.
+        center_enu_m : (float, float)
+            Orbit centre (east, north) [m].
+        direction : {+1, -1}
+            +1 counter-clockwise seen from above (the project's convention), -1 clockwise.
+        wind : WindField, optional
+            Wind; the IC heading is chosen so that the ground track follows the orbit tangent at
+            the given airspeed. The trim is then for the local (instantaneous) condition, with the
+            turn rate airspeed / radius.
+        beta_rad : float
+            Side-slip held fixed in the trim (0: coordinated).
+        tolerance : float
+            Residual norm below which the trim counts as a success.
+        initial_controls : Controls, optional
+            Starting guess.
+
+        Returns
+        -------
+        TrimResult
+
+        Notes
+        -----
+        Unknowns: alpha, bank, throttle, elevator, aileron, rudder. Residuals: the six body
+        accelerations and the turn-rate error (least squares, finite-difference step 1e-3; the
+        aerodynamics are table look-ups). The body rates of the IC are those of the steady turn.
+        """
+        if direction not in (1, -1):
+            raise ValueError("direction must be +1 (counter-clockwise) or -1 (clockwise)")
+        if not radius_m > 0 or not airspeed_m_s > 0:
+            raise ValueError("radius_m and airspeed_m_s must be positive")
+        self._wind_field = wind
+        force = np.zeros(3) if tow_force_enu_N is None else np.asarray(tow_force_enu_N, dtype=float)
+        spec = _OrbitSpec(
+            radius_m=float(radius_m),
+            airspeed_m_s=float(airspeed_m_s),
+            altitude_m=float(altitude_m),
+            azimuth_rad=float(azimuth_rad),
+            center_enu_m=np.asarray(center_enu_m, dtype=float),
+            direction=int(direction),
+            tow_force_enu_N=force,
+        )
+        self._orbit = spec
+        self.set_tow_force(force)
+        g = 9.80665
+        bank0 = -direction * math.atan(airspeed_m_s**2 / (g * radius_m))
+        ic0 = initial_controls or Controls(throttle=0.5, elevator=-0.15, aileron=0.0, rudder=0.0)
+        x0 = np.array([0.12, bank0, ic0.throttle, ic0.elevator, ic0.aileron, ic0.rudder])
+        lower = np.array([-0.2, -1.3, 0.0, -1.0, -1.0, -1.0])
+        upper = np.array([0.35, 1.3, 1.0, 1.0, 1.0, 1.0])
+        x0 = np.clip(x0, lower + 1e-6, upper - 1e-6)
+        scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0, airspeed_m_s])
+        psidot_target = -direction * airspeed_m_s / radius_m
+        count = [0]
+
+        def residual(x: np.ndarray) -> np.ndarray:
+            count[0] += 1
+            ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
+            self._set_ic(spec, x[0], beta_rad, x[1], ctl)
+            d = self._derivatives()
+            d[6] -= psidot_target
+            return d * scale
+
+        sol = least_squares(
+            residual,
+            x0,
+            bounds=(lower, upper),
+            diff_step=1e-3,
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=400,
+        )
+        x = sol.x
+        ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
+        psi, psidot = self._set_ic(spec, x[0], beta_rad, x[1], ctl)
+        res = self._derivatives()
+        res[6] -= psidot_target
+        norm = float(np.linalg.norm(res * scale))
+        saturated = bool(
+            np.any(np.isclose(x[2:], lower[2:], atol=1e-4)) or np.any(np.isclose(x[2:], upper[2:], atol=1e-4))
+        )
+        return TrimResult(
+            controls=ctl,
+            alpha_rad=float(x[0]),
+            beta_rad=float(beta_rad),
+            bank_rad=float(x[1]),
+            pitch_rad=self.fdm["attitude/theta-rad"],
+            heading_rad=psi,
+            throttle=float(x[2]),
+            turn_rate_rad_s=-psidot,
+            residual_norm=norm,
+            residuals=res,
+            success=bool(norm < tolerance and not saturated),
+            evaluations=count[0] + 1,
+            message=str(sol.message),
+        )
+
+    # ----- linearisation -----------------------------------------------------------------------
+    def linearize(self) -> LinearModel:
+        """Linear model about the current (trimmed) state, from ``jsbsim.FGLinearization``, in SI.
+
+        JSBSim's states (ft, ft/s) are scaled to SI: x_SI = S x_JSBSim, so A_SI = S A S^-1,
+        B_SI = S B, C_SI = S C S^-1, D_SI = S D. The model state is restored afterwards.
+        """
+        lin = jsbsim.FGLinearization(self.fdm)
+        A, B, C, D = (np.asarray(m, dtype=float) for m in lin.state_space)
+        xn, un, yn = tuple(lin.x_names), tuple(lin.u_names), tuple(lin.y_names)
+        sx = np.array([_LIN_UNITS[n][1] for n in xn])
+        sy = np.array([_LIN_UNITS[n][1] for n in yn])
+        A = (sx[:, None] * A) / sx[None, :]
+        B = sx[:, None] * B
+        C = (sy[:, None] * C) / sx[None, :]
+        D = sy[:, None] * D
+        return LinearModel(
+            A=A,
+            B=B,
+            C=C,
+            D=D,
+            x_names=tuple(_LIN_UNITS[n][0] for n in xn),
+            u_names=tuple(_LIN_INPUTS.get(n, n) for n in un),
+            y_names=tuple(_LIN_UNITS[n][0] for n in yn),
+            x0=np.asarray(lin.x0, dtype=float) * sx,
+            u0=np.asarray(lin.u0, dtype=float),
+        )
