@@ -1,0 +1,190 @@
+"""Parameter sweeps (cosim.sweep): worker-count independence, resume after a kill, failing cases,
+and a Dask cluster through ``--scheduler``. All cases run the real equilibrium job."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from cosim import cli
+from cosim.sweep import load_sweep, sweep_job
+
+METRICS = ("drogue_radius_m", "towplane_radius_m", "top_tension_N", "bank_deg")
+
+SWEEP = """
+name = "test"
+scenario = "paper_orbit.toml"
+mode = "equilibrium"
+orbit_at_bank_limit = true
+[grid]
+"towplane.max_bank_deg" = [30.0, 35.0]
+"towplane.airspeed_m_s" = [33.0, 35.0]
+[[cases]]
+"cable.length_m" = 2250.0
+[[cases]]
+"cable.length_m" = -100.0
+"""
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def attempts(out: Path, case_id: str) -> int:
+    log = out / "cases" / case_id / "attempts.log"
+    return len(log.read_text().splitlines()) if log.exists() else 0
+
+
+@pytest.fixture(scope="module")
+def sweep_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("sweep") / "sweep.toml"
+    path.write_text(SWEEP)
+    return path
+
+
+@pytest.fixture(scope="module")
+def one_worker(sweep_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("one")
+    result = sweep_job(sweep_file, output=out, workers=1, progress=False)
+    return out, result
+
+
+def by_case(rows):
+    return {r["case_id"]: r for r in rows}
+
+
+def test_sweep_file_expands_cases_and_ids_are_stable(sweep_file):
+    sweep = load_sweep(sweep_file)
+    assert len(sweep.cases) == 8  # 2 explicit cases x 2 x 2 grid points
+    a = [s.case_id for s in sweep.specs(Path("x"))]
+    b = [s.case_id for s in load_sweep(sweep_file).specs(Path("y"))]
+    assert a == b and len(set(a)) == 8
+
+
+def test_failing_case_is_recorded_and_the_others_finish(one_worker):
+    out, result = one_worker
+    rows = read_rows(out / "results.csv")
+    assert len(rows) == 8
+    bad = [r for r in rows if float(r["cable.length_m"]) < 0]
+    good = [r for r in rows if float(r["cable.length_m"]) > 0]
+    assert len(bad) == 4 and all(r["status"] == "invalid" and "cable.length_m" in r["error"] for r in bad)
+    assert len(good) == 4 and all(r["status"] == "ok" and r["error"] == "" for r in good)
+    assert result.exit_code == 0 and result.payload["status"]["invalid"] == 4
+    for r in good:
+        # the towplane flies its orbit at the bank limit: tan(bank) = V^2 / (g R)
+        v, radius = float(r["towplane.airspeed_m_s"]), float(r["towplane_radius_m"])
+        assert math.degrees(math.atan(v**2 / (9.81 * radius))) == pytest.approx(
+            float(r["towplane.max_bank_deg"]), abs=1e-6
+        )
+    # a tighter orbit at the same speed swings the drogue on a smaller circle
+    radius = {
+        (r["towplane.max_bank_deg"], r["towplane.airspeed_m_s"]): float(r["drogue_radius_m"]) for r in good
+    }
+    assert radius[("35.0", "33.0")] < radius[("30.0", "33.0")]
+    assert radius[("35.0", "35.0")] < radius[("30.0", "35.0")]
+    # 35 m/s at 35 deg is the paper's orbit (R_t = 178 m): drogue circle of about 10 m
+    # (DESIGN.md section 6; the 20-link lumped value, within 0.2 m).
+    assert radius[("35.0", "35.0")] == pytest.approx(10.0, abs=0.2)
+    assert (out / "sweep_drogue_radius_m.png").exists()
+
+
+def test_same_results_with_two_workers(one_worker, sweep_file, tmp_path):
+    out1, _ = one_worker
+    result = sweep_job(sweep_file, output=tmp_path, workers=2, progress=False)
+    assert result.payload["computed"] == 8
+    rows1, rows2 = by_case(read_rows(out1 / "results.csv")), by_case(read_rows(tmp_path / "results.csv"))
+    assert rows1.keys() == rows2.keys()
+    for cid, r1 in rows1.items():
+        r2 = rows2[cid]
+        assert r1["status"] == r2["status"]
+        for m in METRICS:
+            if r1["status"] == "ok":
+                assert float(r2[m]) == pytest.approx(float(r1[m]), rel=1e-12, abs=0), (cid, m)
+            else:
+                assert r1[m] == r2[m] == ""
+
+
+def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
+    sweep = tmp_path / "resume.toml"
+    sweep.write_text(
+        'name = "resume"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n'
+        '[grid]\n"towplane.orbit_radius_m" = [160.0, 170.0, 180.0, 190.0, 200.0, 210.0, 220.0, 230.0]\n'
+    )
+    out = tmp_path / "out"
+    table = out / "results.csv"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cosim.cli", "sweep", str(sweep), "-o", str(out), "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if table.exists() and len(read_rows(table)) >= 2:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the sweep finished before it could be interrupted"
+        os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its worker process
+    finally:
+        proc.wait(timeout=30)
+    first = by_case(read_rows(table))
+    assert 2 <= len(first) < 8
+    result = sweep_job(sweep, output=out, workers=1, progress=False)
+    assert result.payload["skipped"] == len(first)
+    assert result.payload["computed"] == 8 - len(first)
+    final = by_case(read_rows(table))
+    assert len(final) == 8 and len(read_rows(table)) == 8
+    assert all(r["status"] == "ok" for r in final.values())
+    for cid, row in first.items():
+        assert attempts(out, cid) == 1, cid  # not computed again
+        assert final[cid] == row
+    # every case was computed exactly once, except perhaps the one killed mid-computation
+    counts = sorted(attempts(out, cid) for cid in final)
+    assert counts[:-1] == [1] * 7 and counts[-1] in (1, 2)
+
+
+def test_sweep_on_a_dask_cluster_through_the_cli(one_worker, sweep_file, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    out1, _ = one_worker
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp://",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        code = cli.main(["sweep", str(sweep_file), "-o", str(tmp_path), "--scheduler", address, "--json"])
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["computed"] == 8 and payload["status"]["ok"] == 4 and payload["status"]["invalid"] == 4
+    rows1, rows2 = by_case(read_rows(out1 / "results.csv")), by_case(read_rows(tmp_path / "results.csv"))
+    for cid, r1 in rows1.items():
+        assert rows2[cid]["status"] == r1["status"]
+        if r1["status"] == "ok":
+            r_d = float(r1["drogue_radius_m"])
+            assert float(rows2[cid]["drogue_radius_m"]) == pytest.approx(r_d, rel=1e-12)
+
+
+def test_bad_sweep_files_are_input_errors(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('scenario = "paper_orbit.toml"\nmode = "fly"\n')
+    assert cli.main(["sweep", str(bad)]) == 2
+    assert "mode must be one of" in capsys.readouterr().err
+    bad.write_text('scenario = "paper_orbit.toml"\n[grid]\n"towplane.airspeed_m_s" = 35.0\n')
+    assert cli.main(["sweep", str(bad)]) == 2
+    assert "non-empty list" in capsys.readouterr().err
+    assert cli.main(["sweep", str(tmp_path / "missing.toml")]) == 2
