@@ -422,6 +422,24 @@ class Towplane:
         cg = np.array([f["inertia/cg-x-in"], f["inertia/cg-y-in"], f["inertia/cg-z-in"]])
         return structural_in_to_body_m(hitch - cg)
 
+    def _body_to_ecef(self) -> np.ndarray:
+        """Body-to-ECEF rotation from the Euler angles and the geodetic position.
+
+        Equal (to 1e-15) to the transpose of ``FGPropagate.get_Tec2b()``, whose np.matrix return
+        value raises a PendingDeprecationWarning on every call.
+        """
+        f = self.fdm
+        lat, lon = f["position/lat-geod-rad"], f["position/long-gc-rad"]
+        enu = ecef_to_enu_matrix(lat, lon)
+        ecef_to_ned = np.array([enu[1], enu[0], -enu[2]])
+        l2b = local_to_body(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
+        return (l2b @ ecef_to_ned).T
+
+    def local_to_body_matrix(self) -> np.ndarray:
+        """Current NED-to-body rotation matrix."""
+        f = self.fdm
+        return local_to_body(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
+
     def _body_rates(self) -> np.ndarray:
         f = self.fdm
         return np.array([f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]])
@@ -440,7 +458,7 @@ class Towplane:
         earth-relative velocity plus omega x r_hitch, with omega the body rate relative to the
         earth (``velocities/p|q|r-rad_sec``).
         """
-        b2ec = np.asarray(self._propagate.get_Tec2b()).T
+        b2ec = self._body_to_ecef()
         r_b = self._hitch_body_m()
         omega = self._body_rates()
         p_ecef = self._cg_ecef_m() + b2ec @ r_b
@@ -620,6 +638,7 @@ class Towplane:
         self.set_controls(controls)
         if not f.run_ic():
             raise RuntimeError("JSBSim run_ic() failed")
+        self.set_wind(self._wind_field, pos[2])  # run_ic() resets the wind to the IC's (zero)
         if not f["propulsion/engine/set-running"]:
             # Starting the engine resets the throttle and mixture commands: apply them again.
             f["propulsion/set-running"] = -1
@@ -629,6 +648,7 @@ class Towplane:
         # beneath it: apply the IC again (the engine state is kept) and restart the clock.
         if not f.run_ic():
             raise RuntimeError("JSBSim run_ic() failed")
+        self.set_wind(self._wind_field, pos[2])  # run_ic() resets the wind to the IC's (zero)
         f.set_sim_time(0.0)
         return psi, psidot
 

@@ -1,0 +1,242 @@
+"""JSBSim towplane wrapper: physics checks of the tow force, the trim, the hitch read-out, the atmosphere."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.atmosphere import WindField, isa_density
+
+pytestmark = pytest.mark.jsbsim
+
+jsbsim = pytest.importorskip("jsbsim")
+
+from cosim.towplane import (  # noqa: E402
+    M_PER_FT,
+    TOW_FORCE_LAG_FRAMES,
+    Towplane,
+    enu_to_ned,
+)
+
+RADIUS_M = 178.25  # DESIGN.md section 6: 35 m/s, 32 s period
+AIRSPEED_M_S = 35.0
+ALTITUDE_M = 2500.0
+
+
+def baseline_tow_force(azimuth_rad: float) -> np.ndarray:
+    """About the baseline cable's pull (233 N top tension) on a counter-clockwise orbit.
+
+    The cable leaves the hitch 80 deg below the horizontal; its small horizontal part points
+    mostly aft and a little outward.
+    """
+    tension = 233.0
+    down = math.radians(80.0)
+    outward = np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
+    forward = np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
+    horizontal = (-0.8 * forward + 0.6 * outward) * math.cos(down)
+    return tension * (horizontal + np.array([0.0, 0.0, -math.sin(down)]))
+
+
+def heavy_tow_force(azimuth_rad: float) -> np.ndarray:
+    """1 kN pulling aft and 45 deg below the horizontal."""
+    forward = np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
+    return 1000.0 * (-forward * math.cos(math.pi / 4) + np.array([0.0, 0.0, -math.sin(math.pi / 4)]))
+
+
+def rotate_z(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Algebraic (Kasa) least-squares circle: centre and radius."""
+    A = np.column_stack([2 * xy[:, 0], 2 * xy[:, 1], np.ones(len(xy))])
+    b = (xy**2).sum(axis=1)
+    cx, cy, c = np.linalg.lstsq(A, b, rcond=None)[0]
+    return np.array([cx, cy]), math.sqrt(c + cx**2 + cy**2)
+
+
+@pytest.fixture(scope="module")
+def towplane() -> Towplane:
+    return Towplane()
+
+
+def test_density_at_2500_m_matches_isa(towplane):
+    towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M)
+    # 0.957 kg/m^3 (DESIGN.md section 6). JSBSim's table is in geopotential altitude and the ENU
+    # height differs from the ellipsoidal height by centimetres: 0.1 % covers both.
+    assert towplane.air_density_kg_m3() == pytest.approx(float(isa_density(ALTITUDE_M)), rel=1e-3)
+    assert towplane.air_density_kg_m3() == pytest.approx(0.957, abs=5e-4)
+
+
+def _twin_trimmed(azimuth: float = 0.3) -> tuple[Towplane, Towplane]:
+    a, b = Towplane(), Towplane()
+    for t in (a, b):
+        trim = t.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, azimuth)
+        assert trim.success
+    return a, b
+
+
+def _body_acc(t: Towplane) -> np.ndarray:
+    f = t.fdm
+    return M_PER_FT * np.array(
+        [f["accelerations/udot-ft_sec2"], f["accelerations/vdot-ft_sec2"], f["accelerations/wdot-ft_sec2"]]
+    )
+
+
+def test_tow_force_changes_acceleration_by_F_over_m():
+    """Two runs from the same IC, one with a tow force: the accelerations differ by F/m."""
+    a, b = _twin_trimmed()
+    force = np.array([300.0, -200.0, -400.0])  # ENU [N]
+    b.set_tow_force(force)
+    a.run()
+    b.run()
+    # The states are still identical after this frame (see the lag test), so the difference
+    # of the computed body accelerations is the tow force alone, rotated into body axes.
+    expected = b.local_to_body_matrix() @ enu_to_ned(force) / b.mass_kg
+    np.testing.assert_allclose(_body_acc(b) - _body_acc(a), expected, rtol=1e-6, atol=1e-9)
+    # The same seen in the ENU velocities a few frames later: the slope of the velocity
+    # difference over frames 2..4 (after the lag and the integrator's start-up step) is F/m
+    # within 10 % (aerodynamic reaction to the changed speed and attitude).
+    dv = []
+    for _ in range(4):
+        a.run()
+        b.run()
+        dv.append(b.cg_state()[1] - a.cg_state()[1])
+    slope = (dv[3] - dv[1]) / (2 * a.dt_s)
+    np.testing.assert_allclose(slope, force / b.mass_kg, rtol=0.1, atol=0.03)
+
+
+def test_tow_force_acts_one_frame_late():
+    """A force written before run() k moves the state first in run() k + 1 (TOW_FORCE_LAG_FRAMES)."""
+    a, b = _twin_trimmed()
+    b.set_tow_force(np.array([0.0, 0.0, -1000.0]))
+    frames_identical = 0
+    for _ in range(3):
+        a.run()
+        b.run()
+        pa, va = a.cg_state()
+        pb, vb = b.cg_state()
+        if np.array_equal(va, vb) and np.array_equal(pa, pb):
+            frames_identical += 1
+        else:
+            break
+    assert frames_identical == TOW_FORCE_LAG_FRAMES == 1
+    assert np.linalg.norm(vb - va) > 1e-3
+
+
+@pytest.mark.parametrize(
+    ("case", "force_of_azimuth"),
+    [
+        ("no tow", lambda az: np.zeros(3)),
+        ("baseline 233 N", baseline_tow_force),
+        ("1 kN at 45 deg", heavy_tow_force),
+    ],
+)
+def test_trimmed_turn_holds_open_loop(towplane, case, force_of_azimuth):
+    azimuth = 0.7
+    force0 = force_of_azimuth(azimuth)
+    trim = towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, azimuth, force0)
+    assert trim.success, trim
+    assert trim.residual_norm < 1e-3
+    # Thrust and stall margins: throttle below full, angle of attack well below the stall (15.5 deg).
+    assert trim.throttle < 0.9
+    assert math.degrees(trim.alpha_rad) < 11.0
+    # Counter-clockwise orbit = left turn = negative bank. tan(phi) = v^2/(g R) for a level
+    # coordinated turn; JSBSim's gravity at 2500 m and 45 deg latitude. Allowance: the rudder's
+    # side force (it balances the yawing moment of the tow force at the aft hitch and the
+    # propeller's torque) and the earth's rotation tilt the required lift a little; 0.3 deg
+    # without tow, 0.5 deg with it.
+    g = towplane.gravity_m_s2()
+    expected_bank = -math.atan(AIRSPEED_M_S**2 / (g * RADIUS_M))
+    tol = 0.3 if case == "no tow" else 0.5
+    assert math.degrees(trim.bank_rad) == pytest.approx(math.degrees(expected_bank), abs=tol)
+
+    # Fly 25 s open loop with the trimmed controls; the tow force turns with the track.
+    p0, v0 = towplane.cg_state()
+    chi0 = math.atan2(v0[1], v0[0])
+    xy, banks, speeds, alts = [], [], [], []
+    for k in range(int(25.0 / towplane.dt_s)):
+        _, v = towplane.cg_state()
+        towplane.set_tow_force(rotate_z(force0, math.atan2(v[1], v[0]) - chi0))
+        towplane.run()
+        if k % 12 == 0:
+            s = towplane.state()
+            xy.append(s.position_enu_m[:2])
+            banks.append(s.roll_rad)
+            speeds.append(s.airspeed_m_s)
+            alts.append(s.altitude_m)
+    centre, radius = fit_circle(np.array(xy))
+    assert radius == pytest.approx(RADIUS_M, rel=0.01)
+    assert np.linalg.norm(centre) < 2.0
+    assert np.max(np.abs(np.degrees(np.array(banks) - trim.bank_rad))) < 1.0
+    assert np.max(np.abs(np.array(speeds) - AIRSPEED_M_S)) < 0.5
+    assert np.max(np.abs(np.array(alts) - ALTITUDE_M)) < 3.0
+    # The turn rate equals v/R.
+    assert trim.turn_rate_rad_s == pytest.approx(AIRSPEED_M_S / RADIUS_M, rel=1e-12)
+
+
+def test_hitch_velocity_is_derivative_of_hitch_position(towplane):
+    towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 1.0, baseline_tow_force(1.0))
+    # Stir the attitude so that omega x r is large: roll and pitch inputs.
+    towplane.set_controls(aileron=0.5, elevator=towplane.controls.elevator - 0.2)
+    positions, velocities, cg_velocities = [], [], []
+    for _ in range(240):
+        towplane.run()
+        p, v = towplane.hitch_state()
+        positions.append(p)
+        velocities.append(v)
+        cg_velocities.append(towplane.cg_state()[1])
+    positions = np.array(positions)
+    velocities = np.array(velocities)
+    fd = (positions[2:] - positions[:-2]) / (2 * towplane.dt_s)
+    # Skip the first 0.5 s: JSBSim integrates the attitude with a first-order (Euler) step, so
+    # the position history lags omega x r by about dt/2 * (d omega/dt) * |r| during the
+    # step response (0.02 m/s at the first frame, 2e-3 m/s once it has settled).
+    skip = 60
+    err = np.abs(fd - velocities[1:-1])[skip:].max()
+    rotation_part = np.abs(velocities - np.array(cg_velocities))[skip:].max()
+    assert rotation_part > 0.5  # omega x r matters here, so the check below can fail
+    assert err < 1e-2
+
+
+def test_set_wind_sets_airspeed_relative_to_the_field(towplane):
+    wind = WindField(model="uniform", east_m_s=5.0, north_m_s=-2.0)
+    trim = towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, wind=wind)
+    assert trim.success
+    s = towplane.state()
+    w = wind.velocity(s.altitude_m)
+    assert s.airspeed_m_s == pytest.approx(AIRSPEED_M_S, abs=1e-6)
+    # JSBSim applies the wind in the NED frame at the aircraft, which is turned from the ENU axes
+    # by 178 m / 6371 km = 2.8e-5 rad: |w| times that is 1.5e-4 m/s.
+    assert np.linalg.norm(s.velocity_enu_m_s - w) == pytest.approx(AIRSPEED_M_S, abs=1e-3)
+    # The ground track follows the orbit tangent (north at azimuth 0, counter-clockwise).
+    assert abs(s.velocity_enu_m_s[0]) < 1e-6 and s.velocity_enu_m_s[1] > 0
+    towplane.set_wind(None)
+    towplane.run()
+    assert towplane.state().airspeed_m_s == pytest.approx(np.linalg.norm(s.velocity_enu_m_s), abs=0.05)
+
+
+def test_linearization_in_si(towplane):
+    towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, baseline_tow_force(0.0))
+    before = towplane.state()
+    lin = towplane.linearize()
+    after = towplane.state()
+    np.testing.assert_allclose(after.position_enu_m, before.position_enu_m, atol=1e-6)
+    n = len(lin.x_names)
+    assert lin.A.shape == (n, n) and lin.B.shape == (n, len(lin.u_names))
+    # Kinematics fix this entry independently of the aerodynamics: with beta = 0,
+    # dh/dt = V (cos a sin theta - cos phi sin a cos theta), so at fixed V, alpha and bank
+    # d(dh/dt)/d(theta) = V (cos a cos theta + cos phi sin a sin theta); in ft/s per rad: 3.3x larger.
+    i_alt, i_theta = lin.index("altitude_m"), lin.index("pitch_rad")
+    a, th, ph = before.alpha_rad, before.pitch_rad, before.roll_rad
+    expected = before.airspeed_m_s * (math.cos(a) * math.cos(th) + math.cos(ph) * math.sin(a) * math.sin(th))
+    assert lin.A[i_alt, i_theta] == pytest.approx(expected, rel=0.02)
+    # Control signs (Controls docstring): elevator TED pitches nose down, aileron rolls right.
+    i_q, i_p = lin.index("q_rad_s"), lin.index("p_rad_s")
+    assert lin.B[i_q, lin.u_names.index("elevator")] < 0
+    assert lin.B[i_p, lin.u_names.index("aileron")] > 0
+    # Throttle accelerates.
+    assert lin.B[lin.index("airspeed_m_s"), lin.u_names.index("throttle")] > 0
