@@ -25,11 +25,22 @@ the trim absorbs it.
 
 One-frame lag of the tow force
 ------------------------------
-A value written to ``external_reactions/tow/*`` before ``run()`` number k is first used in the
-derivatives of step k + 1: JSBSim evaluates the external force before the flight-control and
-property updates of the frame in which it was written. The coupling loop must therefore either
-accept a 1/120 s lag or extrapolate the force by one frame; ``tests/test_towplane.py`` measures
-it (``TOW_FORCE_LAG_FRAMES``).
+JSBSim computes the derivatives at the end of ``run()`` and integrates with them in the *next*
+``run()``. A tow force written before ``run()`` number k therefore shows up in
+``accelerations/*`` right after run k (exactly F/m, see the tests), but moves the state first
+during run k + 1: a lag of one frame (1/120 s) between the cable's force and its effect on the
+towplane (``TOW_FORCE_LAG_FRAMES``, measured in ``tests/test_towplane.py``). The coupling loop
+must accept it or extrapolate the force by one frame.
+
+Trim
+----
+:meth:`Towplane.initialize_orbit` solves for alpha, bank, throttle, elevator, aileron and
+rudder with ``scipy.optimize.least_squares`` (finite-difference step 1e-3), with the six body
+accelerations and the turn-rate error as residuals. Each evaluation writes a complete IC
+(attitude, body velocities, the body rates of the steady turn), runs ``run_ic()``, settles the
+engine with the airframe frozen (JSBSim's own ``get_steady_state`` does not converge right after
+``run_ic()``), re-applies the IC, and evaluates the derivatives at zero time step three times
+(alpha-dot uses the previous pass's accelerations).
 """
 
 from __future__ import annotations
@@ -42,7 +53,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
-from .atmosphere import WindField
+from .atmosphere import WindField, isa_density
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 import jsbsim  # noqa: E402  (JSBSIM_DEBUG must be set before the import)
@@ -299,6 +310,8 @@ _LIN_UNITS = {
 }
 #: Engine settling with the airframe frozen: step, frames per convergence check, tolerance.
 _SETTLE_DT_S = 1.0 / 120.0
+#: Below this engine speed the trim restarts the engine (a trial at idle may have stopped it).
+_RESTART_RPM = 500.0
 _SETTLE_CHUNK = 30
 _SETTLE_MAX_CHUNKS = 200
 _SETTLE_RPM_TOL = 1e-4
@@ -506,7 +519,7 @@ class Towplane:
         return self.fdm["atmosphere/rho-slugs_ft3"] * KG_PER_SLUG / M_PER_FT**3
 
     def gravity_m_s2(self) -> float:
-        """JSBSim's local gravity magnitude [m/s^2] (WGS84 with J2)."""
+        """JSBSim's gravitational acceleration [m/s^2] (WGS84 with J2; without the centrifugal part)."""
         return self.fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
 
     # ----- inputs -----------------------------------------------------------------------------
@@ -603,7 +616,9 @@ class Towplane:
         f = self.fdm
         theta_pos = spec.azimuth_rad
         radial = np.array([math.cos(theta_pos), math.sin(theta_pos), 0.0])
-        pos = np.array([spec.center_enu_m[0], spec.center_enu_m[1], spec.altitude_m]) + spec.radius_m * radial
+        pos = np.array([spec.center_enu_m[0], spec.center_enu_m[1], spec.altitude_m])
+        if math.isfinite(spec.radius_m):
+            pos = pos + spec.radius_m * radial
         tangent = spec.direction * np.array([-math.sin(theta_pos), math.cos(theta_pos), 0.0])
         lat, lon, h = self.enu_to_geodetic(pos)
         # Course over ground along the tangent, in the NED frame at the aircraft.
@@ -639,7 +654,7 @@ class Towplane:
         if not f.run_ic():
             raise RuntimeError("JSBSim run_ic() failed")
         self.set_wind(self._wind_field, pos[2])  # run_ic() resets the wind to the IC's (zero)
-        if not f["propulsion/engine/set-running"]:
+        if not f["propulsion/engine/set-running"] or f["propulsion/engine/engine-rpm"] < _RESTART_RPM:
             # Starting the engine resets the throttle and mixture commands: apply them again.
             f["propulsion/set-running"] = -1
             self.set_controls(controls)
@@ -734,7 +749,8 @@ class Towplane:
         Parameters
         ----------
         radius_m, airspeed_m_s, altitude_m : float
-            Orbit radius, true airspeed and ENU altitude.
+            Orbit radius, true airspeed and ENU altitude. ``radius_m = math.inf`` trims straight
+            and level flight at the centre, along the direction the orbit tangent would have.
         azimuth_rad : float
             Position angle on the orbit, from east towards north, about the centre.
         tow_force_enu_N : array_like (3,), optional
@@ -783,11 +799,15 @@ class Towplane:
         self.set_tow_force(force)
         g = 9.80665
         bank0 = -direction * math.atan(airspeed_m_s**2 / (g * radius_m))
-        ic0 = initial_controls or Controls(throttle=0.5, elevator=-0.15, aileron=0.0, rudder=0.0)
-        x0 = np.array([0.12, bank0, ic0.throttle, ic0.elevator, ic0.aileron, ic0.rudder])
+        # Starting guess from the tug's lift and pitching-moment curves (docs/towplane.md).
+        rho = float(isa_density(altitude_m))
+        weight = self.fdm["inertia/weight-lbs"] * N_PER_LBF - force[2]
+        area = self.fdm["metrics/Sw-sqft"] * M_PER_FT**2
+        cl = weight / math.cos(bank0) / (0.5 * rho * airspeed_m_s**2 * area)
+        alpha0 = float(np.clip((cl - 0.25) / 4.8, -0.1, 0.25))
+        elevator0 = float(np.clip((0.04 - 0.89 * alpha0) / 1.28 / 0.4363, -0.9, 0.9))
         lower = np.array([-0.2, -1.3, 0.0, -1.0, -1.0, -1.0])
         upper = np.array([0.35, 1.3, 1.0, 1.0, 1.0, 1.0])
-        x0 = np.clip(x0, lower + 1e-6, upper - 1e-6)
         scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0, airspeed_m_s])
         psidot_target = -direction * airspeed_m_s / radius_m
         count = [0]
@@ -800,16 +820,32 @@ class Towplane:
             d[6] -= psidot_target
             return d * scale
 
-        sol = least_squares(
-            residual,
-            x0,
-            bounds=(lower, upper),
-            diff_step=1e-3,
-            xtol=1e-12,
-            ftol=1e-12,
-            gtol=1e-12,
-            max_nfev=400,
-        )
+        if initial_controls is not None:
+            c = initial_controls
+            guesses = [np.array([alpha0, bank0, c.throttle, c.elevator, c.aileron, c.rudder])]
+        else:
+            guesses = []
+        # The piston engine's thrust is very non-linear in throttle (fine-pitch stop below
+        # about 0.9): try a few throttle settings until one converges.
+        guesses += [np.array([alpha0, bank0, t, elevator0, 0.0, 0.0]) for t in (0.75, 0.9, 0.6, 0.97)]
+        best = None
+        for x0 in guesses:
+            x0 = np.clip(x0, lower + 1e-6, upper - 1e-6)
+            sol = least_squares(
+                residual,
+                x0,
+                bounds=(lower, upper),
+                diff_step=1e-3,
+                xtol=1e-12,
+                ftol=1e-12,
+                gtol=1e-12,
+                max_nfev=400,
+            )
+            if best is None or sol.cost < best.cost:
+                best = sol
+            if np.sqrt(2.0 * sol.cost) < tolerance:
+                break
+        sol = best
         x = sol.x
         ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
         psi, psidot = self._set_ic(spec, x[0], beta_rad, x[1], ctl)
