@@ -1,0 +1,197 @@
+"""Replay verification of a flatness plan: fly its tow-point path through the forward cable model.
+
+The plan's tow-point trajectory (position, velocity, acceleration samples) is interpolated by a
+quintic Hermite spline and prescribed as top motion to :meth:`cosim.cable.CableModel.simulate`,
+starting from the plan's own initial cable state. The replay error is the distance between the
+simulated drogue and the plan's drogue path; it is the figure of merit of a plan
+(DESIGN.md section 3).
+
+:func:`refine` is the correction for plans whose replay does not agree: it iterates inverse and
+replay on the command (a fixed-point iteration on the drogue request).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cable import CableHistory, CableModel
+from .flatness import FlatnessTrajectory, invert
+
+
+@dataclass
+class ReplayReport:
+    """Outcome of :func:`replay`.
+
+    Attributes
+    ----------
+    error_max_m, error_rms_m : float
+        Largest and RMS distance between the simulated and the planned drogue [m] over the
+        evaluated times.
+    time_s : numpy.ndarray
+        Times at which the error was evaluated.
+    error_m : numpy.ndarray
+        Drogue distance at those times [m].
+    history : CableHistory
+        The forward simulation.
+    status : str
+        The simulation's status (``"ok"``, ``"slack"``, ``"nan"``).
+    dt_s : float
+        Replay step [s].
+    rk4_steps : int
+        RK4 steps taken (sub-steps included), a cost counter.
+    wall_time_s : float
+        Cost of the replay [s].
+    """
+
+    error_max_m: float
+    error_rms_m: float
+    time_s: np.ndarray
+    error_m: np.ndarray
+    history: CableHistory
+    status: str
+    dt_s: float
+    rk4_steps: int
+    wall_time_s: float
+
+    def to_dict(self) -> dict:
+        return {
+            "replay_error_max_m": self.error_max_m,
+            "replay_error_rms_m": self.error_rms_m,
+            "replay_status": self.status,
+            "replay_dt_s": self.dt_s,
+            "replay_rk4_steps": self.rk4_steps,
+        }
+
+
+def replay(
+    traj: FlatnessTrajectory,
+    model: CableModel,
+    *,
+    dt_s: float | None = None,
+    t_end_s: float | None = None,
+    output_every: int | None = None,
+    stop_on_slack: bool = False,
+) -> ReplayReport:
+    """Fly the plan's tow-point path through the cable model and measure the drogue's error.
+
+    Parameters
+    ----------
+    traj : FlatnessTrajectory
+        The plan (from :func:`cosim.flatness.invert`).
+    model : CableModel
+        The forward model (normally the one the plan was computed with). Its state is reset.
+    dt_s : float, optional
+        Replay step (default: the plan's step, at most 0.1 s; sub-stepped for stability).
+    t_end_s : float, optional
+        Stop early (default: the plan's last time).
+    output_every : int, optional
+        Record (and compare) every this many steps (default: about every 0.5 s of the plan).
+    stop_on_slack : bool
+        Stop at the first slack link.
+
+    Returns
+    -------
+    ReplayReport
+    """
+    dt = min(traj.dt_s, 0.1) if dt_s is None else float(dt_s)
+    t0 = float(traj.time_s[0])
+    t1 = float(traj.time_s[-1]) if t_end_s is None else float(t_end_s)
+    every = output_every or max(1, int(round(0.5 / dt)))
+    motion = traj.tow_motion()
+    q0, v0 = traj.initial_cable_state()
+    model.init(
+        traj.tow_position_m[0],
+        traj.tow_velocity_m_s[0],
+        q0,
+        v0,
+        time_s=t0,
+        tow_acceleration=traj.tow_acceleration_m_s2[0],
+    )
+    steps_before = model.rk4_steps_taken
+    start = time.perf_counter()
+    hist = model.simulate(motion, t1 - t0, dt, output_every=every, stop_on_slack=stop_on_slack)
+    wall = time.perf_counter() - start
+    planned = _plan_drogue_at(traj, hist.time_s)
+    err = np.linalg.norm(hist.drogue_m - planned, axis=1)
+    finite = np.isfinite(err)
+    err = np.where(finite, err, math.inf)
+    return ReplayReport(
+        error_max_m=float(np.max(err)),
+        error_rms_m=float(np.sqrt(np.mean(err**2))),
+        time_s=hist.time_s,
+        error_m=err,
+        history=hist,
+        status=hist.status,
+        dt_s=dt,
+        rk4_steps=model.rk4_steps_taken - steps_before,
+        wall_time_s=wall,
+    )
+
+
+def _plan_drogue_at(traj: FlatnessTrajectory, t: np.ndarray) -> np.ndarray:
+    """The plan's drogue path at times `t` (quintic Hermite through its samples)."""
+    from .flatness import HermiteTrajectory
+
+    d = HermiteTrajectory(
+        traj.time_s, traj.drogue_m, traj.velocities_m_s[:, -1], traj.accelerations_m_s2[:, -1]
+    )
+    return d(t)[0]
+
+
+@dataclass
+class RefinedPlan:
+    """Outcome of :func:`refine`: the final plan, its replay and the iteration history."""
+
+    trajectory: FlatnessTrajectory
+    report: ReplayReport
+    errors_max_m: list[float]
+
+
+def refine(
+    path,
+    model: CableModel,
+    t_s,
+    *,
+    iterations: int = 2,
+    invert_kwargs: dict | None = None,
+    replay_kwargs: dict | None = None,
+) -> RefinedPlan:
+    """Iterate inverse and replay on the command until the replayed drogue follows the request.
+
+    Each iteration replays the current plan, takes the drogue error e(t) = replayed - requested,
+    and inverts the corrected command (request - e) again. The correction is a sampled path
+    (:class:`cosim.paths.SampledPath`), so the iteration is useful when the replay error is
+    smooth and well below the cable's cut-off (as integration and interpolation errors are).
+
+    Returns the best plan found (smallest replay error).
+    """
+    from .paths import SampledPath
+
+    ik = dict(invert_kwargs or {})
+    rk = dict(replay_kwargs or {})
+    traj = invert(path, model, t_s, **ik)
+    rep = replay(traj, model, **rk)
+    best = (rep.error_max_m, traj, rep)
+    errors = [rep.error_max_m]
+    t = traj.time_s
+    command = traj.drogue_m.copy()
+    for _ in range(iterations):
+        hist = rep.history
+        drift = hist.drogue_m - _plan_drogue_at(traj, hist.time_s)
+        corr = np.stack([np.interp(t, hist.time_s, drift[:, i]) for i in range(3)], axis=1)
+        command = command - corr
+        cmd_path = SampledPath(t, command, centre_m=tuple(np.asarray(path.centre_m, float)[:2]))
+        traj = invert(cmd_path, model, t, **ik)
+        traj.drogue_request_m = path.position(t)
+        rep = replay(traj, model, **rk)
+        errors.append(rep.error_max_m)
+        if rep.error_max_m < best[0]:
+            best = (rep.error_max_m, traj, rep)
+    return RefinedPlan(best[1], best[2], errors)
+
+
+__all__ = ["RefinedPlan", "ReplayReport", "refine", "replay"]
