@@ -141,7 +141,7 @@ def test_trimmed_turn_holds_open_loop(towplane, case, force_of_azimuth):
     trim = towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, azimuth, force0)
     assert trim.success, trim
     assert trim.residual_norm < 1e-3
-    # Thrust and stall margins: throttle below full, angle of attack well below the stall (15.5 deg).
+    # Thrust and stall margins: throttle below full, angle of attack well below C_L,max (16.6 deg).
     assert trim.throttle < 0.9
     assert math.degrees(trim.alpha_rad) < 11.0
     # Counter-clockwise orbit = left turn = negative bank. tan(phi) = v^2/(g R) for a level

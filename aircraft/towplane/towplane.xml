@@ -176,7 +176,7 @@
 
     <!-- Wing-body lift coefficient against body angle of attack (no flaps).
          Lift-curve slope 4.8 /rad (Helmbold, aspect ratio 7.56), C_L = 0.25 at alpha = 0
-         (cambered section plus wing incidence), C_L,max = 1.60 at 15.5 deg, round top,
+         (cambered section plus wing incidence), C_L,max = 1.60 at 16.6 deg (0.29 rad), round top,
          gradual loss beyond the stall. -->
     <function name="aero/cl-alpha">
       <description>Wing-body lift coefficient, static, against alpha</description>
