@@ -35,7 +35,10 @@ def main(duration_s: float = 60.0) -> dict:
     plan = plan_orbit(scenario)
     steps = int(round(duration_s / scenario.simulation.dt_s))
 
-    co, _ = build_simulation(scenario, plan, host="jsbsim") if autopilot_available() else _fallback(scenario, plan)
+    if autopilot_available():
+        co, _ = build_simulation(scenario, plan, host="jsbsim")
+    else:
+        co, _ = _fallback(scenario, plan)
     co.run(1.0)  # warm-up outside the timing
     result = co.run(duration_s)
     coupled_s = result.wall_time_s

@@ -93,7 +93,10 @@ class OrbitPlan:
         top_p, top_v, _, q, v = self.equilibrium.inertial_state(0.0)
         shift = np.array([self.geometry.center_m[0], self.geometry.center_m[1], 0.0])
         phase = math.atan2(top_p[1], top_p[0])
-        return phase, top_p + shift, top_v, q + shift, v
+        lift = np.array(
+            [0.0, 0.0, self.geometry.point(phase)[0][2] - top_p[2]]
+        )  # tilted orbit's altitude here
+        return phase, top_p + shift + lift, top_v, q + shift + lift, v
 
 
 def calm_cable_model(scenario: Scenario) -> CableModel:
@@ -134,7 +137,10 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
             f"{scenario.source}: path.kind '{kind}' needs the flatness planner's towplane path, "
             "which `cosim run` does not fly yet; use kind 'circle' or 'orbit'"
         )
-    geometry = OrbitGeometry(sol.towplane_radius_m, float(sol.top_position_m[2]), center)
+    # Optional tilt (needs the schema keys path.tilt_amplitude_m and path.tilt_phase_deg).
+    tilt_m = float(scenario.path.get("tilt_amplitude_m", 0.0))
+    tilt_phase = math.radians(float(scenario.path.get("tilt_phase_deg", 0.0)))
+    geometry = OrbitGeometry(sol.towplane_radius_m, float(sol.top_position_m[2]), center, tilt_m, tilt_phase)
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
 
 
