@@ -275,7 +275,7 @@ def run_job(
     output: Path | None = None,
     strict: bool = False,
     progress: bool = True,
-    host: str = "auto",
+    host: str | None = None,
     plots: bool = True,
 ) -> JobResult:
     """Co-simulate a scenario and write ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, plots.
@@ -289,7 +289,8 @@ def run_job(
         Accepted for the CLI contract (the orbit modes used here are always feasible).
     progress : bool
         Progress bar on stderr.
-    host : {"auto", "jsbsim", "prescribed"}
+    host : {"auto", "jsbsim", "prescribed"}, optional
+        Default: the scenario's ``simulation.host``.
     plots : bool
         Draw the figures.
 
@@ -299,6 +300,7 @@ def run_job(
         Exit code 0 when completed, 1 when the run stopped early (files are written either way).
     """
     del strict
+    host = host or scenario.simulation.host
     directory = Path(output) if output is not None else Path("runs") / scenario.name
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
     result, plan = run_scenario(scenario, host=host, progress=bar)

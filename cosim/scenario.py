@@ -167,6 +167,10 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "duration_s": (positive, 100.0),
         "blend": (one_of("erf", "polynomial", "exp", "cosine"), "erf"),
         "blend_order": (integer_at_least(1), 3),
+        # kind = "orbit" only: tilt of the towplane orbit plane (altitude varies with phase as
+        # A cos(phase - phase_A)), for wind compensation (paper Figure 5)
+        "tilt_amplitude_m": (non_negative, None),
+        "tilt_phase_deg": (finite, None),
     },
     "simulation": {
         "duration_s": (positive, 180.0),
@@ -175,6 +179,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "shape_dt_s": (positive, 2.0),
         "plan_dt_s": (positive, 0.05),
         "settle_s": (non_negative, 0.0),
+        "host": (one_of("auto", "jsbsim", "prescribed"), "auto"),
     },
 }
 
@@ -234,6 +239,7 @@ class SimulationConfig:
     shape_dt_s: float
     plan_dt_s: float
     settle_s: float
+    host: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -384,7 +390,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     )
     path_table = dict(full["path"])
     path = PathConfig(path_table.pop("kind"), path_table)
-    sim = SimulationConfig(**{k: float(v) for k, v in full["simulation"].items()})
+    sim = SimulationConfig(
+        **{k: v if isinstance(v, str) else float(v) for k, v in full["simulation"].items()}
+    )
     if sim.output_dt_s < sim.dt_s:
         raise ScenarioError(f"{source}: simulation.output_dt_s must be at least simulation.dt_s")
     nested = _nest(full)
