@@ -50,6 +50,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 from scipy.optimize import least_squares
 
@@ -395,6 +396,7 @@ class Towplane:
         self._origin_lat = math.radians(origin_lat_deg)
         self._origin_lon = math.radians(origin_lon_deg)
         self._origin_ecef = geodetic_to_ecef(self._origin_lat, self._origin_lon, 0.0)
+        self._hitch_reads = np.zeros(len(_HITCH_PROPERTIES))
         self._ecef_to_enu = ecef_to_enu_matrix(self._origin_lat, self._origin_lon)
         self._propagate = fdm.get_propagate()
         self._controls = Controls()
@@ -469,14 +471,16 @@ class Towplane:
 
         Position: CG (ECEF) plus the body-to-ECEF rotation of the hitch offset. Velocity: the CG's
         earth-relative velocity plus omega x r_hitch, with omega the body rate relative to the
-        earth (``velocities/p|q|r-rad_sec``).
+        earth (``velocities/p|q|r-rad_sec``). This runs at every frame of the coupled loop, so the
+        arithmetic is one compiled call on the raw property values (see :func:`_hitch_kinematics`).
         """
-        b2ec = self._body_to_ecef()
-        r_b = self._hitch_body_m()
-        omega = self._body_rates()
-        p_ecef = self._cg_ecef_m() + b2ec @ r_b
-        v_ecef = self._cg_velocity_ecef_m_s() + b2ec @ np.cross(omega, r_b)
-        return self._ecef_to_enu @ (p_ecef - self._origin_ecef), self._ecef_to_enu @ v_ecef
+        f = self.fdm
+        reads = self._hitch_reads
+        for i, name in enumerate(_HITCH_PROPERTIES):
+            reads[i] = f[name]
+        out = np.empty((2, 3))
+        _hitch_kinematics(reads, self._origin_ecef, self._ecef_to_enu, out)
+        return out[0], out[1]
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
@@ -559,10 +563,10 @@ class Towplane:
         """
         c = controls or self._controls
         new = Controls(
-            throttle=float(np.clip(c.throttle if throttle is None else throttle, 0.0, 1.0)),
-            elevator=float(np.clip(c.elevator if elevator is None else elevator, -1.0, 1.0)),
-            aileron=float(np.clip(c.aileron if aileron is None else aileron, -1.0, 1.0)),
-            rudder=float(np.clip(c.rudder if rudder is None else rudder, -1.0, 1.0)),
+            throttle=_clip(c.throttle if throttle is None else throttle, 0.0, 1.0),
+            elevator=_clip(c.elevator if elevator is None else elevator, -1.0, 1.0),
+            aileron=_clip(c.aileron if aileron is None else aileron, -1.0, 1.0),
+            rudder=_clip(c.rudder if rudder is None else rudder, -1.0, 1.0),
         )
         f = self.fdm
         f["fcs/throttle-cmd-norm"] = new.throttle
@@ -898,3 +902,80 @@ class Towplane:
             x0=np.asarray(lin.x0, dtype=float) * sx,
             u0=np.asarray(lin.u0, dtype=float),
         )
+
+
+#: JSBSim properties read by :meth:`Towplane.hitch_state`, in the order :func:`_hitch_kinematics` expects.
+_HITCH_PROPERTIES = (
+    "position/ecef-x-ft",
+    "position/ecef-y-ft",
+    "position/ecef-z-ft",
+    "velocities/ecef-x-fps",
+    "velocities/ecef-y-fps",
+    "velocities/ecef-z-fps",
+    "position/lat-geod-rad",
+    "position/long-gc-rad",
+    "attitude/phi-rad",
+    "attitude/theta-rad",
+    "attitude/psi-rad",
+    "velocities/p-rad_sec",
+    "velocities/q-rad_sec",
+    "velocities/r-rad_sec",
+    "external_reactions/tow/location-x-in",
+    "external_reactions/tow/location-y-in",
+    "external_reactions/tow/location-z-in",
+    "inertia/cg-x-in",
+    "inertia/cg-y-in",
+    "inertia/cg-z-in",
+)
+
+
+@numba.njit(cache=True)
+def _hitch_kinematics(reads, origin_ecef, ecef_to_enu, out):
+    """Hitch position and velocity in ENU [m, m/s] from raw JSBSim values (ft, rad, in).
+
+    The same frames as :meth:`Towplane._body_to_ecef` and :func:`structural_in_to_body_m`:
+    body-to-ECEF = (L2B @ ECEF2NED)^T, hitch offset r_b = (-dx, dy, -dz) * m/in, and
+    v = v_cg + B (omega x r_b). Writes ``out[0]`` (position) and ``out[1]`` (velocity).
+    """
+    sl, cl = math.sin(reads[6]), math.cos(reads[6])
+    so, co = math.sin(reads[7]), math.cos(reads[7])
+    ned = np.array([[-sl * co, -sl * so, cl], [-so, co, 0.0], [-cl * co, -cl * so, -sl]])
+    sf, cf = math.sin(reads[8]), math.cos(reads[8])
+    st, ct = math.sin(reads[9]), math.cos(reads[9])
+    sp, cp = math.sin(reads[10]), math.cos(reads[10])
+    l2b = np.array(
+        [
+            [ct * cp, ct * sp, -st],
+            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
+            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
+        ]
+    )
+    r = np.array(
+        [
+            -(reads[14] - reads[17]) * M_PER_IN,
+            (reads[15] - reads[18]) * M_PER_IN,
+            -(reads[16] - reads[19]) * M_PER_IN,
+        ]
+    )
+    w = np.array([reads[11], reads[12], reads[13]])
+    wxr = np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
+    b2e = (l2b @ ned).T
+    p_ecef = np.empty(3)
+    v_ecef = np.empty(3)
+    for i in range(3):
+        p_ecef[i] = reads[i] * M_PER_FT - origin_ecef[i]
+        v_ecef[i] = reads[3 + i] * M_PER_FT
+        for k in range(3):
+            p_ecef[i] += b2e[i, k] * r[k]
+            v_ecef[i] += b2e[i, k] * wxr[k]
+    for i in range(3):
+        out[0, i] = 0.0
+        out[1, i] = 0.0
+        for k in range(3):
+            out[0, i] += ecef_to_enu[i, k] * p_ecef[k]
+            out[1, i] += ecef_to_enu[i, k] * v_ecef[k]
+
+
+def _clip(value: float, lower: float, upper: float) -> float:
+    """A float clipped to [lower, upper] (cheaper than numpy on scalars, called at 120 Hz)."""
+    return lower if value < lower else upper if value > upper else float(value)
