@@ -237,9 +237,9 @@ def _solve_tension(
 # ---------------------------------------------------------------------------------------- spectral tools
 
 
-def _taper(omega: np.ndarray, cutoff: float) -> np.ndarray:
-    """Zero-phase low-pass: 1 below cutoff/2, raised-cosine roll-off to 0 at the cut-off."""
-    lo = 0.5 * cutoff
+def _taper(omega: np.ndarray, cutoff: float, passband: float = 0.5) -> np.ndarray:
+    """Zero-phase low-pass: 1 below `passband` * cutoff, raised-cosine roll-off to 0 at the cut-off."""
+    lo = passband * cutoff
     h = np.ones_like(omega)
     mid = (omega > lo) & (omega < cutoff)
     h[mid] = 0.5 * (1.0 + np.cos(math.pi * (omega[mid] - lo) / (cutoff - lo)))
@@ -261,7 +261,8 @@ class SpectralDifferentiator:
         FFT of the even extension of length 2N - 2 (smooth if the history's ends are flat).
     """
 
-    def __init__(self, samples: int, dt_s: float, periodic: bool):
+    def __init__(self, samples: int, dt_s: float, periodic: bool, passband: float = 0.5):
+        self.passband = passband
         self.samples = samples
         self.dt_s = dt_s
         self.periodic = periodic
@@ -278,7 +279,7 @@ class SpectralDifferentiator:
         X = np.fft.rfft(ext, axis=0)
         self.transforms += 1
         w = self.omega
-        h = np.ones_like(w) if cutoff_rad_s is None else _taper(w, cutoff_rad_s)
+        h = np.ones_like(w) if cutoff_rad_s is None else _taper(w, cutoff_rad_s, self.passband)
         if self.length % 2 == 0:
             h = h.copy()
             h[-1] = 0.0  # the Nyquist term has no consistent derivative
@@ -694,6 +695,8 @@ def invert(
     padding_s: float | None = None,
     towplane_altitude_m: float | None = None,
     cutoff_fraction: float = CUTOFF_FRACTION,
+    passband: float = 0.5,
+    cutoff_rad_s: float | None = None,
     band_tolerance_m: float = BAND_TOLERANCE_M,
     min_tension_N: float = 0.0,
     tolerance: float = NEWTON_TOLERANCE,
@@ -719,7 +722,14 @@ def invert(
         (:attr:`FlatnessTrajectory.towplane_altitude_error_m`); the tow altitude itself is
         implied by the drogue path.
     cutoff_fraction : float
-        Fraction of each link's cut-off frequency 2 sqrt(tau_min/(m l)) kept by the low-pass.
+        Fraction of each link's cut-off frequency 2 sqrt(tau/(m l)) kept by the low-pass (tau a
+        low percentile of the link's tension over the window, m the link's own mass mu l).
+    passband : float
+        The low-pass is 1 below ``passband`` times its cut-off and rolls off (raised cosine) to 0
+        at the cut-off.
+    cutoff_rad_s : float, optional
+        One fixed low-pass frequency for every link instead (useful in wind, where the drogue's
+        record carries real content close to the lower links' cut-offs).
     band_tolerance_m : float
         The drogue request is band-limited at the last link's cut-off; if that moves it by more
         than this the band-limited path is used and the change reported as infeasible.
@@ -750,7 +760,7 @@ def invert(
     m = model.masses_kg
     g = model.gravity
     link_mass = model.cable.linear_density_kg_m * l
-    spectral = SpectralDifferentiator(N, dt, periodic) if method == "spectral" else None
+    spectral = SpectralDifferentiator(N, dt, periodic, passband) if method == "spectral" else None
     frame = _frame_on_grid(path, t, spectral)
     window = slice(pad, pad + t_out.size)
 
@@ -794,7 +804,7 @@ def invert(
         if j == n and spectral is not None:
             # band-limit the request itself at the drogue link's cut-off
             tau_n, _ = _choose_sign(T)
-            cut = _cutoff(tau_n[window], link_mass, l, cutoff_fraction, spectral)
+            cut = _cutoff(tau_n[window], link_mass, l, cutoff_fraction, spectral, cutoff_rad_s)
             xi = frame.to_rotating(request, translate=True)
             filt = frame.to_inertial(*spectral(xi, cut), translate=True)
             dev = np.linalg.norm(filt[0] - request, axis=1)
@@ -808,7 +818,7 @@ def invert(
         tau[:, j - 1], u = _choose_sign(T)
         tang[:, j - 1] = u
         if spectral is not None:
-            cut = _cutoff(tau[window, j - 1], link_mass, l, cutoff_fraction, spectral)
+            cut = _cutoff(tau[window, j - 1], link_mass, l, cutoff_fraction, spectral, cutoff_rad_s)
             cutoffs[j - 1] = cut
             eta = frame.to_rotating(u, translate=False)
             uf, ud, udd = frame.to_inertial(*spectral(eta, cut), translate=False)
@@ -884,14 +894,22 @@ def invert(
 
 
 def _cutoff(
-    tau: np.ndarray, mass: float, l: float, fraction: float, spectral: SpectralDifferentiator
+    tau: np.ndarray,
+    mass: float,
+    l: float,
+    fraction: float,
+    spectral: SpectralDifferentiator,
+    fixed: float | None = None,
 ) -> float:
-    """Low-pass frequency of a level: `fraction` of 2 sqrt(tau_min/(m l)), below 0.8 Nyquist.
+    """Low-pass frequency of a level: `fraction` of 2 sqrt(tau_low/(m l)), below 0.8 Nyquist.
 
     `tau` is the level's tension over the output window (the padding is not used).
     """
-    tau_min = float(np.min(tau))
-    tau_ref = max(tau_min, 0.05 * float(np.median(np.abs(tau))), 1e-9)
+    if fixed is not None:
+        return min(fixed, 0.8 * spectral.nyquist_rad_s)
+    # a robust low tension: the 10th percentile, but not below a quarter of the median (where a
+    # link goes slack the plan is infeasible anyway and is reported as such)
+    tau_ref = max(float(np.percentile(tau, 10.0)), 0.25 * float(np.median(np.abs(tau))), 1e-9)
     return min(fraction * 2.0 * math.sqrt(tau_ref / (mass * l)), 0.8 * spectral.nyquist_rad_s)
 
 

@@ -85,7 +85,8 @@ def replay(
     model : CableModel
         The forward model (normally the one the plan was computed with). Its state is reset.
     dt_s : float, optional
-        Replay step (default: the plan's step, at most 0.1 s; sub-stepped for stability).
+        Replay step (default: the plan's step; the cable sub-steps it for stability, the tow
+        point following the quintic Hermite interpolant inside).
     t_end_s : float, optional
         Stop early (default: the plan's last time).
     output_every : int, optional
@@ -97,7 +98,7 @@ def replay(
     -------
     ReplayReport
     """
-    dt = min(traj.dt_s, 0.1) if dt_s is None else float(dt_s)
+    dt = traj.dt_s if dt_s is None else float(dt_s)
     t0 = float(traj.time_s[0])
     t1 = float(traj.time_s[-1]) if t_end_s is None else float(t_end_s)
     every = output_every or max(1, int(round(0.5 / dt)))
