@@ -49,10 +49,12 @@ NODE_TOLERANCE = 1e-13
 ACCEPT_RESIDUAL = 1e-9
 #: Tolerance on the top altitude when solving for the drogue altitude [m].
 ALTITUDE_TOLERANCE_M = 1e-9
+#: Default upper end of the drogue-radius scan, as a multiple of the towplane radius.
+SCAN_RANGE_FACTOR = 2.0
 #: Default number of drogue-radius samples in the :func:`solve_orbit` scan (lumped model).
-SCAN_POINTS_LUMPED = 400
+SCAN_POINTS_LUMPED = 600
 #: Default number of samples for the continuum scan (each sample is an ODE solve).
-SCAN_POINTS_CONTINUUM = 120
+SCAN_POINTS_CONTINUUM = 150
 #: A real part above ``STABILITY_TOLERANCE * max|lambda|`` counts as unstable.
 STABILITY_TOLERANCE = 1e-7
 
@@ -410,13 +412,16 @@ class _LumpedProblem:
         return self.top[2] - drogue_altitude_m if res <= ACCEPT_RESIDUAL else math.nan
 
 
-def _solve_drogue_altitude(height, towplane_altitude_m: float, guess_height_m: float) -> float:
+def _solve_drogue_altitude(
+    height, towplane_altitude_m: float, guess_height_m: float, tolerance_m: float = ALTITUDE_TOLERANCE_M
+) -> float:
     """Drogue altitude z with z + height(z) = towplane altitude.
 
     `height(z)` depends on z only through the density, so g(z) = z + height(z) - z_t has a slope
     near 1 and the secant method converges in a few steps. The iteration is safeguarded: a
     step into a region where `height` has no solution (NaN) is halved, and once a sign change
-    is bracketed, steps leaving the bracket are replaced by bisection.
+    is bracketed, steps leaving the bracket are replaced by bisection. `tolerance_m` must
+    exceed the noise of `height` (an ODE solution is only as exact as its tolerance).
     """
     z_t = towplane_altitude_m
 
@@ -431,7 +436,7 @@ def _solve_drogue_altitude(height, towplane_altitude_m: float, guess_height_m: f
             break
     if not math.isfinite(z0):
         return math.nan
-    if abs(g0) <= ALTITUDE_TOLERANCE_M:
+    if abs(g0) <= tolerance_m:
         return z0
     lo = hi = math.nan  # bracket: g(lo) < 0 < g(hi)
     if g0 < 0:
@@ -448,7 +453,7 @@ def _solve_drogue_altitude(height, towplane_altitude_m: float, guess_height_m: f
             halvings += 1
         if not math.isfinite(g1):
             return math.nan
-        if abs(g1) <= ALTITUDE_TOLERANCE_M:
+        if abs(g1) <= tolerance_m:
             return z1
         if g1 < 0:
             lo = z1 if not (lo > z1) else lo
@@ -457,6 +462,8 @@ def _solve_drogue_altitude(height, towplane_altitude_m: float, guess_height_m: f
         z2 = z1 - g1 * (z1 - z0) / (g1 - g0) if g1 != g0 else z1 - g1
         if math.isfinite(lo) and math.isfinite(hi) and not (min(lo, hi) < z2 < max(lo, hi)):
             z2 = 0.5 * (lo + hi)
+        if abs(z2 - z1) <= 1e-14 * max(1.0, abs(z1)):
+            return z1 if abs(g1) <= 1e3 * tolerance_m else math.nan  # stagnated at round-off
         z0, g0, z1 = z1, g1, z2
     return math.nan
 
@@ -634,7 +641,8 @@ class _ContinuumProblem:
     def solution(
         self, r_d: float, omega: float, z_t: float, guess_height: float, rtol: float | None = None
     ) -> RelativeEquilibrium | None:
-        z_d = _solve_drogue_altitude(lambda z: self.height(r_d, z, omega, rtol), z_t, guess_height)
+        tolerance = max(ALTITUDE_TOLERANCE_M, 10.0 * (self.rtol if rtol is None else rtol) * self.length)
+        z_d = _solve_drogue_altitude(lambda z: self.height(r_d, z, omega, rtol), z_t, guess_height, tolerance)
         if not math.isfinite(z_d):
             return None
         sol = self.integrate(r_d, z_d, omega, dense=True, rtol=rtol)
@@ -725,9 +733,12 @@ def solve_orbit(
     """Every relative equilibrium whose tow point flies a given circle.
 
     The towplane's rate is omega = V / R_t. The drogue radius r_d is scanned on a uniform grid
-    over (0, r_max] (r_max = R_t by default: with drag the drogue lags inside the towplane's
-    circle), the top radius R_t(r_d) is computed at each point, and every sign change of
-    R_t(r_d) - R_t is refined with Brent's method. Between samples where the residual has a
+    over [0, r_max], the top radius R_t(r_d) is computed at each point, and every sign change
+    of R_t(r_d) - R_t is refined with Brent's method. The default r_max = 2 R_t: with the
+    baseline's drag the drogue circles far inside the towplane (R_d/R_t ~ 0.06), but with
+    little cable drag the curve R_t(r_d) folds and equilibria with the drogue near or outside
+    the towplane's circle exist (a grid of 600 points, 0.6 m apart for the baseline; 150 for
+    the continuum, whose every sample is an ODE solve). Between samples where the residual has a
     local extremum, the extremum is located (bounded minimisation) so that a pair of close
     roots that the grid straddles is not missed. R_t(0) = 0 (a cable hanging on the axis),
     so the scan starts below the target.
@@ -761,7 +772,7 @@ def solve_orbit(
     model, problem = _problem_for(model_or_params, kind)
     omega = airspeed_m_s / orbit_radius_m
     z_t = towplane_altitude_m
-    r_max = orbit_radius_m if max_drogue_radius_m is None else max_drogue_radius_m
+    r_max = SCAN_RANGE_FACTOR * orbit_radius_m if max_drogue_radius_m is None else max_drogue_radius_m
     points = scan_points or (SCAN_POINTS_LUMPED if kind == "lumped" else SCAN_POINTS_CONTINUUM)
     # Scanning with a looser ODE tolerance is enough to bracket; roots are refined tightly.
     scan_rtol = 1e-8 if kind == "continuum" else None
@@ -925,8 +936,8 @@ def lumped_stability(model: CableModel, eq: RelativeEquilibrium) -> np.ndarray:
         raise ValueError("the equilibrium and the model have different link counts")
     basis = null_space(constraint_jacobian(eq.top_position_m, q0))  # (3n, 2n)
     v0 = np.zeros_like(q0)
-    h_q = 1e-6 * model.cable.length_m
-    h_v = 1e-6 * max(1.0, eq.towplane_airspeed_m_s)
+    h_q = 1e-8 * model.cable.length_m
+    h_v = 1e-8 * max(1.0, eq.towplane_airspeed_m_s)
     m = basis.shape[1]
     dq = np.empty((3 * n, m))
     dv = np.empty((3 * n, m))
