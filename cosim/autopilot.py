@@ -1,0 +1,978 @@
+"""Autopilot for the JSBSim towplane: orbit and path guidance, bank, pitch, yaw and speed loops.
+
+Structure (all loops run at every JSBSim frame, 120 Hz):
+
+- **Guidance** (outer, lateral). A reference point on the path: the nearest point of the circle
+  in orbit mode (:meth:`Autopilot.command_orbit`), the planned point at time t in path mode
+  (:meth:`Autopilot.command_path`). The lateral acceleration command to the left of the track is
+  the path's own (feed-forward: v_t^2/R on the circle, the planned acceleration normal to the
+  planned velocity on a path) plus PID feedback on the cross-track error and PD on its rate. It
+  becomes a bank command of a coordinated turn, phi = -atan(a_left / g) (JSBSim: positive bank =
+  right wing down, so a left turn is a negative bank), clipped to +-``max_bank_rad``.
+- **Along track** (path mode). Airspeed command = the planned speed relative to the estimated
+  wind plus P feedback on the along-track error, clipped to [min, max] airspeed.
+- **Altitude** (outer, longitudinal). Pitch command = trim pitch + PID on the altitude error
+  (with the planned climb rate as feed-forward of the rate term).
+- **Inner loops.** Aileron: PD on the bank error (bank rate = Euler rate phi-dot) with a slow
+  integral. Elevator: PD on the pitch error (Euler rate theta-dot, zero in a steady level turn).
+  Rudder: PI on side-slip plus a yaw damper on the yaw rate's deviation from the coordinated
+  turn's, g sin(phi) cos(theta) / V. Throttle: PI on airspeed around the trim throttle (the
+  feed-forward); the integrator takes up the engine's non-linear throttle map.
+
+Integrators stop integrating while their output (or, for the cross-track integrator, the bank
+command) is saturated in the direction the error pushes (conditional integration), and they are
+clamped.
+
+Gains come from :func:`design_gains`: python-control loop shaping on the SI linear model of the
+trimmed JSBSim towplane (:meth:`cosim.towplane.Towplane.linearize`), loop by loop (yaw, roll,
+pitch, altitude, speed, guidance, along-track), each closed around the loops before it. Every
+PD/PID pair is solved exactly for a crossover frequency and a phase margin at that frequency
+(the loop transfer is linear in the two gains). :func:`analyse` then breaks each loop in turn with
+all the others closed and reports gain and phase margins, crossover and closed-loop bandwidth
+(:class:`DesignReport`; ``python -m cosim.autopilot`` prints it). The controls act one JSBSim
+frame late and are held over a frame: the analysis includes a 1.5-frame delay (second-order
+Pade) on every input.
+
+:meth:`Autopilot.update` uses plain floats and ``math`` only; it reads the aircraft through
+``towplane.state()`` (SI, ENU), so no unit conversions live here.
+"""
+
+from __future__ import annotations
+
+import bisect
+import functools
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from .atmosphere import GRAVITY_M_S2
+from .towplane import Controls, LinearModel, Towplane
+
+#: Design point (DESIGN.md section 6): baseline orbit and the baseline cable's pull.
+DESIGN_RADIUS_M = 178.25
+DESIGN_AIRSPEED_M_S = 35.0
+DESIGN_ALTITUDE_M = 2500.0
+DESIGN_TOW_TENSION_N = 233.0
+DESIGN_TOW_DEPRESSION_RAD = math.radians(80.0)
+
+_G = GRAVITY_M_S2
+
+
+# ---------------------------------------------------------------------------------------------
+# Signals shared by the run-time law and the linear design (one definition, two uses)
+# ---------------------------------------------------------------------------------------------
+def euler_roll_rate(p: float, q: float, r: float, roll: float, pitch: float) -> float:
+    """phi-dot [rad/s] from the body rates (zero in a steady turn, unlike p)."""
+    return p + math.tan(pitch) * (q * math.sin(roll) + r * math.cos(roll))
+
+
+def euler_pitch_rate(q: float, r: float, roll: float) -> float:
+    """theta-dot [rad/s] from the body rates (zero in a steady level turn, unlike q)."""
+    return q * math.cos(roll) - r * math.sin(roll)
+
+
+def coordinated_yaw_rate(roll: float, pitch: float, airspeed: float) -> float:
+    """Body yaw rate r [rad/s] of a level coordinated turn at this bank, pitch and airspeed."""
+    return _G * math.sin(roll) * math.cos(pitch) / airspeed
+
+
+def bank_for_left_acceleration(a_left_m_s2: float) -> float:
+    """Bank [rad] (JSBSim sign: right wing down positive) of a coordinated turn with this
+    horizontal acceleration to the left of the track."""
+    return -math.atan(a_left_m_s2 / _G)
+
+
+# ---------------------------------------------------------------------------------------------
+# Gains, targets and report
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Gains:
+    """Autopilot gains (SI; control surfaces and throttle in normalised units).
+
+    Inner loops (``u = u_trim - (k1 (e + w_i * integral e) + k2 * rate)``):
+
+    roll_rad / roll_rate_s / roll_integral_rad_s : aileron per rad of bank error, per rad/s of
+        phi-dot, and the integral corner [rad/s].
+    sideslip / yaw_rate_s / sideslip_integral_rad_s : rudder per rad of side-slip, per rad/s of
+        yaw-rate deviation from the coordinated turn's, and the integral corner.
+    pitch / pitch_rate_s : elevator per rad of pitch error, per rad/s of theta-dot.
+    speed_per_m_s / speed_integral_rad_s : throttle per m/s of airspeed error, integral corner.
+
+    Outer loops:
+
+    altitude_rad_m / climb_rad_s_m / altitude_integral_rad_s : pitch command per m of altitude
+        error, per m/s of climb-rate error, integral corner.
+    cross_m_s2_m / cross_rate_s / cross_integral_rad_s : lateral acceleration command per m of
+        cross-track error, per m/s of cross-track rate, integral corner.
+    along_s : airspeed command per m of along-track error [1/s].
+    """
+
+    roll_rad: float
+    roll_rate_s: float
+    roll_integral_rad_s: float
+    sideslip: float
+    yaw_rate_s: float
+    sideslip_integral_rad_s: float
+    pitch: float
+    pitch_rate_s: float
+    speed_per_m_s: float
+    speed_integral_rad_s: float
+    altitude_rad_m: float
+    climb_rad_s_m: float
+    altitude_integral_rad_s: float
+    cross_m_s2_m: float
+    cross_rate_s: float
+    cross_integral_rad_s: float
+    along_s: float
+
+
+@dataclass(frozen=True)
+class DesignTargets:
+    """Crossover frequencies [rad/s], phase margins [rad] and integral corners (fractions of the
+    crossover) of the sequential loop-shaping design."""
+
+    dutch_roll_damping: float = 0.5
+    sideslip_crossover_rad_s: float = 0.5
+    sideslip_integral_ratio: float = 0.2
+    roll_crossover_rad_s: float = 2.5
+    roll_phase_margin_rad: float = math.radians(60.0)
+    roll_integral_ratio: float = 0.1
+    pitch_crossover_rad_s: float = 3.0
+    pitch_phase_margin_rad: float = math.radians(60.0)
+    altitude_crossover_rad_s: float = 0.6
+    altitude_phase_margin_rad: float = math.radians(55.0)
+    altitude_integral_ratio: float = 0.15
+    speed_crossover_rad_s: float = 0.5
+    speed_integral_ratio: float = 0.3
+    guidance_crossover_rad_s: float = 0.4
+    guidance_phase_margin_rad: float = math.radians(55.0)
+    guidance_integral_ratio: float = 0.12
+    along_crossover_rad_s: float = 0.1
+    #: Control delay in the analysis [frames]: one JSBSim frame of lag plus half a frame of hold.
+    delay_frames: float = 1.5
+
+
+@dataclass(frozen=True)
+class LoopMargins:
+    """Stability margins of one loop, broken at `break_point` with every other loop closed."""
+
+    name: str
+    break_point: str
+    gain_margin_dB: float
+    phase_margin_deg: float
+    crossover_rad_s: float
+    phase_crossover_rad_s: float
+    bandwidth_rad_s: float
+
+
+@dataclass(frozen=True)
+class DesignReport:
+    """Result of :func:`analyse`: the design point, the gains, margins and closed-loop poles."""
+
+    trim: dict
+    gains: Gains
+    loops: tuple[LoopMargins, ...]
+    closed_loop_poles: np.ndarray
+    open_loop_poles: np.ndarray
+    stable: bool
+    extra: dict = field(default_factory=dict)
+
+    def loop(self, name: str) -> LoopMargins:
+        """The margins of the loop called `name`."""
+        for m in self.loops:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def format(self) -> str:
+        """Human-readable table."""
+        t = self.trim
+        lines = [
+            f"design point: V = {t['airspeed_m_s']:.2f} m/s, R = {t['radius_m']:.2f} m, "
+            f"h = {t['altitude_m']:.0f} m, bank = {math.degrees(t['bank_rad']):.2f} deg, "
+            f"throttle = {t['throttle']:.3f}, tow {t['tow_tension_N']:.0f} N",
+            "",
+            f"{'loop':<12}{'break at':<12}{'GM [dB]':>9}{'PM [deg]':>10}{'wc [rad/s]':>12}"
+            f"{'w180 [rad/s]':>14}{'BW [rad/s]':>12}",
+        ]
+        for m in self.loops:
+            lines.append(
+                f"{m.name:<12}{m.break_point:<12}{m.gain_margin_dB:9.1f}{m.phase_margin_deg:10.1f}"
+                f"{m.crossover_rad_s:12.3f}{m.phase_crossover_rad_s:14.2f}{m.bandwidth_rad_s:12.3f}"
+            )
+        lines.append("")
+        lines.append("gains:")
+        for k, v in asdict(self.gains).items():
+            lines.append(f"  {k:<26}{v: .5g}")
+        cl = self.closed_loop_poles
+        slow = cl[np.argmax(cl.real)]
+        ol = self.open_loop_poles
+        lines.append("")
+        lines.append(
+            f"open loop: max Re(pole) = {ol.real.max():+.4f} /s; closed loop: max Re(pole) = "
+            f"{slow.real:+.4f} /s ({'stable' if self.stable else 'UNSTABLE'})"
+        )
+        for k, v in self.extra.items():
+            lines.append(f"{k}: {v}")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# Linear model for the design
+# ---------------------------------------------------------------------------------------------
+#: State order of the design model: aircraft states (lat, lon and heading dropped), then the
+#: guidance states (cross-track error outward [m], course error outward [rad], along-track
+#: error, positive behind the reference [m]).
+_XN = ("airspeed_m_s", "alpha_rad", "pitch_rad", "q_rad_s", "beta_rad", "roll_rad",
+       "p_rad_s", "r_rad_s", "altitude_m", "cross_m", "course_rad", "along_m")
+_UN = ("throttle", "aileron", "elevator", "rudder")
+
+
+@dataclass(frozen=True)
+class _DesignPlant:
+    A: np.ndarray
+    B: np.ndarray
+    x0: dict
+    radius_m: float
+    ground_speed_m_s: float
+
+
+def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | None = None) -> _DesignPlant:
+    """Reduce a :class:`LinearModel` of a counter-clockwise turn to the design model.
+
+    Latitude, longitude, heading and engine speed are dropped. JSBSim's engine-speed state
+    (constant-speed propeller on its governor) feeds no other state (its column is zero but for
+    its own +0.03 /s entry), so it is neither a flight mode nor observable. The heading's columns in JSBSim's linearisation
+    come from the tow force (fixed in the local frame during the linearisation, while the real
+    cable turns with the track) and the earth's rotation. The heading-rate row drives the
+    course-error state: d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course,
+    d(along)/dt = -dV.
+    """
+    idx = [lin.index(n) for n in _XN[:9]]
+    i_psi = lin.index("heading_rad")
+    uidx = [lin.u_names.index(n) for n in _UN]
+    n = len(_XN)
+    A = np.zeros((n, n))
+    B = np.zeros((n, 4))
+    A[:9, :9] = lin.A[np.ix_(idx, idx)]
+    B[:9] = lin.B[np.ix_(idx, uidx)]
+    x0 = {name: float(lin.x0[i]) for name, i in zip(_XN[:9], idx, strict=True)}
+    v = x0["airspeed_m_s"] if ground_speed_m_s is None else ground_speed_m_s
+    R = float(radius_m)
+    ic, ich, ia = _XN.index("cross_m"), _XN.index("course_rad"), _XN.index("along_m")
+    iv = _XN.index("airspeed_m_s")
+    A[ic, ich] = v
+    A[ich, :9] = lin.A[i_psi, idx]
+    A[ich, iv] += 1.0 / R
+    A[ich, ic] -= v / R**2
+    B[ich] = lin.B[i_psi, uidx]
+    A[ia, iv] = -1.0
+    return _DesignPlant(A=A, B=B, x0=x0, radius_m=R, ground_speed_m_s=v)
+
+
+def _row(**entries: float) -> np.ndarray:
+    r = np.zeros(len(_XN))
+    for k, val in entries.items():
+        r[_XN.index(k)] = val
+    return r
+
+
+def _jacobian_row(fun, names: tuple[str, ...], x0: dict, h: float = 1e-6) -> np.ndarray:
+    """Row of d fun / d state (central differences) at the trim, for a signal of the run-time law."""
+    args = [x0[n] for n in names]
+    r = np.zeros(len(_XN))
+    for k, n in enumerate(names):
+        a, b = list(args), list(args)
+        a[k] += h
+        b[k] -= h
+        r[_XN.index(n)] = (fun(*a) - fun(*b)) / (2 * h)
+    return r
+
+
+def _signal_rows(plant: _DesignPlant) -> dict[str, np.ndarray]:
+    """Linearised feedback signals of the run-time law, as rows acting on the design state."""
+    x0 = plant.x0
+    return {
+        "phi": _row(roll_rad=1.0),
+        "phidot": _jacobian_row(euler_roll_rate, ("p_rad_s", "q_rad_s", "r_rad_s", "roll_rad", "pitch_rad"), x0),
+        "theta": _row(pitch_rad=1.0),
+        "thetadot": _jacobian_row(euler_pitch_rate, ("q_rad_s", "r_rad_s", "roll_rad"), x0),
+        "beta": _row(beta_rad=1.0),
+        "r_dev": _row(r_rad_s=1.0)
+        - _jacobian_row(coordinated_yaw_rate, ("roll_rad", "pitch_rad", "airspeed_m_s"), x0),
+        "V": _row(airspeed_m_s=1.0),
+        "h": _row(altitude_m=1.0),
+        "hdot": plant.A[_XN.index("altitude_m")].copy(),
+        "cross": _row(cross_m=1.0),
+        "cross_rate": plant.A[_XN.index("cross_m")].copy(),
+        "along": _row(along_m=1.0),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Loop algebra (python-control)
+# ---------------------------------------------------------------------------------------------
+def _ct():
+    import control
+
+    return control
+
+
+def _pid_block(ct, name, out_name, row1, row2, k1, k2, wi, cmd=None, ff_row=None):
+    """out = -(k1 (s1 + wi * int s1) + k2 s2) [+ ff_row y]; s1 = row1 y - cmd, s2 = row2 y.
+
+    Inputs: the design state y (named y[i]) and optionally the command input `cmd` (a name).
+    """
+    n = len(_XN)
+    m = n + (1 if cmd else 0)
+    b1 = np.concatenate([row1, [-1.0] if cmd else []])
+    d = -(k1 * b1 + k2 * np.concatenate([row2, [0.0] if cmd else []]))
+    if ff_row is not None:
+        d[:n] += ff_row
+    inputs = [f"y[{i}]" for i in range(n)] + ([cmd] if cmd else [])
+    if wi > 0.0:
+        sys = ct.ss([[0.0]], b1.reshape(1, m), [[-k1 * wi]], d.reshape(1, m))
+    else:
+        sys = ct.ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((1, 0)), d.reshape(1, m))
+    return ct.ss(sys, inputs=inputs, outputs=[out_name], name=name)
+
+
+def _plant_sys(ct, plant: _DesignPlant, dt_s: float, delay_frames: float, rename: dict):
+    n = len(_XN)
+    P = ct.ss(plant.A, plant.B, np.eye(n), np.zeros((n, 4)), inputs=[f"ud[{i}]" for i in range(4)],
+              outputs=[f"y[{i}]" for i in range(n)], name="plant")
+    blocks = [P]
+    for i, sig in enumerate(_SIG):
+        if delay_frames > 0:
+            num, den = ct.pade(delay_frames * dt_s, 2)
+            d = ct.tf2ss(ct.tf(num, den))
+        else:
+            d = ct.ss([], [], [], [[1.0]])
+        blocks.append(ct.ss(d, inputs=[rename.get(sig, sig)], outputs=[f"ud[{i}]"], name=f"delay{i}"))
+    return blocks
+
+
+#: Controller output names of the four actuators, in the order of _UN.
+_SIG = ("thr", "ail", "ele", "rud")
+#: Loop name -> the signal at which it is broken (a controller output; its destination input is
+#: renamed to "open_in").
+_LOOPS = {
+    "yaw": "rud",
+    "roll": "ail",
+    "pitch": "ele",
+    "speed": "thr",
+    "altitude": "theta_c",
+    "guidance": "phi_c",
+    "along": "V_c",
+}
+
+
+def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str, rename: dict):
+    """Controller blocks for gains `g`; mode 'orbit' (no along-track loop) or 'path'."""
+    x0 = plant.x0
+    phi0 = x0["roll_rad"]
+    c2 = math.cos(phi0) ** 2
+    # Lateral acceleration gains -> bank gains at the trim bank: dphi = -(cos^2 phi0 / g) da_left,
+    # and on a counter-clockwise circle e_left = -cross.
+    k_e, k_d = g.cross_m_s2_m * c2 / _G, g.cross_rate_s * c2 / _G
+    ff = -(c2 / _G) * (2.0 * plant.ground_speed_m_s / plant.radius_m) * rows["V"]
+    r = rename.get
+    b = [
+        _pid_block(ct, "yaw", "rud", rows["beta"], -rows["r_dev"], g.sideslip, g.yaw_rate_s,
+                   g.sideslip_integral_rad_s),
+        _pid_block(ct, "roll", "ail", rows["phi"], rows["phidot"], g.roll_rad, g.roll_rate_s,
+                   g.roll_integral_rad_s, cmd=r("phi_c", "phi_c")),
+        _pid_block(ct, "pitch", "ele", -rows["theta"], -rows["thetadot"], g.pitch, g.pitch_rate_s,
+                   0.0, cmd="theta_c_neg"),
+        _pid_block(ct, "speed", "thr", rows["V"], 0 * rows["V"], g.speed_per_m_s, 0.0,
+                   g.speed_integral_rad_s, cmd=r("V_c", "V_c")),
+        _pid_block(ct, "altitude", "theta_c", rows["h"], rows["hdot"], g.altitude_rad_m,
+                   g.climb_rad_s_m, g.altitude_integral_rad_s),
+        _pid_block(ct, "guidance", "phi_c", rows["cross"], rows["cross_rate"], k_e, k_d,
+                   g.cross_integral_rad_s, ff_row=ff),
+        # The pitch block's error is theta_c - theta: feed it -theta_c through a sign block.
+        ct.ss([], [], [], [[-1.0]], inputs=[r("theta_c", "theta_c")], outputs=["theta_c_neg"], name="neg"),
+    ]
+    along = g.along_s if mode == "path" else 0.0
+    b.append(_pid_block(ct, "along", "V_c", -rows["along"], 0 * rows["V"], along, 0.0, 0.0))
+    return b
+
+
+def _closed(ct, plant, g, rows, mode, dt_s, delay_frames, open_loop: str | None, extra_out=()):
+    """Interconnection (by signal name) with every loop closed except `open_loop`.
+
+    The open loop's input is "open_in" (where its signal would enter), its first output the
+    controller's signal for that loop, then `extra_out`.
+    """
+    rename = {_LOOPS[open_loop]: "open_in"} if open_loop else {}
+    blocks = _plant_sys(ct, plant, dt_s, delay_frames, rename) + _controller_blocks(ct, plant, g, rows, mode, rename)
+    inplist = ["open_in"] if open_loop else []
+    outlist = ([_LOOPS[open_loop]] if open_loop else []) + list(extra_out)
+    return ct.interconnect(blocks, inplist=inplist, outlist=outlist, check_unused=False)
+
+
+def _solve_pd(G1: complex, G2: complex, wc: float, pm: float, wi_ratio: float) -> tuple[float, float]:
+    """Gains (k1, k2) with k1 (1 + wi/(j wc)) G1 + k2 G2 = -exp(j pm): crossover wc, margin pm.
+
+    When the exact solution needs a negative gain (the plant already has the phase, e.g. a
+    well-damped roll mode needs no rate feedback), the rate gain is set to zero and k1 alone
+    gives the crossover; the phase margin is then whatever the plant leaves (reported by
+    :func:`analyse`).
+    """
+    a1 = (1.0 + wi_ratio * wc / (1j * wc)) * G1
+    target = -np.exp(1j * pm)
+    M = np.array([[a1.real, G2.real], [a1.imag, G2.imag]])
+    k1, k2 = np.linalg.solve(M, [target.real, target.imag])
+    if k1 <= 0.0 or k2 < 0.0:
+        k1, k2 = 1.0 / abs(a1), 0.0
+    return float(k1), float(k2)
+
+
+def _dutch_roll(poles: np.ndarray) -> complex:
+    """The Dutch-roll pole: the complex pole nearest 2 rad/s (the open-loop one is -0.59 +- 1.96j)."""
+    c = poles[poles.imag > 0.3]
+    return complex(c[np.argmin(np.abs(np.abs(c) - 2.0))])
+
+
+def _yaw_damper_gain(ct, plant, g, rows, dt_s, delay_frames, zeta: float) -> float:
+    """Smallest yaw-damper gain giving the Dutch roll damping ratio `zeta` (scan of the root locus);
+    the gain of best damping if `zeta` is out of reach."""
+    L = -_closed(ct, plant, g, rows, "orbit", dt_s, delay_frames, "yaw")
+    # rudder = +k r_dev: L is from the rudder to -(yaw block output); scale a unit-gain loop.
+    gains = np.linspace(0.0, 3.0, 301)
+    best_k, best_z = 0.0, -1.0
+    for k in gains:
+        g_k = replace(g, yaw_rate_s=float(k))
+        cl = ct.feedback(-_closed(ct, plant, g_k, rows, "orbit", dt_s, delay_frames, "yaw"), 1)
+        p = _dutch_roll(np.linalg.eigvals(cl.A))
+        z = -p.real / abs(p)
+        if z >= zeta:
+            return float(k)
+        if z > best_z:
+            best_k, best_z = float(k), z
+    del L
+    return best_k
+
+
+def _open_response(ct, plant, g, rows, mode, dt_s, delay_frames, loop, w, signal_rows):
+    """Responses at frequency w from the open end of `loop` to linear signals (rows on y)."""
+    n = len(_XN)
+    sys = _closed(ct, plant, g, rows, mode, dt_s, delay_frames, loop,
+                  extra_out=[f"y[{i}]" for i in range(n)])
+    resp = np.asarray(sys(1j * w)).reshape(-1)[1:]  # first output is the loop's own signal
+    return [complex(r @ resp) for r in signal_rows]
+
+
+def design_gains(
+    lin: LinearModel,
+    radius_m: float = DESIGN_RADIUS_M,
+    *,
+    dt_s: float = 1.0 / 120.0,
+    targets: DesignTargets | None = None,
+) -> Gains:
+    """Design the gains by sequential loop shaping on the linearised JSBSim towplane.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        From :meth:`Towplane.linearize` at a counter-clockwise orbit trim (see
+        :func:`linearize_design_point`).
+    radius_m : float
+        Orbit radius of the trim [m].
+    dt_s : float
+        Controller (JSBSim) step, for the delay in the analysis.
+    targets : DesignTargets, optional
+
+    Returns
+    -------
+    Gains
+
+    Notes
+    -----
+    Order: yaw (rudder), roll (aileron), pitch (elevator), altitude (pitch command), speed
+    (throttle), guidance (bank command), along-track (airspeed command). Each loop is designed
+    with the loops before it closed and the ones after it open (their gains zero). For the
+    two-gain loops the complex equation L(j wc) = -exp(j PM) is linear in the two gains and is
+    solved exactly; the single-gain loops (speed PI, along-track P) are scaled to |L(j wc)| = 1.
+    """
+    ct = _ct()
+    t = targets or DesignTargets()
+    plant = design_plant(lin, radius_m)
+    rows = _signal_rows(plant)
+    zero = Gains(*([0.0] * len(Gains.__dataclass_fields__)))
+    g = zero
+    d = t.delay_frames
+
+    def resp(loop, w, names, mode="orbit"):
+        return _open_response(ct, plant, g, rows, mode, dt_s, d, loop, w, [sig(n) for n in names])
+
+    def sig(name):
+        # Signals as the controller blocks see them (sign conventions of _controller_blocks).
+        return {
+            "-r_dev": -rows["r_dev"], "-theta": -rows["theta"], "-thetadot": -rows["thetadot"],
+        }.get(name, rows.get(name))
+
+    # 1. yaw damper on the yaw-rate deviation: the gain that damps the Dutch roll to the target
+    #    damping ratio (closed-loop eigenvalues over a gain scan, the root locus), then a
+    #    side-slip PI to the side-slip crossover.
+    kr = _yaw_damper_gain(ct, plant, g, rows, dt_s, d, t.dutch_roll_damping)
+    g = replace(g, yaw_rate_s=kr)
+    w = t.sideslip_crossover_rad_s
+    (G1,) = resp("yaw", w, ["beta"])
+    wi = t.sideslip_integral_ratio * w
+    g = replace(g, sideslip=1.0 / abs((1.0 + wi / (1j * w)) * G1), sideslip_integral_rad_s=wi)
+    # 2. roll
+    w = t.roll_crossover_rad_s
+    G1, G2 = resp("roll", w, ["phi", "phidot"])
+    kp, kd = _solve_pd(G1, G2, w, t.roll_phase_margin_rad, t.roll_integral_ratio)
+    g = replace(g, roll_rad=kp, roll_rate_s=kd, roll_integral_rad_s=t.roll_integral_ratio * w)
+    # 3. pitch
+    w = t.pitch_crossover_rad_s
+    G1, G2 = resp("pitch", w, ["-theta", "-thetadot"])
+    kp, kd = _solve_pd(G1, G2, w, t.pitch_phase_margin_rad, 0.0)
+    g = replace(g, pitch=kp, pitch_rate_s=kd)
+    # 4. altitude (break at the pitch command)
+    w = t.altitude_crossover_rad_s
+    G1, G2 = resp("altitude", w, ["h", "hdot"])
+    kp, kd = _solve_pd(G1, G2, w, t.altitude_phase_margin_rad, t.altitude_integral_ratio)
+    g = replace(g, altitude_rad_m=kp, climb_rad_s_m=kd, altitude_integral_rad_s=t.altitude_integral_ratio * w)
+    # 5. speed PI: |L(j wc)| = 1
+    w = t.speed_crossover_rad_s
+    (G1,) = resp("speed", w, ["V"])
+    wi = t.speed_integral_ratio * w
+    g = replace(g, speed_per_m_s=1.0 / abs((1.0 + wi / (1j * w)) * G1), speed_integral_rad_s=wi)
+    # 6. guidance (break at the bank command); gains converted to lateral acceleration.
+    w = t.guidance_crossover_rad_s
+    G1, G2 = resp("guidance", w, ["cross", "cross_rate"])
+    ke, kd = _solve_pd(G1, G2, w, t.guidance_phase_margin_rad, t.guidance_integral_ratio)
+    c2 = math.cos(plant.x0["roll_rad"]) ** 2
+    g = replace(g, cross_m_s2_m=ke * _G / c2, cross_rate_s=kd * _G / c2,
+                cross_integral_rad_s=t.guidance_integral_ratio * w)
+    # 7. along-track P (path mode), break at the airspeed command.
+    w = t.along_crossover_rad_s
+    g = replace(g, along_s=1.0)
+    (G1,) = resp("along", w, ["along"], mode="path")
+    g = replace(g, along_s=1.0 / abs(G1))
+    return g
+
+
+_OMEGA = np.logspace(-3, 3, 4000)
+
+
+def _bandwidth(ct, L) -> float:
+    """Closed-loop bandwidth: lowest frequency where |L / (1 + L)| falls 3 dB below its value at
+    the lowest frequency of the grid."""
+    resp = np.asarray(L(1j * _OMEGA)).reshape(-1)
+    T = np.abs(resp / (1.0 + resp))
+    below = np.nonzero(T < T[0] / math.sqrt(2.0))[0]
+    return float(_OMEGA[below[0]]) if below.size else float("nan")
+
+
+def analyse(
+    lin: LinearModel,
+    gains: Gains,
+    radius_m: float = DESIGN_RADIUS_M,
+    *,
+    dt_s: float = 1.0 / 120.0,
+    delay_frames: float = 1.5,
+    trim: dict | None = None,
+) -> DesignReport:
+    """Margins of every loop (broken in turn, all others closed) and the closed-loop poles."""
+    ct = _ct()
+    plant = design_plant(lin, radius_m)
+    rows = _signal_rows(plant)
+    loops = []
+    for name, sig in _LOOPS.items():
+        mode = "path" if name == "along" else "orbit"
+        # Negative feedback convention: L = -(open-end output / open-end input).
+        L = -_closed(ct, plant, gains, rows, mode, dt_s, delay_frames, name)
+        # Margins from a dense frequency response (no slycot for exact state-space reductions).
+        Lf = ct.frd(L, _OMEGA)
+        gm, pm, _, wg, wp, _ = ct.stability_margins(Lf, returnall=False)
+        bw = _bandwidth(ct, L)
+        loops.append(
+            LoopMargins(
+                name=name,
+                break_point=sig,
+                gain_margin_dB=float(20 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else float("inf"),
+                phase_margin_deg=float(pm),
+                crossover_rad_s=float(wp),
+                phase_crossover_rad_s=float(wg),
+                bandwidth_rad_s=bw,
+            )
+        )
+    # All loops closed (path mode): close the along-track loop, the last one analysed, again.
+    poles = np.linalg.eigvals(ct.feedback(L, 1).A)
+    ol = np.linalg.eigvals(plant.A[:9, :9])
+    x0 = plant.x0
+    trim = dict(trim or {})
+    trim.setdefault("airspeed_m_s", x0["airspeed_m_s"])
+    trim.setdefault("radius_m", radius_m)
+    trim.setdefault("altitude_m", x0["altitude_m"])
+    trim.setdefault("bank_rad", x0["roll_rad"])
+    trim.setdefault("throttle", float(lin.u0[lin.u_names.index("throttle")]))
+    trim.setdefault("tow_tension_N", float("nan"))
+    return DesignReport(
+        trim=trim,
+        gains=gains,
+        loops=tuple(loops),
+        closed_loop_poles=poles,
+        open_loop_poles=ol,
+        stable=bool(poles.real.max() < 0.0),
+    )
+
+
+def design_tow_force(azimuth_rad: float, direction: int = 1, tension_N: float = DESIGN_TOW_TENSION_N,
+                     depression_rad: float = DESIGN_TOW_DEPRESSION_RAD) -> np.ndarray:
+    """The baseline cable's pull at the design point [N, ENU]: `tension_N`, `depression_rad` below
+    the horizontal, its horizontal part straight aft."""
+    forward = direction * np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
+    return tension_N * (-math.cos(depression_rad) * forward + np.array([0.0, 0.0, -math.sin(depression_rad)]))
+
+
+def linearize_design_point(
+    model: str = "towplane",
+    radius_m: float = DESIGN_RADIUS_M,
+    airspeed_m_s: float = DESIGN_AIRSPEED_M_S,
+    altitude_m: float = DESIGN_ALTITUDE_M,
+    tow_tension_N: float = DESIGN_TOW_TENSION_N,
+    dt_s: float = 1.0 / 120.0,
+) -> tuple[LinearModel, dict]:
+    """Trim a private :class:`Towplane` on a counter-clockwise orbit with the tow load and
+    linearise it there (``Towplane.linearize`` disturbs the state, so never on the flying one).
+
+    Returns the linear model and a dict describing the trim.
+    """
+    tp = Towplane(model, dt_s=dt_s)
+    force = design_tow_force(0.0, 1, tow_tension_N)
+    trim = tp.initialize_orbit(radius_m, airspeed_m_s, altitude_m, 0.0, tow_force_enu_N=force)
+    if not trim.success:
+        raise RuntimeError(f"design trim failed: {trim.message} (residual {trim.residual_norm:.3g})")
+    lin = tp.linearize()
+    info = {
+        "airspeed_m_s": airspeed_m_s,
+        "radius_m": radius_m,
+        "altitude_m": altitude_m,
+        "bank_rad": trim.bank_rad,
+        "alpha_rad": trim.alpha_rad,
+        "pitch_rad": trim.pitch_rad,
+        "throttle": trim.throttle,
+        "tow_tension_N": tow_tension_N,
+    }
+    return lin, info
+
+
+@functools.lru_cache(maxsize=8)
+def design(
+    model: str = "towplane",
+    radius_m: float = DESIGN_RADIUS_M,
+    airspeed_m_s: float = DESIGN_AIRSPEED_M_S,
+    altitude_m: float = DESIGN_ALTITUDE_M,
+    tow_tension_N: float = DESIGN_TOW_TENSION_N,
+    dt_s: float = 1.0 / 120.0,
+) -> tuple[Gains, DesignReport]:
+    """Trim, linearise, design and analyse at an orbit (cached per process)."""
+    lin, info = linearize_design_point(model, radius_m, airspeed_m_s, altitude_m, tow_tension_N, dt_s)
+    targets = DesignTargets()
+    gains = design_gains(lin, radius_m, dt_s=dt_s, targets=targets)
+    report = analyse(lin, gains, radius_m, dt_s=dt_s, delay_frames=targets.delay_frames, trim=info)
+    return gains, report
+
+
+# ---------------------------------------------------------------------------------------------
+# The run-time autopilot
+# ---------------------------------------------------------------------------------------------
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x
+
+
+class Autopilot:
+    """Orbit and path autopilot of the JSBSim towplane (see the module docstring).
+
+    Parameters
+    ----------
+    towplane : cosim.towplane.Towplane
+        Trimmed by the caller; the trim's controls and pitch are the feed-forward values.
+    max_bank_rad : float
+        Hard limit of the bank command [rad].
+    min_airspeed_m_s, max_airspeed_m_s : float
+        Limits of the airspeed command [m/s].
+    gains : Gains, optional
+        Default: :func:`design` at the baseline design point (cached per process).
+    trim_controls : Controls, optional
+        Feed-forward controls; default ``towplane.controls`` at construction.
+    trim_pitch_rad : float, optional
+        Feed-forward pitch; default the towplane's pitch at construction.
+    max_pitch_offset_rad : float
+        Limit of the pitch command around the trim pitch.
+    wind_time_constant_s : float
+        Low-pass filter of the wind estimate (ground velocity minus air velocity), path mode.
+
+    Attributes
+    ----------
+    saturated : bool
+        True while the bank or airspeed command is clipped or the throttle or elevator is at a
+        stop.
+    bank_command_rad, airspeed_command_m_s, altitude_command_m : float
+        The last commands of the outer loops.
+    cross_track_m, along_track_m, altitude_error_m : float
+        The last guidance errors (cross-track: positive left of the path; along-track: positive
+        when the aircraft is behind the reference; altitude: aircraft minus command).
+    wind_estimate_enu_m_s : tuple
+        Filtered wind estimate (path mode).
+    """
+
+    def __init__(
+        self,
+        towplane: Towplane,
+        max_bank_rad: float = math.radians(45.0),
+        min_airspeed_m_s: float = 28.0,
+        max_airspeed_m_s: float = 60.0,
+        *,
+        gains: Gains | None = None,
+        trim_controls: Controls | None = None,
+        trim_pitch_rad: float | None = None,
+        max_pitch_offset_rad: float = math.radians(12.0),
+        wind_time_constant_s: float = 2.0,
+    ) -> None:
+        if not 0.0 < max_bank_rad < 0.5 * math.pi:
+            raise ValueError("max_bank_rad must be in (0, pi/2)")
+        if not 0.0 < min_airspeed_m_s < max_airspeed_m_s:
+            raise ValueError("need 0 < min_airspeed_m_s < max_airspeed_m_s")
+        self.towplane = towplane
+        self.max_bank_rad = float(max_bank_rad)
+        self.min_airspeed_m_s = float(min_airspeed_m_s)
+        self.max_airspeed_m_s = float(max_airspeed_m_s)
+        self.gains = gains if gains is not None else design(towplane.model, dt_s=towplane.dt_s)[0]
+        c = trim_controls if trim_controls is not None else towplane.controls
+        self._thr0, self._ele0 = float(c.throttle), float(c.elevator)
+        self._ail0, self._rud0 = float(c.aileron), float(c.rudder)
+        s = towplane.state()
+        self._theta0 = float(s.pitch_rad if trim_pitch_rad is None else trim_pitch_rad)
+        self.max_pitch_offset_rad = float(max_pitch_offset_rad)
+        self.wind_time_constant_s = float(wind_time_constant_s)
+        self._mode: str | None = None
+        self._last_t: float | None = None
+        self._i_roll = self._i_beta = self._i_speed = self._i_alt = self._i_cross = 0.0
+        self.saturated = False
+        self.bank_command_rad = float(s.roll_rad)
+        self.airspeed_command_m_s = float(s.airspeed_m_s)
+        self.altitude_command_m = float(s.altitude_m)
+        self.cross_track_m = self.along_track_m = self.altitude_error_m = 0.0
+        self.wind_estimate_enu_m_s = (0.0, 0.0, 0.0)
+        self._last_wind_t: float | None = None
+
+    # ----- commands -----------------------------------------------------------------------------
+    def command_orbit(
+        self,
+        radius_m: float,
+        airspeed_m_s: float,
+        altitude_m: float,
+        center_enu_m: tuple[float, float] = (0.0, 0.0),
+        direction: int = 1,
+    ) -> None:
+        """Fly a level circle: `direction` +1 counter-clockwise seen from above, -1 clockwise."""
+        if direction not in (1, -1):
+            raise ValueError("direction must be +1 (counter-clockwise) or -1 (clockwise)")
+        if not radius_m > 0.0:
+            raise ValueError("radius_m must be positive")
+        self._mode = "orbit"
+        self._radius = float(radius_m)
+        self._orbit_speed = float(airspeed_m_s)
+        self._orbit_alt = float(altitude_m)
+        self._cx, self._cy = (float(v) for v in center_enu_m)
+        self._dir = int(direction)
+
+    def command_path(
+        self,
+        time_s,
+        position_enu_m,
+        velocity_enu_m_s,
+        acceleration_enu_m_s2,
+        *,
+        period_s: float | None = None,
+    ) -> None:
+        """Follow a time-parameterised path (samples at increasing times).
+
+        Parameters
+        ----------
+        time_s : array_like (k,)
+        position_enu_m, velocity_enu_m_s, acceleration_enu_m_s2 : array_like (k, 3)
+        period_s : float, optional
+            If given, the path repeats with this period (time wraps modulo it from ``time_s[0]``);
+            otherwise the reference holds the end points outside the sampled span.
+
+        Notes
+        -----
+        Between samples the position is a cubic Hermite interpolant of position and velocity, the
+        velocity and acceleration are linear.
+        """
+        t = np.asarray(time_s, dtype=float).reshape(-1)
+        p = np.asarray(position_enu_m, dtype=float).reshape(-1, 3)
+        v = np.asarray(velocity_enu_m_s, dtype=float).reshape(-1, 3)
+        a = np.asarray(acceleration_enu_m_s2, dtype=float).reshape(-1, 3)
+        if not (len(t) == len(p) == len(v) == len(a)) or len(t) < 2:
+            raise ValueError("path arrays must have the same length >= 2")
+        if np.any(np.diff(t) <= 0.0):
+            raise ValueError("time_s must increase")
+        self._mode = "path"
+        self._pt = t.tolist()
+        self._pp, self._pv, self._pa = p.tolist(), v.tolist(), a.tolist()
+        self._period = None if period_s is None else float(period_s)
+        self._k = 0
+
+    # ----- reference --------------------------------------------------------------------------
+    def _path_reference(self, t: float):
+        ts = self._pt
+        if self._period is not None:
+            t = ts[0] + (t - ts[0]) % self._period
+        if t <= ts[0]:
+            return self._pp[0], self._pv[0], self._pa[0]
+        if t >= ts[-1]:
+            if self._period is None:
+                return self._pp[-1], self._pv[-1], self._pa[-1]
+            k = len(ts) - 1  # wrap interval: last sample to the first one a period later
+            p0, v0, a0 = self._pp[k], self._pv[k], self._pa[k]
+            p1, v1, a1 = self._pp[0], self._pv[0], self._pa[0]
+            h = ts[0] + self._period - ts[k]
+        else:
+            k = self._k
+            if not (ts[k] <= t < ts[k + 1]):
+                k = bisect.bisect_right(ts, t) - 1
+                self._k = k
+            p0, v0, a0 = self._pp[k], self._pv[k], self._pa[k]
+            p1, v1, a1 = self._pp[k + 1], self._pv[k + 1], self._pa[k + 1]
+            h = ts[k + 1] - ts[k]
+        s = (t - ts[k]) / h
+        s2, s3 = s * s, s * s * s
+        h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
+        p = [h00 * p0[i] + h * h10 * v0[i] + h01 * p1[i] + h * h11 * v1[i] for i in range(3)]
+        v = [v0[i] + s * (v1[i] - v0[i]) for i in range(3)]
+        a = [a0[i] + s * (a1[i] - a0[i]) for i in range(3)]
+        return p, v, a
+
+    # ----- the control law ----------------------------------------------------------------------
+    def update(self, time_s: float) -> Controls:
+        """One step of the autopilot: read ``towplane.state()``, return the controls."""
+        if self._mode is None:
+            raise RuntimeError("no command: call command_orbit() or command_path() first")
+        g = self.gains
+        dt = 0.0 if self._last_t is None else max(0.0, float(time_s) - self._last_t)
+        self._last_t = float(time_s)
+        st = self.towplane.state()
+        px, py, pz = st.position_enu_m.tolist()
+        vx, vy, vz = st.velocity_enu_m_s.tolist()
+        p, q, r = st.body_rates_rad_s.tolist()
+        phi, theta, V, beta = st.roll_rad, st.pitch_rad, st.airspeed_m_s, st.beta_rad
+        saturated = False
+
+        # --- guidance: reference, errors, lateral acceleration and airspeed commands
+        if self._mode == "orbit":
+            dx, dy = px - self._cx, py - self._cy
+            rad = math.hypot(dx, dy) or 1e-9
+            ux, uy = dx / rad, dy / rad
+            tx, ty = -self._dir * uy, self._dir * ux  # unit tangent in the flight direction
+            nx, ny = -ty, tx  # left normal
+            e_left = (rad - self._radius) * (ux * nx + uy * ny)
+            v_left = vx * nx + vy * ny
+            v_t = vx * tx + vy * ty
+            a_ff = self._dir * v_t * v_t / self._radius
+            speed_cmd = self._orbit_speed
+            h_cmd, hdot_cmd = self._orbit_alt, 0.0
+            e_along = 0.0
+        else:
+            (rx, ry, rz), (wx, wy, wz), (ax, ay, az) = self._path_reference(float(time_s))
+            vh = math.hypot(wx, wy) or 1e-9
+            tx, ty = wx / vh, wy / vh
+            nx, ny = -ty, tx
+            ex, ey = px - rx, py - ry
+            e_left = ex * nx + ey * ny
+            e_along = -(ex * tx + ey * ty)  # positive: behind the reference
+            v_left = (vx - wx) * nx + (vy - wy) * ny
+            a_ff = ax * nx + ay * ny
+            # Wind estimate: ground velocity minus the air velocity (body -> NED -> ENU), filtered.
+            w_e = self._wind_update(st, vx, vy, vz, dt)
+            speed_cmd = math.sqrt((wx - w_e[0]) ** 2 + (wy - w_e[1]) ** 2 + (wz - w_e[2]) ** 2)
+            speed_cmd += g.along_s * e_along
+            h_cmd, hdot_cmd = rz, wz
+
+        e_cross = e_left + g.cross_integral_rad_s * self._i_cross
+        a_left = a_ff - g.cross_m_s2_m * e_cross - g.cross_rate_s * v_left
+        bank_raw = bank_for_left_acceleration(a_left)
+        bank_cmd = _clip(bank_raw, -self.max_bank_rad, self.max_bank_rad)
+        if bank_cmd != bank_raw:
+            saturated = True
+        elif abs(self._i_cross * g.cross_integral_rad_s * g.cross_m_s2_m) < 2.0:
+            self._i_cross += e_left * dt
+        speed_cmd_c = _clip(speed_cmd, self.min_airspeed_m_s, self.max_airspeed_m_s)
+        saturated |= speed_cmd_c != speed_cmd
+
+        # --- altitude -> pitch command
+        e_h = pz - h_cmd
+        e_alt = e_h + g.altitude_integral_rad_s * self._i_alt
+        theta_off = -(g.altitude_rad_m * e_alt + g.climb_rad_s_m * (vz - hdot_cmd))
+        theta_off_c = _clip(theta_off, -self.max_pitch_offset_rad, self.max_pitch_offset_rad)
+        theta_cmd = self._theta0 + theta_off_c
+
+        # --- inner loops
+        phidot = euler_roll_rate(p, q, r, phi, theta)
+        thetadot = euler_pitch_rate(q, r, phi)
+        r_dev = r - coordinated_yaw_rate(phi, theta, V)
+        e_phi = phi - bank_cmd
+        e_roll = e_phi + g.roll_integral_rad_s * self._i_roll
+        ail_raw = self._ail0 - (g.roll_rad * e_roll + g.roll_rate_s * phidot)
+        ail = _clip(ail_raw, -1.0, 1.0)
+        e_theta = theta_cmd - theta
+        ele_raw = self._ele0 - (g.pitch * e_theta - g.pitch_rate_s * thetadot)
+        ele = _clip(ele_raw, -1.0, 1.0)
+        e_beta = beta + g.sideslip_integral_rad_s * self._i_beta
+        rud_raw = self._rud0 - (g.sideslip * e_beta - g.yaw_rate_s * r_dev)
+        rud = _clip(rud_raw, -1.0, 1.0)
+        e_v = V - speed_cmd_c
+        thr_raw = self._thr0 - g.speed_per_m_s * (e_v + g.speed_integral_rad_s * self._i_speed)
+        thr = _clip(thr_raw, 0.0, 1.0)
+        saturated |= (ele != ele_raw) or (thr != thr_raw)
+
+        # --- integrators, conditional (no integration while the output is at a stop and the error
+        # would push it further); the altitude integrator also stops while the pitch command or the
+        # elevator is limited.
+        if ail == ail_raw or (ail_raw > ail) == (e_phi > 0.0):
+            self._i_roll += e_phi * dt
+        if rud == rud_raw or (rud_raw > rud) == (beta > 0.0):
+            self._i_beta += beta * dt
+        if thr == thr_raw or (thr_raw > thr) == (e_v > 0.0):
+            self._i_speed += e_v * dt
+        if theta_off_c == theta_off and ele == ele_raw:
+            self._i_alt += e_h * dt
+
+        self.saturated = bool(saturated)
+        self.bank_command_rad = bank_cmd
+        self.airspeed_command_m_s = speed_cmd_c
+        self.altitude_command_m = h_cmd
+        self.cross_track_m = e_left
+        self.along_track_m = e_along
+        self.altitude_error_m = e_h
+        return Controls(throttle=thr, elevator=ele, aileron=ail, rudder=rud)
+
+    def _wind_update(self, st, vx: float, vy: float, vz: float, dt: float) -> tuple[float, float, float]:
+        a, b = st.alpha_rad, st.beta_rad
+        V = st.airspeed_m_s
+        ub, vb, wb = V * math.cos(a) * math.cos(b), V * math.sin(b), V * math.sin(a) * math.cos(b)
+        sf, cf = math.sin(st.roll_rad), math.cos(st.roll_rad)
+        s_t, c_t = math.sin(st.pitch_rad), math.cos(st.pitch_rad)
+        sp, cp = math.sin(st.heading_rad), math.cos(st.heading_rad)
+        # Body -> NED (transpose of the NED -> body matrix of the 3-2-1 Euler angles).
+        n = c_t * cp * ub + (sf * s_t * cp - cf * sp) * vb + (cf * s_t * cp + sf * sp) * wb
+        e = c_t * sp * ub + (sf * s_t * sp + cf * cp) * vb + (cf * s_t * sp - sf * cp) * wb
+        d = -s_t * ub + sf * c_t * vb + cf * c_t * wb
+        raw = (vx - e, vy - n, vz + d)
+        if self._last_wind_t is None:
+            w = raw
+        else:
+            k = dt / (self.wind_time_constant_s + dt)
+            w0 = self.wind_estimate_enu_m_s
+            w = tuple(w0[i] + k * (raw[i] - w0[i]) for i in range(3))
+        self._last_wind_t = 1.0
+        self.wind_estimate_enu_m_s = w
+        return w
