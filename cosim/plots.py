@@ -151,3 +151,82 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
         ax.legend(fontsize=8)
         save(fig, "cable_3d")
     return out
+
+
+def plot_plan(plan, path: Path, title: str = "") -> Path:
+    """One figure of a flatness plan: top and side views, tension, bank and airspeed against time.
+
+    Parameters
+    ----------
+    plan : cosim.plan_io.Plan
+        The inverse (``trajectory``), its ``replay`` and the towplane ``limits`` report.
+    path : Path
+        PNG file to write.
+    title : str
+        Figure title.
+    """
+    traj = plan.trajectory
+    state = plan.limits.state
+    t = traj.time_s
+    tow = traj.tow_position_m
+    drogue = traj.drogue_m
+    request = traj.drogue_request_m
+    replayed = plan.replay.history.drogue_m
+    fig = plt.figure(figsize=(13, 8.5))
+    grid = fig.add_gridspec(3, 3)
+    top = fig.add_subplot(grid[:2, 0])
+    top.plot(tow[:, 0], tow[:, 1], lw=1.0, label="towplane (plan)")
+    top.plot(drogue[:, 0], drogue[:, 1], lw=1.2, label="drogue (plan)")
+    top.plot(replayed[:, 0], replayed[:, 1], "--", lw=0.8, label="drogue (replay)")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("east [m]")
+    top.set_ylabel("north [m]")
+    top.set_title("top view")
+    top.legend(fontsize=8)
+    zoom = fig.add_subplot(grid[:2, 1])
+    zoom.plot(request[:, 0], request[:, 1], color="0.6", lw=2.5, label="drogue request")
+    zoom.plot(drogue[:, 0], drogue[:, 1], lw=1.0, label="drogue (plan)")
+    zoom.plot(replayed[:, 0], replayed[:, 1], "--", lw=0.8, label="drogue (replay)")
+    zoom.set_aspect("equal", adjustable="datalim")
+    zoom.set_xlabel("east [m]")
+    zoom.set_title(f"drogue: replay error max {plan.replay.error_max_m:.2g} m")
+    zoom.legend(fontsize=8)
+    side = fig.add_subplot(grid[:2, 2])
+    side.plot(t, tow[:, 2], label="towplane")
+    side.plot(t, drogue[:, 2], label="drogue")
+    side.set_xlabel("time [s]")
+    side.set_ylabel("altitude [m]")
+    side.set_title("side view: altitude")
+    side.legend(fontsize=8)
+    tension = fig.add_subplot(grid[2, 0])
+    tension.plot(t, traj.top_tension_N, label="top link")
+    tension.plot(t, traj.tensions_N[:, -1], label="drogue link")
+    tension.set_xlabel("time [s]")
+    tension.set_ylabel("tension [N]")
+    tension.legend(fontsize=8)
+    bank = fig.add_subplot(grid[2, 1])
+    bank.plot(state.time_s, np.degrees(state.bank_rad))
+    max_bank = plan.limits.checks.get("bank_deg")
+    if max_bank is not None:
+        for sign in (-1, 1):
+            bank.axhline(sign * float(max_bank.limit), color="r", ls=":", lw=1)
+    bank.set_xlabel("time [s]")
+    bank.set_ylabel("bank [deg]")
+    speed = fig.add_subplot(grid[2, 2])
+    speed.plot(state.time_s, state.airspeed_m_s)
+    for name in ("airspeed_min_m_s", "airspeed_max_m_s"):
+        check = plan.limits.checks.get(name)
+        if check is not None and np.ndim(check.limit) == 0:
+            speed.axhline(float(check.limit), color="r", ls=":", lw=1)
+    speed.set_xlabel("time [s]")
+    speed.set_ylabel("airspeed [m/s]")
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    status = "feasible" if plan.feasible else "INFEASIBLE"
+    fig.suptitle(f"{title}: flatness plan ({status})" if title else f"flatness plan ({status})")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

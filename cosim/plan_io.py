@@ -1,0 +1,305 @@
+"""``cosim plan``: from the scenario's drogue command to a verified, limit-checked towplane path.
+
+Steps:
+
+1. :func:`drogue_path` builds the drogue command (the flat output) from ``[path]``.
+2. :func:`cosim.flatness.invert` computes every node's motion, the tensions and the tow-point
+   path on ``[0, simulation.duration_s]`` (whole periods for a circle) at ``simulation.plan_dt_s``.
+3. :func:`cosim.replay.replay` flies that tow-point path through the forward cable model from
+   the plan's own initial cable state; the drogue's distance from the plan is the replay error.
+4. :func:`cosim.limits.check_limits` checks the towplane path against the ``[towplane]`` limits
+   with the point-mass coordinated-flight model of :mod:`cosim.limits` (the lift supplies the
+   required specific force net of gravity, thrust along the air velocity and the tow force; the
+   bank is the roll of that lift vector about the air velocity).
+
+Files: ``towplane_path.csv``, ``drogue_path.csv``, ``initial_cable.csv``, ``plan.json`` and
+``plan.png`` (top and side views; tension, bank and airspeed against time).
+An infeasible plan (slack cable, a request the cable cannot follow, a towplane limit) is
+reported with its times and margins; with ``strict`` it is an error (exit code 2).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .cable import CableModel
+from .errors import InfeasibleError, InputError
+from .progress import log
+from .scenario import Scenario
+
+#: The scenario's blend names and the :func:`cosim.paths.make_blend` names they select.
+BLEND_NAMES = {"erf": "erf", "polynomial": "smoothstep", "exp": "exp", "cosine": "cosine"}
+
+
+@dataclass
+class Plan:
+    """A computed plan: the inverse, its replay and the towplane limit check."""
+
+    path: Any
+    trajectory: Any
+    replay: Any
+    limits: Any
+
+    @property
+    def feasible(self) -> bool:
+        """The cable can follow the command and the towplane path is inside its limits."""
+        return bool(self.trajectory.feasibility.feasible and self.limits.feasible)
+
+
+# --------------------------------------------------------------------------- the drogue command
+def _calm_model(scenario: Scenario) -> CableModel:
+    return CableModel(scenario.cable, scenario.drogue, scenario.environment.atmosphere)
+
+
+def _equilibrium_drogue_altitude(scenario: Scenario, radius_m: float, period_s: float) -> float:
+    """Drogue altitude of the calm-air relative equilibrium with this circle under the towplane."""
+    from .equilibrium import lumped_from_drogue
+
+    omega = scenario.towplane.direction * 2 * math.pi / period_s
+    return lumped_from_drogue(
+        _calm_model(scenario), radius_m, omega, scenario.environment.altitude_m
+    ).drogue_altitude_m
+
+
+def drogue_path(scenario: Scenario):
+    """The drogue command of ``[path]`` as a :class:`cosim.paths.DroguePath`.
+
+    Kinds
+    -----
+    ``circle``
+        ``radius_m``, ``period_s``, optional ``altitude_m`` (default: the drogue altitude of the
+        calm-air relative equilibrium of that circle under the towplane altitude) and ``center_m``.
+    ``transition``
+        Circle ``from_*`` to circle ``to_*`` (radius, period, optional altitude), blended from
+        ``start_s`` over ``duration_s`` with ``blend`` (erf, polynomial of ``blend_order``, exp,
+        cosine: the paper's C^1 blend).
+    ``equilibrium_transition``
+        From the relative equilibrium with drogue radius ``from_radius_m`` to the one with
+        ``to_radius_m``, both at the towplane's ``airspeed_m_s`` (period and drogue altitude
+        follow from the equilibria).
+    """
+    from . import paths
+
+    p = scenario.path
+    direction = scenario.towplane.direction
+    centre = tuple(p.get("center_m", (0.0, 0.0)))[:2]
+    altitude = scenario.environment.altitude_m
+    if p.kind == "circle":
+        radius, period = float(p.get("radius_m")), float(p.get("period_s"))
+        z = p.get("altitude_m")
+        if z is None:
+            z = _equilibrium_drogue_altitude(scenario, radius, period)
+        return paths.Circle(
+            radius_m=radius, period_s=period, altitude_m=float(z), centre_m=centre, direction=direction
+        )
+    blend_name = BLEND_NAMES[p.get("blend", "erf")]
+    blend = (
+        paths.make_blend(blend_name, order=int(p.get("blend_order")))
+        if blend_name == "smoothstep"
+        else paths.make_blend(blend_name)
+    )
+    start_s, duration_s = float(p.get("start_s")), float(p.get("duration_s"))
+    if p.kind == "equilibrium_transition":
+        r0, r1 = _need(scenario, "from_radius_m"), _need(scenario, "to_radius_m")
+        return paths.equilibrium_transition(
+            _calm_model(scenario),
+            scenario.towplane.airspeed_m_s,
+            r0,
+            r1,
+            start_s,
+            duration_s,
+            blend,
+            towplane_altitude_m=altitude,
+        )
+    if p.kind == "transition":
+        circles = []
+        for end in ("from", "to"):
+            radius = _need(scenario, f"{end}_radius_m")
+            period = _need(scenario, f"{end}_period_s")
+            z = p.get(f"{end}_altitude_m")
+            if z is None:
+                z = _equilibrium_drogue_altitude(scenario, radius, period)
+            circles.append(
+                paths.Circle(
+                    radius_m=radius,
+                    period_s=period,
+                    altitude_m=float(z),
+                    centre_m=centre,
+                    direction=direction,
+                )
+            )
+        return paths.CircleTransition(circles[0], circles[1], start_s, duration_s, blend)
+    raise InputError(
+        f"{scenario.source}: path.kind '{p.kind}' is a towplane orbit, not a drogue command; "
+        "`cosim plan` needs kind 'circle', 'transition' or 'equilibrium_transition'"
+    )
+
+
+def _need(scenario: Scenario, key: str) -> float:
+    value = scenario.path.get(key)
+    if value is None:
+        raise InputError(f"{scenario.source}: path.kind '{scenario.path.kind}' needs path.{key}")
+    return float(value)
+
+
+def plan_window(scenario: Scenario, path) -> tuple[float, float, float]:
+    """(t0, t1, dt) of the plan: ``simulation.duration_s``, rounded up to whole periods for a circle."""
+    dt = scenario.simulation.plan_dt_s
+    duration = scenario.simulation.duration_s
+    period = getattr(path, "period_s", None)
+    if period:
+        revolutions = max(1, math.ceil(duration / period - 1e-9))
+        steps = int(round(revolutions * period / dt))
+        dt = revolutions * period / steps  # whole periods on the grid: the periodic inverse applies
+        return 0.0, revolutions * period - dt, dt
+    return 0.0, duration, dt
+
+
+# --------------------------------------------------------------------------- the plan
+def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
+    """Invert, replay and limit-check the scenario's drogue command (no files written)."""
+    from .flatness import invert
+    from .limits import check_limits, limits_from_scenario
+    from .replay import replay
+
+    path = drogue_path(scenario)
+    model = scenario.cable_model()
+    window = plan_window(scenario, path)
+    log(
+        f"plan: inverting {path.__class__.__name__} on {window[0]:g}..{window[1]:g} s at dt {window[2]:.4g} s"
+    )
+    trajectory = invert(path, model, window, towplane_altitude_m=scenario.environment.altitude_m)
+    log("plan: replaying the towplane path through the forward cable model")
+    report = replay(trajectory, scenario.cable_model(), dt_s=replay_dt_s)
+    limits = check_limits(
+        trajectory.time_s, trajectory.tow_position_m, trajectory.tow_velocity_m_s,
+        trajectory.tow_acceleration_m_s2, trajectory.force_on_towplane_N,
+        limits=limits_from_scenario(scenario), wind=scenario.environment.wind,
+        atmosphere=scenario.environment.atmosphere,
+    )  # fmt: skip
+    return Plan(path, trajectory, report, limits)
+
+
+def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
+    """The ``plan.json`` object."""
+    traj = plan.trajectory
+    lim = plan.limits.as_dict()
+    state = plan.limits.state
+    bank_deg = np.degrees(state.bank_rad)
+    summary: dict[str, Any] = {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "status": "feasible" if plan.feasible else "infeasible",
+        "path": {"kind": scenario.path.kind, **plan.path.describe()},
+        "replay_error_max_m": plan.replay.error_max_m,
+        "replay_error_rms_m": plan.replay.error_rms_m,
+        "request_deviation_max_m": traj.feasibility.request_deviation_max_m,
+        "min_tension_N": traj.feasibility.min_tension_N,
+        "max_tension_N": traj.feasibility.max_tension_N,
+        "airspeed_range_m_s": [float(np.min(state.airspeed_m_s)), float(np.max(state.airspeed_m_s))],
+        "bank_range_deg": [float(np.min(bank_deg)), float(np.max(bank_deg))],
+        "max_bank_deg": lim["max_bank_deg"],
+        "min_airspeed_m_s": lim["min_airspeed_m_s"],
+        "max_airspeed_m_s": lim["max_airspeed_m_s"],
+        "towplane_altitude_range_m": [
+            float(traj.tow_position_m[:, 2].min()),
+            float(traj.tow_position_m[:, 2].max()),
+        ],
+        "cable_feasible": traj.feasibility.feasible,
+        "limits_feasible": plan.limits.feasible,
+        "violated_limits": plan.limits.violated,
+        "cable_violations": [v.to_dict() for v in traj.feasibility.violations],
+        "limits": lim["checks"],
+        "inverse": traj.summary(),
+        "replay": plan.replay.to_dict(),
+        "bank_model": "point-mass coordinated flight (cosim.limits): lift = m a - m g - thrust - F_tow, "
+        "thrust along the air velocity, bank = roll of the lift about the air velocity",
+    }
+    return summary
+
+
+def infeasibility_line(plan: Plan) -> str:
+    """One line saying why a plan is infeasible, with times and margins."""
+    parts = [str(v) for v in plan.trajectory.feasibility.violations[:3]]
+    for name in plan.limits.violated[:4]:
+        c = plan.limits.checks[name]
+        parts.append(
+            f"{name} worst {c.worst_value:.4g} (margin {c.worst_margin:.3g}) at t={c.worst_time_s:.2f} s"
+        )
+    return "plan infeasible: " + "; ".join(parts)
+
+
+def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> dict[str, str]:
+    """Write the CSV tables, ``plan.json`` and the figure; returns their paths."""
+    from .jobs import write_json
+    from .plots import plot_plan
+
+    directory.mkdir(parents=True, exist_ok=True)
+    traj = plan.trajectory
+    files = {
+        "towplane_path": write_columns(directory / "towplane_path.csv", traj.towplane_table()),
+        "drogue_path": write_columns(directory / "drogue_path.csv", traj.drogue_table()),
+        "initial_cable": write_columns(directory / "initial_cable.csv", traj.initial_cable_table()),
+    }
+    files["plot"] = str(plot_plan(plan, directory / "plan.png", title=summary["scenario"]))
+    summary = dict(summary, files=files)
+    write_json(directory / "plan.json", summary)
+    files["summary"] = str(directory / "plan.json")
+    return files
+
+
+def write_columns(path: Path, columns: dict[str, np.ndarray]) -> str:
+    """Write named, equal-length columns as CSV (full float precision)."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(names)
+        for row in data:
+            writer.writerow([repr(float(x)) if not float(x).is_integer() else str(int(x)) for x in row])
+    return str(path)
+
+
+def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
+    """The ``cosim plan`` job: plan, verify, check, write, report."""
+    from .jobs import JobResult
+
+    plan = make_plan(scenario)
+    summary = plan_summary(scenario, plan)
+    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
+    summary["files"] = write_plan_files(directory, plan, summary)
+    log(f"plan: wrote {directory}")
+    if not plan.feasible:
+        line = infeasibility_line(plan)
+        if strict:
+            raise InfeasibleError(line)
+        log(line)
+    return JobResult(summary, plan_text(summary))
+
+
+def plan_text(summary: dict[str, Any]) -> str:
+    """Human-readable plan report."""
+    lo, hi = summary["airspeed_range_m_s"]
+    blo, bhi = summary["bank_range_deg"]
+    lines = [
+        f"plan {summary['scenario']}: {summary['status']}",
+        f"  replay error (drogue)   max {summary['replay_error_max_m']:.3g} m, "
+        f"rms {summary['replay_error_rms_m']:.3g} m",
+        f"  request deviation       max {summary['request_deviation_max_m']:.3g} m",
+        f"  tension                 {summary['min_tension_N']:.1f} .. {summary['max_tension_N']:.1f} N",
+        f"  towplane airspeed       {lo:.1f} .. {hi:.1f} m/s",
+        f"  towplane bank           {blo:.1f} .. {bhi:.1f} deg",
+    ]
+    if summary["violated_limits"]:
+        lines.append(f"  violated limits         {', '.join(summary['violated_limits'])}")
+    for v in summary["cable_violations"][:5]:
+        lines.append(
+            f"  cable: {v['kind']} on link {v['link']}, worst {v['worst']:.4g}, spans {v['spans_s'][:3]}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,119 @@
+"""`cosim plan`: files and keys of the contract, replay quality, infeasibility reporting, --strict."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+
+TOWPLANE_COLUMNS = ["t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2"]
+PLAN_KEYS = [
+    "replay_error_max_m",
+    "replay_error_rms_m",
+    "request_deviation_max_m",
+    "min_tension_N",
+    "max_tension_N",
+    "airspeed_range_m_s",
+    "bank_range_deg",
+]
+
+
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path) as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", "--set", "simulation.duration_s=64", "-o", str(out), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    for key in PLAN_KEYS:
+        assert key in payload
+    assert payload == json.loads((out / "plan.json").read_text()) | {"files": payload["files"]}
+    # DESIGN.md section 3 asks for centimetres at the drogue; a circle replays far better
+    assert payload["replay_error_max_m"] < 0.05
+    header, towplane = read_csv(out / "towplane_path.csv")
+    assert header[:10] == TOWPLANE_COLUMNS
+    assert "top_tension_N" in header
+    header, drogue = read_csv(out / "drogue_path.csv")
+    assert header == ["t_s", "x_m", "y_m", "z_m"]
+    # the drogue follows the commanded 10 m circle
+    np.testing.assert_allclose(np.hypot(drogue[:, 1], drogue[:, 2]), 10.0, atol=1e-6)
+    header, cable = read_csv(out / "initial_cable.csv")
+    assert header[0] == "node" and cable.shape[0] == 21
+    # a coordinated turn: |bank| close to atan(v^2/(g R)) of the planned orbit (tow force shifts it)
+    radius = float(np.mean(np.hypot(towplane[:, 1], towplane[:, 2])))
+    speed = float(np.mean(np.linalg.norm(towplane[:, 4:7], axis=1)))
+    bank = math.degrees(math.atan(speed**2 / (9.81 * radius)))
+    lo, hi = payload["bank_range_deg"]
+    assert abs(abs(lo) - bank) < 2.0 and abs(hi - lo) < 1e-6
+    assert (out / "plan.png").stat().st_size > 10_000
+
+
+def test_figure7_perfect_circle_in_wind_is_reported_infeasible(tmp_path: Path, capsys):
+    """The paper's Figure 7: computed without NaN, infeasibility named with times and margins."""
+    out = tmp_path / "fig7"
+    code = main(
+        [
+            "plan",
+            "scenarios/fig7_wind_circle.toml",
+            "--set",
+            "simulation.duration_s=64",
+            "-o",
+            str(out),
+            "--json",
+        ]
+    )
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["status"] == "infeasible"
+    assert "airspeed_max_m_s" in payload["violated_limits"] or "bank_deg" in payload["violated_limits"]
+    # DESIGN.md section 3: a perfect circle in light wind asks for airspeeds up to ~280 m/s
+    assert payload["airspeed_range_m_s"][1] > 100.0
+    assert math.isfinite(payload["replay_error_max_m"])
+    _, towplane = read_csv(out / "towplane_path.csv")
+    assert np.all(np.isfinite(towplane))
+    worst = payload["limits"]["airspeed_max_m_s"]
+    assert worst["worst_time_s"] >= 0.0
+
+
+def test_strict_infeasible_plan_exits_2_with_one_line(tmp_path: Path, capsys):
+    code = main(
+        [
+            "plan",
+            "scenarios/fig7_wind_circle.toml",
+            "--set",
+            "simulation.duration_s=64",
+            "-o",
+            str(tmp_path),
+            "--strict",
+        ]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith("cosim: error: plan infeasible:")
+    assert "t=" in err[-1]
+    assert not any("Traceback" in line for line in err)
+
+
+def test_orbit_kind_is_not_a_drogue_command(capsys):
+    assert main(["plan", "--set", "path.kind=orbit"]) == 2
+    assert "path.kind" in capsys.readouterr().err
+
+
+@pytest.mark.physics
+def test_band_limited_figure8_transition_is_feasible_and_replays(tmp_path: Path, capsys):
+    """The 20 m -> 10 m transition over 200 s (exp blend) is flyable and replays to < 5 cm."""
+    assert main(["plan", "scenarios/fig8_band_limited_transition.toml", "-o", str(tmp_path), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["status"] == "feasible"
+    assert payload["replay_error_max_m"] < 0.05
+    lo, hi = payload["airspeed_range_m_s"]
+    assert 28.0 < lo and hi < 60.0
