@@ -378,6 +378,36 @@ def _chain_up(qn, omega, l, masses, par_link, par_end, tz, te, tn, q_out, t_out,
     return worst
 
 
+@_njit
+def _string_rhs(y, omega, mu, par, tz, te, tn, out):
+    """Right-hand side of the arclength ODE: dr/ds = T/|T|, dT/ds = mu a - f'(r, v, t).
+
+    f' is the cable's force per unit length, from the force kernel with a unit link
+    (`par` has link length 1 and no drogue).
+    """
+    qq = np.empty((1, 3))
+    vv = np.empty((1, 3))
+    q0 = np.empty(3)
+    f = np.empty((1, 3))
+    uu = np.empty((1, 3))
+    dl = np.empty(1)
+    mass = np.empty(1)
+    mass[0] = mu
+    tension = math.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+    for k in range(3):
+        qq[0, k] = y[k]
+        q0[k] = y[k] + y[3 + k] / tension
+    vv[0, 0] = -omega * y[1]
+    vv[0, 1] = omega * y[0]
+    vv[0, 2] = 0.0
+    _node_forces(qq, vv, q0, mass, par, tz, te, tn, f, uu, dl)
+    for k in range(3):
+        out[k] = y[3 + k] / tension
+    out[3] = -mu * omega * omega * y[0] - f[0, 0]
+    out[4] = -mu * omega * omega * y[1] - f[0, 1]
+    out[5] = -f[0, 2]
+
+
 class _LumpedProblem:
     """The lumped recursion for one :class:`CableModel` (its masses, force kernel and parameters)."""
 
@@ -475,9 +505,13 @@ def _equilibrium_from_arrays(
     tension_vectors: np.ndarray,
     top: np.ndarray,
     residual: float,
+    top_tension: np.ndarray | None = None,
 ) -> RelativeEquilibrium:
+    """Assemble a solution; `top_tension` is the tension vector at the tow point (default T_1)."""
     tau = np.linalg.norm(tension_vectors, axis=1)
-    t1 = tension_vectors[0] / tau[0]
+    top_t = tension_vectors[0] if top_tension is None else np.asarray(top_tension)
+    top_tau = float(np.linalg.norm(top_t))
+    t1 = top_t / top_tau
     r_t = math.hypot(top[0], top[1])
     r_d = math.hypot(q[-1, 0], q[-1, 1])
     lead = math.atan2(top[1], top[0]) - math.atan2(q[-1, 1], q[-1, 0])
@@ -490,7 +524,7 @@ def _equilibrium_from_arrays(
         towplane_altitude_m=float(top[2]),
         drogue_altitude_m=float(q[-1, 2]),
         height_m=float(top[2] - q[-1, 2]),
-        top_tension_N=float(tau[0]),
+        top_tension_N=top_tau,
         top_tension_elevation_deg=math.degrees(math.atan2(t1[2], math.hypot(t1[0], t1[1]))),
         tensions_N=tau,
         positions_m=np.array(q),
@@ -588,6 +622,9 @@ class _ContinuumProblem:
         )
         no_drogue = DrogueParameters(mass_kg=0.0, diameter_m=0.0, drag_coefficient=0.0)
         self.per_length = CableModel(unit, no_drogue, atmosphere, gravity=gravity)
+        # the unit link's packed kernel parameters (see _LumpedProblem), for the compiled RHS
+        self._par = np.array(self.per_length._par)
+        self._table = self.per_length._table
         self.end = CableModel(bare, drogue, atmosphere, gravity=gravity)
         self.mu = cable.linear_density_kg_m
         self.length = cable.length_m
@@ -605,14 +642,8 @@ class _ContinuumProblem:
         return self.drogue_mass * _rigid_acceleration(omega, qn) - f_drogue
 
     def rhs(self, _s: float, y: np.ndarray, omega: float) -> np.ndarray:
-        r = y[:3]
-        tvec = y[3:]
-        t = tvec / math.sqrt(tvec @ tvec)
-        v = _rigid_velocity(omega, r)
-        f, _ = self.per_length.external_forces(r + t, r[None, :], v[None, :])
         out = np.empty(6)
-        out[:3] = t
-        out[3:] = self.mu * _rigid_acceleration(omega, r) - f[0]
+        _string_rhs(y, omega, self.mu, self._par, *self._table, out)
         return out
 
     def integrate(self, r_d: float, z_d: float, omega: float, dense: bool = False, rtol: float | None = None):
@@ -650,7 +681,13 @@ class _ContinuumProblem:
             return None
         y = sol.y[:, ::-1]  # top first: index k = node k (0 = tow point)
         return _equilibrium_from_arrays(
-            "continuum", omega, y[:3, 1:].T, y[3:, 1:].T, y[:3, 0], self.rtol if rtol is None else rtol
+            "continuum",
+            omega,
+            y[:3, 1:].T,
+            y[3:, 1:].T,
+            y[:3, 0],
+            self.rtol if rtol is None else rtol,
+            y[3:, 0],
         )
 
 
