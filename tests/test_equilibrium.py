@@ -17,7 +17,7 @@ import os
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from cosim.atmosphere import WindField
 from cosim.cable import CableModel, CableParameters, DrogueParameters
@@ -107,6 +107,7 @@ def test_equilibrium_is_a_fixed_point_of_the_cable_dynamics(baseline_model, base
     assert baseline.top_tension_elevation_deg == pytest.approx(elevation, abs=1e-9)
 
 
+@pytest.mark.physics
 def test_equilibrium_holds_under_simulation(baseline_model, baseline):
     """Advanced by CableModel.simulate under the prescribed circle, the cable keeps its shape."""
     model = CableModel(baseline_model.cable, baseline_model.drogue)
@@ -229,6 +230,24 @@ def test_saddle_grows_at_its_eigenvalue(fold):
     slope = np.polyfit(history.time_s[late], np.log(deviation[late]), 1)[0]
     assert deviation[-1] < 1.0  # still linear
     assert slope == pytest.approx(growth, rel=0.1)
+
+
+def test_close_roots_inside_one_grid_cell_are_found(fold):
+    """Just below the fold's maximum two roots lie ~5 m apart: a 17 m grid still finds both."""
+    model, _ = fold
+    peak = minimize_scalar(
+        lambda r: -lumped_from_drogue(model, r, FOLD_OMEGA, ALTITUDE).towplane_radius_m,
+        bounds=(120.0, 160.0),
+        method="bounded",
+        options={"xatol": 1e-6},
+    )
+    target = -peak.fun - 0.2
+    coarse = solve_orbit(model, FOLD_OMEGA * target, target, ALTITUDE, scan_points=20, stability=False)
+    assert len(coarse) == 3
+    low, high, far = (s.drogue_radius_m for s in coarse)
+    assert low < peak.x < high and high - low < 10.0 and far > high + 20.0
+    for eq in coarse:
+        assert eq.towplane_radius_m == pytest.approx(target, abs=1e-6)
 
 
 def test_continuum_also_has_three_equilibria():
