@@ -81,7 +81,8 @@ class RelativeEquilibrium:
     height_m : float
         Towplane altitude minus drogue altitude [m].
     top_tension_N : float
-        Tension of the top link (the magnitude of the force on the towplane) [N].
+        Tension at the tow point, the magnitude of the force on the towplane [N] (lumped: the
+        top link's tension tau_1).
     top_tension_elevation_deg : float
         Angle of the cable at the tow point below the horizontal [deg].
     tensions_N : numpy.ndarray, shape (n,)
@@ -91,7 +92,9 @@ class RelativeEquilibrium:
     top_position_m : numpy.ndarray, shape (3,)
         The tow point (node 0).
     stable : bool or None
-        Stability of the lumped equilibrium (None for continuum solutions or when not computed).
+        Stability of the lumped equilibrium: no eigenvalue with a real part above the
+        finite-difference noise (see :func:`is_stable`; a conservative, drag-free chain counts
+        as stable). None for continuum solutions or when not computed.
     eigenvalues : numpy.ndarray or None
         Eigenvalues [1/s] of the linearised lumped dynamics in the rotating frame, restricted to
         the tangent space of the length constraints.
