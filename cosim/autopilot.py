@@ -77,10 +77,10 @@ def coordinated_yaw_rate(roll: float, pitch: float, airspeed: float) -> float:
     return _G * math.sin(roll) * math.cos(pitch) / airspeed
 
 
-def bank_for_left_acceleration(a_left_m_s2: float) -> float:
+def bank_for_left_acceleration(a_left_m_s2: float, gravity_m_s2: float = _G) -> float:
     """Bank [rad] (JSBSim sign: right wing down positive) of a coordinated turn with this
     horizontal acceleration to the left of the track."""
-    return -math.atan(a_left_m_s2 / _G)
+    return -math.atan(a_left_m_s2 / gravity_m_s2)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -132,15 +132,15 @@ class DesignTargets:
     """Crossover frequencies [rad/s], phase margins [rad] and integral corners (fractions of the
     crossover) of the sequential loop-shaping design."""
 
-    dutch_roll_damping: float = 0.5
-    sideslip_crossover_rad_s: float = 0.5
+    dutch_roll_damping: float = 0.6
+    sideslip_crossover_rad_s: float = 0.3
     sideslip_integral_ratio: float = 0.2
-    roll_crossover_rad_s: float = 2.5
+    roll_crossover_rad_s: float = 1.5
     roll_phase_margin_rad: float = math.radians(60.0)
     roll_integral_ratio: float = 0.1
-    pitch_crossover_rad_s: float = 3.0
+    pitch_crossover_rad_s: float = 2.5
     pitch_phase_margin_rad: float = math.radians(60.0)
-    altitude_crossover_rad_s: float = 0.6
+    altitude_crossover_rad_s: float = 0.5
     altitude_phase_margin_rad: float = math.radians(55.0)
     altitude_integral_ratio: float = 0.15
     speed_crossover_rad_s: float = 0.5
@@ -159,11 +159,21 @@ class LoopMargins:
 
     name: str
     break_point: str
+    #: Smallest gain increase to instability [dB] (inf: none) and its phase-crossover frequency.
     gain_margin_dB: float
+    phase_crossover_rad_s: float
+    #: Largest gain decrease tolerated [dB, negative] (-inf: any); loops with integrators or
+    #: open-loop unstable modes inside are conditionally stable.
+    lower_gain_margin_dB: float
+    #: Phase margin at the highest gain crossover [deg], and that crossover.
     phase_margin_deg: float
     crossover_rad_s: float
-    phase_crossover_rad_s: float
+    #: Stability margin min |1 + L(j w)| (the distance of the Nyquist curve from -1).
+    stability_margin: float
+    #: Closed-loop bandwidth of L / (1 + L) (-3 dB) [rad/s].
     bandwidth_rad_s: float
+    #: Open-loop unstable poles of L (the loop broken here).
+    open_loop_rhp_poles: int
 
 
 @dataclass(frozen=True)
@@ -193,14 +203,16 @@ class DesignReport:
             f"h = {t['altitude_m']:.0f} m, bank = {math.degrees(t['bank_rad']):.2f} deg, "
             f"throttle = {t['throttle']:.3f}, tow {t['tow_tension_N']:.0f} N",
             "",
-            f"{'loop':<12}{'break at':<12}{'GM [dB]':>9}{'PM [deg]':>10}{'wc [rad/s]':>12}"
-            f"{'w180 [rad/s]':>14}{'BW [rad/s]':>12}",
+            f"{'loop':<10}{'break':<9}{'GM [dB]':>8}{'w180':>8}{'lower GM':>10}{'PM [deg]':>10}"
+            f"{'wc':>8}{'min|1+L|':>10}{'BW':>8}{'RHP':>5}",
         ]
         for m in self.loops:
             lines.append(
-                f"{m.name:<12}{m.break_point:<12}{m.gain_margin_dB:9.1f}{m.phase_margin_deg:10.1f}"
-                f"{m.crossover_rad_s:12.3f}{m.phase_crossover_rad_s:14.2f}{m.bandwidth_rad_s:12.3f}"
+                f"{m.name:<10}{m.break_point:<9}{m.gain_margin_dB:8.1f}{m.phase_crossover_rad_s:8.2f}"
+                f"{m.lower_gain_margin_dB:10.1f}{m.phase_margin_deg:10.1f}{m.crossover_rad_s:8.3f}"
+                f"{m.stability_margin:10.2f}{m.bandwidth_rad_s:8.3f}{m.open_loop_rhp_poles:5d}"
             )
+        lines.append("(frequencies in rad/s; GM/PM with every other loop closed, 1.5-frame input delay)")
         lines.append("")
         lines.append("gains:")
         for k, v in asdict(self.gains).items():
@@ -243,8 +255,8 @@ def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | No
 
     Latitude, longitude, heading and engine speed are dropped. JSBSim's engine-speed state
     (constant-speed propeller on its governor) feeds no other state (its column is zero but for
-    its own +0.03 /s entry), so it is neither a flight mode nor observable. The heading's columns in JSBSim's linearisation
-    come from the tow force (fixed in the local frame during the linearisation, while the real
+    its own +0.03 /s entry), so it is neither a flight mode nor observable. The heading's columns
+    in JSBSim's linearisation come from the tow force (fixed in the local frame during the linearisation, while the real
     cable turns with the track) and the earth's rotation. The heading-rate row drives the
     course-error state: d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course,
     d(along)/dt = -dV.
@@ -295,7 +307,9 @@ def _signal_rows(plant: _DesignPlant) -> dict[str, np.ndarray]:
     x0 = plant.x0
     return {
         "phi": _row(roll_rad=1.0),
-        "phidot": _jacobian_row(euler_roll_rate, ("p_rad_s", "q_rad_s", "r_rad_s", "roll_rad", "pitch_rad"), x0),
+        "phidot": _jacobian_row(
+            euler_roll_rate, ("p_rad_s", "q_rad_s", "r_rad_s", "roll_rad", "pitch_rad"), x0
+        ),
         "theta": _row(pitch_rad=1.0),
         "thetadot": _jacobian_row(euler_pitch_rate, ("q_rad_s", "r_rad_s", "roll_rad"), x0),
         "beta": _row(beta_rad=1.0),
@@ -406,7 +420,8 @@ def _closed(ct, plant, g, rows, mode, dt_s, delay_frames, open_loop: str | None,
     controller's signal for that loop, then `extra_out`.
     """
     rename = {_LOOPS[open_loop]: "open_in"} if open_loop else {}
-    blocks = _plant_sys(ct, plant, dt_s, delay_frames, rename) + _controller_blocks(ct, plant, g, rows, mode, rename)
+    blocks = _plant_sys(ct, plant, dt_s, delay_frames, rename)
+    blocks += _controller_blocks(ct, plant, g, rows, mode, rename)
     inplist = ["open_in"] if open_loop else []
     outlist = ([_LOOPS[open_loop]] if open_loop else []) + list(extra_out)
     return ct.interconnect(blocks, inplist=inplist, outlist=outlist, check_unused=False)
@@ -561,12 +576,35 @@ _OMEGA = np.logspace(-3, 3, 4000)
 
 
 def _bandwidth(ct, L) -> float:
-    """Closed-loop bandwidth: lowest frequency where |L / (1 + L)| falls 3 dB below its value at
-    the lowest frequency of the grid."""
+    """Closed-loop bandwidth: the highest frequency where |L / (1 + L)| is still within 3 dB of its
+    value at the lowest frequency of the grid."""
     resp = np.asarray(L(1j * _OMEGA)).reshape(-1)
     T = np.abs(resp / (1.0 + resp))
-    below = np.nonzero(T < T[0] / math.sqrt(2.0))[0]
-    return float(_OMEGA[below[0]]) if below.size else float("nan")
+    above = np.nonzero(T >= T[0] / math.sqrt(2.0))[0]
+    return float(_OMEGA[above[-1]]) if above.size else float("nan")
+
+
+def _margins(ct, name: str, sig: str, L) -> LoopMargins:
+    """Margins of loop transfer L from a dense frequency response (python-control; no slycot)."""
+    gm, pm, sm, wg, wp, ws = ct.stability_margins(ct.frd(L, _OMEGA), returnall=True)
+    gm, pm, wg, wp = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (gm, pm, wg, wp))
+    up = gm > 1.0
+    down = (gm < 1.0) & (gm > 0.0)
+    i_up = np.argmin(np.where(up, gm, np.inf)) if up.any() else None
+    hi = int(np.argmax(wp)) if wp.size else None
+    resp = np.asarray(L(1j * _OMEGA)).reshape(-1)
+    return LoopMargins(
+        name=name,
+        break_point=sig,
+        gain_margin_dB=float(20 * np.log10(gm[i_up])) if i_up is not None else float("inf"),
+        phase_crossover_rad_s=float(wg[i_up]) if i_up is not None else float("nan"),
+        lower_gain_margin_dB=float(20 * np.log10(gm[down].max())) if down.any() else float("-inf"),
+        phase_margin_deg=float(pm[hi]) if hi is not None else float("inf"),
+        crossover_rad_s=float(wp[hi]) if hi is not None else float("nan"),
+        stability_margin=float(np.min(np.abs(1.0 + resp))),
+        bandwidth_rad_s=_bandwidth(ct, L),
+        open_loop_rhp_poles=int(np.sum(np.linalg.eigvals(L.A).real > 1e-9)),
+    )
 
 
 def analyse(
@@ -587,21 +625,7 @@ def analyse(
         mode = "path" if name == "along" else "orbit"
         # Negative feedback convention: L = -(open-end output / open-end input).
         L = -_closed(ct, plant, gains, rows, mode, dt_s, delay_frames, name)
-        # Margins from a dense frequency response (no slycot for exact state-space reductions).
-        Lf = ct.frd(L, _OMEGA)
-        gm, pm, _, wg, wp, _ = ct.stability_margins(Lf, returnall=False)
-        bw = _bandwidth(ct, L)
-        loops.append(
-            LoopMargins(
-                name=name,
-                break_point=sig,
-                gain_margin_dB=float(20 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else float("inf"),
-                phase_margin_deg=float(pm),
-                crossover_rad_s=float(wp),
-                phase_crossover_rad_s=float(wg),
-                bandwidth_rad_s=bw,
-            )
-        )
+        loops.append(_margins(ct, name, sig, L))
     # All loops closed (path mode): close the along-track loop, the last one analysed, again.
     poles = np.linalg.eigvals(ct.feedback(L, 1).A)
     ol = np.linalg.eigvals(plant.A[:9, :9])
@@ -706,6 +730,13 @@ class Autopilot:
         Feed-forward pitch; default the towplane's pitch at construction.
     max_pitch_offset_rad : float
         Limit of the pitch command around the trim pitch.
+    max_altitude_error_m : float
+        The altitude error in the proportional term is clipped to this (a gentle climb or descent
+        towards a distant altitude instead of a pitch jump); the altitude integrator runs only
+        inside it.
+    integrator_zone_cross_m : float
+        The cross-track integrator runs only while the error is smaller than this (large steps
+        are recovered by the PD terms without winding it up).
     wind_time_constant_s : float
         Low-pass filter of the wind estimate (ground velocity minus air velocity), path mode.
 
@@ -734,6 +765,8 @@ class Autopilot:
         trim_controls: Controls | None = None,
         trim_pitch_rad: float | None = None,
         max_pitch_offset_rad: float = math.radians(12.0),
+        max_altitude_error_m: float = 4.0,
+        integrator_zone_cross_m: float = 5.0,
         wind_time_constant_s: float = 2.0,
     ) -> None:
         if not 0.0 < max_bank_rad < 0.5 * math.pi:
@@ -751,6 +784,10 @@ class Autopilot:
         s = towplane.state()
         self._theta0 = float(s.pitch_rad if trim_pitch_rad is None else trim_pitch_rad)
         self.max_pitch_offset_rad = float(max_pitch_offset_rad)
+        #: JSBSim's local gravity (9.799 m/s^2 at 2500 m, 45 deg N), for the coordinated-turn bank.
+        self._g = float(towplane.gravity_m_s2())
+        self.max_altitude_error_m = float(max_altitude_error_m)
+        self.integrator_zone_cross_m = float(integrator_zone_cross_m)
         self.wind_time_constant_s = float(wind_time_constant_s)
         self._mode: str | None = None
         self._last_t: float | None = None
@@ -899,18 +936,19 @@ class Autopilot:
 
         e_cross = e_left + g.cross_integral_rad_s * self._i_cross
         a_left = a_ff - g.cross_m_s2_m * e_cross - g.cross_rate_s * v_left
-        bank_raw = bank_for_left_acceleration(a_left)
+        bank_raw = bank_for_left_acceleration(a_left, self._g)
         bank_cmd = _clip(bank_raw, -self.max_bank_rad, self.max_bank_rad)
         if bank_cmd != bank_raw:
             saturated = True
-        elif abs(self._i_cross * g.cross_integral_rad_s * g.cross_m_s2_m) < 2.0:
+        elif abs(e_left) < self.integrator_zone_cross_m:
             self._i_cross += e_left * dt
         speed_cmd_c = _clip(speed_cmd, self.min_airspeed_m_s, self.max_airspeed_m_s)
         saturated |= speed_cmd_c != speed_cmd
 
         # --- altitude -> pitch command
         e_h = pz - h_cmd
-        e_alt = e_h + g.altitude_integral_rad_s * self._i_alt
+        e_h_lim = _clip(e_h, -self.max_altitude_error_m, self.max_altitude_error_m)
+        e_alt = e_h_lim + g.altitude_integral_rad_s * self._i_alt
         theta_off = -(g.altitude_rad_m * e_alt + g.climb_rad_s_m * (vz - hdot_cmd))
         theta_off_c = _clip(theta_off, -self.max_pitch_offset_rad, self.max_pitch_offset_rad)
         theta_cmd = self._theta0 + theta_off_c
@@ -943,7 +981,7 @@ class Autopilot:
             self._i_beta += beta * dt
         if thr == thr_raw or (thr_raw > thr) == (e_v > 0.0):
             self._i_speed += e_v * dt
-        if theta_off_c == theta_off and ele == ele_raw:
+        if theta_off_c == theta_off and ele == ele_raw and abs(e_h) < self.max_altitude_error_m:
             self._i_alt += e_h * dt
 
         self.saturated = bool(saturated)
@@ -976,3 +1014,13 @@ class Autopilot:
         self._last_wind_t = 1.0
         self.wind_estimate_enu_m_s = w
         return w
+
+
+def main() -> None:
+    """Print the design report at the baseline design point (``python -m cosim.autopilot``)."""
+    _, report = design()
+    print(report.format())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,199 @@
+"""Autopilot: design margins from the JSBSim linearisation, and closed-loop flights of the JSBSim towplane."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.jsbsim
+
+jsbsim = pytest.importorskip("jsbsim")
+pytest.importorskip("control")
+
+from cosim.autopilot import Autopilot, design  # noqa: E402
+from cosim.towplane import Towplane  # noqa: E402
+
+RADIUS_M = 178.25  # DESIGN.md section 6: 35 m/s, 32 s per revolution
+AIRSPEED_M_S = 35.0
+ALTITUDE_M = 2500.0
+
+
+def baseline_tow_force(azimuth_rad: float) -> np.ndarray:
+    """About the baseline cable's pull (233 N, 80 deg below the horizontal, aft and a little outward)."""
+    down = math.radians(80.0)
+    outward = np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
+    forward = np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
+    horizontal = (-0.8 * forward + 0.6 * outward) * math.cos(down)
+    return 233.0 * (horizontal + np.array([0.0, 0.0, -math.sin(down)]))
+
+
+def rotate_z(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Algebraic (Kasa) least-squares circle: centre and radius."""
+    A = np.column_stack([2 * xy[:, 0], 2 * xy[:, 1], np.ones(len(xy))])
+    b = (xy**2).sum(axis=1)
+    cx, cy, c = np.linalg.lstsq(A, b, rcond=None)[0]
+    return np.array([cx, cy]), math.sqrt(c + cx**2 + cy**2)
+
+
+def fly(towplane: Towplane, autopilot: Autopilot, duration_s: float, force0: np.ndarray, every: int = 12):
+    """Host loop as in cosim.cosim.JSBSimHost: update -> set_controls -> tow force -> run.
+
+    The tow force keeps its direction relative to the track (the cable trails the towplane).
+    Returns a dict of arrays sampled every `every` frames.
+    """
+    _, v0 = towplane.cg_state()
+    chi0 = math.atan2(v0[1], v0[0])
+    t = towplane.time_s
+    out = {k: [] for k in ("t", "x", "y", "z", "speed", "bank", "bank_cmd", "saturated", "cross", "along")}
+    for k in range(int(round(duration_s / towplane.dt_s))):
+        towplane.set_controls(autopilot.update(t))
+        _, v = towplane.cg_state()
+        towplane.set_tow_force(rotate_z(force0, math.atan2(v[1], v[0]) - chi0))
+        towplane.run()
+        t += towplane.dt_s
+        if k % every == 0:
+            s = towplane.state()
+            out["t"].append(t)
+            out["x"].append(s.position_enu_m[0])
+            out["y"].append(s.position_enu_m[1])
+            out["z"].append(s.altitude_m)
+            out["speed"].append(s.airspeed_m_s)
+            out["bank"].append(s.roll_rad)
+            out["bank_cmd"].append(autopilot.bank_command_rad)
+            out["saturated"].append(autopilot.saturated)
+            out["cross"].append(autopilot.cross_track_m)
+            out["along"].append(autopilot.along_track_m)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.fixture(scope="module")
+def designed():
+    return design()
+
+
+def test_design_margins_from_the_jsbsim_linearisation(designed):
+    """Every loop, broken in turn with all the others closed on the linearised JSBSim model
+    (with the 1.5-frame control delay), has a phase margin above 30 deg and a gain margin above
+    6 dB, and the closed loop is stable although the open-loop phugoid diverges."""
+    gains, report = designed
+    assert report.open_loop_poles.real.max() > 0.0  # the steep turn's phugoid (docs/towplane.md)
+    assert report.stable
+    assert report.closed_loop_poles.real.max() < -0.005
+    names = {m.name for m in report.loops}
+    assert names == {"yaw", "roll", "pitch", "speed", "altitude", "guidance", "along"}
+    for m in report.loops:
+        assert m.phase_margin_deg > 30.0, m
+        assert m.gain_margin_dB > 6.0, m
+        assert m.stability_margin > 0.4, m
+    # Time-scale separation: inner loops cross over faster than the loops they serve.
+    assert report.loop("roll").crossover_rad_s > 2.0 * report.loop("guidance").crossover_rad_s
+    assert report.loop("pitch").crossover_rad_s > 1.5 * report.loop("altitude").crossover_rad_s
+    # Guidance must act faster than the orbit's own frequency V/R (0.196 rad/s), around which
+    # the radial error of a constant-bank turn oscillates.
+    assert report.loop("guidance").crossover_rad_s > 1.5 * AIRSPEED_M_S / RADIUS_M
+    assert all(math.isfinite(v) for v in vars(gains).values())
+    assert "guidance" in report.format()
+
+
+def test_holds_the_baseline_orbit_with_the_tow_load(designed):
+    tp = Towplane()
+    force0 = baseline_tow_force(0.0)
+    assert tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, force0).success
+    ap = Autopilot(tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0,
+                   gains=designed[0])
+    ap.command_orbit(radius_m=RADIUS_M, airspeed_m_s=AIRSPEED_M_S, altitude_m=ALTITUDE_M,
+                     center_enu_m=(0.0, 0.0), direction=1)
+    log = fly(tp, ap, 60.0, force0)
+    r = np.hypot(log["x"], log["y"])
+    centre, radius = fit_circle(np.column_stack([log["x"], log["y"]]))
+    # Tolerances: 1.5 m in radius (the cross-track integrator trims the last metre over ~1 min),
+    # 1 m in altitude, 0.5 m/s in airspeed.
+    assert np.max(np.abs(r - RADIUS_M)) < 1.5
+    assert radius == pytest.approx(RADIUS_M, abs=1.5)
+    assert np.linalg.norm(centre) < 1.5
+    assert np.max(np.abs(log["z"] - ALTITUDE_M)) < 1.0
+    assert np.max(np.abs(log["speed"] - AIRSPEED_M_S)) < 0.5
+    assert np.max(np.abs(log["bank"])) < math.radians(45.0)
+    assert not log["saturated"].any()
+    # Counter-clockwise: the position angle increases; one revolution in 2 pi R / V = 32 s.
+    ang = np.unwrap(np.arctan2(log["y"], log["x"]))
+    rate = (ang[-1] - ang[0]) / (log["t"][-1] - log["t"][0])
+    assert rate == pytest.approx(AIRSPEED_M_S / RADIUS_M, rel=0.01)
+
+
+def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed):
+    """With a 25 deg limit the 35 deg orbit cannot be flown: the command stays clipped, the
+    autopilot says so, and the towplane flies the coordinated turn of 25 deg, R = V^2/(g tan 25)."""
+    limit = math.radians(25.0)
+    tp = Towplane()
+    force0 = baseline_tow_force(0.0)
+    tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, force0)
+    ap = Autopilot(tp, max_bank_rad=limit, min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0])
+    ap.command_orbit(radius_m=RADIUS_M, airspeed_m_s=AIRSPEED_M_S, altitude_m=ALTITUDE_M)
+    log = fly(tp, ap, 30.0, force0, every=6)
+    assert np.all(np.abs(log["bank_cmd"]) <= limit + 1e-12)
+    assert log["saturated"].all()
+    late = log["t"] > 5.0  # the trimmed 35 deg bank at t = 0 takes a few seconds to roll out
+    assert np.max(np.abs(log["bank"][late])) < limit + math.radians(0.5)
+    # Coordinated turn at the limit: the flown track's radius (circle fit over 10..30 s).
+    m = log["t"] > 10.0
+    _, radius = fit_circle(np.column_stack([log["x"][m], log["y"][m]]))
+    expected = AIRSPEED_M_S**2 / (tp.gravity_m_s2() * math.tan(limit))
+    assert radius == pytest.approx(expected, rel=0.03)
+
+
+def test_recovers_from_cross_track_and_altitude_offsets(designed):
+    """Start 20 m outside the circle and 10 m high (trimmed there): the altitude is within 1 m
+    after 30 s, the radius within 1.5 m after 40 s (the cross-track response undershoots by
+    about 7 m at 14 s: the 10 m descent speeds the towplane up while it turns in), and they stay
+    there."""
+    tp = Towplane()
+    force0 = baseline_tow_force(0.0)
+    tp.initialize_orbit(RADIUS_M + 20.0, AIRSPEED_M_S, ALTITUDE_M + 10.0, 0.0, force0)
+    ap = Autopilot(tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0,
+                   gains=designed[0])
+    ap.command_orbit(radius_m=RADIUS_M, airspeed_m_s=AIRSPEED_M_S, altitude_m=ALTITUDE_M)
+    log = fly(tp, ap, 55.0, force0)
+    r = np.hypot(log["x"], log["y"])
+    assert r[0] == pytest.approx(RADIUS_M + 20.0, abs=0.1)
+    assert np.min(r) > RADIUS_M - 10.0  # bounded undershoot
+    assert np.max(np.abs(r[log["t"] > 40.0] - RADIUS_M)) < 1.5
+    assert np.max(np.abs(log["z"][log["t"] > 30.0] - ALTITUDE_M)) < 1.0
+    assert np.max(np.abs(log["bank"])) < math.radians(45.0)
+
+
+def test_follows_a_planned_circle_given_as_arrays(designed):
+    """A circle of radius 178 m at 35 m/s, sampled at 20 Hz with its exact velocity and
+    acceleration, flown with command_path: tracking error to the point of the plan at time t."""
+    R, V = 178.0, AIRSPEED_M_S
+    w = V / R
+    period = 2 * math.pi / w
+    t = np.arange(0.0, period, 0.05)
+    c, s = np.cos(w * t), np.sin(w * t)
+    pos = np.column_stack([R * c, R * s, np.full_like(t, ALTITUDE_M)])
+    vel = np.column_stack([-V * s, V * c, np.zeros_like(t)])
+    acc = np.column_stack([-V * w * c, -V * w * s, np.zeros_like(t)])
+    tp = Towplane()
+    force0 = baseline_tow_force(0.0)
+    tp.initialize_orbit(R, V, ALTITUDE_M, 0.0, force0)
+    ap = Autopilot(tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0,
+                   gains=designed[0])
+    ap.command_path(t, pos, vel, acc, period_s=period)
+    log = fly(tp, ap, 45.0, force0, every=6)
+    ref = np.column_stack([R * np.cos(w * log["t"]), R * np.sin(w * log["t"])])
+    err = np.hypot(log["x"] - ref[:, 0], log["y"] - ref[:, 1])
+    late = log["t"] > 10.0
+    # Tolerances: 2 m horizontal distance to the plan's point at time t, 1 m in altitude,
+    # 1.5 m/s in airspeed (the along-track loop trades speed for position).
+    assert np.max(err[late]) < 2.0
+    assert np.max(np.abs(log["cross"][late])) < 1.5
+    assert np.max(np.abs(log["z"] - ALTITUDE_M)) < 1.0
+    assert np.max(np.abs(log["speed"][late] - V)) < 1.5
+    assert not log["saturated"][late].any()
