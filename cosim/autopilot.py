@@ -256,10 +256,10 @@ def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | No
     Latitude, longitude, heading and engine speed are dropped. JSBSim's engine-speed state
     (constant-speed propeller on its governor) feeds no other state (its column is zero but for
     its own +0.03 /s entry), so it is neither a flight mode nor observable. The heading's columns
-    in JSBSim's linearisation come from the tow force (fixed in the local frame during the linearisation, while the real
-    cable turns with the track) and the earth's rotation. The heading-rate row drives the
-    course-error state: d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course,
-    d(along)/dt = -dV.
+    in JSBSim's linearisation come from the tow force (fixed in the local frame during the
+    linearisation, while the real cable turns with the track) and the earth's rotation. The
+    heading-rate row drives the course-error state:
+    d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course, d(along)/dt = -dV.
     """
     idx = [lin.index(n) for n in _XN[:9]]
     i_psi = lin.index("heading_rad")
