@@ -11,6 +11,7 @@ A TOML file::
     scenario = "paper_orbit.toml"     # base scenario: relative to this file, else scenarios/
     mode = "plan"                     # "equilibrium" | "plan" | "run"
     orbit_at_bank_limit = false       # optional, see below
+    orbit_bank_fraction = 0.8         # optional, see below
     metrics = ["drogue_radius_m"]     # optional: the summary columns (default: per mode)
 
     [fixed]                           # optional: overrides applied to every case
@@ -40,7 +41,8 @@ case is a list of ``table.key=value`` override strings, exactly as ``--set`` tak
 ``orbit_at_bank_limit = true`` flies the towplane's nominal orbit at its bank limit: each case
 gets ``towplane.orbit_radius_m = V^2 / (g tan(max_bank))`` from its own airspeed and bank limit
 (a level coordinated turn, see :mod:`cosim.limits`). It is what makes a bank-limit sweep of the
-relative equilibrium (mode ``equilibrium``) meaningful.
+relative equilibrium (mode ``equilibrium``) meaningful. ``orbit_bank_fraction = f`` does the same
+at the bank f * max_bank, leaving the autopilot (mode ``run``) a margin of bank to correct with.
 
 Execution
 ---------
@@ -55,8 +57,9 @@ Output
 ``error``, ``elapsed_s``, ``attempt``, then the summary metrics. A row is appended and flushed as
 soon as its case finishes. Status is ``ok``, ``infeasible`` (the job ran but the request is not
 achievable: an infeasible plan, or no relative equilibrium), ``invalid`` (bad input, e.g. a
-negative cable length; ``error`` says why) or ``error`` (an internal failure). A failing case
-never stops the others.
+negative cable length; ``error`` says why) or ``error`` (an internal failure). A ``run`` that
+stops early (slack cable, stall, autopilot saturation) is ``infeasible``, with the stop reason
+in ``error``. A failing case never stops the others.
 
 The case id is a hash of the mode, the job options and the case's overrides, so a rerun into
 the same directory recognises finished cases and skips them; only ``error`` cases are run
@@ -128,7 +131,9 @@ DEFAULT_METRICS: dict[str, tuple[str, ...]] = {
     ),
 }
 DEFAULT_PLOT_METRICS = ("drogue_radius_m", "drogue_altitude_excursion_m")
-_TOP_KEYS = {"name", "description", "scenario", "mode", "orbit_at_bank_limit", "metrics"}
+_TOP_KEYS = {
+    "name", "description", "scenario", "mode", "orbit_at_bank_limit", "orbit_bank_fraction", "metrics",
+}  # fmt: skip
 _TABLES = {"fixed", "grid", "cases", "options", "plot"}
 _OPTIONS = {"equilibrium": {"model", "drogue_radius_m"}, "plan": {"strict"}, "run": {"strict"}}
 
@@ -144,7 +149,7 @@ class CaseSpec:
     overrides: tuple[str, ...]
     params: dict[str, Any]
     options: dict[str, Any]
-    orbit_at_bank_limit: bool
+    orbit_bank_fraction: float | None
     metrics: tuple[str, ...]
     output: str
 
@@ -162,7 +167,7 @@ class Sweep:
     grid_keys: list[str] = field(default_factory=list)
     fixed: dict[str, Any] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
-    orbit_at_bank_limit: bool = False
+    orbit_bank_fraction: float | None = None
     metrics: tuple[str, ...] = ()
     plot: dict[str, Any] = field(default_factory=dict)
 
@@ -172,7 +177,7 @@ class Sweep:
         for params in self.cases:
             values = {**self.fixed, **params}
             overrides = tuple(f"{k}={toml_value(v)}" for k, v in values.items())
-            case_id = case_identifier(self.mode, self.options, overrides, self.orbit_at_bank_limit)
+            case_id = case_identifier(self.mode, self.options, overrides, self.orbit_bank_fraction)
             specs.append(
                 CaseSpec(
                     case_id=case_id,
@@ -181,7 +186,7 @@ class Sweep:
                     overrides=overrides,
                     params=dict(params),
                     options=dict(self.options),
-                    orbit_at_bank_limit=self.orbit_at_bank_limit,
+                    orbit_bank_fraction=self.orbit_bank_fraction,
                     metrics=self.metrics,
                     output=str(output / "cases" / case_id),
                 )
@@ -202,12 +207,14 @@ def toml_value(value: Any) -> str:
     raise InputError(f"sweep value {value!r} is not a number, string, boolean or list")
 
 
-def case_identifier(mode: str, options: Mapping[str, Any], overrides: Iterable[str], derived: bool) -> str:
-    """A stable id of a case: a short hash of the mode, options and sorted overrides."""
-    key = json.dumps(
-        {"mode": mode, "options": dict(sorted(options.items())), "set": sorted(overrides), "bank": derived},
-        sort_keys=True,
-    )
+def case_identifier(
+    mode: str, options: Mapping[str, Any], overrides: Iterable[str], bank_fraction: float | None
+) -> str:
+    """A stable id of a case: a short hash of the mode, options, sorted overrides and orbit rule."""
+    record = {"mode": mode, "options": dict(sorted(options.items())), "set": sorted(overrides)}
+    if bank_fraction is not None:
+        record["bank"] = True if bank_fraction == 1.0 else bank_fraction
+    key = json.dumps(record, sort_keys=True)
     return "c" + hashlib.sha1(key.encode()).hexdigest()[:12]
 
 
@@ -260,6 +267,9 @@ def load_sweep(path: str | Path) -> Sweep:
     parameters: list[str] = []
     for case in cases:
         parameters.extend(k for k in case if k not in parameters)
+    fraction = data.get("orbit_bank_fraction", 1.0 if data.get("orbit_at_bank_limit", False) else None)
+    if fraction is not None and not (isinstance(fraction, int | float) and 0 < fraction <= 1):
+        raise InputError(f"{file}: orbit_bank_fraction must be a number in (0, 1], not {fraction!r}")
     metrics = data.get("metrics", DEFAULT_METRICS[mode])
     if not isinstance(metrics, list | tuple) or not all(isinstance(m, str) for m in metrics):
         raise InputError(f"{file}: metrics must be a list of names")
@@ -273,7 +283,7 @@ def load_sweep(path: str | Path) -> Sweep:
         grid_keys=list(grid),
         fixed=fixed,
         options=options,
-        orbit_at_bank_limit=bool(data.get("orbit_at_bank_limit", False)),
+        orbit_bank_fraction=None if fraction is None else float(fraction),
         metrics=tuple(metrics),
         plot=plot,
     )
@@ -297,9 +307,10 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
     try:
         overrides = list(spec.overrides)
         scenario = load_scenario(spec.scenario, overrides)
-        if spec.orbit_at_bank_limit:
+        if spec.orbit_bank_fraction is not None:
             tp = scenario.towplane
-            radius = tp.airspeed_m_s**2 / (9.81 * math.tan(tp.max_bank_rad))
+            bank = spec.orbit_bank_fraction * tp.max_bank_rad
+            radius = tp.airspeed_m_s**2 / (9.81 * math.tan(bank))
             scenario = load_scenario(spec.scenario, overrides + [f"towplane.orbit_radius_m={radius!r}"])
         result = _run_job(scenario, spec.mode, spec.options, out)
         payload = result.payload
@@ -308,9 +319,13 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
             spec.mode == "equilibrium" and not payload.get("solutions")
         )
         status = "infeasible" if infeasible or result.exit_code == 2 else "ok"
-        if result.exit_code not in (0, 2):
+        error = ""
+        stopped = spec.mode == "run" and payload.get("status") not in (None, "completed")
+        if stopped:  # the co-simulation ran and stopped early: the towplane could not fly it
+            status, error = "infeasible", f"stopped: {payload.get('status')}: {payload.get('message', '')}"
+        elif result.exit_code not in (0, 2):
             status = "error"
-        row.update(status=status, error="", **metrics)
+        row.update(status=status, error=error, **metrics)
     except InputError as exc:
         row.update(status="invalid", error=str(exc))
     except Exception as exc:  # a case's internal failure is data, not the sweep's end
@@ -337,7 +352,8 @@ def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) ->
 
     For ``equilibrium`` the row describes one solution (the stable one of smallest drogue
     radius, else the smallest), with ``solutions`` the number found and ``bank_deg`` the
-    towplane's coordinated-turn bank atan(V^2/(g R)). Other names are looked up with
+    towplane's coordinated-turn bank atan(V^2/(g R)). A ``plan.json`` payload's ``status``
+    (``"feasible"``/``"infeasible"``) gives ``feasible``. Other names are looked up with
     :func:`find_metric`.
     """
     source: Mapping[str, Any] = payload
@@ -349,6 +365,8 @@ def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) ->
         if chosen:
             v, r = source["towplane_airspeed_m_s"], source["towplane_radius_m"]
             source["bank_deg"] = math.degrees(math.atan(v**2 / (9.81 * r)))
+    elif "feasible" not in payload and payload.get("status") in ("feasible", "infeasible"):
+        source = {**payload, "feasible": payload["status"] == "feasible"}  # the plan.json form
     return {name: find_metric(source, name) for name in names}
 
 
