@@ -188,3 +188,24 @@ def test_bad_sweep_files_are_input_errors(tmp_path, capsys):
     assert cli.main(["sweep", str(bad)]) == 2
     assert "non-empty list" in capsys.readouterr().err
     assert cli.main(["sweep", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_orbit_bank_fraction_and_plan_feasibility_column(tmp_path):
+    from cosim.errors import InputError
+    from cosim.sweep import case_metrics
+
+    base = 'scenario = "paper_orbit.toml"\nmode = "run"\n[grid]\n"towplane.max_bank_deg" = [30.0]\n'
+    path = tmp_path / "s.toml"
+    path.write_text('orbit_bank_fraction = 0.8\n' + base)
+    spec = load_sweep(path).specs(tmp_path)[0]
+    assert spec.orbit_bank_fraction == 0.8
+    path.write_text("orbit_at_bank_limit = true\n" + base)
+    other = load_sweep(path).specs(tmp_path)[0]
+    assert other.orbit_bank_fraction == 1.0 and other.case_id != spec.case_id
+    path.write_text("orbit_bank_fraction = 1.5\n" + base)
+    with pytest.raises(InputError, match="orbit_bank_fraction"):
+        load_sweep(path)
+    # plan.json reports feasibility as its status; nested inverse facts must not shadow it
+    payload = {"status": "infeasible", "inverse": {"feasible": True}, "max_bank_deg": 61.0}
+    metrics = case_metrics("plan", payload, ["feasible", "max_bank_deg"])
+    assert metrics == {"feasible": False, "max_bank_deg": 61.0}
