@@ -229,6 +229,7 @@ class CableModel:
         self.steps_taken = 0
         self.rk4_steps_taken = 0
         self._top_array = np.zeros((3, 3))
+        self._top_spare = np.zeros((3, 3))
         self._top_has_acceleration = False
         self._rate_limit = 0.0
         self._tau_buffer = np.zeros(n)
@@ -414,7 +415,7 @@ class CableModel:
             raise ValueError(f"step starts at t={time_s} but the cable is at t={self.time_s}")
         if not dt_s > 0:
             raise ValueError("dt_s must be positive")
-        top1 = np.empty((3, 3))
+        top1 = self._top_spare  # double-buffered: no allocation at the host rate
         top1[0] = tow_position
         top1[1] = tow_velocity
         has_acc = tow_acceleration is not None and self._top_has_acceleration
@@ -422,6 +423,7 @@ class CableModel:
             top1[2] = tow_acceleration
         substeps = max(1, math.ceil(dt_s * self._rate_limit / RK4_STABILITY_FRACTION))
         tau = self.tensions_N
+        force = np.empty(3)
         min_tau, self._rate_limit = self._k.host_step(
             self.positions_m,
             self.velocities_m_s,
@@ -434,7 +436,9 @@ class CableModel:
             self._par,
             *self._table,
             tau,
+            force,
         )
+        self._top_spare = self._top_array
         self._top_array = top1
         self._top_has_acceleration = tow_acceleration is not None
         self.time_s += dt_s
@@ -443,7 +447,7 @@ class CableModel:
         slack = min_tau < 0.0
         if slack:
             self._record_slack(tau, min_tau)
-        return self._result(slack)
+        return CableStep(force, tau.copy(), slack)
 
     def advance_prescribed(self, dt_s: float, top_samples: np.ndarray) -> bool:
         """Advance one RK4 step of exactly `dt_s` under exactly known top motion.

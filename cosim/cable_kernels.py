@@ -325,12 +325,13 @@ def hermite(top0, top1, has_acc, T, s, out):
 
 
 @_jit
-def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, tau_out):
+def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, tau_out, force_out):
     """Advance the cable over one host step T in `substeps` RK4 steps (tow point interpolated).
 
     When the end acceleration is unknown (`has_acc` false) it is taken from the cubic
     interpolant and written into ``top1[2]``. Returns (minimum raw tension [N], the
-    fastest rate of the cable [1/s] for choosing the next step's sub-step count).
+    fastest rate of the cable [1/s] for choosing the next step's sub-step count). `force_out`
+    receives the force on the tow point, -tau_1 u_1, at the end of the step.
     """
     tp = np.empty((3, 3))
     tv = np.empty((3, 3))
@@ -362,6 +363,14 @@ def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, t
     w = 2.0 * par[P_BAUMGARTE_OMEGA]
     if w > rate:
         rate = w
+    # force of the cable on the tow point, -tau_1 u_1, at the end of the step
+    dx = top1[0, 0] - q[0, 0]
+    dy = top1[0, 1] - q[0, 1]
+    dz = top1[0, 2] - q[0, 2]
+    scale = -tau_out[0] / math.sqrt(dx * dx + dy * dy + dz * dz)
+    force_out[0] = scale * dx
+    force_out[1] = scale * dy
+    force_out[2] = scale * dz
     return min_tau, rate
 
 

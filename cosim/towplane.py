@@ -413,80 +413,45 @@ class Towplane:
         r = self._origin_ecef + self._ecef_to_enu.T @ np.asarray(position_enu_m, dtype=float)
         return ecef_to_geodetic(r)
 
-    def _cg_ecef_m(self) -> np.ndarray:
-        f = self.fdm
-        return M_PER_FT * np.array(
-            [f["position/ecef-x-ft"], f["position/ecef-y-ft"], f["position/ecef-z-ft"]]
-        )
-
-    def _cg_velocity_ecef_m_s(self) -> np.ndarray:
-        f = self.fdm
-        return M_PER_FT * np.array(
-            [f["velocities/ecef-x-fps"], f["velocities/ecef-y-fps"], f["velocities/ecef-z-fps"]]
-        )
-
-    def _hitch_body_m(self) -> np.ndarray:
-        f = self.fdm
-        hitch = np.array(
-            [
-                f["external_reactions/tow/location-x-in"],
-                f["external_reactions/tow/location-y-in"],
-                f["external_reactions/tow/location-z-in"],
-            ]
-        )
-        cg = np.array([f["inertia/cg-x-in"], f["inertia/cg-y-in"], f["inertia/cg-z-in"]])
-        return structural_in_to_body_m(hitch - cg)
-
-    def _body_to_ecef(self) -> np.ndarray:
-        """Body-to-ECEF rotation from the Euler angles and the geodetic position.
-
-        Equal (to 1e-15) to the transpose of ``FGPropagate.get_Tec2b()``, whose np.matrix return
-        value raises a PendingDeprecationWarning on every call.
-        """
-        f = self.fdm
-        lat, lon = f["position/lat-geod-rad"], f["position/long-gc-rad"]
-        enu = ecef_to_enu_matrix(lat, lon)
-        ecef_to_ned = np.array([enu[1], enu[0], -enu[2]])
-        l2b = local_to_body(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
-        return (l2b @ ecef_to_ned).T
-
     def local_to_body_matrix(self) -> np.ndarray:
         """Current NED-to-body rotation matrix."""
         f = self.fdm
         return local_to_body(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
 
-    def _body_rates(self) -> np.ndarray:
-        f = self.fdm
-        return np.array([f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]])
-
     # ----- read-out ---------------------------------------------------------------------------
+    def _kinematics(self) -> np.ndarray:
+        """CG and hitch position and velocity in ENU, rows (p_cg, v_cg, p_hitch, v_hitch) [m, m/s].
+
+        One compiled call (:func:`_hitch_kinematics`) on the raw property values: this runs at
+        every frame of the coupled loop.
+        """
+        f = self.fdm
+        reads = self._hitch_reads
+        for i, name in enumerate(_HITCH_PROPERTIES):
+            reads[i] = f[name]
+        out = np.empty((4, 3))
+        _hitch_kinematics(reads, self._origin_ecef, self._ecef_to_enu, out)
+        return out
+
     def cg_state(self) -> tuple[np.ndarray, np.ndarray]:
         """CG position [m] and velocity [m/s] in ENU."""
-        p = self._ecef_to_enu @ (self._cg_ecef_m() - self._origin_ecef)
-        v = self._ecef_to_enu @ self._cg_velocity_ecef_m_s()
-        return p, v
+        out = self._kinematics()
+        return out[0], out[1]
 
     def hitch_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Tow-hitch position [m] and velocity [m/s] in ENU.
 
         Position: CG (ECEF) plus the body-to-ECEF rotation of the hitch offset. Velocity: the CG's
         earth-relative velocity plus omega x r_hitch, with omega the body rate relative to the
-        earth (``velocities/p|q|r-rad_sec``). This runs at every frame of the coupled loop, so the
-        arithmetic is one compiled call on the raw property values (see :func:`_hitch_kinematics`).
+        earth (``velocities/p|q|r-rad_sec``).
         """
-        f = self.fdm
-        reads = self._hitch_reads
-        for i, name in enumerate(_HITCH_PROPERTIES):
-            reads[i] = f[name]
-        out = np.empty((2, 3))
-        _hitch_kinematics(reads, self._origin_ecef, self._ecef_to_enu, out)
-        return out[0], out[1]
+        out = self._kinematics()
+        return out[2], out[3]
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
         f = self.fdm
-        p, v = self.cg_state()
-        hp, hv = self.hitch_state()
+        p, v, hp, hv = self._kinematics()
         return TowplaneState(
             time_s=f["simulation/sim-time-sec"],
             position_enu_m=p,
@@ -494,7 +459,7 @@ class Towplane:
             roll_rad=f["attitude/phi-rad"],
             pitch_rad=f["attitude/theta-rad"],
             heading_rad=f["attitude/psi-rad"],
-            body_rates_rad_s=self._body_rates(),
+            body_rates_rad_s=self._hitch_reads[11:14].copy(),
             airspeed_m_s=f["velocities/vt-fps"] * M_PER_FT,
             alpha_rad=f["aero/alpha-rad"],
             beta_rad=f["aero/beta-rad"],
@@ -534,14 +499,13 @@ class Towplane:
         (JSBSim does not renormalise the direction). It acts from the next frame but one; see the
         module docstring.
         """
-        force = np.asarray(force_enu_N, dtype=float)
-        self._tow_enu = force.copy()
-        ned_lbf = enu_to_ned(force) / N_PER_LBF
+        east, north, up = (float(c) for c in force_enu_N)
+        self._tow_enu = np.array((east, north, up))
         f = self.fdm
-        f["external_reactions/tow/magnitude"] = 1.0
-        f["external_reactions/tow/x"] = ned_lbf[0]
-        f["external_reactions/tow/y"] = ned_lbf[1]
-        f["external_reactions/tow/z"] = ned_lbf[2]
+        f["external_reactions/tow/magnitude"] = 1.0  # the direction carries the lbf components
+        f["external_reactions/tow/x"] = north / N_PER_LBF  # NED from ENU
+        f["external_reactions/tow/y"] = east / N_PER_LBF
+        f["external_reactions/tow/z"] = -up / N_PER_LBF
 
     @property
     def tow_force_enu_N(self) -> np.ndarray:
@@ -931,11 +895,12 @@ _HITCH_PROPERTIES = (
 
 @numba.njit(cache=True)
 def _hitch_kinematics(reads, origin_ecef, ecef_to_enu, out):
-    """Hitch position and velocity in ENU [m, m/s] from raw JSBSim values (ft, rad, in).
+    """CG and hitch position and velocity in ENU [m, m/s] from raw JSBSim values (ft, rad, in).
 
-    The same frames as :meth:`Towplane._body_to_ecef` and :func:`structural_in_to_body_m`:
+    The same frames as :func:`local_to_body`, :func:`ecef_to_enu_matrix` and :func:`structural_in_to_body_m`:
     body-to-ECEF = (L2B @ ECEF2NED)^T, hitch offset r_b = (-dx, dy, -dz) * m/in, and
-    v = v_cg + B (omega x r_b). Writes ``out[0]`` (position) and ``out[1]`` (velocity).
+    v = v_cg + B (omega x r_b). Writes rows ``out[0:4]``: CG position, CG velocity, hitch
+    position, hitch velocity.
     """
     sl, cl = math.sin(reads[6]), math.cos(reads[6])
     so, co = math.sin(reads[7]), math.cos(reads[7])
@@ -960,20 +925,26 @@ def _hitch_kinematics(reads, origin_ecef, ecef_to_enu, out):
     w = np.array([reads[11], reads[12], reads[13]])
     wxr = np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
     b2e = (l2b @ ned).T
+    cg_p = np.empty(3)
+    cg_v = np.empty(3)
     p_ecef = np.empty(3)
     v_ecef = np.empty(3)
     for i in range(3):
-        p_ecef[i] = reads[i] * M_PER_FT - origin_ecef[i]
-        v_ecef[i] = reads[3 + i] * M_PER_FT
+        cg_p[i] = reads[i] * M_PER_FT - origin_ecef[i]
+        cg_v[i] = reads[3 + i] * M_PER_FT
+        p_ecef[i] = cg_p[i]
+        v_ecef[i] = cg_v[i]
         for k in range(3):
             p_ecef[i] += b2e[i, k] * r[k]
             v_ecef[i] += b2e[i, k] * wxr[k]
     for i in range(3):
-        out[0, i] = 0.0
-        out[1, i] = 0.0
+        for row in range(4):
+            out[row, i] = 0.0
         for k in range(3):
-            out[0, i] += ecef_to_enu[i, k] * p_ecef[k]
-            out[1, i] += ecef_to_enu[i, k] * v_ecef[k]
+            out[0, i] += ecef_to_enu[i, k] * cg_p[k]
+            out[1, i] += ecef_to_enu[i, k] * cg_v[k]
+            out[2, i] += ecef_to_enu[i, k] * p_ecef[k]
+            out[3, i] += ecef_to_enu[i, k] * v_ecef[k]
 
 
 def _clip(value: float, lower: float, upper: float) -> float:
