@@ -273,22 +273,120 @@ class PrescribedHost:
 
     def telemetry(self, out: np.ndarray) -> None:
         """Position, velocity, attitude estimate, airspeed and bank (throttle is NaN)."""
-        p, v, a = self.position_m, self.velocity_m_s, self.acceleration_m_s2
-        out[0:3] = p
-        out[3:6] = v
-        air = v - self._wind_top
-        speed = float(np.linalg.norm(air))
-        bank = point_mass_bank_rad(air, a, self._queue[0], self.mass_kg)
-        out[6] = math.degrees(bank)
-        out[7] = math.degrees(math.asin(max(-1.0, min(1.0, air[2] / speed)))) if speed > 0 else 0.0
-        out[8] = math.degrees(math.atan2(air[0], air[1])) % 360.0
-        out[9] = speed
-        out[10] = out[6]
-        out[11] = math.nan
+        point_mass_telemetry(
+            out,
+            self.position_m,
+            self.velocity_m_s,
+            self.acceleration_m_s2,
+            self._wind_top,
+            self._queue[0],
+            self.mass_kg,
+        )
 
     def check(self) -> tuple[str, str] | None:
         """Prescribed motion never stalls."""
         return None
+
+
+class TrajectoryHost:
+    """A tow point moved exactly along a time-parameterised trajectory (e.g. a flatness plan).
+
+    Parameters
+    ----------
+    motion : callable
+        ``motion(t_array) -> (position (k, 3), velocity (k, 3), acceleration (k, 3))``, ENU.
+    dt_s : float
+        Host step [s].
+    time_s : float
+        Start time [s].
+    wind : WindField, optional
+        For the airspeed and bank estimates of the telemetry (taken at the tow point's altitude).
+    mass_kg : float
+        Point mass for the bank estimate (see :func:`point_mass_telemetry`).
+    force_lag_steps : int
+        Emulate a host that applies a force this many steps late.
+    """
+
+    def __init__(
+        self,
+        motion: Callable,
+        dt_s: float,
+        *,
+        time_s: float = 0.0,
+        wind: WindField | None = None,
+        mass_kg: float = 750.0,
+        force_lag_steps: int = 0,
+    ) -> None:
+        self.motion = motion
+        self.dt_s = float(dt_s)
+        self.time_s = float(time_s)
+        self.wind = wind or WindField()
+        self.mass_kg = float(mass_kg)
+        self.force_lag_steps = int(force_lag_steps)
+        self._queue = [np.zeros(3) for _ in range(self.force_lag_steps + 1)]
+        self._update_state()
+
+    def _update_state(self) -> None:
+        p, v, a = self.motion(np.array([self.time_s]))
+        self.position_m, self.velocity_m_s, self.acceleration_m_s2 = p[0], v[0], a[0]
+
+    def advance(self) -> None:
+        """Move to the next sample time."""
+        self.time_s += self.dt_s
+        self._update_state()
+
+    def hitch_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tow-point position, velocity and acceleration (exact)."""
+        return self.position_m, self.velocity_m_s, self.acceleration_m_s2
+
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """Queue the force; it acts after `force_lag_steps` further steps."""
+        self._queue.pop(0)
+        self._queue.append(np.array(force_enu_N, float))
+
+    def telemetry(self, out: np.ndarray) -> None:
+        """Position, velocity, attitude estimate, airspeed and bank (throttle is NaN)."""
+        wind = self.wind.velocity(self.position_m[2])
+        point_mass_telemetry(
+            out,
+            self.position_m,
+            self.velocity_m_s,
+            self.acceleration_m_s2,
+            wind,
+            self._queue[0],
+            self.mass_kg,
+        )
+
+    def check(self) -> tuple[str, str] | None:
+        """Prescribed motion never stalls."""
+        return None
+
+
+def point_mass_telemetry(
+    out: np.ndarray,
+    p: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    wind: np.ndarray,
+    tow_force_N: np.ndarray,
+    mass_kg: float,
+) -> None:
+    """Telemetry row of a prescribed tow point: p, v, bank, pitch and heading estimates, airspeed.
+
+    The attitude of a point-mass aircraft in coordinated flight: heading and flight-path angle of
+    the air-relative velocity, and the bank of :func:`point_mass_bank_rad`. Throttle is NaN.
+    """
+    out[0:3] = p
+    out[3:6] = v
+    air = v - wind
+    speed = float(np.linalg.norm(air))
+    bank = point_mass_bank_rad(air, a, tow_force_N, mass_kg)
+    out[6] = math.degrees(bank)
+    out[7] = math.degrees(math.asin(max(-1.0, min(1.0, air[2] / speed)))) if speed > 0 else 0.0
+    out[8] = math.degrees(math.atan2(air[0], air[1])) % 360.0
+    out[9] = speed
+    out[10] = out[6]
+    out[11] = math.nan
 
 
 def point_mass_bank_rad(

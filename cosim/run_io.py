@@ -11,8 +11,13 @@ How the towplane's path is chosen (per ``[path] kind``):
 - ``"orbit"``: fly the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
   ``path.center_m`` (default the origin); the cable starts in the equilibrium of that orbit
   with the smallest drogue radius (:func:`cosim.equilibrium.solve_orbit`, calm air).
-- ``"transition"`` and ``"equilibrium_transition"`` need the flatness planner's towplane path;
-  they are refused with a clear message while the planner is not wired in here.
+- ``"transition"`` and ``"equilibrium_transition"``: the flatness planner's towplane path
+  (:func:`cosim.plan_io.make_plan`: inverse, replay and limit check) on ``[0, duration_s]``.
+  The cable starts in the plan's own initial state; the JSBSim towplane is trimmed on the
+  plan's initial turn and flown by the autopilot's path mode (its CG path is the plan's
+  tow-point path shifted by the hitch offset); the prescribed host moves the tow point along
+  the plan exactly. The summary reports the flown drogue against the plan's prediction. An
+  infeasible plan is flown anyway (the autopilot clips bank and airspeed) unless ``strict``.
 
 In wind the cable still starts in the calm equilibrium and settles under the wind during the
 run (use ``simulation.settle_s`` to exclude the transient from the metrics).
@@ -36,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from .cable import CableModel
-from .cosim import CoSimulation, JSBSimHost, OrbitGeometry, PrescribedHost, RunResult
+from .cosim import CoSimulation, JSBSimHost, OrbitGeometry, PrescribedHost, RunResult, TrajectoryHost
 from .errors import InputError
 from .jobs import JobResult, write_json
 from .progress import Progress, log
@@ -99,6 +104,54 @@ class OrbitPlan:
         return phase, top_p + shift + lift, top_v, q + shift + lift, v
 
 
+@dataclass
+class PathPlan:
+    """A flatness plan to fly (path kinds ``transition`` and ``equilibrium_transition``).
+
+    Attributes
+    ----------
+    plan : cosim.plan_io.Plan
+        The inverse, its replay and the towplane limit check.
+    direction : int
+        +1 counter-clockwise, -1 clockwise.
+    source : str
+        How the path was made.
+    """
+
+    plan: Any
+    direction: int
+    source: str
+
+    @property
+    def trajectory(self):
+        """The :class:`cosim.flatness.FlatnessTrajectory`."""
+        return self.plan.trajectory
+
+    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Orbit phase of the tow point and the cable state (nodes 1..n) at the plan's first time."""
+        traj = self.trajectory
+        top_p, top_v = traj.tow_position_m[0], traj.tow_velocity_m_s[0]
+        q, v = traj.positions_m[0, 1:], traj.velocities_m_s[0, 1:]
+        return math.atan2(top_p[1], top_p[0]), top_p.copy(), top_v.copy(), q.copy(), v.copy()
+
+
+def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
+    """The flatness plan of a transition command, checked (raises under `strict` if infeasible)."""
+    from .errors import InfeasibleError
+    from .plan_io import infeasibility_line, make_plan
+
+    plan = make_plan(scenario)
+    if not plan.feasible:
+        line = infeasibility_line(plan)
+        if strict:
+            raise InfeasibleError(line)
+        log(f"warning: flying an infeasible {line}")
+    source = (
+        f"flatness plan of the drogue {scenario.path.kind} (replay error {plan.replay.error_max_m:.2g} m)"
+    )
+    return PathPlan(plan, scenario.towplane.direction, source)
+
+
 def calm_cable_model(scenario: Scenario) -> CableModel:
     """The scenario's cable in calm air (for equilibria)."""
     return CableModel(scenario.cable, scenario.drogue, scenario.environment.atmosphere)
@@ -133,10 +186,7 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
             sol = eq.lumped_from_drogue(model, sol.drogue_radius_m, -abs(sol.omega_rad_s), altitude)
         source = f"[towplane] orbit {tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
     else:
-        raise InputError(
-            f"{scenario.source}: path.kind '{kind}' needs the flatness planner's towplane path, "
-            "which `cosim run` does not fly yet; use kind 'circle' or 'orbit'"
-        )
+        raise InputError(f"{scenario.source}: path.kind '{kind}' is flown from a flatness plan (plan_path)")
     # Optional tilt (needs the schema keys path.tilt_amplitude_m and path.tilt_phase_deg).
     tilt_m = float(scenario.path.get("tilt_amplitude_m", 0.0))
     tilt_phase = math.radians(float(scenario.path.get("tilt_phase_deg", 0.0)))
@@ -153,24 +203,38 @@ def autopilot_available() -> bool:
     return True
 
 
+#: Path kinds flown from a flatness plan rather than a constant orbit.
+PLANNED_KINDS = ("transition", "equilibrium_transition")
+
+
+def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | PathPlan:
+    """A flatness plan for transition commands, else the constant orbit (module docstring)."""
+    if scenario.path.kind in PLANNED_KINDS:
+        return plan_path(scenario, strict=strict)
+    return plan_orbit(scenario)
+
+
 def build_simulation(
     scenario: Scenario,
-    plan: OrbitPlan | None = None,
+    plan: OrbitPlan | PathPlan | None = None,
     *,
     host: str = "auto",
     force_lag: str = "compensate",
-) -> tuple[CoSimulation, OrbitPlan]:
+    strict: bool = False,
+) -> tuple[CoSimulation, OrbitPlan | PathPlan]:
     """The host, the cable and the coupling, initialised at t = 0.
 
     Parameters
     ----------
     scenario : Scenario
-    plan : OrbitPlan, optional
-        Default :func:`plan_orbit`.
+    plan : OrbitPlan or PathPlan, optional
+        Default :func:`choose_plan`.
     host : {"auto", "jsbsim", "prescribed"}
     force_lag : {"compensate", "ignore"}
+    strict : bool
+        Refuse an infeasible flatness plan (exit code 2).
     """
-    plan = plan or plan_orbit(scenario)
+    plan = plan or choose_plan(scenario, strict=strict)
     if host == "auto":
         host = "jsbsim" if autopilot_available() else "prescribed"
     if host not in ("jsbsim", "prescribed"):
@@ -180,7 +244,16 @@ def build_simulation(
     wind = scenario.environment.wind
     phase, top_p, top_v, q, v = plan.initial_state()
     cable = scenario.cable_model()
-    if host == "prescribed":
+    if isinstance(plan, PathPlan):
+        if host == "prescribed":
+            the_host = TrajectoryHost(
+                plan.trajectory.tow_motion(), sim.dt_s, time_s=float(plan.trajectory.time_s[0]), wind=wind
+            )
+        else:
+            the_host = _jsbsim_path_host(scenario, plan)
+            hitch, _, _ = the_host.hitch_state()
+            q = q + (hitch - top_p)
+    elif host == "prescribed":
         the_host = PrescribedHost(
             plan.geometry,
             plan.airspeed_m_s,
@@ -253,17 +326,84 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.nd
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
+def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
+    """The JSBSim towplane trimmed on the plan's first turn and flown along the plan's path."""
+    from .autopilot import Autopilot
+    from .towplane import Towplane
+
+    tp_cfg = scenario.towplane
+    wind = scenario.environment.wind
+    traj = plan.trajectory
+    t, p, v, a = traj.time_s, traj.tow_position_m, traj.tow_velocity_m_s, traj.tow_acceleration_m_s2
+    air = v[0] - wind.velocity(p[0, 2])
+    speed = float(np.linalg.norm(air))
+    lateral = float(np.linalg.norm(a[0, :2] - (a[0, :2] @ v[0, :2]) * v[0, :2] / float(v[0, :2] @ v[0, :2])))
+    radius = float(np.linalg.norm(v[0, :2]) ** 2 / lateral) if lateral > 1e-9 else math.inf
+    towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
+    cx, cy = (float(c) for c in scenario.path.get("center_m", (0.0, 0.0))[:2])
+    azimuth = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
+    trim = towplane.initialize_orbit(
+        radius, speed, float(p[0, 2]), azimuth, tow_force_enu_N=traj.force_on_towplane_N[0],
+        center_enu_m=(cx, cy), direction=plan.direction, wind=None if wind.is_calm else wind,
+    )  # fmt: skip
+    if not trim.success:
+        log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
+    # The plan is the hitch's path; the autopilot flies the CG, which leads the hitch along the
+    # velocity and sits above it: shift the path by the trimmed offset in the path's own frame.
+    cg, _ = towplane.cg_state()
+    hitch, _ = towplane.hitch_state()
+    heading = v[0] / np.linalg.norm(v[0])
+    ahead = float((cg - hitch) @ heading)
+    above = float(cg[2] - hitch[2])
+    unit_v = v / np.linalg.norm(v, axis=1)[:, None]
+    cg_path = p + ahead * unit_v + np.array([0.0, 0.0, above])
+    autopilot = Autopilot(
+        towplane,
+        max_bank_rad=tp_cfg.max_bank_rad,
+        min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
+        max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
+    )
+    autopilot.command_path(t, cg_path, v, a)
+    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
+
+
+def plan_comparison(log, plan: PathPlan) -> dict[str, float]:
+    """The flown drogue and hitch against the plan's prediction, at the log's times (inside the plan)."""
+    traj = plan.trajectory
+    t = log.column("t_s")
+    inside = (t >= traj.time_s[0]) & (t <= traj.time_s[-1])
+    if not np.any(inside):
+        return {}
+    t = t[inside]
+
+    def deviation(prefix: str, planned: np.ndarray) -> np.ndarray:
+        flown = np.stack([log.column(f"{prefix}{axis}_m")[inside] for axis in "xyz"], axis=1)
+        want = np.stack([np.interp(t, traj.time_s, planned[:, i]) for i in range(3)], axis=1)
+        return np.linalg.norm(flown - want, axis=1)
+
+    drogue = deviation("drogue_", traj.drogue_m)
+    hitch = deviation("hitch_", traj.tow_position_m)
+    return {
+        "drogue_deviation_max_m": float(drogue.max()),
+        "drogue_deviation_rms_m": float(np.sqrt(np.mean(drogue**2))),
+        "drogue_deviation_final_m": float(drogue[-1]),
+        "hitch_deviation_max_m": float(hitch.max()),
+        "hitch_deviation_rms_m": float(np.sqrt(np.mean(hitch**2))),
+    }
+
+
 def run_scenario(
     scenario: Scenario,
     *,
     host: str = "auto",
-    plan: OrbitPlan | None = None,
+    plan: OrbitPlan | PathPlan | None = None,
     duration_s: float | None = None,
     force_lag: str = "compensate",
     progress: Progress | None = None,
-) -> tuple[RunResult, OrbitPlan]:
+    strict: bool = False,
+) -> tuple[RunResult, OrbitPlan | PathPlan]:
     """Build and run the co-simulation of a scenario (no files written)."""
-    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag)
+    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
     result = co.run(duration, progress=progress)
     return result, plan
@@ -286,7 +426,7 @@ def run_job(
     output : Path, optional
         Output directory (default ``runs/<scenario name>``).
     strict : bool
-        Accepted for the CLI contract (the orbit modes used here are always feasible).
+        Refuse an infeasible flatness plan (exit code 2) instead of flying it.
     progress : bool
         Progress bar on stderr.
     host : {"auto", "jsbsim", "prescribed"}, optional
@@ -299,11 +439,11 @@ def run_job(
     JobResult
         Exit code 0 when completed, 1 when the run stopped early (files are written either way).
     """
-    del strict
     host = host or scenario.simulation.host
     directory = Path(output) if output is not None else Path("runs") / scenario.name
+    plan = choose_plan(scenario, strict=strict)
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
-    result, plan = run_scenario(scenario, host=host, progress=bar)
+    result, plan = run_scenario(scenario, host=host, plan=plan, progress=bar)
     bar.done(result.status if result.completed else f"stopped: {result.status}: {result.message}")
     metrics = result.metrics(settle_s=scenario.simulation.settle_s)
     directory.mkdir(parents=True, exist_ok=True)
@@ -319,7 +459,27 @@ def run_job(
     payload: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source}
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = _host_name(host)
-    payload["orbit"] = {
+    if isinstance(plan, PathPlan):
+        from .plan_io import plan_summary
+
+        predicted = plan_summary(scenario, plan.plan)
+        payload["plan"] = {
+            "source": plan.source,
+            **{k: predicted[k] for k in ("status", "replay_error_max_m", "request_deviation_max_m",
+                                         "airspeed_range_m_s", "bank_range_deg", "violated_limits")},
+        }  # fmt: skip
+        payload["closed_loop_vs_plan"] = plan_comparison(result.log, plan)
+    else:
+        payload["orbit"] = _orbit_payload(plan)
+    payload["files"] = files
+    write_json(directory / "summary.json", payload)
+    files["summary"] = str(directory / "summary.json")
+    exit_code = 0 if result.completed else 1
+    return JobResult(payload, _summary_text(payload, directory), exit_code)
+
+
+def _orbit_payload(plan: OrbitPlan) -> dict[str, Any]:
+    return {
         "source": plan.source,
         "radius_m": plan.geometry.radius_m,
         "altitude_m": plan.geometry.altitude_m,
@@ -329,11 +489,6 @@ def run_job(
         "equilibrium_drogue_radius_m": plan.equilibrium.drogue_radius_m,
         "equilibrium_top_tension_N": plan.equilibrium.top_tension_N,
     }
-    payload["files"] = files
-    write_json(directory / "summary.json", payload)
-    files["summary"] = str(directory / "summary.json")
-    exit_code = 0 if result.completed else 1
-    return JobResult(payload, _summary_text(payload, directory), exit_code)
 
 
 def _host_name(host: str) -> str:
@@ -343,10 +498,22 @@ def _host_name(host: str) -> str:
 
 
 def _summary_text(p: dict[str, Any], directory: Path) -> str:
+    if "orbit" in p:
+        towplane = (
+            f"  towplane orbit      {p['orbit']['radius_m']:.2f} m at {p['orbit']['airspeed_m_s']:.2f} m/s "
+            f"({p['orbit']['source']}; host {p['host']})"
+        )
+    else:
+        c = p["closed_loop_vs_plan"]
+        towplane = (
+            f"  towplane path       {p['plan']['source']}; host {p['host']}\n"
+            f"  flown vs plan       drogue max {c.get('drogue_deviation_max_m', math.nan):.2f} m, "
+            f"rms {c.get('drogue_deviation_rms_m', math.nan):.2f} m; "
+            f"hitch max {c.get('hitch_deviation_max_m', math.nan):.2f} m"
+        )
     lines = [
         f"cosim run {p['scenario']}: {p['status']}" + (f" ({p['message']})" if p.get("message") else ""),
-        f"  towplane orbit      {p['orbit']['radius_m']:.2f} m at {p['orbit']['airspeed_m_s']:.2f} m/s "
-        f"({p['orbit']['source']}; host {p['host']})",
+        towplane,
         f"  drogue radius       {p['drogue_radius_m']:.3f} m about ({p['drogue_center_m'][0]:.2f}, "
         f"{p['drogue_center_m'][1]:.2f}) m over {p['revolutions']} revolution(s)",
         f"  drogue altitude     {p['drogue_mean_altitude_m']:.1f} m, "
