@@ -273,6 +273,9 @@ def load_sweep(path: str | Path) -> Sweep:
     metrics = data.get("metrics", DEFAULT_METRICS[mode])
     if not isinstance(metrics, list | tuple) or not all(isinstance(m, str) for m in metrics):
         raise InputError(f"{file}: metrics must be a list of names")
+    clash = set(metrics) & ({"case_id", "status", "error", "elapsed_s"} | set(parameters))
+    if clash:
+        raise InputError(f"{file}: metric name(s) {', '.join(sorted(clash))} clash with other columns")
     return Sweep(
         name=str(data.get("name", file.stem)),
         source=file,
