@@ -20,7 +20,6 @@ reported with its times and margins; with ``strict`` it is an error (exit code 2
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -239,31 +238,23 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
     """Write the CSV tables, ``plan.json`` and the figure; returns their paths."""
     from .jobs import write_json
     from .plots import plot_plan
+    from .results import write_table
 
     directory.mkdir(parents=True, exist_ok=True)
     traj = plan.trajectory
     files = {
-        "towplane_path": write_columns(directory / "towplane_path.csv", traj.towplane_table()),
-        "drogue_path": write_columns(directory / "drogue_path.csv", traj.drogue_table()),
-        "initial_cable": write_columns(directory / "initial_cable.csv", traj.initial_cable_table()),
+        name: str(write_table(directory / f"{name}.csv", table))
+        for name, table in (
+            ("towplane_path", traj.towplane_table()),
+            ("drogue_path", traj.drogue_table()),
+            ("initial_cable", traj.initial_cable_table()),
+        )
     }
     files["plot"] = str(plot_plan(plan, directory / "plan.png", title=summary["scenario"]))
     summary = dict(summary, files=files)
     write_json(directory / "plan.json", summary)
     files["summary"] = str(directory / "plan.json")
     return files
-
-
-def write_columns(path: Path, columns: dict[str, np.ndarray]) -> str:
-    """Write named, equal-length columns as CSV (full float precision)."""
-    names = list(columns)
-    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
-    with open(path, "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(names)
-        for row in data:
-            writer.writerow([repr(float(x)) if not float(x).is_integer() else str(int(x)) for x in row])
-    return str(path)
 
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):

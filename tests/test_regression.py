@@ -6,6 +6,15 @@ with the tow point moved exactly on the equilibrium orbit, sampled at 1 s for 64
 drogue stays on r = 10.000 m at 308.2 m altitude with a top tension of 232.0 N, which matches
 the independent numbers of DESIGN.md section 6 (R_d = 10.0 m, drogue about 306 m above sea level,
 top tension about 233 N) and the equilibrium recursion of cosim.equilibrium to 1e-5 m.
+
+``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop: the JSBSim towplane trimmed on
+the equilibrium orbit (180.7 m at 35.48 m/s) with the equilibrium tow force, the autopilot in
+orbit mode, the cable coupled at every 1/120 s frame. Review: bank 35.6 deg at most (35.0 deg
+for the orbit's tan(phi) = v^2/(g R), plus the tow force and the start-up transient), airspeed
+35.47-35.50 m/s, top tension 232 N rising to 275 N in the start-up transient, drogue 308.2 m
+above sea level; the drogue radius 9.97 m over the first two revolutions is still in the
+cable's transient, and it settles to the equilibrium of the orbit flown to 2 mm (the test
+below). Regenerate both with ``python tests/golden/regenerate.py``, then review again.
 """
 
 from __future__ import annotations
@@ -52,6 +61,31 @@ def test_paper_orbit_prescribed_matches_golden_column_by_column():
     assert m["drogue_mean_altitude_m"] == pytest.approx(306.0, abs=5.0)
 
 
+#: Closed-loop tolerances. JSBSim and the cable are deterministic, so the same build reproduces
+#: the golden bit for bit; the tolerances allow for other platforms and library versions (round-off
+#: of order 1e-12 amplified by the slow, well-damped closed loop over 64 s) and are far below the
+#: effect of any change to the aircraft, autopilot or cable model (centimetres to metres).
+CLOSED_LOOP_TOLERANCES = {
+    "x_m": Tolerance(0.02),
+    "y_m": Tolerance(0.02),
+    "z_m": Tolerance(0.02),
+    "airspeed_m_s": Tolerance(0.005),
+    "bank_deg": Tolerance(0.02),
+    "drogue_x_m": Tolerance(0.005),
+    "drogue_y_m": Tolerance(0.005),
+    "drogue_z_m": Tolerance(0.005),
+    "tension_top_N": Tolerance(0.1),
+}
+
+
+@pytest.mark.jsbsim
+def test_paper_orbit_closed_loop_matches_golden_column_by_column():
+    s = load_scenario(None, ["simulation.duration_s=64", "simulation.output_dt_s=1.0"])
+    result, _ = run_scenario(s, host="jsbsim")
+    assert result.status == "completed", result.message
+    golden = read_table(GOLDEN / "paper_orbit_jsbsim.csv")
+    comparison = compare_tables(golden, result.log.table(), CLOSED_LOOP_TOLERANCES)
+    assert comparison.passed, comparison.report()
 
 
 @pytest.mark.jsbsim
@@ -61,12 +95,12 @@ def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown(
     from cosim import equilibrium as eq
     from cosim.results import fit_circle, revolution_window
 
-    s = load_scenario(None, ["simulation.duration_s=192"])
+    s = load_scenario(None, ["simulation.duration_s=288"])
     result, plan = run_scenario(s, host="jsbsim")
     assert result.status == "completed", result.message
     log = result.log
     t = log.column("t_s")
-    mask, revs = revolution_window(t, log.column("hitch_x_m"), log.column("hitch_y_m"), settle_s=96.0)
+    mask, revs = revolution_window(t, log.column("hitch_x_m"), log.column("hitch_y_m"), settle_s=192.0)
     assert revs >= 2
     flown = fit_circle(log.column("hitch_x_m")[mask], log.column("hitch_y_m")[mask])
     speed = float(np.mean(np.hypot(log.column("hitch_vx_m_s")[mask], log.column("hitch_vy_m_s")[mask])))
@@ -74,10 +108,11 @@ def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown(
     expected = eq.solve_orbit(s.cable_model(), speed, flown.radius_m, altitude)
     assert expected
     target = min(expected, key=lambda e: abs(e.drogue_radius_m - 10.0))
-    m = result.metrics(settle_s=96.0)
-    # Tolerance 0.5 m: the autopilot's residual radius and speed wander of a few tenths of a metre
-    # and m/s over a revolution moves the lumped equilibrium's drogue radius by about as much
-    # (R_d depends on R_t and V through the resonance of the long cable), and the cable's own
-    # transient decays by about 0.6 per revolution.
-    assert abs(m["drogue_radius_m"] - target.drogue_radius_m) < 0.5
+    m = result.metrics(settle_s=192.0)
+    # Tolerance 2 cm (measured: 2 mm). The autopilot holds the orbit to millimetres in radius
+    # and centimetres per second in speed once trimmed out, and the cable's start-up transient
+    # decays by about 0.6 per revolution, so after six revolutions it is a few millimetres at
+    # the drogue. A model change (lumping, drag, density, the tow force's lag) moves R_d by
+    # decimetres, which this catches.
+    assert abs(m["drogue_radius_m"] - target.drogue_radius_m) < 0.02
     assert math.isfinite(m["max_bank_deg"]) and m["max_bank_deg"] < math.degrees(s.towplane.max_bank_rad)
