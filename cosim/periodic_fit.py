@@ -357,6 +357,8 @@ class PeriodicFit:
     message : str
     initial_drogue_residual_rms_m : float
         RMS drogue misfit of the initial guess [m].
+    initial_guess : str
+        Which candidate the fit started from.
     """
 
     time_s: np.ndarray
@@ -378,6 +380,7 @@ class PeriodicFit:
     status: int
     message: str
     initial_drogue_residual_rms_m: float
+    initial_guess: str = ""
 
     @property
     def drogue_residual_rms_m(self) -> float:
@@ -418,27 +421,65 @@ def record_period_count(record_t: np.ndarray, record_drogue: np.ndarray) -> int:
     return max(1, int(np.argmax(spec[1:]) + 1))
 
 
-def _initial_guess(initial, record_t, record_drogue, model, period_s, harmonics):
-    """(FourierOrbit, q0, v0) from `initial` (None: the spectral flatness inverse of the record)."""
-    if initial is None:
-        from .flatness import invert
-        from .paths import SampledPath
+#: Fixed low-pass frequencies [rad/s] of the extra flatness-inverse candidates for the initial guess.
+GUESS_CUTOFFS_RAD_S = (1.25, 0.8, 0.5)
 
-        initial = invert(SampledPath(record_t, record_drogue, periodic=True), model, record_t)
+
+def _candidates(initial, record_t, record_drogue, model, period_s, harmonics):
+    """Initial guesses [(label, FourierOrbit, q0, v0)] (None: spectral inverses of the record)."""
     if isinstance(initial, PeriodicFit):
-        orbit = _resize(initial.orbit, harmonics)
-        return orbit, initial.initial_positions_m, initial.initial_velocities_m_s
+        return [("fit", _resize(initial.orbit, harmonics), initial.initial_positions_m,
+                 initial.initial_velocities_m_s)]  # fmt: skip
     if isinstance(initial, FourierOrbit):
-        orbit = _resize(initial, harmonics)
-        p, v, _ = orbit(np.array([record_t[0]]))
         from .cable import straight_hanging_state
 
+        orbit = _resize(initial, harmonics)
+        p, v, _ = orbit(np.array([record_t[0]]))
         q0, v0 = straight_hanging_state(p[0], model.cable)
-        return orbit, q0, v0 + v[0]
-    # a FlatnessTrajectory (or anything with tow_position_m and initial_cable_state on record_t)
-    orbit = FourierOrbit.from_samples(record_t, initial.tow_position_m, period_s, harmonics)
-    q0, v0 = initial.initial_cable_state()
-    return orbit, q0, v0
+        return [("orbit", orbit, q0, v0 + v[0])]
+    if initial is not None:  # a FlatnessTrajectory on record_t
+        q0, v0 = initial.initial_cable_state()
+        orbit = FourierOrbit.from_samples(record_t, initial.tow_position_m, period_s, harmonics)
+        return [("trajectory", orbit, q0, v0)]
+    from .flatness import invert
+    from .paths import SampledPath
+
+    path = SampledPath(record_t, record_drogue, periodic=True)
+    out = []
+    for cut in (None, *GUESS_CUTOFFS_RAD_S):
+        kw = {} if cut is None else {"cutoff_rad_s": cut, "passband": 0.9}
+        tr = invert(path, model, record_t, **kw)
+        q0, v0 = tr.initial_cable_state()
+        label = "inverse per-link" if cut is None else f"inverse {cut} rad/s"
+        for k in sorted({1, harmonics}):
+            orbit = _resize(FourierOrbit.from_samples(record_t, tr.tow_position_m, period_s, k), harmonics)
+            out.append((f"{label}, {k} harmonics", orbit, q0, v0))
+    return out
+
+
+def _settle(candidate, record, spin: PeriodicForwardModel, one: PeriodicForwardModel, corrections: int):
+    """Spin a candidate up to its periodic response and shift it so the mean drogue matches the record.
+
+    A horizontal or vertical shift of the orbit moves the drogue by about as much (the wind only
+    varies with altitude), so ``corrections`` fixed-point steps remove the guess's offset.
+    Returns (misfit RMS [m], orbit, q0, v0).
+    """
+    label, orbit, q0, v0 = candidate
+    coef = orbit.coefficients_m.copy()
+    best = None
+    for i in range(corrections + 1):
+        _, q1, v1, _ = spin.run(q0, v0, coef)
+        drogue, q2, v2, _ = one.run(q1, v1, coef)
+        rms = float(np.sqrt(np.mean(np.sum((drogue - record) ** 2, axis=1))))
+        if not np.isfinite(rms):
+            break
+        if best is None or rms < best[0]:
+            best = (rms, FourierOrbit(orbit.t0_s, orbit.period_s, coef.copy()), q2, v2)
+        if i < corrections:
+            shift = record.mean(axis=0) - drogue.mean(axis=0)
+            coef[0] += shift
+            q0, v0 = q2 + shift, v2
+    return best
 
 
 def _resize(orbit: FourierOrbit, harmonics: int) -> FourierOrbit:
@@ -457,11 +498,12 @@ def fit_periodic_towplane(
     harmonics: int = DEFAULT_HARMONICS,
     initial=None,
     spinup_periods: int = 10,
+    offset_corrections: int = 3,
     periodic_tolerance_m: float = 1e-9,
     max_periodic_iterations: int = 12,
     regularisation: float = REGULARISATION,
     max_iterations: int = 20,
-    tolerance: float = 1e-6,
+    tolerance: float = 1e-3,
     step_tolerance_m: float = 1e-5,
     verbose: bool = False,
 ) -> PeriodicFit:
@@ -487,7 +529,10 @@ def fit_periodic_towplane(
         tow path projected onto the K harmonics and its initial cable state.
     spinup_periods : int
         Before fitting, the initial cable state is replaced by the state after this many periods
-        under the initial orbit (close to that orbit's periodic response). 0 keeps it.
+        under the initial orbit (close to that orbit's periodic response).
+    offset_corrections : int
+        Shifts of each initial orbit by the mean drogue misfit before the best guess (smallest
+        forward misfit) is chosen.
     periodic_tolerance_m : float
         The cable state is periodic when X(P T) - X0 is below this in every chain coordinate [m].
     max_periodic_iterations : int
@@ -526,15 +571,17 @@ def fit_periodic_towplane(
     vel_scale = 1.0 / omega  # velocities enter the unknowns and periodicity rows in metres
 
     fm = PeriodicForwardModel(model, dt, N, omega)
-    orbit0, q0, v0 = _initial_guess(initial, t, rec, model, period_s, harmonics)
-    orbit0 = FourierOrbit(float(t[0]), float(period_s), orbit0.coefficients_m)
-    if spinup_periods > 0:
-        spin = PeriodicForwardModel(model, dt, int(round(spinup_periods * period_s / dt)), omega)
-        _, q0, v0, _ = spin.run(q0, v0, orbit0.coefficients_m)
-        runs_spin = spin.runs
-    else:
-        runs_spin = 0
-
+    spin = PeriodicForwardModel(model, dt, max(1, int(round(spinup_periods * period_s / dt))), omega)
+    guesses = []
+    for cand in _candidates(initial, t, rec, model, period_s, harmonics):
+        cand = (cand[0], FourierOrbit(float(t[0]), float(period_s), cand[1].coefficients_m), *cand[2:])
+        settled = _settle(cand, rec, spin, fm, offset_corrections)
+        if settled is not None:
+            guesses.append((settled[0], cand[0], *settled[1:]))
+    if not guesses:
+        raise ValueError("no initial guess gives a finite forward run")
+    _, initial_label, orbit0, q0, v0 = min(guesses, key=lambda g: g[0])
+    runs_spin = spin.runs
     k_of_row = np.repeat(np.r_[0, np.repeat(np.arange(1, harmonics + 1), 2)], 3)
     reg_w = regularisation * np.where(k_of_row >= 2, (k_of_row / max(harmonics, 1)) ** 2, 0.0)
     w_d = 1.0 / math.sqrt(N)
@@ -652,10 +699,11 @@ def fit_periodic_towplane(
         harmonics=harmonics,
         iterations=iterations,
         forward_simulations=fm.runs + runs_spin,
-        rk4_steps=fm.rk4_steps,
+        rk4_steps=fm.rk4_steps + spin.rk4_steps,
         wall_time_s=time.perf_counter() - start,
         status=status,
         message=message,
         initial_drogue_residual_rms_m=initial_rms,
+        initial_guess=initial_label,
     )
 
