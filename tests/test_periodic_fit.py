@@ -107,8 +107,8 @@ def test_calm_equilibrium_record_returns_the_equilibrium_orbit(e10):
 
     The record comes from equilibrium.py (a rigidly turning shape), not from the forward model:
     the remaining error is the RK4 discretisation of the forward model at dt = T/640 and the
-    equilibrium solver's tolerance, times the ~85x leverage (T/160 gives 4 cm). Measured 2 mm median, 7 mm max;
-    asserted 1 cm median, 3 cm max.
+    equilibrium solver's tolerance, times the ~85x leverage (T/160 gives 4 cm). Measured 2 mm
+    median, 7 mm max; asserted 1 cm median, 3 cm max.
     """
     model = _model()
     per_orbit = 640
@@ -165,7 +165,8 @@ def test_wind_forward_truth_fit(e10, scale, per_orbit, capsys):
     err = np.linalg.norm(fit.tow_position_m - tow.position(t), axis=1)
     with capsys.disabled():
         print(
-            f"\nwind {scale}x dt=T/{per_orbit}: towplane median {np.median(err):.4f} m, max {err.max():.4f} m;"
+            f"\nwind {scale}x dt=T/{per_orbit}: towplane median {np.median(err):.4f} m,"
+            f" max {err.max():.4f} m;"
             f" drogue residual rms {fit.drogue_residual_rms_m:.2e} m; {fit.forward_simulations} forward runs,"
             f" {fit.iterations} Jacobians, {fit.wall_time_s:.1f} s; start: {fit.initial_guess}"
         )
