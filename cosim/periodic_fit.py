@@ -8,18 +8,25 @@ attenuates and is well conditioned, so this module fits the towplane orbit such 
 solved by Levenberg-Marquardt (Gauss-Newton with damping).
 
 Unknowns
-    * the tow point as a truncated Fourier series over one orbit period T (a mean and K
-      harmonics in each of x, y, z): :class:`FourierOrbit`;
-    * the cable's state X0 (positions and velocities of nodes 1..n) at the record's first time.
+    the tow point as a truncated Fourier series over one orbit period T (a mean and K
+    harmonics in each of x, y, z): :class:`FourierOrbit`. The cable's state X0 at the record's
+    first time is not a free unknown: for every orbit it is the periodic response,
+    X(P T) = X0 over the record's P periods, solved by chord Newton in exact chain coordinates
+    (:class:`ChainCoordinates`; the length constraints hold by construction).
 
-Residuals (all in metres)
-    * drogue(t_k) - record(t_k) at every record sample, scaled by 1/sqrt(N) (their sum of
-      squares is the mean-square drogue misfit);
-    * periodicity: the cable state after the record's P whole periods minus X0 (velocities
-      times T/(2 pi)), times ``periodicity_weight``; for a stable periodic response this pins
-      X0 to the orbit, so X0 is not a free guess;
-    * Tikhonov rows ``regularisation * (k/K)^2 * c_k`` on harmonics k >= 2, which hold the
-      harmonics the drogue cannot see (attenuated by the chain) near zero.
+Residuals (metres)
+    drogue(t_k) - record(t_k) at every record sample, scaled by 1/sqrt(N) (their sum of
+    squares is the mean-square drogue misfit), and Tikhonov rows
+    ``regularisation * (k/K)^2 * c_k`` on harmonics k >= 2, which hold the harmonics the drogue
+    cannot see near zero.
+
+Solver
+    Gauss-Newton with Levenberg-Marquardt damping on the *reduced* Jacobian
+    ``D_c - D_x (Phi - I)^-1 Psi_c`` (drogue sensitivity to the orbit with the periodic state
+    eliminated; Phi the period map's state Jacobian, Psi_c its orbit Jacobian). A first attempt
+    with X0 as joint unknowns and periodicity as residual rows stalled: its curvature along the
+    state directions defeated Gauss-Newton. The initial guess is the best (smallest forward
+    misfit, after a mean-offset correction) of several spectral flatness inverses of the record.
 
 The forward model is the same RK4 of the same compiled kernels as
 :meth:`cosim.cable.CableModel.simulate` (same stage times, same sub-step rule), driven by the
@@ -667,8 +674,10 @@ def fit_periodic_towplane(
                 break
             mu *= 10.0
         if verbose:
-            print(f"GN {iterations}: cost {cost:.6e} -> {cost_new:.6e}, mu {mu:.1e}, periodic gap {gap:.1e}, "
-                  f"cond {S[0] / S[-1]:.2e}, |dc| {np.abs(dc).max():.3g}")
+            print(
+                f"GN {iterations}: cost {cost:.6e} -> {cost_new:.6e}, mu {mu:.1e}, periodic gap {gap:.1e}, "
+                f"cond {S[0] / S[-1]:.2e}, |dc| {np.abs(dc).max():.3g}"
+            )
         if not improved:
             status, message = 2, "no step lowers the misfit (round-off floor)"
             break
@@ -706,4 +715,3 @@ def fit_periodic_towplane(
         initial_drogue_residual_rms_m=initial_rms,
         initial_guess=initial_label,
     )
-
