@@ -412,6 +412,10 @@ class WindPlan:
     wall_time_s : float
     stages : list of dict
         Per wind-continuation stage: scale, deviation, optimiser status.
+    parameters : ndarray
+        The optimised coefficients (a warm start for a related plan).
+    wind_scale_reached : float
+        The largest wind scale at which a feasible plan was found (1 when successful).
     """
 
     path: FourierCircle
@@ -426,6 +430,7 @@ class WindPlan:
     wall_time_s: float
     stages: list[dict[str, Any]] = field(default_factory=list)
     parameters: np.ndarray | None = None
+    wind_scale_reached: float = 1.0
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready facts."""
@@ -436,6 +441,7 @@ class WindPlan:
             "vertical_range_m": list(self.vertical_range_m),
             "success": self.success,
             "message": self.message,
+            "wind_scale_reached": self.wind_scale_reached,
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,
             "harmonics": self.path.harmonics,
@@ -503,7 +509,9 @@ def wind_plan(
     Returns
     -------
     WindPlan
-        ``success`` is False when the last stage did not end feasible.
+        ``success`` is False when no feasible plan was found at the full wind; the continuation
+        then stops at the first wind scale it cannot reach (``wind_scale_reached`` is the last
+        one it did), and the plan returned is the optimiser's best effort at the full wind.
     """
     from scipy.optimize import minimize
 
@@ -566,6 +574,7 @@ def wind_plan(
     done_scale = 0.0
     evaluation = result = None
     refinements = 0
+    message = ""
     while pending:
         scale = pending[0]
         x_new, objective, ok, ev, res = solve_stage(scale, x)
@@ -579,14 +588,24 @@ def wind_plan(
                 "evaluations": count,
             }
         )
-        if ok or refinements >= max_refinements or scale - done_scale < 1e-3:
+        if ok:
             pending.pop(0)
-            x, evaluation, result = x_new, ev, res
-            if ok:
-                done_scale = scale
-        else:  # no feasible point at this scale from here: take a smaller wind step first
-            refinements += 1
+            x, evaluation, result, done_scale = x_new, ev, res, scale
+            message = str(res.message)
+        elif refinements < max_refinements and scale - done_scale >= 1e-3:
+            refinements += 1  # no feasible point at this scale from here: a smaller wind step first
             pending.insert(0, 0.5 * (done_scale + scale))
+        else:  # stuck: stop the continuation, report the best plan found at the full wind
+            final = float(wind_scales[-1])
+            if evaluation is None or scale == final:
+                x, evaluation, result = x_new, ev, res
+            else:
+                x, _, _, evaluation, result = solve_stage(final, x)
+            message = (
+                f"continuation stopped: feasible up to {done_scale:g} x the wind, not at {scale:g} x"
+            )
+            break
+    reached = done_scale
     radial, vertical = circle_deviation(circle, evaluation.trajectory.drogue_m)
     deviation = np.hypot(radial, vertical)
     return WindPlan(
@@ -596,8 +615,9 @@ def wind_plan(
         deviation_max_m=float(np.max(deviation)),
         radial_range_m=(float(radial.min()), float(radial.max())),
         vertical_range_m=(float(vertical.min()), float(vertical.max())),
-        success=bool(stages[-1]["feasible"]) and evaluation.feasible,
-        message=str(result.message),
+        success=reached == float(wind_scales[-1]) and evaluation.feasible,
+        message=message,
+        wind_scale_reached=reached,
         evaluations=count,
         wall_time_s=time.perf_counter() - begin,
         stages=stages,

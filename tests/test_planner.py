@@ -125,3 +125,18 @@ def test_constrained_wind_plan_beats_the_plain_orbit_under_the_bank_limit(record
     assert rep.status == "ok" and rep.error_max_m < 0.1
     radial, vertical = circle_deviation(CIRCLE, rep.history.drogue_m)
     assert np.max(np.hypot(radial, vertical)) < 0.1 * plain["deviation_max_m"]
+
+
+def test_unreachable_wind_plan_is_reported_not_passed_off():
+    # Figure 7's light wind is far beyond what a two-harmonic correction can absorb in a few
+    # iterations: the plan must say so (no feasible plan, wind scale reached 0).
+    wind = WindField(
+        "table", table_altitude_m=(0.0, 2500.0), table_east_m_s=(1.5, 8.0), table_north_m_s=(0.0, 0.0)
+    )
+    plan = wind_plan(
+        model(wind), CIRCLE, LIMITS, harmonics=2, dt_s=0.4, wind_scales=(1.0,), max_refinements=0, maxiter=5
+    )
+    assert not plan.success
+    assert plan.wind_scale_reached == 0.0
+    assert plan.evaluation.violated
+    assert "continuation stopped" in plan.message
