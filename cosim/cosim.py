@@ -394,24 +394,15 @@ def point_mass_bank_rad(
 ) -> float:
     """Bank angle of a point-mass aircraft that flies `acceleration` with the tow force applied.
 
-    The aerodynamic force is F = m (a + g z) - F_tow; its part normal to the air-relative
-    velocity is the lift, and the bank is the lift's angle from the vertical plane through the
-    velocity (positive right wing down, i.e. a turn to the right).
+    The aerodynamic force is F = m (a + g z) - F_tow; the bank is that of
+    :func:`cosim.limits.coordinated_flight` (positive right wing down). Zero at zero airspeed.
     """
-    speed = float(np.linalg.norm(air_velocity))
-    if speed == 0.0:
+    from .limits import coordinated_flight
+
+    if not np.any(air_velocity):
         return 0.0
-    e_v = air_velocity / speed
     force = mass_kg * (acceleration + np.array([0.0, 0.0, GRAVITY_M_S2])) - tow_force_N
-    lift = force - (force @ e_v) * e_v
-    up = np.array([0.0, 0.0, 1.0])
-    up_n = up - e_v[2] * e_v
-    norm = float(np.linalg.norm(up_n))
-    if norm == 0.0:
-        return 0.0
-    up_n /= norm
-    right = np.cross(e_v, up_n)  # right wing (for level flight: velocity x up points right)
-    return math.atan2(float(lift @ right), float(lift @ up_n))
+    return float(coordinated_flight(force, air_velocity)[2][0])
 
 
 # --------------------------------------------------------------------------- the loop

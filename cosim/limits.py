@@ -266,20 +266,9 @@ def flight_state(
     if np.any(speed <= 0):
         raise ValueError("airspeed is zero somewhere on the path: the bank angle is undefined")
     e_v = v_air / speed[:, None]
-
-    up = np.array([0.0, 0.0, 1.0])
-    required = m * a + m * gravity * up - f_tow
-    along = np.einsum("ij,ij->i", required, e_v)
-    lift_vec = required - along[:, None] * e_v
+    required = m * a + m * gravity * np.array([0.0, 0.0, 1.0]) - f_tow
+    along, lift_vec, bank = coordinated_flight(required, v_air)
     lift = np.linalg.norm(lift_vec, axis=1)
-
-    e_up = up - e_v[:, 2:3] * e_v
-    norm_up = np.linalg.norm(e_up, axis=1)
-    if np.any(norm_up < 1e-9):
-        raise ValueError("the path is vertical somewhere: the bank angle is undefined")
-    e_up /= norm_up[:, None]
-    e_right = np.cross(e_v, e_up)
-    bank = np.arctan2(np.einsum("ij,ij->i", lift_vec, e_right), np.einsum("ij,ij->i", lift_vec, e_up))
 
     rho = atmosphere.density(z)
     qs = 0.5 * rho * speed**2 * aircraft.wing_area_m2
@@ -309,6 +298,44 @@ def flight_state(
         longitudinal_acceleration_m_s2=np.einsum("ij,ij->i", dv_air, e_v),
         flight_path_angle_rad=np.arcsin(np.clip(e_v[:, 2], -1.0, 1.0)),
     )
+
+
+def coordinated_flight(required_force_N: np.ndarray, air_velocity_m_s: np.ndarray):
+    """Split the force an aircraft must make into thrust-minus-drag, lift and bank (steps 3-4).
+
+    Parameters
+    ----------
+    required_force_N : array (k, 3)
+        R = m a + m g z-hat - F_tow, ENU.
+    air_velocity_m_s : array (k, 3)
+        v - w, ENU (non-zero, not vertical).
+
+    Returns
+    -------
+    along : array (k,)
+        R . e_v, thrust minus drag [N].
+    lift : array (k, 3)
+        The part of R normal to the air velocity [N].
+    bank_rad : array (k,)
+        Angle of the lift from the vertical plane through the air velocity, about e_v,
+        positive right wing down.
+    """
+    required = np.atleast_2d(np.asarray(required_force_N, float))
+    v_air = np.atleast_2d(np.asarray(air_velocity_m_s, float))
+    speed = np.linalg.norm(v_air, axis=1)
+    if np.any(speed <= 0):
+        raise ValueError("airspeed is zero somewhere on the path: the bank angle is undefined")
+    e_v = v_air / speed[:, None]
+    along = np.einsum("ij,ij->i", required, e_v)
+    lift_vec = required - along[:, None] * e_v
+    e_up = np.array([0.0, 0.0, 1.0]) - e_v[:, 2:3] * e_v
+    norm_up = np.linalg.norm(e_up, axis=1)
+    if np.any(norm_up < 1e-9):
+        raise ValueError("the path is vertical somewhere: the bank angle is undefined")
+    e_up /= norm_up[:, None]
+    e_right = np.cross(e_v, e_up)
+    bank = np.arctan2(np.einsum("ij,ij->i", lift_vec, e_right), np.einsum("ij,ij->i", lift_vec, e_up))
+    return along, lift_vec, bank
 
 
 def _as_path(values: np.ndarray, k: int, name: str) -> np.ndarray:
