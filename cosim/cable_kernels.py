@@ -271,6 +271,46 @@ def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out):
     return min(m1, m2, m3, m4, m5), max(r1, r2, r3, r4, r5)
 
 
+def quintic_basis_formula(s, T):
+    """Quintic Hermite basis on an interval of length T at fraction `s` (scalar or array).
+
+    Returns (b, db, ddb): the weights of (p0, v0, a0, p1, v1, a1) for the position, velocity and
+    acceleration. Plain arithmetic, so it serves numpy arrays and compiles under numba.
+    """
+    s2 = s * s
+    s3 = s2 * s
+    s4 = s3 * s
+    s5 = s4 * s
+    b = (
+        1 - 10 * s3 + 15 * s4 - 6 * s5,
+        (s - 6 * s3 + 8 * s4 - 3 * s5) * T,
+        (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T * T,
+        10 * s3 - 15 * s4 + 6 * s5,
+        (-4 * s3 + 7 * s4 - 3 * s5) * T,
+        (0.5 * s3 - s4 + 0.5 * s5) * T * T,
+    )
+    db = (
+        (-30 * s2 + 60 * s3 - 30 * s4) / T,
+        1 - 18 * s2 + 32 * s3 - 15 * s4,
+        (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * T,
+        (30 * s2 - 60 * s3 + 30 * s4) / T,
+        -12 * s2 + 28 * s3 - 15 * s4,
+        (1.5 * s2 - 4 * s3 + 2.5 * s4) * T,
+    )
+    ddb = (
+        (-60 * s + 180 * s2 - 120 * s3) / T**2,
+        (-36 * s + 96 * s2 - 60 * s3) / T,
+        1 - 9 * s + 18 * s2 - 10 * s3,
+        (60 * s - 180 * s2 + 120 * s3) / T**2,
+        (-24 * s + 84 * s2 - 60 * s3) / T,
+        3 * s - 12 * s2 + 10 * s3,
+    )
+    return b, db, ddb
+
+
+quintic_basis = _jit(quintic_basis_formula)
+
+
 @_jit
 def hermite(top0, top1, has_acc, T, s, out):
     """Tow point at fraction `s` of a host step of length T, into `out` (3, 3) = [p, v, a].
@@ -279,39 +319,14 @@ def hermite(top0, top1, has_acc, T, s, out):
     Hermite through positions and velocities, or quintic when `has_acc` (end accelerations
     known).
     """
-    s2 = s * s
-    s3 = s2 * s
-    if not has_acc:
+    if has_acc:
+        b, db, ddb = quintic_basis(s, T)
+    else:
+        s2 = s * s
+        s3 = s2 * s
         b = (2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * T, 0.0, -2 * s3 + 3 * s2, (s3 - s2) * T, 0.0)
         db = ((6 * s2 - 6 * s) / T, 3 * s2 - 4 * s + 1, 0.0, (-6 * s2 + 6 * s) / T, 3 * s2 - 2 * s, 0.0)
         ddb = ((12 * s - 6) / T**2, (6 * s - 4) / T, 0.0, (-12 * s + 6) / T**2, (6 * s - 2) / T, 0.0)
-    else:
-        s4 = s3 * s
-        s5 = s4 * s
-        b = (
-            1 - 10 * s3 + 15 * s4 - 6 * s5,
-            (s - 6 * s3 + 8 * s4 - 3 * s5) * T,
-            (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T * T,
-            10 * s3 - 15 * s4 + 6 * s5,
-            (-4 * s3 + 7 * s4 - 3 * s5) * T,
-            (0.5 * s3 - s4 + 0.5 * s5) * T * T,
-        )
-        db = (
-            (-30 * s2 + 60 * s3 - 30 * s4) / T,
-            1 - 18 * s2 + 32 * s3 - 15 * s4,
-            (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * T,
-            (30 * s2 - 60 * s3 + 30 * s4) / T,
-            -12 * s2 + 28 * s3 - 15 * s4,
-            (1.5 * s2 - 4 * s3 + 2.5 * s4) * T,
-        )
-        ddb = (
-            (-60 * s + 180 * s2 - 120 * s3) / T**2,
-            (-36 * s + 96 * s2 - 60 * s3) / T,
-            1 - 9 * s + 18 * s2 - 10 * s3,
-            (60 * s - 180 * s2 + 120 * s3) / T**2,
-            (-24 * s + 84 * s2 - 60 * s3) / T,
-            3 * s - 12 * s2 + 10 * s3,
-        )
     for k in range(3):
         c0 = top0[0, k]
         c1 = top0[1, k]

@@ -39,6 +39,7 @@ import numba
 import numpy as np
 
 from .cable import CableModel
+from .cable_kernels import quintic_basis_formula
 
 _jit = numba.njit(cache=True)
 
@@ -596,32 +597,7 @@ class HermiteTrajectory:
         T = (self.t[k + 1] - t0)[:, None]
         s = ((t - t0)[:, None]) / T
         y0, y1 = self.data[k], self.data[k + 1]
-        s2, s3 = s * s, s * s * s
-        s4, s5 = s3 * s, s3 * s2
-        b = (
-            1 - 10 * s3 + 15 * s4 - 6 * s5,
-            (s - 6 * s3 + 8 * s4 - 3 * s5) * T,
-            (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T * T,
-            10 * s3 - 15 * s4 + 6 * s5,
-            (-4 * s3 + 7 * s4 - 3 * s5) * T,
-            (0.5 * s3 - s4 + 0.5 * s5) * T * T,
-        )
-        db = (
-            (-30 * s2 + 60 * s3 - 30 * s4) / T,
-            1 - 18 * s2 + 32 * s3 - 15 * s4,
-            (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * T,
-            (30 * s2 - 60 * s3 + 30 * s4) / T,
-            -12 * s2 + 28 * s3 - 15 * s4,
-            (1.5 * s2 - 4 * s3 + 2.5 * s4) * T,
-        )
-        ddb = (
-            (-60 * s + 180 * s2 - 120 * s3) / T**2,
-            (-36 * s + 96 * s2 - 60 * s3) / T,
-            1 - 9 * s + 18 * s2 - 10 * s3,
-            (60 * s - 180 * s2 + 120 * s3) / T**2,
-            (-24 * s + 84 * s2 - 60 * s3) / T,
-            3 * s - 12 * s2 + 10 * s3,
-        )
+        b, db, ddb = quintic_basis_formula(s, T)
         coef = (y0[:, 0], y0[:, 1], y0[:, 2], y1[:, 0], y1[:, 1], y1[:, 2])
         p = sum(bi * ci for bi, ci in zip(b, coef, strict=True))
         v = sum(bi * ci for bi, ci in zip(db, coef, strict=True))
