@@ -80,24 +80,27 @@ class TowplaneModel:
     zero_lift_drag : float
         C_D0 of the parabolic polar.
     induced_drag_factor : float
-        k in C_D = C_D0 + k C_L^2 (1 / (pi e A) with e = 0.75, A = 6.9).
+        k in C_D = C_D0 + k C_L^2 (1 / (pi e A) with e = 0.78, A = 7.56), as in
+        ``aircraft/towplane/towplane.xml`` (docs/towplane.md).
     max_lift_coefficient : float
         C_L,max (stall).
     sea_level_power_W : float
         Engine shaft power at sea level (180 hp).
     propeller_efficiency : float
-        Constant propeller efficiency (thrust power / shaft power).
+        Constant propeller efficiency (thrust power / shaft power). 0.65 is what the JSBSim
+        model delivers at 35 m/s and 2500 m (1960 N from about 105 kW, docs/towplane.md); it
+        rises to about 0.8 at 60 m/s, so the constant is conservative at the higher speeds.
     min_thrust_speed_m_s : float
         The available thrust P/V is evaluated at no less than this airspeed.
     """
 
     mass_kg: float = 750.0
-    wing_area_m2: float = 16.6
-    zero_lift_drag: float = 0.032
-    induced_drag_factor: float = 0.0615
+    wing_area_m2: float = 16.0
+    zero_lift_drag: float = 0.030
+    induced_drag_factor: float = 0.054
     max_lift_coefficient: float = 1.6
     sea_level_power_W: float = 134_000.0
-    propeller_efficiency: float = 0.8
+    propeller_efficiency: float = 0.65
     min_thrust_speed_m_s: float = 15.0
 
     def __post_init__(self) -> None:
