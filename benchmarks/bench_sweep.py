@@ -3,7 +3,8 @@
 Runs real ``equilibrium`` cases (the baseline 20-link cable, towplane orbits of 160-300 m at
 35 m/s) through :class:`cosim.sweep.LocalBackend` and :func:`cosim.sweep.run_case`, the code
 path of ``cosim sweep``. Each worker is warmed up first (process start and numba compilation are
-paid once per worker and reported separately), then `--cases` cases are timed. A second table
+paid once per worker and reported separately), then `--cases` cases are timed, with the share
+of the workers' wall time they spent computing (CPU use). A second table
 gives the end-to-end ``sweep_job`` time, start-up included.
 
 Usage: ``python benchmarks/bench_sweep.py [--cases 24] [--max-workers 2]``. Prints markdown.
@@ -28,8 +29,8 @@ def sweep_text(cases: int) -> str:
     )
 
 
-def timed_backend(sweep_file: Path, out: Path, workers: int) -> tuple[float, float, int]:
-    """(warm-up seconds, timed seconds, failures) for all cases on `workers` processes."""
+def timed_backend(sweep_file: Path, out: Path, workers: int) -> tuple[float, float, int, float]:
+    """(warm-up s, timed s, failures, CPU s of the cases) for all cases on `workers` processes."""
     specs = load_sweep(sweep_file).specs(out)
     backend = LocalBackend(workers)
     try:
@@ -39,11 +40,12 @@ def timed_backend(sweep_file: Path, out: Path, workers: int) -> tuple[float, flo
             f.result()
         t1 = time.perf_counter()
         futures = [backend.submit(run_case, s) for s in specs]
-        failures = sum(f.result()["status"] != "ok" for f in backend.as_completed(futures))
+        rows = [f.result() for f in backend.as_completed(futures)]
         t2 = time.perf_counter()
     finally:
         backend.close()
-    return t1 - t0, t2 - t1, failures
+    failures = sum(r["status"] != "ok" for r in rows)
+    return t1 - t0, t2 - t1, failures, sum(r["cpu_s"] for r in rows)
 
 
 def main() -> None:
@@ -58,8 +60,7 @@ def main() -> None:
         sweep_file.write_text(sweep_text(args.cases))
         rows = []
         for w in counts:
-            warm, elapsed, failures = timed_backend(sweep_file, Path(tmp) / f"b{w}", w)
-            rows.append((w, warm, elapsed, failures))
+            rows.append((w, *timed_backend(sweep_file, Path(tmp) / f"b{w}", w)))
         ends = []
         for w in counts:
             t0 = time.perf_counter()
@@ -72,14 +73,16 @@ def main() -> None:
     print(f"sweep throughput: {args.cases} equilibrium cases (20-link baseline cable), {cores} cores")
     print(f"(load average before the last run: {load_before}; now {load}: other work on the machine")
     print("competes for the cores and lowers the measured speed-up)\n")
-    print("| workers | warm-up [s] | timed [s] | cases/s | speed-up | efficiency | failed |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
-    for w, warm, elapsed, failures in rows:
+    print("| workers | warm-up [s] | timed [s] | cases/s | speed-up | efficiency | CPU use | failed |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for w, warm, elapsed, failures, cpu in rows:
         speedup = base / elapsed
         print(
             f"| {w} | {warm:.1f} | {elapsed:.2f} | {args.cases / elapsed:.2f} | {speedup:.2f}x "
-            f"| {100 * speedup / w:.0f} % | {failures} |"
+            f"| {100 * speedup / w:.0f} % | {100 * cpu / (w * elapsed):.0f} % | {failures} |"
         )
+    print("\nCPU use: the cases' CPU time over workers x wall time; below 100 % the workers waited for")
+    print("a core (other processes) or for work (scheduling overhead).")
     print("\nend to end (`sweep_job`, process start-up and compilation included):\n")
     print("| workers | wall [s] | ok cases |")
     print("|---:|---:|---:|")

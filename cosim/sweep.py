@@ -54,10 +54,11 @@ ProcessPoolExecutor`), or, with ``--scheduler ADDRESS``, on an existing Dask dis
 Output
 ------
 ``DIR/results.csv``: one row per case: ``case_id``, one column per swept key, ``status``,
-``error``, ``elapsed_s``, ``attempt``, then the summary metrics. A row is appended and flushed as
-soon as its case finishes. Status is ``ok``, ``infeasible`` (the job ran but the request is not
-achievable: an infeasible plan, or no relative equilibrium), ``invalid`` (bad input, e.g. a
-negative cable length; ``error`` says why) or ``error`` (an internal failure). A ``run`` that
+``error``, ``elapsed_s`` (wall) and ``cpu_s`` (the worker's CPU time), then the summary
+metrics. A row is appended and flushed as soon as its case finishes. Status is ``ok``,
+``infeasible`` (the job ran but the request is not achievable: an infeasible plan, or no
+relative equilibrium), ``invalid`` (bad input, e.g. a negative cable length; ``error`` says
+why) or ``error`` (an internal failure). A ``run`` that
 stops early (slack cable, stall, autopilot saturation) is ``infeasible``, with the stop reason
 in ``error``. A failing case never stops the others.
 
@@ -273,7 +274,7 @@ def load_sweep(path: str | Path) -> Sweep:
     metrics = data.get("metrics", DEFAULT_METRICS[mode])
     if not isinstance(metrics, list | tuple) or not all(isinstance(m, str) for m in metrics):
         raise InputError(f"{file}: metrics must be a list of names")
-    clash = set(metrics) & ({"case_id", "status", "error", "elapsed_s"} | set(parameters))
+    clash = set(metrics) & ({"case_id", "status", "error", "elapsed_s", "cpu_s"} | set(parameters))
     if clash:
         raise InputError(f"{file}: metric name(s) {', '.join(sorted(clash))} clash with other columns")
     return Sweep(
@@ -304,7 +305,7 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "attempts.log", "a") as handle:
         handle.write(f"{time.time():.6f} pid={os.getpid()}\n")
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"case_id": spec.case_id, **spec.params}
     payload: dict[str, Any] = {}
     try:
@@ -334,6 +335,7 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
     except Exception as exc:  # a case's internal failure is data, not the sweep's end
         row.update(status="error", error=f"{type(exc).__name__}: {exc}")
     row["elapsed_s"] = time.perf_counter() - start
+    row["cpu_s"] = time.process_time() - cpu_start
     from .jobs import write_json
 
     write_json(out / "case.json", {"row": row, "overrides": list(spec.overrides), "payload": payload})
@@ -544,7 +546,7 @@ def sweep_job(
     ids = [s.case_id for s in specs]
     if len(set(ids)) != len(ids):
         raise InputError(f"{sweep.source}: some cases are identical (same overrides)")
-    columns = ["case_id", *sweep.parameters, "status", "error", "elapsed_s", *sweep.metrics]
+    columns = ["case_id", *sweep.parameters, "status", "error", "elapsed_s", "cpu_s", *sweep.metrics]
     table = ResultsTable(out / "results.csv", columns)
     done = table.finished()
     todo = [s for s in specs if s.case_id not in done]
