@@ -301,7 +301,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.nd
     trim = towplane.initialize_orbit(
         geo.radius_m,
         plan.airspeed_m_s,
-        geo.altitude_m,
+        float(top_p[2]),
         phase,
         tow_force_enu_N=force,
         center_enu_m=geo.center_m,
@@ -316,14 +316,57 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.nd
         min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
     )
-    autopilot.command_orbit(
-        radius_m=geo.radius_m,
-        airspeed_m_s=plan.airspeed_m_s,
-        altitude_m=geo.altitude_m,
-        center_enu_m=geo.center_m,
-        direction=plan.direction,
-    )
+    if geo.tilt_amplitude_m == 0.0:
+        autopilot.command_orbit(
+            radius_m=geo.radius_m,
+            airspeed_m_s=plan.airspeed_m_s,
+            altitude_m=geo.altitude_m,
+            center_enu_m=geo.center_m,
+            direction=plan.direction,
+        )
+    else:
+        # A tilted orbit (altitude varying with phase) is flown as a periodic path: one revolution
+        # of the prescribed tow point at the orbit's airspeed, repeated.
+        t, p, v, a, period = _one_revolution(plan, phase, scenario.simulation.dt_s, wind)
+        autopilot.command_path(t, _cg_path(towplane, p, v), v, a, period_s=period)
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
+
+
+def _one_revolution(plan: OrbitPlan, phase: float, dt_s: float, wind) -> tuple:
+    """Time, p, v, a of one revolution of the prescribed tow point on the plan's orbit, and its period."""
+    host = PrescribedHost(
+        plan.geometry,
+        plan.airspeed_m_s,
+        dt_s,
+        direction=plan.direction,
+        phase_rad=phase,
+        speed_mode="ground" if wind.is_calm else "airspeed",
+        wind=wind,
+    )
+    samples = []
+    while abs(host.theta - phase) < 2 * math.pi:
+        samples.append((host.time_s, *(x.copy() for x in host.hitch_state())))
+        host.advance()
+    t = np.array([s[0] for s in samples])
+    p, v, a = (np.array([s[i] for s in samples]) for i in (1, 2, 3))
+    # the period at which the phase has advanced exactly 2 pi (linear in the last step)
+    overshoot = (abs(host.theta - phase) - 2 * math.pi) / abs(host.phase_rate(host.theta))
+    return t, p, v, a, host.time_s - overshoot - t[0]
+
+
+def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The CG path that puts the hitch on the tow-point path `p` (velocity `v`).
+
+    The CG leads the hitch along the velocity and sits above it: shift by the trimmed offset,
+    expressed along the path's direction of flight and the vertical.
+    """
+    cg, _ = towplane.cg_state()
+    hitch, hitch_v = towplane.hitch_state()
+    heading = hitch_v / np.linalg.norm(hitch_v)
+    ahead = float((cg - hitch) @ heading)
+    above = float(cg[2] - hitch[2])
+    unit_v = v / np.linalg.norm(v, axis=1)[:, None]
+    return p + ahead * unit_v + np.array([0.0, 0.0, above])
 
 
 def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
@@ -348,15 +391,7 @@ def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
     )  # fmt: skip
     if not trim.success:
         log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
-    # The plan is the hitch's path; the autopilot flies the CG, which leads the hitch along the
-    # velocity and sits above it: shift the path by the trimmed offset in the path's own frame.
-    cg, _ = towplane.cg_state()
-    hitch, _ = towplane.hitch_state()
-    heading = v[0] / np.linalg.norm(v[0])
-    ahead = float((cg - hitch) @ heading)
-    above = float(cg[2] - hitch[2])
-    unit_v = v / np.linalg.norm(v, axis=1)[:, None]
-    cg_path = p + ahead * unit_v + np.array([0.0, 0.0, above])
+    cg_path = _cg_path(towplane, p, v)  # the plan is the hitch's path; the autopilot flies the CG
     autopilot = Autopilot(
         towplane,
         max_bank_rad=tp_cfg.max_bank_rad,
