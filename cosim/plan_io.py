@@ -44,6 +44,7 @@ class Plan:
     trajectory: Any
     replay: Any
     limits: Any
+    equilibrium_comparison: dict[str, Any] | None = None
 
     @property
     def feasible(self) -> bool:
@@ -182,7 +183,38 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
         limits=limits_from_scenario(scenario), wind=scenario.environment.wind,
         atmosphere=scenario.environment.atmosphere,
     )  # fmt: skip
-    return Plan(path, trajectory, report, limits)
+    plan = Plan(path, trajectory, report, limits)
+    plan.equilibrium_comparison = equilibrium_comparison(scenario, plan)
+    return plan
+
+
+def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | None:
+    """Paper Figure 2: the inverse of a calm-air drogue circle against the equilibrium solver.
+
+    Compares every node at the plan's first time with the lumped relative equilibrium of the
+    same drogue circle (:func:`cosim.equilibrium.lumped_from_drogue`, an independent solver of
+    the same model). None for other commands.
+    """
+    from .equilibrium import lumped_from_drogue
+
+    path = plan.path
+    if scenario.path.kind != "circle" or not scenario.environment.wind.is_calm or path.centre_m != (0.0, 0.0):
+        return None
+    omega = path.direction * 2 * math.pi / path.period_s
+    eq = lumped_from_drogue(_calm_model(scenario), path.radius_m, omega, scenario.environment.altitude_m)
+    top_p, _, _, q, _ = eq.inertial_state(float(plan.trajectory.time_s[0]), path.phase_rad)
+    chain = np.vstack([top_p[None, :], q])
+    inverse = plan.trajectory.positions_m[0]
+    error = np.linalg.norm(inverse - chain, axis=1)
+    tow_radius = float(np.mean(np.hypot(*plan.trajectory.tow_position_m[:, :2].T)))
+    return {
+        "equilibrium_towplane_radius_m": eq.towplane_radius_m,
+        "plan_towplane_radius_m": tow_radius,
+        "towplane_radius_difference_m": tow_radius - eq.towplane_radius_m,
+        "node_error_max_m": float(error.max()),
+        "node_error_relative_to_length": float(error.max() / scenario.cable.length_m),
+        "equilibrium_shape_m": chain,
+    }
 
 
 def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
@@ -220,6 +252,10 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "bank_model": "point-mass coordinated flight (cosim.limits): lift = m a - m g - thrust - F_tow, "
         "thrust along the air velocity, bank = roll of the lift about the air velocity",
     }
+    if plan.equilibrium_comparison is not None:
+        summary["equilibrium_comparison"] = {
+            k: v for k, v in plan.equilibrium_comparison.items() if k != "equilibrium_shape_m"
+        }
     return summary
 
 
@@ -251,6 +287,17 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
         )
     }
     files["plot"] = str(plot_plan(plan, directory / "plan.png", title=summary["scenario"]))
+    if plan.equilibrium_comparison is not None:
+        from .plots import plot_shape_comparison
+
+        files["equilibrium_comparison"] = str(
+            plot_shape_comparison(
+                plan.trajectory.positions_m[0],
+                plan.equilibrium_comparison["equilibrium_shape_m"],
+                directory / "shape_vs_equilibrium.png",
+                title=f"{summary['scenario']}: flatness inverse vs relative equilibrium (paper Fig. 2)",
+            )
+        )
     summary = dict(summary, files=files)
     write_json(directory / "plan.json", summary)
     files["summary"] = str(directory / "plan.json")

@@ -230,3 +230,45 @@ def plot_plan(plan, path: Path, title: str = "") -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_shape_comparison(
+    inverse_m: np.ndarray, equilibrium_m: np.ndarray, path: Path, title: str = ""
+) -> Path:
+    """Paper Figure 2: the cable shape from the flatness inverse against the equilibrium solver's.
+
+    Parameters
+    ----------
+    inverse_m, equilibrium_m : numpy.ndarray, shape (n + 1, 3)
+        Node positions (tow point first) at the same instant, ENU [m].
+    path : Path
+        PNG file to write.
+    title : str
+        Figure title.
+    """
+    fig, (top, side) = plt.subplots(1, 2, figsize=(11, 5.5))
+    error = np.linalg.norm(inverse_m - equilibrium_m, axis=1).max()
+    for shape, style, label in (
+        (equilibrium_m, "o-", "relative equilibrium"),
+        (inverse_m, "x--", "flatness inverse"),
+    ):
+        top.plot(shape[:, 0], shape[:, 1], style, ms=4, label=label)
+        side.plot(np.hypot(shape[:, 0], shape[:, 1]), shape[:, 2], style, ms=4, label=label)
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("east [m]")
+    top.set_ylabel("north [m]")
+    top.set_title("top view")
+    side.set_xlabel("distance from the orbit axis [m]")
+    side.set_ylabel("altitude [m]")
+    side.set_title(f"side view: largest node difference {error:.2g} m")
+    for ax in (top, side):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

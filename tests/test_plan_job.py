@@ -55,6 +55,12 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     lo, hi = payload["bank_range_deg"]
     assert abs(abs(lo) - bank) < 2.0 and abs(hi - lo) < 1e-6
     assert (out / "plan.png").stat().st_size > 10_000
+    # paper Figure 2: the inverse of the circle is the relative equilibrium of the independent
+    # recursion in cosim.equilibrium (DESIGN.md section 7: to about 1e-6 relative)
+    comparison = payload["equilibrium_comparison"]
+    assert comparison["node_error_relative_to_length"] < 1e-6
+    assert abs(comparison["towplane_radius_difference_m"]) < 1e-6 * comparison["equilibrium_towplane_radius_m"]
+    assert (out / "shape_vs_equilibrium.png").exists()
 
 
 def test_figure7_perfect_circle_in_wind_is_reported_infeasible(tmp_path: Path, capsys):
