@@ -635,7 +635,6 @@ class JSBSimHost:
     ) -> None:
         self.towplane = towplane
         self.autopilot = autopilot
-        self.fdm = towplane.fdm
         self.dt_s = float(towplane.dt_s)
         self.wind = wind if (wind is not None and not wind.is_calm) else None
         self.stall_alpha_rad = float(stall_alpha_rad)
@@ -664,25 +663,24 @@ class JSBSimHost:
         self.towplane.set_tow_force(force_enu_N)
 
     def telemetry(self, out: np.ndarray) -> None:
-        """CG state, Euler angles, true airspeed, bank and throttle from JSBSim."""
-        f = self.fdm
-        p, v = self.towplane.cg_state()
-        out[0:3] = p
-        out[3:6] = v
-        out[6] = math.degrees(f["attitude/phi-rad"])
-        out[7] = math.degrees(f["attitude/theta-rad"])
-        out[8] = math.degrees(f["attitude/psi-rad"]) % 360.0
-        out[9] = f["velocities/vt-fps"] * 0.3048
+        """CG state, Euler angles, true airspeed, bank and throttle from the towplane (SI, ENU)."""
+        st = self.towplane.state()
+        out[0:3] = st.position_enu_m
+        out[3:6] = st.velocity_enu_m_s
+        out[6] = math.degrees(st.roll_rad)
+        out[7] = math.degrees(st.pitch_rad)
+        out[8] = math.degrees(st.heading_rad) % 360.0
+        out[9] = st.airspeed_m_s
         out[10] = out[6]
-        out[11] = f["fcs/throttle-pos-norm"]
+        out[11] = st.throttle
 
     def check(self) -> tuple[str, str] | None:
         """Stall (alpha or airspeed) and autopilot saturation beyond the time limit."""
-        f = self.fdm
-        alpha = f["aero/alpha-rad"]
+        st = self.towplane.state()
+        alpha = st.alpha_rad
         if alpha >= self.stall_alpha_rad:
             return "stall", f"angle of attack {math.degrees(alpha):.1f} deg at t = {self.time_s:.2f} s"
-        speed = f["velocities/vt-fps"] * 0.3048
+        speed = st.airspeed_m_s
         if speed < self.min_airspeed_m_s:
             limit = self.min_airspeed_m_s
             return "stall", f"airspeed {speed:.1f} m/s below {limit:.1f} at t = {self.time_s:.2f} s"

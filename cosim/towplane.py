@@ -49,6 +49,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numba
 import numpy as np
@@ -398,6 +399,14 @@ class Towplane:
         self._origin_ecef = geodetic_to_ecef(self._origin_lat, self._origin_lon, 0.0)
         self._hitch_reads = np.zeros(len(_HITCH_PROPERTIES))
         self._ecef_to_enu = ecef_to_enu_matrix(self._origin_lat, self._origin_lon)
+        # Property nodes for the per-frame reads and writes: a node's get/set is about 5x cheaper
+        # than a lookup by name (0.06 against 0.3 us), which matters at 120 Hz.
+        self._property_manager = fdm.get_property_manager()
+        self._nodes: dict[str, Any] = {}
+        self._hitch_getters = [self._node(name).get_double_value for name in _HITCH_PROPERTIES]
+        self._state_getters = [self._node(name).get_double_value for name in _STATE_PROPERTIES]
+        self._control_setters = [self._node(name).set_double_value for name in _CONTROL_PROPERTIES]
+        self._tow_setters = [self._node(name).set_double_value for name in _TOW_PROPERTIES]
         self._propagate = fdm.get_propagate()
         self._controls = Controls()
         self._tow_enu = np.zeros(3)
@@ -419,16 +428,25 @@ class Towplane:
         return local_to_body(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
 
     # ----- read-out ---------------------------------------------------------------------------
+    def _node(self, name: str):
+        """The (cached) JSBSim property node of `name`."""
+        node = self._nodes.get(name)
+        if node is None:
+            node = self._property_manager.get_node(name, True)
+            self._nodes[name] = node
+        return node
+
+    def _set(self, name: str, value: float) -> None:
+        self._node(name).set_double_value(value)
+
     def _kinematics(self) -> np.ndarray:
         """CG and hitch position and velocity in ENU, rows (p_cg, v_cg, p_hitch, v_hitch) [m, m/s].
 
         One compiled call (:func:`_hitch_kinematics`) on the raw property values: this runs at
         every frame of the coupled loop.
         """
-        f = self.fdm
         reads = self._hitch_reads
-        for i, name in enumerate(_HITCH_PROPERTIES):
-            reads[i] = f[name]
+        reads[:] = [get() for get in self._hitch_getters]
         out = np.empty((4, 3))
         _hitch_kinematics(reads, self._origin_ecef, self._ecef_to_enu, out)
         return out
@@ -450,24 +468,25 @@ class Towplane:
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
-        f = self.fdm
         p, v, hp, hv = self._kinematics()
+        reads = self._hitch_reads
+        time_s, vt_fps, alpha, beta, throttle, nz, rpm, thrust_lbf = [get() for get in self._state_getters]
         return TowplaneState(
-            time_s=f["simulation/sim-time-sec"],
+            time_s=time_s,
             position_enu_m=p,
             velocity_enu_m_s=v,
-            roll_rad=f["attitude/phi-rad"],
-            pitch_rad=f["attitude/theta-rad"],
-            heading_rad=f["attitude/psi-rad"],
-            body_rates_rad_s=self._hitch_reads[11:14].copy(),
-            airspeed_m_s=f["velocities/vt-fps"] * M_PER_FT,
-            alpha_rad=f["aero/alpha-rad"],
-            beta_rad=f["aero/beta-rad"],
-            throttle=f["fcs/throttle-pos-norm"],
+            roll_rad=reads[8],
+            pitch_rad=reads[9],
+            heading_rad=reads[10],
+            body_rates_rad_s=reads[11:14].copy(),
+            airspeed_m_s=vt_fps * M_PER_FT,
+            alpha_rad=alpha,
+            beta_rad=beta,
+            throttle=throttle,
             altitude_m=float(p[2]),
-            load_factor=f["accelerations/Nz"],
-            engine_rpm=f["propulsion/engine/engine-rpm"],
-            thrust_N=f["propulsion/engine/thrust-lbs"] * N_PER_LBF,
+            load_factor=nz,
+            engine_rpm=rpm,
+            thrust_N=thrust_lbf * N_PER_LBF,
             mass_kg=self.mass_kg,
             hitch_position_enu_m=hp,
             hitch_velocity_enu_m_s=hv,
@@ -501,11 +520,11 @@ class Towplane:
         """
         east, north, up = (float(c) for c in force_enu_N)
         self._tow_enu = np.array((east, north, up))
-        f = self.fdm
-        f["external_reactions/tow/magnitude"] = 1.0  # the direction carries the lbf components
-        f["external_reactions/tow/x"] = north / N_PER_LBF  # NED from ENU
-        f["external_reactions/tow/y"] = east / N_PER_LBF
-        f["external_reactions/tow/z"] = -up / N_PER_LBF
+        magnitude, x, y, z = self._tow_setters
+        magnitude(1.0)  # the direction carries the lbf components
+        x(north / N_PER_LBF)  # NED from ENU
+        y(east / N_PER_LBF)
+        z(-up / N_PER_LBF)
 
     @property
     def tow_force_enu_N(self) -> np.ndarray:
@@ -532,13 +551,13 @@ class Towplane:
             aileron=_clip(c.aileron if aileron is None else aileron, -1.0, 1.0),
             rudder=_clip(c.rudder if rudder is None else rudder, -1.0, 1.0),
         )
-        f = self.fdm
-        f["fcs/throttle-cmd-norm"] = new.throttle
-        f["fcs/elevator-cmd-norm"] = new.elevator
-        f["fcs/aileron-cmd-norm"] = new.aileron
-        f["fcs/rudder-cmd-norm"] = new.rudder
-        f["fcs/mixture-cmd-norm"] = self.mixture
-        f["fcs/advance-cmd-norm"] = self.prop_advance
+        throttle_, elevator_, aileron_, rudder_, mixture_, advance_ = self._control_setters
+        throttle_(new.throttle)
+        elevator_(new.elevator)
+        aileron_(new.aileron)
+        rudder_(new.rudder)
+        mixture_(self.mixture)
+        advance_(self.prop_advance)
         self._controls = new
         return new
 
@@ -557,10 +576,9 @@ class Towplane:
             altitude_m = float(self.cg_state()[0][2])
         w = np.zeros(3) if wind is None else np.asarray(wind.velocity(altitude_m), dtype=float)
         ned = enu_to_ned(w) / M_PER_FT
-        f = self.fdm
-        f["atmosphere/wind-north-fps"] = ned[0]
-        f["atmosphere/wind-east-fps"] = ned[1]
-        f["atmosphere/wind-down-fps"] = ned[2]
+        self._set("atmosphere/wind-north-fps", float(ned[0]))
+        self._set("atmosphere/wind-east-fps", float(ned[1]))
+        self._set("atmosphere/wind-down-fps", float(ned[2]))
         return w
 
     # ----- stepping ---------------------------------------------------------------------------
@@ -867,6 +885,34 @@ class Towplane:
             u0=np.asarray(lin.u0, dtype=float),
         )
 
+
+#: Further JSBSim properties read by :meth:`Towplane.state`, in its order.
+_STATE_PROPERTIES = (
+    "simulation/sim-time-sec",
+    "velocities/vt-fps",
+    "aero/alpha-rad",
+    "aero/beta-rad",
+    "fcs/throttle-pos-norm",
+    "accelerations/Nz",
+    "propulsion/engine/engine-rpm",
+    "propulsion/engine/thrust-lbs",
+)
+#: The commands written by :meth:`Towplane.set_controls`, in its order.
+_CONTROL_PROPERTIES = (
+    "fcs/throttle-cmd-norm",
+    "fcs/elevator-cmd-norm",
+    "fcs/aileron-cmd-norm",
+    "fcs/rudder-cmd-norm",
+    "fcs/mixture-cmd-norm",
+    "fcs/advance-cmd-norm",
+)
+#: The tow force's properties written by :meth:`Towplane.set_tow_force`, in its order.
+_TOW_PROPERTIES = (
+    "external_reactions/tow/magnitude",
+    "external_reactions/tow/x",
+    "external_reactions/tow/y",
+    "external_reactions/tow/z",
+)
 
 #: JSBSim properties read by :meth:`Towplane.hitch_state`, in the order :func:`_hitch_kinematics` expects.
 _HITCH_PROPERTIES = (
