@@ -14,20 +14,8 @@ from __future__ import annotations
 import sys
 import time
 
-from cosim.run_io import autopilot_available, build_simulation, plan_orbit
+from cosim.run_io import build_simulation, plan_orbit
 from cosim.scenario import load_scenario
-
-
-class _HoldTrim:
-    """Stand-in autopilot that holds the trimmed controls (when cosim.autopilot is absent)."""
-
-    saturated = False
-
-    def __init__(self, towplane):
-        self.controls = towplane.controls
-
-    def update(self, time_s):
-        return self.controls
 
 
 def main(duration_s: float = 60.0) -> dict:
@@ -35,10 +23,7 @@ def main(duration_s: float = 60.0) -> dict:
     plan = plan_orbit(scenario)
     steps = int(round(duration_s / scenario.simulation.dt_s))
 
-    if autopilot_available():
-        co, _ = build_simulation(scenario, plan, host="jsbsim")
-    else:
-        co, _ = _fallback(scenario, plan)
+    co, _ = build_simulation(scenario, plan, host="jsbsim")
     co.run(1.0)  # warm-up outside the timing
     result = co.run(duration_s)
     coupled_s = result.wall_time_s
@@ -54,7 +39,6 @@ def main(duration_s: float = 60.0) -> dict:
     out = {
         "duration_s": duration_s,
         "steps": steps,
-        "autopilot": "cosim.autopilot" if autopilot_available() else "held trim (autopilot not available)",
         "coupled_wall_s": coupled_s,
         "coupled_realtime_factor": duration_s / coupled_s,
         "coupled_us_per_step": 1e6 * coupled_s / steps,
@@ -67,38 +51,6 @@ def main(duration_s: float = 60.0) -> dict:
     for key, value in out.items():
         print(f"{key:26s} {value:.4g}" if isinstance(value, float) else f"{key:26s} {value}")
     return out
-
-
-def _fallback(scenario, plan):
-    import cosim.run_io as rio
-
-    original = rio._jsbsim_host
-
-    def host_with_held_trim(scenario, plan, phase, top_p, q):
-        import sys as _sys
-        import types
-
-        module = types.ModuleType("cosim.autopilot")
-
-        class Autopilot(_HoldTrim):
-            def __init__(self, towplane, **_):
-                super().__init__(towplane)
-
-            def command_orbit(self, **_):
-                pass
-
-        module.Autopilot = Autopilot
-        _sys.modules["cosim.autopilot"] = module
-        try:
-            return original(scenario, plan, phase, top_p, q)
-        finally:
-            del _sys.modules["cosim.autopilot"]
-
-    rio._jsbsim_host = host_with_held_trim
-    try:
-        return build_simulation(scenario, plan, host="jsbsim")
-    finally:
-        rio._jsbsim_host = original
 
 
 if __name__ == "__main__":
