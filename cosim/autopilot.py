@@ -808,8 +808,16 @@ class Autopilot:
         altitude_m: float,
         center_enu_m: tuple[float, float] = (0.0, 0.0),
         direction: int = 1,
+        *,
+        tilt_amplitude_m: float = 0.0,
+        tilt_phase_rad: float = 0.0,
     ) -> None:
-        """Fly a level circle: `direction` +1 counter-clockwise seen from above, -1 clockwise."""
+        """Fly a circle at constant airspeed: `direction` +1 counter-clockwise seen from above.
+
+        With a tilt the altitude varies with the orbit phase theta (the angle of the aircraft
+        about the centre from east): h = altitude_m + tilt_amplitude_m cos(theta - tilt_phase_rad),
+        the tilted orbit plane of a wind-compensated orbit (paper Figure 5).
+        """
         if direction not in (1, -1):
             raise ValueError("direction must be +1 (counter-clockwise) or -1 (clockwise)")
         if not radius_m > 0.0:
@@ -820,6 +828,8 @@ class Autopilot:
         self._orbit_alt = float(altitude_m)
         self._cx, self._cy = (float(v) for v in center_enu_m)
         self._dir = int(direction)
+        self._tilt_m = float(tilt_amplitude_m)
+        self._tilt_phase = float(tilt_phase_rad)
 
     def command_path(
         self,
@@ -917,6 +927,11 @@ class Autopilot:
             a_ff = self._dir * v_t * v_t / self._radius
             speed_cmd = self._orbit_speed
             h_cmd, hdot_cmd = self._orbit_alt, 0.0
+            if self._tilt_m:
+                phase = math.atan2(uy, ux) - self._tilt_phase
+                rate = self._dir * v_t / rad
+                h_cmd += self._tilt_m * math.cos(phase)
+                hdot_cmd = -self._tilt_m * math.sin(phase) * rate
             e_along = 0.0
         else:
             (rx, ry, rz), (wx, wy, wz), (ax, ay, az) = self._path_reference(float(time_s))

@@ -316,42 +316,16 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.nd
         min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
     )
-    if geo.tilt_amplitude_m == 0.0:
-        autopilot.command_orbit(
-            radius_m=geo.radius_m,
-            airspeed_m_s=plan.airspeed_m_s,
-            altitude_m=geo.altitude_m,
-            center_enu_m=geo.center_m,
-            direction=plan.direction,
-        )
-    else:
-        # A tilted orbit (altitude varying with phase) is flown as a periodic path: one revolution
-        # of the prescribed tow point at the orbit's airspeed, repeated.
-        t, p, v, a, period = _one_revolution(plan, phase, scenario.simulation.dt_s, wind)
-        autopilot.command_path(t, _cg_path(towplane, p, v), v, a, period_s=period)
-    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
-
-
-def _one_revolution(plan: OrbitPlan, phase: float, dt_s: float, wind) -> tuple:
-    """Time, p, v, a of one revolution of the prescribed tow point on the plan's orbit, and its period."""
-    host = PrescribedHost(
-        plan.geometry,
-        plan.airspeed_m_s,
-        dt_s,
+    autopilot.command_orbit(
+        radius_m=geo.radius_m,
+        airspeed_m_s=plan.airspeed_m_s,
+        altitude_m=geo.altitude_m,
+        center_enu_m=geo.center_m,
         direction=plan.direction,
-        phase_rad=phase,
-        speed_mode="ground" if wind.is_calm else "airspeed",
-        wind=wind,
+        tilt_amplitude_m=geo.tilt_amplitude_m,
+        tilt_phase_rad=geo.tilt_phase_rad,
     )
-    samples = []
-    while abs(host.theta - phase) < 2 * math.pi:
-        samples.append((host.time_s, *(x.copy() for x in host.hitch_state())))
-        host.advance()
-    t = np.array([s[0] for s in samples])
-    p, v, a = (np.array([s[i] for s in samples]) for i in (1, 2, 3))
-    # the period at which the phase has advanced exactly 2 pi (linear in the last step)
-    overshoot = (abs(host.theta - phase) - 2 * math.pi) / abs(host.phase_rate(host.theta))
-    return t, p, v, a, host.time_s - overshoot - t[0]
+    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
 def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
