@@ -75,7 +75,7 @@ def equilibrium_job(
             )
         omega = tp.direction * 2 * math.pi / float(scenario.path.get("period_s", 32.0))
         if model == "lumped":
-            solutions = [eq.lumped_from_drogue(cable_model, drogue_radius_m, omega, altitude)]
+            solutions = [eq.lumped_from_drogue(cable_model, drogue_radius_m, omega, altitude, stability=True)]
         else:
             solutions = [
                 eq.continuum_from_drogue(
@@ -111,7 +111,7 @@ def equilibrium_job(
         target = Path(output or ".") / "equilibrium.png"
         plot_equilibrium(solutions, target, title=f"{scenario.name}: relative equilibria ({model})")
         log(f"wrote {target}")
-    return JobResult(payload, _equilibrium_table(rows, model), 0 if rows else 0)
+    return JobResult(payload, _equilibrium_table(rows, model))
 
 
 def _solution_row(solution) -> dict[str, Any]:

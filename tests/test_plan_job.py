@@ -59,7 +59,9 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     # recursion in cosim.equilibrium (DESIGN.md section 7: to about 1e-6 relative)
     comparison = payload["equilibrium_comparison"]
     assert comparison["node_error_relative_to_length"] < 1e-6
-    assert abs(comparison["towplane_radius_difference_m"]) < 1e-6 * comparison["equilibrium_towplane_radius_m"]
+    assert (
+        abs(comparison["towplane_radius_difference_m"]) < 1e-6 * comparison["equilibrium_towplane_radius_m"]
+    )
     assert (out / "shape_vs_equilibrium.png").exists()
 
 
