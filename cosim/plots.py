@@ -15,6 +15,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def save_figure(fig, path: Path, dpi: int = 110) -> Path:
+    """Lay out `fig`, write it as PNG to `path` (creating its folder), close it; returns the path."""
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def plot_equilibrium(solutions: Sequence, path: Path, title: str = "") -> Path:
     """Side view (radius against altitude) and top view of relative-equilibrium cable shapes.
 
@@ -48,12 +58,7 @@ def plot_equilibrium(solutions: Sequence, path: Path, title: str = "") -> Path:
     side.legend(fontsize=8)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
@@ -82,11 +87,7 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
     def save(fig, name: str) -> None:
         if title:
             fig.suptitle(title)
-        fig.tight_layout()
-        path = directory / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        out[name] = path
+        out[name] = save_figure(fig, directory / f"{name}.png")
 
     fig, ax = plt.subplots(figsize=(6.5, 6))
     ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, label="tow point")
@@ -224,12 +225,7 @@ def plot_plan(plan, path: Path, title: str = "") -> Path:
         ax.grid(True, alpha=0.3)
     status = "feasible" if plan.feasible else "INFEASIBLE"
     fig.suptitle(f"{title}: flatness plan ({status})" if title else f"flatness plan ({status})")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_shape_comparison(
@@ -266,9 +262,4 @@ def plot_shape_comparison(
         ax.legend(fontsize=8)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -637,7 +637,7 @@ def plot_sweep(sweep: Sweep, rows: list[Mapping[str, str]], output: Path) -> lis
 def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: str) -> bool:
     import numpy as np
 
-    from .plots import plt
+    from .plots import plt, save_figure
 
     def number(text: str | None) -> float:
         try:
@@ -676,7 +676,5 @@ def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: st
     ax.set_xlabel(x_key)
     ax.set_ylabel(y_key)
     ax.set_title(f"{title}: {metric}")
-    fig.tight_layout()
-    fig.savefig(target, dpi=110)
-    plt.close(fig)
+    save_figure(fig, target)
     return True
