@@ -246,6 +246,22 @@ class CableModel:
         return self.cable.link_length_m
 
     @property
+    def kernel_parameters(self) -> np.ndarray:
+        """The packed scalar parameters of :mod:`cosim.cable_kernels` (indices ``P_*``), read-only.
+
+        For modules that call the kernels directly with exactly this model's forces
+        (equilibria, the periodic fit).
+        """
+        view = self._par.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def wind_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The wind-table arrays (altitude, east, north) that the kernels take after the parameters."""
+        return self._table
+
+    @property
     def drogue_position_m(self) -> np.ndarray:
         """Current drogue position (ENU) [m]."""
         return self.positions_m[-1].copy()

@@ -420,10 +420,10 @@ class _LumpedProblem:
         self.model = model
         # The packed parameters of the cable's own force kernel, so that the recursion uses
         # exactly the forces of cable.py; the drogue drag only acts on the last node.
-        self.par_end = np.array(model._par)
-        self.par_link = np.array(model._par)
+        self.par_end = np.array(model.kernel_parameters)
+        self.par_link = np.array(model.kernel_parameters)
         self.par_link[K.P_DROGUE_CDA] = 0.0
-        self.table = model._table
+        self.table = model.wind_table
         n = model.links
         self.q = np.empty((n, 3))
         self.t = np.empty((n, 3))
@@ -626,8 +626,8 @@ class _ContinuumProblem:
         no_drogue = DrogueParameters(mass_kg=0.0, diameter_m=0.0, drag_coefficient=0.0)
         self.per_length = CableModel(unit, no_drogue, atmosphere, gravity=gravity)
         # the unit link's packed kernel parameters (see _LumpedProblem), for the compiled RHS
-        self._par = np.array(self.per_length._par)
-        self._table = self.per_length._table
+        self._par = np.array(self.per_length.kernel_parameters)
+        self._table = self.per_length.wind_table
         self.end = CableModel(bare, drogue, atmosphere, gravity=gravity)
         self.mu = cable.linear_density_kg_m
         self.length = cable.length_m

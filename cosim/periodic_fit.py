@@ -238,8 +238,8 @@ class PeriodicForwardModel:
         self.runs = 0
         self.rk4_steps = 0
         m = model
-        self._args = (m.masses_kg, m._par, *m._table)
-        self._rate0 = 2.0 * m._par[K.P_BAUMGARTE_OMEGA]
+        self._args = (m.masses_kg, m.kernel_parameters, *m.wind_table)
+        self._rate0 = 2.0 * m.kernel_parameters[K.P_BAUMGARTE_OMEGA]
 
     def run(self, q0: np.ndarray, v0: np.ndarray, coef: np.ndarray):
         """(drogue (N, 3), final positions (n, 3), final velocities (n, 3), minimum tension)."""
