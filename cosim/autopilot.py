@@ -964,7 +964,10 @@ class Autopilot:
         e_h = pz - h_cmd
         e_h_lim = _clip(e_h, -self.max_altitude_error_m, self.max_altitude_error_m)
         e_alt = e_h_lim + g.altitude_integral_rad_s * self._i_alt
-        theta_off = -(g.altitude_rad_m * e_alt + g.climb_rad_s_m * (vz - hdot_cmd))
+        # flight-path-angle feedforward for a commanded climb (pitch = alpha + gamma in a turn-free
+        # first approximation), plus the designed altitude feedback
+        gamma_ff = math.asin(_clip(hdot_cmd / max(V, 1.0), -0.5, 0.5))
+        theta_off = gamma_ff - (g.altitude_rad_m * e_alt + g.climb_rad_s_m * (vz - hdot_cmd))
         theta_off_c = _clip(theta_off, -self.max_pitch_offset_rad, self.max_pitch_offset_rad)
         theta_cmd = self._theta0 + theta_off_c
 
