@@ -12,34 +12,10 @@ pytestmark = pytest.mark.jsbsim
 jsbsim = pytest.importorskip("jsbsim")
 pytest.importorskip("control")
 
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
+
 from cosim.autopilot import Autopilot, design  # noqa: E402
 from cosim.towplane import Towplane  # noqa: E402
-
-RADIUS_M = 178.25  # DESIGN.md section 6: 35 m/s, 32 s per revolution
-AIRSPEED_M_S = 35.0
-ALTITUDE_M = 2500.0
-
-
-def baseline_tow_force(azimuth_rad: float) -> np.ndarray:
-    """About the baseline cable's pull (233 N, 80 deg below the horizontal, aft and a little outward)."""
-    down = math.radians(80.0)
-    outward = np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
-    forward = np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
-    horizontal = (-0.8 * forward + 0.6 * outward) * math.cos(down)
-    return 233.0 * (horizontal + np.array([0.0, 0.0, -math.sin(down)]))
-
-
-def rotate_z(v: np.ndarray, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
-
-
-def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
-    """Algebraic (Kasa) least-squares circle: centre and radius."""
-    A = np.column_stack([2 * xy[:, 0], 2 * xy[:, 1], np.ones(len(xy))])
-    b = (xy**2).sum(axis=1)
-    cx, cy, c = np.linalg.lstsq(A, b, rcond=None)[0]
-    return np.array([cx, cy]), math.sqrt(c + cx**2 + cy**2)
 
 
 def fly(towplane: Towplane, autopilot: Autopilot, duration_s: float, force0: np.ndarray, every: int = 12):
@@ -106,10 +82,16 @@ def test_holds_the_baseline_orbit_with_the_tow_load(designed):
     tp = Towplane()
     force0 = baseline_tow_force(0.0)
     assert tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, force0).success
-    ap = Autopilot(tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0,
-                   gains=designed[0])
-    ap.command_orbit(radius_m=RADIUS_M, airspeed_m_s=AIRSPEED_M_S, altitude_m=ALTITUDE_M,
-                     center_enu_m=(0.0, 0.0), direction=1)
+    ap = Autopilot(
+        tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0]
+    )
+    ap.command_orbit(
+        radius_m=RADIUS_M,
+        airspeed_m_s=AIRSPEED_M_S,
+        altitude_m=ALTITUDE_M,
+        center_enu_m=(0.0, 0.0),
+        direction=1,
+    )
     log = fly(tp, ap, 60.0, force0)
     r = np.hypot(log["x"], log["y"])
     centre, radius = fit_circle(np.column_stack([log["x"], log["y"]]))
@@ -157,8 +139,9 @@ def test_recovers_from_cross_track_and_altitude_offsets(designed):
     tp = Towplane()
     force0 = baseline_tow_force(0.0)
     tp.initialize_orbit(RADIUS_M + 20.0, AIRSPEED_M_S, ALTITUDE_M + 10.0, 0.0, force0)
-    ap = Autopilot(tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0,
-                   gains=designed[0])
+    ap = Autopilot(
+        tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0]
+    )
     ap.command_orbit(radius_m=RADIUS_M, airspeed_m_s=AIRSPEED_M_S, altitude_m=ALTITUDE_M)
     log = fly(tp, ap, 55.0, force0)
     r = np.hypot(log["x"], log["y"])
@@ -183,8 +166,9 @@ def test_follows_a_planned_circle_given_as_arrays(designed):
     tp = Towplane()
     force0 = baseline_tow_force(0.0)
     tp.initialize_orbit(R, V, ALTITUDE_M, 0.0, force0)
-    ap = Autopilot(tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0,
-                   gains=designed[0])
+    ap = Autopilot(
+        tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0]
+    )
     ap.command_path(t, pos, vel, acc, period_s=period)
     log = fly(tp, ap, 45.0, force0, every=6)
     ref = np.column_stack([R * np.cos(w * log["t"]), R * np.sin(w * log["t"])])

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
 
 from cosim.atmosphere import WindField, isa_density
 
@@ -20,42 +21,11 @@ from cosim.towplane import (  # noqa: E402
     enu_to_ned,
 )
 
-RADIUS_M = 178.25  # DESIGN.md section 6: 35 m/s, 32 s period
-AIRSPEED_M_S = 35.0
-ALTITUDE_M = 2500.0
-
-
-def baseline_tow_force(azimuth_rad: float) -> np.ndarray:
-    """About the baseline cable's pull (233 N top tension) on a counter-clockwise orbit.
-
-    The cable leaves the hitch 80 deg below the horizontal; its small horizontal part points
-    mostly aft and a little outward.
-    """
-    tension = 233.0
-    down = math.radians(80.0)
-    outward = np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
-    forward = np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
-    horizontal = (-0.8 * forward + 0.6 * outward) * math.cos(down)
-    return tension * (horizontal + np.array([0.0, 0.0, -math.sin(down)]))
-
 
 def heavy_tow_force(azimuth_rad: float) -> np.ndarray:
     """1 kN pulling aft and 45 deg below the horizontal."""
     forward = np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
     return 1000.0 * (-forward * math.cos(math.pi / 4) + np.array([0.0, 0.0, -math.sin(math.pi / 4)]))
-
-
-def rotate_z(v: np.ndarray, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
-
-
-def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
-    """Algebraic (Kasa) least-squares circle: centre and radius."""
-    A = np.column_stack([2 * xy[:, 0], 2 * xy[:, 1], np.ones(len(xy))])
-    b = (xy**2).sum(axis=1)
-    cx, cy, c = np.linalg.lstsq(A, b, rcond=None)[0]
-    return np.array([cx, cy]), math.sqrt(c + cx**2 + cy**2)
 
 
 @pytest.fixture(scope="module")
