@@ -27,7 +27,8 @@ class Progress:
         self.stream = stream or sys.stderr
         self.enabled = enabled
         self.min_interval_s = min_interval_s
-        self._start = time.perf_counter()
+        self._start: float | None = None  # the clock starts at the first report, not at set-up
+        self._start_fraction = 0.0
         self._last = -1e9
 
     def __call__(self, fraction: float, detail: str = "") -> None:
@@ -35,6 +36,8 @@ class Progress:
         if not self.enabled:
             return
         now = time.perf_counter()
+        if self._start is None:
+            self._start, self._start_fraction = now, fraction
         if now - self._last < self.min_interval_s and fraction < 1.0:
             return
         self._last = now
@@ -42,7 +45,8 @@ class Progress:
         width = 30
         filled = int(round(width * fraction))
         elapsed = now - self._start
-        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
+        done = fraction - self._start_fraction
+        eta = elapsed * (1 - fraction) / done if done > 0 else float("nan")
         bar = "#" * filled + "-" * (width - filled)
         self.stream.write(
             f"\r{self.label} [{bar}] {100 * fraction:5.1f}%  {elapsed:6.1f} s  eta {eta:5.0f} s {detail}"
