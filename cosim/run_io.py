@@ -452,6 +452,8 @@ def run_job(
     directory = Path(output) if output is not None else Path("runs") / scenario.name
     plan = choose_plan(scenario, strict=strict)
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
+    if progress:
+        log(f"cosim run {scenario.name}: {plan.source}; setting up (trim, autopilot design, cable state)")
     result, plan = run_scenario(scenario, host=host, plan=plan, progress=bar)
     bar.done(result.status if result.completed else f"stopped: {result.status}: {result.message}")
     metrics = result.metrics(settle_s=scenario.simulation.settle_s)
