@@ -57,6 +57,8 @@ DESIGN_TOW_TENSION_N = 233.0
 DESIGN_TOW_DEPRESSION_RAD = math.radians(80.0)
 
 _G = GRAVITY_M_S2
+#: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
+ALTITUDE_INTEGRAL_BLEED_S = 10.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -999,8 +1001,14 @@ class Autopilot:
             self._i_beta += beta * dt
         if thr == thr_raw or (thr_raw > thr) == (e_v > 0.0):
             self._i_speed += e_v * dt
+        # The altitude integrator works inside the +-max_altitude_error_m band. Outside it, it bleeds
+        # towards zero (time constant ALTITUDE_INTEGRAL_BLEED_S): merely freezing it could leave a
+        # stale integral that cancels the saturated proportional term, and the aircraft would then
+        # hold a steady sink (seen after a fast transition: 110 m lost in 250 s).
         if theta_off_c == theta_off and ele == ele_raw and abs(e_h) < self.max_altitude_error_m:
             self._i_alt += e_h * dt
+        elif abs(e_h) >= self.max_altitude_error_m:
+            self._i_alt *= 1.0 - min(1.0, dt / ALTITUDE_INTEGRAL_BLEED_S)
 
         self.saturated = bool(saturated)
         self.bank_command_rad = bank_cmd

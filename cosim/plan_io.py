@@ -107,6 +107,8 @@ def drogue_path(scenario: Scenario):
     start_s, duration_s = float(p.get("start_s")), float(p.get("duration_s"))
     if p.kind == "equilibrium_transition":
         r0, r1 = _need(scenario, "from_radius_m"), _need(scenario, "to_radius_m")
+        if p.get("fastest"):
+            duration_s = fastest_duration(scenario, r0, r1, blend_name)["flown_duration_s"]
         return paths.equilibrium_transition(
             _calm_model(scenario),
             scenario.towplane.airspeed_m_s,
@@ -139,6 +141,41 @@ def drogue_path(scenario: Scenario):
         f"{scenario.source}: path.kind '{p.kind}' is a towplane orbit, not a drogue command; "
         "`cosim plan` needs kind 'circle', 'transition' or 'equilibrium_transition'"
     )
+
+
+def fastest_duration(
+    scenario: Scenario, from_radius_m: float, to_radius_m: float, blend: str
+) -> dict[str, Any]:
+    """The planner's fastest feasible transition under the ``[towplane]`` limits, and the duration to fly.
+
+    The flown duration is ``path.fastest_margin`` times the fastest, so that the autopilot keeps
+    some bank and airspeed in hand. Cached per scenario and radii (the plan and the run ask twice).
+    """
+    from .limits import limits_from_scenario
+    from .planner import fastest_transition
+
+    key = (scenario.source, repr(scenario.data), from_radius_m, to_radius_m, blend)
+    if key not in _FASTEST:
+        best = fastest_transition(
+            _calm_model(scenario), scenario.towplane.airspeed_m_s, from_radius_m, to_radius_m,
+            limits_from_scenario(scenario), towplane_altitude_m=scenario.environment.altitude_m,
+            blends=(blend,), checks="all",  # the same checks as the plan's limit report
+        )  # fmt: skip
+        margin = float(scenario.path.get("fastest_margin"))
+        _FASTEST[key] = {
+            "blend": best.blend,
+            "fastest_duration_s": best.duration_s,
+            "infeasible_faster_duration_s": best.faster_duration_s,
+            "faster_violates": best.faster_violated,
+            "fastest_margin": margin,
+            "flown_duration_s": margin * best.duration_s,
+            "evaluations": best.evaluations,
+        }
+        log(f"planner: fastest feasible {blend} transition {best.duration_s:.1f} s; flying {margin:g} x that")
+    return _FASTEST[key]
+
+
+_FASTEST: dict[tuple, dict[str, Any]] = {}
 
 
 def _need(scenario: Scenario, key: str) -> float:
@@ -227,7 +264,7 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "scenario": scenario.name,
         "source": scenario.source,
         "status": "feasible" if plan.feasible else "infeasible",
-        "path": {"kind": scenario.path.kind, **plan.path.describe()},
+        "path": {**plan.path.describe(), "kind": scenario.path.kind},
         "replay_error_max_m": plan.replay.error_max_m,
         "replay_error_rms_m": plan.replay.error_rms_m,
         "request_deviation_max_m": traj.feasibility.request_deviation_max_m,
@@ -252,6 +289,10 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "bank_model": "point-mass coordinated flight (cosim.limits): lift = m a - m g - thrust - F_tow, "
         "thrust along the air velocity, bank = roll of the lift about the air velocity",
     }
+    p = scenario.path
+    if p.kind == "equilibrium_transition" and p.get("fastest"):
+        r0, r1 = float(p.get("from_radius_m")), float(p.get("to_radius_m"))
+        summary["planner"] = fastest_duration(scenario, r0, r1, BLEND_NAMES[p.get("blend", "erf")])
     if plan.equilibrium_comparison is not None:
         summary["equilibrium_comparison"] = {
             k: v for k, v in plan.equilibrium_comparison.items() if k != "equilibrium_shape_m"

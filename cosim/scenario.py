@@ -167,6 +167,10 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "duration_s": (positive, 100.0),
         "blend": (one_of("erf", "polynomial", "exp", "cosine"), "erf"),
         "blend_order": (integer_at_least(1), 3),
+        # kind = "equilibrium_transition" only: let cosim.planner choose the duration, the fastest
+        # feasible one under the [towplane] limits times fastest_margin (duration_s is ignored)
+        "fastest": (boolean, False),
+        "fastest_margin": (in_range(1.0, 10.0), 1.1),
         # kind = "orbit" only: tilt of the towplane orbit plane (altitude varies with phase as
         # A cos(phase - phase_A)), for wind compensation (paper Figure 5)
         "tilt_amplitude_m": (non_negative, None),

@@ -63,3 +63,35 @@ def test_closed_loop_transition_ends_on_the_planned_orbit(tmp_path: Path, capsys
     assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
     assert payload["closed_loop_vs_plan"]["drogue_deviation_final_m"] < 2.0
     assert payload["max_bank_deg"] <= 45.0
+
+
+@pytest.mark.jsbsim
+@pytest.mark.physics
+def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys):
+    """cosim.planner picks the fastest feasible duration; the plan is flown closed loop.
+
+    The plan must be feasible at 1.1x the fastest duration, and the flight must end on the 10 m
+    equilibrium: drogue radius within 0.25 m of 10 m and the drogue's mean altitude within 5 m of
+    the equilibrium's 306.5 m (DESIGN.md section 3). The altitude check catches an autopilot that
+    loses height after the manoeuvre (the drogue then hangs 100 m low).
+    """
+    code = main(["run", "scenarios/fig8_fastest_transition.toml", "-o", str(tmp_path), "--json", "--quiet"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0, payload.get("message")
+    assert payload["plan"]["status"] == "feasible"
+    assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
+    assert payload["drogue_mean_altitude_m"] == pytest.approx(306.5, abs=5.0)
+    assert payload["closed_loop_vs_plan"]["drogue_deviation_final_m"] < 2.0
+
+
+def test_plan_reports_the_planner_duration(tmp_path: Path, capsys):
+    code = main(["plan", "scenarios/fig8_fastest_transition.toml", "-o", str(tmp_path), "--json"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0
+    planner = payload["planner"]
+    # the duration flown is the margin times the fastest, and a slightly faster one was infeasible
+    assert planner["flown_duration_s"] == pytest.approx(1.1 * planner["fastest_duration_s"])
+    assert planner["infeasible_faster_duration_s"] < planner["fastest_duration_s"]
+    assert planner["faster_violates"]
+    assert payload["status"] == "feasible"
+    assert payload["path"]["duration_s"] == pytest.approx(planner["flown_duration_s"])
