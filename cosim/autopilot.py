@@ -238,8 +238,20 @@ class DesignReport:
 #: State order of the design model: aircraft states (lat, lon and heading dropped), then the
 #: guidance states (cross-track error outward [m], course error outward [rad], along-track
 #: error, positive behind the reference [m]).
-_XN = ("airspeed_m_s", "alpha_rad", "pitch_rad", "q_rad_s", "beta_rad", "roll_rad",
-       "p_rad_s", "r_rad_s", "altitude_m", "cross_m", "course_rad", "along_m")
+_XN = (
+    "airspeed_m_s",
+    "alpha_rad",
+    "pitch_rad",
+    "q_rad_s",
+    "beta_rad",
+    "roll_rad",
+    "p_rad_s",
+    "r_rad_s",
+    "altitude_m",
+    "cross_m",
+    "course_rad",
+    "along_m",
+)
 _UN = ("throttle", "aileron", "elevator", "rudder")
 
 
@@ -356,8 +368,15 @@ def _pid_block(ct, name, out_name, row1, row2, k1, k2, wi, cmd=None, ff_row=None
 
 def _plant_sys(ct, plant: _DesignPlant, dt_s: float, delay_frames: float, rename: dict):
     n = len(_XN)
-    P = ct.ss(plant.A, plant.B, np.eye(n), np.zeros((n, 4)), inputs=[f"ud[{i}]" for i in range(4)],
-              outputs=[f"y[{i}]" for i in range(n)], name="plant")
+    P = ct.ss(
+        plant.A,
+        plant.B,
+        np.eye(n),
+        np.zeros((n, 4)),
+        inputs=[f"ud[{i}]" for i in range(4)],
+        outputs=[f"y[{i}]" for i in range(n)],
+        name="plant",
+    )
     blocks = [P]
     for i, sig in enumerate(_SIG):
         if delay_frames > 0:
@@ -395,18 +414,70 @@ def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str,
     ff = -(c2 / _G) * (2.0 * plant.ground_speed_m_s / plant.radius_m) * rows["V"]
     r = rename.get
     b = [
-        _pid_block(ct, "yaw", "rud", rows["beta"], -rows["r_dev"], g.sideslip, g.yaw_rate_s,
-                   g.sideslip_integral_rad_s),
-        _pid_block(ct, "roll", "ail", rows["phi"], rows["phidot"], g.roll_rad, g.roll_rate_s,
-                   g.roll_integral_rad_s, cmd=r("phi_c", "phi_c")),
-        _pid_block(ct, "pitch", "ele", -rows["theta"], -rows["thetadot"], g.pitch, g.pitch_rate_s,
-                   0.0, cmd="theta_c_neg"),
-        _pid_block(ct, "speed", "thr", rows["V"], 0 * rows["V"], g.speed_per_m_s, 0.0,
-                   g.speed_integral_rad_s, cmd=r("V_c", "V_c")),
-        _pid_block(ct, "altitude", "theta_c", rows["h"], rows["hdot"], g.altitude_rad_m,
-                   g.climb_rad_s_m, g.altitude_integral_rad_s),
-        _pid_block(ct, "guidance", "phi_c", rows["cross"], rows["cross_rate"], k_e, k_d,
-                   g.cross_integral_rad_s, ff_row=ff),
+        _pid_block(
+            ct,
+            "yaw",
+            "rud",
+            rows["beta"],
+            -rows["r_dev"],
+            g.sideslip,
+            g.yaw_rate_s,
+            g.sideslip_integral_rad_s,
+        ),
+        _pid_block(
+            ct,
+            "roll",
+            "ail",
+            rows["phi"],
+            rows["phidot"],
+            g.roll_rad,
+            g.roll_rate_s,
+            g.roll_integral_rad_s,
+            cmd=r("phi_c", "phi_c"),
+        ),
+        _pid_block(
+            ct,
+            "pitch",
+            "ele",
+            -rows["theta"],
+            -rows["thetadot"],
+            g.pitch,
+            g.pitch_rate_s,
+            0.0,
+            cmd="theta_c_neg",
+        ),
+        _pid_block(
+            ct,
+            "speed",
+            "thr",
+            rows["V"],
+            0 * rows["V"],
+            g.speed_per_m_s,
+            0.0,
+            g.speed_integral_rad_s,
+            cmd=r("V_c", "V_c"),
+        ),
+        _pid_block(
+            ct,
+            "altitude",
+            "theta_c",
+            rows["h"],
+            rows["hdot"],
+            g.altitude_rad_m,
+            g.climb_rad_s_m,
+            g.altitude_integral_rad_s,
+        ),
+        _pid_block(
+            ct,
+            "guidance",
+            "phi_c",
+            rows["cross"],
+            rows["cross_rate"],
+            k_e,
+            k_d,
+            g.cross_integral_rad_s,
+            ff_row=ff,
+        ),
         # The pitch block's error is theta_c - theta: feed it -theta_c through a sign block.
         ct.ss([], [], [], [[-1.0]], inputs=[r("theta_c", "theta_c")], outputs=["theta_c_neg"], name="neg"),
     ]
@@ -475,8 +546,7 @@ def _yaw_damper_gain(ct, plant, g, rows, dt_s, delay_frames, zeta: float) -> flo
 def _open_response(ct, plant, g, rows, mode, dt_s, delay_frames, loop, w, signal_rows):
     """Responses at frequency w from the open end of `loop` to linear signals (rows on y)."""
     n = len(_XN)
-    sys = _closed(ct, plant, g, rows, mode, dt_s, delay_frames, loop,
-                  extra_out=[f"y[{i}]" for i in range(n)])
+    sys = _closed(ct, plant, g, rows, mode, dt_s, delay_frames, loop, extra_out=[f"y[{i}]" for i in range(n)])
     resp = np.asarray(sys(1j * w)).reshape(-1)[1:]  # first output is the loop's own signal
     return [complex(r @ resp) for r in signal_rows]
 
@@ -527,7 +597,9 @@ def design_gains(
     def sig(name):
         # Signals as the controller blocks see them (sign conventions of _controller_blocks).
         return {
-            "-r_dev": -rows["r_dev"], "-theta": -rows["theta"], "-thetadot": -rows["thetadot"],
+            "-r_dev": -rows["r_dev"],
+            "-theta": -rows["theta"],
+            "-thetadot": -rows["thetadot"],
         }.get(name, rows.get(name))
 
     # 1. yaw damper on the yaw-rate deviation: the gain that damps the Dutch roll to the target
@@ -564,8 +636,12 @@ def design_gains(
     G1, G2 = resp("guidance", w, ["cross", "cross_rate"])
     ke, kd = _solve_pd(G1, G2, w, t.guidance_phase_margin_rad, t.guidance_integral_ratio)
     c2 = math.cos(plant.x0["roll_rad"]) ** 2
-    g = replace(g, cross_m_s2_m=ke * _G / c2, cross_rate_s=kd * _G / c2,
-                cross_integral_rad_s=t.guidance_integral_ratio * w)
+    g = replace(
+        g,
+        cross_m_s2_m=ke * _G / c2,
+        cross_rate_s=kd * _G / c2,
+        cross_integral_rad_s=t.guidance_integral_ratio * w,
+    )
     # 7. along-track P (path mode), break at the airspeed command.
     w = t.along_crossover_rad_s
     g = replace(g, along_s=1.0)
@@ -649,8 +725,12 @@ def analyse(
     )
 
 
-def design_tow_force(azimuth_rad: float, direction: int = 1, tension_N: float = DESIGN_TOW_TENSION_N,
-                     depression_rad: float = DESIGN_TOW_DEPRESSION_RAD) -> np.ndarray:
+def design_tow_force(
+    azimuth_rad: float,
+    direction: int = 1,
+    tension_N: float = DESIGN_TOW_TENSION_N,
+    depression_rad: float = DESIGN_TOW_DEPRESSION_RAD,
+) -> np.ndarray:
     """The baseline cable's pull at the design point [N, ENU]: `tension_N`, `depression_rad` below
     the horizontal, its horizontal part straight aft."""
     forward = direction * np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
@@ -903,17 +983,13 @@ class Autopilot:
 
     # ----- the control law ----------------------------------------------------------------------
     def update(self, time_s: float) -> Controls:
-        """One step of the autopilot: read ``towplane.state()``, return the controls."""
+        """One step of the autopilot: read ``towplane.guidance_inputs()``, return the controls."""
         if self._mode is None:
             raise RuntimeError("no command: call command_orbit() or command_path() first")
         g = self.gains
         dt = 0.0 if self._last_t is None else max(0.0, float(time_s) - self._last_t)
         self._last_t = float(time_s)
-        st = self.towplane.state()
-        px, py, pz = st.position_enu_m.tolist()
-        vx, vy, vz = st.velocity_enu_m_s.tolist()
-        p, q, r = st.body_rates_rad_s.tolist()
-        phi, theta, V, beta = st.roll_rad, st.pitch_rad, st.airspeed_m_s, st.beta_rad
+        px, py, pz, vx, vy, vz, phi, theta, psi, p, q, r, V, alpha, beta = self.towplane.guidance_inputs()
         saturated = False
 
         # --- guidance: reference, errors, lateral acceleration and airspeed commands
@@ -946,7 +1022,7 @@ class Autopilot:
             v_left = (vx - wx) * nx + (vy - wy) * ny
             a_ff = ax * nx + ay * ny
             # Wind estimate: ground velocity minus the air velocity (body -> NED -> ENU), filtered.
-            w_e = self._wind_update(st, vx, vy, vz, dt)
+            w_e = self._wind_update(alpha, beta, V, phi, theta, psi, vx, vy, vz, dt)
             speed_cmd = math.sqrt((wx - w_e[0]) ** 2 + (wy - w_e[1]) ** 2 + (wz - w_e[2]) ** 2)
             speed_cmd += g.along_s * e_along
             h_cmd, hdot_cmd = rz, wz
@@ -1019,13 +1095,23 @@ class Autopilot:
         self.altitude_error_m = e_h
         return Controls(throttle=thr, elevator=ele, aileron=ail, rudder=rud)
 
-    def _wind_update(self, st, vx: float, vy: float, vz: float, dt: float) -> tuple[float, float, float]:
-        a, b = st.alpha_rad, st.beta_rad
-        V = st.airspeed_m_s
+    def _wind_update(
+        self,
+        a: float,
+        b: float,
+        V: float,
+        roll: float,
+        pitch: float,
+        heading: float,
+        vx: float,
+        vy: float,
+        vz: float,
+        dt: float,
+    ) -> tuple[float, float, float]:
         ub, vb, wb = V * math.cos(a) * math.cos(b), V * math.sin(b), V * math.sin(a) * math.cos(b)
-        sf, cf = math.sin(st.roll_rad), math.cos(st.roll_rad)
-        s_t, c_t = math.sin(st.pitch_rad), math.cos(st.pitch_rad)
-        sp, cp = math.sin(st.heading_rad), math.cos(st.heading_rad)
+        sf, cf = math.sin(roll), math.cos(roll)
+        s_t, c_t = math.sin(pitch), math.cos(pitch)
+        sp, cp = math.sin(heading), math.cos(heading)
         # Body -> NED (transpose of the NED -> body matrix of the 3-2-1 Euler angles).
         n = c_t * cp * ub + (sf * s_t * cp - cf * sp) * vb + (cf * s_t * cp + sf * sp) * wb
         e = c_t * sp * ub + (sf * s_t * sp + cf * cp) * vb + (cf * s_t * sp - sf * cp) * wb

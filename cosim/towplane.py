@@ -407,6 +407,9 @@ class Towplane:
         self._state_getters = [self._node(name).get_double_value for name in _STATE_PROPERTIES]
         self._control_setters = [self._node(name).set_double_value for name in _CONTROL_PROPERTIES]
         self._tow_setters = [self._node(name).set_double_value for name in _TOW_PROPERTIES]
+        self._vt_get = self._node("velocities/vt-fps").get_double_value
+        self._alpha_get = self._node("aero/alpha-rad").get_double_value
+        self._beta_get = self._node("aero/beta-rad").get_double_value
         self._propagate = fdm.get_propagate()
         self._controls = Controls()
         self._tow_enu = np.zeros(3)
@@ -465,6 +468,20 @@ class Towplane:
         """
         out = self._kinematics()
         return out[2], out[3]
+
+    def guidance_inputs(self) -> tuple[float, ...]:
+        """The autopilot's per-frame inputs as plain floats (SI, ENU; cheaper than :meth:`state`).
+
+        Returns
+        -------
+        tuple of float
+            (x, y, z, vx, vy, vz) of the CG, Euler angles (roll, pitch, heading), body rates
+            (p, q, r), true airspeed, angle of attack and side-slip.
+        """
+        out = self._kinematics()
+        r = self._hitch_reads
+        vt, alpha, beta = self._vt_get(), self._alpha_get(), self._beta_get()
+        return (*out[0].tolist(), *out[1].tolist(), *r[8:14].tolist(), vt * M_PER_FT, alpha, beta)
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""

@@ -210,3 +210,24 @@ def test_linearization_in_si(towplane):
     assert lin.B[i_p, lin.u_names.index("aileron")] > 0
     # Throttle accelerates.
     assert lin.B[lin.index("airspeed_m_s"), lin.u_names.index("throttle")] > 0
+
+
+@pytest.mark.jsbsim
+def test_guidance_inputs_are_the_state_in_the_autopilots_order():
+    """The autopilot's cheap per-frame read gives exactly the fields of Towplane.state()."""
+    tp = Towplane()
+    tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.3, tow_force_enu_N=baseline_tow_force(0.3))
+    tp.run(30)
+    st = tp.state()
+    expected = (
+        *st.position_enu_m,
+        *st.velocity_enu_m_s,
+        st.roll_rad,
+        st.pitch_rad,
+        st.heading_rad,
+        *st.body_rates_rad_s,
+        st.airspeed_m_s,
+        st.alpha_rad,
+        st.beta_rad,
+    )
+    assert tp.guidance_inputs() == pytest.approx(expected, rel=0, abs=0)
