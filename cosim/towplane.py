@@ -535,8 +535,9 @@ class Towplane:
         (JSBSim does not renormalise the direction). It acts from the next frame but one; see the
         module docstring.
         """
-        east, north, up = (float(c) for c in force_enu_N)
-        self._tow_enu = np.array((east, north, up))
+        force = np.asarray(force_enu_N, dtype=float)
+        east, north, up = force.tolist()
+        self._tow_enu = force.copy()
         magnitude, x, y, z = self._tow_setters
         magnitude(1.0)  # the direction carries the lbf components
         x(north / N_PER_LBF)  # NED from ENU
