@@ -6,8 +6,8 @@ starting from the plan's own initial cable state. The replay error is the distan
 simulated drogue and the plan's drogue path; it is the figure of merit of a plan
 (DESIGN.md section 3).
 
-:func:`refine` is the correction for plans whose replay does not agree: it iterates inverse and
-replay on the command (a fixed-point iteration on the drogue request).
+No correction of the plan is applied: the inverse alone replays to micrometres on circles and
+band-limited transitions (README), so iterating inverse and replay on the command was not needed.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cable import CableHistory, CableModel
-from .flatness import FlatnessTrajectory, invert
+from .flatness import FlatnessTrajectory
 
 
 @dataclass
@@ -143,56 +143,4 @@ def _plan_drogue_at(traj: FlatnessTrajectory, t: np.ndarray) -> np.ndarray:
     return d(t)[0]
 
 
-@dataclass
-class RefinedPlan:
-    """Outcome of :func:`refine`: the final plan, its replay and the iteration history."""
-
-    trajectory: FlatnessTrajectory
-    report: ReplayReport
-    errors_max_m: list[float]
-
-
-def refine(
-    path,
-    model: CableModel,
-    t_s,
-    *,
-    iterations: int = 2,
-    invert_kwargs: dict | None = None,
-    replay_kwargs: dict | None = None,
-) -> RefinedPlan:
-    """Iterate inverse and replay on the command until the replayed drogue follows the request.
-
-    Each iteration replays the current plan, takes the drogue error e(t) = replayed - requested,
-    and inverts the corrected command (request - e) again. The correction is a sampled path
-    (:class:`cosim.paths.SampledPath`), so the iteration is useful when the replay error is
-    smooth and well below the cable's cut-off (as integration and interpolation errors are).
-
-    Returns the best plan found (smallest replay error).
-    """
-    from .paths import SampledPath
-
-    ik = dict(invert_kwargs or {})
-    rk = dict(replay_kwargs or {})
-    traj = invert(path, model, t_s, **ik)
-    rep = replay(traj, model, **rk)
-    best = (rep.error_max_m, traj, rep)
-    errors = [rep.error_max_m]
-    t = traj.time_s
-    command = traj.drogue_m.copy()
-    for _ in range(iterations):
-        hist = rep.history
-        drift = hist.drogue_m - _plan_drogue_at(traj, hist.time_s)
-        corr = np.stack([np.interp(t, hist.time_s, drift[:, i]) for i in range(3)], axis=1)
-        command = command - corr
-        cmd_path = SampledPath(t, command, centre_m=tuple(np.asarray(path.centre_m, float)[:2]))
-        traj = invert(cmd_path, model, t, **ik)
-        traj.drogue_request_m = path.position(t)
-        rep = replay(traj, model, **rk)
-        errors.append(rep.error_max_m)
-        if rep.error_max_m < best[0]:
-            best = (rep.error_max_m, traj, rep)
-    return RefinedPlan(best[1], best[2], errors)
-
-
-__all__ = ["RefinedPlan", "ReplayReport", "refine", "replay"]
+__all__ = ["ReplayReport", "replay"]

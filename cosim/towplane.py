@@ -130,17 +130,6 @@ def enu_to_ned(v: np.ndarray) -> np.ndarray:
     return np.array([v[1], v[0], -v[2]])
 
 
-def ned_to_enu(v: np.ndarray) -> np.ndarray:
-    """NED vector to ENU (axis swap; it is its own inverse)."""
-    return enu_to_ned(v)
-
-
-def structural_in_to_body_m(d_in: np.ndarray) -> np.ndarray:
-    """Offset in the structural frame [in] (x aft, y right, z up) to body axes [m]."""
-    d = np.asarray(d_in, dtype=float) * M_PER_IN
-    return np.array([-d[0], d[1], -d[2]])
-
-
 def local_to_body(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
     """Rotation matrix taking NED vectors to body axes for Euler angles (phi, theta, psi)."""
     sf, cf = math.sin(roll_rad), math.cos(roll_rad)
@@ -961,8 +950,9 @@ _HITCH_PROPERTIES = (
 def _hitch_kinematics(reads, origin_ecef, ecef_to_enu, out):
     """CG and hitch position and velocity in ENU [m, m/s] from raw JSBSim values (ft, rad, in).
 
-    The same frames as :func:`local_to_body`, :func:`ecef_to_enu_matrix` and :func:`structural_in_to_body_m`:
-    body-to-ECEF = (L2B @ ECEF2NED)^T, hitch offset r_b = (-dx, dy, -dz) * m/in, and
+    The same frames as :func:`local_to_body` and :func:`ecef_to_enu_matrix`; the structural frame
+    is x aft, y right, z up: body-to-ECEF = (L2B @ ECEF2NED)^T, hitch offset from the CG
+    r_b = (-dx, dy, -dz) * m/in, and
     v = v_cg + B (omega x r_b). Writes rows ``out[0:4]``: CG position, CG velocity, hitch
     position, hitch velocity.
     """
