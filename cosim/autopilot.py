@@ -500,6 +500,11 @@ def _closed(ct, plant, g, rows, mode, dt_s, delay_frames, open_loop: str | None,
     return ct.interconnect(blocks, inplist=inplist, outlist=outlist, check_unused=False)
 
 
+def _pi_gain(G: complex, w: float, wi: float) -> float:
+    """Gain k of a PI law k (1 + wi/s) that puts the loop's crossover at `w` for a plant G(jw)."""
+    return 1.0 / abs((1.0 + wi / (1j * w)) * G)
+
+
 def _solve_pd(G1: complex, G2: complex, wc: float, pm: float, wi_ratio: float) -> tuple[float, float]:
     """Gains (k1, k2) with k1 (1 + wi/(j wc)) G1 + k2 G2 = -exp(j pm): crossover wc, margin pm.
 
@@ -610,7 +615,7 @@ def design_gains(
     w = t.sideslip_crossover_rad_s
     (G1,) = resp("yaw", w, ["beta"])
     wi = t.sideslip_integral_ratio * w
-    g = replace(g, sideslip=1.0 / abs((1.0 + wi / (1j * w)) * G1), sideslip_integral_rad_s=wi)
+    g = replace(g, sideslip=_pi_gain(G1, w, wi), sideslip_integral_rad_s=wi)
     # 2. roll
     w = t.roll_crossover_rad_s
     G1, G2 = resp("roll", w, ["phi", "phidot"])
@@ -630,7 +635,7 @@ def design_gains(
     w = t.speed_crossover_rad_s
     (G1,) = resp("speed", w, ["V"])
     wi = t.speed_integral_ratio * w
-    g = replace(g, speed_per_m_s=1.0 / abs((1.0 + wi / (1j * w)) * G1), speed_integral_rad_s=wi)
+    g = replace(g, speed_per_m_s=_pi_gain(G1, w, wi), speed_integral_rad_s=wi)
     # 6. guidance (break at the bank command); gains converted to lateral acceleration.
     w = t.guidance_crossover_rad_s
     G1, G2 = resp("guidance", w, ["cross", "cross_rate"])

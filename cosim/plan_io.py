@@ -45,6 +45,7 @@ class Plan:
     replay: Any
     limits: Any
     equilibrium_comparison: dict[str, Any] | None = None
+    planner: dict[str, Any] | None = None
 
     @property
     def feasible(self) -> bool:
@@ -67,8 +68,11 @@ def _equilibrium_drogue_altitude(scenario: Scenario, radius_m: float, period_s: 
     ).drogue_altitude_m
 
 
-def drogue_path(scenario: Scenario):
+def drogue_path(scenario: Scenario, *, duration_s: float | None = None):
     """The drogue command of ``[path]`` as a :class:`cosim.paths.DroguePath`.
+
+    `duration_s` replaces ``path.duration_s`` of a transition (the planner's choice, see
+    :func:`fastest_duration`).
 
     Kinds
     -----
@@ -104,11 +108,10 @@ def drogue_path(scenario: Scenario):
         if blend_name == "smoothstep"
         else paths.make_blend(blend_name)
     )
-    start_s, duration_s = float(p.get("start_s")), float(p.get("duration_s"))
+    start_s = float(p.get("start_s"))
+    duration_s = float(p.get("duration_s")) if duration_s is None else float(duration_s)
     if p.kind == "equilibrium_transition":
         r0, r1 = _need(scenario, "from_radius_m"), _need(scenario, "to_radius_m")
-        if p.get("fastest"):
-            duration_s = fastest_duration(scenario, r0, r1, blend_name)["flown_duration_s"]
         return paths.equilibrium_transition(
             _calm_model(scenario),
             scenario.towplane.airspeed_m_s,
@@ -143,39 +146,36 @@ def drogue_path(scenario: Scenario):
     )
 
 
-def fastest_duration(
-    scenario: Scenario, from_radius_m: float, to_radius_m: float, blend: str
-) -> dict[str, Any]:
-    """The planner's fastest feasible transition under the ``[towplane]`` limits, and the duration to fly.
+def fastest_duration(scenario: Scenario) -> dict[str, Any] | None:
+    """The planner's transition duration when ``path.fastest`` is set (None otherwise).
 
-    The flown duration is ``path.fastest_margin`` times the fastest, so that the autopilot keeps
-    some bank and airspeed in hand. Cached per scenario and radii (the plan and the run ask twice).
+    :func:`cosim.planner.fastest_transition` finds the fastest feasible duration under the
+    ``[towplane]`` limits (every check of the plan's limit report); the duration flown is
+    ``path.fastest_margin`` times that, so that the autopilot keeps some bank and airspeed in hand.
     """
     from .limits import limits_from_scenario
     from .planner import fastest_transition
 
-    key = (scenario.source, repr(scenario.data), from_radius_m, to_radius_m, blend)
-    if key not in _FASTEST:
-        best = fastest_transition(
-            _calm_model(scenario), scenario.towplane.airspeed_m_s, from_radius_m, to_radius_m,
-            limits_from_scenario(scenario), towplane_altitude_m=scenario.environment.altitude_m,
-            blends=(blend,), checks="all",  # the same checks as the plan's limit report
-        )  # fmt: skip
-        margin = float(scenario.path.get("fastest_margin"))
-        _FASTEST[key] = {
-            "blend": best.blend,
-            "fastest_duration_s": best.duration_s,
-            "infeasible_faster_duration_s": best.faster_duration_s,
-            "faster_violates": best.faster_violated,
-            "fastest_margin": margin,
-            "flown_duration_s": margin * best.duration_s,
-            "evaluations": best.evaluations,
-        }
-        log(f"planner: fastest feasible {blend} transition {best.duration_s:.1f} s; flying {margin:g} x that")
-    return _FASTEST[key]
-
-
-_FASTEST: dict[tuple, dict[str, Any]] = {}
+    p = scenario.path
+    if p.kind != "equilibrium_transition" or not p.get("fastest"):
+        return None
+    blend = BLEND_NAMES[p.get("blend", "erf")]
+    best = fastest_transition(
+        _calm_model(scenario), scenario.towplane.airspeed_m_s, _need(scenario, "from_radius_m"),
+        _need(scenario, "to_radius_m"), limits_from_scenario(scenario),
+        towplane_altitude_m=scenario.environment.altitude_m, blends=(blend,), checks="all",
+    )  # fmt: skip
+    margin = float(p.get("fastest_margin"))
+    log(f"planner: fastest feasible {blend} transition {best.duration_s:.1f} s; flying {margin:g} x that")
+    return {
+        "blend": best.blend,
+        "fastest_duration_s": best.duration_s,
+        "infeasible_faster_duration_s": best.faster_duration_s,
+        "faster_violates": best.faster_violated,
+        "fastest_margin": margin,
+        "flown_duration_s": margin * best.duration_s,
+        "evaluations": best.evaluations,
+    }
 
 
 def _need(scenario: Scenario, key: str) -> float:
@@ -205,7 +205,8 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
     from .limits import check_limits, limits_from_scenario
     from .replay import replay
 
-    path = drogue_path(scenario)
+    planner = fastest_duration(scenario)
+    path = drogue_path(scenario, duration_s=None if planner is None else planner["flown_duration_s"])
     model = scenario.cable_model()
     window = plan_window(scenario, path)
     log(
@@ -220,7 +221,7 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
         limits=limits_from_scenario(scenario), wind=scenario.environment.wind,
         atmosphere=scenario.environment.atmosphere,
     )  # fmt: skip
-    plan = Plan(path, trajectory, report, limits)
+    plan = Plan(path, trajectory, report, limits, planner=planner)
     plan.equilibrium_comparison = equilibrium_comparison(scenario, plan)
     return plan
 
@@ -289,10 +290,8 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "bank_model": "point-mass coordinated flight (cosim.limits): lift = m a - m g - thrust - F_tow, "
         "thrust along the air velocity, bank = roll of the lift about the air velocity",
     }
-    p = scenario.path
-    if p.kind == "equilibrium_transition" and p.get("fastest"):
-        r0, r1 = float(p.get("from_radius_m")), float(p.get("to_radius_m"))
-        summary["planner"] = fastest_duration(scenario, r0, r1, BLEND_NAMES[p.get("blend", "erf")])
+    if plan.planner is not None:
+        summary["planner"] = plan.planner
     if plan.equilibrium_comparison is not None:
         summary["equilibrium_comparison"] = {
             k: v for k, v in plan.equilibrium_comparison.items() if k != "equilibrium_shape_m"
