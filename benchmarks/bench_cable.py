@@ -14,14 +14,14 @@ import time
 
 import numpy as np
 
-from cosim.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 
 
 def time_steps(links: int, steps: int = 6000, repeats: int = 5) -> tuple[float, float]:
     """Best-of-`repeats` microseconds per host step on the baseline orbit, and sub-steps per step."""
     cable = dataclasses.replace(CableParameters(), links=links)
     model = CableModel(cable, DrogueParameters())
-    from cosim.equilibrium import lumped_from_drogue
+    from cosim.physics.equilibrium import lumped_from_drogue
 
     omega = 2 * math.pi / 32.0
     eq = lumped_from_drogue(model, 10.0, omega, 2500.0)

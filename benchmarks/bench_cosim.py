@@ -2,7 +2,7 @@
 
 Both runs use the same towplane model, trim, time step (1/120 s) and duration, in the same
 process: the bare run steps JSBSim alone (the trimmed controls held, the equilibrium tow force
-held); the coupled run is the full loop of :mod:`cosim.cosim` (autopilot, JSBSim, hitch read,
+held); the coupled run is the full loop of :mod:`cosim.coupling` (autopilot, JSBSim, hitch read,
 cable step with n = 20, tow force write, logging at 10 Hz). Warm-up (numba kernels, trim) is
 excluded. Targets (issue 4): coupled >= 200x real time, coupled / bare <= 6.
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 import sys
 import time
 
-from cosim.run_io import build_simulation, plan_orbit
-from cosim.scenario import load_scenario
+from cosim.app.run_job import build_simulation, plan_orbit
+from cosim.app.scenario import load_scenario
 
 
 def main(duration_s: float = 60.0) -> dict:

@@ -15,11 +15,11 @@ import time
 
 import numpy as np
 
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.equilibrium import lumped_from_drogue
-from cosim.flatness import invert
-from cosim.paths import Circle, ErfBlend, equilibrium_transition
-from cosim.replay import replay
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.equilibrium import lumped_from_drogue
+from cosim.planning.flatness import invert
+from cosim.planning.paths import Circle, ErfBlend, equilibrium_transition
+from cosim.planning.replay import replay
 
 
 def _best_of(fn, repeats=3):

@@ -1,7 +1,7 @@
 """Sweep throughput with 1 and 2 local worker processes, and the parallel efficiency.
 
 Runs real ``equilibrium`` cases (the baseline 20-link cable, towplane orbits of 160-300 m at
-35 m/s) through :class:`cosim.sweep.LocalBackend` and :func:`cosim.sweep.run_case`, the code
+35 m/s) through :class:`cosim.app.sweep_job.LocalBackend` and :func:`cosim.app.sweep_job.run_case`, the code
 path of ``cosim sweep``. Each worker is warmed up first (process start and numba compilation are
 paid once per worker and reported separately), then `--cases` cases are timed, with the share
 of the workers' wall time they spent computing (CPU use). A second table
@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from cosim.sweep import LocalBackend, load_sweep, run_case, sweep_job
+from cosim.app.sweep_job import LocalBackend, load_sweep, run_case, sweep_job
 
 
 def sweep_text(cases: int) -> str:

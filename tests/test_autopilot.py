@@ -14,12 +14,12 @@ pytest.importorskip("control")
 
 from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
 
-from cosim.autopilot import Autopilot, design  # noqa: E402
-from cosim.towplane import Towplane  # noqa: E402
+from cosim.flight.autopilot import Autopilot, design  # noqa: E402
+from cosim.flight.towplane import Towplane  # noqa: E402
 
 
 def fly(towplane: Towplane, autopilot: Autopilot, duration_s: float, force0: np.ndarray, every: int = 12):
-    """Host loop as in cosim.cosim.JSBSimHost: update -> set_controls -> tow force -> run.
+    """Host loop as in cosim.coupling.hosts.JSBSimHost: update -> set_controls -> tow force -> run.
 
     The tow force keeps its direction relative to the track (the cable trails the towplane).
     Returns a dict of arrays sampled every `every` frames.

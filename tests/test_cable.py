@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.atmosphere import Atmosphere
-from cosim.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
+from cosim.physics.atmosphere import Atmosphere
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
 
 BASE_CABLE = CableParameters()
 BASE_DROGUE = DrogueParameters()

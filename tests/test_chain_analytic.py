@@ -23,8 +23,8 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import j0, j1, jn_zeros, y0, y1
 
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.equilibrium import continuum_from_drogue, lumped_from_drogue, lumped_stability
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.equilibrium import continuum_from_drogue, lumped_from_drogue, lumped_stability
 
 G = 9.81
 LENGTH = 2250.0

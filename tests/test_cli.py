@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
+from cosim.app.cli import main
 
 BAD_OVERRIDES = [
     (["--set", "cable.length_m=-5"], "cable.length_m"),
@@ -68,7 +68,7 @@ def test_unknown_option_is_bad_input(capsys):
 
 
 def test_process_level_exit_code_and_no_traceback():
-    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "equilibrium", "--set", "cable.links=-3"],
+    proc = subprocess.run([sys.executable, "-m", "cosim.app.cli", "equilibrium", "--set", "cable.links=-3"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stdout == ""

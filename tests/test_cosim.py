@@ -9,12 +9,13 @@ import os
 import numpy as np
 import pytest
 
-from cosim import equilibrium as eq
-from cosim.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
-from cosim.cosim import CoSimulation, OrbitGeometry, PrescribedHost
-from cosim.results import read_table
-from cosim.run_io import run_job
-from cosim.scenario import load_scenario
+from cosim.app.run_job import run_job
+from cosim.app.scenario import load_scenario
+from cosim.coupling.hosts import OrbitGeometry, PrescribedHost
+from cosim.coupling.loop import CoSimulation
+from cosim.coupling.runlog import read_table
+from cosim.physics import equilibrium as eq
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
 
 LONG = os.environ.get("COSIM_LONG") == "1"
 
@@ -158,7 +159,7 @@ def test_nan_host_stops_with_status_nan(scenario, orbit_equilibrium):
 
 
 def test_determinism_same_scenario_identical_output(scenario):
-    from cosim.run_io import run_scenario
+    from cosim.app.run_job import run_scenario
 
     over = ["simulation.duration_s=40"]
     s = load_scenario(None, over)

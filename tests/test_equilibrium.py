@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
-from cosim.atmosphere import WindField
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.equilibrium import (
+from cosim.physics.atmosphere import WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.equilibrium import (
     lumped_from_drogue,
     orbit_for_drogue,
     rotating_frame_accelerations,

@@ -13,17 +13,17 @@ import os
 import numpy as np
 import pytest
 
-from cosim.atmosphere import Atmosphere, WindField
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.equilibrium import lumped_from_drogue
-from cosim.flatness import (
+from cosim.physics.atmosphere import Atmosphere, WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.equilibrium import lumped_from_drogue
+from cosim.planning.flatness import (
     HermiteTrajectory,
     closed_form_coefficients,
     closed_form_inverse,
     invert,
     node_external_forces,
 )
-from cosim.paths import (
+from cosim.planning.paths import (
     Circle,
     CircleTransition,
     CosineBlend,
@@ -32,7 +32,7 @@ from cosim.paths import (
     equilibrium_at_airspeed,
     equilibrium_transition,
 )
-from cosim.replay import replay
+from cosim.planning.replay import replay
 
 LONG = os.environ.get("COSIM_LONG") == "1"
 

@@ -1,4 +1,4 @@
-"""Towplane point-mass feasibility (cosim.limits) against closed-form flight mechanics."""
+"""Towplane point-mass feasibility (cosim.planning.limits) against closed-form flight mechanics."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.atmosphere import Atmosphere, WindField, isa_density
-from cosim.limits import Limits, TowplaneModel, check_limits, flight_state, limit_check
+from cosim.physics.atmosphere import Atmosphere, WindField, isa_density
+from cosim.planning.limits import Limits, TowplaneModel, check_limits, flight_state, limit_check
 
 G = 9.81
 
@@ -233,8 +233,8 @@ def test_limit_check_minimum_and_nan():
 
 
 def test_limits_from_scenario_uses_the_towplane_table():
-    from cosim.limits import limits_from_scenario
-    from cosim.scenario import load_scenario
+    from cosim.app.scenario import load_scenario
+    from cosim.planning.limits import limits_from_scenario
 
     scenario = load_scenario(None, ["towplane.max_bank_deg=30", "towplane.min_airspeed_m_s=31"])
     limits = limits_from_scenario(scenario)

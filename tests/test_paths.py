@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.paths import (
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.paths import (
     Circle,
     CircleTransition,
     CosineBlend,

@@ -19,11 +19,16 @@ import os
 import numpy as np
 import pytest
 
-from cosim.atmosphere import WindField
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.flatness import HermiteTrajectory
-from cosim.paths import Circle, equilibrium_at_airspeed
-from cosim.periodic_fit import ChainCoordinates, FourierOrbit, PeriodicForwardModel, fit_periodic_towplane
+from cosim.physics.atmosphere import WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.flatness import HermiteTrajectory
+from cosim.planning.paths import Circle, equilibrium_at_airspeed
+from cosim.planning.periodic_fit import (
+    ChainCoordinates,
+    FourierOrbit,
+    PeriodicForwardModel,
+    fit_periodic_towplane,
+)
 
 LONG = os.environ.get("COSIM_LONG") == "1"
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.cli import main
+from cosim.app.cli import main
 
 TOWPLANE_COLUMNS = ["t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2"]
 PLAN_KEYS = [
@@ -56,7 +56,7 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     assert abs(abs(lo) - bank) < 2.0 and abs(hi - lo) < 1e-6
     assert (out / "plan.png").stat().st_size > 10_000
     # paper Figure 2: the inverse of the circle is the relative equilibrium of the independent
-    # recursion in cosim.equilibrium (DESIGN.md section 7: to about 1e-6 relative)
+    # recursion in cosim.physics.equilibrium (DESIGN.md section 7: to about 1e-6 relative)
     comparison = payload["equilibrium_comparison"]
     assert comparison["node_error_relative_to_length"] < 1e-6
     assert (

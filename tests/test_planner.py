@@ -1,4 +1,4 @@
-"""Planner (cosim.planner): fastest feasible transition, constrained wind plan, Figure 7 limits."""
+"""Planner (cosim.planning.planner): fastest feasible transition, constrained wind plan, Figure 7 limits."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from cosim.atmosphere import WindField
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.limits import Limits, flight_state
-from cosim.paths import Circle
-from cosim.planner import (
+from cosim.physics.atmosphere import WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.limits import Limits, flight_state
+from cosim.planning.paths import Circle
+from cosim.planning.planner import (
     FourierCircle,
     circle_deviation,
     evaluate_path,
@@ -19,7 +19,7 @@ from cosim.planner import (
     plain_orbit_deviation,
     wind_plan,
 )
-from cosim.replay import replay
+from cosim.planning.replay import replay
 
 # The paper's drogue circle under the baseline towplane (DESIGN.md section 6): the 20-link
 # lumped equilibrium puts a 10 m, 32 s drogue circle at about 306 m above sea level.
@@ -85,7 +85,7 @@ def test_fastest_transition_respects_the_limits_and_a_faster_one_does_not():
     faster = plan.duration_s * (1 - 0.02)
     assert plan.faster_duration_s >= faster - 1e-9
     assert plan.faster_violated
-    from cosim.paths import CircleTransition
+    from cosim.planning.paths import CircleTransition
 
     path = CircleTransition(plan.path.start, plan.path.end, 0.0, faster, plan.path.blend)
     pad = max(60.0, 0.5 * faster)

@@ -1,11 +1,11 @@
 """Regression of the co-simulated paper orbit: golden time series and the drogue radius.
 
-Golden files (tests/golden/) were produced by ``cosim.run_io.run_scenario`` and reviewed:
+Golden files (tests/golden/) were produced by ``cosim.app.run_job.run_scenario`` and reviewed:
 ``paper_orbit_prescribed.csv`` is the paper scenario (drogue commanded on the 10 m, 32 s circle)
 with the tow point moved exactly on the equilibrium orbit, sampled at 1 s for 64 s. Review: the
 drogue stays on r = 10.000 m at 308.2 m altitude with a top tension of 232.0 N, which matches
 the independent numbers of DESIGN.md section 6 (R_d = 10.0 m, drogue about 306 m above sea level,
-top tension about 233 N) and the equilibrium recursion of cosim.equilibrium to 1e-5 m.
+top tension about 233 N) and the equilibrium recursion of cosim.physics.equilibrium to 1e-5 m.
 
 ``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop: the JSBSim towplane trimmed on
 the equilibrium orbit (180.7 m at 35.48 m/s) with the equilibrium tow force, the autopilot in
@@ -25,9 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.results import Tolerance, compare_tables, read_table
-from cosim.run_io import run_scenario
-from cosim.scenario import load_scenario
+from cosim.app.run_job import run_scenario
+from cosim.app.scenario import load_scenario
+from cosim.coupling.compare import Tolerance, compare_tables
+from cosim.coupling.runlog import read_table
 
 GOLDEN = Path(__file__).parent / "golden"
 
@@ -91,9 +92,9 @@ def test_paper_orbit_closed_loop_matches_golden_column_by_column():
 @pytest.mark.jsbsim
 @pytest.mark.physics
 def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown():
-    pytest.importorskip("cosim.autopilot")
-    from cosim import equilibrium as eq
-    from cosim.results import fit_circle, revolution_window
+    pytest.importorskip("cosim.flight.autopilot")
+    from cosim.coupling.metrics import fit_circle, revolution_window
+    from cosim.physics import equilibrium as eq
 
     s = load_scenario(None, ["simulation.duration_s=288"])
     result, plan = run_scenario(s, host="jsbsim")

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from cosim.cable import CableModel, CableParameters, DrogueParameters
-from cosim.equilibrium import lumped_from_drogue
-from cosim.flatness import HermiteTrajectory, invert
-from cosim.paths import Circle
-from cosim.replay import replay
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.equilibrium import lumped_from_drogue
+from cosim.planning.flatness import HermiteTrajectory, invert
+from cosim.planning.paths import Circle
+from cosim.planning.replay import replay
 
 
 def test_hermite_interpolant_is_exact_for_quintics():

@@ -7,17 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from cosim.results import (
-    COLUMN_INDEX,
-    RunLog,
-    Tolerance,
-    compare_tables,
-    fit_circle,
-    read_table,
-    revolution_window,
-    run_metrics,
-    write_table,
-)
+from cosim.coupling.compare import Tolerance, compare_tables
+from cosim.coupling.metrics import fit_circle, revolution_window, run_metrics
+from cosim.coupling.runlog import COLUMN_INDEX, RunLog, read_table, write_table
 
 
 def test_circle_fit_exact_points():

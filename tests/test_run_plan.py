@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
-from cosim.run_io import plan_comparison, run_scenario
-from cosim.scenario import load_scenario
+from cosim.app.cli import main
+from cosim.app.run_job import plan_comparison, run_scenario
+from cosim.app.scenario import load_scenario
 
 # The 20 m -> 10 m equilibrium transition, shortened: 40 s of the 20 m orbit, 200 s exp blend.
 SHORT = ["path.start_s=40", "simulation.duration_s=300"]
@@ -68,7 +68,7 @@ def test_closed_loop_transition_ends_on_the_planned_orbit(tmp_path: Path, capsys
 @pytest.mark.jsbsim
 @pytest.mark.physics
 def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys):
-    """cosim.planner picks the fastest feasible duration; the plan is flown closed loop.
+    """cosim.planning.planner picks the fastest feasible duration; the plan is flown closed loop.
 
     The plan must be feasible at 1.1x the fastest duration, and the flight must end on the 10 m
     equilibrium: drogue radius within 0.25 m of 10 m and the drogue's mean altitude within 5 m of

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
-from cosim.results import read_table
+from cosim.app.cli import main
+from cosim.coupling.runlog import read_table
 
 
 @pytest.mark.jsbsim

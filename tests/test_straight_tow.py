@@ -18,8 +18,8 @@ import os
 import numpy as np
 import pytest
 
-from cosim.atmosphere import GRAVITY_M_S2, Atmosphere
-from cosim.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.atmosphere import GRAVITY_M_S2, Atmosphere
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 
 DENSITY = 1.0
 ALTITUDE = 1500.0

@@ -1,4 +1,4 @@
-"""Parameter sweeps (cosim.sweep): worker-count independence, resume after a kill, failing cases,
+"""Parameter sweeps (cosim.app.sweep_job): worker-count independence, resume after a kill, failing cases,
 and a Dask cluster through ``--scheduler``. All cases run the real equilibrium job."""
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim import cli
-from cosim.sweep import load_sweep, sweep_job
+from cosim.app import cli
+from cosim.app.sweep_job import load_sweep, sweep_job
 
 METRICS = ("drogue_radius_m", "towplane_radius_m", "top_tension_N", "bank_deg")
 
@@ -123,7 +123,7 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
     out = tmp_path / "out"
     table = out / "results.csv"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cosim.cli", "sweep", str(sweep), "-o", str(out), "--workers", "1"],
+        [sys.executable, "-m", "cosim.app.cli", "sweep", str(sweep), "-o", str(out), "--workers", "1"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
@@ -191,8 +191,8 @@ def test_bad_sweep_files_are_input_errors(tmp_path, capsys):
 
 
 def test_orbit_bank_fraction_and_plan_feasibility_column(tmp_path):
+    from cosim.app.sweep_job import case_metrics
     from cosim.errors import InputError
-    from cosim.sweep import case_metrics
 
     base = 'scenario = "paper_orbit.toml"\nmode = "run"\n[grid]\n"towplane.max_bank_deg" = [30.0]\n'
     path = tmp_path / "s.toml"

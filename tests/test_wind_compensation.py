@@ -1,7 +1,7 @@
 """Paper Figures 3-6: the plain orbit in light wind, and the tilted orbit that reduces the drogue's bobbing.
 
 The compensated orbit's tilt (scenarios/wind_compensated_orbit.toml) was chosen by
-cosim.run_io.compensate_orbit on prescribed-motion runs; these tests fly both orbits and check
+cosim.app.run_job.compensate_orbit on prescribed-motion runs; these tests fly both orbits and check
 that the compensation really reduces the drogue's vertical excursion, in prescribed motion and in
 closed loop with the JSBSim towplane. The numbers are recorded (``record_property``) and quoted
 in the README.
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.run_io import run_scenario
-from cosim.scenario import load_scenario
+from cosim.app.run_job import run_scenario
+from cosim.app.scenario import load_scenario
 
 
 def _fly(name: str, host: str) -> dict:

@@ -1,7 +1,7 @@
 """Shared by the JSBSim towplane and autopilot tests: the baseline orbit, tow loads, a circle fit.
 
 The circle fit here is a plain algebraic (Kasa) fit, deliberately independent of
-``cosim.results.fit_circle``, so that the towplane tests do not lean on the code they help check.
+``cosim.coupling.metrics.fit_circle``, so that the towplane tests do not lean on the code they help check.
 """
 
 from __future__ import annotations

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.results import write_table
-from cosim.run_io import run_scenario
-from cosim.scenario import load_scenario
+from cosim.app.run_job import run_scenario
+from cosim.app.scenario import load_scenario
+from cosim.coupling.runlog import write_table
 
 HERE = Path(__file__).parent
 OVERRIDES = ["simulation.duration_s=64", "simulation.output_dt_s=1.0"]

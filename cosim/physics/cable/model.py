@@ -1,4 +1,4 @@
-"""Lumped-mass towed cable: parameters, forces, tension solve and host-coupled stepping.
+"""Lumped-mass towed cable: the model, its host-coupled stepping and the prescribed-motion driver.
 
 The cable is the paper's chain of n inextensible links (DESIGN.md section 2). Node 0 is the tow
 point, whose motion the host prescribes; nodes 1..n hang below it, node n carries the drogue.
@@ -15,92 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cable_kernels as K
-from .atmosphere import GRAVITY_M_S2, Atmosphere, WindField
+from cosim.physics.atmosphere import GRAVITY_M_S2, Atmosphere, WindField
+from cosim.physics.cable import kernels as K
+from cosim.physics.cable.parameters import CableParameters, DrogueParameters
 
 #: Largest RK4 step as a fraction of the fastest cable time constant (omega*dt <= this).
 RK4_STABILITY_FRACTION = 1.5
-
-
-@dataclass(frozen=True)
-class CableParameters:
-    """Physical description of the cable line.
-
-    Parameters
-    ----------
-    length_m : float
-        Unstretched length L [m].
-    links : int
-        Number of lumped links n (node count below the tow point).
-    linear_density_kg_m : float
-        Mass per unit length mu [kg/m].
-    diameter_m : float
-        Line diameter d [m].
-    drag_normal : float
-        Normal drag coefficient C_n.
-    drag_tangential : float
-        Tangential (skin-friction) drag coefficient C_t.
-    """
-
-    length_m: float = 2250.0
-    links: int = 20
-    linear_density_kg_m: float = 0.0095
-    diameter_m: float = 0.0023
-    drag_normal: float = 1.2
-    drag_tangential: float = 0.01
-
-    def __post_init__(self) -> None:
-        _require_positive("cable.length_m", self.length_m)
-        if int(self.links) != self.links or self.links < 1:
-            raise ValueError(f"cable.links must be an integer >= 1, not {self.links!r}")
-        _require_positive("cable.linear_density_kg_m", self.linear_density_kg_m)
-        _require_non_negative("cable.diameter_m", self.diameter_m)
-        _require_non_negative("cable.drag_normal", self.drag_normal)
-        _require_non_negative("cable.drag_tangential", self.drag_tangential)
-
-    @property
-    def link_length_m(self) -> float:
-        """Length of one link, L/n [m]."""
-        return self.length_m / self.links
-
-
-@dataclass(frozen=True)
-class DrogueParameters:
-    """The body on the end of the cable, modelled as a sphere.
-
-    Parameters
-    ----------
-    mass_kg : float
-        Drogue mass [kg].
-    diameter_m : float
-        Sphere diameter D [m]; the drag reference area is pi D^2 / 4.
-    drag_coefficient : float
-        Drag coefficient C_D.
-    """
-
-    mass_kg: float = 5.0
-    diameter_m: float = 0.35
-    drag_coefficient: float = 1.0
-
-    def __post_init__(self) -> None:
-        _require_non_negative("drogue.mass_kg", self.mass_kg)
-        _require_non_negative("drogue.diameter_m", self.diameter_m)
-        _require_non_negative("drogue.drag_coefficient", self.drag_coefficient)
-
-    @property
-    def drag_area_m2(self) -> float:
-        """C_D times the frontal area pi D^2/4 [m^2]."""
-        return self.drag_coefficient * math.pi * self.diameter_m**2 / 4.0
-
-
-def _require_positive(key: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{key} must be a positive number, not {value!r}")
-
-
-def _require_non_negative(key: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-        raise ValueError(f"{key} must be a non-negative number, not {value!r}")
 
 
 @dataclass(frozen=True)
@@ -247,7 +167,7 @@ class CableModel:
 
     @property
     def kernel_parameters(self) -> np.ndarray:
-        """The packed scalar parameters of :mod:`cosim.cable_kernels` (indices ``P_*``), read-only.
+        """The packed scalar parameters of :mod:`cosim.physics.cable.kernels` (indices ``P_*``), read-only.
 
         For modules that call the kernels directly with exactly this model's forces
         (equilibria, the periodic fit).

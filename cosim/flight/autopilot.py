@@ -24,12 +24,12 @@ command) is saturated in the direction the error pushes (conditional integration
 clamped.
 
 Gains come from :func:`design_gains`: python-control loop shaping on the SI linear model of the
-trimmed JSBSim towplane (:meth:`cosim.towplane.Towplane.linearize`), loop by loop (yaw, roll,
+trimmed JSBSim towplane (:meth:`cosim.flight.towplane.Towplane.linearize`), loop by loop (yaw, roll,
 pitch, altitude, speed, guidance, along-track), each closed around the loops before it. Every
 PD/PID pair is solved exactly for a crossover frequency and a phase margin at that frequency
 (the loop transfer is linear in the two gains). :func:`analyse` then breaks each loop in turn with
 all the others closed and reports gain and phase margins, crossover and closed-loop bandwidth
-(:class:`DesignReport`; ``python -m cosim.autopilot`` prints it). The controls act one JSBSim
+(:class:`DesignReport`; ``python -m cosim.flight.autopilot`` prints it). The controls act one JSBSim
 frame late and are held over a frame: the analysis includes a 1.5-frame delay (second-order
 Pade) on every input.
 
@@ -46,8 +46,8 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from .atmosphere import GRAVITY_M_S2
-from .towplane import Controls, LinearModel, Towplane
+from cosim.flight.towplane import Controls, LinearModel, Towplane
+from cosim.physics.atmosphere import GRAVITY_M_S2
 
 #: Design point (DESIGN.md section 6): baseline orbit and the baseline cable's pull.
 DESIGN_RADIUS_M = 178.25
@@ -803,7 +803,7 @@ class Autopilot:
 
     Parameters
     ----------
-    towplane : cosim.towplane.Towplane
+    towplane : cosim.flight.towplane.Towplane
         Trimmed by the caller; the trim's controls and pitch are the feed-forward values.
     max_bank_rad : float
         Hard limit of the bank command [rad].
@@ -1134,7 +1134,7 @@ class Autopilot:
 
 
 def main() -> None:
-    """Print the design report at the baseline design point (``python -m cosim.autopilot``)."""
+    """Print the design report at the baseline design point (``python -m cosim.flight.autopilot``)."""
     _, report = design()
     print(report.format())
 

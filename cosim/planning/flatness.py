@@ -1,6 +1,6 @@
 """The flatness inverse: drogue path -> every node's motion, the link tensions and the towplane path.
 
-The lumped cable of :mod:`cosim.cable` is differentially flat with the drogue position as flat
+The lumped cable of :mod:`cosim.physics.cable` is differentially flat with the drogue position as flat
 output (Murray 1996). With T_j = tau_j t_j the tension force of link j (t_j its unit tangent,
 pointing up the cable), Newton's law at node j reads::
 
@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .cable import CableModel
-from .cable_kernels import quintic_basis_formula
+from cosim.physics.cable import CableModel
+from cosim.physics.cable.kernels import quintic_basis_formula
 
 _jit = numba.njit(cache=True)
 
@@ -76,7 +76,7 @@ def _drag_coefficients(model: CableModel, rho: np.ndarray) -> tuple[np.ndarray, 
 def _drag_law(cn, ct, vx, vy, vz, ux, uy, uz, jac):
     """Drag of one link on its lower node, -cn |v_n| v_n - ct |v_t| v_t u, and (into `jac`) dD/du.
 
-    The force law of DESIGN.md section 2 (the same as :mod:`cosim.cable_kernels`), for one
+    The force law of DESIGN.md section 2 (the same as :mod:`cosim.physics.cable.kernels`), for one
     sample: v is the air-relative velocity, u the unit tangent, cn = rho d C_n l / 2 and
     ct = rho pi d C_t l / 2.
     """
@@ -183,7 +183,7 @@ def node_external_forces(
 ) -> np.ndarray:
     """External force on node `node` (weight, drag of its link, drogue drag) over a history.
 
-    The vectorised (over time) counterpart of :meth:`cosim.cable.CableModel.external_forces`,
+    The vectorised (over time) counterpart of :meth:`cosim.physics.cable.CableModel.external_forces`,
     with the tangent of link `node` given instead of computed from the node above.
 
     Parameters
@@ -553,7 +553,7 @@ class FlatnessTrajectory:
         }  # fmt: skip
 
     def summary(self) -> dict:
-        """Scalar facts for ``plan.json`` (replay figures are added by :mod:`cosim.replay`)."""
+        """Scalar facts for ``plan.json`` (replay figures are added by :mod:`cosim.planning.replay`)."""
         speed = np.linalg.norm(self.tow_velocity_m_s, axis=1)
         return {
             "method": self.method,
@@ -580,7 +580,7 @@ class HermiteTrajectory:
     """Piecewise quintic Hermite interpolant through samples of position, velocity and acceleration.
 
     Calling it with times (k,) returns (p, v, a), each (k, 3): the form
-    :meth:`cosim.cable.CableModel.simulate` expects for prescribed top motion. Outside the
+    :meth:`cosim.physics.cable.CableModel.simulate` expects for prescribed top motion. Outside the
     samples it holds the end interval's polynomial.
     """
 
@@ -681,7 +681,7 @@ def invert(
 
     Parameters
     ----------
-    path : cosim.paths.DroguePath
+    path : cosim.planning.paths.DroguePath
         The drogue command (flat output).
     model : CableModel
         The cable: its lumping, masses, force laws, atmosphere and wind are used as they are.

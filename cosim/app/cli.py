@@ -15,7 +15,13 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import InputError
+from cosim.app.equilibrium_job import equilibrium_job
+from cosim.app.output import JobResult, json_default
+from cosim.app.plan_job import plan_job
+from cosim.app.run_job import run_job
+from cosim.app.scenario import load_scenario
+from cosim.app.sweep_job import sweep_job
+from cosim.errors import InputError
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -106,43 +112,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"cosim: internal error: {type(exc).__name__}: {exc}\n")
         return EXIT_INTERNAL
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(result.payload, indent=2, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(result.payload, indent=2, default=json_default) + "\n")
     elif result.text:
         sys.stdout.write(result.text + "\n")
     return result.exit_code
 
 
-def _dispatch(args: argparse.Namespace):
-    from . import jobs
-
+def _dispatch(args: argparse.Namespace) -> JobResult:
     if args.command == "sweep":
-        return jobs.sweep_job(
-            args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler
-        )
-    from .scenario import load_scenario
-
+        return sweep_job(args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler)
     scenario = load_scenario(args.scenario, args.overrides)
     if args.command == "equilibrium":
-        return jobs.equilibrium_job(
+        return equilibrium_job(
             scenario, model=args.model, drogue_radius_m=args.drogue_radius, output=args.output, plot=args.plot
         )
     if args.command == "plan":
-        return jobs.plan_job(scenario, output=args.output, strict=args.strict)
+        return plan_job(scenario, output=args.output, strict=args.strict)
     if args.command == "run":
-        return jobs.run_job(scenario, output=args.output, strict=args.strict, progress=not args.quiet)
+        return run_job(scenario, output=args.output, strict=args.strict, progress=not args.quiet)
     raise InputError(f"unknown command {args.command!r}")
-
-
-def _json_default(value):
-    import numpy as np
-
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 if __name__ == "__main__":

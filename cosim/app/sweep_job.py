@@ -40,7 +40,7 @@ case is a list of ``table.key=value`` override strings, exactly as ``--set`` tak
 
 ``orbit_at_bank_limit = true`` flies the towplane's nominal orbit at its bank limit: each case
 gets ``towplane.orbit_radius_m = V^2 / (g tan(max_bank))`` from its own airspeed and bank limit
-(a level coordinated turn, see :mod:`cosim.limits`). It is what makes a bank-limit sweep of the
+(a level coordinated turn, see :mod:`cosim.planning.limits`). It is what makes a bank-limit sweep of the
 relative equilibrium (mode ``equilibrium``) meaningful. ``orbit_bank_fraction = f`` does the same
 at the bank f * max_bank, leaving the autopilot (mode ``run``) a margin of bank to correct with.
 
@@ -86,9 +86,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
-from .jobs import JobResult
-from .progress import log
+from cosim.app.equilibrium_job import equilibrium_job
+from cosim.app.output import JobResult, write_json
+from cosim.app.plan_job import plan_job
+from cosim.app.plots import plt, save_figure
+from cosim.app.progress import log
+from cosim.app.run_job import run_job
+from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
+from cosim.errors import InputError
 
 MODES = ("equilibrium", "plan", "run")
 STATUSES = ("ok", "infeasible", "invalid", "error")
@@ -227,7 +232,6 @@ def load_sweep(path: str | Path) -> Sweep:
     InputError
         One line naming the file and the problem.
     """
-    from .scenario import read_toml, resolve_scenario_path
 
     file = Path(path)
     if not file.exists():
@@ -299,7 +303,6 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
 
     Writes the job's files, ``case.json`` and a line of ``attempts.log`` in ``spec.output``.
     """
-    from .scenario import load_scenario
 
     out = Path(spec.output)
     out.mkdir(parents=True, exist_ok=True)
@@ -336,20 +339,17 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
         row.update(status="error", error=f"{type(exc).__name__}: {exc}")
     row["elapsed_s"] = time.perf_counter() - start
     row["cpu_s"] = time.process_time() - cpu_start
-    from .jobs import write_json
 
     write_json(out / "case.json", {"row": row, "overrides": list(spec.overrides), "payload": payload})
     return row
 
 
 def _run_job(scenario, mode: str, options: Mapping[str, Any], output: Path) -> JobResult:
-    from . import jobs
-
     if mode == "equilibrium":
-        return jobs.equilibrium_job(scenario, output=output, **options)
+        return equilibrium_job(scenario, output=output, **options)
     if mode == "plan":
-        return jobs.plan_job(scenario, output=output, **options)
-    return jobs.run_job(scenario, output=output, progress=False, **options)
+        return plan_job(scenario, output=output, **options)
+    return run_job(scenario, output=output, progress=False, **options)
 
 
 def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) -> dict[str, Any]:
@@ -637,7 +637,6 @@ def plot_sweep(sweep: Sweep, rows: list[Mapping[str, str]], output: Path) -> lis
 def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: str) -> bool:
     import numpy as np
 
-    from .plots import plt, save_figure
 
     def number(text: str | None) -> float:
         try:

@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .atmosphere import WIND_MODELS, Atmosphere, WindField
-from .cable import CableParameters, DrogueParameters
-from .errors import InputError
+from cosim.errors import InputError
+from cosim.physics.atmosphere import WIND_MODELS, Atmosphere, WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 
 #: The scenarios shipped with the project.
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 #: The default scenario: the paper's drogue circle (10 m, 32 s) under the baseline towplane.
 DEFAULT_SCENARIO = SCENARIO_DIR / "paper_orbit.toml"
 
@@ -167,7 +167,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "duration_s": (positive, 100.0),
         "blend": (one_of("erf", "polynomial", "exp", "cosine"), "erf"),
         "blend_order": (integer_at_least(1), 3),
-        # kind = "equilibrium_transition" only: let cosim.planner choose the duration, the fastest
+        # kind = "equilibrium_transition" only: let cosim.planning.planner choose the duration, the fastest
         # feasible one under the [towplane] limits times fastest_margin (duration_s is ignored)
         "fastest": (boolean, False),
         "fastest_margin": (in_range(1.0, 10.0), 1.1),
@@ -270,8 +270,7 @@ class Scenario:
     data: dict = field(repr=False)
 
     def cable_model(self, **options: Any):
-        """A :class:`cosim.cable.CableModel` for this scenario's cable, drogue and air."""
-        from .cable import CableModel
+        """A :class:`cosim.physics.cable.CableModel` for this scenario's cable, drogue and air."""
 
         return CableModel(
             self.cable, self.drogue, self.environment.atmosphere, self.environment.wind, **options

@@ -7,7 +7,7 @@ compositions) give exact derivatives; a path from samples gives those of its int
 Every path also defines a *reference rotating frame*: a phase phi(t) about the vertical axis
 through a centre, with its derivatives (:meth:`DroguePath.frame_phase`). In that frame a circle
 is a constant and a transition between circles is a smooth step with flat ends; the flatness
-inverse (:mod:`cosim.flatness`) differentiates its histories there.
+inverse (:mod:`cosim.planning.flatness`) differentiates its histories there.
 
 Transitions blend radius, angular rate and altitude together with a :class:`Blend` b(s), a
 smooth step from 0 (s <= 0) to 1 (s >= 1). The phase is the integral of the blended angular rate,
@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import comb, erf, eval_hermite
+
+from cosim.physics.equilibrium import lumped_from_drogue
 
 # ---------------------------------------------------------------------------------------- blends
 
@@ -417,7 +419,6 @@ class CircleTransition(DroguePath):
     Before `t_begin_s` the path is the start circle; after ``t_begin_s + duration_s`` it is a
     circle with the end radius, rate and altitude (its phase is the integral of the rate).
     With s = (t - t_begin)/duration and the blend b(s)::
-
         r(t) = r0 + (r1 - r0) b,   omega(t) = w0 + (w1 - w0) b,   z(t) = z0 + (z1 - z0) b,
         phi(t) = phi(t_begin) + w0 (t - t_begin) + (w1 - w0) duration B(s),
 
@@ -743,7 +744,7 @@ def equilibrium_at_airspeed(
     """The lumped relative equilibrium with a given drogue radius whose tow point flies at `airspeed_m_s`.
 
     Solves omega * R_t(drogue_radius, omega) = V for omega (Brent's method on
-    :func:`cosim.equilibrium.lumped_from_drogue`), taking the slowest rotation in the bracket
+    :func:`cosim.physics.equilibrium.lumped_from_drogue`), taking the slowest rotation in the bracket
     whose airspeed matches.
 
     Parameters
@@ -761,7 +762,6 @@ def equilibrium_at_airspeed(
     """
     from scipy.optimize import brentq
 
-    from .equilibrium import lumped_from_drogue
 
     def speed_error(w: float) -> float:
         try:

@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from .atmosphere import GRAVITY_M_S2, Atmosphere, WindField
+from cosim.physics.atmosphere import GRAVITY_M_S2, Atmosphere, WindField
 
 #: ISA sea-level density [kg/m^3], the reference of the engine's altitude lapse.
 SEA_LEVEL_DENSITY_KG_M3 = 1.225
@@ -170,7 +170,7 @@ class Limits:
 
 
 def limits_from_scenario(scenario: Any, **changes: Any) -> Limits:
-    """The :class:`Limits` of a :class:`cosim.scenario.Scenario` (its ``[towplane]`` table).
+    """The :class:`Limits` of a :class:`cosim.app.scenario.Scenario` (its ``[towplane]`` table).
 
     Keys the scenario does not carry (load factor, C_L,max, thrust) keep the towplane model's
     defaults; `changes` replace any field.

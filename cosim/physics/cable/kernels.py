@@ -19,9 +19,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .atmosphere import density_formula, wind_formula
+from cosim.physics.atmosphere import density_formula, wind_formula
 
-# This file is executed twice: once as ``cosim.cable_kernels`` with every kernel compiled by numba
+# This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
 # (module-level functions, so numba's on-disk cache is reused across processes), and once by
 # :func:`_reference_kernels` as a separate module with ``_REFERENCE_MODE`` set, where ``_jit`` is
 # the identity and the very same source runs as plain Python.
@@ -396,14 +396,14 @@ def _reference_kernels() -> SimpleNamespace:
     """The kernels of this same file executed as plain Python (a second module, no numba)."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("cosim._cable_kernels_reference", __file__)
+    spec = importlib.util.spec_from_file_location("cosim.physics.cable._kernels_reference", __file__)
     module = importlib.util.module_from_spec(spec)
     module._REFERENCE_MODE = True
     spec.loader.exec_module(module)
     return SimpleNamespace(**{name: getattr(module, name) for name in _KERNELS})
 
 
-#: The kernels compiled by numba (the default path of :class:`cosim.cable.CableModel`).
+#: The kernels compiled by numba (the default path of :class:`cosim.physics.cable.CableModel`).
 COMPILED = SimpleNamespace(**{name: globals()[name] for name in _KERNELS})
 if globals().get("_REFERENCE_MODE"):
     REFERENCE = COMPILED

@@ -66,7 +66,7 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
 
     Parameters
     ----------
-    log : cosim.results.RunLog
+    log : cosim.coupling.runlog.RunLog
     directory : Path
         Where to write the PNG files.
     title : str
@@ -159,7 +159,7 @@ def plot_plan(plan, path: Path, title: str = "") -> Path:
 
     Parameters
     ----------
-    plan : cosim.plan_io.Plan
+    plan : cosim.app.plan_job.Plan
         The inverse (``trajectory``), its ``replay`` and the towplane ``limits`` report.
     path : Path
         PNG file to write.

@@ -1,41 +1,19 @@
-"""The jobs behind the CLI commands, callable from Python and from sweeps.
-
-Each job takes a validated :class:`cosim.scenario.Scenario`, writes its files into an output
-directory when one is given, and returns a :class:`JobResult`: the JSON payload, a human
-readable text and the exit code.
-"""
+"""The ``cosim equilibrium`` job: every relative equilibrium of the towplane's nominal orbit."""
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
-from .progress import log
-from .scenario import Scenario
+from cosim.app.output import JobResult, write_json
+from cosim.app.plots import plot_equilibrium
+from cosim.app.progress import log
+from cosim.app.scenario import Scenario
+from cosim.errors import InputError
+from cosim.physics import equilibrium as eq
 
 
-@dataclass
-class JobResult:
-    """What a job returns to the CLI."""
-
-    payload: dict[str, Any]
-    text: str = ""
-    exit_code: int = 0
-
-
-def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write `payload` as indented JSON (numpy values converted)."""
-    from .cli import _json_default
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(payload, indent=2, default=_json_default) + "\n")
-
-
-# --------------------------------------------------------------------------- equilibrium
 def equilibrium_job(
     scenario: Scenario,
     *,
@@ -50,7 +28,7 @@ def equilibrium_job(
     ----------
     scenario : Scenario
     model : {"lumped", "continuum"}
-        The lumped model of :mod:`cosim.cable`, or the continuum arclength ODE.
+        The lumped model of :mod:`cosim.physics.cable`, or the continuum arclength ODE.
     drogue_radius_m : float, optional
         If given, the towplane orbit for this drogue radius at the ``[path] period_s``
         (instead of every drogue radius matching the ``[towplane]`` orbit).
@@ -59,8 +37,6 @@ def equilibrium_job(
     plot : bool
         Draw the cable shape, side and top views.
     """
-    from . import equilibrium as eq
-
     if not scenario.environment.wind.is_calm:
         raise InputError(
             f"{scenario.source}: relative equilibria need calm air; set environment.wind.model = 'none'"
@@ -106,8 +82,6 @@ def equilibrium_job(
     if output is not None:
         write_json(Path(output) / "equilibrium.json", payload)
     if plot:
-        from .plots import plot_equilibrium
-
         target = Path(output or ".") / "equilibrium.png"
         plot_equilibrium(solutions, target, title=f"{scenario.name}: relative equilibria ({model})")
         log(f"wrote {target}")
@@ -146,27 +120,3 @@ def _equilibrium_table(rows: list[dict[str, Any]], model: str) -> str:
     return "\n".join(lines)
 
 
-# --------------------------------------------------------------------------- plan / run / sweep
-def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False) -> JobResult:
-    """Plan the towplane path for the drogue command (see :mod:`cosim.plan_io`)."""
-    from .plan_io import plan_job as _plan
-
-    return _plan(scenario, output=output, strict=strict)
-
-
-def run_job(
-    scenario: Scenario, *, output: Path | None = None, strict: bool = False, progress: bool = True
-) -> JobResult:
-    """Co-simulate the JSBSim towplane and the cable (see :mod:`cosim.cosim`)."""
-    from .run_io import run_job as _run
-
-    return _run(scenario, output=output, strict=strict, progress=progress)
-
-
-def sweep_job(
-    sweep_file: Path, *, output: Path | None = None, workers: int | None = None, scheduler: str | None = None
-) -> JobResult:
-    """Run a parameter sweep (see :mod:`cosim.sweep`)."""
-    from .sweep import sweep_job as _sweep
-
-    return _sweep(sweep_file, output=output, workers=workers, scheduler=scheduler)

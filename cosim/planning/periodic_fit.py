@@ -1,10 +1,10 @@
 """Optimisation-based inverse for periodic records: fit the towplane orbit through the forward model.
 
-The flatness inverse (:mod:`cosim.flatness`) runs the cable *up*, which amplifies content near
+The flatness inverse (:mod:`cosim.planning.flatness`) runs the cable *up*, which amplifies content near
 the links' cut-off frequencies exponentially (DESIGN.md section 3). In wind, a drogue record
 carries real content there, and that inverse loses the towplane orbit. The forward direction
 attenuates and is well conditioned, so this module fits the towplane orbit such that the
-*forward* model :class:`cosim.cable.CableModel` reproduces the drogue record: periodic shooting
+*forward* model :class:`cosim.physics.cable.CableModel` reproduces the drogue record: periodic shooting
 solved by Levenberg-Marquardt (Gauss-Newton with damping).
 
 Unknowns
@@ -29,7 +29,7 @@ Solver
     misfit, after a mean-offset correction) of several spectral flatness inverses of the record.
 
 The forward model is the same RK4 of the same compiled kernels as
-:meth:`cosim.cable.CableModel.simulate` (same stage times, same sub-step rule), driven by the
+:meth:`cosim.physics.cable.CableModel.simulate` (same stage times, same sub-step rule), driven by the
 Fourier orbit's exact position, velocity and acceleration; a record made by ``simulate`` is
 reproduced to round-off when the orbit is right. The Jacobian is by forward differences, all
 columns in one compiled call.
@@ -44,8 +44,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import cable_kernels as K
-from .cable import RK4_STABILITY_FRACTION, CableModel
+from cosim.physics.cable import RK4_STABILITY_FRACTION, CableModel, straight_hanging_state
+from cosim.physics.cable import kernels as K
+from cosim.planning.flatness import invert
+from cosim.planning.paths import SampledPath
 
 #: Default number of harmonics of the tow-point orbit.
 DEFAULT_HARMONICS = 8
@@ -438,8 +440,6 @@ def _candidates(initial, record_t, record_drogue, model, period_s, harmonics):
         return [("fit", _resize(initial.orbit, harmonics), initial.initial_positions_m,
                  initial.initial_velocities_m_s)]  # fmt: skip
     if isinstance(initial, FourierOrbit):
-        from .cable import straight_hanging_state
-
         orbit = _resize(initial, harmonics)
         p, v, _ = orbit(np.array([record_t[0]]))
         q0, v0 = straight_hanging_state(p[0], model.cable)
@@ -448,8 +448,6 @@ def _candidates(initial, record_t, record_drogue, model, period_s, harmonics):
         q0, v0 = initial.initial_cable_state()
         orbit = FourierOrbit.from_samples(record_t, initial.tow_position_m, period_s, harmonics)
         return [("trajectory", orbit, q0, v0)]
-    from .flatness import invert
-    from .paths import SampledPath
 
     path = SampledPath(record_t, record_drogue, periodic=True)
     out = []
@@ -532,7 +530,7 @@ def fit_periodic_towplane(
         Harmonics K of the tow-point Fourier series.
     initial : FlatnessTrajectory, PeriodicFit or FourierOrbit, optional
         Initial guess. Default: the spectral flatness inverse of the record
-        (:func:`cosim.flatness.invert` on a periodic :class:`cosim.paths.SampledPath`), its
+        (:func:`cosim.planning.flatness.invert` on a periodic :class:`cosim.planning.paths.SampledPath`), its
         tow path projected onto the K harmonics and its initial cable state.
     spinup_periods : int
         Before fitting, the initial cable state is replaced by the state after this many periods

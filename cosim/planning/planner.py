@@ -1,10 +1,10 @@
 """Choosing drogue paths whose towplane path the towplane can fly (issue 5, part 2).
 
-Every candidate drogue path goes through the flatness inverse (:func:`cosim.flatness.invert`),
+Every candidate drogue path goes through the flatness inverse (:func:`cosim.planning.flatness.invert`),
 and the towplane path and tow force it implies go through the point-mass limits
-(:func:`cosim.limits.check_limits`). A candidate is *feasible* when the cable stays taut and the
+(:func:`cosim.planning.limits.check_limits`). A candidate is *feasible* when the cable stays taut and the
 selected towplane checks (by default bank and airspeed; any names of
-:class:`cosim.limits.LimitsReport` checks, or ``"all"``) hold at every sample.
+:class:`cosim.planning.limits.LimitsReport` checks, or ``"all"``) hold at every sample.
 
 Transitions (:func:`fastest_transition`)
     Between the drogue circles of two relative equilibria at one towplane airspeed (radius,
@@ -50,11 +50,11 @@ from typing import Any
 
 import numpy as np
 
-from .cable import CableModel
-from .errors import InfeasibleError
-from .flatness import FlatnessTrajectory, invert
-from .limits import Limits, LimitsReport, TowplaneModel, check_limits
-from .paths import (
+from cosim.errors import InfeasibleError
+from cosim.physics.cable import CableModel
+from cosim.planning.flatness import FlatnessTrajectory, invert
+from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits
+from cosim.planning.paths import (
     Circle,
     CircleTransition,
     DroguePath,
@@ -63,7 +63,7 @@ from .paths import (
     make_blend,
 )
 
-#: Towplane checks a plan must pass by default (names of :class:`cosim.limits.LimitsReport` checks).
+#: Towplane checks a plan must pass by default (names of :class:`cosim.planning.limits.LimitsReport` checks).
 DEFAULT_CHECKS: tuple[str, ...] = ("bank_deg", "airspeed_min_m_s", "airspeed_max_m_s")
 
 #: Scales that make each limit margin of order one in the optimiser's constraints.
@@ -254,7 +254,7 @@ def fastest_transition(
     towplane_altitude_m : float
         Tow-point altitude of both equilibria [m].
     blends : sequence of str
-        Blend shapes to try (:func:`cosim.paths.make_blend` names); the fastest is returned.
+        Blend shapes to try (:func:`cosim.planning.paths.make_blend` names); the fastest is returned.
     checks : iterable of str or "all"
         The towplane checks that decide feasibility (the cable must stay taut as well).
     dt_s : float

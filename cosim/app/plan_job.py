@@ -3,12 +3,12 @@
 Steps:
 
 1. :func:`drogue_path` builds the drogue command (the flat output) from ``[path]``.
-2. :func:`cosim.flatness.invert` computes every node's motion, the tensions and the tow-point
+2. :func:`cosim.planning.flatness.invert` computes every node's motion, the tensions and the tow-point
    path on ``[0, simulation.duration_s]`` (whole periods for a circle) at ``simulation.plan_dt_s``.
-3. :func:`cosim.replay.replay` flies that tow-point path through the forward cable model from
+3. :func:`cosim.planning.replay.replay` flies that tow-point path through the forward cable model from
    the plan's own initial cable state; the drogue's distance from the plan is the replay error.
-4. :func:`cosim.limits.check_limits` checks the towplane path against the ``[towplane]`` limits
-   with the point-mass coordinated-flight model of :mod:`cosim.limits` (the lift supplies the
+4. :func:`cosim.planning.limits.check_limits` checks the towplane path against the ``[towplane]`` limits
+   with the point-mass coordinated-flight model of :mod:`cosim.planning.limits` (the lift supplies the
    required specific force net of gravity, thrust along the air velocity and the tow force; the
    bank is the roll of that lift vector about the air velocity).
 
@@ -27,12 +27,21 @@ from typing import Any
 
 import numpy as np
 
-from .cable import CableModel
-from .errors import InfeasibleError, InputError
-from .progress import log
-from .scenario import Scenario
+from cosim.app.output import JobResult, write_json
+from cosim.app.plots import plot_plan, plot_shape_comparison
+from cosim.app.progress import log
+from cosim.app.scenario import Scenario
+from cosim.coupling.runlog import write_table
+from cosim.errors import InfeasibleError, InputError
+from cosim.physics.cable import CableModel
+from cosim.physics.equilibrium import lumped_from_drogue
+from cosim.planning import paths
+from cosim.planning.flatness import invert
+from cosim.planning.limits import check_limits, limits_from_scenario
+from cosim.planning.planner import fastest_transition
+from cosim.planning.replay import replay
 
-#: The scenario's blend names and the :func:`cosim.paths.make_blend` names they select.
+#: The scenario's blend names and the :func:`cosim.planning.paths.make_blend` names they select.
 BLEND_NAMES = {"erf": "erf", "polynomial": "smoothstep", "exp": "exp", "cosine": "cosine"}
 
 
@@ -60,7 +69,6 @@ def _calm_model(scenario: Scenario) -> CableModel:
 
 def _equilibrium_drogue_altitude(scenario: Scenario, radius_m: float, period_s: float) -> float:
     """Drogue altitude of the calm-air relative equilibrium with this circle under the towplane."""
-    from .equilibrium import lumped_from_drogue
 
     omega = scenario.towplane.direction * 2 * math.pi / period_s
     return lumped_from_drogue(
@@ -69,7 +77,7 @@ def _equilibrium_drogue_altitude(scenario: Scenario, radius_m: float, period_s: 
 
 
 def drogue_path(scenario: Scenario, *, duration_s: float | None = None):
-    """The drogue command of ``[path]`` as a :class:`cosim.paths.DroguePath`.
+    """The drogue command of ``[path]`` as a :class:`cosim.planning.paths.DroguePath`.
 
     `duration_s` replaces ``path.duration_s`` of a transition (the planner's choice, see
     :func:`fastest_duration`).
@@ -88,7 +96,6 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None):
         ``to_radius_m``, both at the towplane's ``airspeed_m_s`` (period and drogue altitude
         follow from the equilibria).
     """
-    from . import paths
 
     p = scenario.path
     direction = scenario.towplane.direction
@@ -149,12 +156,10 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None):
 def fastest_duration(scenario: Scenario) -> dict[str, Any] | None:
     """The planner's transition duration when ``path.fastest`` is set (None otherwise).
 
-    :func:`cosim.planner.fastest_transition` finds the fastest feasible duration under the
+    :func:`cosim.planning.planner.fastest_transition` finds the fastest feasible duration under the
     ``[towplane]`` limits (every check of the plan's limit report); the duration flown is
     ``path.fastest_margin`` times that, so that the autopilot keeps some bank and airspeed in hand.
     """
-    from .limits import limits_from_scenario
-    from .planner import fastest_transition
 
     p = scenario.path
     if p.kind != "equilibrium_transition" or not p.get("fastest"):
@@ -201,9 +206,6 @@ def plan_window(scenario: Scenario, path) -> tuple[float, float, float]:
 # --------------------------------------------------------------------------- the plan
 def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
     """Invert, replay and limit-check the scenario's drogue command (no files written)."""
-    from .flatness import invert
-    from .limits import check_limits, limits_from_scenario
-    from .replay import replay
 
     planner = fastest_duration(scenario)
     path = drogue_path(scenario, duration_s=None if planner is None else planner["flown_duration_s"])
@@ -230,10 +232,9 @@ def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | N
     """Paper Figure 2: the inverse of a calm-air drogue circle against the equilibrium solver.
 
     Compares every node at the plan's first time with the lumped relative equilibrium of the
-    same drogue circle (:func:`cosim.equilibrium.lumped_from_drogue`, an independent solver of
+    same drogue circle (:func:`cosim.physics.equilibrium.lumped_from_drogue`, an independent solver of
     the same model). None for other commands.
     """
-    from .equilibrium import lumped_from_drogue
 
     path = plan.path
     if scenario.path.kind != "circle" or not scenario.environment.wind.is_calm or path.centre_m != (0.0, 0.0):
@@ -287,8 +288,9 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "limits": lim["checks"],
         "inverse": traj.summary(),
         "replay": plan.replay.to_dict(),
-        "bank_model": "point-mass coordinated flight (cosim.limits): lift = m a - m g - thrust - F_tow, "
-        "thrust along the air velocity, bank = roll of the lift about the air velocity",
+        "bank_model": "point-mass coordinated flight (cosim.planning.limits): "
+        "lift = m a - m g - thrust - F_tow, thrust along the air velocity, "
+        "bank = roll of the lift about the air velocity",
     }
     if plan.planner is not None:
         summary["planner"] = plan.planner
@@ -312,9 +314,6 @@ def infeasibility_line(plan: Plan) -> str:
 
 def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> dict[str, str]:
     """Write the CSV tables, ``plan.json`` and the figure; returns their paths."""
-    from .jobs import write_json
-    from .plots import plot_plan
-    from .results import write_table
 
     directory.mkdir(parents=True, exist_ok=True)
     traj = plan.trajectory
@@ -328,7 +327,6 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
     }
     files["plot"] = str(plot_plan(plan, directory / "plan.png", title=summary["scenario"]))
     if plan.equilibrium_comparison is not None:
-        from .plots import plot_shape_comparison
 
         files["equilibrium_comparison"] = str(
             plot_shape_comparison(
@@ -346,7 +344,6 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
     """The ``cosim plan`` job: plan, verify, check, write, report."""
-    from .jobs import JobResult
 
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)

@@ -4,15 +4,15 @@ How the towplane's path is chosen (per ``[path] kind``):
 
 - ``"circle"`` (the default scenario: the drogue on a 10 m circle at 32 s). The towplane orbit
   is the one of the lumped relative equilibrium for that drogue circle
-  (:func:`cosim.equilibrium.lumped_from_drogue`, calm air), flown in the autopilot's
+  (:func:`cosim.physics.equilibrium.lumped_from_drogue`, calm air), flown in the autopilot's
   constant-orbit mode. The flatness inverse of a circular drogue path *is* that equilibrium
   (DESIGN.md section 7, to 1e-6), so planning it would give the same circle; the planner is
   only needed for non-stationary commands. ``path.center_m`` shifts the orbit centre.
 - ``"orbit"``: fly the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
   ``path.center_m`` (default the origin); the cable starts in the equilibrium of that orbit
-  with the smallest drogue radius (:func:`cosim.equilibrium.solve_orbit`, calm air).
+  with the smallest drogue radius (:func:`cosim.physics.equilibrium.solve_orbit`, calm air).
 - ``"transition"`` and ``"equilibrium_transition"``: the flatness planner's towplane path
-  (:func:`cosim.plan_io.make_plan`: inverse, replay and limit check) on ``[0, duration_s]``.
+  (:func:`cosim.app.plan_job.make_plan`: inverse, replay and limit check) on ``[0, duration_s]``.
   The cable starts in the plan's own initial state; the JSBSim towplane is trimmed on the
   plan's initial turn and flown by the autopilot's path mode (its CG path is the plan's
   tow-point path shifted by the hitch offset); the prescribed host moves the tow point along
@@ -40,12 +40,18 @@ from typing import Any
 
 import numpy as np
 
-from .cable import CableModel
-from .cosim import CoSimulation, JSBSimHost, OrbitGeometry, PrescribedHost, RunResult, TrajectoryHost
-from .errors import InputError
-from .jobs import JobResult, write_json
-from .progress import Progress, log
-from .scenario import Scenario
+from cosim.app.output import JobResult, write_json
+from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
+from cosim.app.plots import plot_run
+from cosim.app.progress import Progress, log
+from cosim.app.scenario import Scenario
+from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
+from cosim.coupling.loop import CoSimulation, RunResult
+from cosim.errors import InfeasibleError, InputError
+from cosim.flight.autopilot import Autopilot
+from cosim.flight.towplane import Towplane
+from cosim.physics import equilibrium as eq
+from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
 
 #: Metrics copied into the payload and summary.json, in this order.
 SUMMARY_KEYS = (
@@ -81,7 +87,7 @@ class OrbitPlan:
     airspeed_m_s : float
     direction : int
         +1 counter-clockwise, -1 clockwise.
-    equilibrium : cosim.equilibrium.RelativeEquilibrium
+    equilibrium : cosim.physics.equilibrium.RelativeEquilibrium
         Calm-air equilibrium about the origin (shift by the geometry's centre to use it).
     source : str
         How the orbit was chosen.
@@ -110,7 +116,7 @@ class PathPlan:
 
     Attributes
     ----------
-    plan : cosim.plan_io.Plan
+    plan : cosim.app.plan_job.Plan
         The inverse, its replay and the towplane limit check.
     direction : int
         +1 counter-clockwise, -1 clockwise.
@@ -124,7 +130,7 @@ class PathPlan:
 
     @property
     def trajectory(self):
-        """The :class:`cosim.flatness.FlatnessTrajectory`."""
+        """The :class:`cosim.planning.flatness.FlatnessTrajectory`."""
         return self.plan.trajectory
 
     def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -137,8 +143,6 @@ class PathPlan:
 
 def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
     """The flatness plan of a transition command, checked (raises under `strict` if infeasible)."""
-    from .errors import InfeasibleError
-    from .plan_io import infeasibility_line, make_plan
 
     plan = make_plan(scenario)
     if not plan.feasible:
@@ -159,7 +163,6 @@ def calm_cable_model(scenario: Scenario) -> CableModel:
 
 def plan_orbit(scenario: Scenario) -> OrbitPlan:
     """Choose the towplane orbit and the starting equilibrium for the scenario (module docstring)."""
-    from . import equilibrium as eq
 
     kind = scenario.path.kind
     altitude = scenario.environment.altitude_m
@@ -192,15 +195,6 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
     tilt_phase = math.radians(float(scenario.path.get("tilt_phase_deg", 0.0)))
     geometry = OrbitGeometry(sol.towplane_radius_m, float(sol.top_position_m[2]), center, tilt_m, tilt_phase)
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
-
-
-def autopilot_available() -> bool:
-    """True when the JSBSim towplane and its autopilot can be imported."""
-    try:
-        from . import autopilot, towplane  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 #: Path kinds flown from a flatness plan rather than a constant orbit.
@@ -236,7 +230,7 @@ def build_simulation(
     """
     plan = plan or choose_plan(scenario, strict=strict)
     if host == "auto":
-        host = "jsbsim" if autopilot_available() else "prescribed"
+        host = "jsbsim"
     if host not in ("jsbsim", "prescribed"):
         raise InputError(f"host must be 'jsbsim' or 'prescribed', not {host!r}")
     _warm_up_kernels(scenario)
@@ -276,7 +270,6 @@ def build_simulation(
 
 def _warm_up_kernels(scenario: Scenario) -> None:
     """Compile (or load) the cable kernels before the timed loop, so the realtime factor is the loop's."""
-    from .cable import CableParameters, straight_hanging_state
 
     small = CableParameters(length_m=10.0, links=2)
     model = CableModel(small, scenario.drogue, scenario.environment.atmosphere, scenario.environment.wind)
@@ -288,8 +281,6 @@ def _warm_up_kernels(scenario: Scenario) -> None:
 
 
 def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.ndarray, q: np.ndarray):
-    from .autopilot import Autopilot
-    from .towplane import Towplane
 
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
@@ -345,8 +336,6 @@ def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
     """The JSBSim towplane trimmed on the plan's first turn and flown along the plan's path."""
-    from .autopilot import Autopilot
-    from .towplane import Towplane
 
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
@@ -463,7 +452,6 @@ def run_job(
         "cable_shapes": str(result.log.write_shapes(directory / "cable_shapes.csv")),
     }
     if plots:
-        from .plots import plot_run
 
         for name, path in plot_run(result.log, directory, title=scenario.name).items():
             files[name] = str(path)
@@ -471,7 +459,6 @@ def run_job(
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = _host_name(host)
     if isinstance(plan, PathPlan):
-        from .plan_io import plan_summary
 
         predicted = plan_summary(scenario, plan.plan)
         payload["plan"] = {
@@ -503,9 +490,7 @@ def _orbit_payload(plan: OrbitPlan) -> dict[str, Any]:
 
 
 def _host_name(host: str) -> str:
-    if host == "auto":
-        return "jsbsim" if autopilot_available() else "prescribed"
-    return host
+    return "jsbsim" if host == "auto" else host
 
 
 def _summary_text(p: dict[str, Any], directory: Path) -> str:

@@ -1,7 +1,7 @@
 """Replay verification of a flatness plan: fly its tow-point path through the forward cable model.
 
 The plan's tow-point trajectory (position, velocity, acceleration samples) is interpolated by a
-quintic Hermite spline and prescribed as top motion to :meth:`cosim.cable.CableModel.simulate`,
+quintic Hermite spline and prescribed as top motion to :meth:`cosim.physics.cable.CableModel.simulate`,
 starting from the plan's own initial cable state. The replay error is the distance between the
 simulated drogue and the plan's drogue path; it is the figure of merit of a plan
 (DESIGN.md section 3).
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cable import CableHistory, CableModel
-from .flatness import FlatnessTrajectory
+from cosim.physics.cable import CableHistory, CableModel
+from cosim.planning.flatness import FlatnessTrajectory, HermiteTrajectory
 
 
 @dataclass
@@ -81,7 +81,7 @@ def replay(
     Parameters
     ----------
     traj : FlatnessTrajectory
-        The plan (from :func:`cosim.flatness.invert`).
+        The plan (from :func:`cosim.planning.flatness.invert`).
     model : CableModel
         The forward model (normally the one the plan was computed with). Its state is reset.
     dt_s : float, optional
@@ -135,7 +135,6 @@ def replay(
 
 def _plan_drogue_at(traj: FlatnessTrajectory, t: np.ndarray) -> np.ndarray:
     """The plan's drogue path at times `t` (quintic Hermite through its samples)."""
-    from .flatness import HermiteTrajectory
 
     d = HermiteTrajectory(
         traj.time_s, traj.drogue_m, traj.velocities_m_s[:, -1], traj.accelerations_m_s2[:, -1]

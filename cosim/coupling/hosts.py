@@ -1,49 +1,24 @@
-"""The coupling loop: a host (the JSBSim towplane, or prescribed motion) and the cable, every step.
+"""Hosts of the coupling loop: what moves the tow point and takes the tow force.
 
-Each host step of ``dt_s`` (1/120 s by default) does::
+- :class:`PrescribedHost`: a tow point moved along a (possibly tilted) circular orbit;
+- :class:`TrajectoryHost`: a tow point moved exactly along a time-parameterised path (a plan);
+- :class:`JSBSimHost`: the JSBSim towplane flown by its autopilot.
 
-    host.advance()                       # autopilot -> controls -> fdm.run(), or prescribed motion
-    p, v, a = host.hitch_state()         # tow point at the end of the step (ENU)
-    step = cable.step(t, dt, p, v, a)    # the cable follows (sub-stepping inside if needed)
-    host.set_tow_force(F)                # the tow force goes back to the host
-
-**One-frame lag.** JSBSim applies a force written before ``run()`` number k only from step
-k + 1 (DESIGN.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
-the one-step linear extrapolation ``2 F(t_k) - F(t_{k-1})``, which is a second-order estimate
-of the force at the start of the frame in which JSBSim uses it; the residual force error is
-O(dt^2 F'') instead of O(dt F'). ``force_lag="ignore"`` writes ``F(t_k)`` as it is (a pure
-one-frame delay). A host declares its lag in ``force_lag_steps`` (1 for JSBSim, 0 for
-prescribed motion, which ignores the force anyway).
-
-**Stopping.** The loop stops at the end of the step in which it meets, and reports as
-``status``: ``"slack"`` (a link tension went negative), ``"nan"`` (a non-finite state or
-force), ``"ground"`` (the towplane or the drogue below the ground), ``"stall"`` or
-``"saturation"`` (reported by the host: see :meth:`Host.check`). Otherwise ``"completed"``.
-Everything logged until the stop is kept, and the stopping sample is always logged.
-
-The hot path allocates nothing per step beyond what :meth:`CableModel.step` does; the log is
-written at the output rate, the cable shape at the shape rate, the host checks at the output
-rate.
+Each host implements :class:`Host`, the protocol that :class:`cosim.coupling.loop.CoSimulation`
+drives at every step.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
-from .atmosphere import GRAVITY_M_S2, WindField
-from .cable import CableModel
-from .results import COLUMN_INDEX, TOWPLANE_SLICE, RunLog, run_metrics
-
-#: Statuses a run can end with; all but "completed" mean the run stopped early.
-STATUSES = ("completed", "slack", "nan", "ground", "stall", "saturation")
-
-_C = COLUMN_INDEX
+from cosim.physics.atmosphere import GRAVITY_M_S2, WindField
+from cosim.planning.limits import coordinated_flight
 
 
 class Host(Protocol):
@@ -75,7 +50,7 @@ class Host(Protocol):
     def telemetry(self, out: np.ndarray) -> None:
         """Fill the towplane channels of a log row in place.
 
-        `out` is the slice ``x_m .. throttle`` of :data:`cosim.results.TIMESERIES_COLUMNS`:
+        `out` is the slice ``x_m .. throttle`` of :data:`cosim.coupling.runlog.TIMESERIES_COLUMNS`:
         CG position, velocity, roll/pitch/heading [deg], airspeed, bank [deg], throttle.
         """
 
@@ -395,207 +370,12 @@ def point_mass_bank_rad(
     """Bank angle of a point-mass aircraft that flies `acceleration` with the tow force applied.
 
     The aerodynamic force is F = m (a + g z) - F_tow; the bank is that of
-    :func:`cosim.limits.coordinated_flight` (positive right wing down). Zero at zero airspeed.
+    :func:`cosim.planning.limits.coordinated_flight` (positive right wing down). Zero at zero airspeed.
     """
-    from .limits import coordinated_flight
-
     if not np.any(air_velocity):
         return 0.0
     force = mass_kg * (acceleration + np.array([0.0, 0.0, GRAVITY_M_S2])) - tow_force_N
     return float(coordinated_flight(force, air_velocity)[2][0])
-
-
-# --------------------------------------------------------------------------- the loop
-@dataclass
-class RunResult:
-    """What :meth:`CoSimulation.run` returns.
-
-    Attributes
-    ----------
-    log : RunLog
-        Everything recorded up to the end (or the stop).
-    status : str
-        One of :data:`STATUSES`.
-    message : str
-        Why it stopped (empty when completed).
-    wall_time_s : float
-        Wall-clock time of the loop [s].
-    steps : int
-        Host steps taken.
-    """
-
-    log: RunLog
-    status: str
-    message: str
-    wall_time_s: float
-    steps: int
-
-    @property
-    def completed(self) -> bool:
-        """True if the run reached its end time."""
-        return self.status == "completed"
-
-    def metrics(self, *, settle_s: float = 0.0, max_revolutions: int = 3) -> dict[str, object]:
-        """:func:`cosim.results.run_metrics` of this run."""
-        out = run_metrics(
-            self.log, settle_s=settle_s, max_revolutions=max_revolutions, wall_time_s=self.wall_time_s,
-            status=self.status,
-        )  # fmt: skip
-        out["message"] = self.message
-        out["steps"] = self.steps
-        return out
-
-
-class CoSimulation:
-    """Couple a host and a :class:`~cosim.cable.CableModel` at the host rate.
-
-    Parameters
-    ----------
-    host : Host
-        The towplane (JSBSim) or a :class:`PrescribedHost`.
-    cable : CableModel
-        Initialised by the caller (:meth:`CableModel.init`) at the host's time and tow point,
-        or by :meth:`initialise` here.
-    output_dt_s : float
-        Time-series sample interval [s] (rounded to a whole number of host steps).
-    shape_dt_s : float
-        Cable-shape sample interval [s].
-    force_lag : {"compensate", "ignore"}
-        How to treat a host's one-frame force lag (module docstring).
-    """
-
-    def __init__(
-        self,
-        host: Host,
-        cable: CableModel,
-        *,
-        output_dt_s: float = 0.1,
-        shape_dt_s: float = 2.0,
-        force_lag: str = "compensate",
-    ) -> None:
-        if force_lag not in ("compensate", "ignore"):
-            raise ValueError(f"force_lag must be 'compensate' or 'ignore', not {force_lag!r}")
-        self.host = host
-        self.cable = cable
-        self.dt_s = float(host.dt_s)
-        self.output_every = max(1, int(round(output_dt_s / self.dt_s)))
-        self.shape_every = max(1, int(round(shape_dt_s / self.dt_s)))
-        self.force_lag = force_lag
-        self._force = np.zeros(3)
-        self._force_prev = np.zeros(3)
-        self._command = np.zeros(3)
-
-    def initialise(self, positions_m: np.ndarray, velocities_m_s: np.ndarray) -> None:
-        """Start the cable in the given node state under the host's current tow point."""
-        p, v, a = self.host.hitch_state()
-        step = self.cable.init(p, v, positions_m, velocities_m_s, time_s=self.host.time_s, tow_acceleration=a)
-        self._force[:] = step.force_on_towplane_N
-        self._force_prev[:] = self._force
-        self.host.set_tow_force(self._force)
-        if getattr(self.host, "force_lag_steps", 0):
-            self.host.set_tow_force(self._force)  # fill the host's queue: no start-up transient
-
-    def run(
-        self,
-        duration_s: float,
-        *,
-        progress: Callable[[float, str], None] | None = None,
-        log: RunLog | None = None,
-    ) -> RunResult:
-        """Co-simulate for `duration_s` from the current state.
-
-        Parameters
-        ----------
-        duration_s : float
-        progress : callable, optional
-            ``progress(fraction, detail)``, called about every simulated second.
-        log : RunLog, optional
-            Continue an existing log.
-
-        Returns
-        -------
-        RunResult
-        """
-        host, cable = self.host, self.cable
-        dt = self.dt_s
-        steps = int(round(duration_s / dt))
-        if log is None:
-            log = RunLog(cable.links, capacity=steps // self.output_every + 2)
-        compensate = self.force_lag == "compensate" and getattr(host, "force_lag_steps", 0) > 0
-        force, prev, command = self._force, self._force_prev, self._command
-        out_every, shape_every = self.output_every, self.shape_every
-        progress_every = max(1, int(round(1.0 / dt)))
-        status, message = "completed", ""
-        self._record(log, shapes=True)
-        start = time.perf_counter()
-        k = 0
-        for k in range(1, steps + 1):
-            host.advance()
-            p, v, a = host.hitch_state()
-            result = cable.step(cable.time_s, dt, p, v, a)
-            prev[:] = force
-            force[:] = result.force_on_towplane_N
-            if compensate:
-                np.multiply(force, 2.0, out=command)
-                command -= prev
-                host.set_tow_force(command)
-            else:
-                host.set_tow_force(force)
-            if result.slack:
-                ev = cable.slack_events[-1] if cable.slack_events else None
-                status = "slack"
-                message = (
-                    f"link {ev.link} went slack (tension {ev.tension_N:.3g} N) at t = {ev.time_s:.3f} s"
-                    if ev else "a link went slack"
-                )  # fmt: skip
-            elif not (math.isfinite(force[0]) and math.isfinite(force[1]) and math.isfinite(force[2])):
-                status, message = "nan", f"non-finite tow force at t = {cable.time_s:.3f} s"
-            if k % out_every == 0 or status != "completed":
-                if status == "completed":
-                    status, message = self._checks()
-                self._record(log, shapes=k % shape_every == 0 or status != "completed")
-            if status != "completed":
-                break
-            if progress is not None and k % progress_every == 0:
-                progress(k / steps, f"t = {cable.time_s:6.1f} s")
-        wall = time.perf_counter() - start
-        if progress is not None:
-            progress(1.0 if status == "completed" else k / max(steps, 1), status)
-        return RunResult(log, status, message, wall, k)
-
-    # ------------------------------------------------------------------ internals
-    def _checks(self) -> tuple[str, str]:
-        cable, host = self.cable, self.host
-        t = cable.time_s
-        if not (np.all(np.isfinite(cable.positions_m)) and np.all(np.isfinite(cable.velocities_m_s))):
-            return "nan", f"non-finite cable state at t = {t:.3f} s"
-        p, _, _ = host.hitch_state()
-        if not np.all(np.isfinite(p)):
-            return "nan", f"non-finite towplane state at t = {t:.3f} s"
-        if p[2] <= 0.0:
-            return "ground", f"towplane at the ground (z = {p[2]:.1f} m) at t = {t:.3f} s"
-        zd = cable.positions_m[-1, 2]
-        if zd <= 0.0:
-            return "ground", f"drogue at the ground (z = {zd:.1f} m) at t = {t:.3f} s"
-        found = host.check()
-        if found is not None:
-            return found
-        return "completed", ""
-
-    def _record(self, log: RunLog, shapes: bool) -> None:
-        row = log.next_row()
-        cable = self.cable
-        p, v, _ = self.host.hitch_state()
-        row[0] = cable.time_s
-        self.host.telemetry(row[TOWPLANE_SLICE])
-        row[_C["hitch_x_m"] : _C["hitch_z_m"] + 1] = p
-        row[_C["hitch_vx_m_s"] : _C["hitch_vz_m_s"] + 1] = v
-        row[_C["drogue_x_m"] : _C["drogue_z_m"] + 1] = cable.positions_m[-1]
-        row[_C["drogue_vx_m_s"] : _C["drogue_vz_m_s"] + 1] = cable.velocities_m_s[-1]
-        row[_C["tension_top_N"]] = cable.tensions_N[0]
-        row[_C["tow_fx_N"] : _C["tow_fz_N"] + 1] = self._force
-        if shapes:
-            log.add_shape(cable.time_s, p, cable.positions_m)
 
 
 # --------------------------------------------------------------------------- JSBSim host
@@ -604,10 +384,10 @@ class JSBSimHost:
 
     Parameters
     ----------
-    towplane : cosim.towplane.Towplane
+    towplane : cosim.flight.towplane.Towplane
         Trimmed on its initial orbit by the caller.
     autopilot : object
-        ``update(time_s) -> Controls`` (see :mod:`cosim.autopilot`); may expose ``saturated``
+        ``update(time_s) -> Controls`` (see :mod:`cosim.flight.autopilot`); may expose ``saturated``
         (bool) for the saturation check.
     wind : WindField, optional
         Set at the towplane's altitude before every step.

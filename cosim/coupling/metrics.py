@@ -1,0 +1,170 @@
+"""What is measured from a run: circle fits over whole revolutions and the summary metrics.
+
+Metrics (:func:`run_metrics`) are measured over the last full revolutions of the run:
+the drogue radius and centre by a least-squares circle fit (:func:`fit_circle`) and the
+drogue's peak-to-peak altitude over the same window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.coupling.runlog import RunLog
+
+
+# --------------------------------------------------------------------------- circle fit
+@dataclass(frozen=True)
+class CircleFit:
+    """A least-squares circle: centre, radius and RMS radial residual [m]."""
+
+    center_m: tuple[float, float]
+    radius_m: float
+    rms_m: float
+
+
+def fit_circle(x: np.ndarray, y: np.ndarray, iterations: int = 20) -> CircleFit:
+    """Least-squares (geometric) circle through points (x, y).
+
+    The algebraic (Kasa) fit gives the start; Gauss-Newton iterations then minimise the sum of
+    squared radial distances sum (|p_i - c| - R)^2.
+
+    Parameters
+    ----------
+    x, y : array_like, shape (N,)
+        Points [m], N >= 3, not all on a line.
+    iterations : int
+        Gauss-Newton iterations at most (it stops when the update is below 1e-12 m).
+
+    Returns
+    -------
+    CircleFit
+    """
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if x.size < 3:
+        raise ValueError("a circle fit needs at least 3 points")
+    # Algebraic fit: x^2 + y^2 = 2 a x + 2 b y + c, in coordinates centred on the mean (conditioning).
+    mx, my = float(np.mean(x)), float(np.mean(y))
+    u, v = x - mx, y - my
+    design = np.column_stack([2 * u, 2 * v, np.ones_like(u)])
+    (a, b, c), *_ = np.linalg.lstsq(design, u * u + v * v, rcond=None)
+    radius = math.sqrt(max(c + a * a + b * b, 0.0))
+    for _ in range(iterations):
+        du, dv = u - a, v - b
+        dist = np.hypot(du, dv)
+        dist = np.where(dist > 0, dist, 1e-300)
+        resid = dist - radius
+        jac = np.column_stack([-du / dist, -dv / dist, -np.ones_like(dist)])
+        step, *_ = np.linalg.lstsq(jac, -resid, rcond=None)
+        a, b, radius = a + step[0], b + step[1], radius + step[2]
+        if np.max(np.abs(step)) < 1e-12:
+            break
+    resid = np.hypot(u - a, v - b) - radius
+    return CircleFit((float(a + mx), float(b + my)), float(abs(radius)), float(np.sqrt(np.mean(resid**2))))
+
+
+def revolution_window(
+    time_s: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    settle_s: float = 0.0,
+    max_revolutions: int = 3,
+) -> tuple[np.ndarray, int]:
+    """The samples covering the last whole revolutions of a circling point.
+
+    The phase is measured about a circle fitted to the samples after `settle_s`, unwrapped, and
+    the window is the last ``k`` whole turns (``1 <= k <= max_revolutions``) ending at the last
+    sample. If less than one turn is available after `settle_s`, all those samples are used and
+    ``k = 0`` is returned.
+
+    Returns
+    -------
+    mask : numpy.ndarray of bool
+        Samples in the window.
+    revolutions : int
+        Whole revolutions in the window (0 if less than one was available).
+    """
+    t = np.asarray(time_s, float)
+    after = t >= t[0] + settle_s if t.size else np.zeros(0, bool)
+    if np.count_nonzero(after) < 3:
+        return np.ones_like(t, bool), 0
+    fit = fit_circle(np.asarray(x)[after], np.asarray(y)[after])
+    phase = np.unwrap(np.arctan2(np.asarray(y) - fit.center_m[1], np.asarray(x) - fit.center_m[0]))
+    turned = np.abs(phase - phase[-1])
+    available = int(np.max(turned[after]) // (2 * math.pi))
+    k = min(available, int(max_revolutions))
+    if k < 1:
+        return after, 0
+    return after & (turned <= 2 * math.pi * k + 1e-12), k
+
+
+# --------------------------------------------------------------------------- metrics
+def run_metrics(
+    log: RunLog,
+    *,
+    settle_s: float = 0.0,
+    max_revolutions: int = 3,
+    wall_time_s: float | None = None,
+    status: str = "completed",
+) -> dict[str, object]:
+    """The summary numbers of a run.
+
+    The window is the last whole revolutions of the towplane (the drogue circles at the same
+    rate in a relative equilibrium, and the towplane's large circle gives a clean phase).
+
+    Returns
+    -------
+    dict
+        ``status``, ``duration_s``, ``drogue_radius_m``, ``drogue_center_m`` [x, y],
+        ``drogue_altitude_excursion_m``, ``drogue_mean_altitude_m``, ``window_s`` [start, end],
+        ``revolutions``, ``towplane_radius_m``, ``towplane_center_m``, ``max_bank_deg``,
+        ``min_airspeed_m_s``, ``max_airspeed_m_s``, ``max_tension_N``, ``realtime_factor``.
+    """
+    t = log.column("t_s")
+    out: dict[str, object] = {"status": status, "duration_s": float(t[-1] - t[0]) if len(t) else 0.0}
+    nan = float("nan")
+    if len(t) >= 3 and np.all(np.isfinite(log.column("drogue_x_m"))):
+        mask, revs = revolution_window(
+            t, log.column("hitch_x_m"), log.column("hitch_y_m"), settle_s=settle_s,
+            max_revolutions=max_revolutions,
+        )  # fmt: skip
+        drogue = fit_circle(log.column("drogue_x_m")[mask], log.column("drogue_y_m")[mask])
+        tow = fit_circle(log.column("hitch_x_m")[mask], log.column("hitch_y_m")[mask])
+        z = log.column("drogue_z_m")[mask]
+        out.update(
+            drogue_radius_m=drogue.radius_m,
+            drogue_center_m=list(drogue.center_m),
+            drogue_fit_rms_m=drogue.rms_m,
+            drogue_altitude_excursion_m=float(np.max(z) - np.min(z)),
+            drogue_mean_altitude_m=float(np.mean(z)),
+            towplane_radius_m=tow.radius_m,
+            towplane_center_m=list(tow.center_m),
+            window_s=[float(t[mask][0]), float(t[mask][-1])],
+            revolutions=revs,
+        )
+    else:
+        out.update(
+            drogue_radius_m=nan, drogue_center_m=[nan, nan], drogue_fit_rms_m=nan,
+            drogue_altitude_excursion_m=nan, drogue_mean_altitude_m=nan, towplane_radius_m=nan,
+            towplane_center_m=[nan, nan], window_s=[nan, nan], revolutions=0,
+        )  # fmt: skip
+
+    def finite_extreme(name: str, fn) -> float:
+        col = log.column(name) if len(t) else np.zeros(0)
+        col = col[np.isfinite(col)]
+        return float(fn(col)) if col.size else nan
+
+    out["max_bank_deg"] = finite_extreme("bank_deg", lambda c: np.max(np.abs(c)))
+    out["min_airspeed_m_s"] = finite_extreme("airspeed_m_s", np.min)
+    out["max_airspeed_m_s"] = finite_extreme("airspeed_m_s", np.max)
+    out["max_tension_N"] = finite_extreme("tension_top_N", np.max)
+    duration = float(out["duration_s"])
+    out["wall_time_s"] = nan if wall_time_s is None else float(wall_time_s)
+    out["realtime_factor"] = duration / wall_time_s if wall_time_s else nan
+    return out
+
+

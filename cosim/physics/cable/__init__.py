@@ -1,0 +1,29 @@
+"""The lumped-mass inextensible cable (DESIGN.md section 2).
+
+- :mod:`.parameters`: the line and the drogue;
+- :mod:`.kernels`: the one force law, the O(n) tension solve, RK4 and the host sub-step, compiled
+  with numba or run as plain Python;
+- :mod:`.model`: :class:`CableModel`, with the MoorDyn-style ``init``/``step`` host coupling and
+  the prescribed-motion driver.
+"""
+
+from cosim.physics.cable.model import (
+    RK4_STABILITY_FRACTION,
+    CableHistory,
+    CableModel,
+    CableStep,
+    SlackEvent,
+    straight_hanging_state,
+)
+from cosim.physics.cable.parameters import CableParameters, DrogueParameters
+
+__all__ = [
+    "RK4_STABILITY_FRACTION",
+    "CableHistory",
+    "CableModel",
+    "CableParameters",
+    "CableStep",
+    "DrogueParameters",
+    "SlackEvent",
+    "straight_hanging_state",
+]
