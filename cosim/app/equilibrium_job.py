@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.app.output import JobResult, write_json
+from cosim.app.path_commands import CircleCommand
 from cosim.app.plots import plot_equilibrium
 from cosim.app.progress import log
 from cosim.app.scenario import Scenario
@@ -49,7 +50,7 @@ def equilibrium_job(
             raise InputError(
                 f"--drogue-radius must be a non-negative number of metres, not {drogue_radius_m}"
             )
-        omega = tp.direction * 2 * math.pi / float(scenario.path.get("period_s", 32.0))
+        omega = tp.direction * 2 * math.pi / _period_s(scenario)
         if model == "lumped":
             solutions = [eq.lumped_from_drogue(cable_model, drogue_radius_m, omega, altitude, stability=True)]
         else:
@@ -120,3 +121,11 @@ def _equilibrium_table(rows: list[dict[str, Any]], model: str) -> str:
     return "\n".join(lines)
 
 
+
+
+def _period_s(scenario: Scenario) -> float:
+    """The period of ``--drogue-radius``: the drogue circle's, else the nominal towplane orbit's [s]."""
+    if isinstance(scenario.path, CircleCommand):
+        return scenario.path.period_s
+    tp = scenario.towplane
+    return 2 * math.pi * tp.orbit_radius_m / tp.airspeed_m_s

@@ -28,12 +28,17 @@ from typing import Any
 import numpy as np
 
 from cosim.app.output import JobResult, write_json
+from cosim.app.path_commands import (
+    CircleCommand,
+    EquilibriumTransitionCommand,
+    OrbitCommand,
+    TransitionCommand,
+)
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
-from cosim.app.scenario import Scenario
+from cosim.app.scenario import Scenario, calm_cable_model
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
-from cosim.physics.cable import CableModel
 from cosim.physics.equilibrium import lumped_from_drogue
 from cosim.planning import paths
 from cosim.planning.flatness import invert
@@ -63,94 +68,66 @@ class Plan:
 
 
 # --------------------------------------------------------------------------- the drogue command
-def _calm_model(scenario: Scenario) -> CableModel:
-    return CableModel(scenario.cable, scenario.drogue, scenario.environment.atmosphere)
-
-
 def _equilibrium_drogue_altitude(scenario: Scenario, radius_m: float, period_s: float) -> float:
     """Drogue altitude of the calm-air relative equilibrium with this circle under the towplane."""
 
     omega = scenario.towplane.direction * 2 * math.pi / period_s
     return lumped_from_drogue(
-        _calm_model(scenario), radius_m, omega, scenario.environment.altitude_m
+        calm_cable_model(scenario), radius_m, omega, scenario.environment.altitude_m
     ).drogue_altitude_m
 
 
-def drogue_path(scenario: Scenario, *, duration_s: float | None = None):
+def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths.DroguePath:
     """The drogue command of ``[path]`` as a :class:`cosim.planning.paths.DroguePath`.
 
     `duration_s` replaces ``path.duration_s`` of a transition (the planner's choice, see
-    :func:`fastest_duration`).
-
-    Kinds
-    -----
-    ``circle``
-        ``radius_m``, ``period_s``, optional ``altitude_m`` (default: the drogue altitude of the
-        calm-air relative equilibrium of that circle under the towplane altitude) and ``center_m``.
-    ``transition``
-        Circle ``from_*`` to circle ``to_*`` (radius, period, optional altitude), blended from
-        ``start_s`` over ``duration_s`` with ``blend`` (erf, polynomial of ``blend_order``, exp,
-        cosine: the paper's C^1 blend).
-    ``equilibrium_transition``
-        From the relative equilibrium with drogue radius ``from_radius_m`` to the one with
-        ``to_radius_m``, both at the towplane's ``airspeed_m_s`` (period and drogue altitude
-        follow from the equilibria).
+    :func:`fastest_duration`). The kinds and their keys are the commands of
+    :mod:`cosim.app.path_commands`; a circle's or a transition end's altitude defaults to the drogue
+    altitude of the calm-air relative equilibrium of that circle under the towplane altitude.
     """
-
-    p = scenario.path
+    command = scenario.path
     direction = scenario.towplane.direction
-    centre = tuple(p.get("center_m", (0.0, 0.0)))[:2]
-    altitude = scenario.environment.altitude_m
-    if p.kind == "circle":
-        radius, period = float(p.get("radius_m")), float(p.get("period_s"))
-        z = p.get("altitude_m")
-        if z is None:
-            z = _equilibrium_drogue_altitude(scenario, radius, period)
+
+    def circle(radius: float, period: float, altitude: float | None) -> paths.Circle:
+        z = _equilibrium_drogue_altitude(scenario, radius, period) if altitude is None else altitude
         return paths.Circle(
-            radius_m=radius, period_s=period, altitude_m=float(z), centre_m=centre, direction=direction
+            radius_m=radius,
+            period_s=period,
+            altitude_m=float(z),
+            centre_m=command.center_m,
+            direction=direction,
         )
-    blend_name = BLEND_NAMES[p.get("blend", "erf")]
-    blend = (
-        paths.make_blend(blend_name, order=int(p.get("blend_order")))
-        if blend_name == "smoothstep"
-        else paths.make_blend(blend_name)
-    )
-    start_s = float(p.get("start_s"))
-    duration_s = float(p.get("duration_s")) if duration_s is None else float(duration_s)
-    if p.kind == "equilibrium_transition":
-        r0, r1 = _need(scenario, "from_radius_m"), _need(scenario, "to_radius_m")
+
+    if isinstance(command, CircleCommand):
+        return circle(command.radius_m, command.period_s, command.altitude_m)
+    if isinstance(command, OrbitCommand):
+        raise InputError(
+            f"{scenario.source}: path.kind '{command.kind}' is a towplane orbit, not a drogue command; "
+            "`cosim plan` needs kind 'circle', 'transition' or 'equilibrium_transition'"
+        )
+    blend = _blend(command)
+    duration = command.duration_s if duration_s is None else float(duration_s)
+    if isinstance(command, EquilibriumTransitionCommand):
         return paths.equilibrium_transition(
-            _calm_model(scenario),
+            calm_cable_model(scenario),
             scenario.towplane.airspeed_m_s,
-            r0,
-            r1,
-            start_s,
-            duration_s,
+            command.from_radius_m,
+            command.to_radius_m,
+            command.start_s,
+            duration,
             blend,
-            towplane_altitude_m=altitude,
+            towplane_altitude_m=scenario.environment.altitude_m,
         )
-    if p.kind == "transition":
-        circles = []
-        for end in ("from", "to"):
-            radius = _need(scenario, f"{end}_radius_m")
-            period = _need(scenario, f"{end}_period_s")
-            z = p.get(f"{end}_altitude_m")
-            if z is None:
-                z = _equilibrium_drogue_altitude(scenario, radius, period)
-            circles.append(
-                paths.Circle(
-                    radius_m=radius,
-                    period_s=period,
-                    altitude_m=float(z),
-                    centre_m=centre,
-                    direction=direction,
-                )
-            )
-        return paths.CircleTransition(circles[0], circles[1], start_s, duration_s, blend)
-    raise InputError(
-        f"{scenario.source}: path.kind '{p.kind}' is a towplane orbit, not a drogue command; "
-        "`cosim plan` needs kind 'circle', 'transition' or 'equilibrium_transition'"
-    )
+    start = circle(command.from_radius_m, command.from_period_s, command.from_altitude_m)
+    end = circle(command.to_radius_m, command.to_period_s, command.to_altitude_m)
+    return paths.CircleTransition(start, end, command.start_s, duration, blend)
+
+
+def _blend(command: TransitionCommand | EquilibriumTransitionCommand) -> paths.Blend:
+    name = BLEND_NAMES[command.blend]
+    if name == "smoothstep":
+        return paths.make_blend(name, order=command.blend_order)
+    return paths.make_blend(name)
 
 
 def fastest_duration(scenario: Scenario) -> dict[str, Any] | None:
@@ -160,17 +137,16 @@ def fastest_duration(scenario: Scenario) -> dict[str, Any] | None:
     ``[towplane]`` limits (every check of the plan's limit report); the duration flown is
     ``path.fastest_margin`` times that, so that the autopilot keeps some bank and airspeed in hand.
     """
-
-    p = scenario.path
-    if p.kind != "equilibrium_transition" or not p.get("fastest"):
+    command = scenario.path
+    if not (isinstance(command, EquilibriumTransitionCommand) and command.fastest):
         return None
-    blend = BLEND_NAMES[p.get("blend", "erf")]
+    blend = BLEND_NAMES[command.blend]
     best = fastest_transition(
-        _calm_model(scenario), scenario.towplane.airspeed_m_s, _need(scenario, "from_radius_m"),
-        _need(scenario, "to_radius_m"), limits_from_scenario(scenario),
+        calm_cable_model(scenario), scenario.towplane.airspeed_m_s, command.from_radius_m,
+        command.to_radius_m, limits_from_scenario(scenario),
         towplane_altitude_m=scenario.environment.altitude_m, blends=(blend,), checks="all",
     )  # fmt: skip
-    margin = float(p.get("fastest_margin"))
+    margin = command.fastest_margin
     log(f"planner: fastest feasible {blend} transition {best.duration_s:.1f} s; flying {margin:g} x that")
     return {
         "blend": best.blend,
@@ -181,13 +157,6 @@ def fastest_duration(scenario: Scenario) -> dict[str, Any] | None:
         "flown_duration_s": margin * best.duration_s,
         "evaluations": best.evaluations,
     }
-
-
-def _need(scenario: Scenario, key: str) -> float:
-    value = scenario.path.get(key)
-    if value is None:
-        raise InputError(f"{scenario.source}: path.kind '{scenario.path.kind}' needs path.{key}")
-    return float(value)
 
 
 def plan_window(scenario: Scenario, path) -> tuple[float, float, float]:
@@ -240,7 +209,7 @@ def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | N
     if scenario.path.kind != "circle" or not scenario.environment.wind.is_calm or path.centre_m != (0.0, 0.0):
         return None
     omega = path.direction * 2 * math.pi / path.period_s
-    eq = lumped_from_drogue(_calm_model(scenario), path.radius_m, omega, scenario.environment.altitude_m)
+    eq = lumped_from_drogue(calm_cable_model(scenario), path.radius_m, omega, scenario.environment.altitude_m)
     top_p, _, _, q, _ = eq.inertial_state(float(plan.trajectory.time_s[0]), path.phase_rad)
     chain = np.vstack([top_p[None, :], q])
     inverse = plan.trajectory.positions_m[0]

@@ -41,10 +41,11 @@ from typing import Any
 import numpy as np
 
 from cosim.app.output import JobResult, write_json
+from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand
 from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
 from cosim.app.plots import plot_run
 from cosim.app.progress import Progress, log
-from cosim.app.scenario import Scenario
+from cosim.app.scenario import Scenario, calm_cable_model
 from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
 from cosim.coupling.loop import CoSimulation, RunResult
 from cosim.errors import InfeasibleError, InputError
@@ -156,26 +157,19 @@ def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
     return PathPlan(plan, scenario.towplane.direction, source)
 
 
-def calm_cable_model(scenario: Scenario) -> CableModel:
-    """The scenario's cable in calm air (for equilibria)."""
-    return CableModel(scenario.cable, scenario.drogue, scenario.environment.atmosphere)
-
-
 def plan_orbit(scenario: Scenario) -> OrbitPlan:
     """Choose the towplane orbit and the starting equilibrium for the scenario (module docstring)."""
 
-    kind = scenario.path.kind
+    command = scenario.path
     altitude = scenario.environment.altitude_m
     direction = scenario.towplane.direction
-    center = tuple(float(c) for c in scenario.path.get("center_m", (0.0, 0.0))[:2])
     model = calm_cable_model(scenario)
-    if kind == "circle":
-        radius = float(scenario.path.get("radius_m", 10.0))
-        period = float(scenario.path.get("period_s", 32.0))
+    if isinstance(command, CircleCommand):
+        radius, period = command.radius_m, command.period_s
         omega = direction * 2 * math.pi / period
         sol = eq.lumped_from_drogue(model, radius, omega, altitude)
         source = f"lumped equilibrium for the drogue circle r = {radius:g} m, T = {period:g} s"
-    elif kind == "orbit":
+    elif isinstance(command, OrbitCommand):
         tp = scenario.towplane
         solutions = eq.solve_orbit(model, tp.airspeed_m_s, tp.orbit_radius_m, altitude, kind="lumped")
         if not solutions:
@@ -189,16 +183,15 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
             sol = eq.lumped_from_drogue(model, sol.drogue_radius_m, -abs(sol.omega_rad_s), altitude)
         source = f"[towplane] orbit {tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
     else:
-        raise InputError(f"{scenario.source}: path.kind '{kind}' is flown from a flatness plan (plan_path)")
-    # Optional tilt (needs the schema keys path.tilt_amplitude_m and path.tilt_phase_deg).
-    tilt_m = float(scenario.path.get("tilt_amplitude_m", 0.0))
-    tilt_phase = math.radians(float(scenario.path.get("tilt_phase_deg", 0.0)))
-    geometry = OrbitGeometry(sol.towplane_radius_m, float(sol.top_position_m[2]), center, tilt_m, tilt_phase)
+        raise InputError(
+            f"{scenario.source}: path.kind '{command.kind}' is flown from a flatness plan (plan_path)"
+        )
+    tilted = isinstance(command, OrbitCommand)
+    tilt_m, tilt_phase = (command.tilt_amplitude_m, command.tilt_phase_rad) if tilted else (0.0, 0.0)
+    geometry = OrbitGeometry(
+        sol.towplane_radius_m, float(sol.top_position_m[2]), command.center_m, tilt_m, tilt_phase
+    )
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
-
-
-#: Path kinds flown from a flatness plan rather than a constant orbit.
-PLANNED_KINDS = ("transition", "equilibrium_transition")
 
 
 def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | PathPlan:
@@ -346,7 +339,7 @@ def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
     lateral = float(np.linalg.norm(a[0, :2] - (a[0, :2] @ v[0, :2]) * v[0, :2] / float(v[0, :2] @ v[0, :2])))
     radius = float(np.linalg.norm(v[0, :2]) ** 2 / lateral) if lateral > 1e-9 else math.inf
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    cx, cy = (float(c) for c in scenario.path.get("center_m", (0.0, 0.0))[:2])
+    cx, cy = scenario.path.center_m
     azimuth = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
     trim = towplane.initialize_orbit(
         radius, speed, float(p[0, 2]), azimuth, tow_force_enu_N=traj.force_on_towplane_N[0],

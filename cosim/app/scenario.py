@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from cosim.app.path_commands import PATH_COMMANDS, PathCommand, command_table, path_command
 from cosim.errors import InputError
 from cosim.physics.atmosphere import WIND_MODELS, Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
@@ -151,10 +152,12 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "max_climb_rate_m_s": (positive, 5.0),
         "direction": (one_of("ccw", "cw"), "ccw"),
     },
+    # [path]: the checks of every kind's keys; each kind's keys and defaults are its command
+    # dataclass in cosim.app.path_commands, and a key of another kind is refused.
     "path": {
-        "kind": (one_of("circle", "transition", "equilibrium_transition", "orbit"), "circle"),
-        "radius_m": (non_negative, 10.0),
-        "period_s": (positive, 32.0),
+        "kind": (one_of(*PATH_COMMANDS), "circle"),
+        "radius_m": (non_negative, None),
+        "period_s": (positive, None),
         "altitude_m": (finite, None),
         "center_m": (number_list(2), None),
         "from_radius_m": (non_negative, None),
@@ -163,16 +166,12 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "to_period_s": (positive, None),
         "from_altitude_m": (finite, None),
         "to_altitude_m": (finite, None),
-        "start_s": (non_negative, 0.0),
-        "duration_s": (positive, 100.0),
-        "blend": (one_of("erf", "polynomial", "exp", "cosine"), "erf"),
-        "blend_order": (integer_at_least(1), 3),
-        # kind = "equilibrium_transition" only: let cosim.planning.planner choose the duration, the fastest
-        # feasible one under the [towplane] limits times fastest_margin (duration_s is ignored)
-        "fastest": (boolean, False),
-        "fastest_margin": (in_range(1.0, 10.0), 1.1),
-        # kind = "orbit" only: tilt of the towplane orbit plane (altitude varies with phase as
-        # A cos(phase - phase_A)), for wind compensation (paper Figure 5)
+        "start_s": (non_negative, None),
+        "duration_s": (positive, None),
+        "blend": (one_of("erf", "polynomial", "exp", "cosine"), None),
+        "blend_order": (integer_at_least(1), None),
+        "fastest": (boolean, None),
+        "fastest_margin": (in_range(1.0, 10.0), None),
         "tilt_amplitude_m": (non_negative, None),
         "tilt_phase_deg": (finite, None),
     },
@@ -221,19 +220,6 @@ class TowplaneConfig:
 
 
 @dataclass(frozen=True)
-class PathConfig:
-    """The drogue command (the flat output): its kind and that kind's keys (SI)."""
-
-    kind: str
-    params: Mapping[str, Any]
-
-    def get(self, key: str, default: Any = None) -> Any:
-        """A path key, or `default` when the scenario does not set it."""
-        value = self.params.get(key)
-        return default if value is None else value
-
-
-@dataclass(frozen=True)
 class SimulationConfig:
     """Time settings of plan and run [s]."""
 
@@ -265,16 +251,20 @@ class Scenario:
     cable: CableParameters
     drogue: DrogueParameters
     towplane: TowplaneConfig
-    path: PathConfig
+    path: PathCommand
     simulation: SimulationConfig
     data: dict = field(repr=False)
 
-    def cable_model(self, **options: Any):
+    def cable_model(self, **options: Any) -> CableModel:
         """A :class:`cosim.physics.cable.CableModel` for this scenario's cable, drogue and air."""
-
         return CableModel(
             self.cable, self.drogue, self.environment.atmosphere, self.environment.wind, **options
         )
+
+
+def calm_cable_model(scenario: Scenario) -> CableModel:
+    """The scenario's cable, drogue and atmosphere in calm air (for relative equilibria)."""
+    return CableModel(scenario.cable, scenario.drogue, scenario.environment.atmosphere)
 
 
 # --------------------------------------------------------------------------- loading
@@ -391,14 +381,14 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         max_climb_rate_m_s=float(tp["max_climb_rate_m_s"]),
         direction=1 if tp["direction"] == "ccw" else -1,
     )
-    path_table = dict(full["path"])
-    path = PathConfig(path_table.pop("kind"), path_table)
+    path = path_command(full["path"], source)
     sim = SimulationConfig(
         **{k: v if isinstance(v, str) else float(v) for k, v in full["simulation"].items()}
     )
     if sim.output_dt_s < sim.dt_s:
         raise ScenarioError(f"{source}: simulation.output_dt_s must be at least simulation.dt_s")
     nested = _nest(full)
+    nested["path"] = command_table(path)
     return Scenario(
         str(full[""]["name"]),
         source,

@@ -83,6 +83,7 @@ import time
 from collections.abc import Iterable, Iterator, Mapping
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -93,12 +94,24 @@ from cosim.app.plots import plt, save_figure
 from cosim.app.progress import log
 from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
+from cosim.coupling.status import RunStatus
 from cosim.errors import InputError
 
 MODES = ("equilibrium", "plan", "run")
-STATUSES = ("ok", "infeasible", "invalid", "error")
+
+
+class CaseStatus(StrEnum):
+    """The status of a sweep case (the ``status`` column of ``results.csv``)."""
+
+    OK = "ok"
+    INFEASIBLE = "infeasible"  # the job answered, and the answer is infeasible or the run stopped
+    INVALID = "invalid"  # the case's scenario is bad input
+    ERROR = "error"  # an internal failure
+
+
+STATUSES = tuple(CaseStatus)
 #: Statuses of a case that a rerun does not compute again.
-FINISHED = ("ok", "infeasible", "invalid")
+FINISHED = (CaseStatus.OK, CaseStatus.INFEASIBLE, CaseStatus.INVALID)
 
 #: Default summary columns per mode (looked up in the job payload, see :func:`find_metric`).
 DEFAULT_METRICS: dict[str, tuple[str, ...]] = {
@@ -325,18 +338,19 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
         infeasible = metrics.get("feasible") is False or (
             spec.mode == "equilibrium" and not payload.get("solutions")
         )
-        status = "infeasible" if infeasible or result.exit_code == 2 else "ok"
+        status = CaseStatus.INFEASIBLE if infeasible or result.exit_code == 2 else CaseStatus.OK
         error = ""
-        stopped = spec.mode == "run" and payload.get("status") not in (None, "completed")
+        stopped = spec.mode == "run" and payload.get("status") not in (None, RunStatus.COMPLETED)
         if stopped:  # the co-simulation ran and stopped early: the towplane could not fly it
-            status, error = "infeasible", f"stopped: {payload.get('status')}: {payload.get('message', '')}"
+            status = CaseStatus.INFEASIBLE
+            error = f"stopped: {payload.get('status')}: {payload.get('message', '')}"
         elif result.exit_code not in (0, 2):
-            status = "error"
+            status = CaseStatus.ERROR
         row.update(status=status, error=error, **metrics)
     except InputError as exc:
-        row.update(status="invalid", error=str(exc))
+        row.update(status=CaseStatus.INVALID, error=str(exc))
     except Exception as exc:  # a case's internal failure is data, not the sweep's end
-        row.update(status="error", error=f"{type(exc).__name__}: {exc}")
+        row.update(status=CaseStatus.ERROR, error=f"{type(exc).__name__}: {exc}")
     row["elapsed_s"] = time.perf_counter() - start
     row["cpu_s"] = time.process_time() - cpu_start
 
@@ -566,7 +580,8 @@ def sweep_job(
                 try:
                     row = future.result()
                 except Exception as exc:  # the worker itself died
-                    row = {"case_id": spec.case_id, **spec.params, "status": "error", "error": repr(exc)}
+                    row = {"case_id": spec.case_id, **spec.params}
+                    row.update(status=CaseStatus.ERROR, error=repr(exc))
                 table.append(row)
                 counts[row["status"]] += 1
                 if progress:
@@ -656,7 +671,7 @@ def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: st
             i, j = ys.index(y), xs.index(x)
             values[i, j] = number(r.get(metric))
             status[i, j] = r.get("status", "")
-    if not np.any(np.isfinite(values)) and not np.any(status != "ok"):
+    if not np.any(np.isfinite(values)) and not np.any(status != CaseStatus.OK):
         return False
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(values), shading="nearest", cmap="viridis")
@@ -665,9 +680,9 @@ def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: st
         for j, x in enumerate(xs):
             if np.isfinite(values[i, j]):
                 ax.text(x, y, f"{values[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
-            if status[i, j] == "infeasible":
+            if status[i, j] == CaseStatus.INFEASIBLE:
                 ax.plot(x, y, "s", ms=22, mfc="none", mec="orange", mew=1.5)
-            elif status[i, j] in ("invalid", "error"):
+            elif status[i, j] in (CaseStatus.INVALID, CaseStatus.ERROR):
                 ax.plot(x, y, "x", ms=14, color="red", mew=2)
     ax.plot([], [], "s", mfc="none", mec="orange", label="infeasible")
     ax.plot([], [], "x", color="red", label="failed")

@@ -17,6 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
+from cosim.coupling.status import RunStatus
 from cosim.physics.atmosphere import GRAVITY_M_S2, WindField
 from cosim.planning.limits import coordinated_flight
 
@@ -54,7 +55,7 @@ class Host(Protocol):
         CG position, velocity, roll/pitch/heading [deg], airspeed, bank [deg], throttle.
         """
 
-    def check(self) -> tuple[str, str] | None:
+    def check(self) -> tuple[RunStatus, str] | None:
         """``(status, message)`` if the host cannot go on (stall, ground, saturation), else None."""
 
 
@@ -258,7 +259,7 @@ class PrescribedHost:
             self.mass_kg,
         )
 
-    def check(self) -> tuple[str, str] | None:
+    def check(self) -> tuple[RunStatus, str] | None:
         """Prescribed motion never stalls."""
         return None
 
@@ -332,7 +333,7 @@ class TrajectoryHost:
             self.mass_kg,
         )
 
-    def check(self) -> tuple[str, str] | None:
+    def check(self) -> tuple[RunStatus, str] | None:
         """Prescribed motion never stalls."""
         return None
 
@@ -454,21 +455,23 @@ class JSBSimHost:
         out[10] = out[6]
         out[11] = st.throttle
 
-    def check(self) -> tuple[str, str] | None:
+    def check(self) -> tuple[RunStatus, str] | None:
         """Stall (alpha or airspeed) and autopilot saturation beyond the time limit."""
         st = self.towplane.state()
         alpha = st.alpha_rad
         if alpha >= self.stall_alpha_rad:
-            return "stall", f"angle of attack {math.degrees(alpha):.1f} deg at t = {self.time_s:.2f} s"
+            angle = math.degrees(alpha)
+            return RunStatus.STALL, f"angle of attack {angle:.1f} deg at t = {self.time_s:.2f} s"
         speed = st.airspeed_m_s
         if speed < self.min_airspeed_m_s:
             limit = self.min_airspeed_m_s
-            return "stall", f"airspeed {speed:.1f} m/s below {limit:.1f} at t = {self.time_s:.2f} s"
+            message = f"airspeed {speed:.1f} m/s below {limit:.1f} at t = {self.time_s:.2f} s"
+            return RunStatus.STALL, message
         if getattr(self.autopilot, "saturated", False):
             if self._saturated_since is None:
                 self._saturated_since = self.time_s
             elif self.time_s - self._saturated_since > self.saturation_limit_s:
-                return "saturation", (
+                return RunStatus.SATURATION, (
                     f"autopilot saturated for more than {self.saturation_limit_s:g} s "
                     f"(since t = {self._saturated_since:.1f} s)"
                 )

@@ -38,10 +38,8 @@ import numpy as np
 from cosim.coupling.hosts import Host
 from cosim.coupling.metrics import run_metrics
 from cosim.coupling.runlog import COLUMN_INDEX, TOWPLANE_SLICE, RunLog
+from cosim.coupling.status import RunStatus
 from cosim.physics.cable import CableModel
-
-#: Statuses a run can end with; all but "completed" mean the run stopped early.
-STATUSES = ("completed", "slack", "nan", "ground", "stall", "saturation")
 
 _C = COLUMN_INDEX
 
@@ -56,7 +54,7 @@ class RunResult:
     log : RunLog
         Everything recorded up to the end (or the stop).
     status : str
-        One of :data:`STATUSES`.
+        How the run ended.
     message : str
         Why it stopped (empty when completed).
     wall_time_s : float
@@ -66,7 +64,7 @@ class RunResult:
     """
 
     log: RunLog
-    status: str
+    status: RunStatus
     message: str
     wall_time_s: float
     steps: int
@@ -74,7 +72,7 @@ class RunResult:
     @property
     def completed(self) -> bool:
         """True if the run reached its end time."""
-        return self.status == "completed"
+        return self.status == RunStatus.COMPLETED
 
     def metrics(self, *, settle_s: float = 0.0, max_revolutions: int = 3) -> dict[str, object]:
         """:func:`cosim.coupling.metrics.run_metrics` of this run."""
@@ -166,7 +164,7 @@ class CoSimulation:
         force, prev, command = self._force, self._force_prev, self._command
         out_every, shape_every = self.output_every, self.shape_every
         progress_every = max(1, int(round(1.0 / dt)))
-        status, message = "completed", ""
+        status, message = RunStatus.COMPLETED, ""
         self._record(log, shapes=True)
         start = time.perf_counter()
         k = 0
@@ -184,44 +182,44 @@ class CoSimulation:
                 host.set_tow_force(force)
             if result.slack:
                 ev = cable.slack_events[-1] if cable.slack_events else None
-                status = "slack"
+                status = RunStatus.SLACK
                 message = (
                     f"link {ev.link} went slack (tension {ev.tension_N:.3g} N) at t = {ev.time_s:.3f} s"
                     if ev else "a link went slack"
                 )  # fmt: skip
             elif not (math.isfinite(force[0]) and math.isfinite(force[1]) and math.isfinite(force[2])):
-                status, message = "nan", f"non-finite tow force at t = {cable.time_s:.3f} s"
-            if k % out_every == 0 or status != "completed":
-                if status == "completed":
+                status, message = RunStatus.NAN, f"non-finite tow force at t = {cable.time_s:.3f} s"
+            if k % out_every == 0 or status != RunStatus.COMPLETED:
+                if status == RunStatus.COMPLETED:
                     status, message = self._checks()
-                self._record(log, shapes=k % shape_every == 0 or status != "completed")
-            if status != "completed":
+                self._record(log, shapes=k % shape_every == 0 or status != RunStatus.COMPLETED)
+            if status != RunStatus.COMPLETED:
                 break
             if progress is not None and k % progress_every == 0:
                 progress(k / steps, f"t = {cable.time_s:6.1f} s")
         wall = time.perf_counter() - start
         if progress is not None:
-            progress(1.0 if status == "completed" else k / max(steps, 1), status)
+            progress(1.0 if status == RunStatus.COMPLETED else k / max(steps, 1), status)
         return RunResult(log, status, message, wall, k)
 
     # ------------------------------------------------------------------ internals
-    def _checks(self) -> tuple[str, str]:
+    def _checks(self) -> tuple[RunStatus, str]:
         cable, host = self.cable, self.host
         t = cable.time_s
         if not (np.all(np.isfinite(cable.positions_m)) and np.all(np.isfinite(cable.velocities_m_s))):
-            return "nan", f"non-finite cable state at t = {t:.3f} s"
+            return RunStatus.NAN, f"non-finite cable state at t = {t:.3f} s"
         p, _, _ = host.hitch_state()
         if not np.all(np.isfinite(p)):
-            return "nan", f"non-finite towplane state at t = {t:.3f} s"
+            return RunStatus.NAN, f"non-finite towplane state at t = {t:.3f} s"
         if p[2] <= 0.0:
-            return "ground", f"towplane at the ground (z = {p[2]:.1f} m) at t = {t:.3f} s"
+            return RunStatus.GROUND, f"towplane at the ground (z = {p[2]:.1f} m) at t = {t:.3f} s"
         zd = cable.positions_m[-1, 2]
         if zd <= 0.0:
-            return "ground", f"drogue at the ground (z = {zd:.1f} m) at t = {t:.3f} s"
+            return RunStatus.GROUND, f"drogue at the ground (z = {zd:.1f} m) at t = {t:.3f} s"
         found = host.check()
         if found is not None:
             return found
-        return "completed", ""
+        return RunStatus.COMPLETED, ""
 
     def _record(self, log: RunLog, shapes: bool) -> None:
         row = log.next_row()

@@ -1,0 +1,216 @@
+"""The ``[path]`` table as typed commands: one frozen dataclass per ``path.kind``.
+
+A command's fields are its keys, SI, with their defaults; angles are radians here and degrees in
+the file (``tilt_phase_rad`` is read from ``tilt_phase_deg``). :func:`path_command` builds the
+command of a validated ``[path]`` table and refuses a key that does not belong to its kind.
+
+Kinds
+-----
+``circle``
+    The drogue on a horizontal circle (the flat output of paper Figures 1-2).
+``transition``
+    From circle ``from_*`` to circle ``to_*``, blended over ``[start_s, start_s + duration_s]``.
+``equilibrium_transition``
+    Between the two relative equilibria with drogue radii ``from_radius_m`` and ``to_radius_m``
+    at the towplane's airspeed (period and drogue altitude follow from the equilibria).
+``orbit``
+    Not a drogue command: the towplane flies its nominal ``[towplane]`` orbit, optionally tilted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from cosim.app.progress import log
+from cosim.errors import InputError
+
+
+@dataclass(frozen=True)
+class CircleCommand:
+    """``kind = "circle"``: the drogue on a circle of `radius_m` flown in `period_s`.
+
+    Attributes
+    ----------
+    radius_m, period_s : float
+        Drogue circle radius [m] and period [s].
+    altitude_m : float or None
+        Drogue altitude [m]; None: that of the calm-air relative equilibrium of this circle under
+        the towplane altitude.
+    center_m : tuple of float
+        Circle centre (east, north) [m].
+    """
+
+    kind: ClassVar[str] = "circle"
+    radius_m: float = 10.0
+    period_s: float = 32.0
+    altitude_m: float | None = None
+    center_m: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class TransitionCommand:
+    """``kind = "transition"``: from one drogue circle to another, blended in radius, rate and altitude.
+
+    Attributes
+    ----------
+    from_radius_m, to_radius_m, from_period_s, to_period_s : float
+        The two circles [m, s].
+    from_altitude_m, to_altitude_m : float or None
+        Their altitudes [m] (None: the calm-air relative equilibrium's, as for a circle).
+    start_s, duration_s : float
+        The blend's start and length [s].
+    blend : {"erf", "polynomial", "exp", "cosine"}
+        Band-limited erf, C^k polynomial of `blend_order`, C-infinity exp, the paper's C^1 cosine.
+    blend_order : int
+        k of the polynomial blend.
+    center_m : tuple of float
+        Centre of both circles (east, north) [m].
+    """
+
+    kind: ClassVar[str] = "transition"
+    from_radius_m: float
+    to_radius_m: float
+    from_period_s: float
+    to_period_s: float
+    from_altitude_m: float | None = None
+    to_altitude_m: float | None = None
+    start_s: float = 0.0
+    duration_s: float = 100.0
+    blend: str = "erf"
+    blend_order: int = 3
+    center_m: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class EquilibriumTransitionCommand:
+    """``kind = "equilibrium_transition"``: between two relative equilibria at the towplane's airspeed.
+
+    Attributes
+    ----------
+    from_radius_m, to_radius_m : float
+        Drogue radii of the two equilibria [m].
+    start_s, duration_s : float
+        The blend's start and length [s].
+    blend, blend_order
+        As for :class:`TransitionCommand`.
+    fastest : bool
+        Let the planner choose the duration: the fastest feasible one under the ``[towplane]``
+        limits, times `fastest_margin` (`duration_s` is then ignored).
+    fastest_margin : float
+        Factor (>= 1) on the fastest feasible duration.
+    center_m : tuple of float
+        Centre of both circles (east, north) [m].
+    """
+
+    kind: ClassVar[str] = "equilibrium_transition"
+    from_radius_m: float
+    to_radius_m: float
+    start_s: float = 0.0
+    duration_s: float = 100.0
+    blend: str = "erf"
+    blend_order: int = 3
+    fastest: bool = False
+    fastest_margin: float = 1.1
+    center_m: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class OrbitCommand:
+    """``kind = "orbit"``: the towplane's nominal orbit, optionally tilted (paper Figure 5).
+
+    Attributes
+    ----------
+    tilt_amplitude_m : float
+        A: the orbit's altitude varies as A cos(phase - phase_A) [m].
+    tilt_phase_rad : float
+        phase_A, where the towplane is highest [rad] (``tilt_phase_deg`` in the file).
+    center_m : tuple of float
+        Orbit centre (east, north) [m].
+    """
+
+    kind: ClassVar[str] = "orbit"
+    tilt_amplitude_m: float = 0.0
+    tilt_phase_rad: float = 0.0
+    center_m: tuple[float, float] = (0.0, 0.0)
+
+
+PathCommand = CircleCommand | TransitionCommand | EquilibriumTransitionCommand | OrbitCommand
+
+#: path.kind -> its command class.
+PATH_COMMANDS: dict[str, type] = {
+    cls.kind: cls for cls in (CircleCommand, TransitionCommand, EquilibriumTransitionCommand, OrbitCommand)
+}
+#: Kinds flown from a flatness plan (the others fly a constant orbit).
+PLANNED_KINDS = (TransitionCommand.kind, EquilibriumTransitionCommand.kind)
+
+
+def file_key(field_name: str) -> str:
+    """The scenario-file key of a command field (radians in code, degrees in the file)."""
+    return field_name[: -len("_rad")] + "_deg" if field_name.endswith("_rad") else field_name
+
+
+def command_keys(kind: str) -> tuple[str, ...]:
+    """The file keys that ``[path]`` of this kind accepts (besides ``kind``)."""
+    return tuple(file_key(f.name) for f in dataclasses.fields(PATH_COMMANDS[kind]))
+
+
+def path_command(table: Mapping[str, Any], source: str) -> PathCommand:
+    """The typed command of a ``[path]`` table whose values have been type-checked.
+
+    Parameters
+    ----------
+    table : mapping
+        ``kind`` and the keys the file sets (no defaults filled in).
+    source : str
+        The scenario file, for the error message.
+
+    Raises
+    ------
+    InputError
+        A required key that is missing.
+
+    Notes
+    -----
+    Keys of other kinds (left over when ``--set path.kind=...`` switches the kind) are not used;
+    a note on stderr names them.
+    """
+    kind = table["kind"]
+    cls = PATH_COMMANDS[kind]
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        key = file_key(f.name)
+        if key in table:
+            value = table[key]
+            if key.endswith("_deg"):
+                value = math.radians(value)
+            elif key == "center_m":
+                value = (float(value[0]), float(value[1]))
+            elif isinstance(value, int) and not isinstance(value, bool) and f.type != "int":
+                value = float(value)
+            values[f.name] = value
+        elif f.default is dataclasses.MISSING:
+            raise InputError(f"{source}: path.kind '{kind}' needs path.{key}")
+    unused = sorted(set(table) - {"kind"} - set(command_keys(kind)))
+    if unused:
+        keys = ", ".join(f"path.{key}" for key in unused)
+        accepted = ", ".join(command_keys(kind))
+        log(f"note: {source}: {keys} not used by path.kind '{kind}' (its keys: {accepted})")
+    return cls(**values)
+
+
+def command_table(command: PathCommand) -> dict[str, Any]:
+    """The command as a file table (``kind`` and every key, defaults included, degrees)."""
+    out: dict[str, Any] = {"kind": command.kind}
+    for f in dataclasses.fields(command):
+        value = getattr(command, f.name)
+        if f.name.endswith("_rad"):
+            value = math.degrees(value)
+        elif isinstance(value, tuple):
+            value = list(value)
+        if value is not None:
+            out[file_key(f.name)] = value
+    return out
