@@ -1,0 +1,1 @@
+"""The application layer: scenario files, one job module per command, output, plots, progress, the CLI."""

@@ -70,7 +70,6 @@ class Plan:
 # --------------------------------------------------------------------------- the drogue command
 def _equilibrium_drogue_altitude(scenario: Scenario, radius_m: float, period_s: float) -> float:
     """Drogue altitude of the calm-air relative equilibrium with this circle under the towplane."""
-
     omega = scenario.towplane.direction * 2 * math.pi / period_s
     return lumped_from_drogue(
         calm_cable_model(scenario), radius_m, omega, scenario.environment.altitude_m
@@ -175,7 +174,6 @@ def plan_window(scenario: Scenario, path) -> tuple[float, float, float]:
 # --------------------------------------------------------------------------- the plan
 def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
     """Invert, replay and limit-check the scenario's drogue command (no files written)."""
-
     planner = fastest_duration(scenario)
     path = drogue_path(scenario, duration_s=None if planner is None else planner["flown_duration_s"])
     model = scenario.cable_model()
@@ -204,7 +202,6 @@ def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | N
     same drogue circle (:func:`cosim.physics.equilibrium.lumped_from_drogue`, an independent solver of
     the same model). None for other commands.
     """
-
     path = plan.path
     if scenario.path.kind != "circle" or not scenario.environment.wind.is_calm or path.centre_m != (0.0, 0.0):
         return None
@@ -283,7 +280,6 @@ def infeasibility_line(plan: Plan) -> str:
 
 def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> dict[str, str]:
     """Write the CSV tables, ``plan.json`` and the figure; returns their paths."""
-
     directory.mkdir(parents=True, exist_ok=True)
     traj = plan.trajectory
     files = {
@@ -313,7 +309,6 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
     """The ``cosim plan`` job: plan, verify, check, write, report."""
-
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)
     directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"

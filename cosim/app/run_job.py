@@ -144,7 +144,6 @@ class PathPlan:
 
 def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
     """The flatness plan of a transition command, checked (raises under `strict` if infeasible)."""
-
     plan = make_plan(scenario)
     if not plan.feasible:
         line = infeasibility_line(plan)
@@ -159,7 +158,6 @@ def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
 
 def plan_orbit(scenario: Scenario) -> OrbitPlan:
     """Choose the towplane orbit and the starting equilibrium for the scenario (module docstring)."""
-
     command = scenario.path
     altitude = scenario.environment.altitude_m
     direction = scenario.towplane.direction
@@ -263,7 +261,6 @@ def build_simulation(
 
 def _warm_up_kernels(scenario: Scenario) -> None:
     """Compile (or load) the cable kernels before the timed loop, so the realtime factor is the loop's."""
-
     small = CableParameters(length_m=10.0, links=2)
     model = CableModel(small, scenario.drogue, scenario.environment.atmosphere, scenario.environment.wind)
     top = np.array([0.0, 0.0, 100.0])
@@ -329,7 +326,6 @@ def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
     """The JSBSim towplane trimmed on the plan's first turn and flown along the plan's path."""
-
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
     traj = plan.trajectory

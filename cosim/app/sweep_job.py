@@ -245,7 +245,6 @@ def load_sweep(path: str | Path) -> Sweep:
     InputError
         One line naming the file and the problem.
     """
-
     file = Path(path)
     if not file.exists():
         raise InputError(f"{file}: no such sweep file")
@@ -316,7 +315,6 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
 
     Writes the job's files, ``case.json`` and a line of ``attempts.log`` in ``spec.output``.
     """
-
     out = Path(spec.output)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "attempts.log", "a") as handle:

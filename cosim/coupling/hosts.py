@@ -176,7 +176,7 @@ class PrescribedHost:
 
     # ------------------------------------------------------------------ kinematics
     def phase_rate(self, theta: float) -> float:
-        """d theta / dt at phase `theta` [rad/s] (signed by the direction)."""
+        """D theta / dt at phase `theta` [rad/s] (signed by the direction)."""
         if self.speed_mode == "ground":
             return self.direction * self.speed_m_s / self.geometry.radius_m
         g = self.geometry
