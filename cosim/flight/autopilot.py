@@ -46,7 +46,10 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from cosim.flight.towplane import Controls, LinearModel, Towplane
+from cosim.flight.controls import Controls, clip
+from cosim.flight.frames import air_velocity_enu
+from cosim.flight.linearization import LinearModel
+from cosim.flight.towplane import Towplane
 from cosim.physics.atmosphere import GRAVITY_M_S2
 
 #: Design point (DESIGN.md section 6): baseline orbit and the baseline cable's pull.
@@ -794,10 +797,6 @@ def design(
 # ---------------------------------------------------------------------------------------------
 # The run-time autopilot
 # ---------------------------------------------------------------------------------------------
-def _clip(x: float, lo: float, hi: float) -> float:
-    return lo if x < lo else hi if x > hi else x
-
-
 class Autopilot:
     """Orbit and path autopilot of the JSBSim towplane (see the module docstring).
 
@@ -1035,23 +1034,23 @@ class Autopilot:
         e_cross = e_left + g.cross_integral_rad_s * self._i_cross
         a_left = a_ff - g.cross_m_s2_m * e_cross - g.cross_rate_s * v_left
         bank_raw = bank_for_left_acceleration(a_left, self._g)
-        bank_cmd = _clip(bank_raw, -self.max_bank_rad, self.max_bank_rad)
+        bank_cmd = clip(bank_raw, -self.max_bank_rad, self.max_bank_rad)
         if bank_cmd != bank_raw:
             saturated = True
         elif abs(e_left) < self.integrator_zone_cross_m:
             self._i_cross += e_left * dt
-        speed_cmd_c = _clip(speed_cmd, self.min_airspeed_m_s, self.max_airspeed_m_s)
+        speed_cmd_c = clip(speed_cmd, self.min_airspeed_m_s, self.max_airspeed_m_s)
         saturated |= speed_cmd_c != speed_cmd
 
         # --- altitude -> pitch command
         e_h = pz - h_cmd
-        e_h_lim = _clip(e_h, -self.max_altitude_error_m, self.max_altitude_error_m)
+        e_h_lim = clip(e_h, -self.max_altitude_error_m, self.max_altitude_error_m)
         e_alt = e_h_lim + g.altitude_integral_rad_s * self._i_alt
         # flight-path-angle feedforward for a commanded climb (pitch = alpha + gamma in a turn-free
         # first approximation), plus the designed altitude feedback
-        gamma_ff = math.asin(_clip(hdot_cmd / max(V, 1.0), -0.5, 0.5))
+        gamma_ff = math.asin(clip(hdot_cmd / max(V, 1.0), -0.5, 0.5))
         theta_off = gamma_ff - (g.altitude_rad_m * e_alt + g.climb_rad_s_m * (vz - hdot_cmd))
-        theta_off_c = _clip(theta_off, -self.max_pitch_offset_rad, self.max_pitch_offset_rad)
+        theta_off_c = clip(theta_off, -self.max_pitch_offset_rad, self.max_pitch_offset_rad)
         theta_cmd = self._theta0 + theta_off_c
 
         # --- inner loops
@@ -1061,16 +1060,16 @@ class Autopilot:
         e_phi = phi - bank_cmd
         e_roll = e_phi + g.roll_integral_rad_s * self._i_roll
         ail_raw = self._ail0 - (g.roll_rad * e_roll + g.roll_rate_s * phidot)
-        ail = _clip(ail_raw, -1.0, 1.0)
+        ail = clip(ail_raw, -1.0, 1.0)
         e_theta = theta_cmd - theta
         ele_raw = self._ele0 - (g.pitch * e_theta - g.pitch_rate_s * thetadot)
-        ele = _clip(ele_raw, -1.0, 1.0)
+        ele = clip(ele_raw, -1.0, 1.0)
         e_beta = beta + g.sideslip_integral_rad_s * self._i_beta
         rud_raw = self._rud0 - (g.sideslip * e_beta - g.yaw_rate_s * r_dev)
-        rud = _clip(rud_raw, -1.0, 1.0)
+        rud = clip(rud_raw, -1.0, 1.0)
         e_v = V - speed_cmd_c
         thr_raw = self._thr0 - g.speed_per_m_s * (e_v + g.speed_integral_rad_s * self._i_speed)
-        thr = _clip(thr_raw, 0.0, 1.0)
+        thr = clip(thr_raw, 0.0, 1.0)
         saturated |= (ele != ele_raw) or (thr != thr_raw)
 
         # --- integrators, conditional (no integration while the output is at a stop and the error
@@ -1113,15 +1112,9 @@ class Autopilot:
         vz: float,
         dt: float,
     ) -> tuple[float, float, float]:
-        ub, vb, wb = V * math.cos(a) * math.cos(b), V * math.sin(b), V * math.sin(a) * math.cos(b)
-        sf, cf = math.sin(roll), math.cos(roll)
-        s_t, c_t = math.sin(pitch), math.cos(pitch)
-        sp, cp = math.sin(heading), math.cos(heading)
-        # Body -> NED (transpose of the NED -> body matrix of the 3-2-1 Euler angles).
-        n = c_t * cp * ub + (sf * s_t * cp - cf * sp) * vb + (cf * s_t * cp + sf * sp) * wb
-        e = c_t * sp * ub + (sf * s_t * sp + cf * cp) * vb + (cf * s_t * sp - sf * cp) * wb
-        d = -s_t * ub + sf * c_t * vb + cf * c_t * wb
-        raw = (vx - e, vy - n, vz + d)
+        """The wind estimate: ground velocity minus air velocity (ENU), low-pass filtered."""
+        east, north, up = air_velocity_enu(V, a, b, roll, pitch, heading)
+        raw = (vx - east, vy - north, vz - up)
         if self._last_wind_t is None:
             w = raw
         else:

@@ -10,9 +10,6 @@ import math
 import numba
 import numpy as np
 
-# ---------------------------------------------------------------------------------------------
-# Units and frames: the only place where JSBSim's units and axes are converted.
-# ---------------------------------------------------------------------------------------------
 M_PER_FT = 0.3048
 N_PER_LBF = 4.4482216152605
 KG_PER_SLUG = 14.593902937206364
@@ -64,17 +61,71 @@ def ecef_to_geodetic(r_ecef_m: np.ndarray) -> tuple[float, float, float]:
     return lat, lon, p / math.cos(lat) - n
 
 
-def ecef_to_enu_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
-    """Rotation matrix taking ECEF vectors to ENU at geodetic (lat, lon)."""
+@numba.njit(cache=True)
+def enu_axes_in_ecef(lat_rad: float, lon_rad: float) -> tuple:
+    """Unit east, north and up vectors at geodetic (lat, lon), in ECEF: three 3-tuples.
+
+    They are the rows of the ECEF-to-ENU rotation; both :func:`ecef_to_enu_matrix` and
+    :func:`ecef_to_ned_matrix` are built from them. Compiled, for the hitch kinematics.
+    """
     sl, cl = math.sin(lat_rad), math.cos(lat_rad)
     so, co = math.sin(lon_rad), math.cos(lon_rad)
-    return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
+    return (-so, co, 0.0), (-sl * co, -sl * so, cl), (cl * co, cl * so, sl)
+
+
+@numba.njit(cache=True)
+def ecef_to_enu_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
+    """Rotation matrix taking ECEF vectors to ENU at geodetic (lat, lon)."""
+    e, n, u = enu_axes_in_ecef(lat_rad, lon_rad)
+    return np.array([[e[0], e[1], e[2]], [n[0], n[1], n[2]], [u[0], u[1], u[2]]])
+
+
+@numba.njit(cache=True)
+def ecef_to_ned_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
+    """Rotation matrix taking ECEF vectors to NED at geodetic (lat, lon)."""
+    e, n, u = enu_axes_in_ecef(lat_rad, lon_rad)
+    return np.array([[n[0], n[1], n[2]], [e[0], e[1], e[2]], [-u[0], -u[1], -u[2]]])
+
+
+def enu_to_ned_components(east: float, north: float, up: float) -> tuple[float, float, float]:
+    """ENU components to NED (north, east, down): the axis swap, on plain floats."""
+    return north, east, -up
 
 
 def enu_to_ned(v: np.ndarray) -> np.ndarray:
-    """ENU vector to NED (axis swap)."""
-    v = np.asarray(v, dtype=float)
-    return np.array([v[1], v[0], -v[2]])
+    """ENU vector to NED (:func:`enu_to_ned_components` on an array)."""
+    return np.array(enu_to_ned_components(*np.asarray(v, dtype=float).tolist()))
+
+
+class EnuFrame:
+    """The project's flat-earth ENU frame: the tangent plane at a geodetic origin (height 0, WGS84).
+
+    Parameters
+    ----------
+    origin_lat_rad, origin_lon_rad : float
+        Geodetic latitude and longitude of the origin [rad].
+
+    Attributes
+    ----------
+    origin_ecef_m : numpy.ndarray (3,)
+        The origin in ECEF [m].
+    ecef_to_enu : numpy.ndarray (3, 3)
+        The constant rotation from ECEF to these ENU axes.
+    """
+
+    def __init__(self, origin_lat_rad: float, origin_lon_rad: float) -> None:
+        self.origin_lat_rad = float(origin_lat_rad)
+        self.origin_lon_rad = float(origin_lon_rad)
+        self.origin_ecef_m = geodetic_to_ecef(self.origin_lat_rad, self.origin_lon_rad, 0.0)
+        self.ecef_to_enu = ecef_to_enu_matrix(self.origin_lat_rad, self.origin_lon_rad)
+
+    def vector_to_ecef(self, vector_enu: np.ndarray) -> np.ndarray:
+        """An ENU vector (a direction or a velocity) in ECEF axes."""
+        return self.ecef_to_enu.T @ np.asarray(vector_enu, dtype=float)
+
+    def to_geodetic(self, position_enu_m: np.ndarray) -> tuple[float, float, float]:
+        """ENU position [m] to geodetic (lat [rad], lon [rad], ellipsoidal height [m])."""
+        return ecef_to_geodetic(self.origin_ecef_m + self.vector_to_ecef(position_enu_m))
 
 
 @numba.njit(cache=True)
@@ -96,6 +147,39 @@ def local_to_body(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.n
     )
 
 
+@numba.njit(cache=True)
+def air_velocity_body(airspeed_m_s: float, alpha_rad: float, beta_rad: float) -> np.ndarray:
+    """Air-relative velocity in body axes from airspeed, angle of attack and side-slip (wind to body axes).
+
+    V (cos a cos b, sin b, sin a cos b): x forward, y right, z down.
+    """
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
+    cb, sb = math.cos(beta_rad), math.sin(beta_rad)
+    return np.array([airspeed_m_s * ca * cb, airspeed_m_s * sb, airspeed_m_s * sa * cb])
+
+
+@numba.njit(cache=True)
+def air_velocity_enu(
+    airspeed_m_s: float,
+    alpha_rad: float,
+    beta_rad: float,
+    roll_rad: float,
+    pitch_rad: float,
+    heading_rad: float,
+) -> tuple[float, float, float]:
+    """Air-relative velocity (east, north, up) [m/s] from the air data and the Euler angles.
+
+    :func:`air_velocity_body` rotated by the transpose of :func:`local_to_body` (body to NED),
+    then NED to ENU. Compiled and on plain floats: the autopilot calls it at every frame.
+    """
+    v = air_velocity_body(airspeed_m_s, alpha_rad, beta_rad)
+    m = local_to_body(roll_rad, pitch_rad, heading_rad)
+    north = m[0, 0] * v[0] + m[1, 0] * v[1] + m[2, 0] * v[2]
+    east = m[0, 1] * v[0] + m[1, 1] * v[1] + m[2, 1] * v[2]
+    down = m[0, 2] * v[0] + m[1, 2] * v[1] + m[2, 2] * v[2]
+    return east, north, -down
+
+
 def level_flight_attitude(
     alpha_rad: float, beta_rad: float, roll_rad: float, track_rad: float
 ) -> tuple[float, float]:
@@ -107,8 +191,7 @@ def level_flight_attitude(
     """
     ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
     cb, sb = math.cos(beta_rad), math.sin(beta_rad)
-    v_b = np.array([ca * cb, sb, sa * cb])
     theta = math.atan2(math.sin(roll_rad) * sb + math.cos(roll_rad) * sa * cb, ca * cb)
-    d = local_to_body(roll_rad, theta, 0.0).T @ v_b
+    d = local_to_body(roll_rad, theta, 0.0).T @ air_velocity_body(1.0, alpha_rad, beta_rad)
     psi = (track_rad - math.atan2(d[1], d[0])) % (2.0 * math.pi)
     return theta, psi

@@ -1,0 +1,410 @@
+"""Steady-turn trim of the JSBSim towplane with the tow force applied.
+
+:func:`initialize_orbit` solves for alpha, bank, throttle, elevator, aileron and rudder with
+``scipy.optimize.least_squares`` (finite-difference step 1e-3: the aerodynamics are table
+look-ups), with the six body accelerations and the turn-rate error as residuals. JSBSim's own trim
+often fails in a steady turn with a tow force and does not write its result back to the initial
+conditions (DESIGN.md section 8).
+
+Each evaluation (:func:`_place_on_orbit`) writes a complete IC (attitude, body velocities, the
+body rates of the steady turn), runs ``run_ic()``, settles the engine with the airframe frozen
+(JSBSim's own ``get_steady_state`` does not converge right after ``run_ic()``), re-applies the IC,
+and evaluates the derivatives at zero time step three times (alpha-dot uses the previous pass's
+accelerations).
+
+Earth rotation stays on in JSBSim (Coriolis acceleration 2 Omega_e V ~ 5e-3 m/s^2 at 35 m/s);
+the trim absorbs it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from cosim.flight.controls import Controls
+from cosim.flight.frames import (
+    M_PER_FT,
+    N_PER_LBF,
+    EnuFrame,
+    air_velocity_body,
+    ecef_to_enu_matrix,
+    enu_to_ned,
+    level_flight_attitude,
+    local_to_body,
+)
+from cosim.physics.atmosphere import WindField, isa_density
+
+#: Engine settling with the airframe frozen: step, frames per convergence check, tolerance.
+_SETTLE_DT_S = 1.0 / 120.0
+_SETTLE_CHUNK = 30
+_SETTLE_MAX_CHUNKS = 200
+_SETTLE_RPM_TOL = 1e-4
+#: Below this engine speed the trim restarts the engine (a trial at idle may have stopped it).
+_RESTART_RPM = 500.0
+#: JSBSim's airframe integrators, frozen while the engine settles.
+_INTEGRATORS = (
+    "simulation/integrator/rate/rotational",
+    "simulation/integrator/rate/translational",
+    "simulation/integrator/position/rotational",
+    "simulation/integrator/position/translational",
+)
+
+
+class TrimmableAircraft(Protocol):
+    """What the trim uses of the JSBSim wrapper (:class:`cosim.flight.towplane.Towplane`)."""
+
+    #: The ``jsbsim.FGFDMExec``.
+    fdm: Any
+    #: JSBSim time step [s].
+    dt_s: float
+    #: The ENU frame of the wrapper's positions.
+    frame: EnuFrame
+    #: Frames run so far to settle the engine (a cost counter the trim adds to).
+    settle_frames: int
+
+    def set_controls(self, controls: Controls) -> Controls: ...
+
+    def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray: ...
+
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None: ...
+
+
+@dataclass(frozen=True)
+class TrimResult:
+    """Outcome of :func:`initialize_orbit`.
+
+    Attributes
+    ----------
+    controls : Controls
+        The trimmed controls (already applied to the model).
+    alpha_rad, beta_rad, bank_rad, pitch_rad, heading_rad : float
+        Trimmed aerodynamic and Euler angles (bank positive right wing down; a counter-clockwise
+        orbit has a negative bank).
+    throttle : float
+        Same as ``controls.throttle``.
+    turn_rate_rad_s : float
+        Commanded rate of turn about ENU +z (positive counter-clockwise).
+    residual_norm : float
+        Norm of the scaled residual vector (body accelerations in m/s^2, angular accelerations
+        in rad/s^2 times 10 m, turn-rate error in rad/s times the airspeed).
+    residuals : numpy.ndarray
+        The residuals (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], psidot error [rad/s]).
+    success : bool
+        True when the residual norm is below ``tolerance`` and no control is saturated.
+    evaluations : int
+        Number of model evaluations used.
+    message : str
+        Solver message.
+    """
+
+    controls: Controls
+    alpha_rad: float
+    beta_rad: float
+    bank_rad: float
+    pitch_rad: float
+    heading_rad: float
+    throttle: float
+    turn_rate_rad_s: float
+    residual_norm: float
+    residuals: np.ndarray
+    success: bool
+    evaluations: int
+    message: str
+
+
+@dataclass(frozen=True)
+class _Orbit:
+    """The orbit point to trim at (the arguments of :func:`initialize_orbit`)."""
+
+    radius_m: float
+    airspeed_m_s: float
+    altitude_m: float
+    azimuth_rad: float
+    center_enu_m: np.ndarray
+    direction: int
+    wind: WindField | None
+
+
+def initialize_orbit(
+    aircraft: TrimmableAircraft,
+    radius_m: float,
+    airspeed_m_s: float,
+    altitude_m: float,
+    azimuth_rad: float = 0.0,
+    tow_force_enu_N: np.ndarray | None = None,
+    center_enu_m: tuple[float, float] = (0.0, 0.0),
+    direction: int = 1,
+    wind: WindField | None = None,
+    *,
+    beta_rad: float = 0.0,
+    tolerance: float = 1e-3,
+    initial_controls: Controls | None = None,
+) -> TrimResult:
+    """Place the aircraft on a level circular orbit and trim it there with the tow force applied.
+
+    Parameters
+    ----------
+    aircraft : TrimmableAircraft
+        The JSBSim wrapper (:class:`cosim.flight.towplane.Towplane`); left at the trimmed IC
+        with the trimmed controls, the tow force and the wind applied, and the clock at 0.
+    radius_m, airspeed_m_s, altitude_m : float
+        Orbit radius, true airspeed and ENU altitude. ``radius_m = math.inf`` trims straight
+        and level flight at the centre, along the direction the orbit tangent would have.
+    azimuth_rad : float
+        Position angle on the orbit, from east towards north, about the centre.
+    tow_force_enu_N : array_like (3,), optional
+        Tow force acting at the IC [N, ENU]; it stays applied after the trim.
+    center_enu_m : (float, float)
+        Orbit centre (east, north) [m].
+    direction : {+1, -1}
+        +1 counter-clockwise seen from above (the project's convention), -1 clockwise.
+    wind : WindField, optional
+        Wind; the IC heading is chosen so that the ground track follows the orbit tangent at
+        the given airspeed. The trim is then for the local (instantaneous) condition, with the
+        turn rate airspeed / radius.
+    beta_rad : float
+        Side-slip held fixed in the trim (0: coordinated).
+    tolerance : float
+        Residual norm below which the trim counts as a success.
+    initial_controls : Controls, optional
+        Starting guess.
+
+    Returns
+    -------
+    TrimResult
+
+    Raises
+    ------
+    ValueError
+        For a direction other than +-1, a non-positive radius or airspeed, or a wind too strong
+        for the airspeed.
+
+    Notes
+    -----
+    Unknowns: alpha, bank, throttle, elevator, aileron, rudder. Residuals: the six body
+    accelerations and the turn-rate error (least squares, finite-difference step 1e-3; the
+    aerodynamics are table look-ups). The body rates of the IC are those of the steady turn.
+    """
+    if direction not in (1, -1):
+        raise ValueError("direction must be +1 (counter-clockwise) or -1 (clockwise)")
+    if not radius_m > 0 or not airspeed_m_s > 0:
+        raise ValueError("radius_m and airspeed_m_s must be positive")
+    force = np.zeros(3) if tow_force_enu_N is None else np.asarray(tow_force_enu_N, dtype=float)
+    orbit = _Orbit(
+        radius_m=float(radius_m),
+        airspeed_m_s=float(airspeed_m_s),
+        altitude_m=float(altitude_m),
+        azimuth_rad=float(azimuth_rad),
+        center_enu_m=np.asarray(center_enu_m, dtype=float),
+        direction=int(direction),
+        wind=wind,
+    )
+    aircraft.set_tow_force(force)
+    alpha0, bank0, elevator0 = _initial_guess(aircraft.fdm, orbit, force)
+    lower = np.array([-0.2, -1.3, 0.0, -1.0, -1.0, -1.0])
+    upper = np.array([0.35, 1.3, 1.0, 1.0, 1.0, 1.0])
+    scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0, airspeed_m_s])
+    psidot_target = -direction * airspeed_m_s / radius_m
+    count = [0]
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        count[0] += 1
+        ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
+        _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
+        d = _derivatives(aircraft.fdm)
+        d[6] -= psidot_target
+        return d * scale
+
+    if initial_controls is not None:
+        c = initial_controls
+        guesses = [np.array([alpha0, bank0, c.throttle, c.elevator, c.aileron, c.rudder])]
+    else:
+        guesses = []
+    # The piston engine's thrust is very non-linear in throttle (fine-pitch stop below
+    # about 0.9): try a few throttle settings until one converges.
+    guesses += [np.array([alpha0, bank0, t, elevator0, 0.0, 0.0]) for t in (0.75, 0.9, 0.6, 0.97)]
+    best = None
+    for x0 in guesses:
+        x0 = np.clip(x0, lower + 1e-6, upper - 1e-6)
+        sol = least_squares(
+            residual,
+            x0,
+            bounds=(lower, upper),
+            diff_step=1e-3,
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=400,
+        )
+        if best is None or sol.cost < best.cost:
+            best = sol
+        if np.sqrt(2.0 * sol.cost) < tolerance:
+            break
+    sol = best
+    x = sol.x
+    ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
+    psi, psidot = _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
+    res = _derivatives(aircraft.fdm)
+    res[6] -= psidot_target
+    norm = float(np.linalg.norm(res * scale))
+    saturated = bool(
+        np.any(np.isclose(x[2:], lower[2:], atol=1e-4)) or np.any(np.isclose(x[2:], upper[2:], atol=1e-4))
+    )
+    return TrimResult(
+        controls=ctl,
+        alpha_rad=float(x[0]),
+        beta_rad=float(beta_rad),
+        bank_rad=float(x[1]),
+        pitch_rad=aircraft.fdm["attitude/theta-rad"],
+        heading_rad=psi,
+        throttle=float(x[2]),
+        turn_rate_rad_s=-psidot,
+        residual_norm=norm,
+        residuals=res,
+        success=bool(norm < tolerance and not saturated),
+        evaluations=count[0] + 1,
+        message=str(sol.message),
+    )
+
+
+def _initial_guess(fdm: Any, orbit: _Orbit, force: np.ndarray) -> tuple[float, float, float]:
+    """Starting alpha, bank and elevator from the tug's lift and pitching-moment curves (docs/towplane.md)."""
+    g = 9.80665
+    v = orbit.airspeed_m_s
+    bank0 = -orbit.direction * math.atan(v**2 / (g * orbit.radius_m))
+    rho = float(isa_density(orbit.altitude_m))
+    weight = fdm["inertia/weight-lbs"] * N_PER_LBF - force[2]
+    area = fdm["metrics/Sw-sqft"] * M_PER_FT**2
+    cl = weight / math.cos(bank0) / (0.5 * rho * v**2 * area)
+    alpha0 = float(np.clip((cl - 0.25) / 4.8, -0.1, 0.25))
+    elevator0 = float(np.clip((0.04 - 0.89 * alpha0) / 1.28 / 0.4363, -0.9, 0.9))
+    return alpha0, bank0, elevator0
+
+
+def _place_on_orbit(
+    aircraft: TrimmableAircraft, orbit: _Orbit, alpha: float, beta: float, bank: float, controls: Controls
+) -> tuple[float, float]:
+    """Write the IC for the orbit point and angles, run_ic, settle the engine, return (psi, psidot)."""
+    f = aircraft.fdm
+    theta_pos = orbit.azimuth_rad
+    radial = np.array([math.cos(theta_pos), math.sin(theta_pos), 0.0])
+    pos = np.array([orbit.center_enu_m[0], orbit.center_enu_m[1], orbit.altitude_m])
+    if math.isfinite(orbit.radius_m):
+        pos = pos + orbit.radius_m * radial
+    tangent = orbit.direction * np.array([-math.sin(theta_pos), math.cos(theta_pos), 0.0])
+    lat, lon, h = aircraft.frame.to_geodetic(pos)
+    # Course over ground along the tangent, in the ENU axes at the aircraft.
+    t_local = ecef_to_enu_matrix(lat, lon) @ aircraft.frame.vector_to_ecef(tangent)
+    wind = np.zeros(3) if orbit.wind is None else np.asarray(orbit.wind.velocity(pos[2]))
+    # Air-relative velocity direction: ground velocity V_g t minus wind with |v_air| = V.
+    v_air_dir = _air_direction(t_local, wind, orbit.airspeed_m_s)
+    chi_air = math.atan2(v_air_dir[0], v_air_dir[1])
+    psidot = -orbit.direction * orbit.airspeed_m_s / orbit.radius_m
+    theta, psi = level_flight_attitude(alpha, beta, bank, chi_air)
+    # Ground velocity in body axes: air velocity plus wind (the propagated state is
+    # earth-relative; JSBSim's airspeed is that minus the atmosphere's wind).
+    v_body_air = air_velocity_body(orbit.airspeed_m_s, alpha, beta)
+    v_body = v_body_air + local_to_body(bank, theta, psi) @ enu_to_ned(wind)
+    f["ic/lat-geod-rad"] = lat
+    f["ic/long-gc-rad"] = lon
+    f["ic/h-sl-ft"] = h / M_PER_FT
+    aircraft.set_wind(orbit.wind, pos[2])
+    # Attitude first, then all three body velocities, so that nothing depends on the previous IC.
+    f["ic/phi-rad"] = bank
+    f["ic/theta-rad"] = theta
+    f["ic/psi-true-rad"] = psi
+    f["ic/u-fps"] = v_body[0] / M_PER_FT
+    f["ic/v-fps"] = v_body[1] / M_PER_FT
+    f["ic/w-fps"] = v_body[2] / M_PER_FT
+    # The body rates of a steady turn at psi-dot (theta-dot = phi-dot = 0).
+    f["ic/p-rad_sec"] = -psidot * math.sin(theta)
+    f["ic/q-rad_sec"] = psidot * math.cos(theta) * math.sin(bank)
+    f["ic/r-rad_sec"] = psidot * math.cos(theta) * math.cos(bank)
+    aircraft.set_controls(controls)
+    _run_ic(aircraft, orbit.wind, pos[2])
+    if not f["propulsion/engine/set-running"] or f["propulsion/engine/engine-rpm"] < _RESTART_RPM:
+        # Starting the engine resets the throttle and mixture commands: apply them again.
+        f["propulsion/set-running"] = -1
+        aircraft.set_controls(controls)
+    aircraft.settle_frames += _settle_engine(f, aircraft.dt_s)
+    # The settling ran with the airframe frozen in inertial space while the earth turned
+    # beneath it: apply the IC again (the engine state is kept) and restart the clock.
+    _run_ic(aircraft, orbit.wind, pos[2])
+    f.set_sim_time(0.0)
+    return psi, psidot
+
+
+def _run_ic(aircraft: TrimmableAircraft, wind: WindField | None, altitude_m: float) -> None:
+    """JSBSim's ``run_ic()``, then the wind again (run_ic() resets it to the IC's, zero)."""
+    if not aircraft.fdm.run_ic():
+        raise RuntimeError("JSBSim run_ic() failed")
+    aircraft.set_wind(wind, altitude_m)
+
+
+def _settle_engine(fdm: Any, dt_s: float) -> int:
+    """Bring the engine and propeller to their steady state at the current flight condition.
+
+    The airframe integrators are frozen and JSBSim is run (with a longer step) until the
+    engine speed stops changing; then the step `dt_s` is restored. ``FGPropulsion.get_steady_state``
+    is not used: right after ``run_ic()`` the engine sees a zero time step and it does not converge.
+    Returns the number of frames run.
+    """
+    f = fdm
+    saved = [f[name] for name in _INTEGRATORS]
+    for name in _INTEGRATORS:
+        f[name] = 0
+    f["propulsion/fuel_freeze"] = 1
+    f.set_dt(_SETTLE_DT_S)
+    rpm = f["propulsion/engine/engine-rpm"]
+    frames = 0
+    for _ in range(_SETTLE_MAX_CHUNKS):
+        for _ in range(_SETTLE_CHUNK):
+            f.run()
+        frames += _SETTLE_CHUNK
+        new = f["propulsion/engine/engine-rpm"]
+        if abs(new - rpm) < _SETTLE_RPM_TOL:
+            break
+        rpm = new
+    f.set_dt(dt_s)
+    f["propulsion/fuel_freeze"] = 0
+    for name, value in zip(_INTEGRATORS, saved, strict=True):
+        f[name] = value
+    return frames
+
+
+def _air_direction(ground_dir: np.ndarray, wind: np.ndarray, airspeed: float) -> np.ndarray:
+    """Unit air-relative velocity direction for a ground track along `ground_dir` (ENU)."""
+    w_along = float(wind @ ground_dir)
+    w_perp = wind - w_along * ground_dir
+    disc = airspeed**2 - float(w_perp @ w_perp)
+    if disc <= 0.0:
+        raise ValueError("wind too strong for the requested airspeed")
+    vg = w_along + math.sqrt(disc)
+    v_air = vg * ground_dir - wind
+    return v_air / np.linalg.norm(v_air)
+
+
+def _derivatives(fdm: Any) -> np.ndarray:
+    """Body accelerations and turn rate at the current state, without advancing time."""
+    f = fdm
+    # JSBSim's alpha-dot and beta-dot use the previous pass's body accelerations: iterate the
+    # zero-time-step evaluation to its fixed point so that the result depends on the state only.
+    f.suspend_integration()
+    for _ in range(3):
+        f.run()
+    f.resume_integration()
+    return np.array(
+        [
+            f["accelerations/udot-ft_sec2"] * M_PER_FT,
+            f["accelerations/vdot-ft_sec2"] * M_PER_FT,
+            f["accelerations/wdot-ft_sec2"] * M_PER_FT,
+            f["accelerations/pdot-rad_sec2"],
+            f["accelerations/qdot-rad_sec2"],
+            f["accelerations/rdot-rad_sec2"],
+            f["velocities/psidot-rad_sec"],
+        ]
+    )
