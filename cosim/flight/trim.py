@@ -36,7 +36,7 @@ from cosim.flight.frames import (
     level_flight_attitude,
     local_to_body,
 )
-from cosim.physics.atmosphere import WindField, isa_density
+from cosim.physics.atmosphere import GRAVITY_M_S2, WindField, isa_density
 
 #: Engine settling with the airframe frozen: step, frames per convergence check, tolerance.
 _SETTLE_DT_S = 1.0 / 120.0
@@ -273,9 +273,8 @@ def initialize_orbit(
 
 def _initial_guess(fdm: Any, orbit: _Orbit, force: np.ndarray) -> tuple[float, float, float]:
     """Starting alpha, bank and elevator from the tug's lift and pitching-moment curves (docs/towplane.md)."""
-    g = 9.80665
     v = orbit.airspeed_m_s
-    bank0 = -orbit.direction * math.atan(v**2 / (g * orbit.radius_m))
+    bank0 = -orbit.direction * math.atan(v**2 / (GRAVITY_M_S2 * orbit.radius_m))
     rho = float(isa_density(orbit.altitude_m))
     weight = fdm["inertia/weight-lbs"] * N_PER_LBF - force[2]
     area = fdm["metrics/Sw-sqft"] * M_PER_FT**2
