@@ -27,7 +27,7 @@ Gains come from :func:`design_gains`: python-control loop shaping on the SI line
 trimmed JSBSim towplane (:meth:`cosim.flight.towplane.Towplane.linearize`), loop by loop (yaw, roll,
 pitch, altitude, speed, guidance, along-track), each closed around the loops before it. Every
 PD/PID pair is solved exactly for a crossover frequency and a phase margin at that frequency
-(the loop transfer is linear in the two gains). :func:`analyse` then breaks each loop in turn with
+(the loop transfer is linear in the two gains). :func:`analyze` then breaks each loop in turn with
 all the others closed and reports gain and phase margins, crossover and closed-loop bandwidth
 (:class:`DesignReport`; ``python -m cosim.flight.autopilot`` prints it). The controls act one JSBSim
 frame late and are held over a frame: the analysis includes a 1.5-frame delay (second-order
@@ -93,7 +93,7 @@ def bank_for_left_acceleration(a_left_m_s2: float, gravity_m_s2: float = _G) -> 
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Gains:
-    """Autopilot gains (SI; control surfaces and throttle in normalised units).
+    """Autopilot gains (SI; control surfaces and throttle in normalized units).
 
     Inner loops (``u = u_trim - (k1 (e + w_i * integral e) + k2 * rate)``):
 
@@ -183,7 +183,7 @@ class LoopMargins:
 
 @dataclass(frozen=True)
 class DesignReport:
-    """Result of :func:`analyse`: the design point, the gains, margins and closed-loop poles."""
+    """Result of :func:`analyze`: the design point, the gains, margins and closed-loop poles."""
 
     trim: dict
     gains: Gains
@@ -273,8 +273,8 @@ def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | No
     Latitude, longitude, heading and engine speed are dropped. JSBSim's engine-speed state
     (constant-speed propeller on its governor) feeds no other state (its column is zero but for
     its own +0.03 /s entry), so it is neither a flight mode nor observable. The heading's columns
-    in JSBSim's linearisation come from the tow force (fixed in the local frame during the
-    linearisation, while the real cable turns with the track) and the earth's rotation. The
+    in JSBSim's linearization come from the tow force (fixed in the local frame during the
+    linearization, while the real cable turns with the track) and the earth's rotation. The
     heading-rate row drives the course-error state:
     d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course, d(along)/dt = -dV.
     """
@@ -320,7 +320,7 @@ def _jacobian_row(fun, names: tuple[str, ...], x0: dict, h: float = 1e-6) -> np.
 
 
 def _signal_rows(plant: _DesignPlant) -> dict[str, np.ndarray]:
-    """Linearised feedback signals of the run-time law, as rows acting on the design state."""
+    """Linearized feedback signals of the run-time law, as rows acting on the design state."""
     x0 = plant.x0
     return {
         "phi": _row(roll_rad=1.0),
@@ -514,7 +514,7 @@ def _solve_pd(G1: complex, G2: complex, wc: float, pm: float, wi_ratio: float) -
     When the exact solution needs a negative gain (the plant already has the phase, e.g. a
     well-damped roll mode needs no rate feedback), the rate gain is set to zero and k1 alone
     gives the crossover; the phase margin is then whatever the plant leaves (reported by
-    :func:`analyse`).
+    :func:`analyze`).
     """
     a1 = (1.0 + wi_ratio * wc / (1j * wc)) * G1
     target = -np.exp(1j * pm)
@@ -566,7 +566,7 @@ def design_gains(
     dt_s: float = 1.0 / 120.0,
     targets: DesignTargets | None = None,
 ) -> Gains:
-    """Design the gains by sequential loop shaping on the linearised JSBSim towplane.
+    """Design the gains by sequential loop shaping on the linearized JSBSim towplane.
 
     Parameters
     ----------
@@ -610,39 +610,43 @@ def design_gains(
             "-thetadot": -rows["thetadot"],
         }.get(name, rows.get(name))
 
+    def pi_loop(loop, signal, w, integral_ratio):
+        # Gain and integral corner of a PI law with |L(j w)| = 1.
+        (G1,) = resp(loop, w, [signal])
+        wi = integral_ratio * w
+        return _pi_gain(G1, w, wi), wi
+
+    def pd_loop(loop, signals, w, phase_margin, integral_ratio):
+        # Gains of a PD (PID) law with crossover w and that phase margin there.
+        G1, G2 = resp(loop, w, signals)
+        return _solve_pd(G1, G2, w, phase_margin, integral_ratio)
+
     # 1. yaw damper on the yaw-rate deviation: the gain that damps the Dutch roll to the target
     #    damping ratio (closed-loop eigenvalues over a gain scan, the root locus), then a
     #    side-slip PI to the side-slip crossover.
     kr = _yaw_damper_gain(ct, plant, g, rows, dt_s, d, t.dutch_roll_damping)
     g = replace(g, yaw_rate_s=kr)
-    w = t.sideslip_crossover_rad_s
-    (G1,) = resp("yaw", w, ["beta"])
-    wi = t.sideslip_integral_ratio * w
-    g = replace(g, sideslip=_pi_gain(G1, w, wi), sideslip_integral_rad_s=wi)
+    k, wi = pi_loop("yaw", "beta", t.sideslip_crossover_rad_s, t.sideslip_integral_ratio)
+    g = replace(g, sideslip=k, sideslip_integral_rad_s=wi)
     # 2. roll
     w = t.roll_crossover_rad_s
-    G1, G2 = resp("roll", w, ["phi", "phidot"])
-    kp, kd = _solve_pd(G1, G2, w, t.roll_phase_margin_rad, t.roll_integral_ratio)
+    kp, kd = pd_loop("roll", ["phi", "phidot"], w, t.roll_phase_margin_rad, t.roll_integral_ratio)
     g = replace(g, roll_rad=kp, roll_rate_s=kd, roll_integral_rad_s=t.roll_integral_ratio * w)
     # 3. pitch
-    w = t.pitch_crossover_rad_s
-    G1, G2 = resp("pitch", w, ["-theta", "-thetadot"])
-    kp, kd = _solve_pd(G1, G2, w, t.pitch_phase_margin_rad, 0.0)
+    kp, kd = pd_loop("pitch", ["-theta", "-thetadot"], t.pitch_crossover_rad_s, t.pitch_phase_margin_rad, 0.0)
     g = replace(g, pitch=kp, pitch_rate_s=kd)
     # 4. altitude (break at the pitch command)
     w = t.altitude_crossover_rad_s
-    G1, G2 = resp("altitude", w, ["h", "hdot"])
-    kp, kd = _solve_pd(G1, G2, w, t.altitude_phase_margin_rad, t.altitude_integral_ratio)
+    kp, kd = pd_loop("altitude", ["h", "hdot"], w, t.altitude_phase_margin_rad, t.altitude_integral_ratio)
     g = replace(g, altitude_rad_m=kp, climb_rad_s_m=kd, altitude_integral_rad_s=t.altitude_integral_ratio * w)
     # 5. speed PI: |L(j wc)| = 1
-    w = t.speed_crossover_rad_s
-    (G1,) = resp("speed", w, ["V"])
-    wi = t.speed_integral_ratio * w
-    g = replace(g, speed_per_m_s=_pi_gain(G1, w, wi), speed_integral_rad_s=wi)
+    k, wi = pi_loop("speed", "V", t.speed_crossover_rad_s, t.speed_integral_ratio)
+    g = replace(g, speed_per_m_s=k, speed_integral_rad_s=wi)
     # 6. guidance (break at the bank command); gains converted to lateral acceleration.
     w = t.guidance_crossover_rad_s
-    G1, G2 = resp("guidance", w, ["cross", "cross_rate"])
-    ke, kd = _solve_pd(G1, G2, w, t.guidance_phase_margin_rad, t.guidance_integral_ratio)
+    ke, kd = pd_loop(
+        "guidance", ["cross", "cross_rate"], w, t.guidance_phase_margin_rad, t.guidance_integral_ratio
+    )
     c2 = math.cos(plant.x0["roll_rad"]) ** 2
     g = replace(
         g,
@@ -693,7 +697,7 @@ def _margins(ct, name: str, sig: str, L) -> LoopMargins:
     )
 
 
-def analyse(
+def analyze(
     lin: LinearModel,
     gains: Gains,
     radius_m: float = DESIGN_RADIUS_M,
@@ -712,7 +716,7 @@ def analyse(
         # Negative feedback convention: L = -(open-end output / open-end input).
         L = -_closed(ct, plant, gains, rows, mode, dt_s, delay_frames, name)
         loops.append(_margins(ct, name, sig, L))
-    # All loops closed (path mode): close the along-track loop, the last one analysed, again.
+    # All loops closed (path mode): close the along-track loop, the last one analyzed, again.
     poles = np.linalg.eigvals(ct.feedback(L, 1).A)
     ol = np.linalg.eigvals(plant.A[:9, :9])
     x0 = plant.x0
@@ -754,7 +758,7 @@ def linearize_design_point(
     dt_s: float = 1.0 / 120.0,
 ) -> tuple[LinearModel, dict]:
     """Trim a private :class:`Towplane` on a counter-clockwise orbit with the tow load and
-    linearise it there (``Towplane.linearize`` disturbs the state, so never on the flying one).
+    linearize it there (``Towplane.linearize`` disturbs the state, so never on the flying one).
 
     Returns the linear model and a dict describing the trim.
     """
@@ -786,11 +790,11 @@ def design(
     tow_tension_N: float = DESIGN_TOW_TENSION_N,
     dt_s: float = 1.0 / 120.0,
 ) -> tuple[Gains, DesignReport]:
-    """Trim, linearise, design and analyse at an orbit (cached per process)."""
+    """Trim, linearize, design and analyze at an orbit (cached per process)."""
     lin, info = linearize_design_point(model, radius_m, airspeed_m_s, altitude_m, tow_tension_N, dt_s)
     targets = DesignTargets()
     gains = design_gains(lin, radius_m, dt_s=dt_s, targets=targets)
-    report = analyse(lin, gains, radius_m, dt_s=dt_s, delay_frames=targets.delay_frames, trim=info)
+    report = analyze(lin, gains, radius_m, dt_s=dt_s, delay_frames=targets.delay_frames, trim=info)
     return gains, report
 
 

@@ -1,4 +1,4 @@
-"""The towplane's normalised control commands, and the scalar clip both the wrapper and the autopilot use."""
+"""The towplane's normalized control commands, and the scalar clip both the wrapper and the autopilot use."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Controls:
-    """Normalised control commands.
+    """Normalized control commands.
 
     Parameters
     ----------

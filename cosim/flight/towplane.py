@@ -65,7 +65,6 @@ from cosim.flight.hitch import (
     hitch_kinematics,
 )
 from cosim.flight.linearization import LinearModel
-from cosim.flight.trim import TrimResult
 from cosim.physics.atmosphere import WindField
 
 #: Frames by which a tow force written before run() k lags: it acts from step k + 1.
@@ -316,7 +315,7 @@ class Towplane:
         """Set the force the cable puts on the towplane, in ENU [N].
 
         It is converted once to NED lbf and written as direction components with magnitude 1
-        (JSBSim does not renormalise the direction). It acts from the next frame but one; see the
+        (JSBSim does not renormalize the direction). It acts from the next frame but one; see the
         module docstring.
         """
         force = np.asarray(force_enu_N, dtype=float)
@@ -342,7 +341,7 @@ class Towplane:
         aileron: float | None = None,
         rudder: float | None = None,
     ) -> Controls:
-        """Set the normalised commands (a :class:`Controls` or individual keywords); returns them.
+        """Set the normalized commands (a :class:`Controls` or individual keywords); returns them.
 
         Values are clipped to their ranges (throttle 0..1, surfaces -1..1).
         """
@@ -396,40 +395,10 @@ class Towplane:
                 raise RuntimeError("JSBSim run() returned False")
 
     # ----- trim and linearization ------------------------------------------------------------
-    def initialize_orbit(
-        self,
-        radius_m: float,
-        airspeed_m_s: float,
-        altitude_m: float,
-        azimuth_rad: float = 0.0,
-        tow_force_enu_N: np.ndarray | None = None,
-        center_enu_m: tuple[float, float] = (0.0, 0.0),
-        direction: int = 1,
-        wind: WindField | None = None,
-        *,
-        beta_rad: float = 0.0,
-        tolerance: float = 1e-3,
-        initial_controls: Controls | None = None,
-    ) -> TrimResult:
-        """Place the towplane on a level circular orbit and trim it there with the tow force applied.
-
-        :func:`cosim.flight.trim.initialize_orbit` on this towplane: the parameters, result and
-        method are documented there.
-        """
-        return trim.initialize_orbit(
-            self,
-            radius_m,
-            airspeed_m_s,
-            altitude_m,
-            azimuth_rad,
-            tow_force_enu_N,
-            center_enu_m,
-            direction,
-            wind,
-            beta_rad=beta_rad,
-            tolerance=tolerance,
-            initial_controls=initial_controls,
-        )
+    #: Place the towplane on a level circular orbit and trim it there with the tow force applied:
+    #: :func:`cosim.flight.trim.initialize_orbit`, bound as a method (``towplane.initialize_orbit(
+    #: radius_m, airspeed_m_s, altitude_m, ...)``), so that its signature and defaults live in one place.
+    initialize_orbit = trim.initialize_orbit
 
     def linearize(self) -> LinearModel:
         """Linear model about the current (trimmed) state, in SI.
