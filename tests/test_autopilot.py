@@ -14,7 +14,8 @@ pytest.importorskip("control")
 
 from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
 
-from cosim.flight.autopilot import Autopilot, design  # noqa: E402
+from cosim.flight.autopilot import Autopilot  # noqa: E402
+from cosim.flight.autopilot_design import design  # noqa: E402
 from cosim.flight.towplane import Towplane  # noqa: E402
 
 
