@@ -662,6 +662,270 @@ def _choose_sign(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return sigma * norm, sigma[:, None] * direction
 
 
+@dataclass
+class _InverseGrid:
+    """The time grid of one inverse: the output times inside a padded grid, with its spectral tools.
+
+    Attributes
+    ----------
+    t_out : numpy.ndarray, shape (M,)
+        The output times.
+    t : numpy.ndarray, shape (N,)
+        The padded grid (``t_out`` plus ``pad`` samples before and, unless causal, after).
+    dt : float
+        Sample spacing [s].
+    pad : int
+        Padding samples before the window.
+    periodic : bool
+        The grid is whole periods of a periodic path (FFT, no padding).
+    spectral : SpectralDifferentiator or None
+        The zero-phase differentiator (None for the causal scheme).
+    frame : _Frame
+        The path's rotating reference frame on the padded grid.
+    """
+
+    t_out: np.ndarray
+    t: np.ndarray
+    dt: float
+    pad: int
+    periodic: bool
+    spectral: SpectralDifferentiator | None
+    frame: _Frame
+
+    @property
+    def window(self) -> slice:
+        """The output times within the padded grid."""
+        return slice(self.pad, self.pad + self.t_out.size)
+
+
+def _inverse_grid(path, t_s, method: str, padding_s: float | None, passband: float) -> _InverseGrid:
+    """Output grid, padding (none on whole periods; before only for the causal scheme) and frame."""
+    t_out = _time_grid(t_s)
+    dt = float(t_out[1] - t_out[0])
+    periodic = method == "spectral" and _is_whole_periods(path, t_out)
+    if periodic:
+        pad = 0
+    else:
+        pad = int(round((PADDING_S if padding_s is None else padding_s) / dt))
+    pad_after = 0 if method == "causal" else pad
+    t = t_out[0] + dt * np.arange(-pad, t_out.size + pad_after)
+    spectral = SpectralDifferentiator(t.size, dt, periodic, passband) if method == "spectral" else None
+    return _InverseGrid(t_out, t, dt, pad, periodic, spectral, _frame_on_grid(path, t, spectral))
+
+
+@dataclass
+class _LowPass:
+    """How each level's low-pass frequency is chosen (see :func:`_cutoff`)."""
+
+    fraction: float
+    fixed_rad_s: float | None
+    link_mass_kg: float
+    link_length_m: float
+    spectral: SpectralDifferentiator
+
+    def frequency(self, tension_N: np.ndarray) -> float:
+        """Low-pass frequency [rad/s] of a level with this tension history over the output window."""
+        return _cutoff(
+            tension_N, self.link_mass_kg, self.link_length_m, self.fraction, self.spectral, self.fixed_rad_s
+        )
+
+
+@dataclass
+class _ChainHistory:
+    """Every node's motion and every link's tension on the padded grid, filled from the drogue up.
+
+    Node index j runs 0..n (node n the drogue), link index j - 1 for link j.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    tau: np.ndarray
+    tang: np.ndarray
+    cutoffs: np.ndarray
+    removed: np.ndarray
+    request: np.ndarray
+    violations: list[Violation] = field(default_factory=list)
+    newton_iterations: int = 0
+
+    @classmethod
+    def empty(cls, samples: int, links: int) -> _ChainHistory:
+        return cls(
+            q=np.empty((samples, links + 1, 3)),
+            v=np.empty((samples, links + 1, 3)),
+            a=np.empty((samples, links + 1, 3)),
+            tau=np.zeros((samples, links)),
+            tang=np.zeros((samples, links, 3)),
+            cutoffs=np.full(links, np.nan),
+            removed=np.zeros(links),
+            request=np.empty((samples, 3)),
+        )
+
+
+def _drogue_motion(path, grid: _InverseGrid, chain: _ChainHistory) -> None:
+    """The drogue's position, velocity and acceleration: analytic, or differentiated like every level."""
+    n = chain.tau.shape[1]
+    t, spectral, frame = grid.t, grid.spectral, grid.frame
+    chain.request = path.position(t)
+    chain.q[:, n] = chain.request
+    if path.is_analytic or spectral is None:
+        chain.v[:, n] = path.velocity(t)
+        chain.a[:, n] = path.acceleration(t)
+    else:  # sampled path: differentiate the samples like every other level
+        xi = frame.to_rotating(chain.request, translate=True)
+        cut = min(0.8 * spectral.nyquist_rad_s, 2.0)
+        chain.q[:, n], chain.v[:, n], chain.a[:, n] = frame.to_inertial(*spectral(xi, cut), translate=True)
+
+
+def _level_tension(
+    model: CableModel,
+    chain: _ChainHistory,
+    j: int,
+    T_below: np.ndarray,
+    guess_u: np.ndarray,
+    tolerance: float,
+) -> np.ndarray:
+    """Tension force T_j (N, 3) of link j from node j's motion and the tension T_{j+1} below.
+
+    Newton's method at every time, from the tangent `guess_u` (N, 3); counts its iterations.
+    """
+    m = model.masses_kg[j - 1]
+    rho, vrel = _air(model, chain.q[:, j, 2], chain.v[:, j])
+    cn, ct = _drag_coefficients(model, rho)
+    rhs = m * chain.a[:, j] + T_below
+    rhs[:, 2] += m * model.gravity
+    if j == model.links:
+        rhs -= _drogue_drag(model, rho, vrel)
+    T, its = _solve_tension(cn, ct, vrel, rhs, guess_u, tolerance)
+    chain.newton_iterations += its
+    return T
+
+
+def _band_limit_request(
+    path, grid: _InverseGrid, chain: _ChainHistory, T: np.ndarray, lowpass: _LowPass, band_tolerance_m: float
+) -> bool:
+    """Band-limit the drogue request at the drogue link's cut-off; True if the drogue's motion was replaced.
+
+    It is replaced when band-limiting moves it by more than `band_tolerance_m` (reported as a
+    ``band_limit`` violation) and always for sampled paths.
+    """
+    n = chain.tau.shape[1]
+    window, frame = grid.window, grid.frame
+    tau_n, _ = _choose_sign(T)
+    cut = lowpass.frequency(tau_n[window])
+    xi = frame.to_rotating(chain.request, translate=True)
+    filt = frame.to_inertial(*grid.spectral(xi, cut), translate=True)
+    dev = np.linalg.norm(filt[0] - chain.request, axis=1)
+    if not (np.max(dev[window]) > band_tolerance_m or not path.is_analytic):
+        return False
+    chain.q[:, n], chain.v[:, n], chain.a[:, n] = filt
+    bad = dev[window] > band_tolerance_m
+    if np.any(bad):
+        chain.violations.append(
+            Violation("band_limit", None, grid.t_out[bad], float(dev[window].max()), grid.dt)
+        )
+    return True
+
+
+def _node_above(
+    grid: _InverseGrid, chain: _ChainHistory, j: int, u: np.ndarray, l: float, lowpass: _LowPass | None
+) -> None:
+    """Node j-1's motion from node j's and link j's tangent history u (N, 3).
+
+    Spectral: the tangent is low-passed at the level's cut-off and differentiated twice, zero
+    phase, in the rotating frame. Causal: the paper's backward differences of the new node's
+    position history.
+    """
+    q, v, a = chain.q, chain.v, chain.a
+    if grid.spectral is not None:
+        cut = lowpass.frequency(chain.tau[grid.window, j - 1])
+        chain.cutoffs[j - 1] = cut
+        eta = grid.frame.to_rotating(u, translate=False)
+        uf, ud, udd = grid.frame.to_inertial(*grid.spectral(eta, cut), translate=False)
+        chain.removed[j - 1] = l * float(np.max(np.linalg.norm(uf - u, axis=1)[grid.window]))
+        q[:, j - 1] = q[:, j] + l * uf
+        v[:, j - 1] = v[:, j] + l * ud
+        a[:, j - 1] = a[:, j] + l * udd
+    else:
+        q[:, j - 1] = q[:, j] + l * u
+        v[:, j - 1], a[:, j - 1] = _causal_derivatives(q[:, j - 1], grid.dt)
+
+
+def _level_diverged(chain: _ChainHistory, j: int) -> bool:
+    """True when node j-1 came out non-finite or beyond :data:`DIVERGENCE_LIMIT_M`."""
+    q, v, a = chain.q, chain.v, chain.a
+    level_ok = (
+        np.all(np.isfinite(q[:, j - 1]))
+        and np.all(np.isfinite(v[:, j - 1]))
+        and np.all(np.isfinite(a[:, j - 1]))
+    )
+    return bool(
+        not level_ok
+        or np.max(np.abs(q[:, j - 1] - q[:, j])) > DIVERGENCE_LIMIT_M
+        or np.max(np.abs(a[:, j - 1])) > DIVERGENCE_LIMIT_M
+    )
+
+
+def _hang_straight_above(chain: _ChainHistory, j: int, l: float) -> None:
+    """Keep the output finite after a divergence at level j: the rest hangs straight up from node j."""
+    q, v, a = chain.q, chain.v, chain.a
+    for k in range(j - 1, -1, -1):
+        q[:, k] = q[:, k + 1] + (0.0, 0.0, l)
+        v[:, k] = v[:, k + 1]
+        a[:, k] = a[:, k + 1]
+    for k in range(j - 1, -1, -1):
+        chain.tau[:, k] = 0.0
+        chain.tang[:, k] = (0.0, 0.0, 1.0)
+
+
+def _trajectory(
+    grid: _InverseGrid,
+    chain: _ChainHistory,
+    model: CableModel,
+    method: str,
+    min_tension_N: float,
+    towplane_altitude_m: float | None,
+) -> FlatnessTrajectory:
+    """The output window of the chain's histories, with slack violations and the feasibility report."""
+    window, t_out, dt = grid.window, grid.t_out, grid.dt
+    n = model.links
+    tw = chain.tau[window]
+    for j in range(1, n + 1):
+        bad = tw[:, j - 1] < min_tension_N
+        if np.any(bad):
+            chain.violations.append(Violation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
+    force = -(chain.tau[:, 0:1] * chain.tang[:, 0])
+    req_dev = float(np.max(np.linalg.norm(chain.q[window, n] - chain.request[window], axis=1)))
+    report = FeasibilityReport(
+        violations=chain.violations,
+        min_tension_N=float(tw.min()),
+        max_tension_N=float(tw.max()),
+        request_deviation_max_m=req_dev,
+        min_tension_link=int(np.unravel_index(np.argmin(tw), tw.shape)[1]) + 1,
+    )
+    return FlatnessTrajectory(
+        time_s=t_out,
+        positions_m=chain.q[window].copy(),
+        velocities_m_s=chain.v[window].copy(),
+        accelerations_m_s2=chain.a[window].copy(),
+        tensions_N=tw.copy(),
+        tangents=chain.tang[window].copy(),
+        force_on_towplane_N=force[window].copy(),
+        drogue_request_m=chain.request[window].copy(),
+        cutoff_rad_s=chain.cutoffs,
+        feasibility=report,
+        method=method,
+        periodic=grid.periodic,
+        padding_s=grid.pad * dt,
+        links=n,
+        link_length_m=model.link_length_m,
+        fft_count=grid.spectral.transforms if grid.spectral is not None else 0,
+        newton_iterations=chain.newton_iterations,
+        filter_removed_m=chain.removed,
+        towplane_altitude_m=towplane_altitude_m,
+    )
+
+
 def invert(
     path,
     model: CableModel,
@@ -721,152 +985,33 @@ def invert(
     """
     if method not in ("spectral", "causal"):
         raise ValueError(f"method must be 'spectral' or 'causal', not {method!r}")
-    t_out = _time_grid(t_s)
-    dt = float(t_out[1] - t_out[0])
-    periodic = method == "spectral" and _is_whole_periods(path, t_out)
-    if periodic:
-        pad = 0
-    else:
-        pad = int(round((PADDING_S if padding_s is None else padding_s) / dt))
-    pad_after = 0 if method == "causal" else pad
-    t = t_out[0] + dt * np.arange(-pad, t_out.size + pad_after)
-    N = t.size
+    grid = _inverse_grid(path, t_s, method, padding_s, passband)
     n = model.links
     l = model.link_length_m
-    m = model.masses_kg
-    g = model.gravity
-    link_mass = model.cable.linear_density_kg_m * l
-    spectral = SpectralDifferentiator(N, dt, periodic, passband) if method == "spectral" else None
-    frame = _frame_on_grid(path, t, spectral)
-    window = slice(pad, pad + t_out.size)
-
-    q = np.empty((N, n + 1, 3))
-    v = np.empty((N, n + 1, 3))
-    a = np.empty((N, n + 1, 3))
-    tau = np.zeros((N, n))
-    tang = np.zeros((N, n, 3))
-    cutoffs = np.full(n, np.nan)
-    removed = np.zeros(n)
-    violations: list[Violation] = []
-
-    request = path.position(t)
-    q[:, n] = request
-    if path.is_analytic or spectral is None:
-        v[:, n] = path.velocity(t)
-        a[:, n] = path.acceleration(t)
-    else:  # sampled path: differentiate the samples like every other level
-        xi = frame.to_rotating(request, translate=True)
-        cut = min(0.8 * spectral.nyquist_rad_s, 2.0)
-        q[:, n], v[:, n], a[:, n] = frame.to_inertial(*spectral(xi, cut), translate=True)
-
-    T_below = np.zeros((N, 3))
-    guess_u = np.tile([0.0, 0.0, 1.0], (N, 1))
-    newton_total = 0
-    diverged_at = None
-
-    def level_tension(j: int):
-        """Tension force of link j from node j's motion and the tension below."""
-        rho, vrel = _air(model, q[:, j, 2], v[:, j])
-        cn, ct = _drag_coefficients(model, rho)
-        rhs = m[j - 1] * a[:, j] + T_below
-        rhs[:, 2] += m[j - 1] * g
-        if j == n:
-            rhs -= _drogue_drag(model, rho, vrel)
-        return _solve_tension(cn, ct, vrel, rhs, guess_u, tolerance)
-
+    lowpass = None
+    if grid.spectral is not None:
+        link_mass = model.cable.linear_density_kg_m * l
+        lowpass = _LowPass(cutoff_fraction, cutoff_rad_s, link_mass, l, grid.spectral)
+    chain = _ChainHistory.empty(grid.t.size, n)
+    _drogue_motion(path, grid, chain)
+    T_below = np.zeros((grid.t.size, 3))
+    guess_u = np.tile([0.0, 0.0, 1.0], (grid.t.size, 1))
     for j in range(n, 0, -1):
-        T, its = level_tension(j)
-        newton_total += its
-        if j == n and spectral is not None:
-            # band-limit the request itself at the drogue link's cut-off
-            tau_n, _ = _choose_sign(T)
-            cut = _cutoff(tau_n[window], link_mass, l, cutoff_fraction, spectral, cutoff_rad_s)
-            xi = frame.to_rotating(request, translate=True)
-            filt = frame.to_inertial(*spectral(xi, cut), translate=True)
-            dev = np.linalg.norm(filt[0] - request, axis=1)
-            if np.max(dev[window]) > band_tolerance_m or not path.is_analytic:
-                q[:, n], v[:, n], a[:, n] = filt
-                T, its = level_tension(j)
-                newton_total += its
-                bad = dev[window] > band_tolerance_m
-                if np.any(bad):
-                    violations.append(Violation("band_limit", None, t_out[bad], float(dev[window].max()), dt))
-        tau[:, j - 1], u = _choose_sign(T)
-        tang[:, j - 1] = u
-        if spectral is not None:
-            cut = _cutoff(tau[window, j - 1], link_mass, l, cutoff_fraction, spectral, cutoff_rad_s)
-            cutoffs[j - 1] = cut
-            eta = frame.to_rotating(u, translate=False)
-            uf, ud, udd = frame.to_inertial(*spectral(eta, cut), translate=False)
-            removed[j - 1] = l * float(np.max(np.linalg.norm(uf - u, axis=1)[window]))
-            q[:, j - 1] = q[:, j] + l * uf
-            v[:, j - 1] = v[:, j] + l * ud
-            a[:, j - 1] = a[:, j] + l * udd
-        else:
-            q[:, j - 1] = q[:, j] + l * u
-            v[:, j - 1], a[:, j - 1] = _causal_derivatives(q[:, j - 1], dt)
+        T = _level_tension(model, chain, j, T_below, guess_u, tolerance)
+        if j == n and lowpass is not None:
+            # band-limit the request itself at the drogue link's cut-off; re-solve if it changed
+            if _band_limit_request(path, grid, chain, T, lowpass, band_tolerance_m):
+                T = _level_tension(model, chain, j, T_below, guess_u, tolerance)
+        chain.tau[:, j - 1], u = _choose_sign(T)
+        chain.tang[:, j - 1] = u
+        _node_above(grid, chain, j, u, l, lowpass)
         T_below = T
         guess_u = u
-        level_ok = (
-            np.all(np.isfinite(q[:, j - 1]))
-            and np.all(np.isfinite(v[:, j - 1]))
-            and np.all(np.isfinite(a[:, j - 1]))
-        )
-        if (
-            not level_ok
-            or np.max(np.abs(q[:, j - 1] - q[:, j])) > DIVERGENCE_LIMIT_M
-            or np.max(np.abs(a[:, j - 1])) > DIVERGENCE_LIMIT_M
-        ):
-            diverged_at = j
+        if _level_diverged(chain, j):
+            _hang_straight_above(chain, j, l)
+            chain.violations.append(Violation("diverged", j, grid.t_out.copy(), float(j), grid.dt))
             break
-
-    if diverged_at is not None:
-        # keep the output finite: hang the rest of the cable straight up from the last good node
-        j = diverged_at
-        for k in range(j - 1, -1, -1):
-            q[:, k] = q[:, k + 1] + (0.0, 0.0, l)
-            v[:, k] = v[:, k + 1]
-            a[:, k] = a[:, k + 1]
-        for k in range(j - 1, -1, -1):
-            tau[:, k] = 0.0
-            tang[:, k] = (0.0, 0.0, 1.0)
-        violations.append(Violation("diverged", j, t_out.copy(), float(j), dt))
-
-    tw = tau[window]
-    for j in range(1, n + 1):
-        bad = tw[:, j - 1] < min_tension_N
-        if np.any(bad):
-            violations.append(Violation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
-    force = -(tau[:, 0:1] * tang[:, 0])
-    req_dev = float(np.max(np.linalg.norm(q[window, n] - request[window], axis=1)))
-    report = FeasibilityReport(
-        violations=violations,
-        min_tension_N=float(tw.min()),
-        max_tension_N=float(tw.max()),
-        request_deviation_max_m=req_dev,
-        min_tension_link=int(np.unravel_index(np.argmin(tw), tw.shape)[1]) + 1,
-    )
-    return FlatnessTrajectory(
-        time_s=t_out,
-        positions_m=q[window].copy(),
-        velocities_m_s=v[window].copy(),
-        accelerations_m_s2=a[window].copy(),
-        tensions_N=tw.copy(),
-        tangents=tang[window].copy(),
-        force_on_towplane_N=force[window].copy(),
-        drogue_request_m=request[window].copy(),
-        cutoff_rad_s=cutoffs,
-        feasibility=report,
-        method=method,
-        periodic=periodic,
-        padding_s=pad * dt,
-        links=n,
-        link_length_m=l,
-        fft_count=spectral.transforms if spectral is not None else 0,
-        newton_iterations=newton_total,
-        filter_removed_m=removed,
-        towplane_altitude_m=towplane_altitude_m,
-    )
+    return _trajectory(grid, chain, model, method, min_tension_N, towplane_altitude_m)
 
 
 def _cutoff(
