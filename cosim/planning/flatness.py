@@ -39,6 +39,13 @@ import numba
 import numpy as np
 
 from cosim.physics.cable import CableModel
+from cosim.physics.cable.forces import (
+    drogue_drag,
+    link_drag,
+    link_drag_coefficients,
+    link_drag_tangent_derivative,
+    node_force,
+)
 from cosim.physics.cable.kernels import quintic_basis_formula
 
 _jit = numba.njit(cache=True)
@@ -56,6 +63,8 @@ DIVERGENCE_LIMIT_M = 1e7
 
 
 # ---------------------------------------------------------------------------------------- forces
+# The force law is that of the cable model, :mod:`cosim.physics.cable.forces`, applied here sample
+# by sample over whole time histories with the tangent given (not computed from the node above).
 
 
 def _air(model: CableModel, z: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -65,55 +74,28 @@ def _air(model: CableModel, z: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, n
 
 def _drag_coefficients(model: CableModel, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c = model.cable
-    l = c.link_length_m
-    return (
-        0.5 * rho * c.diameter_m * c.drag_normal * l,
-        0.5 * rho * math.pi * c.diameter_m * c.drag_tangential * l,
-    )
+    return link_drag_coefficients(rho, c.diameter_m, c.drag_normal, c.drag_tangential, c.link_length_m)
+
+
+def _node_loads(model: CableModel, node: int) -> tuple[float, float]:
+    """(C_D A of a drogue on node `node` or 0, the node's weight m g)."""
+    area = model.drogue.drag_area_m2 if node == model.links else 0.0
+    return area, float(model.masses_kg[node - 1] * model.gravity)
 
 
 @_jit
-def _drag_law(cn, ct, vx, vy, vz, ux, uy, uz, jac):
-    """Drag of one link on its lower node, -cn |v_n| v_n - ct |v_t| v_t u, and (into `jac`) dD/du.
-
-    The force law of DESIGN.md section 2 (the same as :mod:`cosim.physics.cable.kernels`), for one
-    sample: v is the air-relative velocity, u the unit tangent, cn = rho d C_n l / 2 and
-    ct = rho pi d C_t l / 2.
-    """
-    vt = vx * ux + vy * uy + vz * uz
-    nx = vx - vt * ux
-    ny = vy - vt * uy
-    nz = vz - vt * uz
-    vn = math.sqrt(nx * nx + ny * ny + nz * nz)
-    avt = abs(vt)
-    dx = -cn * vn * nx - ct * avt * vt * ux
-    dy = -cn * vn * ny - ct * avt * vt * uy
-    dz = -cn * vn * nz - ct * avt * vt * uz
-    # d(|v_n| v_n)/dv_n = |v_n| I + v_n v_n^T/|v_n|,  dv_n/du = -(v_t I + u v^T),
-    # d(|v_t| v_t u)/du = |v_t| v_t I + 2 |v_t| u v^T
-    inv = 1.0 / vn if vn > 0.0 else 0.0
-    nv = (nx, ny, nz)
-    uv = (ux, uy, uz)
-    vv = (vx, vy, vz)
-    for i in range(3):
-        for k in range(3):
-            s = 0.0
-            for m in range(3):
-                dn = (vn if i == m else 0.0) + nv[i] * nv[m] * inv
-                dvn = -((vt if m == k else 0.0) + uv[m] * vv[k])
-                s += dn * dvn
-            dtan = (avt * vt if i == k else 0.0) + 2.0 * avt * uv[i] * vv[k]
-            jac[i, k] = -cn * s - ct * dtan
-    return dx, dy, dz
-
-
-@_jit
-def _forces_loop(cn, ct, vrel, u, out):
-    jac = np.empty((3, 3))
+def _node_forces_loop(cn, ct, rho, drogue_area, weight, vrel, u, out):
     for k in range(u.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2] = _drag_law(
-            cn[k], ct[k], vrel[k, 0], vrel[k, 1], vrel[k, 2], u[k, 0], u[k, 1], u[k, 2], jac
-        )
+        out[k, 0], out[k, 1], out[k, 2] = node_force(
+            cn[k], ct[k], rho[k], drogue_area, weight,
+            vrel[k, 0], vrel[k, 1], vrel[k, 2], u[k, 0], u[k, 1], u[k, 2],
+        )  # fmt: skip
+
+
+@_jit
+def _drogue_drag_loop(rho, drogue_area, vrel, out):
+    for k in range(vrel.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = drogue_drag(rho[k], drogue_area, vrel[k, 0], vrel[k, 1], vrel[k, 2])
 
 
 @_jit
@@ -127,7 +109,7 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
         scale = max(math.sqrt(bx * bx + by * by + bz * bz), 1e-300)
         ux, uy, uz = guess[k, 0], guess[k, 1], guess[k, 2]
         vx, vy, vz = vrel[k, 0], vrel[k, 1], vrel[k, 2]
-        dx, dy, dz = _drag_law(cn[k], ct[k], vx, vy, vz, ux, uy, uz, jac)
+        dx, dy, dz = link_drag(cn[k], ct[k], vx, vy, vz, ux, uy, uz)
         tx, ty, tz = bx - dx, by - dy, bz - dz
         it = 0
         while it < 60:
@@ -137,11 +119,12 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
                 ux, uy, uz = tx / norm, ty / norm, tz / norm
             else:
                 norm = 1e-12 * scale
-            dx, dy, dz = _drag_law(cn[k], ct[k], vx, vy, vz, ux, uy, uz, jac)
+            dx, dy, dz = link_drag(cn[k], ct[k], vx, vy, vz, ux, uy, uz)
             rx, ry, rz = tx - bx + dx, ty - by + dy, tz - bz + dz
             if math.sqrt(rx * rx + ry * ry + rz * rz) <= tol * scale:
                 break
             # J = I + dD/du (I - u u^T)/|T|
+            link_drag_tangent_derivative(cn[k], ct[k], vx, vy, vz, ux, uy, uz, jac)
             uu = (ux, uy, uz)
             for i in range(3):
                 for m in range(3):
@@ -171,13 +154,6 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
     return worst
 
 
-def _link_drag(cn: np.ndarray, ct: np.ndarray, vrel: np.ndarray, u: np.ndarray) -> np.ndarray:
-    out = np.empty_like(vrel)
-    _forces_loop(np.ascontiguousarray(cn), np.ascontiguousarray(ct), np.ascontiguousarray(vrel),
-                 np.ascontiguousarray(u), out)  # fmt: skip
-    return out
-
-
 def node_external_forces(
     model: CableModel, node: int, positions_m: np.ndarray, velocities_m_s: np.ndarray, tangents: np.ndarray
 ) -> np.ndarray:
@@ -203,15 +179,20 @@ def node_external_forces(
     q = np.atleast_2d(np.asarray(positions_m, float))
     rho, vrel = _air(model, q[:, 2], np.atleast_2d(np.asarray(velocities_m_s, float)))
     cn, ct = _drag_coefficients(model, rho)
-    f = _link_drag(cn, ct, vrel, np.atleast_2d(np.asarray(tangents, float)))
-    f[:, 2] -= model.masses_kg[node - 1] * model.gravity
-    if node == model.links:
-        f += _drogue_drag(model, rho, vrel)
-    return f
+    u = np.atleast_2d(np.asarray(tangents, float))
+    out = np.empty_like(vrel)
+    _node_forces_loop(
+        np.ascontiguousarray(cn), np.ascontiguousarray(ct), np.ascontiguousarray(rho),
+        *_node_loads(model, node), np.ascontiguousarray(vrel), np.ascontiguousarray(u), out,
+    )  # fmt: skip
+    return out
 
 
 def _drogue_drag(model: CableModel, rho: np.ndarray, vrel: np.ndarray) -> np.ndarray:
-    return -(0.5 * rho * model.drogue.drag_area_m2 * np.linalg.norm(vrel, axis=1))[:, None] * vrel
+    """The drogue's drag over a history (k, 3) (:func:`cosim.physics.cable.forces.drogue_drag`)."""
+    out = np.empty_like(vrel)
+    _drogue_drag_loop(np.ascontiguousarray(rho), model.drogue.drag_area_m2, np.ascontiguousarray(vrel), out)
+    return out
 
 
 def _solve_tension(
@@ -219,8 +200,9 @@ def _solve_tension(
 ) -> tuple[np.ndarray, int]:
     """Solve T = rhs - D(T/|T|) for the tension force T at every time (Newton's method).
 
-    D(u) = D(-u), so the solution does not depend on the sign chosen for the tangent.
-    Returns (T (k, 3), the largest iteration count).
+    D is the link drag of :func:`cosim.physics.cable.forces.link_drag`; D(u) = D(-u), so the
+    solution does not depend on the sign chosen for the tangent. Returns (T (k, 3), the largest
+    iteration count).
     """
     out = np.empty_like(rhs)
     its = _tension_loop(
@@ -789,14 +771,14 @@ def _level_tension(
 
     Newton's method at every time, from the tangent `guess_u` (N, 3); counts its iterations.
     """
-    m = model.masses_kg[j - 1]
     rho, vrel = _air(model, chain.q[:, j, 2], chain.v[:, j])
-    cn, ct = _drag_coefficients(model, rho)
-    rhs = m * chain.a[:, j] + T_below
-    rhs[:, 2] += m * model.gravity
-    if j == model.links:
+    drogue_area, weight = _node_loads(model, j)
+    # T_j = m_j a_j + T_{j+1} - f_j(t_j), with f_j = D(t_j) - m_j g z (+ the drogue's drag)
+    rhs = model.masses_kg[j - 1] * chain.a[:, j] + T_below
+    rhs[:, 2] += weight
+    if drogue_area > 0.0:
         rhs -= _drogue_drag(model, rho, vrel)
-    T, its = _solve_tension(cn, ct, vrel, rhs, guess_u, tolerance)
+    T, its = _solve_tension(*_drag_coefficients(model, rho), vrel, rhs, guess_u, tolerance)
     chain.newton_iterations += its
     return T
 

@@ -44,8 +44,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from cosim.physics.cable import RK4_STABILITY_FRACTION, CableModel, straight_hanging_state
+from cosim.physics.cable import CableModel, straight_hanging_state, substeps
 from cosim.physics.cable import kernels as K
+from cosim.physics.cable.stepping import fastest_rate_rad_s
 from cosim.planning.flatness import invert
 from cosim.planning.paths import SampledPath
 
@@ -171,13 +172,13 @@ def _build_propagator():
         ta = np.empty((3, 3))
         rate = rate0
         l = par[K.P_LINK_LENGTH]
-        wb2 = 2.0 * par[K.P_BAUMGARTE_OMEGA]
+        baumgarte = par[K.P_BAUMGARTE_OMEGA]
         min_tau = np.inf
         total = 0
         for step in range(steps):
             for k in range(3):
                 drogue[step, k] = q[n - 1, k]
-            sub = max(1, int(math.ceil(dt * rate / RK4_STABILITY_FRACTION)))
+            sub = substeps(dt, rate)
             h = dt / sub
             for i in range(sub):
                 s0 = step * dt + i * h
@@ -188,12 +189,7 @@ def _build_propagator():
                 total += 1
                 if m < min_tau:
                     min_tau = m
-                big = 0.0
-                for j in range(n):
-                    x = abs(tau[j]) / (masses[j] * l)
-                    if x > big:
-                        big = x
-                rate = max(2.0 * math.sqrt(big), drag_rate, wb2)
+                rate = fastest_rate_rad_s(tau, masses, l, drag_rate, baumgarte)
         for j in range(n):
             for k in range(3):
                 qT[j, k] = q[j, k]

@@ -20,6 +20,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from cosim.physics.atmosphere import density_formula, wind_formula
+from cosim.physics.cable.forces import link_drag_coefficients, node_force
+from cosim.physics.cable.stepping import fastest_rate_rad_s
 
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
 # (module-level functions, so numba's on-disk cache is reused across processes), and once by
@@ -37,6 +39,8 @@ else:
 
 density = _jit(density_formula)
 wind = _jit(wind_formula)
+#: The cable's fastest rate (:func:`cosim.physics.cable.stepping.fastest_rate_rad_s`), for callers in Python.
+fastest_rate = _jit(fastest_rate_rad_s)
 
 P_LINK_LENGTH = 0
 P_DIAMETER = 1
@@ -60,13 +64,12 @@ N_PARAMS = 15
 def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     """External force on each node (weight, cable drag, drogue drag) and link geometry.
 
-    Fills `f` (n, 3), `u` (n, 3) unit tangents and `dlen` (n,) link lengths. Returns the
-    largest drag rate rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size control).
+    The force law is :func:`cosim.physics.cable.forces.node_force`. Fills `f` (n, 3), `u` (n, 3)
+    unit tangents and `dlen` (n,) link lengths. Returns the largest drag rate
+    rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size control).
     """
     n = q.shape[0]
     l = par[P_LINK_LENGTH]
-    half_n = 0.5 * par[P_DIAMETER] * par[P_DRAG_NORMAL] * l
-    half_t = 0.5 * math.pi * par[P_DIAMETER] * par[P_DRAG_TANGENTIAL] * l
     code = int(par[P_WIND_CODE])
     drag_rate = 0.0
     for j in range(n):
@@ -103,26 +106,12 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
         rx = v[j, 0] - we
         ry = v[j, 1] - wn
         rz = v[j, 2]
-        vt = rx * ux + ry * uy + rz * uz
-        nx = rx - vt * ux
-        ny = ry - vt * uy
-        nz = rz - vt * uz
-        vn = math.sqrt(nx * nx + ny * ny + nz * nz)
-        cn = rho * half_n * vn
-        ct = rho * half_t * abs(vt)
-        fx = -cn * nx - ct * vt * ux
-        fy = -cn * ny - ct * vt * uy
-        fz = -cn * nz - ct * vt * uz - masses[j] * par[P_GRAVITY]
+        c_n, c_t = link_drag_coefficients(rho, par[P_DIAMETER], par[P_DRAG_NORMAL], par[P_DRAG_TANGENTIAL], l)
+        drogue_area = par[P_DROGUE_CDA] if j == n - 1 else 0.0
+        weight = masses[j] * par[P_GRAVITY]
+        f[j, 0], f[j, 1], f[j, 2] = node_force(c_n, c_t, rho, drogue_area, weight, rx, ry, rz, ux, uy, uz)
         speed = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if j == n - 1:
-            cd = 0.5 * rho * par[P_DROGUE_CDA] * speed
-            fx -= cd * rx
-            fy -= cd * ry
-            fz -= cd * rz
-        f[j, 0] = fx
-        f[j, 1] = fy
-        f[j, 2] = fz
-        rate = 2.0 * rho * half_n * speed / masses[j]
+        rate = 2.0 * c_n * speed / masses[j]
         if rate > drag_rate:
             drag_rate = rate
     return drag_rate
@@ -370,14 +359,7 @@ def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, t
     if not has_acc:
         for k in range(3):
             top1[2, k] = ta[2, k]
-    l = par[P_LINK_LENGTH]
-    for j in range(q.shape[0]):
-        w = 2.0 * math.sqrt(abs(tau_out[j]) / (masses[j] * l))
-        if w > rate:
-            rate = w
-    w = 2.0 * par[P_BAUMGARTE_OMEGA]
-    if w > rate:
-        rate = w
+    rate = fastest_rate_rad_s(tau_out, masses, par[P_LINK_LENGTH], rate, par[P_BAUMGARTE_OMEGA])
     # force of the cable on the tow point, -tau_1 u_1, at the end of the step
     dx = top1[0, 0] - q[0, 0]
     dy = top1[0, 1] - q[0, 1]
@@ -389,7 +371,15 @@ def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, t
     return min_tau, rate
 
 
-_KERNELS = ("node_forces", "accelerations", "rk4", "solve_tridiagonal", "hermite", "host_step")
+_KERNELS = (
+    "node_forces",
+    "accelerations",
+    "rk4",
+    "solve_tridiagonal",
+    "hermite",
+    "host_step",
+    "fastest_rate",
+)
 
 
 def _reference_kernels() -> SimpleNamespace:

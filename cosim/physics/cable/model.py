@@ -18,9 +18,7 @@ import numpy as np
 from cosim.physics.atmosphere import GRAVITY_M_S2, Atmosphere, WindField
 from cosim.physics.cable import kernels as K
 from cosim.physics.cable.parameters import CableParameters, DrogueParameters
-
-#: Largest RK4 step as a fraction of the fastest cable time constant (omega*dt <= this).
-RK4_STABILITY_FRACTION = 1.5
+from cosim.physics.cable.stepping import stable_step_s, substeps
 
 
 @dataclass(frozen=True)
@@ -357,7 +355,7 @@ class CableModel:
         has_acc = tow_acceleration is not None and self._top_has_acceleration
         if has_acc:
             top1[2] = tow_acceleration
-        substeps = max(1, math.ceil(dt_s * self._rate_limit / RK4_STABILITY_FRACTION))
+        sub = substeps(dt_s, self._rate_limit)
         tau = self.tensions_N
         force = np.empty(3)
         min_tau, self._rate_limit = self._k.host_step(
@@ -367,7 +365,7 @@ class CableModel:
             top1,
             has_acc,
             dt_s,
-            substeps,
+            sub,
             self.masses_kg,
             self._par,
             *self._table,
@@ -379,7 +377,7 @@ class CableModel:
         self._top_has_acceleration = tow_acceleration is not None
         self.time_s += dt_s
         self.steps_taken += 1
-        self.rk4_steps_taken += substeps
+        self.rk4_steps_taken += sub
         slack = min_tau < 0.0
         if slack:
             self._record_slack(tau, min_tau)
@@ -407,7 +405,7 @@ class CableModel:
 
     def stable_step_s(self) -> float:
         """The largest RK4 step currently considered stable [s]."""
-        return RK4_STABILITY_FRACTION / max(self._rate_limit, 1e-12)
+        return stable_step_s(self._rate_limit)
 
     def simulate(
         self,
@@ -449,7 +447,7 @@ class CableModel:
         status = "ok"
         for k in range(steps):
             t_start = t0 + k * dt_s
-            sub = max(1, math.ceil(dt_s / self.stable_step_s()))
+            sub = substeps(dt_s, self._rate_limit)
             h = dt_s / sub
             slack = False
             for i in range(sub):
@@ -507,10 +505,11 @@ class CableModel:
         return False
 
     def _update_rate_limit(self, tau: np.ndarray, drag_rate: float = 0.0) -> None:
-        # Fastest transverse mode of the top links ~ 2 sqrt(tau/(m l)); Baumgarte ~ 2 omega_b.
-        m_l = self.masses_kg * self.link_length_m
-        omega = 2.0 * math.sqrt(max(float(np.max(np.abs(tau) / m_l)), 0.0))
-        self._rate_limit = max(omega, drag_rate, 2.0 * self._par[K.P_BAUMGARTE_OMEGA])
+        self._rate_limit = float(
+            self._k.fastest_rate(
+                tau, self.masses_kg, self.link_length_m, drag_rate, self._par[K.P_BAUMGARTE_OMEGA]
+            )
+        )
 
     def _record_slack(self, tau: np.ndarray, min_tau: float | None = None) -> None:
         if min_tau is None:
