@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Standard gravity used by the cable model (DESIGN.md section 2).
+#: The model's gravity (DESIGN.md section 2): the one value every weight and turn formula uses.
 GRAVITY_M_S2 = 9.81
 
 # ISA troposphere constants (ICAO standard atmosphere).
@@ -18,7 +18,10 @@ ISA_SEA_LEVEL_TEMPERATURE_K = 288.15
 ISA_SEA_LEVEL_PRESSURE_PA = 101325.0
 ISA_LAPSE_RATE_K_M = 0.0065
 ISA_GAS_CONSTANT_J_KG_K = 287.05287
-ISA_STANDARD_GRAVITY_M_S2 = 9.80665
+#: g0 = 9.80665 m/s^2 of the ISA's definition, only for its barometric exponent g0/(R L), as in
+#: JSBSim's atmosphere (so that both give the same density). Not the model's gravity: that is
+#: :data:`GRAVITY_M_S2`.
+ISA_DEFINITION_G0_M_S2 = 9.80665
 ISA_TROPOPAUSE_M = 11000.0
 
 
@@ -39,7 +42,7 @@ def isa_density(altitude_m: np.ndarray | float) -> np.ndarray:
     return np.asarray(density_formula(np.asarray(altitude_m, dtype=float), 0.0))
 
 
-_ISA_EXPONENT = ISA_STANDARD_GRAVITY_M_S2 / (ISA_GAS_CONSTANT_J_KG_K * ISA_LAPSE_RATE_K_M)
+_ISA_EXPONENT = ISA_DEFINITION_G0_M_S2 / (ISA_GAS_CONSTANT_J_KG_K * ISA_LAPSE_RATE_K_M)
 
 
 def density_formula(z, constant_density):

@@ -6,7 +6,8 @@ it? It never runs JSBSim; it uses the aircraft's mass, wing and drag polar and i
 
 Model
 -----
-Symbols: m the towplane mass, g = 9.81 m/s^2, z-hat the unit vector up, w(z) the steady
+Symbols: m the towplane mass, g the gravity (the ``gravity`` argument, by default the model's
+:data:`cosim.physics.atmosphere.GRAVITY_M_S2`), z-hat the unit vector up, w(z) the steady
 horizontal wind at the towplane's altitude, rho(z) the air density.
 
 1. **Air-relative velocity.** v_a = v - w(z), airspeed V = |v_a|, unit vector e_v = v_a / V.

@@ -177,7 +177,7 @@ def continuum_from_drogue(
     drogue_radius_m, omega_rad_s, towplane_altitude_m : float
         Drogue circle radius [m], rotation rate [rad/s], tow point altitude [m].
     gravity : float, optional
-        [m/s^2]; 9.81 by default.
+        [m/s^2]; :data:`cosim.physics.atmosphere.GRAVITY_M_S2` by default.
     rtol : float
         Relative tolerance of the ODE solver.
 
