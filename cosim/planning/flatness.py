@@ -47,6 +47,7 @@ from cosim.physics.cable.forces import (
     node_force,
 )
 from cosim.physics.cable.kernels import quintic_basis_formula
+from cosim.physics.cable.stepping import link_cutoff_rad_s
 
 _jit = numba.njit(cache=True)
 
@@ -1013,12 +1014,12 @@ def _cutoff(
     # a robust low tension: the 10th percentile, but not below a quarter of the median (where a
     # link goes slack the plan is infeasible anyway and is reported as such)
     tau_ref = max(float(np.percentile(tau, 10.0)), 0.25 * float(np.median(np.abs(tau))), 1e-9)
-    return min(fraction * 2.0 * math.sqrt(tau_ref / (mass * l)), 0.8 * spectral.nyquist_rad_s)
+    return min(fraction * float(link_cutoff_rad_s(tau_ref, mass, l)), 0.8 * spectral.nyquist_rad_s)
 
 
 def cutoff_frequencies(model: CableModel, tensions_N: np.ndarray) -> np.ndarray:
     """The links' cut-off frequencies 2 sqrt(tau_j/(m_j l)) [rad/s] for tensions (n,)."""
-    return 2.0 * np.sqrt(np.maximum(tensions_N, 0.0) / (model.masses_kg * model.link_length_m))
+    return link_cutoff_rad_s(np.maximum(tensions_N, 0.0), model.masses_kg, model.link_length_m)
 
 
 # ---------------------------------------------------------------------------------------- closed form

@@ -32,10 +32,14 @@ if globals().get("_REFERENCE_MODE"):
     def _jit(func):
         return func
 
+    _jit_inline = _jit
+
 else:
     import numba
 
     _jit = numba.njit(cache=True, fastmath=False)
+    # small helpers of the hot loops, inlined into their callers by numba itself
+    _jit_inline = numba.njit(cache=True, fastmath=False, inline="always")
 
 density = _jit(density_formula)
 wind = _jit(wind_formula)
@@ -60,6 +64,17 @@ P_WIND_FLOOR = 14
 N_PARAMS = 15
 
 
+@_jit_inline
+def link_vector(x, top, j):
+    """The difference up one link: the node above minus the node in row j of `x` (nodes 1..n).
+
+    Node 0, above row 0, is `top`. For positions or velocities.
+    """
+    if j == 0:
+        return top[0] - x[0, 0], top[1] - x[0, 1], top[2] - x[0, 2]
+    return x[j - 1, 0] - x[j, 0], x[j - 1, 1] - x[j, 1], x[j - 1, 2] - x[j, 2]
+
+
 @_jit
 def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     """External force on each node (weight, cable drag, drogue drag) and link geometry.
@@ -73,14 +88,7 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     code = int(par[P_WIND_CODE])
     drag_rate = 0.0
     for j in range(n):
-        if j == 0:
-            dx = q0[0] - q[0, 0]
-            dy = q0[1] - q[0, 1]
-            dz = q0[2] - q[0, 2]
-        else:
-            dx = q[j - 1, 0] - q[j, 0]
-            dy = q[j - 1, 1] - q[j, 1]
-            dz = q[j - 1, 2] - q[j, 2]
+        dx, dy, dz = link_vector(q, q0, j)
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         dlen[j] = length
         ux = dx / length
@@ -118,6 +126,34 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
 
 
 @_jit
+def single_node_scratch():
+    """Work arrays of :func:`single_node_force`: allocate once, reuse for every call."""
+    one_row = (np.empty((1, 3)), np.empty((1, 3)))
+    return one_row + (np.empty(3), np.empty(1), np.empty((1, 3)), np.empty((1, 3)), np.empty(1))
+
+
+@_jit
+def single_node_force(qi, vi, dx, dy, dz, mass, par, tz, te, tn, scratch, out):
+    """:func:`node_forces` for one node alone, into `out` (3,).
+
+    The node is at `qi` (3,) with velocity `vi` (3,), the node above it at qi + (dx, dy, dz); it is
+    the last node, so it carries the drogue of `par` (set its C_D A to 0 for none). `scratch` is
+    :func:`single_node_scratch`'s.
+    """
+    qq, vv, q0, m, f, uu, dl = scratch
+    for k in range(3):
+        qq[0, k] = qi[k]
+        vv[0, k] = vi[k]
+    q0[0] = qi[0] + dx
+    q0[1] = qi[1] + dy
+    q0[2] = qi[2] + dz
+    m[0] = mass
+    node_forces(qq, vv, q0, m, par, tz, te, tn, f, uu, dl)
+    for k in range(3):
+        out[k] = f[0, k]
+
+
+@_jit
 def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
     """Node accelerations and link tensions of the inextensible cable.
 
@@ -140,14 +176,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
     rhs = np.zeros(n)
     for j in range(n):
         # d_j = q_{j-1} - q_j and its rate
-        if j == 0:
-            ddx = v0[0] - v[0, 0]
-            ddy = v0[1] - v[0, 1]
-            ddz = v0[2] - v[0, 2]
-        else:
-            ddx = v[j - 1, 0] - v[j, 0]
-            ddy = v[j - 1, 1] - v[j, 1]
-            ddz = v[j - 1, 2] - v[j, 2]
+        ddx, ddy, ddz = link_vector(v, v0, j)
         dl = dlen[j]
         dx = dl * u[j, 0]
         dy = dl * u[j, 1]
@@ -215,6 +244,15 @@ def solve_tridiagonal(lower, diag, upper, rhs, x):
         x[j] = d[j] - c[j] * x[j + 1]
 
 
+@_jit_inline
+def _stage(q, v, dq, dv, h, qs, vs):
+    """An RK4 stage state: qs = q + h dq, vs = v + h dv."""
+    for j in range(q.shape[0]):
+        for k in range(3):
+            qs[j, k] = q[j, k] + h * dq[j, k]
+            vs[j, k] = v[j, k] + h * dv[j, k]
+
+
 @_jit
 def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out):
     """One classical RK4 step of the cable under prescribed top motion.
@@ -233,22 +271,13 @@ def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out):
     vs = np.empty((n, 3))
     m1, r1 = accelerations(q, v, top_p[0], top_v[0], top_a[0], masses, par, tz, te, tn, k1v, tau)
     h = 0.5 * dt
-    for j in range(n):
-        for k in range(3):
-            qs[j, k] = q[j, k] + h * v[j, k]
-            vs[j, k] = v[j, k] + h * k1v[j, k]
+    _stage(q, v, v, k1v, h, qs, vs)
     k2q = vs.copy()
     m2, r2 = accelerations(qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, k2v, tau)
-    for j in range(n):
-        for k in range(3):
-            qs[j, k] = q[j, k] + h * k2q[j, k]
-            vs[j, k] = v[j, k] + h * k2v[j, k]
+    _stage(q, v, k2q, k2v, h, qs, vs)
     k3q = vs.copy()
     m3, r3 = accelerations(qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, k3v, tau)
-    for j in range(n):
-        for k in range(3):
-            qs[j, k] = q[j, k] + dt * k3q[j, k]
-            vs[j, k] = v[j, k] + dt * k3v[j, k]
+    _stage(q, v, k3q, k3v, dt, qs, vs)
     k4q = vs.copy()
     m4, r4 = accelerations(qs, vs, top_p[2], top_v[2], top_a[2], masses, par, tz, te, tn, k4v, tau)
     s = dt / 6.0
@@ -360,24 +389,36 @@ def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, t
         for k in range(3):
             top1[2, k] = ta[2, k]
     rate = fastest_rate_rad_s(tau_out, masses, par[P_LINK_LENGTH], rate, par[P_BAUMGARTE_OMEGA])
-    # force of the cable on the tow point, -tau_1 u_1, at the end of the step
-    dx = top1[0, 0] - q[0, 0]
-    dy = top1[0, 1] - q[0, 1]
-    dz = top1[0, 2] - q[0, 2]
-    scale = -tau_out[0] / math.sqrt(dx * dx + dy * dy + dz * dz)
-    force_out[0] = scale * dx
-    force_out[1] = scale * dy
-    force_out[2] = scale * dz
+    tow_force(top1[0], q[0], tau_out[0], force_out)
     return min_tau, rate
+
+
+@_jit
+def tow_force(top, first, tension, out):
+    """The cable's force on the tow point, F_tow = -tau_1 u_1, into `out` (3,).
+
+    `top` is the tow point, `first` node 1 and `tension` tau_1; u_1 points from node 1 to the
+    tow point.
+    """
+    dx = top[0] - first[0]
+    dy = top[1] - first[1]
+    dz = top[2] - first[2]
+    scale = -tension / math.sqrt(dx * dx + dy * dy + dz * dz)
+    out[0] = scale * dx
+    out[1] = scale * dy
+    out[2] = scale * dz
 
 
 _KERNELS = (
     "node_forces",
+    "single_node_scratch",
+    "single_node_force",
     "accelerations",
     "rk4",
     "solve_tridiagonal",
     "hermite",
     "host_step",
+    "tow_force",
     "fastest_rate",
 )
 

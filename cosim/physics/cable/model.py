@@ -9,7 +9,6 @@ MoorDyn.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -522,10 +521,9 @@ class CableModel:
             self.status = "slack"
 
     def _result(self, slack: bool) -> CableStep:
-        d = self._top_array[0] - self.positions_m[0]
-        tau1 = self.tensions_N[0]
-        scale = -tau1 / math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        return CableStep(d * scale, self.tensions_N.copy(), slack)
+        force = np.empty(3)
+        self._k.tow_force(self._top_array[0], self.positions_m[0], self.tensions_N[0], force)
+        return CableStep(force, self.tensions_N.copy(), slack)
 
 
 def _vec(value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:

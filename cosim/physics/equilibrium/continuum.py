@@ -16,11 +16,14 @@ from cosim.physics.equilibrium.solution import (
     RelativeEquilibrium,
     equilibrium_from_arrays,
     rigid_acceleration,
+    rigid_mass_acceleration_xy,
     rigid_velocity,
+    rigid_velocity_xy,
     solve_drogue_altitude,
 )
 
-_node_forces = K.COMPILED.node_forces
+_single_node_force = K.COMPILED.single_node_force
+_single_node_scratch = K.COMPILED.single_node_scratch
 _njit = numba.njit(cache=True, fastmath=False)
 
 
@@ -31,27 +34,18 @@ def _string_rhs(y, omega, mu, par, tz, te, tn, out):
     f' is the cable's force per unit length, from the force kernel with a unit link
     (`par` has link length 1 and no drogue).
     """
-    qq = np.empty((1, 3))
-    vv = np.empty((1, 3))
-    q0 = np.empty(3)
-    f = np.empty((1, 3))
-    uu = np.empty((1, 3))
-    dl = np.empty(1)
-    mass = np.empty(1)
-    mass[0] = mu
     tension = math.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
-    for k in range(3):
-        qq[0, k] = y[k]
-        q0[k] = y[k] + y[3 + k] / tension
-    vv[0, 0] = -omega * y[1]
-    vv[0, 1] = omega * y[0]
-    vv[0, 2] = 0.0
-    _node_forces(qq, vv, q0, mass, par, tz, te, tn, f, uu, dl)
+    v = np.zeros(3)
+    v[0], v[1] = rigid_velocity_xy(omega, y[0], y[1])
+    f = np.empty(3)
+    up = (y[3] / tension, y[4] / tension, y[5] / tension)
+    _single_node_force(y[:3], v, up[0], up[1], up[2], mu, par, tz, te, tn, _single_node_scratch(), f)
     for k in range(3):
         out[k] = y[3 + k] / tension
-    out[3] = -mu * omega * omega * y[0] - f[0, 0]
-    out[4] = -mu * omega * omega * y[1] - f[0, 1]
-    out[5] = -f[0, 2]
+    ax, ay = rigid_mass_acceleration_xy(mu, omega, y[0], y[1])
+    out[3] = ax - f[0]
+    out[4] = ay - f[1]
+    out[5] = -f[2]
 
 
 # ---------------------------------------------------------------------- continuum (Skop & Choo)

@@ -12,6 +12,8 @@ from cosim.physics.cable import kernels as K
 from cosim.physics.equilibrium.solution import (
     RelativeEquilibrium,
     equilibrium_from_arrays,
+    rigid_mass_acceleration_xy,
+    rigid_velocity_xy,
     solve_drogue_altitude,
 )
 from cosim.physics.equilibrium.stability import is_stable, lumped_stability
@@ -24,7 +26,8 @@ ACCEPT_RESIDUAL = 1e-9
 # ---------------------------------------------------------------------- lumped recursion kernel
 # The recursion is compiled with numba and calls the cable's own compiled force kernel, so that
 # the forces are exactly those that CableModel integrates.
-_node_forces = K.COMPILED.node_forces
+_single_node_force = K.COMPILED.single_node_force
+_single_node_scratch = K.COMPILED.single_node_scratch
 _njit = numba.njit(cache=True, fastmath=False)
 
 
@@ -34,25 +37,25 @@ def _norm3(x):
 
 
 @_njit
-def _node_force(qi, vi, u, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, out):
-    """External force on one node whose link has unit tangent `u`, into `out` (3,)."""
-    for k in range(3):
-        qq[0, k] = qi[k]
-        vv[0, k] = vi[k]
-        q0[k] = qi[k] + l * u[k]
-    _node_forces(qq, vv, q0, mass, par, tz, te, tn, f, uu, dl)
-    for k in range(3):
-        out[k] = f[0, k]
+def _node_force(u, node, out):
+    """External force on one node whose link has unit tangent `u`, into `out` (3,).
+
+    `node` is (position, velocity, link length l, mass, the kernels' parameters and wind table,
+    the scratch of the single-node kernel); the node above is at position + l u.
+    """
+    qi, vi, l, mass, par, tz, te, tn, scratch = node
+    _single_node_force(qi, vi, l * u[0], l * u[1], l * u[2], mass, par, tz, te, tn, scratch, out)
 
 
 @_njit
-def _perpendicular(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fu, g):
+def _perpendicular(u, b, node, fu, g):
     """For a link direction `u`, F = B - f(u): returns (tension F.u, |F - (F.u) u|).
 
-    `fu` receives f(u) and `g` the part of F perpendicular to u; the node balance
-    T = B - f(T/|T|) holds exactly when that part vanishes and the tension F.u is positive.
+    `node` as for :func:`_node_force`. `fu` receives f(u) and `g` the part of F perpendicular
+    to u; the node balance T = B - f(T/|T|) holds exactly when that part vanishes and the
+    tension F.u is positive.
     """
-    _node_force(qi, vi, u, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fu)
+    _node_force(u, node, fu)
     tau = 0.0
     for k in range(3):
         g[k] = b[k] - fu[k]
@@ -63,7 +66,7 @@ def _perpendicular(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl
 
 
 @_njit
-def _solve_node(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fu):
+def _solve_node(u, b, node, fu):
     """Solve T = B - f(T/|T|) for the link direction `u` (in place, starting from its value).
 
     Newton's method on the unit sphere, in a chart of two tangent coordinates, with a
@@ -80,14 +83,14 @@ def _solve_node(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, f
     jac = np.empty((2, 2))
     rhs = np.empty(2)
     # one fixed-point sweep from the guess: u <- (B - f(u)) / |B - f(u)|
-    _node_force(qi, vi, u, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fu)
+    _node_force(u, node, fu)
     for k in range(3):
         uk[k] = b[k] - fu[k]
     nk = _norm3(uk)
     if nk > 0.0:
         for k in range(3):
             u[k] = uk[k] / nk
-    tau, res = _perpendicular(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fu, g)
+    tau, res = _perpendicular(u, b, node, fu, g)
     for _ in range(60):
         scale = max(_norm3(b), _norm3(fu), abs(tau))
         if res <= NODE_TOLERANCE * scale and tau > 0.0:
@@ -116,7 +119,7 @@ def _solve_node(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, f
             nk = _norm3(uk)
             for k in range(3):
                 uk[k] /= nk
-            _perpendicular(uk, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fk, gk)
+            _perpendicular(uk, b, node, fk, gk)
             jac[0, c] = (gk[0] * e1[0] + gk[1] * e1[1] + gk[2] * e1[2] - r0) / h
             jac[1, c] = (gk[0] * e2[0] + gk[1] * e2[1] + gk[2] * e2[2] - r1) / h
         rhs[0] = -r0
@@ -135,9 +138,7 @@ def _solve_node(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, f
             nk = _norm3(ut)
             for k in range(3):
                 ut[k] /= nk
-            tau_t, res_t = _perpendicular(
-                ut, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fk, gk
-            )
+            tau_t, res_t = _perpendicular(ut, b, node, fk, gk)
             if tau_t > 0.0 and res_t < (1.0 - 1e-4 * alpha) * res:
                 accepted = True
                 break
@@ -162,18 +163,12 @@ def _chain_up(qn, omega, l, masses, par_link, par_end, tz, te, tn, q_out, t_out,
     infinity when a tension vanishes (no equilibrium).
     """
     n = q_out.shape[0]
-    qq = np.empty((1, 3))
-    vv = np.empty((1, 3))
-    q0 = np.empty(3)
-    f = np.empty((1, 3))
-    uu = np.empty((1, 3))
-    dl = np.empty(1)
-    mass = np.empty(1)
     qi = np.empty(3)
     vi = np.empty(3)
     b = np.empty(3)
     u = np.empty(3)
     fu = np.empty(3)
+    scratch = _single_node_scratch()
     u[0] = 0.0
     u[1] = 0.0
     u[2] = 1.0
@@ -182,18 +177,16 @@ def _chain_up(qn, omega, l, masses, par_link, par_end, tz, te, tn, q_out, t_out,
         qi[k] = qn[k]
     for i in range(n - 1, -1, -1):
         par = par_end if i == n - 1 else par_link
-        mass[0] = masses[i]
-        vi[0] = -omega * qi[1]
-        vi[1] = omega * qi[0]
+        vi[0], vi[1] = rigid_velocity_xy(omega, qi[0], qi[1])
         vi[2] = 0.0
-        b[0] = -masses[i] * omega * omega * qi[0]
-        b[1] = -masses[i] * omega * omega * qi[1]
+        b[0], b[1] = rigid_mass_acceleration_xy(masses[i], omega, qi[0], qi[1])
         b[2] = 0.0
         if i < n - 1:
             for k in range(3):
                 b[k] += t_out[i + 1, k]
         # start from the direction of the link below (u still holds it)
-        tau, res = _solve_node(u, b, qi, vi, l, mass, par, tz, te, tn, qq, vv, q0, f, uu, dl, fu)
+        node = (qi, vi, l, masses[i], par, tz, te, tn, scratch)
+        tau, res = _solve_node(u, b, node, fu)
         if res > worst:
             worst = res
         if not (tau > 0.0 and u[2] > 0.0):
@@ -215,7 +208,7 @@ class LumpedProblem:
             raise ValueError("a relative equilibrium exists only without wind (the wind field is not calm)")
         self.model = model
         # The packed parameters of the cable's own force kernel, so that the recursion uses
-        # exactly the forces of cable.py; the drogue drag only acts on the last node.
+        # exactly the forces that CableModel integrates; the drogue drag only acts on the last node.
         self.par_end = np.array(model.kernel_parameters)
         self.par_link = np.array(model.kernel_parameters)
         self.par_link[K.P_DROGUE_CDA] = 0.0

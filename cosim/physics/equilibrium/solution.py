@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba.extending import register_jitable
 
 #: Tolerance on the top altitude when solving for the drogue altitude [m].
 ALTITUDE_TOLERANCE_M = 1e-9
@@ -148,26 +149,37 @@ class RelativeEquilibrium:
             a = w * t + angle0
             c, s = np.cos(a), np.sin(a)
             p = np.stack([radius * c, radius * s, np.full_like(t, z)], axis=-1)
-            v = np.stack([-w * radius * s, w * radius * c, np.zeros_like(t)], axis=-1)
-            acc = np.stack([-w * w * radius * c, -w * w * radius * s, np.zeros_like(t)], axis=-1)
-            return p, v, acc
+            return p, rigid_velocity(w, p), rigid_acceleration(w, p)
 
         return motion
+
+
+@register_jitable
+def rigid_velocity_xy(omega, x, y):
+    """Horizontal velocity omega z x q of a point (x, y) turning at `omega` about z (scalars or arrays)."""
+    return -omega * y, omega * x
+
+
+@register_jitable
+def rigid_mass_acceleration_xy(mass, omega, x, y):
+    """`mass` times the acceleration -omega^2 (x, y) of a point turning at `omega` about z.
+
+    Scalars or numpy arrays (compiled into compiled callers, like :mod:`cosim.physics.cable.forces`).
+    """
+    return -mass * omega * omega * x, -mass * omega * omega * y
 
 
 def rigid_velocity(omega: float, q: np.ndarray) -> np.ndarray:
     """omega z x q for points q (..., 3)."""
     v = np.zeros_like(q, dtype=float)
-    v[..., 0] = -omega * q[..., 1]
-    v[..., 1] = omega * q[..., 0]
+    v[..., 0], v[..., 1] = rigid_velocity_xy(omega, q[..., 0], q[..., 1])
     return v
 
 
 def rigid_acceleration(omega: float, q: np.ndarray) -> np.ndarray:
     """-omega^2 (x, y, 0) for points q (..., 3)."""
     a = np.zeros_like(q, dtype=float)
-    a[..., 0] = -omega * omega * q[..., 0]
-    a[..., 1] = -omega * omega * q[..., 1]
+    a[..., 0], a[..., 1] = rigid_mass_acceleration_xy(1.0, omega, q[..., 0], q[..., 1])
     return a
 
 
