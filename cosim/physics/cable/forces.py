@@ -13,6 +13,10 @@ Every function here is scalar, in plain ``math`` arithmetic, and registered with
 (:func:`numba.extending.register_jitable`): compiled code that calls it (the cable kernels, the
 equilibrium solvers through them, the flatness inverse) compiles it in, while a call from plain
 Python (the kernels' reference path) runs exactly the Python written here.
+
+numba's on-disk cache of a compiled caller is keyed on the caller's own file only: after editing
+this module, delete the cached kernels (``find cosim -name '*.nb[ic]' -delete``) or they keep the
+old arithmetic while the reference path runs the new.
 """
 
 from __future__ import annotations

@@ -26,7 +26,9 @@ from cosim.physics.cable.stepping import fastest_rate_rad_s
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
 # (module-level functions, so numba's on-disk cache is reused across processes), and once by
 # :func:`_reference_kernels` as a separate module with ``_REFERENCE_MODE`` set, where ``_jit`` is
-# the identity and the very same source runs as plain Python.
+# the identity and the very same source runs as plain Python. The force law and the rate rule
+# (:mod:`.forces`, :mod:`.stepping`) are numba ``register_jitable`` functions: compiled into the
+# compiled kernels, plain Python in the reference ones.
 if globals().get("_REFERENCE_MODE"):
 
     def _jit(func):
@@ -38,7 +40,9 @@ else:
     import numba
 
     _jit = numba.njit(cache=True, fastmath=False)
-    # small helpers of the hot loops, inlined into their callers by numba itself
+    # small helpers of the hot loops, inlined by numba itself (a plain call of a compiled helper
+    # that takes arrays costs about as much as the helper's work: measured 1.8 -> 2.3 us per
+    # node_forces at n = 20)
     _jit_inline = numba.njit(cache=True, fastmath=False, inline="always")
 
 density = _jit(density_formula)

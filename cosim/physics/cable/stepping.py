@@ -5,6 +5,10 @@ The explicit RK4 of :mod:`cosim.physics.cable.kernels` is stable while omega h s
 2 sqrt(tau/(m l)) (the chain's fastest transverse mode, DESIGN.md section 3), the drag rate or
 twice the Baumgarte frequency. Like :mod:`.forces`, the functions are registered with numba:
 compiled into compiled callers, plain Python when called from Python.
+
+numba's on-disk cache of a compiled caller is keyed on the caller's own file only: after editing
+this module, delete the cached kernels (``find cosim -name '*.nb[ic]' -delete``) or they keep the
+old arithmetic while the reference path runs the new.
 """
 
 from __future__ import annotations
