@@ -39,7 +39,15 @@ import numba
 import numpy as np
 
 from cosim.physics.cable import CableModel
+from cosim.physics.cable.forces import (
+    drogue_drag,
+    link_drag,
+    link_drag_coefficients,
+    link_drag_tangent_derivative,
+    node_force,
+)
 from cosim.physics.cable.kernels import quintic_basis_formula
+from cosim.physics.cable.stepping import link_cutoff_rad_s
 
 _jit = numba.njit(cache=True)
 
@@ -56,6 +64,8 @@ DIVERGENCE_LIMIT_M = 1e7
 
 
 # ---------------------------------------------------------------------------------------- forces
+# The force law is that of the cable model, :mod:`cosim.physics.cable.forces`, applied here sample
+# by sample over whole time histories with the tangent given (not computed from the node above).
 
 
 def _air(model: CableModel, z: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -65,55 +75,28 @@ def _air(model: CableModel, z: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, n
 
 def _drag_coefficients(model: CableModel, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c = model.cable
-    l = c.link_length_m
-    return (
-        0.5 * rho * c.diameter_m * c.drag_normal * l,
-        0.5 * rho * math.pi * c.diameter_m * c.drag_tangential * l,
-    )
+    return link_drag_coefficients(rho, c.diameter_m, c.drag_normal, c.drag_tangential, c.link_length_m)
+
+
+def _node_loads(model: CableModel, node: int) -> tuple[float, float]:
+    """(C_D A of a drogue on node `node` or 0, the node's weight m g)."""
+    area = model.drogue.drag_area_m2 if node == model.links else 0.0
+    return area, float(model.masses_kg[node - 1] * model.gravity)
 
 
 @_jit
-def _drag_law(cn, ct, vx, vy, vz, ux, uy, uz, jac):
-    """Drag of one link on its lower node, -cn |v_n| v_n - ct |v_t| v_t u, and (into `jac`) dD/du.
-
-    The force law of DESIGN.md section 2 (the same as :mod:`cosim.physics.cable.kernels`), for one
-    sample: v is the air-relative velocity, u the unit tangent, cn = rho d C_n l / 2 and
-    ct = rho pi d C_t l / 2.
-    """
-    vt = vx * ux + vy * uy + vz * uz
-    nx = vx - vt * ux
-    ny = vy - vt * uy
-    nz = vz - vt * uz
-    vn = math.sqrt(nx * nx + ny * ny + nz * nz)
-    avt = abs(vt)
-    dx = -cn * vn * nx - ct * avt * vt * ux
-    dy = -cn * vn * ny - ct * avt * vt * uy
-    dz = -cn * vn * nz - ct * avt * vt * uz
-    # d(|v_n| v_n)/dv_n = |v_n| I + v_n v_n^T/|v_n|,  dv_n/du = -(v_t I + u v^T),
-    # d(|v_t| v_t u)/du = |v_t| v_t I + 2 |v_t| u v^T
-    inv = 1.0 / vn if vn > 0.0 else 0.0
-    nv = (nx, ny, nz)
-    uv = (ux, uy, uz)
-    vv = (vx, vy, vz)
-    for i in range(3):
-        for k in range(3):
-            s = 0.0
-            for m in range(3):
-                dn = (vn if i == m else 0.0) + nv[i] * nv[m] * inv
-                dvn = -((vt if m == k else 0.0) + uv[m] * vv[k])
-                s += dn * dvn
-            dtan = (avt * vt if i == k else 0.0) + 2.0 * avt * uv[i] * vv[k]
-            jac[i, k] = -cn * s - ct * dtan
-    return dx, dy, dz
-
-
-@_jit
-def _forces_loop(cn, ct, vrel, u, out):
-    jac = np.empty((3, 3))
+def _node_forces_loop(cn, ct, rho, drogue_area, weight, vrel, u, out):
     for k in range(u.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2] = _drag_law(
-            cn[k], ct[k], vrel[k, 0], vrel[k, 1], vrel[k, 2], u[k, 0], u[k, 1], u[k, 2], jac
-        )
+        out[k, 0], out[k, 1], out[k, 2] = node_force(
+            cn[k], ct[k], rho[k], drogue_area, weight,
+            vrel[k, 0], vrel[k, 1], vrel[k, 2], u[k, 0], u[k, 1], u[k, 2],
+        )  # fmt: skip
+
+
+@_jit
+def _drogue_drag_loop(rho, drogue_area, vrel, out):
+    for k in range(vrel.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = drogue_drag(rho[k], drogue_area, vrel[k, 0], vrel[k, 1], vrel[k, 2])
 
 
 @_jit
@@ -127,7 +110,7 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
         scale = max(math.sqrt(bx * bx + by * by + bz * bz), 1e-300)
         ux, uy, uz = guess[k, 0], guess[k, 1], guess[k, 2]
         vx, vy, vz = vrel[k, 0], vrel[k, 1], vrel[k, 2]
-        dx, dy, dz = _drag_law(cn[k], ct[k], vx, vy, vz, ux, uy, uz, jac)
+        dx, dy, dz = link_drag(cn[k], ct[k], vx, vy, vz, ux, uy, uz)
         tx, ty, tz = bx - dx, by - dy, bz - dz
         it = 0
         while it < 60:
@@ -137,11 +120,12 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
                 ux, uy, uz = tx / norm, ty / norm, tz / norm
             else:
                 norm = 1e-12 * scale
-            dx, dy, dz = _drag_law(cn[k], ct[k], vx, vy, vz, ux, uy, uz, jac)
+            dx, dy, dz = link_drag(cn[k], ct[k], vx, vy, vz, ux, uy, uz)
             rx, ry, rz = tx - bx + dx, ty - by + dy, tz - bz + dz
             if math.sqrt(rx * rx + ry * ry + rz * rz) <= tol * scale:
                 break
             # J = I + dD/du (I - u u^T)/|T|
+            link_drag_tangent_derivative(cn[k], ct[k], vx, vy, vz, ux, uy, uz, jac)
             uu = (ux, uy, uz)
             for i in range(3):
                 for m in range(3):
@@ -171,13 +155,6 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
     return worst
 
 
-def _link_drag(cn: np.ndarray, ct: np.ndarray, vrel: np.ndarray, u: np.ndarray) -> np.ndarray:
-    out = np.empty_like(vrel)
-    _forces_loop(np.ascontiguousarray(cn), np.ascontiguousarray(ct), np.ascontiguousarray(vrel),
-                 np.ascontiguousarray(u), out)  # fmt: skip
-    return out
-
-
 def node_external_forces(
     model: CableModel, node: int, positions_m: np.ndarray, velocities_m_s: np.ndarray, tangents: np.ndarray
 ) -> np.ndarray:
@@ -203,15 +180,20 @@ def node_external_forces(
     q = np.atleast_2d(np.asarray(positions_m, float))
     rho, vrel = _air(model, q[:, 2], np.atleast_2d(np.asarray(velocities_m_s, float)))
     cn, ct = _drag_coefficients(model, rho)
-    f = _link_drag(cn, ct, vrel, np.atleast_2d(np.asarray(tangents, float)))
-    f[:, 2] -= model.masses_kg[node - 1] * model.gravity
-    if node == model.links:
-        f += _drogue_drag(model, rho, vrel)
-    return f
+    u = np.atleast_2d(np.asarray(tangents, float))
+    out = np.empty_like(vrel)
+    _node_forces_loop(
+        np.ascontiguousarray(cn), np.ascontiguousarray(ct), np.ascontiguousarray(rho),
+        *_node_loads(model, node), np.ascontiguousarray(vrel), np.ascontiguousarray(u), out,
+    )  # fmt: skip
+    return out
 
 
 def _drogue_drag(model: CableModel, rho: np.ndarray, vrel: np.ndarray) -> np.ndarray:
-    return -(0.5 * rho * model.drogue.drag_area_m2 * np.linalg.norm(vrel, axis=1))[:, None] * vrel
+    """The drogue's drag over a history (k, 3) (:func:`cosim.physics.cable.forces.drogue_drag`)."""
+    out = np.empty_like(vrel)
+    _drogue_drag_loop(np.ascontiguousarray(rho), model.drogue.drag_area_m2, np.ascontiguousarray(vrel), out)
+    return out
 
 
 def _solve_tension(
@@ -219,8 +201,9 @@ def _solve_tension(
 ) -> tuple[np.ndarray, int]:
     """Solve T = rhs - D(T/|T|) for the tension force T at every time (Newton's method).
 
-    D(u) = D(-u), so the solution does not depend on the sign chosen for the tangent.
-    Returns (T (k, 3), the largest iteration count).
+    D is the link drag of :func:`cosim.physics.cable.forces.link_drag`; D(u) = D(-u), so the
+    solution does not depend on the sign chosen for the tangent. Returns (T (k, 3), the largest
+    iteration count).
     """
     out = np.empty_like(rhs)
     its = _tension_loop(
@@ -662,6 +645,270 @@ def _choose_sign(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return sigma * norm, sigma[:, None] * direction
 
 
+@dataclass
+class _InverseGrid:
+    """The time grid of one inverse: the output times inside a padded grid, with its spectral tools.
+
+    Attributes
+    ----------
+    t_out : numpy.ndarray, shape (M,)
+        The output times.
+    t : numpy.ndarray, shape (N,)
+        The padded grid (``t_out`` plus ``pad`` samples before and, unless causal, after).
+    dt : float
+        Sample spacing [s].
+    pad : int
+        Padding samples before the window.
+    periodic : bool
+        The grid is whole periods of a periodic path (FFT, no padding).
+    spectral : SpectralDifferentiator or None
+        The zero-phase differentiator (None for the causal scheme).
+    frame : _Frame
+        The path's rotating reference frame on the padded grid.
+    """
+
+    t_out: np.ndarray
+    t: np.ndarray
+    dt: float
+    pad: int
+    periodic: bool
+    spectral: SpectralDifferentiator | None
+    frame: _Frame
+
+    @property
+    def window(self) -> slice:
+        """The output times within the padded grid."""
+        return slice(self.pad, self.pad + self.t_out.size)
+
+
+def _inverse_grid(path, t_s, method: str, padding_s: float | None, passband: float) -> _InverseGrid:
+    """Output grid, padding (none on whole periods; before only for the causal scheme) and frame."""
+    t_out = _time_grid(t_s)
+    dt = float(t_out[1] - t_out[0])
+    periodic = method == "spectral" and _is_whole_periods(path, t_out)
+    if periodic:
+        pad = 0
+    else:
+        pad = int(round((PADDING_S if padding_s is None else padding_s) / dt))
+    pad_after = 0 if method == "causal" else pad
+    t = t_out[0] + dt * np.arange(-pad, t_out.size + pad_after)
+    spectral = SpectralDifferentiator(t.size, dt, periodic, passband) if method == "spectral" else None
+    return _InverseGrid(t_out, t, dt, pad, periodic, spectral, _frame_on_grid(path, t, spectral))
+
+
+@dataclass
+class _LowPass:
+    """How each level's low-pass frequency is chosen (see :func:`_cutoff`)."""
+
+    fraction: float
+    fixed_rad_s: float | None
+    link_mass_kg: float
+    link_length_m: float
+    spectral: SpectralDifferentiator
+
+    def frequency(self, tension_N: np.ndarray) -> float:
+        """Low-pass frequency [rad/s] of a level with this tension history over the output window."""
+        return _cutoff(
+            tension_N, self.link_mass_kg, self.link_length_m, self.fraction, self.spectral, self.fixed_rad_s
+        )
+
+
+@dataclass
+class _ChainHistory:
+    """Every node's motion and every link's tension on the padded grid, filled from the drogue up.
+
+    Node index j runs 0..n (node n the drogue), link index j - 1 for link j.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    tau: np.ndarray
+    tang: np.ndarray
+    cutoffs: np.ndarray
+    removed: np.ndarray
+    request: np.ndarray
+    violations: list[Violation] = field(default_factory=list)
+    newton_iterations: int = 0
+
+    @classmethod
+    def empty(cls, samples: int, links: int) -> _ChainHistory:
+        return cls(
+            q=np.empty((samples, links + 1, 3)),
+            v=np.empty((samples, links + 1, 3)),
+            a=np.empty((samples, links + 1, 3)),
+            tau=np.zeros((samples, links)),
+            tang=np.zeros((samples, links, 3)),
+            cutoffs=np.full(links, np.nan),
+            removed=np.zeros(links),
+            request=np.empty((samples, 3)),
+        )
+
+
+def _drogue_motion(path, grid: _InverseGrid, chain: _ChainHistory) -> None:
+    """The drogue's position, velocity and acceleration: analytic, or differentiated like every level."""
+    n = chain.tau.shape[1]
+    t, spectral, frame = grid.t, grid.spectral, grid.frame
+    chain.request = path.position(t)
+    chain.q[:, n] = chain.request
+    if path.is_analytic or spectral is None:
+        chain.v[:, n] = path.velocity(t)
+        chain.a[:, n] = path.acceleration(t)
+    else:  # sampled path: differentiate the samples like every other level
+        xi = frame.to_rotating(chain.request, translate=True)
+        cut = min(0.8 * spectral.nyquist_rad_s, 2.0)
+        chain.q[:, n], chain.v[:, n], chain.a[:, n] = frame.to_inertial(*spectral(xi, cut), translate=True)
+
+
+def _level_tension(
+    model: CableModel,
+    chain: _ChainHistory,
+    j: int,
+    T_below: np.ndarray,
+    guess_u: np.ndarray,
+    tolerance: float,
+) -> np.ndarray:
+    """Tension force T_j (N, 3) of link j from node j's motion and the tension T_{j+1} below.
+
+    Newton's method at every time, from the tangent `guess_u` (N, 3); counts its iterations.
+    """
+    rho, vrel = _air(model, chain.q[:, j, 2], chain.v[:, j])
+    drogue_area, weight = _node_loads(model, j)
+    # T_j = m_j a_j + T_{j+1} - f_j(t_j), with f_j = D(t_j) - m_j g z (+ the drogue's drag)
+    rhs = model.masses_kg[j - 1] * chain.a[:, j] + T_below
+    rhs[:, 2] += weight
+    if drogue_area > 0.0:
+        rhs -= _drogue_drag(model, rho, vrel)
+    T, its = _solve_tension(*_drag_coefficients(model, rho), vrel, rhs, guess_u, tolerance)
+    chain.newton_iterations += its
+    return T
+
+
+def _band_limit_request(
+    path, grid: _InverseGrid, chain: _ChainHistory, T: np.ndarray, lowpass: _LowPass, band_tolerance_m: float
+) -> bool:
+    """Band-limit the drogue request at the drogue link's cut-off; True if the drogue's motion was replaced.
+
+    It is replaced when band-limiting moves it by more than `band_tolerance_m` (reported as a
+    ``band_limit`` violation) and always for sampled paths.
+    """
+    n = chain.tau.shape[1]
+    window, frame = grid.window, grid.frame
+    tau_n, _ = _choose_sign(T)
+    cut = lowpass.frequency(tau_n[window])
+    xi = frame.to_rotating(chain.request, translate=True)
+    filt = frame.to_inertial(*grid.spectral(xi, cut), translate=True)
+    dev = np.linalg.norm(filt[0] - chain.request, axis=1)
+    if not (np.max(dev[window]) > band_tolerance_m or not path.is_analytic):
+        return False
+    chain.q[:, n], chain.v[:, n], chain.a[:, n] = filt
+    bad = dev[window] > band_tolerance_m
+    if np.any(bad):
+        chain.violations.append(
+            Violation("band_limit", None, grid.t_out[bad], float(dev[window].max()), grid.dt)
+        )
+    return True
+
+
+def _node_above(
+    grid: _InverseGrid, chain: _ChainHistory, j: int, u: np.ndarray, l: float, lowpass: _LowPass | None
+) -> None:
+    """Node j-1's motion from node j's and link j's tangent history u (N, 3).
+
+    Spectral: the tangent is low-passed at the level's cut-off and differentiated twice, zero
+    phase, in the rotating frame. Causal: the paper's backward differences of the new node's
+    position history.
+    """
+    q, v, a = chain.q, chain.v, chain.a
+    if grid.spectral is not None:
+        cut = lowpass.frequency(chain.tau[grid.window, j - 1])
+        chain.cutoffs[j - 1] = cut
+        eta = grid.frame.to_rotating(u, translate=False)
+        uf, ud, udd = grid.frame.to_inertial(*grid.spectral(eta, cut), translate=False)
+        chain.removed[j - 1] = l * float(np.max(np.linalg.norm(uf - u, axis=1)[grid.window]))
+        q[:, j - 1] = q[:, j] + l * uf
+        v[:, j - 1] = v[:, j] + l * ud
+        a[:, j - 1] = a[:, j] + l * udd
+    else:
+        q[:, j - 1] = q[:, j] + l * u
+        v[:, j - 1], a[:, j - 1] = _causal_derivatives(q[:, j - 1], grid.dt)
+
+
+def _level_diverged(chain: _ChainHistory, j: int) -> bool:
+    """True when node j-1 came out non-finite or beyond :data:`DIVERGENCE_LIMIT_M`."""
+    q, v, a = chain.q, chain.v, chain.a
+    level_ok = (
+        np.all(np.isfinite(q[:, j - 1]))
+        and np.all(np.isfinite(v[:, j - 1]))
+        and np.all(np.isfinite(a[:, j - 1]))
+    )
+    return bool(
+        not level_ok
+        or np.max(np.abs(q[:, j - 1] - q[:, j])) > DIVERGENCE_LIMIT_M
+        or np.max(np.abs(a[:, j - 1])) > DIVERGENCE_LIMIT_M
+    )
+
+
+def _hang_straight_above(chain: _ChainHistory, j: int, l: float) -> None:
+    """Keep the output finite after a divergence at level j: the rest hangs straight up from node j."""
+    q, v, a = chain.q, chain.v, chain.a
+    for k in range(j - 1, -1, -1):
+        q[:, k] = q[:, k + 1] + (0.0, 0.0, l)
+        v[:, k] = v[:, k + 1]
+        a[:, k] = a[:, k + 1]
+    for k in range(j - 1, -1, -1):
+        chain.tau[:, k] = 0.0
+        chain.tang[:, k] = (0.0, 0.0, 1.0)
+
+
+def _trajectory(
+    grid: _InverseGrid,
+    chain: _ChainHistory,
+    model: CableModel,
+    method: str,
+    min_tension_N: float,
+    towplane_altitude_m: float | None,
+) -> FlatnessTrajectory:
+    """The output window of the chain's histories, with slack violations and the feasibility report."""
+    window, t_out, dt = grid.window, grid.t_out, grid.dt
+    n = model.links
+    tw = chain.tau[window]
+    for j in range(1, n + 1):
+        bad = tw[:, j - 1] < min_tension_N
+        if np.any(bad):
+            chain.violations.append(Violation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
+    force = -(chain.tau[:, 0:1] * chain.tang[:, 0])
+    req_dev = float(np.max(np.linalg.norm(chain.q[window, n] - chain.request[window], axis=1)))
+    report = FeasibilityReport(
+        violations=chain.violations,
+        min_tension_N=float(tw.min()),
+        max_tension_N=float(tw.max()),
+        request_deviation_max_m=req_dev,
+        min_tension_link=int(np.unravel_index(np.argmin(tw), tw.shape)[1]) + 1,
+    )
+    return FlatnessTrajectory(
+        time_s=t_out,
+        positions_m=chain.q[window].copy(),
+        velocities_m_s=chain.v[window].copy(),
+        accelerations_m_s2=chain.a[window].copy(),
+        tensions_N=tw.copy(),
+        tangents=chain.tang[window].copy(),
+        force_on_towplane_N=force[window].copy(),
+        drogue_request_m=chain.request[window].copy(),
+        cutoff_rad_s=chain.cutoffs,
+        feasibility=report,
+        method=method,
+        periodic=grid.periodic,
+        padding_s=grid.pad * dt,
+        links=n,
+        link_length_m=model.link_length_m,
+        fft_count=grid.spectral.transforms if grid.spectral is not None else 0,
+        newton_iterations=chain.newton_iterations,
+        filter_removed_m=chain.removed,
+        towplane_altitude_m=towplane_altitude_m,
+    )
+
+
 def invert(
     path,
     model: CableModel,
@@ -721,152 +968,33 @@ def invert(
     """
     if method not in ("spectral", "causal"):
         raise ValueError(f"method must be 'spectral' or 'causal', not {method!r}")
-    t_out = _time_grid(t_s)
-    dt = float(t_out[1] - t_out[0])
-    periodic = method == "spectral" and _is_whole_periods(path, t_out)
-    if periodic:
-        pad = 0
-    else:
-        pad = int(round((PADDING_S if padding_s is None else padding_s) / dt))
-    pad_after = 0 if method == "causal" else pad
-    t = t_out[0] + dt * np.arange(-pad, t_out.size + pad_after)
-    N = t.size
+    grid = _inverse_grid(path, t_s, method, padding_s, passband)
     n = model.links
     l = model.link_length_m
-    m = model.masses_kg
-    g = model.gravity
-    link_mass = model.cable.linear_density_kg_m * l
-    spectral = SpectralDifferentiator(N, dt, periodic, passband) if method == "spectral" else None
-    frame = _frame_on_grid(path, t, spectral)
-    window = slice(pad, pad + t_out.size)
-
-    q = np.empty((N, n + 1, 3))
-    v = np.empty((N, n + 1, 3))
-    a = np.empty((N, n + 1, 3))
-    tau = np.zeros((N, n))
-    tang = np.zeros((N, n, 3))
-    cutoffs = np.full(n, np.nan)
-    removed = np.zeros(n)
-    violations: list[Violation] = []
-
-    request = path.position(t)
-    q[:, n] = request
-    if path.is_analytic or spectral is None:
-        v[:, n] = path.velocity(t)
-        a[:, n] = path.acceleration(t)
-    else:  # sampled path: differentiate the samples like every other level
-        xi = frame.to_rotating(request, translate=True)
-        cut = min(0.8 * spectral.nyquist_rad_s, 2.0)
-        q[:, n], v[:, n], a[:, n] = frame.to_inertial(*spectral(xi, cut), translate=True)
-
-    T_below = np.zeros((N, 3))
-    guess_u = np.tile([0.0, 0.0, 1.0], (N, 1))
-    newton_total = 0
-    diverged_at = None
-
-    def level_tension(j: int):
-        """Tension force of link j from node j's motion and the tension below."""
-        rho, vrel = _air(model, q[:, j, 2], v[:, j])
-        cn, ct = _drag_coefficients(model, rho)
-        rhs = m[j - 1] * a[:, j] + T_below
-        rhs[:, 2] += m[j - 1] * g
-        if j == n:
-            rhs -= _drogue_drag(model, rho, vrel)
-        return _solve_tension(cn, ct, vrel, rhs, guess_u, tolerance)
-
+    lowpass = None
+    if grid.spectral is not None:
+        link_mass = model.cable.linear_density_kg_m * l
+        lowpass = _LowPass(cutoff_fraction, cutoff_rad_s, link_mass, l, grid.spectral)
+    chain = _ChainHistory.empty(grid.t.size, n)
+    _drogue_motion(path, grid, chain)
+    T_below = np.zeros((grid.t.size, 3))
+    guess_u = np.tile([0.0, 0.0, 1.0], (grid.t.size, 1))
     for j in range(n, 0, -1):
-        T, its = level_tension(j)
-        newton_total += its
-        if j == n and spectral is not None:
-            # band-limit the request itself at the drogue link's cut-off
-            tau_n, _ = _choose_sign(T)
-            cut = _cutoff(tau_n[window], link_mass, l, cutoff_fraction, spectral, cutoff_rad_s)
-            xi = frame.to_rotating(request, translate=True)
-            filt = frame.to_inertial(*spectral(xi, cut), translate=True)
-            dev = np.linalg.norm(filt[0] - request, axis=1)
-            if np.max(dev[window]) > band_tolerance_m or not path.is_analytic:
-                q[:, n], v[:, n], a[:, n] = filt
-                T, its = level_tension(j)
-                newton_total += its
-                bad = dev[window] > band_tolerance_m
-                if np.any(bad):
-                    violations.append(Violation("band_limit", None, t_out[bad], float(dev[window].max()), dt))
-        tau[:, j - 1], u = _choose_sign(T)
-        tang[:, j - 1] = u
-        if spectral is not None:
-            cut = _cutoff(tau[window, j - 1], link_mass, l, cutoff_fraction, spectral, cutoff_rad_s)
-            cutoffs[j - 1] = cut
-            eta = frame.to_rotating(u, translate=False)
-            uf, ud, udd = frame.to_inertial(*spectral(eta, cut), translate=False)
-            removed[j - 1] = l * float(np.max(np.linalg.norm(uf - u, axis=1)[window]))
-            q[:, j - 1] = q[:, j] + l * uf
-            v[:, j - 1] = v[:, j] + l * ud
-            a[:, j - 1] = a[:, j] + l * udd
-        else:
-            q[:, j - 1] = q[:, j] + l * u
-            v[:, j - 1], a[:, j - 1] = _causal_derivatives(q[:, j - 1], dt)
+        T = _level_tension(model, chain, j, T_below, guess_u, tolerance)
+        if j == n and lowpass is not None:
+            # band-limit the request itself at the drogue link's cut-off; re-solve if it changed
+            if _band_limit_request(path, grid, chain, T, lowpass, band_tolerance_m):
+                T = _level_tension(model, chain, j, T_below, guess_u, tolerance)
+        chain.tau[:, j - 1], u = _choose_sign(T)
+        chain.tang[:, j - 1] = u
+        _node_above(grid, chain, j, u, l, lowpass)
         T_below = T
         guess_u = u
-        level_ok = (
-            np.all(np.isfinite(q[:, j - 1]))
-            and np.all(np.isfinite(v[:, j - 1]))
-            and np.all(np.isfinite(a[:, j - 1]))
-        )
-        if (
-            not level_ok
-            or np.max(np.abs(q[:, j - 1] - q[:, j])) > DIVERGENCE_LIMIT_M
-            or np.max(np.abs(a[:, j - 1])) > DIVERGENCE_LIMIT_M
-        ):
-            diverged_at = j
+        if _level_diverged(chain, j):
+            _hang_straight_above(chain, j, l)
+            chain.violations.append(Violation("diverged", j, grid.t_out.copy(), float(j), grid.dt))
             break
-
-    if diverged_at is not None:
-        # keep the output finite: hang the rest of the cable straight up from the last good node
-        j = diverged_at
-        for k in range(j - 1, -1, -1):
-            q[:, k] = q[:, k + 1] + (0.0, 0.0, l)
-            v[:, k] = v[:, k + 1]
-            a[:, k] = a[:, k + 1]
-        for k in range(j - 1, -1, -1):
-            tau[:, k] = 0.0
-            tang[:, k] = (0.0, 0.0, 1.0)
-        violations.append(Violation("diverged", j, t_out.copy(), float(j), dt))
-
-    tw = tau[window]
-    for j in range(1, n + 1):
-        bad = tw[:, j - 1] < min_tension_N
-        if np.any(bad):
-            violations.append(Violation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
-    force = -(tau[:, 0:1] * tang[:, 0])
-    req_dev = float(np.max(np.linalg.norm(q[window, n] - request[window], axis=1)))
-    report = FeasibilityReport(
-        violations=violations,
-        min_tension_N=float(tw.min()),
-        max_tension_N=float(tw.max()),
-        request_deviation_max_m=req_dev,
-        min_tension_link=int(np.unravel_index(np.argmin(tw), tw.shape)[1]) + 1,
-    )
-    return FlatnessTrajectory(
-        time_s=t_out,
-        positions_m=q[window].copy(),
-        velocities_m_s=v[window].copy(),
-        accelerations_m_s2=a[window].copy(),
-        tensions_N=tw.copy(),
-        tangents=tang[window].copy(),
-        force_on_towplane_N=force[window].copy(),
-        drogue_request_m=request[window].copy(),
-        cutoff_rad_s=cutoffs,
-        feasibility=report,
-        method=method,
-        periodic=periodic,
-        padding_s=pad * dt,
-        links=n,
-        link_length_m=l,
-        fft_count=spectral.transforms if spectral is not None else 0,
-        newton_iterations=newton_total,
-        filter_removed_m=removed,
-        towplane_altitude_m=towplane_altitude_m,
-    )
+    return _trajectory(grid, chain, model, method, min_tension_N, towplane_altitude_m)
 
 
 def _cutoff(
@@ -886,12 +1014,12 @@ def _cutoff(
     # a robust low tension: the 10th percentile, but not below a quarter of the median (where a
     # link goes slack the plan is infeasible anyway and is reported as such)
     tau_ref = max(float(np.percentile(tau, 10.0)), 0.25 * float(np.median(np.abs(tau))), 1e-9)
-    return min(fraction * 2.0 * math.sqrt(tau_ref / (mass * l)), 0.8 * spectral.nyquist_rad_s)
+    return min(fraction * float(link_cutoff_rad_s(tau_ref, mass, l)), 0.8 * spectral.nyquist_rad_s)
 
 
 def cutoff_frequencies(model: CableModel, tensions_N: np.ndarray) -> np.ndarray:
     """The links' cut-off frequencies 2 sqrt(tau_j/(m_j l)) [rad/s] for tensions (n,)."""
-    return 2.0 * np.sqrt(np.maximum(tensions_N, 0.0) / (model.masses_kg * model.link_length_m))
+    return link_cutoff_rad_s(np.maximum(tensions_N, 0.0), model.masses_kg, model.link_length_m)
 
 
 # ---------------------------------------------------------------------------------------- closed form

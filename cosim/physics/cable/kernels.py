@@ -20,23 +20,35 @@ from types import SimpleNamespace
 import numpy as np
 
 from cosim.physics.atmosphere import density_formula, wind_formula
+from cosim.physics.cable.forces import link_drag_coefficients, node_force
+from cosim.physics.cable.stepping import fastest_rate_rad_s
 
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
 # (module-level functions, so numba's on-disk cache is reused across processes), and once by
 # :func:`_reference_kernels` as a separate module with ``_REFERENCE_MODE`` set, where ``_jit`` is
-# the identity and the very same source runs as plain Python.
+# the identity and the very same source runs as plain Python. The force law and the rate rule
+# (:mod:`.forces`, :mod:`.stepping`) are numba ``register_jitable`` functions: compiled into the
+# compiled kernels, plain Python in the reference ones.
 if globals().get("_REFERENCE_MODE"):
 
     def _jit(func):
         return func
 
+    _jit_inline = _jit
+
 else:
     import numba
 
     _jit = numba.njit(cache=True, fastmath=False)
+    # small helpers of the hot loops, inlined by numba itself (a plain call of a compiled helper
+    # that takes arrays costs about as much as the helper's work: measured 1.8 -> 2.3 us per
+    # node_forces at n = 20)
+    _jit_inline = numba.njit(cache=True, fastmath=False, inline="always")
 
 density = _jit(density_formula)
 wind = _jit(wind_formula)
+#: The cable's fastest rate (:func:`cosim.physics.cable.stepping.fastest_rate_rad_s`), for callers in Python.
+fastest_rate = _jit(fastest_rate_rad_s)
 
 P_LINK_LENGTH = 0
 P_DIAMETER = 1
@@ -56,28 +68,31 @@ P_WIND_FLOOR = 14
 N_PARAMS = 15
 
 
+@_jit_inline
+def link_vector(x, top, j):
+    """The difference up one link: the node above minus the node in row j of `x` (nodes 1..n).
+
+    Node 0, above row 0, is `top`. For positions or velocities.
+    """
+    if j == 0:
+        return top[0] - x[0, 0], top[1] - x[0, 1], top[2] - x[0, 2]
+    return x[j - 1, 0] - x[j, 0], x[j - 1, 1] - x[j, 1], x[j - 1, 2] - x[j, 2]
+
+
 @_jit
 def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     """External force on each node (weight, cable drag, drogue drag) and link geometry.
 
-    Fills `f` (n, 3), `u` (n, 3) unit tangents and `dlen` (n,) link lengths. Returns the
-    largest drag rate rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size control).
+    The force law is :func:`cosim.physics.cable.forces.node_force`. Fills `f` (n, 3), `u` (n, 3)
+    unit tangents and `dlen` (n,) link lengths. Returns the largest drag rate
+    rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size control).
     """
     n = q.shape[0]
     l = par[P_LINK_LENGTH]
-    half_n = 0.5 * par[P_DIAMETER] * par[P_DRAG_NORMAL] * l
-    half_t = 0.5 * math.pi * par[P_DIAMETER] * par[P_DRAG_TANGENTIAL] * l
     code = int(par[P_WIND_CODE])
     drag_rate = 0.0
     for j in range(n):
-        if j == 0:
-            dx = q0[0] - q[0, 0]
-            dy = q0[1] - q[0, 1]
-            dz = q0[2] - q[0, 2]
-        else:
-            dx = q[j - 1, 0] - q[j, 0]
-            dy = q[j - 1, 1] - q[j, 1]
-            dz = q[j - 1, 2] - q[j, 2]
+        dx, dy, dz = link_vector(q, q0, j)
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         dlen[j] = length
         ux = dx / length
@@ -103,29 +118,43 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
         rx = v[j, 0] - we
         ry = v[j, 1] - wn
         rz = v[j, 2]
-        vt = rx * ux + ry * uy + rz * uz
-        nx = rx - vt * ux
-        ny = ry - vt * uy
-        nz = rz - vt * uz
-        vn = math.sqrt(nx * nx + ny * ny + nz * nz)
-        cn = rho * half_n * vn
-        ct = rho * half_t * abs(vt)
-        fx = -cn * nx - ct * vt * ux
-        fy = -cn * ny - ct * vt * uy
-        fz = -cn * nz - ct * vt * uz - masses[j] * par[P_GRAVITY]
+        c_n, c_t = link_drag_coefficients(rho, par[P_DIAMETER], par[P_DRAG_NORMAL], par[P_DRAG_TANGENTIAL], l)
+        drogue_area = par[P_DROGUE_CDA] if j == n - 1 else 0.0
+        weight = masses[j] * par[P_GRAVITY]
+        f[j, 0], f[j, 1], f[j, 2] = node_force(c_n, c_t, rho, drogue_area, weight, rx, ry, rz, ux, uy, uz)
         speed = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if j == n - 1:
-            cd = 0.5 * rho * par[P_DROGUE_CDA] * speed
-            fx -= cd * rx
-            fy -= cd * ry
-            fz -= cd * rz
-        f[j, 0] = fx
-        f[j, 1] = fy
-        f[j, 2] = fz
-        rate = 2.0 * rho * half_n * speed / masses[j]
+        rate = 2.0 * c_n * speed / masses[j]
         if rate > drag_rate:
             drag_rate = rate
     return drag_rate
+
+
+@_jit
+def single_node_scratch():
+    """Work arrays of :func:`single_node_force`: allocate once, reuse for every call."""
+    one_row = (np.empty((1, 3)), np.empty((1, 3)))
+    return one_row + (np.empty(3), np.empty(1), np.empty((1, 3)), np.empty((1, 3)), np.empty(1))
+
+
+@_jit
+def single_node_force(qi, vi, dx, dy, dz, mass, par, tz, te, tn, scratch, out):
+    """:func:`node_forces` for one node alone, into `out` (3,).
+
+    The node is at `qi` (3,) with velocity `vi` (3,), the node above it at qi + (dx, dy, dz); it is
+    the last node, so it carries the drogue of `par` (set its C_D A to 0 for none). `scratch` is
+    :func:`single_node_scratch`'s.
+    """
+    qq, vv, q0, m, f, uu, dl = scratch
+    for k in range(3):
+        qq[0, k] = qi[k]
+        vv[0, k] = vi[k]
+    q0[0] = qi[0] + dx
+    q0[1] = qi[1] + dy
+    q0[2] = qi[2] + dz
+    m[0] = mass
+    node_forces(qq, vv, q0, m, par, tz, te, tn, f, uu, dl)
+    for k in range(3):
+        out[k] = f[0, k]
 
 
 @_jit
@@ -151,14 +180,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
     rhs = np.zeros(n)
     for j in range(n):
         # d_j = q_{j-1} - q_j and its rate
-        if j == 0:
-            ddx = v0[0] - v[0, 0]
-            ddy = v0[1] - v[0, 1]
-            ddz = v0[2] - v[0, 2]
-        else:
-            ddx = v[j - 1, 0] - v[j, 0]
-            ddy = v[j - 1, 1] - v[j, 1]
-            ddz = v[j - 1, 2] - v[j, 2]
+        ddx, ddy, ddz = link_vector(v, v0, j)
         dl = dlen[j]
         dx = dl * u[j, 0]
         dy = dl * u[j, 1]
@@ -226,6 +248,15 @@ def solve_tridiagonal(lower, diag, upper, rhs, x):
         x[j] = d[j] - c[j] * x[j + 1]
 
 
+@_jit_inline
+def _stage(q, v, dq, dv, h, qs, vs):
+    """An RK4 stage state: qs = q + h dq, vs = v + h dv."""
+    for j in range(q.shape[0]):
+        for k in range(3):
+            qs[j, k] = q[j, k] + h * dq[j, k]
+            vs[j, k] = v[j, k] + h * dv[j, k]
+
+
 @_jit
 def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out):
     """One classical RK4 step of the cable under prescribed top motion.
@@ -244,22 +275,13 @@ def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out):
     vs = np.empty((n, 3))
     m1, r1 = accelerations(q, v, top_p[0], top_v[0], top_a[0], masses, par, tz, te, tn, k1v, tau)
     h = 0.5 * dt
-    for j in range(n):
-        for k in range(3):
-            qs[j, k] = q[j, k] + h * v[j, k]
-            vs[j, k] = v[j, k] + h * k1v[j, k]
+    _stage(q, v, v, k1v, h, qs, vs)
     k2q = vs.copy()
     m2, r2 = accelerations(qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, k2v, tau)
-    for j in range(n):
-        for k in range(3):
-            qs[j, k] = q[j, k] + h * k2q[j, k]
-            vs[j, k] = v[j, k] + h * k2v[j, k]
+    _stage(q, v, k2q, k2v, h, qs, vs)
     k3q = vs.copy()
     m3, r3 = accelerations(qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, k3v, tau)
-    for j in range(n):
-        for k in range(3):
-            qs[j, k] = q[j, k] + dt * k3q[j, k]
-            vs[j, k] = v[j, k] + dt * k3v[j, k]
+    _stage(q, v, k3q, k3v, dt, qs, vs)
     k4q = vs.copy()
     m4, r4 = accelerations(qs, vs, top_p[2], top_v[2], top_a[2], masses, par, tz, te, tn, k4v, tau)
     s = dt / 6.0
@@ -370,26 +392,39 @@ def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, t
     if not has_acc:
         for k in range(3):
             top1[2, k] = ta[2, k]
-    l = par[P_LINK_LENGTH]
-    for j in range(q.shape[0]):
-        w = 2.0 * math.sqrt(abs(tau_out[j]) / (masses[j] * l))
-        if w > rate:
-            rate = w
-    w = 2.0 * par[P_BAUMGARTE_OMEGA]
-    if w > rate:
-        rate = w
-    # force of the cable on the tow point, -tau_1 u_1, at the end of the step
-    dx = top1[0, 0] - q[0, 0]
-    dy = top1[0, 1] - q[0, 1]
-    dz = top1[0, 2] - q[0, 2]
-    scale = -tau_out[0] / math.sqrt(dx * dx + dy * dy + dz * dz)
-    force_out[0] = scale * dx
-    force_out[1] = scale * dy
-    force_out[2] = scale * dz
+    rate = fastest_rate_rad_s(tau_out, masses, par[P_LINK_LENGTH], rate, par[P_BAUMGARTE_OMEGA])
+    tow_force(top1[0], q[0], tau_out[0], force_out)
     return min_tau, rate
 
 
-_KERNELS = ("node_forces", "accelerations", "rk4", "solve_tridiagonal", "hermite", "host_step")
+@_jit
+def tow_force(top, first, tension, out):
+    """The cable's force on the tow point, F_tow = -tau_1 u_1, into `out` (3,).
+
+    `top` is the tow point, `first` node 1 and `tension` tau_1; u_1 points from node 1 to the
+    tow point.
+    """
+    dx = top[0] - first[0]
+    dy = top[1] - first[1]
+    dz = top[2] - first[2]
+    scale = -tension / math.sqrt(dx * dx + dy * dy + dz * dz)
+    out[0] = scale * dx
+    out[1] = scale * dy
+    out[2] = scale * dz
+
+
+_KERNELS = (
+    "node_forces",
+    "single_node_scratch",
+    "single_node_force",
+    "accelerations",
+    "rk4",
+    "solve_tridiagonal",
+    "hermite",
+    "host_step",
+    "tow_force",
+    "fastest_rate",
+)
 
 
 def _reference_kernels() -> SimpleNamespace:
