@@ -47,7 +47,7 @@ def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(scenario, orbit_eq
     # the circle that the (independent) equilibrium recursion predicts.
     host, q, v = _prescribed(orbit_equilibrium)
     co = CoSimulation(host, scenario.cable_model())
-    co.initialise(q, v)
+    co.initialize(q, v)
     result = co.run(96.0)
     m = result.metrics()
     assert result.status == "completed" and m["revolutions"] >= 2
@@ -69,7 +69,7 @@ def test_perturbed_cable_settles_to_the_equilibrium_radius(scenario, orbit_equil
     host, _, _ = _prescribed(orbit_equilibrium, dt=1 / 30)
     top_p, _, _, q, v = start.inertial_state(0.0)
     co = CoSimulation(host, scenario.cable_model(), output_dt_s=0.5)
-    co.initialise(q + (host.position_m - top_p), v)
+    co.initialize(q + (host.position_m - top_p), v)
     revolutions = 40 if LONG else 20
     result = co.run(revolutions * orbit_equilibrium.period_s)
     m = result.metrics()
@@ -88,7 +88,7 @@ def test_one_frame_force_lag_and_its_compensation(scenario, orbit_equilibrium):
     for mode in ("ignore", "compensate"):
         host, q, v = _prescribed(orbit_equilibrium, dt=dt, force_lag_steps=1, record_forces=True)
         co = CoSimulation(host, scenario.cable_model(), output_dt_s=dt, force_lag=mode)
-        co.initialise(q, v)
+        co.initialize(q, v)
         result = co.run(10.0)
         table = result.log.table()
         true = np.column_stack([table["tow_fx_N"], table["tow_fy_N"], table["tow_fz_N"]])
@@ -138,7 +138,7 @@ def test_slack_cable_stops_with_status_and_keeps_data():
     host = _FallingHost(1 / 120)
     q, v = straight_hanging_state(host.p, cable)
     co = CoSimulation(host, model, output_dt_s=0.1)
-    co.initialise(q, v)
+    co.initialize(q, v)
     result = co.run(30.0)
     assert result.status == "slack"
     assert "slack" in result.message and "link" in result.message
@@ -151,7 +151,7 @@ def test_slack_cable_stops_with_status_and_keeps_data():
 def test_nan_host_stops_with_status_nan(scenario, orbit_equilibrium):
     host, q, v = _prescribed(orbit_equilibrium)
     co = CoSimulation(host, scenario.cable_model())
-    co.initialise(q, v)
+    co.initialize(q, v)
     co.run(1.0)
     host.geometry = OrbitGeometry(float("nan"), 2500.0)  # the host's state becomes NaN
     result = co.run(5.0)

@@ -139,7 +139,7 @@ def test_baseline_orbit_with_cable_is_feasible():
     assert report.violated == []
     for check in report.checks.values():
         assert check.worst_margin > 0 and not check.violations
-    summary = report.as_dict()
+    summary = report.to_dict()
     assert summary["feasible"] is True
     # the cable pulls down (more vertical lift) and inwards (less centripetal lift): less bank
     f_h, f_v = 233.0 * 0.1 / math.hypot(0.1, 1.0), 233.0 / math.hypot(0.1, 1.0)

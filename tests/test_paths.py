@@ -95,7 +95,7 @@ def test_make_blend_rejects_unknown():
 
 
 def test_circle_kinematics():
-    c = Circle(radius_m=10.0, period_s=32.0, altitude_m=300.0, centre_m=(5.0, -3.0), phase_rad=0.4)
+    c = Circle(radius_m=10.0, period_s=32.0, altitude_m=300.0, center_m=(5.0, -3.0), phase_rad=0.4)
     t = np.linspace(0, 64, 101)
     p, v, a = c.position(t), c.velocity(t), c.acceleration(t)
     w = 2 * math.pi / 32

@@ -93,7 +93,7 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
             radius_m=radius,
             period_s=period,
             altitude_m=float(z),
-            centre_m=command.center_m,
+            center_m=command.center_m,
             direction=direction,
         )
 
@@ -203,7 +203,7 @@ def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | N
     the same model). None for other commands.
     """
     path = plan.path
-    if scenario.path.kind != "circle" or not scenario.environment.wind.is_calm or path.centre_m != (0.0, 0.0):
+    if scenario.path.kind != "circle" or not scenario.environment.wind.is_calm or path.center_m != (0.0, 0.0):
         return None
     omega = path.direction * 2 * math.pi / path.period_s
     eq = lumped_from_drogue(calm_cable_model(scenario), path.radius_m, omega, scenario.environment.altitude_m)
@@ -225,14 +225,14 @@ def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | N
 def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
     """The ``plan.json`` object."""
     traj = plan.trajectory
-    lim = plan.limits.as_dict()
+    lim = plan.limits.to_dict()
     state = plan.limits.state
     bank_deg = np.degrees(state.bank_rad)
     summary: dict[str, Any] = {
         "scenario": scenario.name,
         "source": scenario.source,
         "status": "feasible" if plan.feasible else "infeasible",
-        "path": {**plan.path.describe(), "kind": scenario.path.kind},
+        "path": {**plan.path.to_dict(), "kind": scenario.path.kind},
         "replay_error_max_m": plan.replay.error_max_m,
         "replay_error_rms_m": plan.replay.error_rms_m,
         "request_deviation_max_m": traj.feasibility.request_deviation_max_m,
@@ -252,7 +252,7 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "violated_limits": plan.limits.violated,
         "cable_violations": [v.to_dict() for v in traj.feasibility.violations],
         "limits": lim["checks"],
-        "inverse": traj.summary(),
+        "inverse": traj.to_dict(),
         "replay": plan.replay.to_dict(),
         "bank_model": "point-mass coordinated flight (cosim.planning.limits): "
         "lift = m a - m g - thrust - F_tow, thrust along the air velocity, "

@@ -255,7 +255,7 @@ def build_simulation(
     co = CoSimulation(
         the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
     )
-    co.initialise(q, v)
+    co.initialize(q, v)
     return co, plan
 
 
@@ -570,7 +570,7 @@ def compensate_orbit(
                               speed_mode="airspeed", wind=wind)  # fmt: skip
         cable = scenario.cable_model()
         co = CoSimulation(host, cable, output_dt_s=max(dt_s, 0.25), shape_dt_s=1e9)
-        co.initialise(q, v)
+        co.initialize(q, v)
         result = co.run(revolutions * period)
         return result, host, cable
 

@@ -96,6 +96,7 @@ from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
 from cosim.coupling.status import RunStatus
 from cosim.errors import InputError
+from cosim.physics.atmosphere import GRAVITY_M_S2
 
 MODES = ("equilibrium", "plan", "run")
 
@@ -328,7 +329,7 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
         if spec.orbit_bank_fraction is not None:
             tp = scenario.towplane
             bank = spec.orbit_bank_fraction * tp.max_bank_rad
-            radius = tp.airspeed_m_s**2 / (9.81 * math.tan(bank))
+            radius = tp.airspeed_m_s**2 / (GRAVITY_M_S2 * math.tan(bank))
             scenario = load_scenario(spec.scenario, overrides + [f"towplane.orbit_radius_m={radius!r}"])
         result = _run_job(scenario, spec.mode, spec.options, out)
         payload = result.payload
@@ -381,7 +382,7 @@ def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) ->
         source["solutions"] = len(solutions)
         if chosen:
             v, r = source["towplane_airspeed_m_s"], source["towplane_radius_m"]
-            source["bank_deg"] = math.degrees(math.atan(v**2 / (9.81 * r)))
+            source["bank_deg"] = math.degrees(math.atan(v**2 / (GRAVITY_M_S2 * r)))
     elif "feasible" not in payload and payload.get("status") in ("feasible", "infeasible"):
         source = {**payload, "feasible": payload["status"] == "feasible"}  # the plan.json form
     return {name: find_metric(source, name) for name in names}

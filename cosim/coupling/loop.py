@@ -94,7 +94,7 @@ class CoSimulation:
         The towplane (JSBSim) or a :class:`PrescribedHost`.
     cable : CableModel
         Initialised by the caller (:meth:`CableModel.init`) at the host's time and tow point,
-        or by :meth:`initialise` here.
+        or by :meth:`initialize` here.
     output_dt_s : float
         Time-series sample interval [s] (rounded to a whole number of host steps).
     shape_dt_s : float
@@ -124,7 +124,7 @@ class CoSimulation:
         self._force_prev = np.zeros(3)
         self._command = np.zeros(3)
 
-    def initialise(self, positions_m: np.ndarray, velocities_m_s: np.ndarray) -> None:
+    def initialize(self, positions_m: np.ndarray, velocities_m_s: np.ndarray) -> None:
         """Start the cable in the given node state under the host's current tow point."""
         p, v, a = self.host.hitch_state()
         step = self.cable.init(p, v, positions_m, velocities_m_s, time_s=self.host.time_s, tow_acceleration=a)

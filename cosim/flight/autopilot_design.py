@@ -77,8 +77,11 @@ class Gains:
 
 @dataclass(frozen=True)
 class DesignTargets:
-    """Crossover frequencies [rad/s], phase margins [rad] and integral corners (fractions of the
-    crossover) of the sequential loop-shaping design."""
+    """Targets of the sequential loop-shaping design.
+
+    Crossover frequencies [rad/s], phase margins [rad] and integral corners (fractions of the
+    crossover).
+    """
 
     dutch_roll_damping: float = 0.6
     sideslip_crossover_rad_s: float = 0.3
@@ -294,7 +297,7 @@ def _ct():
 
 
 def _pid_block(ct, name, out_name, row1, row2, k1, k2, wi, cmd=None, ff_row=None):
-    """out = -(k1 (s1 + wi * int s1) + k2 s2) [+ ff_row y]; s1 = row1 y - cmd, s2 = row2 y.
+    """Out = -(k1 (s1 + wi * int s1) + k2 s2) [+ ff_row y]; s1 = row1 y - cmd, s2 = row2 y.
 
     Inputs: the design state y (named y[i]) and optionally the command input `cmd` (a name).
     """
@@ -475,8 +478,10 @@ def _dutch_roll(poles: np.ndarray) -> complex:
 
 
 def _yaw_damper_gain(ct, plant, g, rows, dt_s, delay_frames, zeta: float) -> float:
-    """Smallest yaw-damper gain giving the Dutch roll damping ratio `zeta` (scan of the root locus);
-    the gain of best damping if `zeta` is out of reach."""
+    """Smallest yaw-damper gain giving the Dutch roll damping ratio `zeta`.
+
+    A scan of the root locus; the gain of best damping if `zeta` is out of reach.
+    """
     L = -_closed(ct, plant, g, rows, "orbit", dt_s, delay_frames, "yaw")
     # rudder = +k r_dev: L is from the rudder to -(yaw block output); scale a unit-gain loop.
     gains = np.linspace(0.0, 3.0, 301)
@@ -609,8 +614,11 @@ _OMEGA = np.logspace(-3, 3, 4000)
 
 
 def _bandwidth(ct, L) -> float:
-    """Closed-loop bandwidth: the highest frequency where |L / (1 + L)| is still within 3 dB of its
-    value at the lowest frequency of the grid."""
+    """Closed-loop bandwidth [rad/s].
+
+    The highest frequency where |L / (1 + L)| is still within 3 dB of its value at the lowest
+    frequency of the grid.
+    """
     resp = np.asarray(L(1j * _OMEGA)).reshape(-1)
     T = np.abs(resp / (1.0 + resp))
     above = np.nonzero(T >= T[0] / math.sqrt(2.0))[0]
@@ -686,8 +694,10 @@ def design_tow_force(
     tension_N: float = DESIGN_TOW_TENSION_N,
     depression_rad: float = DESIGN_TOW_DEPRESSION_RAD,
 ) -> np.ndarray:
-    """The baseline cable's pull at the design point [N, ENU]: `tension_N`, `depression_rad` below
-    the horizontal, its horizontal part straight aft."""
+    """The baseline cable's pull at the design point [N, ENU].
+
+    `tension_N` at `depression_rad` below the horizontal, its horizontal part straight aft.
+    """
     forward = direction * np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
     return tension_N * (-math.cos(depression_rad) * forward + np.array([0.0, 0.0, -math.sin(depression_rad)]))
 
@@ -700,8 +710,9 @@ def linearize_design_point(
     tow_tension_N: float = DESIGN_TOW_TENSION_N,
     dt_s: float = 1.0 / 120.0,
 ) -> tuple[LinearModel, dict]:
-    """Trim a private :class:`Towplane` on a counter-clockwise orbit with the tow load and
-    linearize it there (``Towplane.linearize`` disturbs the state, so never on the flying one).
+    """Trim a private :class:`Towplane` on a counter-clockwise orbit with the tow load; linearize it.
+
+    ``Towplane.linearize`` disturbs the state, so it never runs on the flying towplane.
 
     Returns the linear model and a dict describing the trim.
     """

@@ -23,8 +23,10 @@ def coordinated_yaw_rate(roll: float, pitch: float, airspeed: float) -> float:
 
 
 def bank_for_left_acceleration(a_left_m_s2: float, gravity_m_s2: float = GRAVITY_M_S2) -> float:
-    """Bank [rad] (JSBSim sign: right wing down positive) of a coordinated turn with this
-    horizontal acceleration to the left of the track."""
+    """Bank [rad] of a coordinated turn with this horizontal acceleration to the left of the track.
+
+    JSBSim's sign: right wing down is positive.
+    """
     return -math.atan(a_left_m_s2 / gravity_m_s2)
 
 

@@ -66,11 +66,14 @@ class TrimmableAircraft(Protocol):
     #: Frames run so far to settle the engine (a cost counter the trim adds to).
     settle_frames: int
 
-    def set_controls(self, controls: Controls) -> Controls: ...
+    def set_controls(self, controls: Controls) -> Controls:
+        """Write the control commands."""
 
-    def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray: ...
+    def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray:
+        """Set the wind at an altitude (ENU) and return it."""
 
-    def set_tow_force(self, force_enu_N: np.ndarray) -> None: ...
+    def set_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """Write the force of the cable on the towplane (ENU) [N]."""
 
 
 @dataclass(frozen=True)

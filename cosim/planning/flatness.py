@@ -288,17 +288,17 @@ def _causal_derivatives(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarra
 
 @dataclass
 class _Frame:
-    """Rotating reference frame: phase about the vertical axis through `centre` and its rates."""
+    """Rotating reference frame: phase about the vertical axis through `center` and its rates."""
 
     phi: np.ndarray
     dphi: np.ndarray
     ddphi: np.ndarray
-    centre: np.ndarray
+    center: np.ndarray
 
     def to_rotating(self, x: np.ndarray, *, translate: bool) -> np.ndarray:
         c, s = np.cos(self.phi), np.sin(self.phi)
-        dx = x[:, 0] - (self.centre[0] if translate else 0.0)
-        dy = x[:, 1] - (self.centre[1] if translate else 0.0)
+        dx = x[:, 0] - (self.center[0] if translate else 0.0)
+        dy = x[:, 1] - (self.center[1] if translate else 0.0)
         return np.stack([c * dx + s * dy, -s * dx + c * dy, x[:, 2]], axis=1)
 
     def to_inertial(self, xi, dxi, ddxi, *, translate: bool):
@@ -320,7 +320,7 @@ class _Frame:
         for h, zc in ((h0, xi[:, 2:]), (h1, dxi[:, 2:]), (h2, ddxi[:, 2:])):
             out.append(np.concatenate([rot(h), zc], axis=1))
         if translate:
-            out[0][:, :2] += self.centre
+            out[0][:, :2] += self.center
         return out
 
 
@@ -328,7 +328,7 @@ class _Frame:
 
 
 @dataclass
-class Violation:
+class CableViolation:
     """One kind of infeasibility on one link (or the drogue request), over some times.
 
     Attributes
@@ -363,6 +363,7 @@ class Violation:
         return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
 
     def to_dict(self) -> dict:
+        """The violation as a JSON-ready dict."""
         return {"kind": self.kind, "link": self.link, "worst": self.worst, "spans_s": self.spans_s}
 
     def __str__(self) -> str:
@@ -375,7 +376,7 @@ class Violation:
 class FeasibilityReport:
     """Whether the commanded drogue path can be produced by the cable, and where not."""
 
-    violations: list[Violation] = field(default_factory=list)
+    violations: list[CableViolation] = field(default_factory=list)
     min_tension_N: float = math.nan
     max_tension_N: float = math.nan
     request_deviation_max_m: float = 0.0
@@ -383,6 +384,7 @@ class FeasibilityReport:
 
     @property
     def feasible(self) -> bool:
+        """True when no violation was found."""
         return not self.violations
 
     @property
@@ -393,6 +395,7 @@ class FeasibilityReport:
         return np.unique(np.concatenate([v.times_s for v in self.violations]))
 
     def to_dict(self) -> dict:
+        """The report as a JSON-ready dict."""
         return {
             "feasible": self.feasible,
             "min_tension_N": self.min_tension_N,
@@ -403,6 +406,7 @@ class FeasibilityReport:
         }
 
     def summary(self) -> str:
+        """One line for logs."""
         if self.feasible:
             return f"feasible: tensions {self.min_tension_N:.1f}..{self.max_tension_N:.1f} N"
         return "infeasible: " + "; ".join(str(v) for v in self.violations)
@@ -461,18 +465,22 @@ class FlatnessTrajectory:
     # ---------------------------------------------------------------- views
     @property
     def dt_s(self) -> float:
+        """Sample interval [s]."""
         return float(self.time_s[1] - self.time_s[0])
 
     @property
     def tow_position_m(self) -> np.ndarray:
+        """Tow point (node 0) position history (N, 3) [m]."""
         return self.positions_m[:, 0]
 
     @property
     def tow_velocity_m_s(self) -> np.ndarray:
+        """Tow point velocity history (N, 3) [m/s]."""
         return self.velocities_m_s[:, 0]
 
     @property
     def tow_acceleration_m_s2(self) -> np.ndarray:
+        """Tow point acceleration history (N, 3) [m/s^2]."""
         return self.accelerations_m_s2[:, 0]
 
     @property
@@ -482,6 +490,7 @@ class FlatnessTrajectory:
 
     @property
     def top_tension_N(self) -> np.ndarray:
+        """Tension of the top link, tau_1 (N,) [N]."""
         return self.tensions_N[:, 0]
 
     @property
@@ -535,7 +544,7 @@ class FlatnessTrajectory:
             "vx_m_s": v[:, 0], "vy_m_s": v[:, 1], "vz_m_s": v[:, 2],
         }  # fmt: skip
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """Scalar facts for ``plan.json`` (replay figures are added by :mod:`cosim.planning.replay`)."""
         speed = np.linalg.norm(self.tow_velocity_m_s, axis=1)
         return {
@@ -573,6 +582,7 @@ class HermiteTrajectory:
         self.calls = 0
 
     def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at times `t` (quintic Hermite)."""
         t = np.atleast_1d(np.asarray(t, float))
         self.calls += 1
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
@@ -616,15 +626,15 @@ def _is_whole_periods(path, t: np.ndarray) -> bool:
 
 
 def _frame_on_grid(path, t: np.ndarray, spectral: SpectralDifferentiator | None) -> _Frame:
-    centre = np.asarray(getattr(path, "centre_m", np.zeros(2)), float)[:2]
+    center = np.asarray(getattr(path, "center_m", np.zeros(2)), float)[:2]
     if path.is_analytic or getattr(path, "periodic", False) or spectral is None:
-        return _Frame(path.frame_phase(t, 0), path.frame_phase(t, 1), path.frame_phase(t, 2), centre)
+        return _Frame(path.frame_phase(t, 0), path.frame_phase(t, 1), path.frame_phase(t, 2), center)
     # sampled paths: smooth the polar angle spectrally so the frame is band-limited and consistent
     raw = path.frame_phase(t, 0)
     trend = raw[0] + (raw[-1] - raw[0]) * (t - t[0]) / (t[-1] - t[0])
     rate = (raw[-1] - raw[0]) / (t[-1] - t[0])
     f0, f1, f2 = spectral((raw - trend)[:, None], 0.05)
-    return _Frame(trend + f0[:, 0], rate + f1[:, 0], f2[:, 0], centre)
+    return _Frame(trend + f0[:, 0], rate + f1[:, 0], f2[:, 0], center)
 
 
 def _choose_sign(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -728,7 +738,7 @@ class _ChainHistory:
     cutoffs: np.ndarray
     removed: np.ndarray
     request: np.ndarray
-    violations: list[Violation] = field(default_factory=list)
+    violations: list[CableViolation] = field(default_factory=list)
     newton_iterations: int = 0
 
     @classmethod
@@ -805,7 +815,7 @@ def _band_limit_request(
     bad = dev[window] > band_tolerance_m
     if np.any(bad):
         chain.violations.append(
-            Violation("band_limit", None, grid.t_out[bad], float(dev[window].max()), grid.dt)
+            CableViolation("band_limit", None, grid.t_out[bad], float(dev[window].max()), grid.dt)
         )
     return True
 
@@ -876,7 +886,7 @@ def _trajectory(
     for j in range(1, n + 1):
         bad = tw[:, j - 1] < min_tension_N
         if np.any(bad):
-            chain.violations.append(Violation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
+            chain.violations.append(CableViolation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
     force = -(chain.tau[:, 0:1] * chain.tang[:, 0])
     req_dev = float(np.max(np.linalg.norm(chain.q[window, n] - chain.request[window], axis=1)))
     report = FeasibilityReport(
@@ -992,7 +1002,7 @@ def invert(
         guess_u = u
         if _level_diverged(chain, j):
             _hang_straight_above(chain, j, l)
-            chain.violations.append(Violation("diverged", j, grid.t_out.copy(), float(j), grid.dt))
+            chain.violations.append(CableViolation("diverged", j, grid.t_out.copy(), float(j), grid.dt))
             break
     return _trajectory(grid, chain, model, method, min_tension_N, towplane_altitude_m)
 
@@ -1107,7 +1117,7 @@ __all__ = [
     "FlatnessTrajectory",
     "HermiteTrajectory",
     "SpectralDifferentiator",
-    "Violation",
+    "CableViolation",
     "closed_form_coefficients",
     "closed_form_inverse",
     "cutoff_frequencies",

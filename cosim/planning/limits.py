@@ -351,7 +351,7 @@ def _as_path(values: np.ndarray, k: int, name: str) -> np.ndarray:
 
 # --------------------------------------------------------------------------- checking
 @dataclass(frozen=True)
-class Violation:
+class LimitViolation:
     """One time span in which a limit is exceeded."""
 
     start_s: float
@@ -359,7 +359,7 @@ class Violation:
     worst_value: float
     worst_time_s: float
 
-    def as_dict(self) -> dict[str, float]:
+    def to_dict(self) -> dict[str, float]:
         """JSON-ready form."""
         return {
             "start_s": self.start_s,
@@ -387,7 +387,7 @@ class LimitCheck:
         Distance inside the limit, in the quantity's unit; negative where violated.
     worst_value, worst_time_s, worst_margin : float
         At the smallest margin.
-    violations : list of Violation
+    violations : list of LimitViolation
     """
 
     name: str
@@ -398,14 +398,14 @@ class LimitCheck:
     worst_value: float
     worst_time_s: float
     worst_margin: float
-    violations: list[Violation] = field(default_factory=list)
+    violations: list[LimitViolation] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
         """True when the limit holds everywhere."""
         return not self.violations
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no time series)."""
         limit = self.limit
         return {
@@ -415,7 +415,7 @@ class LimitCheck:
             "worst_time_s": self.worst_time_s,
             "worst_margin": self.worst_margin,
             "ok": self.ok,
-            "violations": [v.as_dict() for v in self.violations],
+            "violations": [v.to_dict() for v in self.violations],
         }
 
 
@@ -436,7 +436,7 @@ class LimitsReport:
         """Names of the violated limits."""
         return [name for name, c in self.checks.items() if not c.ok]
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: feasibility, extremes of the flight state and every check."""
         s = self.state
         return {
@@ -447,7 +447,7 @@ class LimitsReport:
             "max_airspeed_m_s": float(np.max(s.airspeed_m_s)),
             "max_load_factor": float(np.max(s.load_factor)),
             "max_power_required_W": float(np.max(s.power_required_W)),
-            "checks": {name: c.as_dict() for name, c in self.checks.items()},
+            "checks": {name: c.to_dict() for name, c in self.checks.items()},
         }
 
     def text(self) -> str:
@@ -484,7 +484,7 @@ def limit_check(
         ends = np.flatnonzero(edges == -1) - 1
         for s, e in zip(starts, ends, strict=True):
             j = s + int(np.argmin(margin[s : e + 1]))
-            violations.append(Violation(float(t[s]), float(t[e]), float(values[j]), float(t[j])))
+            violations.append(LimitViolation(float(t[s]), float(t[e]), float(values[j]), float(t[j])))
     return LimitCheck(
         name=name,
         kind=kind,

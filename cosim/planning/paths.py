@@ -56,7 +56,7 @@ class Blend(ABC):
     def integral(self, s: np.ndarray) -> np.ndarray:
         """The primitive B(s) with B = 0 for s -> -inf (for s >= 1, B(s) = B(1) + s - 1)."""
 
-    def describe(self) -> dict:
+    def to_dict(self) -> dict:
         """The blend's parameters, for reports and plan files."""
         return {"blend": self.name}
 
@@ -78,6 +78,7 @@ class ErfBlend(Blend):
     smoothness = math.inf
 
     def value(self, s, order=0):
+        """The blend b(s) or its derivative of `order` with respect to s."""
         s = np.asarray(s, float)
         a = self.sharpness
         x = a * (s - 0.5)
@@ -88,12 +89,14 @@ class ErfBlend(Blend):
         return a**k / math.sqrt(math.pi) * (-1.0) ** (k - 1) * eval_hermite(k - 1, x) * np.exp(-x * x)
 
     def integral(self, s):
+        """The integral of b from 0 to s."""
         s = np.asarray(s, float)
         a = self.sharpness
         x = a * (s - 0.5)
         return (x * (1.0 + erf(x)) + np.exp(-x * x) / math.sqrt(math.pi)) / (2.0 * a)
 
-    def describe(self):
+    def to_dict(self):
+        """The blend's parameters as a JSON-ready dict."""
         return {"blend": self.name, "sharpness": self.sharpness}
 
 
@@ -147,6 +150,7 @@ class SmoothstepBlend(_CompactBlend):
 
     @property
     def smoothness(self) -> float:  # type: ignore[override]
+        """Number of continuous derivatives (2k for the polynomial of order k)."""
         return float(self.order)
 
     def _poly(self) -> np.polynomial.Polynomial:
@@ -162,7 +166,8 @@ class SmoothstepBlend(_CompactBlend):
     def _inside_integral(self, s):
         return self._poly().integ()(s)
 
-    def describe(self):
+    def to_dict(self):
+        """The blend's parameters as a JSON-ready dict."""
         return {"blend": self.name, "order": self.order}
 
 
@@ -189,8 +194,11 @@ _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
 
 @dataclass(frozen=True)
 class ExpBlend(_CompactBlend):
-    """The C-infinity blend f(s)/(f(s) + f(1 - s)) with f(s) = exp(-1/s) (all derivatives vanish
-    at both ends, but it is not analytic there: its spectrum decays only like exp(-sqrt(omega)))."""
+    """The C-infinity blend f(s)/(f(s) + f(1 - s)) with f(s) = exp(-1/s).
+
+    All derivatives vanish at both ends, but it is not analytic there: its spectrum decays only
+    like exp(-sqrt(omega)).
+    """
 
     name = "exp"
     smoothness = math.inf
@@ -280,7 +288,7 @@ class DroguePath(ABC):
         as steady orbits before and after any transition).
     is_analytic : bool
         True if :meth:`derivative` is exact to any order.
-    centre_m : numpy.ndarray, shape (2,)
+    center_m : numpy.ndarray, shape (2,)
         Horizontal centre of the reference rotating frame.
     """
 
@@ -288,7 +296,7 @@ class DroguePath(ABC):
     t_start_s: float = -math.inf
     t_end_s: float = math.inf
     is_analytic: bool = True
-    centre_m: np.ndarray = np.zeros(2)
+    center_m: np.ndarray = np.zeros(2)
 
     @abstractmethod
     def derivative(self, t: np.ndarray, order: int) -> np.ndarray:
@@ -317,7 +325,7 @@ class DroguePath(ABC):
             return self.derivative(t, int(order))
         return np.stack([self.derivative(t, int(o)) for o in order])
 
-    def describe(self) -> dict:
+    def to_dict(self) -> dict:
         """The path's parameters, for reports and plan files."""
         return {"kind": type(self).__name__}
 
@@ -352,7 +360,7 @@ class Circle(DroguePath):
         Period of one revolution [s] (> 0).
     altitude_m : float
         Altitude above sea level [m].
-    centre_m : tuple of float
+    center_m : tuple of float
         Horizontal centre (east, north) [m].
     phase_rad : float
         Angle at t = 0 from the +x (east) axis [rad].
@@ -363,7 +371,7 @@ class Circle(DroguePath):
     radius_m: float = 10.0
     period_s: float = 32.0
     altitude_m: float = 306.5
-    centre_m: tuple[float, float] = (0.0, 0.0)
+    center_m: tuple[float, float] = (0.0, 0.0)
     phase_rad: float = 0.0
     direction: int = 1
 
@@ -381,6 +389,7 @@ class Circle(DroguePath):
         return self.direction * 2.0 * math.pi / self.period_s
 
     def frame_phase(self, t, order=0):
+        """The reference frame's phase or its derivative of `order`."""
         t = np.asarray(t, float)
         if order == 0:
             return self.phase_rad + self.omega_rad_s * t
@@ -389,6 +398,7 @@ class Circle(DroguePath):
         return np.zeros_like(t)
 
     def derivative(self, t, order):
+        """The drogue position's time derivative of `order`, ENU (k, 3)."""
         t = np.atleast_1d(np.asarray(t, float))
         w = self.omega_rad_s
         z = self.radius_m * (1j * w) ** order * np.exp(1j * (self.phase_rad + w * t))
@@ -397,18 +407,19 @@ class Circle(DroguePath):
         out[:, 1] = z.imag
         out[:, 2] = 0.0
         if order == 0:
-            out[:, 0] += self.centre_m[0]
-            out[:, 1] += self.centre_m[1]
+            out[:, 0] += self.center_m[0]
+            out[:, 1] += self.center_m[1]
             out[:, 2] = self.altitude_m
         return out
 
-    def describe(self):
+    def to_dict(self):
+        """The path's parameters as a JSON-ready dict."""
         return {
             "kind": "circle",
             "radius_m": self.radius_m,
             "period_s": self.period_s,
             "altitude_m": self.altitude_m,
-            "centre_m": list(self.centre_m),
+            "center_m": list(self.center_m),
             "direction": self.direction,
         }
 
@@ -445,7 +456,7 @@ class CircleTransition(DroguePath):
         self.duration_s = float(duration_s)
         self.blend = blend
         self.period_s = None
-        self.centre_m = np.asarray(start.centre_m, float)
+        self.center_m = np.asarray(start.center_m, float)
         self._phi0 = float(start.frame_phase(np.array([self.t_begin_s]))[0])
 
     @property
@@ -475,6 +486,7 @@ class CircleTransition(DroguePath):
         return self._profile(t, order, self.start.altitude_m, self.end.altitude_m)
 
     def frame_phase(self, t, order=0):
+        """The reference frame's phase or its derivative of `order`."""
         t = np.asarray(t, float)
         if order == 0:
             w0, w1 = self.start.omega_rad_s, self.end.omega_rad_s
@@ -486,25 +498,27 @@ class CircleTransition(DroguePath):
         return self.omega(t, order - 1)
 
     def derivative(self, t, order):
+        """The drogue position's time derivative of `order`, ENU (k, 3)."""
         t = np.atleast_1d(np.asarray(t, float))
         r = np.stack([self.radius(t, m) for m in range(order + 1)])
         ph = np.stack([self.frame_phase(t, m) for m in range(order + 1)])
         w = _rotating_vector_derivatives(r, ph, order)
-        c0, c1 = np.asarray(self.start.centre_m, float), np.asarray(self.end.centre_m, float)
+        c0, c1 = np.asarray(self.start.center_m, float), np.asarray(self.end.center_m, float)
         out = np.empty(t.shape + (3,))
         out[:, 0] = w.real + self._profile(t, order, c0[0], c1[0])
         out[:, 1] = w.imag + self._profile(t, order, c0[1], c1[1])
         out[:, 2] = self.altitude(t, order)
         return out
 
-    def describe(self):
+    def to_dict(self):
+        """The path's parameters as a JSON-ready dict."""
         return {
             "kind": "transition",
-            "start": self.start.describe(),
-            "end": self.end.describe(),
+            "start": self.start.to_dict(),
+            "end": self.end.to_dict(),
             "t_begin_s": self.t_begin_s,
             "duration_s": self.duration_s,
-            **self.blend.describe(),
+            **self.blend.to_dict(),
         }
 
 
@@ -524,7 +538,7 @@ class PathSequence(DroguePath):
         self.switch_times_s = np.asarray(switch_times_s, float)
         self.is_analytic = all(p.is_analytic for p in self.paths)
         self.period_s = None
-        self.centre_m = np.asarray(self.paths[0].centre_m, float)
+        self.center_m = np.asarray(self.paths[0].center_m, float)
         self.t_start_s = self.paths[0].t_start_s
         self.t_end_s = self.paths[-1].t_end_s
 
@@ -533,6 +547,7 @@ class PathSequence(DroguePath):
         return [(i, idx == i) for i in range(len(self.paths)) if np.any(idx == i)]
 
     def derivative(self, t, order):
+        """The drogue position's time derivative of `order`, ENU (k, 3)."""
         t = np.atleast_1d(np.asarray(t, float))
         out = np.empty(t.shape + (3,))
         for i, sel in self._pieces(t):
@@ -540,6 +555,7 @@ class PathSequence(DroguePath):
         return out
 
     def frame_phase(self, t, order=0):
+        """The reference frame's phase or its derivative of `order`."""
         t = np.atleast_1d(np.asarray(t, float))
         out = np.empty(t.shape)
         for i, sel in self._pieces(t):
@@ -557,11 +573,12 @@ class PathSequence(DroguePath):
                 out[k, m] = float(np.max(np.abs(left - right)))
         return out
 
-    def describe(self):
+    def to_dict(self):
+        """The path's parameters as a JSON-ready dict."""
         return {
             "kind": "sequence",
             "switch_times_s": self.switch_times_s.tolist(),
-            "segments": [p.describe() for p in self.paths],
+            "segments": [p.to_dict() for p in self.paths],
         }
 
 
@@ -584,7 +601,7 @@ class SampledPath(DroguePath):
         Periodic only: drop Fourier terms above this frequency (a zero-phase low-pass).
     degree : int
         Spline degree (5: derivatives up to 4 are continuous).
-    centre_m : tuple of float
+    center_m : tuple of float
         Centre of the reference rotating frame.
 
     Notes
@@ -603,7 +620,7 @@ class SampledPath(DroguePath):
         smoothing: float | None = None,
         cutoff_rad_s: float | None = None,
         degree: int = 5,
-        centre_m: tuple[float, float] = (0.0, 0.0),
+        center_m: tuple[float, float] = (0.0, 0.0),
     ):
         t = np.asarray(time_s, float)
         q = np.asarray(positions_m, float)
@@ -612,7 +629,7 @@ class SampledPath(DroguePath):
         if np.any(np.diff(t) <= 0):
             raise ValueError("sample times must increase")
         self.is_analytic = False
-        self.centre_m = np.asarray(centre_m, float)
+        self.center_m = np.asarray(center_m, float)
         self._t = t
         self._q = q
         self.t_start_s = float(t[0])
@@ -644,14 +661,14 @@ class SampledPath(DroguePath):
     # ---------------------------------------------------------------- reference frame
     def _build_frame(self) -> None:
         t = self._t
-        ang = np.unwrap(np.arctan2(self._q[:, 1] - self.centre_m[1], self._q[:, 0] - self.centre_m[0]))
+        ang = np.unwrap(np.arctan2(self._q[:, 1] - self.center_m[1], self._q[:, 0] - self.center_m[0]))
         self._angles = ang
         if self.periodic:
             turns = round((ang[-1] - ang[0]) / (2.0 * math.pi) * t.size / (t.size - 1))
             self._frame_rate = 2.0 * math.pi * turns / self.period_s
             return
         ends = self._spline_eval(np.array([t[0], t[-1]]), 3)
-        rel = ends[0][:, :2] - self.centre_m
+        rel = ends[0][:, :2] - self.center_m
         vel = ends[1][:, :2]
         self._end_rates = (rel[:, 0] * vel[:, 1] - rel[:, 1] * vel[:, 0]) / np.sum(rel * rel, axis=1)
 
@@ -659,7 +676,7 @@ class SampledPath(DroguePath):
         return [np.stack([spl(t, m) for spl in self._splines], axis=-1) for m in range(orders)]
 
     def frame_phase(self, t, order=0):
-        """Polar angle of the path about `centre_m` (unwrapped), or its derivatives.
+        """Polar angle of the path about `center_m` (unwrapped), or its derivatives.
 
         Periodic paths: a uniform rotation with the path's winding number. The flatness inverse
         smooths this phase on its own grid for sampled paths.
@@ -670,7 +687,7 @@ class SampledPath(DroguePath):
                 return self._angles[0] + self._frame_rate * (t - self._t[0])
             return np.full_like(t, self._frame_rate) if order == 1 else np.zeros_like(t)
         q = [self.derivative(t, m) for m in range(min(order, 2) + 1)]
-        x, y = q[0][:, 0] - self.centre_m[0], q[0][:, 1] - self.centre_m[1]
+        x, y = q[0][:, 0] - self.center_m[0], q[0][:, 1] - self.center_m[1]
         r2 = x * x + y * y
         if order == 0:
             idx = np.clip(np.searchsorted(self._t, t), 0, self._t.size - 1)
@@ -687,6 +704,7 @@ class SampledPath(DroguePath):
 
     # ---------------------------------------------------------------- positions
     def derivative(self, t, order):
+        """The drogue position's time derivative of `order`, ENU (k, 3)."""
         t = np.atleast_1d(np.asarray(t, float))
         if self.periodic:
             phase = np.exp(1j * np.outer(t - self._t[0], self._freq))  # (k, m)
@@ -710,17 +728,18 @@ class SampledPath(DroguePath):
         te = self._t[-1] if end else self._t[0]
         q_end = self._spline_eval(np.array([te]), 1)[0][0]
         w = self._end_rates[end]
-        rel = complex(q_end[0] - self.centre_m[0], q_end[1] - self.centre_m[1])
+        rel = complex(q_end[0] - self.center_m[0], q_end[1] - self.center_m[1])
         zc = rel * (1j * w) ** order * np.exp(1j * w * (t - te))
         out = np.zeros(t.shape + (3,))
         out[:, 0] = zc.real
         out[:, 1] = zc.imag
         if order == 0:
-            out[:, :2] += self.centre_m
+            out[:, :2] += self.center_m
             out[:, 2] = q_end[2]
         return out
 
-    def describe(self):
+    def to_dict(self):
+        """The path's parameters as a JSON-ready dict."""
         return {
             "kind": "samples",
             "samples": int(self._t.size),
@@ -885,7 +904,7 @@ def blend_demand(
             peaks.append(math.inf)
         else:
             peaks.append(float(amplitude * np.max(np.abs(blend.value(s, k))) / duration_s**k))
-    out = {"blend": blend.describe(), "smoothness": blend.smoothness, "peak_derivative": peaks}
+    out = {"blend": blend.to_dict(), "smoothness": blend.smoothness, "peak_derivative": peaks}
     if cutoff_rad_s is not None:
         span = 8.0 * duration_s
         t = np.linspace(-3.5 * duration_s, 4.5 * duration_s, samples, endpoint=False)

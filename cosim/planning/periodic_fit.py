@@ -399,9 +399,10 @@ class PeriodicFit:
 
     @property
     def converged(self) -> bool:
+        """True when the fit met its tolerance."""
         return self.status > 0
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """Scalar facts (JSON-ready)."""
         return {
             "harmonics": self.harmonics,

@@ -121,7 +121,7 @@ class PathEvaluation:
         """True when the cable is taut and every deciding check holds."""
         return not self.violated
 
-    def summary(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready facts: feasibility, the deciding checks and the towplane's extremes."""
         s = self.report.state
         return {
@@ -132,7 +132,7 @@ class PathEvaluation:
             "max_airspeed_m_s": float(np.max(s.airspeed_m_s)),
             "min_tension_N": float(self.trajectory.feasibility.min_tension_N),
             "request_band_limit_m": float(self.trajectory.feasibility.request_deviation_max_m),
-            "checks": {c: self.report.checks[c].as_dict() for c in self.checks if c in self.report.checks},
+            "checks": {c: self.report.checks[c].to_dict() for c in self.checks if c in self.report.checks},
         }
 
 
@@ -210,7 +210,7 @@ class TransitionPlan:
     tried: list[tuple[str, float, bool]] = field(default_factory=list)
     evaluations: int = 0
 
-    def summary(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready facts."""
         return {
             "duration_s": self.duration_s,
@@ -218,7 +218,7 @@ class TransitionPlan:
             "faster_duration_s": self.faster_duration_s,
             "faster_violated": self.faster_violated,
             "evaluations": self.evaluations,
-            "plan": self.evaluation.summary(),
+            "plan": self.evaluation.to_dict(),
             "tried": [{"blend": b, "duration_s": d, "feasible": f} for b, d, f in self.tried],
         }
 
@@ -354,7 +354,7 @@ class FourierCircle(DroguePath):
         if self.coefficients.ndim != 3 or self.coefficients.shape[1:] != (2, 3):
             raise ValueError("coefficients must have shape (K + 1, 2, 3)")
         self.period_s = circle.period_s
-        self.centre_m = np.asarray(circle.centre_m, float)
+        self.center_m = np.asarray(circle.center_m, float)
         self.is_analytic = True
 
     @property
@@ -363,9 +363,11 @@ class FourierCircle(DroguePath):
         return self.coefficients.shape[0] - 1
 
     def frame_phase(self, t, order=0):
+        """The reference frame's phase or its derivative of `order`."""
         return self.circle.frame_phase(t, order)
 
     def derivative(self, t, order):
+        """The drogue position's time derivative of `order`, ENU (k, 3)."""
         t = np.atleast_1d(np.asarray(t, float))
         out = self.circle.derivative(t, order)
         w = self.circle.omega_rad_s
@@ -377,10 +379,11 @@ class FourierCircle(DroguePath):
             out += (k * w) ** order * (np.cos(phase)[:, None] * cos_k + np.sin(phase)[:, None] * sin_k)
         return out
 
-    def describe(self):
+    def to_dict(self):
+        """The path's parameters as a JSON-ready dict."""
         return {
             "kind": "fourier_circle",
-            "circle": self.circle.describe(),
+            "circle": self.circle.to_dict(),
             "harmonics": self.harmonics,
             "coefficients_m": self.coefficients.tolist(),
         }
@@ -388,7 +391,7 @@ class FourierCircle(DroguePath):
 
 def circle_deviation(circle: Circle, positions_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Radial and vertical deviation (k,) of drogue positions (k, 3) from a circle [m]."""
-    rel = positions_m[:, :2] - np.asarray(circle.centre_m, float)
+    rel = positions_m[:, :2] - np.asarray(circle.center_m, float)
     return np.hypot(rel[:, 0], rel[:, 1]) - circle.radius_m, positions_m[:, 2] - circle.altitude_m
 
 
@@ -432,7 +435,7 @@ class WindPlan:
     parameters: np.ndarray | None = None
     wind_scale_reached: float = 1.0
 
-    def summary(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready facts."""
         return {
             "deviation_rms_m": self.deviation_rms_m,
@@ -445,7 +448,7 @@ class WindPlan:
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,
             "harmonics": self.path.harmonics,
-            "plan": self.evaluation.summary(),
+            "plan": self.evaluation.to_dict(),
             "stages": self.stages,
         }
 
@@ -660,7 +663,7 @@ def bank_tradeoff(
             **options,
         )
         start = plan.parameters
-        summary = plan.evaluation.summary()
+        summary = plan.evaluation.to_dict()
         rows[i] = {
             "bank_limit_deg": math.degrees(bank_limits_rad[i]),
             "deviation_rms_m": plan.deviation_rms_m,
@@ -699,10 +702,10 @@ def plain_orbit_deviation(
     t = np.arange(steps) * (circle.period_s / steps)
     plan = invert(circle, calm, t)
     p0 = plan.tow_position_m[0]
-    radius = float(np.hypot(p0[0] - circle.centre_m[0], p0[1] - circle.centre_m[1]))
-    phase0 = math.atan2(p0[1] - circle.centre_m[1], p0[0] - circle.centre_m[0])
+    radius = float(np.hypot(p0[0] - circle.center_m[0], p0[1] - circle.center_m[1]))
+    phase0 = math.atan2(p0[1] - circle.center_m[1], p0[0] - circle.center_m[0])
     w = circle.omega_rad_s
-    cx, cy, z = circle.centre_m[0], circle.centre_m[1], p0[2]
+    cx, cy, z = circle.center_m[0], circle.center_m[1], p0[2]
 
     def orbit(tt: np.ndarray):
         c, s = np.cos(w * tt + phase0), np.sin(w * tt + phase0)

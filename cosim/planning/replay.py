@@ -58,6 +58,7 @@ class ReplayReport:
     wall_time_s: float
 
     def to_dict(self) -> dict:
+        """The report as a JSON-ready dict."""
         return {
             "replay_error_max_m": self.error_max_m,
             "replay_error_rms_m": self.error_rms_m,
@@ -135,7 +136,6 @@ def replay(
 
 def _plan_drogue_at(traj: FlatnessTrajectory, t: np.ndarray) -> np.ndarray:
     """The plan's drogue path at times `t` (quintic Hermite through its samples)."""
-
     d = HermiteTrajectory(
         traj.time_s, traj.drogue_m, traj.velocities_m_s[:, -1], traj.accelerations_m_s2[:, -1]
     )

@@ -55,7 +55,7 @@ def link_drag_coefficients(rho, diameter_m, drag_normal, drag_tangential, link_l
 
 @register_jitable
 def _split(vx: float, vy: float, vz: float, ux: float, uy: float, uz: float):
-    """v . u, the normal part v_n = v - (v . u) u and |v_n|."""
+    """V . u, the normal part v_n = v - (v . u) u and |v_n|."""
     vt = vx * ux + vy * uy + vz * uz
     nx = vx - vt * ux
     ny = vy - vt * uy

@@ -142,7 +142,7 @@ class CableModel:
         self.tensions_N = np.zeros(n)
         self.time_s = 0.0
         self.slack_events: list[SlackEvent] = []
-        self.status = "uninitialised"
+        self.status = "uninitialized"
         self.steps_taken = 0
         self.rk4_steps_taken = 0
         self._top_array = np.zeros((3, 3))
@@ -342,7 +342,7 @@ class CableModel:
         CableStep
             Force on the towplane and tensions at the end of the step.
         """
-        if self.status == "uninitialised":
+        if self.status == "uninitialized":
             raise RuntimeError("CableModel.step() called before init()")
         if abs(time_s - self.time_s) > 1e-9 * max(1.0, abs(time_s)):
             raise ValueError(f"step starts at t={time_s} but the cable is at t={self.time_s}")

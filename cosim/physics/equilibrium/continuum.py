@@ -100,11 +100,13 @@ class ContinuumProblem:
         return self.drogue_mass * rigid_acceleration(omega, qn) - f_drogue
 
     def rhs(self, _s: float, y: np.ndarray, omega: float) -> np.ndarray:
+        """Right-hand side of the arclength ODE in the state (r, T)."""
         out = np.empty(6)
         _string_rhs(y, omega, self.mu, self._par, *self._table, out)
         return out
 
     def integrate(self, r_d: float, z_d: float, omega: float, dense: bool = False, rtol: float | None = None):
+        """Integrate from the drogue at (r_d, 0, z_d) up the cable (None if it goes slack)."""
         self.evaluations += 1
         qn = np.array([r_d, 0.0, z_d])
         y0 = np.concatenate([qn, self.drogue_tension(qn, omega)])
@@ -124,12 +126,14 @@ class ContinuumProblem:
         return sol
 
     def height(self, r_d: float, z_d: float, omega: float, rtol: float | None = None) -> float:
+        """Height of the top above the drogue [m] (NaN without a solution)."""
         sol = self.integrate(r_d, z_d, omega, rtol=rtol)
         return math.nan if sol is None else sol.y[2, -1] - z_d
 
     def solution(
         self, r_d: float, omega: float, z_t: float, guess_height: float, rtol: float | None = None
     ) -> RelativeEquilibrium | None:
+        """The equilibrium with the drogue radius `r_d` whose top is at `z_t` (None if none)."""
         tolerance = max(ALTITUDE_TOLERANCE_M, 10.0 * (self.rtol if rtol is None else rtol) * self.length)
         z_d = solve_drogue_altitude(lambda z: self.height(r_d, z, omega, rtol), z_t, guess_height, tolerance)
         if not math.isfinite(z_d):

@@ -230,6 +230,7 @@ class LumpedProblem:
         )  # fmt: skip
 
     def height(self, drogue_radius_m: float, drogue_altitude_m: float, omega: float) -> float:
+        """Height of the tow point above the drogue [m] (NaN without an accepted solution)."""
         res = self.chain(drogue_radius_m, drogue_altitude_m, omega)
         return self.top[2] - drogue_altitude_m if res <= ACCEPT_RESIDUAL else math.nan
 
@@ -283,6 +284,7 @@ def lumped_from_drogue(
 def lumped_solution(
     problem: LumpedProblem, r_d: float, omega: float, z_t: float, guess_height: float
 ) -> RelativeEquilibrium | None:
+    """The lumped equilibrium with drogue radius `r_d` and its top at `z_t` (None if none)."""
     z_d = solve_drogue_altitude(lambda z: problem.height(r_d, z, omega), z_t, guess_height)
     if not math.isfinite(z_d):
         return None

@@ -170,7 +170,7 @@ def rigid_mass_acceleration_xy(mass, omega, x, y):
 
 
 def rigid_velocity(omega: float, q: np.ndarray) -> np.ndarray:
-    """omega z x q for points q (..., 3)."""
+    """Omega z x q for points q (..., 3)."""
     v = np.zeros_like(q, dtype=float)
     v[..., 0], v[..., 1] = rigid_velocity_xy(omega, q[..., 0], q[..., 1])
     return v
