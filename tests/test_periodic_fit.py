@@ -94,11 +94,15 @@ def test_forward_model_equals_cable_simulate():
     tp, tv, ta, q, v = eq.inertial_state(0.0)
     steps, dt = 200, eq.period_s / 320
     fm = PeriodicForwardModel(model, dt, steps, orbit.omega_rad_s)
-    drogue, qT, vT, _ = fm.run(q, v, orbit.coefficients_m)
+    drogue, force, qT, vT, _ = fm.run(q, v, orbit.coefficients_m)
     p0, v0, a0 = orbit(np.zeros(1))
     model.init(p0[0], v0[0], q, v, tow_acceleration=a0[0])
     hist = model.simulate(orbit, steps * dt, dt, stop_on_slack=False)
     assert np.max(np.abs(drogue - hist.drogue_m[:steps])) < 1e-8
+    # the tow force -tau_1 u_1 of the simulated states (u_1 from node 1 up to the tow point)
+    up = hist.top_position_m[:steps] - hist.positions_m[:steps, 0]
+    expected = -hist.tensions_N[:steps, :1] * up / np.linalg.norm(up, axis=1)[:, None]
+    assert np.max(np.abs(force - expected)) < 1e-6 * np.max(np.abs(expected))
     assert np.max(np.abs(qT - hist.positions_m[-1])) < 1e-8
     assert np.max(np.abs(vT - hist.velocities_m_s[-1])) < 1e-8
     assert fm.runs == 1 and fm.rk4_steps == model.rk4_steps_taken

@@ -14,7 +14,12 @@ Kinds
     Between the two relative equilibria with drogue radii ``from_radius_m`` and ``to_radius_m``
     at the towplane's airspeed (period and drogue altitude follow from the equilibria).
 ``orbit``
-    Not a drogue command: the towplane flies its nominal ``[towplane]`` orbit, optionally tilted.
+    Not a drogue command: the towplane flies its nominal ``[towplane]`` orbit, optionally tilted,
+    timed by holding its airspeed or at a constant angular rate over the ground.
+``wind_orbit``
+    Not a drogue command either: the towplane path optimised for the scenario's wind (the
+    drogue's vertical excursion or its deviation from a horizontal circle, under every
+    ``[towplane]`` limit), optionally switched on part-way through a plain orbit (paper Fig. 6).
 """
 
 from __future__ import annotations
@@ -128,6 +133,10 @@ class OrbitCommand:
         A: the orbit's altitude varies as A cos(phase - phase_A) [m].
     tilt_phase_rad : float
         phase_A, where the towplane is highest [rad] (``tilt_phase_deg`` in the file).
+    timing : {"airspeed", "ground"}
+        How the circle is flown in wind: at the nominal airspeed (what a pilot flies; the angular
+        rate varies), or at a constant angular rate, the nominal speed over the ground (the
+        paper's prescribed kinematics; the airspeed varies). The same in calm air.
     center_m : tuple of float
         Orbit centre (east, north) [m].
     """
@@ -135,14 +144,65 @@ class OrbitCommand:
     kind: ClassVar[str] = "orbit"
     tilt_amplitude_m: float = 0.0
     tilt_phase_rad: float = 0.0
+    timing: str = "airspeed"
     center_m: tuple[float, float] = (0.0, 0.0)
 
 
-PathCommand = CircleCommand | TransitionCommand | EquilibriumTransitionCommand | OrbitCommand
+@dataclass(frozen=True)
+class WindOrbitCommand:
+    """``kind = "wind_orbit"``: the towplane path optimised for the wind (:mod:`cosim.planning.wind_orbit`).
+
+    Attributes
+    ----------
+    objective : {"excursion", "circle"}
+        Minimise the drogue's peak-to-peak altitude, or its mean square deviation from a
+        horizontal circle (centre, radius and altitude free).
+    harmonics : int
+        Harmonics of the tow point's Fourier series (east, north, up).
+    period_s : float or None
+        Period of the path [s]; None: the nominal orbit's, 2 pi R / V.
+    vertical_weight : float
+        Weight of the vertical deviation in the circle objective.
+    bank_margin_rad, airspeed_margin_m_s, climb_margin_m_s : float
+        The plan keeps this far inside the ``[towplane]`` bank limit, airspeed band and climb-rate
+        limit (``bank_margin_deg`` in the file), so that the autopilot has room to correct.
+    start_s : float
+        When the optimised path is switched on [s]; before it the towplane flies the plain
+        ground-timed circle of the same period (0: the optimised path from the start).
+    duration_s : float or None
+        Length of the blend from the plain to the optimised path [s]; None: one period.
+    blend : {"erf", "polynomial", "exp", "cosine"}
+        Shape of that blend.
+    samples_per_period : int
+        The optimiser's grid (objective and constraint samples, forward-model step T / N).
+    iterations : int
+        SLSQP iterations at most.
+    center_m : tuple of float
+        Centre of the plain orbit (east, north) [m].
+    """
+
+    kind: ClassVar[str] = "wind_orbit"
+    objective: str = "excursion"
+    harmonics: int = 4
+    period_s: float | None = None
+    vertical_weight: float = 1.0
+    bank_margin_rad: float = math.radians(2.0)
+    airspeed_margin_m_s: float = 1.0
+    climb_margin_m_s: float = 0.5
+    start_s: float = 0.0
+    duration_s: float | None = None
+    blend: str = "erf"
+    samples_per_period: int = 160
+    iterations: int = 100
+    center_m: tuple[float, float] = (0.0, 0.0)
+
+
+PathCommand = CircleCommand | TransitionCommand | EquilibriumTransitionCommand | OrbitCommand | WindOrbitCommand
 
 #: path.kind -> its command class.
 PATH_COMMANDS: dict[str, type] = {
-    cls.kind: cls for cls in (CircleCommand, TransitionCommand, EquilibriumTransitionCommand, OrbitCommand)
+    cls.kind: cls
+    for cls in (CircleCommand, TransitionCommand, EquilibriumTransitionCommand, OrbitCommand, WindOrbitCommand)
 }
 #: Kinds flown from a flatness plan (the others fly a constant orbit).
 PLANNED_KINDS = (TransitionCommand.kind, EquilibriumTransitionCommand.kind)

@@ -62,6 +62,7 @@ def integer_at_least(lower: int) -> Check:
         ok = isinstance(value, int) and not isinstance(value, bool) and value >= lower
         return None if ok else f"must be an integer >= {lower}"
 
+    check.integer = True  # the loader keeps integers for this check (it makes other numbers floats)
     return check
 
 
@@ -174,6 +175,15 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "fastest_margin": (in_range(1.0, 10.0), None),
         "tilt_amplitude_m": (non_negative, None),
         "tilt_phase_deg": (finite, None),
+        "timing": (one_of("airspeed", "ground"), None),
+        "objective": (one_of("excursion", "circle"), None),
+        "harmonics": (integer_at_least(1), None),
+        "vertical_weight": (non_negative, None),
+        "bank_margin_deg": (non_negative, None),
+        "airspeed_margin_m_s": (non_negative, None),
+        "climb_margin_m_s": (non_negative, None),
+        "samples_per_period": (integer_at_least(16), None),
+        "iterations": (integer_at_least(1), None),
     },
     "simulation": {
         "duration_s": (positive, 180.0),
@@ -425,8 +435,9 @@ def _validated(data: Mapping[str, Any], source: str) -> dict[str, dict[str, Any]
         for key, (check, default) in keys.items():
             if key in flat[table]:
                 value = flat[table][key]
+                integer = getattr(check, "integer", False)
                 if isinstance(value, int) and not isinstance(value, bool) and check not in (string, boolean):
-                    if not isinstance(default, int) or isinstance(default, bool):
+                    if not integer and (not isinstance(default, int) or isinstance(default, bool)):
                         value = float(value) if _number(value) else value
                 problem = check(value)
                 if problem:

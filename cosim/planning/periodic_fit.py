@@ -41,288 +41,31 @@ import math
 import time
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from cosim.physics.cable import CableModel, straight_hanging_state, substeps
-from cosim.physics.cable import kernels as K
-from cosim.physics.cable.stepping import fastest_rate_rad_s
+from cosim.physics.cable import CableModel, straight_hanging_state
 from cosim.planning.flatness import invert
 from cosim.planning.paths import SampledPath
+from cosim.planning.periodic_state import (
+    ChainCoordinates,
+    FourierOrbit,
+    PeriodicForwardModel,
+    PeriodMap,
+)
+
+__all__ = [
+    "ChainCoordinates",
+    "FourierOrbit",
+    "PeriodicFit",
+    "PeriodicForwardModel",
+    "fit_periodic_towplane",
+    "record_period_count",
+]
 
 #: Default number of harmonics of the tow-point orbit.
 DEFAULT_HARMONICS = 8
 #: Default Tikhonov weight on harmonics >= 2 [dimensionless, metres of drogue per metre of coefficient].
 REGULARISATION = 1e-6
-#: Forward-difference step of the Jacobian (every unknown is in metres) [m].
-FD_STEP_M = 1e-4
-
-
-# ---------------------------------------------------------------------------------------- the orbit
-
-
-@dataclass
-class FourierOrbit:
-    """A periodic tow-point path: ``p(t) = c_0 + sum_k a_k cos(k w s) + b_k sin(k w s)``, s = t - t0.
-
-    Attributes
-    ----------
-    t0_s : float
-        Time origin of the series [s].
-    period_s : float
-        Period T [s]; w = 2 pi / T.
-    coefficients_m : numpy.ndarray, shape (2K + 1, 3)
-        Rows ``c_0, a_1, b_1, a_2, b_2, ...`` [m].
-    """
-
-    t0_s: float
-    period_s: float
-    coefficients_m: np.ndarray
-
-    @property
-    def harmonics(self) -> int:
-        """Number of harmonics K."""
-        return (self.coefficients_m.shape[0] - 1) // 2
-
-    @property
-    def omega_rad_s(self) -> float:
-        """Fundamental frequency 2 pi / T [rad/s]."""
-        return 2.0 * math.pi / self.period_s
-
-    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, velocity, acceleration at times `t` (k,), each (k, 3) (the ``simulate`` form)."""
-        t = np.atleast_1d(np.asarray(t, float))
-        return _fourier_eval(self.coefficients_m, self.omega_rad_s, t - self.t0_s)
-
-    @classmethod
-    def from_samples(
-        cls, time_s: np.ndarray, positions_m: np.ndarray, period_s: float, harmonics: int
-    ) -> FourierOrbit:
-        """Least-squares Fourier fit of `harmonics` harmonics to samples of a periodic path.
-
-        Parameters
-        ----------
-        time_s : numpy.ndarray, shape (N,)
-        positions_m : numpy.ndarray, shape (N, 3)
-        period_s : float
-        harmonics : int
-        """
-        t = np.asarray(time_s, float)
-        basis = _basis(harmonics, 2.0 * math.pi / period_s, t - t[0])[0]
-        coef, *_ = np.linalg.lstsq(basis, np.asarray(positions_m, float), rcond=None)
-        return cls(float(t[0]), float(period_s), coef)
-
-
-def _basis(K: int, w: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Fourier basis (N, 2K+1) and its first and second time derivatives."""
-    B = np.empty((s.size, 2 * K + 1))
-    dB = np.empty_like(B)
-    ddB = np.empty_like(B)
-    B[:, 0], dB[:, 0], ddB[:, 0] = 1.0, 0.0, 0.0
-    for k in range(1, K + 1):
-        kw = k * w
-        c, sn = np.cos(kw * s), np.sin(kw * s)
-        B[:, 2 * k - 1], B[:, 2 * k] = c, sn
-        dB[:, 2 * k - 1], dB[:, 2 * k] = -kw * sn, kw * c
-        ddB[:, 2 * k - 1], ddB[:, 2 * k] = -kw * kw * c, -kw * kw * sn
-    return B, dB, ddB
-
-
-def _fourier_eval(coef: np.ndarray, w: float, s: np.ndarray):
-    B, dB, ddB = _basis((coef.shape[0] - 1) // 2, w, s)
-    return B @ coef, dB @ coef, ddB @ coef
-
-
-# ---------------------------------------------------------------------------------------- forward model
-
-
-def _build_propagator():
-    rk4 = K.COMPILED.rk4
-
-    @numba.njit(cache=True)
-    def top_at(coef, w, s, out_p, out_v, out_a, stage):
-        nh = (coef.shape[0] - 1) // 2
-        for k in range(3):
-            out_p[stage, k] = coef[0, k]
-            out_v[stage, k] = 0.0
-            out_a[stage, k] = 0.0
-        for h in range(1, nh + 1):
-            kw = h * w
-            c = math.cos(kw * s)
-            sn = math.sin(kw * s)
-            for k in range(3):
-                a = coef[2 * h - 1, k]
-                b = coef[2 * h, k]
-                out_p[stage, k] += a * c + b * sn
-                out_v[stage, k] += kw * (b * c - a * sn)
-                out_a[stage, k] -= kw * kw * (a * c + b * sn)
-
-    @numba.njit(cache=True)
-    def propagate(q0, v0, coef, w, steps, dt, masses, par, tz, te, tn, rate0, drogue, qT, vT):
-        """Fill drogue (steps, 3) at s = k dt (k = 0..steps-1) and the state at s = steps dt.
-
-        Returns (minimum tension [N], total RK4 steps). Sub-steps follow CableModel.simulate.
-        """
-        n = q0.shape[0]
-        q = q0.copy()
-        v = v0.copy()
-        tau = np.empty(n)
-        tp = np.empty((3, 3))
-        tv = np.empty((3, 3))
-        ta = np.empty((3, 3))
-        rate = rate0
-        l = par[K.P_LINK_LENGTH]
-        baumgarte = par[K.P_BAUMGARTE_OMEGA]
-        min_tau = np.inf
-        total = 0
-        for step in range(steps):
-            for k in range(3):
-                drogue[step, k] = q[n - 1, k]
-            sub = substeps(dt, rate)
-            h = dt / sub
-            for i in range(sub):
-                s0 = step * dt + i * h
-                top_at(coef, w, s0, tp, tv, ta, 0)
-                top_at(coef, w, s0 + 0.5 * h, tp, tv, ta, 1)
-                top_at(coef, w, s0 + h, tp, tv, ta, 2)
-                m, drag_rate = rk4(q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau)
-                total += 1
-                if m < min_tau:
-                    min_tau = m
-                rate = fastest_rate_rad_s(tau, masses, l, drag_rate, baumgarte)
-        for j in range(n):
-            for k in range(3):
-                qT[j, k] = q[j, k]
-                vT[j, k] = v[j, k]
-        return min_tau, total
-
-    @numba.njit(cache=True)
-    def propagate_batch(q0s, v0s, coefs, w, steps, dt, masses, par, tz, te, tn, rate0, drogues, qTs, vTs):
-        total = 0
-        for b in range(q0s.shape[0]):
-            _, c = propagate(
-                q0s[b], v0s[b], coefs[b], w, steps, dt, masses, par, tz, te, tn, rate0,
-                drogues[b], qTs[b], vTs[b],
-            )  # fmt: skip
-            total += c
-        return total
-
-    return propagate, propagate_batch
-
-
-_PROPAGATE, _PROPAGATE_BATCH = _build_propagator()
-
-
-class PeriodicForwardModel:
-    """One forward run over the record's whole periods from a cable state under a Fourier orbit.
-
-    Parameters
-    ----------
-    model : CableModel
-        The cable (its wind, atmosphere and kernels' parameters are used as they are).
-    dt_s : float
-        Record step; the RK4 step (sub-divided by the model's stability rule).
-    steps : int
-        Record samples N (the run covers N dt_s).
-    omega_rad_s : float
-        Fundamental frequency of the orbit.
-    """
-
-    def __init__(self, model: CableModel, dt_s: float, steps: int, omega_rad_s: float):
-        self.model = model
-        self.dt_s = float(dt_s)
-        self.steps = int(steps)
-        self.omega_rad_s = float(omega_rad_s)
-        self.runs = 0
-        self.rk4_steps = 0
-        m = model
-        self._args = (m.masses_kg, m.kernel_parameters, *m.wind_table)
-        self._rate0 = 2.0 * m.kernel_parameters[K.P_BAUMGARTE_OMEGA]
-
-    def run(self, q0: np.ndarray, v0: np.ndarray, coef: np.ndarray):
-        """(drogue (N, 3), final positions (n, 3), final velocities (n, 3), minimum tension)."""
-        n = q0.shape[0]
-        drogue = np.empty((self.steps, 3))
-        qT, vT = np.empty((n, 3)), np.empty((n, 3))
-        min_tau, total = _PROPAGATE(
-            np.ascontiguousarray(q0), np.ascontiguousarray(v0), np.ascontiguousarray(coef),
-            self.omega_rad_s, self.steps, self.dt_s, *self._args, self._rate0, drogue, qT, vT,
-        )  # fmt: skip
-        self.runs += 1
-        self.rk4_steps += int(total)
-        return drogue, qT, vT, float(min_tau)
-
-    def run_batch(self, q0s: np.ndarray, v0s: np.ndarray, coefs: np.ndarray):
-        """Many runs in one compiled call: (drogues (B, N, 3), final q (B, n, 3), final v (B, n, 3))."""
-        B, n = q0s.shape[:2]
-        drogues = np.empty((B, self.steps, 3))
-        qT, vT = np.empty((B, n, 3)), np.empty((B, n, 3))
-        total = _PROPAGATE_BATCH(
-            np.ascontiguousarray(q0s), np.ascontiguousarray(v0s), np.ascontiguousarray(coefs),
-            self.omega_rad_s, self.steps, self.dt_s, *self._args, self._rate0, drogues, qT, vT,
-        )  # fmt: skip
-        self.runs += B
-        self.rk4_steps += int(total)
-        return drogues, qT, vT
-
-
-class ChainCoordinates:
-    """Minimal coordinates of the inextensible chain near a reference shape.
-
-    Link j's unit tangent (up the cable) is ``u_j = normalise(r_j + (alpha_j e1_j + beta_j e2_j)/l)``
-    with r_j the reference tangent and e1_j, e2_j a fixed orthonormal pair perpendicular to it;
-    the relative velocity of its ends is ``v_{j-1} - v_j = P_j (a_j e1_j + b_j e2_j)`` with P_j
-    the projector perpendicular to u_j. The length constraints hold exactly, so the fit never
-    moves along the stiff (Baumgarte-damped) constraint directions, and the chain hangs from the
-    tow point wherever the orbit puts it. Coordinates are in metres (alpha, beta) and m/s (a, b).
-
-    Parameters
-    ----------
-    top_m : numpy.ndarray, shape (3,)
-        Reference tow point.
-    positions_m : numpy.ndarray, shape (n, 3)
-        Reference nodes 1..n.
-    link_length_m : float
-    """
-
-    def __init__(self, top_m: np.ndarray, positions_m: np.ndarray, link_length_m: float):
-        chain = np.vstack([np.asarray(top_m, float)[None, :], np.asarray(positions_m, float)])
-        d = chain[:-1] - chain[1:]
-        self.reference = d / np.linalg.norm(d, axis=1)[:, None]
-        helper = np.where(np.abs(self.reference[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
-        e1 = np.cross(helper, self.reference)
-        self.e1 = e1 / np.linalg.norm(e1, axis=1)[:, None]
-        self.e2 = np.cross(self.reference, self.e1)
-        self.l = float(link_length_m)
-
-    def to_state(self, top_p, top_v, yq, yv):
-        """Node positions and velocities (B, n, 3) from tow states (B, 3) and coordinates (B, n, 2)."""
-        u = self.reference + (yq[..., :1] * self.e1 + yq[..., 1:] * self.e2) / self.l
-        u /= np.linalg.norm(u, axis=-1, keepdims=True)
-        w = yv[..., :1] * self.e1 + yv[..., 1:] * self.e2
-        w -= np.sum(w * u, axis=-1, keepdims=True) * u
-        q = top_p[:, None, :] - self.l * np.cumsum(u, axis=1)
-        v = top_v[:, None, :] - np.cumsum(w, axis=1)
-        return q, v
-
-    def from_state(self, top_p, top_v, q, v):
-        """Coordinates (n, 2), (n, 2) of a cable state (its links' directions and relative velocities)."""
-        chain = np.vstack([top_p[None, :], q])
-        vel = np.vstack([top_v[None, :], v])
-        d = chain[:-1] - chain[1:]
-        u = d / np.linalg.norm(d, axis=1)[:, None]
-        scale = self.l / np.sum(u * self.reference, axis=1)
-        yq = np.stack([scale * np.sum(u * self.e1, axis=1), scale * np.sum(u * self.e2, axis=1)], axis=1)
-        w = vel[:-1] - vel[1:]
-        w -= np.sum(w * u, axis=1)[:, None] * u
-        p1 = self.e1 - np.sum(self.e1 * u, axis=1)[:, None] * u
-        p2 = self.e2 - np.sum(self.e2 * u, axis=1)[:, None] * u
-        g11, g12, g22 = np.sum(p1 * p1, 1), np.sum(p1 * p2, 1), np.sum(p2 * p2, 1)
-        r1, r2 = np.sum(p1 * w, 1), np.sum(p2 * w, 1)
-        det = g11 * g22 - g12 * g12
-        yv = np.stack([(g22 * r1 - g12 * r2) / det, (g11 * r2 - g12 * r1) / det], axis=1)
-        return yq, yv
-
 
 # ---------------------------------------------------------------------------------------- the fit
 
@@ -434,10 +177,10 @@ GUESS_CUTOFFS_RAD_S = (1.25, 0.8, 0.5)
 def _candidates(initial, record_t, record_drogue, model, period_s, harmonics):
     """Initial guesses [(label, FourierOrbit, q0, v0)] (None: spectral inverses of the record)."""
     if isinstance(initial, PeriodicFit):
-        return [("fit", _resize(initial.orbit, harmonics), initial.initial_positions_m,
+        return [("fit", initial.orbit.resized(harmonics), initial.initial_positions_m,
                  initial.initial_velocities_m_s)]  # fmt: skip
     if isinstance(initial, FourierOrbit):
-        orbit = _resize(initial, harmonics)
+        orbit = initial.resized(harmonics)
         p, v, _ = orbit(np.array([record_t[0]]))
         q0, v0 = straight_hanging_state(p[0], model.cable)
         return [("orbit", orbit, q0, v0 + v[0])]
@@ -454,7 +197,7 @@ def _candidates(initial, record_t, record_drogue, model, period_s, harmonics):
         q0, v0 = tr.initial_cable_state()
         label = "inverse per-link" if cut is None else f"inverse {cut} rad/s"
         for k in sorted({1, harmonics}):
-            orbit = _resize(FourierOrbit.from_samples(record_t, tr.tow_position_m, period_s, k), harmonics)
+            orbit = FourierOrbit.from_samples(record_t, tr.tow_position_m, period_s, k).resized(harmonics)
             out.append((f"{label}, {k} harmonics", orbit, q0, v0))
     return out
 
@@ -470,8 +213,8 @@ def _settle(candidate, record, spin: PeriodicForwardModel, one: PeriodicForwardM
     coef = orbit.coefficients_m.copy()
     best = None
     for i in range(corrections + 1):
-        _, q1, v1, _ = spin.run(q0, v0, coef)
-        drogue, q2, v2, _ = one.run(q1, v1, coef)
+        spun = spin.run(q0, v0, coef)
+        drogue, _, q2, v2, _ = one.run(spun.final_positions_m, spun.final_velocities_m_s, coef)
         rms = float(np.sqrt(np.mean(np.sum((drogue - record) ** 2, axis=1))))
         if not np.isfinite(rms):
             break
@@ -482,13 +225,6 @@ def _settle(candidate, record, spin: PeriodicForwardModel, one: PeriodicForwardM
             coef[0] += shift
             q0, v0 = q2 + shift, v2
     return best
-
-
-def _resize(orbit: FourierOrbit, harmonics: int) -> FourierOrbit:
-    coef = np.zeros((2 * harmonics + 1, 3))
-    keep = min(coef.shape[0], orbit.coefficients_m.shape[0])
-    coef[:keep] = orbit.coefficients_m[:keep]
-    return FourierOrbit(orbit.t0_s, orbit.period_s, coef)
 
 
 def fit_periodic_towplane(
@@ -567,10 +303,7 @@ def fit_periodic_towplane(
     periods = N * dt / period_s
     if abs(periods - round(periods)) > 1e-6 or round(periods) < 1:
         raise ValueError(f"the record spans {periods:.6f} periods of {period_s} s; it must be whole periods")
-    n = model.links
-    nc = 3 * (2 * harmonics + 1)
     omega = 2.0 * math.pi / period_s
-    vel_scale = 1.0 / omega  # velocities enter the unknowns and periodicity rows in metres
 
     fm = PeriodicForwardModel(model, dt, N, omega)
     spin = PeriodicForwardModel(model, dt, max(1, int(round(spinup_periods * period_s / dt))), omega)
@@ -583,67 +316,32 @@ def fit_periodic_towplane(
     if not guesses:
         raise ValueError("no initial guess gives a finite forward run")
     _, initial_label, orbit0, q0, v0 = min(guesses, key=lambda g: g[0])
-    runs_spin = spin.runs
     k_of_row = np.repeat(np.r_[0, np.repeat(np.arange(1, harmonics + 1), 2)], 3)
     reg_w = regularisation * np.where(k_of_row >= 2, (k_of_row / max(harmonics, 1)) ** 2, 0.0)
     w_d = 1.0 / math.sqrt(N)
     chain = ChainCoordinates(orbit0(t[:1])[0][0], q0, model.link_length_m)
-    basis0 = _basis(harmonics, omega, np.zeros(1))
-    ny = 4 * n
+    pmap = PeriodMap(model, period_s, harmonics, dt, N, chain)
 
-    def period_map(C, Y):
-        """Drogue records (B, N, 3) and end states in chain coordinates (B, 4n) for (B, nc), (B, 4n)."""
-        coefs = C.reshape(-1, 2 * harmonics + 1, 3)
-        top_p = np.einsum("k,bki->bi", basis0[0][0], coefs)
-        top_v = np.einsum("k,bki->bi", basis0[1][0], coefs)
-        yq = Y[:, : 2 * n].reshape(-1, n, 2)
-        yv = Y[:, 2 * n :].reshape(-1, n, 2) / vel_scale
-        q, v = chain.to_state(top_p, top_v, yq, yv)
-        drogues, qT, vT = fm.run_batch(q, v, coefs)
-        YT = np.empty_like(Y)
-        for b in range(Y.shape[0]):
-            eq, ev = chain.from_state(top_p[b], top_v[b], qT[b], vT[b])
-            YT[b] = np.concatenate([eq.ravel(), (ev * vel_scale).ravel()])
-        return drogues, YT, q, v
-
-    def jacobian(c, y):
-        """Forward-difference Jacobians of the drogue rows and of the period map, at (c, y)."""
-        X = np.concatenate([c, y])
-        nx = X.size
-        Xs = np.repeat(X[None, :], nx + 1, axis=0)
-        Xs[np.arange(1, nx + 1), np.arange(nx)] += FD_STEP_M
-        drogues, YT, _, _ = period_map(Xs[:, :nc], Xs[:, nc:])
-        D = ((drogues[1:] - drogues[0]).reshape(nx, -1) / FD_STEP_M).T * w_d
-        P = ((YT[1:] - YT[0]) / FD_STEP_M).T
-        return D[:, :nc], D[:, nc:], P[:, :nc], P[:, nc:] - np.eye(ny)
-
-    def periodic_state(c, y, Pc_inv):
-        """Chord-Newton solve of X(P T) = X0 for the cable state under orbit c (one run per iteration)."""
-        best = None
-        for _ in range(max_periodic_iterations):
-            drogue, YT, _, _ = period_map(c[None, :], y[None, :])
-            gap = YT[0] - y
-            size = float(np.max(np.abs(gap)))
-            if best is None or size < best[0]:
-                best = (size, y, drogue[0])
-            if size < periodic_tolerance_m or size > 10.0 * best[0]:
-                break
-            y = y - Pc_inv @ gap
-        return best
+    def periodic_state(c, y, Py_inv):
+        """Chord-Newton solve of X(P T) = X0 under orbit c: (gap, y, drogue)."""
+        gap, y, run, _ = pmap.periodic(
+            c, y, Py_inv, tolerance_m=periodic_tolerance_m, max_iterations=max_periodic_iterations
+        )
+        return gap, y, run.drogue_m[0]
 
     def misfit(c, drogue):
         return np.concatenate([w_d * (drogue - rec).ravel(), reg_w * c])
 
     c = orbit0.coefficients_m.ravel().copy()
-    yq0, yv0 = chain.from_state(*[arr[0] for arr in orbit0(t[:1])[:2]], q0, v0)
-    y = np.concatenate([yq0.ravel(), (yv0 * vel_scale).ravel()])
-    drogue0, _, _, _ = period_map(c[None, :], y[None, :])
+    y = pmap.coordinates(c, q0, v0)
+    drogue0 = pmap.run(c, y).drogue_m
     initial_rms = float(np.sqrt(np.mean(np.sum((drogue0[0] - rec) ** 2, axis=1))))
     mu = 1e-6
     iterations, status, message = 0, 0, "maximum number of Jacobian evaluations reached"
     cost = None
     for _ in range(max_iterations):
-        Dc, Dy, Pc, Py = jacobian(c, y)
+        jac = pmap.jacobian(c, y)
+        Dc, Dy, Pc, Py = w_d * jac.drogue_c, w_d * jac.drogue_y, jac.state_c, jac.state_y
         iterations += 1
         Py_inv = np.linalg.inv(Py)
         if cost is None:  # first pass: make the initial state periodic
@@ -683,10 +381,9 @@ def fit_periodic_towplane(
             status, message = 1, "converged (misfit reduction or step below tolerance)"
             break
     coef = c.reshape(2 * harmonics + 1, 3)
-    _, _, qf, vf = period_map(c[None, :], y[None, :])
-    qf, vf = qf[0], vf[0]
+    qf, vf = (x[0] for x in pmap.state(c, y))
     orbit = FourierOrbit(float(t[0]), float(period_s), coef)
-    drogue, qT, vT, min_tau = fm.run(qf, vf, coef)
+    drogue, _, qT, _, min_tau = fm.run(qf, vf, coef)
     p, v, a = orbit(t)
     return PeriodicFit(
         time_s=t,
@@ -699,11 +396,11 @@ def fit_periodic_towplane(
         drogue_m=drogue,
         drogue_residual_m=np.linalg.norm(drogue - rec, axis=1),
         periodicity_error_m=float(np.max(np.linalg.norm(qT - qf, axis=1))),
-        min_tension_N=min_tau,
+        min_tension_N=float(min_tau),
         harmonics=harmonics,
         iterations=iterations,
-        forward_simulations=fm.runs + runs_spin,
-        rk4_steps=fm.rk4_steps + spin.rk4_steps,
+        forward_simulations=fm.runs + spin.runs + pmap.forward.runs,
+        rk4_steps=fm.rk4_steps + spin.rk4_steps + pmap.forward.rk4_steps,
         wall_time_s=time.perf_counter() - start,
         status=status,
         message=message,
