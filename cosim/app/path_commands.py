@@ -197,13 +197,17 @@ class WindOrbitCommand:
     center_m: tuple[float, float] = (0.0, 0.0)
 
 
-PathCommand = CircleCommand | TransitionCommand | EquilibriumTransitionCommand | OrbitCommand | WindOrbitCommand
+PathCommand = (
+    CircleCommand | TransitionCommand | EquilibriumTransitionCommand | OrbitCommand | WindOrbitCommand
+)
 
 #: path.kind -> its command class.
 PATH_COMMANDS: dict[str, type] = {
     cls.kind: cls
-    for cls in (CircleCommand, TransitionCommand, EquilibriumTransitionCommand, OrbitCommand, WindOrbitCommand)
-}
+    for cls in (
+        CircleCommand, TransitionCommand, EquilibriumTransitionCommand, OrbitCommand, WindOrbitCommand
+    )
+}  # fmt: skip
 #: Kinds flown from a flatness plan (the others fly a constant orbit).
 PLANNED_KINDS = (TransitionCommand.kind, EquilibriumTransitionCommand.kind)
 

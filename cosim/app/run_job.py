@@ -41,11 +41,19 @@ from typing import Any
 import numpy as np
 
 from cosim.app.output import JobResult, write_json
-from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand
+from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand, WindOrbitCommand
 from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
 from cosim.app.plots import plot_run
 from cosim.app.progress import Progress, log
 from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.app.wind_plan import (
+    PeriodicPlan,
+    needs_periodic_plan,
+    nominal_equilibrium,
+    periodic_report,
+    plain_plan,
+    wind_orbit_plan,
+)
 from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
 from cosim.coupling.loop import CoSimulation, RunResult
 from cosim.errors import InfeasibleError, InputError
@@ -53,6 +61,7 @@ from cosim.flight.autopilot import Autopilot
 from cosim.flight.towplane import Towplane
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
+from cosim.planning.wind_orbit import CircleGeometry
 
 #: Metrics copied into the payload and summary.json, in this order.
 SUMMARY_KEYS = (
@@ -167,18 +176,9 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
         omega = direction * 2 * math.pi / period
         sol = eq.lumped_from_drogue(model, radius, omega, altitude)
         source = f"lumped equilibrium for the drogue circle r = {radius:g} m, T = {period:g} s"
-    elif isinstance(command, OrbitCommand):
+    elif isinstance(command, OrbitCommand | WindOrbitCommand):
         tp = scenario.towplane
-        solutions = eq.solve_orbit(model, tp.airspeed_m_s, tp.orbit_radius_m, altitude, kind="lumped")
-        if not solutions:
-            raise InputError(
-                f"{scenario.source}: no relative equilibrium for the towplane orbit "
-                f"{tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
-            )
-        stable = [s for s in solutions if s.stable is not False] or solutions
-        sol = min(stable, key=lambda s: s.drogue_radius_m)
-        if direction < 0:
-            sol = eq.lumped_from_drogue(model, sol.drogue_radius_m, -abs(sol.omega_rad_s), altitude)
+        sol = nominal_equilibrium(scenario, direction)
         source = f"[towplane] orbit {tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
     else:
         raise InputError(
@@ -192,11 +192,20 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
 
 
-def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | PathPlan:
-    """A flatness plan for transition commands, else the constant orbit (module docstring)."""
+def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | PathPlan | PeriodicPlan:
+    """A flatness plan for transitions, a periodic path in wind, else the constant orbit (see above)."""
     if scenario.path.kind in PLANNED_KINDS:
         return plan_path(scenario, strict=strict)
-    return plan_orbit(scenario)
+    if isinstance(scenario.path, WindOrbitCommand):
+        return wind_orbit_plan(scenario)
+    orbit = plan_orbit(scenario)
+    if needs_periodic_plan(scenario):
+        g = orbit.geometry
+        geometry = CircleGeometry(g.radius_m, g.altitude_m, g.center_m, g.tilt_amplitude_m, g.tilt_phase_rad)
+        return plain_plan(
+            scenario, geometry, orbit.airspeed_m_s, orbit.direction, orbit.equilibrium, orbit.source
+        )
+    return orbit
 
 
 def build_simulation(
@@ -220,6 +229,11 @@ def build_simulation(
         Refuse an infeasible flatness plan (exit code 2).
     """
     plan = plan or choose_plan(scenario, strict=strict)
+    if isinstance(plan, PeriodicPlan) and force_lag == "compensate":
+        # In the settled wind states the extrapolated force 2 F_k - F_(k-1) makes the coupled loop
+        # unstable (a three-frame oscillation of the top tension that grows to a slack cable within
+        # 1-30 s); the plain one-frame lag is stable, and its error (F' dt, about 0.2 N) is negligible.
+        force_lag = "ignore"
     if host == "auto":
         host = "jsbsim"
     if host not in ("jsbsim", "prescribed"):
@@ -229,15 +243,23 @@ def build_simulation(
     wind = scenario.environment.wind
     phase, top_p, top_v, q, v = plan.initial_state()
     cable = scenario.cable_model()
-    if isinstance(plan, PathPlan):
+    if isinstance(plan, PathPlan | PeriodicPlan):
         if host == "prescribed":
-            the_host = TrajectoryHost(
-                plan.trajectory.tow_motion(), sim.dt_s, time_s=float(plan.trajectory.time_s[0]), wind=wind
+            motion, t0 = _plan_motion(plan)
+            the_host = TrajectoryHost(motion, sim.dt_s, time_s=t0, wind=wind)
+        elif isinstance(plan, PeriodicPlan) and plan.timing == "airspeed":
+            g = plan.geometry
+            geometry = OrbitGeometry(
+                g.radius_m, g.altitude_m, g.center_m, g.tilt_amplitude_m, g.tilt_phase_rad
+            )
+            the_host = _jsbsim_host(
+                scenario, geometry, plan.airspeed_m_s, plan.direction, phase, top_p, plan.initial_tow_force_N
             )
         else:
             the_host = _jsbsim_path_host(scenario, plan)
+        if host != "prescribed":
             hitch, _, _ = the_host.hitch_state()
-            q = q + (hitch - top_p)
+            q = q + (hitch - top_p)  # hang the cable from the hitch actually trimmed
     elif host == "prescribed":
         the_host = PrescribedHost(
             plan.geometry,
@@ -249,7 +271,12 @@ def build_simulation(
             wind=wind,
         )
     else:
-        the_host = _jsbsim_host(scenario, plan, phase, top_p, q)
+        # The force of the equilibrium cable on the tow point: -tau_1 t_1.
+        up = top_p - q[0]
+        force = -plan.equilibrium.top_tension_N * up / np.linalg.norm(up)
+        the_host = _jsbsim_host(
+            scenario, plan.geometry, plan.airspeed_m_s, plan.direction, phase, top_p, force
+        )
         hitch, _, _ = the_host.hitch_state()
         q = q + (hitch - top_p)  # hang the equilibrium shape from the hitch actually trimmed
     co = CoSimulation(
@@ -270,23 +297,34 @@ def _warm_up_kernels(scenario: Scenario) -> None:
     model.step(0.01, 0.01, top, np.zeros(3))
 
 
-def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.ndarray, q: np.ndarray):
+def _plan_motion(plan: PathPlan | PeriodicPlan):
+    """The tow point's motion ``f(t) -> (p, v, a)`` of a plan and its start time."""
+    if isinstance(plan, PeriodicPlan):
+        return plan.motion, 0.0
+    return plan.trajectory.tow_motion(), float(plan.trajectory.time_s[0])
 
+
+def _jsbsim_host(
+    scenario: Scenario,
+    geo: OrbitGeometry,
+    airspeed_m_s: float,
+    direction: int,
+    phase: float,
+    top_p: np.ndarray,
+    force: np.ndarray,
+):
+    """The JSBSim towplane trimmed on the orbit `geo` with the tow force `force`, in the orbit mode."""
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    # The force of the equilibrium cable on the tow point: -tau_1 t_1.
-    up = top_p - q[0]
-    force = -plan.equilibrium.top_tension_N * up / np.linalg.norm(up)
-    geo = plan.geometry
     trim = towplane.initialize_orbit(
         geo.radius_m,
-        plan.airspeed_m_s,
+        airspeed_m_s,
         float(top_p[2]),
         phase,
         tow_force_enu_N=force,
         center_enu_m=geo.center_m,
-        direction=plan.direction,
+        direction=direction,
         wind=None if wind.is_calm else wind,
     )
     if not trim.success:
@@ -299,10 +337,10 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.nd
     )
     autopilot.command_orbit(
         radius_m=geo.radius_m,
-        airspeed_m_s=plan.airspeed_m_s,
+        airspeed_m_s=airspeed_m_s,
         altitude_m=geo.altitude_m,
         center_enu_m=geo.center_m,
-        direction=plan.direction,
+        direction=direction,
         tilt_amplitude_m=geo.tilt_amplitude_m,
         tilt_phase_rad=geo.tilt_phase_rad,
     )
@@ -324,21 +362,40 @@ def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
     return p + ahead * unit_v + np.array([0.0, 0.0, above])
 
 
-def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
-    """The JSBSim towplane trimmed on the plan's first turn and flown along the plan's path."""
+def _path_samples(scenario: Scenario, plan: PathPlan | PeriodicPlan):
+    """(t, p, v, a, initial tow force, period or None) of the tow-point path the autopilot follows."""
+    if isinstance(plan, PathPlan):
+        traj = plan.trajectory
+        t, p, v, a = traj.time_s, traj.tow_position_m, traj.tow_velocity_m_s, traj.tow_acceleration_m_s2
+        return t, p, v, a, traj.force_on_towplane_N[0], None
+    dt = scenario.simulation.plan_dt_s
+    if plan.switch_s is None:  # one period, repeated by the autopilot
+        steps = max(8, int(round(plan.period_s / dt)))
+        t = np.arange(steps) * (plan.period_s / steps)
+        period = plan.period_s
+    else:
+        t = np.arange(0.0, scenario.simulation.duration_s + plan.period_s, dt)
+        period = None
+    p, v, a = plan.motion(t)
+    return t, p, v, a, plan.initial_tow_force_N, period
+
+
+def _jsbsim_path_host(scenario: Scenario, plan: PathPlan | PeriodicPlan) -> JSBSimHost:
+    """The JSBSim towplane trimmed on the path's first turn and flown along it (the path mode)."""
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
-    traj = plan.trajectory
-    t, p, v, a = traj.time_s, traj.tow_position_m, traj.tow_velocity_m_s, traj.tow_acceleration_m_s2
+    t, p, v, a, force0, period = _path_samples(scenario, plan)
     air = v[0] - wind.velocity(p[0, 2])
     speed = float(np.linalg.norm(air))
-    lateral = float(np.linalg.norm(a[0, :2] - (a[0, :2] @ v[0, :2]) * v[0, :2] / float(v[0, :2] @ v[0, :2])))
+    normal = a[0, :2] - (a[0, :2] @ v[0, :2]) * v[0, :2] / float(v[0, :2] @ v[0, :2])
+    lateral = float(np.linalg.norm(normal))
     radius = float(np.linalg.norm(v[0, :2]) ** 2 / lateral) if lateral > 1e-9 else math.inf
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    cx, cy = scenario.path.center_m
+    # trim on the osculating circle of the path's start (its centre of curvature)
+    cx, cy = scenario.path.center_m if lateral <= 1e-9 else p[0, :2] + radius * normal / lateral
     azimuth = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
     trim = towplane.initialize_orbit(
-        radius, speed, float(p[0, 2]), azimuth, tow_force_enu_N=traj.force_on_towplane_N[0],
+        radius, speed, float(p[0, 2]), azimuth, tow_force_enu_N=force0,
         center_enu_m=(cx, cy), direction=plan.direction, wind=None if wind.is_calm else wind,
     )  # fmt: skip
     if not trim.success:
@@ -350,7 +407,7 @@ def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
         min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
     )
-    autopilot.command_path(t, cg_path, v, a)
+    autopilot.command_path(t, cg_path, v, a, period_s=period)
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
@@ -456,6 +513,8 @@ def run_job(
                                          "airspeed_range_m_s", "bank_range_deg", "violated_limits")},
         }  # fmt: skip
         payload["closed_loop_vs_plan"] = plan_comparison(result.log, plan)
+    elif isinstance(plan, PeriodicPlan):
+        payload.update(periodic_report(plan, result.log, metrics))
     else:
         payload["orbit"] = _orbit_payload(plan)
     payload["files"] = files
@@ -483,7 +542,16 @@ def _host_name(host: str) -> str:
 
 
 def _summary_text(p: dict[str, Any], directory: Path) -> str:
-    if "orbit" in p:
+    if "settled" in p:
+        s, f = p["settled"], p["flown_vs_prediction"]
+        towplane = (
+            f"  towplane path       {p['path']['source']}; host {p['host']}\n"
+            f"  settled             the drogue's mean position drifts {s['first_drift_m']:.3f} m in the "
+            f"first revolution, at most {s['max_drift_m']:.3f} m per revolution\n"
+            f"  flown vs predicted  drogue excursion {f['drogue_excursion_flown_m']:.1f} m flown, "
+            f"{f['drogue_excursion_predicted_m']:.1f} m predicted (prescribed motion)"
+        )
+    elif "orbit" in p:
         towplane = (
             f"  towplane orbit      {p['orbit']['radius_m']:.2f} m at {p['orbit']['airspeed_m_s']:.2f} m/s "
             f"({p['orbit']['source']}; host {p['host']})"

@@ -2,7 +2,8 @@
 
 Metrics (:func:`run_metrics`) are measured over the last full revolutions of the run:
 the drogue radius and centre by a least-squares circle fit (:func:`fit_circle`) and the
-drogue's peak-to-peak altitude over the same window.
+drogue's peak-to-peak altitude over the same window. :func:`revolution_drift` says how settled a
+periodic run is (the drogue's mean position per revolution and its change).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from cosim.coupling.runlog import RunLog
 from cosim.planning.circle_fit import CircleFit, fit_circle
 
-__all__ = ["CircleFit", "fit_circle", "revolution_window", "run_metrics"]
+__all__ = ["CircleFit", "fit_circle", "revolution_drift", "revolution_window", "run_metrics"]
 
 
 def revolution_window(
@@ -119,3 +120,53 @@ def run_metrics(
     return out
 
 
+
+
+# --------------------------------------------------------------------------- settling
+def revolution_drift(
+    log: RunLog, period_s: float, *, start_s: float = 0.0, end_s: float | None = None
+) -> dict[str, object]:
+    """How settled a periodic run is: the drogue's mean position over each revolution and its drift.
+
+    Revolution k covers ``[start_s + k T, start_s + (k + 1) T)`` with T = `period_s` (the period
+    of the towplane's path), up to `end_s` (default: the end of the log). In a periodic state the
+    mean position repeats; the drift of revolution k is the distance between the means of
+    revolutions k - 1 and k.
+
+    Returns
+    -------
+    dict
+        ``period_s``, ``revolution_start_s`` (list), ``drogue_mean_m`` (list of [x, y, z]),
+        ``drogue_excursion_m`` (peak-to-peak altitude per revolution), ``drift_m`` (one per
+        revolution after the first), ``first_drift_m`` and ``max_drift_m`` (NaN with fewer than two
+        revolutions).
+    """
+    t = log.column("t_s")
+    end = float(t[-1]) if end_s is None else min(float(end_s), float(t[-1]))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    count = int((end - start_s + 0.5 * dt) // period_s) if period_s > 0 else 0
+    drogue = np.stack([log.column(f"drogue_{axis}_m") for axis in "xyz"], axis=1)
+    starts, means, excursions = [], [], []
+    for k in range(max(count, 0)):
+        t0 = start_s + k * period_s
+        inside = (t >= t0 - 1e-9) & (t < t0 + period_s - 1e-9)
+        samples = int(np.count_nonzero(inside))
+        if samples < 2:
+            break
+        # the mean over exactly one period: the record interpolated at the midpoints of equal parts
+        grid = t0 + (np.arange(samples) + 0.5) * (period_s / samples)
+        resampled = np.stack([np.interp(grid, t, drogue[:, i]) for i in range(3)], axis=1)
+        starts.append(t0)
+        means.append(resampled.mean(axis=0))
+        excursions.append(float(np.ptp(drogue[inside, 2])))
+    drift = [float(np.linalg.norm(b - a)) for a, b in zip(means[:-1], means[1:], strict=True)]
+    nan = float("nan")
+    return {
+        "period_s": float(period_s),
+        "revolution_start_s": starts,
+        "drogue_mean_m": [[float(x) for x in m] for m in means],
+        "drogue_excursion_m": excursions,
+        "drift_m": drift,
+        "first_drift_m": drift[0] if drift else nan,
+        "max_drift_m": max(drift) if drift else nan,
+    }

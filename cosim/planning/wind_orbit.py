@@ -55,7 +55,6 @@ from cosim.physics.atmosphere import WindField
 from cosim.physics.cable import CableModel
 from cosim.planning.circle_fit import fit_circle
 from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits
-from cosim.planning.paths import Circle
 from cosim.planning.periodic_state import (
     ChainCoordinates,
     FourierOrbit,
@@ -75,84 +74,130 @@ MARGIN_FD_STEP_M = 1e-3
 
 
 # --------------------------------------------------------------------------- plain orbits
+@dataclass(frozen=True)
+class CircleGeometry:
+    """A ground circle, optionally tilted: the shape of a plain orbit, without its timing.
+
+    Position at orbit phase theta (from east about the centre)::
+
+        (cx + R cos theta, cy + R sin theta, z0 + A cos(theta - theta_A))
+
+    Parameters
+    ----------
+    radius_m, altitude_m : float
+        R and the mean altitude z0 [m].
+    center_m : tuple of float
+        (cx, cy) [m].
+    tilt_amplitude_m, tilt_phase_rad : float
+        A [m] and theta_A, the phase where the orbit is highest [rad].
+    """
+
+    radius_m: float
+    altitude_m: float
+    center_m: tuple[float, float] = (0.0, 0.0)
+    tilt_amplitude_m: float = 0.0
+    tilt_phase_rad: float = 0.0
+
+    def positions(self, theta: np.ndarray) -> np.ndarray:
+        """Points (k, 3) at phases `theta` (k,)."""
+        theta = np.asarray(theta, float)
+        return np.stack(
+            [
+                self.center_m[0] + self.radius_m * np.cos(theta),
+                self.center_m[1] + self.radius_m * np.sin(theta),
+                self.altitude_m + self.tilt_amplitude_m * np.cos(theta - self.tilt_phase_rad),
+            ],
+            axis=1,
+        )
+
+    def tangents(self, theta: np.ndarray) -> np.ndarray:
+        """The derivative of the position with respect to the phase, (k, 3)."""
+        theta = np.asarray(theta, float)
+        return np.stack(
+            [
+                -self.radius_m * np.sin(theta),
+                self.radius_m * np.cos(theta),
+                -self.tilt_amplitude_m * np.sin(theta - self.tilt_phase_rad),
+            ],
+            axis=1,
+        )
+
+
 def ground_timed_circle(
-    radius_m: float,
-    altitude_m: float,
+    geometry: CircleGeometry,
     period_s: float,
     *,
-    center_m: tuple[float, float] = (0.0, 0.0),
     direction: int = 1,
     phase_rad: float = 0.0,
     t0_s: float = 0.0,
 ) -> FourierOrbit:
-    """The horizontal circle at a constant angular rate (phase `phase_rad` at `t0_s`), exactly.
+    """The orbit flown at a constant angular rate (phase `phase_rad` at `t0_s`): one harmonic, exactly.
 
     Parameters
     ----------
-    radius_m, altitude_m, period_s : float
-        Ground circle, tow-point altitude [m] and period [s].
-    center_m : tuple of float
-        Centre (east, north) [m].
+    geometry : CircleGeometry
+    period_s : float
+        One revolution [s].
     direction : {+1, -1}
         +1 counter-clockwise seen from above.
     phase_rad : float
-        Angle of the tow point about the centre, from east, at `t0_s`.
+        Phase of the tow point at `t0_s`.
     t0_s : float
         Time origin of the series.
     """
-    circle = Circle(radius_m, period_s, altitude_m, center_m, phase_rad, direction)
     s = np.arange(8) * (period_s / 8)
-    orbit = FourierOrbit.from_samples(s, circle.position(s), period_s, 1)
+    theta = phase_rad + direction * 2 * math.pi * s / period_s
+    orbit = FourierOrbit.from_samples(s, geometry.positions(theta), period_s, 1)
     return FourierOrbit(float(t0_s), float(period_s), orbit.coefficients_m)
 
 
 def airspeed_phase_rate(
-    theta: np.ndarray, radius_m: float, airspeed_m_s: float, wind_m_s: np.ndarray, direction: int = 1
+    geometry: CircleGeometry, theta: np.ndarray, airspeed_m_s: float, wind_m_s: np.ndarray, direction: int = 1
 ) -> np.ndarray:
-    """The phase rate d theta / dt [rad/s] of a horizontal circle flown at constant airspeed in a wind.
+    """The phase rate d theta / dt [rad/s] of an orbit flown at constant airspeed in a uniform wind.
 
-    The ground speed s along the unit tangent t (in the direction of flight) solves
-    ``|s t - w| = V``: ``s = w.t + sqrt(V^2 - |w|^2 + (w.t)^2)``, and d theta / dt = direction s / R.
+    With the unit tangent t of the path in the direction of flight, the ground speed s along it
+    solves ``|s t - w| = V``: ``s = w.t + sqrt(V^2 - |w|^2 + (w.t)^2)``, and
+    d theta / dt = direction s / |d position / d theta|.
 
     Raises
     ------
     ValueError
-        If the wind is as fast as the airspeed (the circle cannot be flown).
+        If the wind is as fast as the airspeed (the orbit cannot be flown).
     """
-    theta = np.asarray(theta, float)
-    wx, wy = float(wind_m_s[0]), float(wind_m_s[1])
-    along = direction * (-wx * np.sin(theta) + wy * np.cos(theta))
-    disc = airspeed_m_s**2 - (wx * wx + wy * wy) + along * along
+    tangent = geometry.tangents(theta)
+    length = np.linalg.norm(tangent, axis=1)
+    wind = np.asarray(wind_m_s, float)[:3]
+    along = direction * (tangent @ wind) / length
+    disc = airspeed_m_s**2 - float(wind @ wind) + along * along
     if np.any(disc <= 0):
         raise ValueError("the wind is faster than the airspeed: the orbit cannot be flown")
-    return direction * (along + np.sqrt(disc)) / radius_m
+    return direction * (along + np.sqrt(disc)) / length
 
 
 def airspeed_held_circle(
-    radius_m: float,
-    altitude_m: float,
+    geometry: CircleGeometry,
     airspeed_m_s: float,
     wind: WindField,
     *,
-    center_m: tuple[float, float] = (0.0, 0.0),
     direction: int = 1,
     phase_rad: float = 0.0,
     t0_s: float = 0.0,
     harmonics: int = 16,
 ) -> FourierOrbit:
-    """The horizontal ground circle flown at a constant airspeed in the wind at its altitude.
+    """The orbit flown at a constant airspeed in the wind at its mean altitude.
 
     The time per radian, 1 / |d theta / dt| from :func:`airspeed_phase_rate`, is a smooth periodic
-    function of the phase; its Fourier series integrates exactly to the time law t(theta) and
-    the period. The phase at uniform times follows by Newton's method on that law, and the path
-    is the least-squares Fourier series of `harmonics` harmonics through those samples (the
-    series' truncation error is :func:`series_error_m`).
+    function of the phase; its Fourier series integrates exactly to the time law t(theta) and the
+    period. The phase at uniform times follows by Newton's method on that law, and the path is the
+    least-squares Fourier series of `harmonics` harmonics through those samples (16 harmonics
+    hold the airspeed to 1e-10 m/s in the paper's light wind).
     """
-    wind_top = wind.velocity(altitude_m)
+    wind_top = wind.velocity(geometry.altitude_m)
 
     def time_per_radian(u: np.ndarray) -> np.ndarray:
         theta = phase_rad + direction * u
-        return 1.0 / np.abs(airspeed_phase_rate(theta, radius_m, airspeed_m_s, wind_top, direction))
+        return 1.0 / np.abs(airspeed_phase_rate(geometry, theta, airspeed_m_s, wind_top, direction))
 
     m = 512
     spectrum = np.fft.rfft(time_per_radian(2 * math.pi * np.arange(m) / m)) / m
@@ -160,7 +205,7 @@ def airspeed_held_circle(
     k = np.arange(1, spectrum.size)
     weights = np.where(k < m / 2, 2.0, 1.0) * spectrum[1:]
 
-    def elapsed(u: np.ndarray) -> np.ndarray:  # t(u) = integral of the time per radian from 0 to u
+    def elapsed(u: np.ndarray) -> np.ndarray:  # t(u): the time per radian integrated from 0 to u
         waves = (np.exp(1j * np.outer(u, k)) - 1.0) / (1j * k)
         return mean * u + (waves @ weights).real
 
@@ -173,16 +218,7 @@ def airspeed_held_circle(
         u = u + step
         if np.max(np.abs(step)) < 1e-14:
             break
-    theta = phase_rad + direction * u
-    pos = np.stack(
-        [
-            center_m[0] + radius_m * np.cos(theta),
-            center_m[1] + radius_m * np.sin(theta),
-            np.full_like(theta, altitude_m),
-        ],
-        axis=1,
-    )
-    orbit = FourierOrbit.from_samples(t, pos, period, harmonics)
+    orbit = FourierOrbit.from_samples(t, geometry.positions(phase_rad + direction * u), period, harmonics)
     return FourierOrbit(float(t0_s), period, orbit.coefficients_m)
 
 
@@ -625,17 +661,48 @@ def optimise_wind_orbit(
         message += "; the best feasible iterate is returned"
     orbit = FourierOrbit(start.t0_s, period, pt.c.reshape(shape))
     q, v = (a[0] for a in pmap.state(pt.c[None], pt.y[None]))
-    state = periodic_steady_state(
-        model, orbit, steps_per_period=steps, initial=(q, v), spinup_periods=0,
-        tolerance_m=periodic_tolerance_m,
+    return evaluate_wind_orbit(
+        model, orbit, limits, start_state=start_state, initial=(q, v), objective=objective,
+        steps_per_period=steps, fine_steps_per_period=fine_steps_per_period, aircraft=aircraft,
+        active_tolerance=active_tolerance, periodic_tolerance_m=periodic_tolerance_m,
+        success=bool(result.success), message=message, iterations=int(result.nit),
+        jacobians=count["jacobians"], forward_runs=pmap.forward.runs + start_state.forward_runs,
+        wall_time_s=time.perf_counter() - begin, history=history,
     )  # fmt: skip
-    fine = fine_check(model, orbit, state, limits, fine_steps_per_period, aircraft=aircraft)
-    report, fine_drogue = fine
+
+
+def evaluate_wind_orbit(
+    model: CableModel,
+    orbit: FourierOrbit,
+    limits: Limits,
+    *,
+    start_state: PeriodicState,
+    initial: tuple[np.ndarray, np.ndarray] | PeriodicState | None = None,
+    objective: str = "excursion",
+    steps_per_period: int = 160,
+    fine_steps_per_period: int = 1600,
+    aircraft: TowplaneModel | None = None,
+    active_tolerance: float = 0.05,
+    periodic_tolerance_m: float = 1e-7,
+    **facts: Any,
+) -> WindOrbit:
+    """The :class:`WindOrbit` of a given path: periodic state, fine-grid limit check, active limits.
+
+    :func:`optimise_wind_orbit` ends here; a path read back from a file (a cached plan) is
+    checked the same way. `initial` is a cable state near the path's periodic state; `facts` are
+    the optimiser's counters (``success``, ``message``, ``iterations``, ``jacobians``,
+    ``forward_runs``, ``wall_time_s``, ``history``), zero when not given.
+    """
+    begin = time.perf_counter()
+    state = periodic_steady_state(
+        model, orbit, steps_per_period=steps_per_period, initial=initial,
+        spinup_periods=0 if initial is not None else 6, tolerance_m=periodic_tolerance_m,
+    )  # fmt: skip
+    report, fine_drogue = fine_check(model, orbit, state, limits, fine_steps_per_period, aircraft=aircraft)
     active = [
         name for name, c in report.checks.items()
         if c.worst_margin / MARGIN_SCALES.get(name, 1.0) < active_tolerance
     ]  # fmt: skip
-    runs = pmap.forward.runs + start_state.forward_runs + state.forward_runs
     return WindOrbit(
         orbit=orbit,
         state=state,
@@ -645,13 +712,13 @@ def optimise_wind_orbit(
         report=report,
         fine_drogue_m=fine_drogue,
         active_limits=active,
-        success=bool(result.success and report.feasible),
-        message=message,
-        iterations=int(result.nit),
-        jacobians=count["jacobians"],
-        forward_runs=runs,
-        wall_time_s=time.perf_counter() - begin,
-        history=history,
+        success=bool(facts.get("success", True) and report.feasible),
+        message=str(facts.get("message", "")),
+        iterations=int(facts.get("iterations", 0)),
+        jacobians=int(facts.get("jacobians", 0)) + state.jacobians,
+        forward_runs=int(facts.get("forward_runs", 0)) + state.forward_runs,
+        wall_time_s=float(facts.get("wall_time_s", 0.0)) + time.perf_counter() - begin,
+        history=list(facts.get("history", [])),
     )
 
 
@@ -699,3 +766,44 @@ def fine_check(
         aircraft=aircraft, gravity=model.gravity,
     )  # fmt: skip
     return report, run.drogue_m
+
+
+# --------------------------------------------------------------------------- switching orbits
+@dataclass(frozen=True)
+class SwitchedOrbit:
+    """One periodic path, then another, blended over ``[start_s, start_s + duration_s]`` (paper Fig. 6).
+
+    ``p(t) = (1 - b) p_before(t) + b p_after(t)`` with the blend b((t - start) / duration) and
+    its exact derivatives, so velocity and acceleration stay continuous (as smooth as the blend).
+
+    Parameters
+    ----------
+    before, after : FourierOrbit
+        The two paths (same period, so that they stay in phase).
+    start_s, duration_s : float
+        The blend's start and length [s].
+    blend : cosim.planning.paths.Blend
+        Its shape (0 before, 1 after).
+    """
+
+    before: FourierOrbit
+    after: FourierOrbit
+    start_s: float
+    duration_s: float
+    blend: Any
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity, acceleration at times `t` (k,), each (k, 3)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        p0, v0, a0 = self.before(t)
+        p1, v1, a1 = self.after(t)
+        s = (t - self.start_s) / self.duration_s
+        b = self.blend.value(s, 0)[:, None]
+        db = self.blend.value(s, 1)[:, None] / self.duration_s
+        ddb = self.blend.value(s, 2)[:, None] / self.duration_s**2
+        dp, dv = p1 - p0, v1 - v0
+        return (
+            p0 + b * dp,
+            v0 + b * dv + db * dp,
+            a0 + b * (a1 - a0) + 2.0 * db * dv + ddb * dp,
+        )

@@ -1,0 +1,405 @@
+"""Wind runs of a scenario: plain and optimised towplane orbits as periodic paths, started settled.
+
+In wind the cable never reaches a relative equilibrium; a towplane that repeats its path drives
+it to a *periodic* state instead, and the transient towards it decays by only about 0.6 per
+revolution (DESIGN.md section 3). So a wind run starts the cable in the periodic steady state of
+the commanded path (:func:`cosim.planning.periodic_state.periodic_steady_state`, prescribed
+motion), found from the calm equilibrium of the nominal orbit, as a calm run starts from its
+equilibrium.
+
+The paths (:class:`PeriodicPlan`):
+
+- the plain orbit of ``[path] kind = "orbit"`` (and the towplane orbit of a drogue ``circle``) in
+  wind, timed by ``path.timing``: ``"airspeed"`` (:func:`cosim.planning.wind_orbit.
+  airspeed_held_circle`) or ``"ground"`` (:func:`~cosim.planning.wind_orbit.ground_timed_circle`);
+- the optimised orbit of ``kind = "wind_orbit"`` (:func:`cosim.planning.wind_orbit.
+  optimise_wind_orbit`, from the ground-timed nominal orbit, under the ``[towplane]`` limits
+  less the path's margins), from the start or switched on at ``path.start_s`` after the plain
+  ground-timed orbit of the same period (:class:`~cosim.planning.wind_orbit.SwitchedOrbit`).
+
+The optimiser takes minutes, so its result is cached on disk, keyed by everything it depends on
+(the cable, drogue, air, wind, limits and the path's optimiser keys): ``$COSIM_CACHE_DIR`` or
+``~/.cache/cosim``, file ``wind_orbits/<key>.json``. ``cosim plan`` fills the cache and
+``cosim run`` reuses it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.app.output import json_default
+from cosim.app.path_commands import CircleCommand, OrbitCommand, WindOrbitCommand, command_table
+from cosim.app.plan_job import BLEND_NAMES
+from cosim.app.progress import log
+from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.coupling.metrics import revolution_drift
+from cosim.errors import InputError
+from cosim.physics import equilibrium as eq
+from cosim.planning import paths
+from cosim.planning.limits import Limits, limits_from_scenario
+from cosim.planning.periodic_state import FourierOrbit, PeriodicState, periodic_steady_state
+from cosim.planning.wind_orbit import (
+    CircleGeometry,
+    SwitchedOrbit,
+    WindOrbit,
+    airspeed_held_circle,
+    evaluate_wind_orbit,
+    ground_timed_circle,
+    optimise_wind_orbit,
+)
+
+#: Bump when the optimiser changes what it returns for the same inputs (invalidates the cache).
+CACHE_VERSION = 1
+#: Samples per period of the settled start's periodic state (its forward model's record step T / N).
+SETTLE_SAMPLES_PER_PERIOD = 640
+
+
+def nominal_equilibrium(scenario: Scenario, direction: int | None = None) -> Any:
+    """The calm relative equilibrium of the ``[towplane]`` nominal orbit (smallest stable drogue circle).
+
+    Raises
+    ------
+    InputError
+        When the nominal orbit has no relative equilibrium.
+    """
+    tp = scenario.towplane
+    direction = tp.direction if direction is None else direction
+    model = calm_cable_model(scenario)
+    altitude = scenario.environment.altitude_m
+    solutions = eq.solve_orbit(model, tp.airspeed_m_s, tp.orbit_radius_m, altitude, kind="lumped")
+    if not solutions:
+        raise InputError(
+            f"{scenario.source}: no relative equilibrium for the towplane orbit "
+            f"{tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
+        )
+    stable = [s for s in solutions if s.stable is not False] or solutions
+    sol = min(stable, key=lambda s: s.drogue_radius_m)
+    if direction < 0:
+        sol = eq.lumped_from_drogue(model, sol.drogue_radius_m, -abs(sol.omega_rad_s), altitude)
+    return sol
+
+
+@dataclass
+class PeriodicPlan:
+    """A towplane path in wind and the cable's periodic state at t = 0.
+
+    Attributes
+    ----------
+    motion : callable
+        ``motion(t) -> (position, velocity, acceleration)`` of the tow point, each (k, 3).
+    state : PeriodicState
+        The periodic state of the path flown from t = 0 (the cable starts there).
+    period_s : float
+    direction : int
+        +1 counter-clockwise, -1 clockwise.
+    timing : {"airspeed", "ground", "optimised"}
+        How the path is timed (the autopilot flies ``"airspeed"`` in its orbit mode, the others as
+        a time-parameterised path).
+    airspeed_m_s : float
+        Nominal airspeed (the orbit mode's command).
+    geometry : CircleGeometry
+        The plain orbit's circle.
+    source : str
+    wind_orbit : WindOrbit or None
+        The optimised orbit (``kind = "wind_orbit"``).
+    switch_s : float or None
+        When the optimised orbit is switched on (None: not switched).
+    """
+
+    motion: Any
+    state: PeriodicState
+    period_s: float
+    direction: int
+    timing: str
+    airspeed_m_s: float
+    geometry: CircleGeometry
+    source: str
+    wind_orbit: WindOrbit | None = None
+    switch_s: float | None = None
+
+    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Orbit phase of the tow point and the cable state (nodes 1..n) at t = 0."""
+        p, v, _ = self.motion(np.zeros(1))
+        cx, cy = self.geometry.center_m
+        phase = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
+        return (
+            phase,
+            p[0].copy(),
+            v[0].copy(),
+            self.state.positions_m.copy(),
+            self.state.velocities_m_s.copy(),
+        )
+
+    @property
+    def initial_tow_force_N(self) -> np.ndarray:
+        """The force of the periodic cable state on the tow point at t = 0 (ENU)."""
+        return self.state.tow_force_N[0].copy()
+
+    def prediction(self) -> dict[str, Any]:
+        """What prescribed motion predicts once settled: the periodic state(s) of the path(s) flown."""
+        out: dict[str, Any] = {"flown_from_start": self.state.to_dict()}
+        if self.wind_orbit is not None:
+            out["optimised"] = self.wind_orbit.state.to_dict()
+            out["plain_ground_timed"] = self.wind_orbit.start_state.to_dict()
+            out["optimised_fine_grid_excursion_m"] = self.wind_orbit.excursion_m
+        return out
+
+
+# --------------------------------------------------------------------------- plain orbits
+def plain_orbit(
+    geometry: CircleGeometry,
+    airspeed_m_s: float,
+    timing: str,
+    scenario: Scenario,
+    *,
+    direction: int,
+    phase_rad: float,
+) -> FourierOrbit:
+    """The plain orbit on `geometry` from phase `phase_rad` at t = 0, timed by `timing`."""
+    if timing == "ground":
+        length = 2 * math.pi * geometry.radius_m
+        return ground_timed_circle(geometry, length / airspeed_m_s, direction=direction, phase_rad=phase_rad)
+    return airspeed_held_circle(
+        geometry, airspeed_m_s, scenario.environment.wind, direction=direction, phase_rad=phase_rad
+    )
+
+
+def settled_state(
+    scenario: Scenario,
+    orbit: FourierOrbit,
+    initial: tuple[np.ndarray, np.ndarray],
+    steps_per_period: int = SETTLE_SAMPLES_PER_PERIOD,
+) -> PeriodicState:
+    """The periodic state of the scenario's cable under `orbit`, from a nearby cable state."""
+    state = periodic_steady_state(
+        scenario.cable_model(), orbit, steps_per_period=steps_per_period, initial=initial
+    )
+    if not state.converged:
+        log(
+            f"warning: the periodic state did not converge (periodicity {state.periodicity_error_m:.2g} m); "
+            "the run starts from the best state found"
+        )
+    return state
+
+
+def plain_plan(
+    scenario: Scenario,
+    geometry: CircleGeometry,
+    airspeed_m_s: float,
+    direction: int,
+    equilibrium: Any,
+    source: str,
+) -> PeriodicPlan:
+    """The plain orbit of a calm-air orbit plan, flown in the scenario's wind, started settled.
+
+    The cable starts from the calm equilibrium `equilibrium` (about the origin, shifted to the
+    geometry's centre and altitude) and is brought to the periodic state of the timed orbit.
+    """
+    command = scenario.path
+    timing = command.timing if isinstance(command, OrbitCommand) else "airspeed"
+    top_p, _, _, q, v = equilibrium.inertial_state(0.0)
+    phase = math.atan2(top_p[1], top_p[0])
+    orbit = plain_orbit(geometry, airspeed_m_s, timing, scenario, direction=direction, phase_rad=phase)
+    start = orbit(np.zeros(1))[0][0]
+    state = settled_state(scenario, orbit, (q + (start - top_p), v))
+    how = "airspeed held" if timing == "airspeed" else "constant angular rate (ground-timed)"
+    return PeriodicPlan(
+        orbit, state, orbit.period_s, direction, timing, airspeed_m_s, geometry,
+        f"{source}, {how}, started in its periodic state (prescribed motion)",
+    )  # fmt: skip
+
+
+# --------------------------------------------------------------------------- the optimised orbit
+def wind_orbit_limits(scenario: Scenario) -> Limits:
+    """The ``[towplane]`` limits less the path's margins (the optimiser's constraints)."""
+    command = scenario.path
+    tp = scenario.towplane
+    return limits_from_scenario(
+        scenario,
+        max_bank_rad=tp.max_bank_rad - command.bank_margin_rad,
+        min_airspeed_m_s=tp.min_airspeed_m_s + command.airspeed_margin_m_s,
+        max_airspeed_m_s=tp.max_airspeed_m_s - command.airspeed_margin_m_s,
+        max_climb_rate_m_s=tp.max_climb_rate_m_s - command.climb_margin_m_s,
+    )
+
+
+def _cache_file(scenario: Scenario, limits: Limits, start: FourierOrbit) -> Path:
+    """The cache file of the optimised orbit for these inputs."""
+    data = scenario.data
+    table = {
+        k: v for k, v in command_table(scenario.path).items() if k not in ("start_s", "duration_s", "blend")
+    }
+    key_data = {
+        "version": CACHE_VERSION,
+        "environment": data["environment"],
+        "cable": data["cable"],
+        "drogue": data["drogue"],
+        "limits": {k: v for k, v in limits.__dict__.items() if k != "available_thrust"},
+        "path": table,
+        "start": np.round(start.coefficients_m, 9).tolist(),
+    }
+    text = json.dumps(key_data, sort_keys=True, default=json_default)
+    key = hashlib.sha256(text.encode()).hexdigest()[:20]
+    root = Path(os.environ.get("COSIM_CACHE_DIR") or Path.home() / ".cache" / "cosim")
+    return root / "wind_orbits" / f"{key}.json"
+
+
+def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[WindOrbit, Any]:
+    """The optimised wind orbit of a ``wind_orbit`` scenario (cached) and the nominal equilibrium."""
+    command = scenario.path
+    if not isinstance(command, WindOrbitCommand):
+        raise InputError(f"{scenario.source}: path.kind '{command.kind}' is not 'wind_orbit'")
+    tp = scenario.towplane
+    equilibrium = nominal_equilibrium(scenario)
+    top_p, _, _, q, v = equilibrium.inertial_state(0.0)
+    cx, cy = command.center_m
+    geometry = CircleGeometry(equilibrium.towplane_radius_m, float(top_p[2]), (cx, cy))
+    period = command.period_s or 2 * math.pi * geometry.radius_m / equilibrium.towplane_airspeed_m_s
+    start = ground_timed_circle(
+        geometry, period, direction=tp.direction, phase_rad=math.atan2(top_p[1], top_p[0])
+    )
+    shift = start(np.zeros(1))[0][0] - top_p
+    start_state = settled_state(
+        scenario, start.resized(command.harmonics), (q + shift, v), command.samples_per_period
+    )
+    model = scenario.cable_model()
+    limits = wind_orbit_limits(scenario)
+    options = {
+        "objective": command.objective, "steps_per_period": command.samples_per_period,
+    }  # fmt: skip
+    file = _cache_file(scenario, limits, start)
+    if use_cache and file.exists():
+        cached = json.loads(file.read_text())
+        orbit = FourierOrbit.from_dict(cached["orbit"])
+        initial = (np.asarray(cached["positions_m"]), np.asarray(cached["velocities_m_s"]))
+        names = ("success", "message", "iterations", "jacobians", "forward_runs", "wall_time_s", "history")
+        facts = {k: cached[k] for k in names}
+        log(f"wind orbit: optimised path read from the cache {file}")
+        result = evaluate_wind_orbit(
+            model, orbit, limits, start_state=start_state, initial=initial, **options, **facts
+        )
+        return result, equilibrium
+    log(
+        f"wind orbit: optimising {command.harmonics} harmonics ({command.objective}) through the forward "
+        f"cable model, at most {command.iterations} SLSQP iterations"
+    )
+    result = optimise_wind_orbit(
+        model, start, limits, harmonics=command.harmonics, vertical_weight=command.vertical_weight,
+        start_state=start_state, maxiter=command.iterations, log=log, **options,
+    )  # fmt: skip
+    cached = {
+        "orbit": result.orbit.to_dict(),
+        "positions_m": result.state.positions_m.tolist(),
+        "velocities_m_s": result.state.velocities_m_s.tolist(),
+        "success": result.success,
+        "message": result.message,
+        "iterations": result.iterations,
+        "jacobians": result.jacobians,
+        "forward_runs": result.forward_runs,
+        "wall_time_s": result.wall_time_s,
+        "history": result.history,
+    }
+    file.parent.mkdir(parents=True, exist_ok=True)
+    partial = file.with_suffix(".tmp")
+    partial.write_text(json.dumps(cached, default=json_default))
+    partial.replace(file)
+    return result, equilibrium
+
+
+def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
+    """The optimised orbit of a ``wind_orbit`` scenario, from the start or switched on part-way."""
+    command = scenario.path
+    result, equilibrium = optimised_orbit(scenario)
+    tp = scenario.towplane
+    plain = result.start_state.orbit.resized(1)
+    geometry = CircleGeometry(
+        equilibrium.towplane_radius_m, float(plain.coefficients_m[0, 2]), command.center_m
+    )
+    excursion = f"drogue excursion {result.start_excursion_m:.1f} -> {result.excursion_m:.1f} m predicted"
+    if command.start_s <= 0.0:
+        return PeriodicPlan(
+            result.orbit, result.state, result.orbit.period_s, tp.direction, "optimised",
+            equilibrium.towplane_airspeed_m_s, geometry,
+            f"optimised wind orbit ({command.objective}, {command.harmonics} harmonics; {excursion}), "
+            "started in its periodic state",
+            wind_orbit=result,
+        )  # fmt: skip
+    duration = command.duration_s or result.orbit.period_s
+    blend = paths.make_blend(BLEND_NAMES[command.blend])
+    motion = SwitchedOrbit(plain, result.orbit, command.start_s, duration, blend)
+    return PeriodicPlan(
+        motion, replace(result.start_state), result.orbit.period_s, tp.direction, "optimised",
+        equilibrium.towplane_airspeed_m_s, geometry,
+        f"plain ground-timed orbit, the optimised wind orbit switched on at t = {command.start_s:g} s over "
+        f"{duration:g} s ({excursion}), started in the plain orbit's periodic state",
+        wind_orbit=result, switch_s=float(command.start_s),
+    )  # fmt: skip
+
+
+def needs_periodic_plan(scenario: Scenario) -> bool:
+    """True for the kinds flown as periodic paths: every orbit or circle in wind, and wind orbits."""
+    command = scenario.path
+    if isinstance(command, WindOrbitCommand):
+        return True
+    return isinstance(command, OrbitCommand | CircleCommand) and not scenario.environment.wind.is_calm
+
+
+# --------------------------------------------------------------------------- what a wind run reports
+def periodic_report(plan: PeriodicPlan, log: Any, metrics: dict[str, Any]) -> dict[str, Any]:
+    """The wind-run facts of ``summary.json``: how settled the run is, and flown against predicted.
+
+    ``settled``: the drogue's mean position per revolution of the path's period from t = 0 (up to
+    the switch, if any) and its drift per revolution. ``flown_vs_prediction``: the drogue's
+    excursion over the metrics window (the last whole revolutions) against the periodic state
+    of the path flown there (prescribed motion). ``switch``: a Figure 6 run's excursion before
+    and after the optimised orbit is switched on.
+    """
+    settled = revolution_drift(log, plan.period_s, end_s=plan.switch_s)
+    vz = log.column("vz_m_s")
+    out: dict[str, Any] = {
+        "path": {
+            "source": plan.source,
+            "timing": plan.timing,
+            "period_s": plan.period_s,
+            "direction": "ccw" if plan.direction > 0 else "cw",
+        },
+        "settled": {
+            "note": "the cable starts in the periodic steady state of the commanded path (prescribed "
+            "motion); the drift is the change of the drogue's mean position from one revolution to the "
+            "next, and the metrics are taken over the last whole revolutions (window_s)",
+            **settled,
+            "settled": bool(settled["drift_m"]) and max(settled["drift_m"]) < 1.0,
+        },
+        "prediction": plan.prediction(),
+        "max_climb_rate_m_s": float(np.nanmax(np.abs(vz))) if len(vz) else math.nan,
+    }
+    flown = float(metrics.get("drogue_altitude_excursion_m", math.nan))
+    predicted = plan.wind_orbit.excursion_m if plan.wind_orbit is not None else plan.state.drogue_excursion_m
+    out["flown_vs_prediction"] = {
+        "drogue_excursion_flown_m": flown,
+        "drogue_excursion_predicted_m": predicted,
+        "relative_difference": flown / predicted - 1.0 if predicted else math.nan,
+    }
+    if plan.wind_orbit is not None:
+        facts = plan.wind_orbit.to_dict()
+        out["wind_orbit"] = {k: v for k, v in facts.items() if k not in ("orbit", "periodic_state")}
+    if plan.switch_s is not None:
+        before = settled["drogue_excursion_m"]
+        out["switch"] = {
+            "switch_s": plan.switch_s,
+            "plain_excursion_flown_m": float(np.mean(before)) if before else math.nan,
+            "plain_excursion_predicted_m": plan.wind_orbit.start_excursion_m,
+            "optimised_excursion_flown_m": flown,
+            "optimised_excursion_predicted_m": predicted,
+            "reduction_flown": 1.0 - flown / float(np.mean(before)) if before else math.nan,
+            "reduction_predicted": plan.wind_orbit.reduction,
+        }
+    return out
