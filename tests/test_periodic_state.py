@@ -19,7 +19,12 @@ from scipy.integrate import quad
 from cosim.app.scenario import load_scenario
 from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.periodic_state import periodic_steady_state
-from cosim.planning.wind_orbit import airspeed_held_circle, airspeed_phase_rate, ground_timed_circle
+from cosim.planning.wind_orbit import (
+    CircleGeometry,
+    airspeed_held_circle,
+    airspeed_phase_rate,
+    ground_timed_circle,
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,9 +38,8 @@ def plain(wind_scenario):
     calm = load_scenario("paper_orbit").cable_model()
     eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
     top_p, _, _, q, v = eq.inertial_state(0.0)
-    orbit = ground_timed_circle(
-        eq.towplane_radius_m, float(top_p[2]), eq.period_s, phase_rad=math.atan2(top_p[1], top_p[0])
-    )
+    geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))
+    orbit = ground_timed_circle(geometry, eq.period_s, phase_rad=math.atan2(top_p[1], top_p[0]))
     return orbit, (q, v)
 
 
@@ -72,7 +76,8 @@ def test_prescribed_run_from_the_periodic_state_stays_periodic(wind_scenario, pl
 def test_airspeed_held_circle_holds_airspeed_circle_and_period(wind_scenario):
     wind = wind_scenario.environment.wind
     radius, altitude, speed = 178.25, 2500.0, 35.0
-    orbit = airspeed_held_circle(radius, altitude, speed, wind, phase_rad=0.4, harmonics=16)
+    geometry = CircleGeometry(radius, altitude)
+    orbit = airspeed_held_circle(geometry, speed, wind, phase_rad=0.4, harmonics=16)
     t = orbit.t0_s + np.linspace(0.0, orbit.period_s, 997)
     p, v, a = orbit(t)
     air = np.linalg.norm(v - wind.velocity(p[:, 2]), axis=1)
@@ -81,7 +86,7 @@ def test_airspeed_held_circle_holds_airspeed_circle_and_period(wind_scenario):
     wind_top = wind.velocity(altitude)
 
     def time_per_radian(theta):
-        return 1.0 / abs(float(airspeed_phase_rate(np.array([theta]), radius, speed, wind_top)[0]))
+        return 1.0 / abs(float(airspeed_phase_rate(geometry, np.array([theta]), speed, wind_top)[0]))
 
     period, _ = quad(time_per_radian, 0.0, 2 * math.pi, limit=200, epsabs=1e-12)
     assert orbit.period_s == pytest.approx(period, abs=1e-8)

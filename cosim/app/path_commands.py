@@ -163,9 +163,10 @@ class WindOrbitCommand:
         Period of the path [s]; None: the nominal orbit's, 2 pi R / V.
     vertical_weight : float
         Weight of the vertical deviation in the circle objective.
-    bank_margin_rad, airspeed_margin_m_s, climb_margin_m_s : float
+    bank_margin_rad, airspeed_margin_m_s, climb_margin_m_s, lift_margin : float
         The plan keeps this far inside the ``[towplane]`` bank limit, airspeed band and climb-rate
-        limit (``bank_margin_deg`` in the file), so that the autopilot has room to correct.
+        limit (``bank_margin_deg`` in the file) and below the towplane's C_L,max, so that the
+        autopilot has room to correct.
     start_s : float
         When the optimised path is switched on [s]; before it the towplane flies the plain
         ground-timed circle of the same period (0: the optimised path from the start).
@@ -189,6 +190,7 @@ class WindOrbitCommand:
     bank_margin_rad: float = math.radians(2.0)
     airspeed_margin_m_s: float = 1.0
     climb_margin_m_s: float = 0.5
+    lift_margin: float = 0.2
     start_s: float = 0.0
     duration_s: float | None = None
     blend: str = "erf"
@@ -208,6 +210,8 @@ PATH_COMMANDS: dict[str, type] = {
         CircleCommand, TransitionCommand, EquilibriumTransitionCommand, OrbitCommand, WindOrbitCommand
     )
 }  # fmt: skip
+#: The scenario's blend names and the :func:`cosim.planning.paths.make_blend` names they select.
+BLEND_NAMES = {"erf": "erf", "polynomial": "smoothstep", "exp": "exp", "cosine": "cosine"}
 #: Kinds flown from a flatness plan (the others fly a constant orbit).
 PLANNED_KINDS = (TransitionCommand.kind, EquilibriumTransitionCommand.kind)
 

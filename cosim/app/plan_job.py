@@ -29,14 +29,17 @@ import numpy as np
 
 from cosim.app.output import JobResult, write_json
 from cosim.app.path_commands import (
+    BLEND_NAMES,
     CircleCommand,
     EquilibriumTransitionCommand,
     OrbitCommand,
     TransitionCommand,
+    WindOrbitCommand,
 )
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
 from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.app.wind_plan import wind_orbit_plan_job
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics.equilibrium import lumped_from_drogue
@@ -45,9 +48,6 @@ from cosim.planning.flatness import invert
 from cosim.planning.limits import check_limits, limits_from_scenario
 from cosim.planning.planner import fastest_transition
 from cosim.planning.replay import replay
-
-#: The scenario's blend names and the :func:`cosim.planning.paths.make_blend` names they select.
-BLEND_NAMES = {"erf": "erf", "polynomial": "smoothstep", "exp": "exp", "cosine": "cosine"}
 
 
 @dataclass
@@ -309,6 +309,8 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
     """The ``cosim plan`` job: plan, verify, check, write, report."""
+    if isinstance(scenario.path, WindOrbitCommand):
+        return wind_orbit_plan_job(scenario, output=output, strict=strict)
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)
     directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"

@@ -50,6 +50,7 @@ from cosim.app.wind_plan import (
     PeriodicPlan,
     needs_periodic_plan,
     nominal_equilibrium,
+    periodic_plots,
     periodic_report,
     plain_plan,
     wind_orbit_plan,
@@ -515,6 +516,8 @@ def run_job(
         payload["closed_loop_vs_plan"] = plan_comparison(result.log, plan)
     elif isinstance(plan, PeriodicPlan):
         payload.update(periodic_report(plan, result.log, metrics))
+        if plots:
+            files.update(periodic_plots(plan, result.log, payload, directory, scenario.name))
     else:
         payload["orbit"] = _orbit_payload(plan)
     payload["files"] = files

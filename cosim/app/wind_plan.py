@@ -35,13 +35,14 @@ from typing import Any
 
 import numpy as np
 
-from cosim.app.output import json_default
-from cosim.app.path_commands import CircleCommand, OrbitCommand, WindOrbitCommand, command_table
-from cosim.app.plan_job import BLEND_NAMES
+from cosim.app.output import JobResult, json_default, write_json
+from cosim.app.path_commands import BLEND_NAMES, CircleCommand, OrbitCommand, WindOrbitCommand, command_table
 from cosim.app.progress import log
 from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.app.wind_plots import plot_drogue_height, plot_wind_orbit, plot_wind_switch
 from cosim.coupling.metrics import revolution_drift
-from cosim.errors import InputError
+from cosim.coupling.runlog import write_table
+from cosim.errors import InfeasibleError, InputError
 from cosim.physics import equilibrium as eq
 from cosim.planning import paths
 from cosim.planning.limits import Limits, limits_from_scenario
@@ -57,7 +58,7 @@ from cosim.planning.wind_orbit import (
 )
 
 #: Bump when the optimiser changes what it returns for the same inputs (invalidates the cache).
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 #: Samples per period of the settled start's periodic state (its forward model's record step T / N).
 SETTLE_SAMPLES_PER_PERIOD = 640
 
@@ -219,11 +220,17 @@ def plain_plan(
 
 # --------------------------------------------------------------------------- the optimised orbit
 def wind_orbit_limits(scenario: Scenario) -> Limits:
-    """The ``[towplane]`` limits less the path's margins (the optimiser's constraints)."""
+    """The ``[towplane]`` limits less the path's margins (the optimiser's constraints).
+
+    The margins apply to the bank, the airspeed band, the climb rate and the lift coefficient
+    (C_L,max of the towplane model); dV/dt, the load factor and the thrust keep their bounds.
+    """
     command = scenario.path
     tp = scenario.towplane
+    base = limits_from_scenario(scenario)
     return limits_from_scenario(
         scenario,
+        max_lift_coefficient=base.max_lift_coefficient - command.lift_margin,
         max_bank_rad=tp.max_bank_rad - command.bank_margin_rad,
         min_airspeed_m_s=tp.min_airspeed_m_s + command.airspeed_margin_m_s,
         max_airspeed_m_s=tp.max_airspeed_m_s - command.airspeed_margin_m_s,
@@ -252,24 +259,35 @@ def _cache_file(scenario: Scenario, limits: Limits, start: FourierOrbit) -> Path
     return root / "wind_orbits" / f"{key}.json"
 
 
+def nominal_start(
+    scenario: Scenario, harmonics: int, samples_per_period: int
+) -> tuple[FourierOrbit, PeriodicState, Any]:
+    """The optimiser's start: the ground-timed nominal orbit, its periodic state, the calm equilibrium.
+
+    The orbit is the ``[towplane]`` nominal circle (its calm relative equilibrium's radius and
+    tow-point altitude, about ``path.center_m``) at a constant angular rate over ``path.period_s``
+    (default 2 pi R / V); the periodic state is found from the calm equilibrium's cable.
+    """
+    command = scenario.path
+    equilibrium = nominal_equilibrium(scenario)
+    top_p, _, _, q, v = equilibrium.inertial_state(0.0)
+    geometry = CircleGeometry(equilibrium.towplane_radius_m, float(top_p[2]), tuple(command.center_m))
+    period = getattr(command, "period_s", None) or (
+        2 * math.pi * geometry.radius_m / equilibrium.towplane_airspeed_m_s
+    )
+    phase = math.atan2(top_p[1], top_p[0])
+    start = ground_timed_circle(geometry, period, direction=scenario.towplane.direction, phase_rad=phase)
+    shift = start(np.zeros(1))[0][0] - top_p
+    state = settled_state(scenario, start.resized(harmonics), (q + shift, v), samples_per_period)
+    return start, state, equilibrium
+
+
 def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[WindOrbit, Any]:
     """The optimised wind orbit of a ``wind_orbit`` scenario (cached) and the nominal equilibrium."""
     command = scenario.path
     if not isinstance(command, WindOrbitCommand):
         raise InputError(f"{scenario.source}: path.kind '{command.kind}' is not 'wind_orbit'")
-    tp = scenario.towplane
-    equilibrium = nominal_equilibrium(scenario)
-    top_p, _, _, q, v = equilibrium.inertial_state(0.0)
-    cx, cy = command.center_m
-    geometry = CircleGeometry(equilibrium.towplane_radius_m, float(top_p[2]), (cx, cy))
-    period = command.period_s or 2 * math.pi * geometry.radius_m / equilibrium.towplane_airspeed_m_s
-    start = ground_timed_circle(
-        geometry, period, direction=tp.direction, phase_rad=math.atan2(top_p[1], top_p[0])
-    )
-    shift = start(np.zeros(1))[0][0] - top_p
-    start_state = settled_state(
-        scenario, start.resized(command.harmonics), (q + shift, v), command.samples_per_period
-    )
+    start, start_state, equilibrium = nominal_start(scenario, command.harmonics, command.samples_per_period)
     model = scenario.cable_model()
     limits = wind_orbit_limits(scenario)
     options = {
@@ -403,3 +421,84 @@ def periodic_report(plan: PeriodicPlan, log: Any, metrics: dict[str, Any]) -> di
             "reduction_predicted": plan.wind_orbit.reduction,
         }
     return out
+
+
+def periodic_plots(
+    plan: PeriodicPlan, log: Any, report: dict[str, Any], directory: Path, title: str
+) -> dict[str, str]:
+    """The wind run's own figures: drogue height against position (Fig. 4) and the switch (Fig. 6)."""
+    window = report.get("window_s") or [float(log.column("t_s")[0]), float(log.column("t_s")[-1])]
+    files = {"drogue_height": str(plot_drogue_height(log, directory / "drogue_height.png", window, title))}
+    if "switch" in report:
+        files["switch"] = str(plot_wind_switch(log, directory / "switch.png", report["switch"], title))
+    return files
+
+
+# --------------------------------------------------------------------------- cosim plan
+def wind_orbit_plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False) -> JobResult:
+    """``cosim plan`` of a ``wind_orbit`` scenario: optimise (or read the cache), check, write, report.
+
+    Files: ``towplane_path.csv`` (one period on the fine grid: tow point, tow force and the
+    point-mass flight state), ``drogue_path.csv`` (the drogue in the periodic state),
+    ``plan.json`` and ``wind_orbit.png``.
+    """
+    result, _ = optimised_orbit(scenario)
+    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
+    directory.mkdir(parents=True, exist_ok=True)
+    s = result.report.state
+    p, v, a = result.orbit(s.time_s)
+    towplane = {"t_s": s.time_s}
+    for name, values in (("", p), ("v", v), ("a", a)):
+        unit = {"": "m", "v": "m_s", "a": "m_s2"}[name]
+        towplane.update({f"{name}{axis}_{unit}": values[:, i] for i, axis in enumerate("xyz")})
+    towplane.update(
+        bank_deg=np.degrees(s.bank_rad), airspeed_m_s=s.airspeed_m_s, climb_rate_m_s=s.climb_rate_m_s,
+        longitudinal_acceleration_m_s2=s.longitudinal_acceleration_m_s2,
+        thrust_required_N=s.thrust_required_N, thrust_available_N=s.thrust_available_N,
+    )  # fmt: skip
+    drogue = {"t_s": s.time_s, **{f"{axis}_m": result.fine_drogue_m[:, i] for i, axis in enumerate("xyz")}}
+    facts = result.to_dict()
+    summary: dict[str, Any] = {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "status": "feasible" if result.feasible else "infeasible",
+        "path": command_table(scenario.path),
+        **{k: v for k, v in facts.items() if k != "periodic_state"},
+        "periodic_state": facts["periodic_state"],
+        "plain_periodic_state": result.start_state.to_dict(),
+        "limits_used": {
+            "max_bank_deg": math.degrees(result.limits.max_bank_rad),
+            "min_airspeed_m_s": result.limits.min_airspeed_m_s,
+            "max_airspeed_m_s": result.limits.max_airspeed_m_s,
+            "max_climb_rate_m_s": result.limits.max_climb_rate_m_s,
+            "max_longitudinal_acceleration_m_s2": result.limits.max_longitudinal_acceleration_m_s2,
+        },
+    }
+    files = {
+        "towplane_path": str(write_table(directory / "towplane_path.csv", towplane)),
+        "drogue_path": str(write_table(directory / "drogue_path.csv", drogue)),
+        "plot": str(plot_wind_orbit(result, directory / "wind_orbit.png", title=scenario.name)),
+    }
+    summary["files"] = files
+    write_json(directory / "plan.json", summary)
+    files["summary"] = str(directory / "plan.json")
+    log(f"plan: wrote {directory}")
+    if not result.feasible:
+        line = f"wind orbit infeasible: violated {', '.join(result.report.violated) or 'cable tension'}"
+        if strict:
+            raise InfeasibleError(line)
+        log(line)
+    active = ", ".join(result.active_limits) or "none"
+    text = "\n".join(
+        [
+            f"plan {scenario.name}: {summary['status']} (optimised wind orbit, {result.objective})",
+            f"  drogue excursion        {result.start_excursion_m:.1f} m plain (ground-timed) -> "
+            f"{result.excursion_m:.1f} m optimised ({100 * result.reduction:.1f} % less)",
+            f"  circle deviation        {facts['start_circle_deviation_rms_m']:.1f} -> "
+            f"{facts['circle_deviation_rms_m']:.1f} m rms",
+            f"  active limits           {active}",
+            f"  optimiser               {result.message} ({result.iterations} iterations, "
+            f"{result.forward_runs} one-period runs, {result.wall_time_s:.0f} s)",
+        ]
+    )
+    return JobResult(summary, text)

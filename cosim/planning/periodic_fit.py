@@ -58,6 +58,7 @@ __all__ = [
     "FourierOrbit",
     "PeriodicFit",
     "PeriodicForwardModel",
+    "fit_in_rising_wind",
     "fit_periodic_towplane",
     "record_period_count",
 ]
@@ -407,3 +408,49 @@ def fit_periodic_towplane(
         initial_drogue_residual_rms_m=initial_rms,
         initial_guess=initial_label,
     )
+
+
+def fit_in_rising_wind(
+    record_t: np.ndarray,
+    record_drogue: np.ndarray,
+    model: CableModel,
+    *,
+    wind_scales: tuple[float, ...] = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0),
+    log=None,
+    **options,
+) -> tuple[PeriodicFit, list[dict]]:
+    """:func:`fit_periodic_towplane` in the model's wind, reached by continuation from a weaker wind.
+
+    In a strong wind the spectral inverse is too far from the answer for the fit to start from it
+    (DESIGN.md section 3). The fit is made first with the wind scaled by ``wind_scales[0]``, and
+    each later scale starts from the previous fit (orbit and cable state); the last should be 1.
+
+    Returns
+    -------
+    (PeriodicFit, list of dict)
+        The fit at the last scale, and one summary per stage (``wind_scale``, ``residual_rms_m``,
+        ``residual_max_m``, ``converged``, ``iterations``, ``wall_time_s``).
+    """
+    fit = None
+    stages = []
+    for scale in wind_scales:
+        scaled = CableModel(model.cable, model.drogue, model.atmosphere, model.wind.scaled(scale),
+                            gravity=model.gravity)  # fmt: skip
+        fit = fit_periodic_towplane(record_t, record_drogue, scaled, initial=fit, **options)
+        stages.append(
+            {
+                "wind_scale": float(scale),
+                "residual_rms_m": fit.drogue_residual_rms_m,
+                "residual_max_m": fit.drogue_residual_max_m,
+                "converged": fit.converged,
+                "iterations": fit.iterations,
+                "wall_time_s": fit.wall_time_s,
+            }
+        )
+        if log is not None:
+            log(
+                f"forward fit at {scale:g} x the wind: drogue residual {fit.drogue_residual_rms_m:.2g} m "
+                f"rms, {fit.drogue_residual_max_m:.2g} m max ({fit.iterations} Jacobians, "
+                f"{fit.wall_time_s:.0f} s)"
+            )
+    return fit, stages

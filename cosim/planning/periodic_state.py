@@ -485,15 +485,23 @@ class PeriodMap:
             end[b] = np.concatenate([eq.ravel(), (ev * self.velocity_scale_s).ravel()])
         return PeriodRun(out.drogue_m, out.tow_force_N, end, q, v, out.min_tension_N)
 
-    def jacobian(self, c: np.ndarray, y: np.ndarray, *, coefficients: bool = True) -> MapJacobian:
+    def jacobian(
+        self, c: np.ndarray, y: np.ndarray, *, coefficients: bool = True, state: bool = True
+    ) -> MapJacobian:
         """Forward-difference Jacobians at (c, y), all columns in one compiled batch.
 
-        With ``coefficients=False`` only the state columns are computed (the ``*_c`` blocks are
-        empty), which is all :func:`periodic_steady_state` needs.
+        ``coefficients=False`` leaves out the coefficient columns (the ``*_c`` blocks are empty),
+        which is all :func:`periodic_steady_state` needs; ``state=False`` leaves out the state
+        columns (``*_y`` blocks empty: a caller that keeps an earlier state Jacobian).
         """
-        nc = c.size if coefficients else 0
         X = np.concatenate([c, y])
-        cols = np.arange(X.size) if coefficients else np.arange(c.size, X.size)
+        cols = np.concatenate(
+            [
+                np.arange(c.size) if coefficients else np.zeros(0, int),
+                np.arange(c.size, X.size) if state else [],
+            ]
+        ).astype(int)
+        nc = c.size if coefficients else 0
         Xs = np.repeat(X[None, :], cols.size + 1, axis=0)
         Xs[np.arange(1, cols.size + 1), cols] += FD_STEP_M
         runs = self.run(Xs[:, : c.size], Xs[:, c.size :])
@@ -503,7 +511,8 @@ class PeriodMap:
             return ((values[1:] - values[0]).reshape(cols.size, -1) / FD_STEP_M).T
 
         D, F, P = rows(runs.drogue_m), rows(runs.tow_force_N), rows(runs.end_coordinates)
-        P[:, nc:] -= np.eye(y.size)
+        if state:
+            P[:, nc:] -= np.eye(y.size)
         return MapJacobian(D[:, :nc], D[:, nc:], F[:, :nc], F[:, nc:], P[:, :nc], P[:, nc:], base)
 
     def periodic(

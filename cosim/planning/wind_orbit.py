@@ -33,8 +33,10 @@ The optimised orbit (:func:`optimise_wind_orbit`)
     force of the periodic state; their gradients by finite differences of the point-mass check
     with the tow force moved along its reduced Jacobian. The optimiser is SLSQP
     (:func:`scipy.optimize.minimize`) with these exact-model gradients. Free coefficients: all
-    but the horizontal mean (translation invariance) and the sine term of the east first
-    harmonic (the time origin: a time shift of a periodic path changes nothing).
+    but the horizontal mean (translation invariance), the mean altitude (the towplane's altitude
+    is given; left free, the optimiser lowers the whole orbit into weaker wind, the drogue below
+    the ground) and the sine term of the east first harmonic (the time origin: a time shift of
+    a periodic path changes nothing).
 
     The optimum is verified independently on a fine grid: one period at T / ``fine_steps`` from
     its periodic state, every limit checked by :func:`~cosim.planning.limits.check_limits`; the
@@ -402,6 +404,7 @@ def optimise_wind_orbit(
     active_tolerance: float = 0.05,
     periodic_tolerance_m: float = 1e-7,
     variable_scale_m: float = 10.0,
+    state_jacobian_every: int = 3,
     log: Callable[[str], None] | None = None,
 ) -> WindOrbit:
     """The periodic towplane path of period ``start.period_s`` that keeps the drogue most level.
@@ -418,7 +421,7 @@ def optimise_wind_orbit(
     objective : {"excursion", "circle"}
         Peak-to-peak drogue altitude, or mean square deviation from a free horizontal circle.
     harmonics : int
-        K of the optimised series (3 (2K + 1) - 3 free coefficients).
+        K of the optimised series (3 (2K + 1) - 4 free coefficients).
     steps_per_period : int
         Samples N of the optimiser's grid (objective rows, constraint rows, the forward model's
         record step T / N).
@@ -441,6 +444,9 @@ def optimise_wind_orbit(
         Tolerance of the periodic state at each evaluated orbit (chain coordinates) [m].
     variable_scale_m : float
         SLSQP's unit step in a first-harmonic coefficient (harmonic k: this over k) [m].
+    state_jacobian_every : int
+        The state columns of the Jacobian (4n of the nc + 4n runs) are recomputed every this
+        many gradients and kept in between (1: always fresh, exact reduced gradients).
     log : callable, optional
         Progress lines (one per SLSQP iteration).
 
@@ -461,6 +467,7 @@ def optimise_wind_orbit(
     coef0 = FourierOrbit(start.t0_s, period, start.resized(harmonics).coefficients_m).coefficients_m.ravel()
     free = np.ones(coef0.size, bool)
     free[[0, 1]] = False  # the horizontal mean: moving the orbit moves the drogue with it
+    free[2] = False  # the mean altitude: the towplane's altitude is given
     free[2 * 3 + 0] = False  # the east sine of harmonic 1: the time origin
     index = np.flatnonzero(free)
     orbit0 = FourierOrbit(start.t0_s, period, coef0.reshape(shape))
@@ -476,7 +483,7 @@ def optimise_wind_orbit(
     t = start.t0_s + dt * np.arange(steps)
     B, dB, ddB = orbit0.basis(t)
     names = tuple(_check_names(limits))
-    count = {"jacobians": 0}
+    count = {"jacobians": 0, "since_state": 0}
 
     def margins_of(c: np.ndarray, force: np.ndarray) -> np.ndarray:
         C = c.reshape(shape)
@@ -490,6 +497,7 @@ def optimise_wind_orbit(
     reference = {"c": coef0.copy(), "y": y0}
     first = pmap.jacobian(coef0, reference["y"], coefficients=False)
     reference["inverse"] = np.linalg.inv(first.state_y)
+    reference["state"] = (reference["inverse"], first.drogue_y, first.force_y)
     reference["sensitivity"] = np.zeros((first.state_y.shape[0], coef0.size))  # dy/dc, once known
     count["jacobians"] += 1
     cache: dict[bytes, _Point] = {}
@@ -528,13 +536,19 @@ def optimise_wind_orbit(
         pt = point(x)
         if pt.drogue_jacobian is not None or not pt.finite:
             return pt
-        jac = pmap.jacobian(pt.c, pt.y)
+        fresh = count["since_state"] + 1 >= state_jacobian_every
+        jac = pmap.jacobian(pt.c, pt.y, state=fresh)
         count["jacobians"] += 1
-        inverse = np.linalg.inv(jac.state_y)
+        if fresh:  # the state blocks: kept for the next iterations (they change slowly with the path)
+            reference.update(state=(np.linalg.inv(jac.state_y), jac.drogue_y, jac.force_y))
+            count["since_state"] = 0
+        else:
+            count["since_state"] += 1
+        inverse, drogue_y, force_y = reference["state"]
         sensitivity = -inverse @ jac.state_c
         reference.update(c=pt.c.copy(), y=pt.y.copy(), inverse=inverse, sensitivity=sensitivity)
-        drogue_j = (jac.drogue_c + jac.drogue_y @ sensitivity)[:, index]
-        force_j = (jac.force_c + jac.force_y @ sensitivity)[:, index]
+        drogue_j = (jac.drogue_c + drogue_y @ sensitivity)[:, index]
+        force_j = (jac.force_c + force_y @ sensitivity)[:, index]
         columns = []
         for i, k in enumerate(index):
             c = pt.c.copy()

@@ -1,0 +1,210 @@
+"""Figures of the wind runs and plans: the paper's Figures 4, 6 and 7, the wind-orbit plan, the trade-off."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.app.plots import plt, save_figure
+
+#: Limit lines drawn on the flight-state panels: check name -> panel.
+_LIMIT_PANELS = {
+    "bank_deg": "bank",
+    "airspeed_min_m_s": "airspeed",
+    "airspeed_max_m_s": "airspeed",
+    "climb_rate_m_s": "climb",
+    "longitudinal_acceleration_m_s2": "acceleration",
+}
+
+
+def plot_wind_orbit(result: Any, path: Path, title: str = "") -> Path:
+    """The optimised wind orbit against the plain one: paths, the drogue's height, the flight state.
+
+    Parameters
+    ----------
+    result : cosim.planning.wind_orbit.WindOrbit
+    path : Path
+        PNG file to write.
+    title : str
+    """
+    plain, best = result.start_state, result.state
+    fig = plt.figure(figsize=(13, 8.5))
+    grid = fig.add_gridspec(3, 3)
+    top = fig.add_subplot(grid[:2, 0])
+    for state, label in ((plain, "plain"), (best, "optimised")):
+        tow = state.orbit(state.time_s)[0]
+        top.plot(*np.vstack([tow, tow[:1]])[:, :2].T, lw=1.0, label=f"towplane ({label})")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("east [m]")
+    top.set_ylabel("north [m]")
+    top.set_title("towplane paths (wind towards +x)")
+    top.legend(fontsize=8)
+    drogue = fig.add_subplot(grid[:2, 1])
+    for state, label in ((plain, "plain"), (best, "optimised")):
+        d = np.vstack([state.drogue_m, state.drogue_m[:1]])
+        drogue.plot(d[:, 0], d[:, 1], lw=1.0, label=f"drogue ({label})")
+    drogue.set_aspect("equal", adjustable="datalim")
+    drogue.set_xlabel("east [m]")
+    drogue.set_title("drogue tracks, periodic state")
+    drogue.legend(fontsize=8)
+    height = fig.add_subplot(grid[:2, 2])
+    for state, label in ((plain, "plain"), (best, "optimised")):
+        z = state.drogue_m[:, 2]
+        height.plot(state.time_s - state.time_s[0], z, label=f"{label}: {np.ptp(z):.1f} m peak to peak")
+    height.set_xlabel("time in the period [s]")
+    height.set_ylabel("drogue altitude [m]")
+    height.set_title("the drogue's vertical excursion")
+    height.legend(fontsize=8)
+    s = result.report.state
+    t = s.time_s - s.time_s[0]
+    panels = {
+        "bank": (fig.add_subplot(grid[2, 0]), np.degrees(np.abs(s.bank_rad)), "|bank| [deg]"),
+        "airspeed": (fig.add_subplot(grid[2, 1]), s.airspeed_m_s, "airspeed [m/s]"),
+        "climb": (fig.add_subplot(grid[2, 2]), np.abs(s.climb_rate_m_s), "|climb rate| [m/s]"),
+    }
+    for ax, values, label in panels.values():
+        ax.plot(t, values)
+        ax.set_xlabel("time in the period [s]")
+        ax.set_ylabel(label)
+    for name, check in result.report.checks.items():
+        panel = _LIMIT_PANELS.get(name)
+        if panel in panels and np.ndim(check.limit) == 0:
+            color = "r" if name in result.active_limits else "0.5"
+            panels[panel][0].axhline(float(check.limit), color=color, ls=":", lw=1)
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    active = ", ".join(result.active_limits) or "none"
+    summary = (
+        f"excursion {result.start_excursion_m:.1f} -> {result.excursion_m:.1f} m "
+        f"({100 * result.reduction:.0f} % less); active limits: {active}"
+    )
+    fig.suptitle(f"{title}: {summary}" if title else summary)
+    return save_figure(fig, path)
+
+
+def plot_drogue_height(log: Any, path: Path, window_s: Sequence[float], title: str = "") -> Path:
+    """Paper Figure 4: the drogue's height against its position, and the heights against time.
+
+    Parameters
+    ----------
+    log : cosim.coupling.runlog.RunLog
+    path : Path
+        PNG file to write.
+    window_s : (float, float)
+        The settled revolutions drawn in the height-against-position panels.
+    title : str
+    """
+    c = log.column
+    t = c("t_s")
+    inside = (t >= window_s[0]) & (t <= window_s[1])
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    (east, north), (tow, drogue) = axes
+    east.plot(c("drogue_x_m")[inside], c("drogue_z_m")[inside], lw=1.0)
+    east.set_xlabel("drogue east [m]")
+    east.set_ylabel("drogue altitude [m]")
+    excursion = np.ptp(c("drogue_z_m")[inside]) if np.any(inside) else np.nan
+    east.set_title(f"drogue height vs position: excursion {excursion:.1f} m")
+    north.plot(c("drogue_y_m")[inside], c("drogue_z_m")[inside], lw=1.0)
+    north.set_xlabel("drogue north [m]")
+    north.set_title(f"over t = {window_s[0]:.0f} .. {window_s[1]:.0f} s")
+    tow.plot(t, c("hitch_z_m"))
+    tow.set_ylabel("tow-point altitude [m]")
+    tow.set_xlabel("time [s]")
+    tow.set_title("towplane height")
+    drogue.plot(t, c("drogue_z_m"))
+    drogue.axvspan(window_s[0], window_s[1], color="0.9", zorder=0)
+    drogue.set_ylabel("drogue altitude [m]")
+    drogue.set_xlabel("time [s]")
+    drogue.set_title("drogue height vs time (metrics window shaded)")
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)
+
+
+def plot_wind_switch(log: Any, path: Path, switch: dict[str, float], title: str = "") -> Path:
+    """Paper Figure 6: the drogue's height with the optimised orbit switched on part-way.
+
+    Parameters
+    ----------
+    log : cosim.coupling.runlog.RunLog
+    path : Path
+        PNG file to write.
+    switch : dict
+        ``switch_s`` and the predicted (prescribed-motion) and flown excursions before and after
+        (:func:`cosim.app.wind_plan.periodic_report`).
+    title : str
+    """
+    c = log.column
+    t = c("t_s")
+    fig, (drogue, tow) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    drogue.plot(t, c("drogue_z_m"), lw=1.0, label="drogue (flown)")
+    drogue.axvline(switch["switch_s"], color="k", ls="--", lw=1, label="optimised orbit switched on")
+    drogue.set_ylabel("drogue altitude [m]")
+    drogue.set_title(
+        f"excursion: plain {switch['plain_excursion_flown_m']:.0f} m flown "
+        f"({switch['plain_excursion_predicted_m']:.0f} m predicted), optimised "
+        f"{switch['optimised_excursion_flown_m']:.0f} m flown "
+        f"({switch['optimised_excursion_predicted_m']:.0f} m predicted)",
+        fontsize=10,
+    )
+    drogue.legend(fontsize=8)
+    tow.plot(t, c("hitch_z_m"), lw=1.0)
+    tow.axvline(switch["switch_s"], color="k", ls="--", lw=1)
+    tow.set_ylabel("tow-point altitude [m]")
+    tow.set_xlabel("time [s]")
+    for ax in (drogue, tow):
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(title or "paper Figure 6: the drogue's height, optimised orbit switched on part-way")
+    return save_figure(fig, path)
+
+
+def plot_tradeoff(rows: Sequence[dict[str, Any]], path: Path, title: str = "") -> Path:
+    """Excursion and circle deviation of the optimised orbit against the bank and climb-rate limits.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        One per optimisation: ``sweep`` ("bank" or "climb"), ``wind_scale``, ``bank_limit_deg``,
+        ``climb_limit_m_s``, ``excursion_m``, ``circle_deviation_rms_m``, ``plain_excursion_m``,
+        ``feasible``.
+    path : Path
+        PNG file to write.
+    title : str
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex="col")
+    scales = sorted({r["wind_scale"] for r in rows})
+    for col, (sweep, key, label) in enumerate(
+        (
+            ("bank", "bank_limit_deg", "bank limit [deg]"),
+            ("climb", "climb_limit_m_s", "climb-rate limit [m/s]"),
+        )
+    ):
+        for scale in scales:
+            these = sorted(
+                (r for r in rows if r["sweep"] == sweep and r["wind_scale"] == scale), key=lambda r: r[key]
+            )
+            if not these:
+                continue
+            x = [r[key] for r in these]
+            line = axes[0, col].plot(x, [r["excursion_m"] for r in these], "o-", label=f"{scale:g} x wind")[0]
+            axes[0, col].axhline(these[0]["plain_excursion_m"], color=line.get_color(), ls=":", lw=1)
+            axes[1, col].plot(x, [r["circle_deviation_rms_m"] for r in these], "o-", color=line.get_color())
+            bad = [r for r in these if not r["feasible"]]
+            if bad:
+                axes[0, col].plot([r[key] for r in bad], [r["excursion_m"] for r in bad], "rx", ms=9)
+        axes[1, col].set_xlabel(label)
+    axes[0, 0].set_ylabel("drogue excursion [m] (dotted: plain orbit)")
+    axes[1, 0].set_ylabel("deviation from a horizontal circle [m rms]")
+    axes[0, 0].set_title("against the bank limit (climb 5 m/s)")
+    axes[0, 1].set_title("against the climb-rate limit (bank 45 deg)")
+    axes[0, 0].legend(fontsize=8)
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0)
+    fig.suptitle(title or "optimised wind orbit: what each limit costs (prescribed motion, periodic state)")
+    return save_figure(fig, path)

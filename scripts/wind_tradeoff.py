@@ -1,0 +1,125 @@
+"""The wind-orbit trade-off: what each towplane limit costs in drogue excursion (issue 10).
+
+For the paper's light wind (scenarios/wind_compensated_orbit.toml) scaled by 0.25, 0.5 and 1,
+the optimised wind orbit (cosim.planning.wind_orbit.optimise_wind_orbit, prescribed motion,
+periodic state) is computed against the bank limit (35-60 deg, climb rate 5 m/s) and against the
+climb-rate limit (2-10 m/s, bank 45 deg); airspeed 28-60 m/s, dV/dt 3 m/s^2 and thrust as in the
+scenario; no flying margins. Each sweep starts at 45 deg / 5 m/s from the plain ground-timed
+orbit and continues outwards, each case warm-started from its neighbour. Every optimum is
+checked on a fine grid (1600 samples per period).
+
+    python scripts/wind_tradeoff.py -o docs/wind      # about 1-2 h of CPU on this machine
+
+Writes ``tradeoff.csv`` (one row per case) and ``tradeoff.png``; each finished case is kept in
+``<output>/cases/`` (JSON with the optimised path), so an interrupted run resumes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from cosim.app.scenario import load_scenario
+from cosim.app.wind_plan import nominal_start
+from cosim.app.wind_plots import plot_tradeoff
+from cosim.planning.limits import limits_from_scenario
+from cosim.planning.periodic_state import FourierOrbit, periodic_steady_state
+from cosim.planning.wind_orbit import circle_deviation, optimise_wind_orbit
+
+COLUMNS = (
+    "sweep", "wind_scale", "bank_limit_deg", "climb_limit_m_s", "plain_excursion_m", "excursion_m",
+    "reduction", "plain_circle_deviation_rms_m", "circle_deviation_rms_m", "feasible", "active_limits",
+    "max_bank_deg", "min_airspeed_m_s", "max_climb_rate_m_s", "iterations", "wall_time_s",
+)  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the trade-off (see the module docstring); exit code 0."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", type=Path, default=Path("docs/wind"))
+    parser.add_argument("--scales", type=float, nargs="+", default=[0.25, 0.5, 1.0])
+    parser.add_argument("--banks", type=float, nargs="+", default=[35.0, 40.0, 45.0, 50.0, 55.0, 60.0])
+    parser.add_argument("--climbs", type=float, nargs="+", default=[2.0, 3.0, 5.0, 7.5, 10.0])
+    parser.add_argument("--harmonics", type=int, default=4)
+    parser.add_argument("--iterations", type=int, default=100)
+    parser.add_argument("--state-jacobian-every", type=int, default=3)
+    args = parser.parse_args(argv)
+    cases_dir = args.output / "cases"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for scale in args.scales:
+        scenario = load_scenario("wind_compensated_orbit", [f"environment.wind.scale={scale}"])
+        model = scenario.cable_model()
+        _, start_state, _ = nominal_start(scenario, args.harmonics, 160)
+        plain = {
+            "plain_excursion_m": start_state.drogue_excursion_m,
+            "plain_circle_deviation_rms_m": circle_deviation(start_state.drogue_m)["circle_deviation_rms_m"],
+        }
+        for sweep, values, base in (("bank", args.banks, 45.0), ("climb", args.climbs, 5.0)):
+            up = sorted(v for v in values if v >= base)
+            down = sorted((v for v in values if v < base), reverse=True)
+            for branch in (up, down):
+                warm = start_state
+                for value in branch:
+                    bank, climb = (value, 5.0) if sweep == "bank" else (45.0, value)
+                    row, warm = case(
+                        scenario, model, start_state, warm, sweep, scale, bank, climb, args, cases_dir
+                    )
+                    rows.append({**row, **plain})
+                    print(f"{sweep} {scale:g}x bank {bank:g} climb {climb:g}: excursion "
+                          f"{row['excursion_m']:.1f} m (plain {plain['plain_excursion_m']:.1f} m)",
+                          file=sys.stderr, flush=True)  # fmt: skip
+    rows.sort(key=lambda r: (r["sweep"], r["wind_scale"], r["bank_limit_deg"], r["climb_limit_m_s"]))
+    with open(args.output / "tradeoff.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: r[k] for k in COLUMNS})
+    plot_tradeoff(rows, args.output / "tradeoff.png")
+    print(f"wrote {args.output / 'tradeoff.csv'} and {args.output / 'tradeoff.png'}", file=sys.stderr)
+    return 0
+
+
+def case(scenario, model, start_state, warm, sweep, scale, bank, climb, args, cases_dir):
+    """One optimisation (or its saved result): the CSV row and the optimum's periodic state (next start)."""
+    name = f"{sweep}_{scale:g}x_bank{bank:g}_climb{climb:g}_K{args.harmonics}.json"
+    file = cases_dir / name
+    limits = limits_from_scenario(scenario, max_bank_rad=math.radians(bank), max_climb_rate_m_s=climb)
+    if file.exists():  # a finished case: its row, and its path as the next warm start
+        saved = json.loads(file.read_text())
+        orbit = FourierOrbit.from_dict(saved["orbit"])
+        return saved["row"], periodic_steady_state(model, orbit, steps_per_period=160, initial=start_state)
+    begin = time.perf_counter()
+    result = optimise_wind_orbit(
+        model, warm.orbit, limits, harmonics=args.harmonics, maxiter=args.iterations, start_state=warm,
+        state_jacobian_every=args.state_jacobian_every,
+    )  # fmt: skip
+    facts = result.to_dict()
+    state = result.report.state
+    row = {
+        "sweep": sweep,
+        "wind_scale": scale,
+        "bank_limit_deg": bank,
+        "climb_limit_m_s": climb,
+        "excursion_m": result.excursion_m,
+        "reduction": 1.0 - result.excursion_m / start_state.drogue_excursion_m,
+        "circle_deviation_rms_m": facts["circle_deviation_rms_m"],
+        "feasible": result.feasible,
+        "active_limits": " ".join(result.active_limits),
+        "max_bank_deg": float(max(abs(math.degrees(b)) for b in state.bank_rad)),
+        "min_airspeed_m_s": float(state.airspeed_m_s.min()),
+        "max_climb_rate_m_s": float(abs(state.climb_rate_m_s).max()),
+        "iterations": result.iterations,
+        "wall_time_s": time.perf_counter() - begin,
+    }
+    file.write_text(json.dumps({"row": row, "orbit": result.orbit.to_dict()}))
+    return row, result.state
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,102 @@
+"""The optimised wind orbit: it respects every towplane limit, it keeps the drogue more level, it flies.
+
+* The optimiser's optimum is checked independently: the path on a fine time grid, the tow force
+  from ``CableModel.simulate`` (its own driver loop) started in the optimum's periodic state, and
+  every check of ``cosim.planning.limits.check_limits``. The drogue's excursion in that run is
+  below the plain orbit's, and the limits the optimiser reports active are at their bounds.
+* Flown closed loop in JSBSim from its periodic state, the optimised orbit's drogue excursion
+  matches the prescribed-motion prediction (the issue's 15 %).
+
+Short forms by default (two harmonics, a coarse grid, a few SLSQP iterations, a few revolutions
+flown); ``COSIM_LONG=1`` runs the shipped scenario's optimisation (4 harmonics) and a longer flight.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from cosim.app.scenario import load_scenario
+from cosim.planning.limits import check_limits, limits_from_scenario
+from cosim.planning.paths import equilibrium_at_airspeed
+from cosim.planning.planner import MARGIN_SCALES
+from cosim.planning.wind_orbit import CircleGeometry, ground_timed_circle, optimise_wind_orbit
+
+LONG = os.environ.get("COSIM_LONG") == "1"
+
+
+@pytest.fixture(scope="module")
+def optimum():
+    """A short optimisation in the paper's light wind from the ground-timed plain orbit."""
+    scenario = load_scenario("wind_compensated_orbit")
+    calm = load_scenario("paper_orbit").cable_model()
+    eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
+    top_p, _, _, q, v = eq.inertial_state(0.0)
+    geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))
+    start = ground_timed_circle(geometry, eq.period_s, phase_rad=math.atan2(top_p[1], top_p[0]))
+    limits = limits_from_scenario(scenario, max_bank_rad=math.radians(43.0), max_climb_rate_m_s=4.5)
+    result = optimise_wind_orbit(
+        scenario.cable_model(), start, limits, harmonics=4 if LONG else 2,
+        steps_per_period=160 if LONG else 80, maxiter=100 if LONG else 12, start_state=(q, v),
+    )  # fmt: skip
+    return scenario, result
+
+
+@pytest.mark.physics
+def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
+    scenario, result = optimum
+    orbit, state = result.orbit, result.state
+    model = scenario.cable_model()
+    fine = 2000
+    p0, v0, a0 = orbit(np.array([orbit.t0_s]))
+    model.init(p0[0], v0[0], state.positions_m, state.velocities_m_s, time_s=orbit.t0_s,
+               tow_acceleration=a0[0])  # fmt: skip
+    hist = model.simulate(orbit, orbit.period_s, orbit.period_s / fine, stop_on_slack=False)
+    assert hist.status == "ok"
+    t = hist.time_s
+    up = hist.top_position_m - hist.positions_m[:, 0]
+    force = -hist.tensions_N[:, :1] * up / np.linalg.norm(up, axis=1)[:, None]
+    p, v, a = orbit(t)
+    report = check_limits(
+        t, p, v, a, force, limits=result.limits, wind=model.wind, atmosphere=model.atmosphere,
+        gravity=model.gravity,
+    )  # fmt: skip
+    assert set(report.checks) == set(MARGIN_SCALES)  # every limit of cosim.planning.limits is checked
+    assert report.feasible, report.text()
+    assert np.min(hist.tensions_N) > 0.0
+    # the objective: the drogue bobs less than on the plain orbit (measured in this independent run)
+    excursion = np.ptp(hist.drogue_m[:, 2])
+    assert excursion < 0.85 * result.start_excursion_m
+    assert excursion == pytest.approx(result.excursion_m, rel=0.01)
+    # the active limits are at their bounds (within the optimiser's safety margin and tolerance)
+    assert result.active_limits
+    for name in result.active_limits:
+        assert report.checks[name].worst_margin / MARGIN_SCALES[name] < 0.06
+
+
+@pytest.mark.physics
+@pytest.mark.jsbsim
+def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum):
+    from cosim.app.run_job import run_scenario
+    from cosim.app.wind_plan import PeriodicPlan
+    from cosim.coupling.metrics import revolution_drift
+    from cosim.planning.wind_orbit import evaluate_wind_orbit
+
+    scenario, result = optimum
+    settled = evaluate_wind_orbit(
+        scenario.cable_model(), result.orbit, result.limits, start_state=result.start_state,
+        initial=result.state, steps_per_period=640,
+    )  # fmt: skip
+    geometry = CircleGeometry(178.5, 2500.0)
+    plan = PeriodicPlan(result.orbit, settled.state, result.orbit.period_s, 1, "optimised", 35.0, geometry,
+                        "test: optimised wind orbit", wind_orbit=settled)  # fmt: skip
+    revolutions = 6 if LONG else 3
+    flown, _ = run_scenario(scenario, plan=plan, duration_s=revolutions * result.orbit.period_s)
+    assert flown.completed, flown.message
+    drift = revolution_drift(flown.log, result.orbit.period_s)
+    flown_excursion = drift["drogue_excursion_m"][-1]
+    assert flown_excursion == pytest.approx(settled.excursion_m, rel=0.15)
+    assert flown.metrics()["max_bank_deg"] < math.degrees(scenario.towplane.max_bank_rad) + 0.5
