@@ -66,12 +66,15 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
 
 
 def test_figure7_perfect_circle_in_wind_is_reported_infeasible(tmp_path: Path, capsys):
-    """The paper's Figure 7: computed without NaN, infeasibility named with times and margins."""
+    """The paper's Figure 7 by the flatness inverse: computed without NaN, infeasibility named with times
+    and margins (the forward-model fit, the default in wind, is tested in test_wind_orbit.py)."""
     out = tmp_path / "fig7"
     code = main(
         [
             "plan",
             "scenarios/fig7_wind_circle.toml",
+            "--set",
+            "path.method=flatness",
             "--set",
             "simulation.duration_s=64",
             "-o",
@@ -97,6 +100,8 @@ def test_strict_infeasible_plan_exits_2_with_one_line(tmp_path: Path, capsys):
         [
             "plan",
             "scenarios/fig7_wind_circle.toml",
+            "--set",
+            "path.method=flatness",
             "--set",
             "simulation.duration_s=64",
             "-o",

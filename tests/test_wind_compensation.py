@@ -1,37 +1,105 @@
-"""Paper Figures 3-6: the plain orbit in light wind, and the tilted orbit that reduces the drogue's bobbing.
+"""Paper Figures 3-6 in the light wind: the profile, the plain orbits, settled runs, the optimised orbit.
 
-The compensated orbit's tilt (scenarios/wind_compensated_orbit.toml) was chosen by
-cosim.app.run_job.compensate_orbit on prescribed-motion runs; these tests fly both orbits and check
-that the compensation really reduces the drogue's vertical excursion, in prescribed motion and in
-closed loop with the JSBSim towplane. The numbers are recorded (``record_property``) and quoted
-in the README.
+* The light-wind scenarios carry the paper's profile: "3.4 mph at ground, 11.2 mph at 1000 ft",
+  about 8 m/s at the towplane (converted here from the paper's units, not read from the code).
+* Both plain orbits start in their periodic state: the drogue's mean position drifts by less than
+  a few centimetres per revolution from the first revolution in prescribed motion, and less than
+  1 m per revolution flown in JSBSim (the issue's acceptance). The ground-timed circle keeps its
+  angular rate (its airspeed swings by twice the wind at the towplane), the airspeed-held one
+  keeps its airspeed (its period is longer than 2 pi R / V). Their drogue bobs about 230 m and
+  215 m (DESIGN.md section 3: about 231 m prescribed ground-timed, about 214 m JSBSim).
+* COSIM_LONG=1: the shipped optimised orbit (wind_compensated_orbit.toml; its optimisation takes a
+  few minutes on a cold cache) flown in JSBSim cuts the plain orbit's excursion by at least 25 %
+  within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and agrees with its prescribed-motion
+  prediction within 15 %.
 """
 
 from __future__ import annotations
 
+import math
+import os
+
 import pytest
 
-from cosim.app.run_job import run_scenario
+from cosim.app.run_job import choose_plan, run_scenario
 from cosim.app.scenario import load_scenario
 
+LONG = os.environ.get("COSIM_LONG") == "1"
+MPH_M_S = 0.44704  # the international mile per hour
+FOOT_M = 0.3048
+LIGHT_WIND_SCENARIOS = (
+    "wind_plain_orbit", "wind_compensated_orbit", "fig6_wind_switch", "fig7_wind_circle",
+)  # fmt: skip
 
-def _fly(name: str, host: str) -> dict:
-    scenario = load_scenario(f"scenarios/{name}.toml")
-    result, _ = run_scenario(scenario, host=host)
-    assert result.status == "completed", result.message
-    return result.metrics(settle_s=scenario.simulation.settle_s)
+
+@pytest.mark.parametrize("name", LIGHT_WIND_SCENARIOS)
+def test_light_wind_scenarios_use_the_papers_profile(name):
+    wind = load_scenario(name).environment.wind
+    assert wind.velocity(0.0)[0] == pytest.approx(3.4 * MPH_M_S, abs=0.3)
+    assert wind.velocity(1000 * FOOT_M)[0] == pytest.approx(11.2 * MPH_M_S, abs=0.3)
+    assert wind.velocity(2500.0)[0] == pytest.approx(8.0, abs=0.5)  # "8 m/s at the top of the cable"
+    assert wind.velocity(1000.0)[1] == 0.0  # blowing along +x
+
+
+def _fly(timing: str, host: str, revolutions: int):
+    scenario = load_scenario("wind_plain_orbit", [f"path.timing={timing}"])
+    plan = choose_plan(scenario)
+    result, _ = run_scenario(scenario, host=host, plan=plan, duration_s=revolutions * plan.period_s)
+    assert result.completed, result.message
+    return plan, result
 
 
 @pytest.mark.physics
-@pytest.mark.parametrize("host", ["prescribed", pytest.param("jsbsim", marks=pytest.mark.jsbsim)])
-def test_tilted_orbit_reduces_the_drogue_vertical_excursion(host, record_property):
-    plain = _fly("wind_plain_orbit", host)
-    tilted = _fly("wind_compensated_orbit", host)
-    # The light wind blows east: the drogue circle is carried far downwind (paper Figure 3).
-    assert plain["drogue_center_m"][0] > 100.0
-    reduction = 1.0 - tilted["drogue_altitude_excursion_m"] / plain["drogue_altitude_excursion_m"]
-    record_property("plain_excursion_m", plain["drogue_altitude_excursion_m"])
-    record_property("compensated_excursion_m", tilted["drogue_altitude_excursion_m"])
-    record_property("reduction", reduction)
-    # Measured: 19 % in prescribed motion, 12 % closed loop. Asked: a real reduction, > 5 %.
-    assert reduction > 0.05
+@pytest.mark.parametrize("timing", ["ground", "airspeed"])
+def test_plain_orbits_start_settled_in_prescribed_motion(timing):
+    from cosim.coupling.metrics import revolution_drift
+
+    plan, result = _fly(timing, "prescribed", 4)
+    drift = revolution_drift(result.log, plan.period_s)
+    assert max(drift["drift_m"]) < 0.05, drift["drift_m"]
+    excursion = drift["drogue_excursion_m"]
+    assert max(excursion) - min(excursion) < 0.05
+    assert excursion[-1] == pytest.approx(plan.state.drogue_excursion_m, rel=1e-3)
+    speed = result.log.column("airspeed_m_s")
+    wind_top = 8.0
+    radius = plan.geometry.radius_m
+    if timing == "ground":
+        assert plan.period_s == pytest.approx(2 * math.pi * radius / 35.0, rel=1e-9)
+        assert speed.max() - speed.min() == pytest.approx(2 * wind_top, abs=0.3)
+        assert 215.0 < excursion[-1] < 250.0
+    else:
+        assert speed.max() - speed.min() < 0.01
+        assert plan.period_s > 2 * math.pi * radius / 35.0 + 1.0
+        assert 200.0 < excursion[-1] < 235.0
+
+
+@pytest.mark.physics
+@pytest.mark.jsbsim
+def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
+    from cosim.coupling.metrics import revolution_drift
+
+    plan, result = _fly("airspeed", "jsbsim", 6 if LONG else 4)
+    drift = revolution_drift(result.log, plan.period_s)
+    assert max(drift["drift_m"]) < 1.0, drift["drift_m"]
+    assert drift["drogue_excursion_m"][-1] == pytest.approx(plan.state.drogue_excursion_m, rel=0.05)
+    # the light wind carries the drogue far downwind (paper Figure 3)
+    assert drift["drogue_mean_m"][-1][0] > 500.0
+
+
+@pytest.mark.physics
+@pytest.mark.jsbsim
+@pytest.mark.skipif(not LONG, reason="the shipped optimisation takes minutes on a cold cache (COSIM_LONG=1)")
+def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
+    scenario = load_scenario("wind_compensated_orbit")
+    plan = choose_plan(scenario)
+    result, _ = run_scenario(scenario, plan=plan)
+    assert result.completed, result.message
+    metrics = result.metrics()
+    _, plain = _fly("airspeed", "jsbsim", 6)
+    plain_excursion = plain.metrics()["drogue_altitude_excursion_m"]
+    flown = metrics["drogue_altitude_excursion_m"]
+    assert flown < 0.75 * plain_excursion
+    assert flown == pytest.approx(plan.wind_orbit.excursion_m, rel=0.15)
+    assert metrics["max_bank_deg"] <= 45.0
+    assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
+    assert abs(result.log.column("vz_m_s")).max() <= 5.0

@@ -47,6 +47,13 @@ class CircleCommand:
         the towplane altitude.
     center_m : tuple of float
         Circle centre (east, north) [m].
+    method : {"auto", "flatness", "forward_fit"}
+        How ``cosim plan`` finds the towplane path: the flatness inverse, or the forward-model
+        periodic fit (:func:`cosim.planning.periodic_fit.fit_in_rising_wind`, whose replay
+        reproduces the circle in wind, paper Fig. 7); ``"auto"``: the inverse in calm air, the fit
+        in wind.
+    harmonics : int
+        Harmonics of the towplane path of the forward-model fit.
     """
 
     kind: ClassVar[str] = "circle"
@@ -54,6 +61,8 @@ class CircleCommand:
     period_s: float = 32.0
     altitude_m: float | None = None
     center_m: tuple[float, float] = (0.0, 0.0)
+    method: str = "auto"
+    harmonics: int = 8
 
 
 @dataclass(frozen=True)

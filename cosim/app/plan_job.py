@@ -39,7 +39,7 @@ from cosim.app.path_commands import (
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
 from cosim.app.scenario import Scenario, calm_cable_model
-from cosim.app.wind_plan import wind_orbit_plan_job
+from cosim.app.wind_plan import perfect_circle_plan_job, uses_forward_fit, wind_orbit_plan_job
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics.equilibrium import lumped_from_drogue
@@ -311,6 +311,8 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     """The ``cosim plan`` job: plan, verify, check, write, report."""
     if isinstance(scenario.path, WindOrbitCommand):
         return wind_orbit_plan_job(scenario, output=output, strict=strict)
+    if uses_forward_fit(scenario):
+        return perfect_circle_plan_job(scenario, drogue_path(scenario), output=output, strict=strict)
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)
     directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"

@@ -19,12 +19,17 @@ How the towplane's path is chosen (per ``[path] kind``):
   the plan exactly. The summary reports the flown drogue against the plan's prediction. An
   infeasible plan is flown anyway (the autopilot clips bank and airspeed) unless ``strict``.
 
-In wind the cable still starts in the calm equilibrium and settles under the wind during the
-run (use ``simulation.settle_s`` to exclude the transient from the metrics).
+- ``"wind_orbit"``, and ``"circle"`` or ``"orbit"`` in wind: a periodic towplane path
+  (:mod:`cosim.app.wind_plan`): the optimised wind orbit, or the plain orbit timed by
+  ``path.timing``. The cable starts in the periodic steady state of that path (prescribed
+  motion), not in the calm equilibrium, so the run is settled from its first revolution; the
+  summary reports the drift of the drogue's mean position per revolution and the flown excursion
+  against the prescribed-motion prediction. The JSBSim towplane flies an airspeed-held orbit in
+  the autopilot's orbit mode and every other periodic path in its path mode.
 
 Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"``
-(the tow point moved exactly along the orbit: the cable-only check and the cheap model used
-to optimise compensated orbits). ``"auto"`` uses JSBSim when the autopilot is available.
+(the tow point moved exactly along the orbit or path: the cable-only check). ``"auto"`` uses
+JSBSim when the autopilot is available.
 
 Exit codes: 0 for a completed run; 1 for a run that stopped early (slack cable, NaN, stall,
 ground contact, autopilot saturation). A stopped run still writes every file, with the data up
@@ -581,117 +586,3 @@ def _summary_text(p: dict[str, Any], directory: Path) -> str:
         f"  output              {directory}",
     ]
     return "\n".join(lines)
-
-
-# --------------------------------------------------------------------------- wind compensation
-@dataclass
-class Compensation:
-    """A compensated towplane orbit and how it was found (:func:`compensate_orbit`).
-
-    Attributes
-    ----------
-    geometry : OrbitGeometry
-        The shifted, tilted orbit.
-    plain_metrics, compensated_metrics : dict
-        Metrics of the plain and the compensated orbit (prescribed-motion runs).
-    reduction : float
-        1 - compensated excursion / plain excursion.
-    evaluations : int
-        Cable simulations used by the optimiser.
-    """
-
-    geometry: OrbitGeometry
-    plain_metrics: dict
-    compensated_metrics: dict
-    reduction: float
-    evaluations: int
-
-
-def compensate_orbit(
-    scenario: Scenario,
-    *,
-    dt_s: float = 0.05,
-    settle_revolutions: int = 14,
-    trial_revolutions: int = 8,
-    max_evaluations: int = 60,
-) -> Compensation:
-    """Tilt the towplane orbit to minimise the drogue's vertical excursion in wind.
-
-    The towplane holds its airspeed on a ground circle of the nominal radius. In a wind that
-    varies only with altitude the problem is invariant under horizontal translation, so moving
-    the orbit centre alone moves the drogue with it and changes nothing; what changes the
-    tow-point-to-drogue distance over a revolution is the orbit's shape. The free parameters are
-    therefore the tilt amplitude A and phase theta_A of :class:`OrbitGeometry` (altitude varying
-    once per revolution). Each trial is a prescribed-motion cable run (cheap: no JSBSim), started
-    from the settled plain-orbit state moved with the orbit, over `trial_revolutions`; the
-    objective is the drogue's peak-to-peak altitude over its last three revolutions, plus
-    penalties for a bank beyond max(bank limit, the plain orbit's bank) (point-mass bank with
-    the tow force) and a climb rate beyond the limit. Nelder-Mead, from the plain orbit.
-    """
-    from scipy.optimize import minimize
-
-    plan = plan_orbit(scenario)
-    tp = scenario.towplane
-    wind = scenario.environment.wind
-    period = 2 * math.pi * plan.geometry.radius_m / plan.airspeed_m_s
-
-    def simulate(geometry, start, revolutions):
-        phase, q, v = start
-        host = PrescribedHost(geometry, plan.airspeed_m_s, dt_s, direction=plan.direction, phase_rad=phase,
-                              speed_mode="airspeed", wind=wind)  # fmt: skip
-        cable = scenario.cable_model()
-        co = CoSimulation(host, cable, output_dt_s=max(dt_s, 0.25), shape_dt_s=1e9)
-        co.initialize(q, v)
-        result = co.run(revolutions * period)
-        return result, host, cable
-
-    phase0, _, _, q0, v0 = plan.initial_state()
-    plain, host, cable = simulate(plan.geometry, (phase0, q0, v0), settle_revolutions)
-    settled = (host.theta, cable.positions_m.copy(), cable.velocities_m_s.copy())
-    plain_metrics = plain.metrics()
-    bank_limit = max(math.degrees(tp.max_bank_rad), float(plain_metrics["max_bank_deg"]))
-    base = plan.geometry
-    count = [0]
-
-    def geometry_of(x):
-        return OrbitGeometry(base.radius_m, base.altitude_m, base.center_m, float(x[0]), float(x[1]))
-
-    def moved_start(geometry):
-        theta, q, v = settled
-        p_old, _, _ = base.point(theta)
-        p_new, _, _ = geometry.point(theta)
-        return theta, q + (p_new - p_old), v
-
-    def objective(x):
-        count[0] += 1
-        geometry = geometry_of(x)
-        try:
-            result, _, _ = simulate(geometry, moved_start(geometry), trial_revolutions)
-        except ValueError:
-            return 1e6
-        if not result.completed:
-            return 1e6
-        m = result.metrics()
-        climb = float(np.max(np.abs(result.log.column("vz_m_s"))))
-        penalty = 100.0 * max(0.0, m["max_bank_deg"] - bank_limit)
-        penalty += 100.0 * max(0.0, climb - tp.max_climb_rate_m_s)
-        return m["drogue_altitude_excursion_m"] + penalty
-
-    best = None
-    for start_phase in (0.0, math.pi / 2, math.pi, 3 * math.pi / 2):  # coarse look at the phase first
-        value = objective((10.0, start_phase))
-        if best is None or value < best[0]:
-            best = (value, start_phase)
-    x0 = np.array([10.0, best[1]])
-    simplex = np.array([x0, x0 + (8.0, 0.0), x0 + (0.0, 0.8)])
-    found = minimize(objective, x0, method="Nelder-Mead",
-                     options={"initial_simplex": simplex, "maxfev": max_evaluations, "xatol": 0.2,
-                              "fatol": 0.05})  # fmt: skip
-    geometry = geometry_of(found.x)
-    final, _, _ = simulate(geometry, moved_start(geometry), settle_revolutions)
-    comp_metrics = final.metrics()
-    comp_metrics["max_climb_rate_m_s"] = float(np.max(np.abs(final.log.column("vz_m_s"))))
-    reduction = (
-        1.0 - comp_metrics["drogue_altitude_excursion_m"] / plain_metrics["drogue_altitude_excursion_m"]
-    )
-    return Compensation(geometry, plain_metrics, comp_metrics, reduction, count[0])

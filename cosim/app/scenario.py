@@ -177,6 +177,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "tilt_phase_deg": (finite, None),
         "timing": (one_of("airspeed", "ground"), None),
         "objective": (one_of("excursion", "circle"), None),
+        "method": (one_of("auto", "flatness", "forward_fit"), None),
         "harmonics": (integer_at_least(1), None),
         "vertical_weight": (non_negative, None),
         "bank_margin_deg": (non_negative, None),

@@ -39,13 +39,14 @@ from cosim.app.output import JobResult, json_default, write_json
 from cosim.app.path_commands import BLEND_NAMES, CircleCommand, OrbitCommand, WindOrbitCommand, command_table
 from cosim.app.progress import log
 from cosim.app.scenario import Scenario, calm_cable_model
-from cosim.app.wind_plots import plot_drogue_height, plot_wind_orbit, plot_wind_switch
+from cosim.app.wind_plots import plot_drogue_height, plot_perfect_circle, plot_wind_orbit, plot_wind_switch
 from cosim.coupling.metrics import revolution_drift
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics import equilibrium as eq
 from cosim.planning import paths
-from cosim.planning.limits import Limits, limits_from_scenario
+from cosim.planning.limits import Limits, check_limits, limits_from_scenario
+from cosim.planning.periodic_fit import fit_in_rising_wind
 from cosim.planning.periodic_state import FourierOrbit, PeriodicState, periodic_steady_state
 from cosim.planning.wind_orbit import (
     CircleGeometry,
@@ -499,6 +500,135 @@ def wind_orbit_plan_job(scenario: Scenario, *, output: Path | None = None, stric
             f"  active limits           {active}",
             f"  optimiser               {result.message} ({result.iterations} iterations, "
             f"{result.forward_runs} one-period runs, {result.wall_time_s:.0f} s)",
+        ]
+    )
+    return JobResult(summary, text)
+
+
+# --------------------------------------------------------------------------- paper Figure 7
+#: Samples per period of the perfect circle's record (the forward fit's grid).
+CIRCLE_SAMPLES_PER_PERIOD = 320
+#: Periods of the independent replay of the fitted towplane path.
+REPLAY_PERIODS = 3
+
+
+def uses_forward_fit(scenario: Scenario) -> bool:
+    """True when ``cosim plan`` fits a drogue circle through the forward model (paper Fig. 7)."""
+    command = scenario.path
+    if not isinstance(command, CircleCommand):
+        return False
+    if command.method == "auto":
+        return not scenario.environment.wind.is_calm
+    return command.method == "forward_fit"
+
+
+def perfect_circle_plan_job(
+    scenario: Scenario, circle: Any, *, output: Path | None = None, strict: bool = False
+) -> JobResult:
+    """``cosim plan`` of a drogue circle in wind: the towplane path whose forward run draws the circle.
+
+    The path is the forward-model periodic fit of the circle (:func:`cosim.planning.periodic_fit.
+    fit_in_rising_wind`: Gauss-Newton through the forward cable model, the wind brought in by
+    continuation). It is checked by an independent replay (``CableModel.simulate`` from the
+    fitted cable state, :data:`REPLAY_PERIODS` periods at T / 640): the replay error is the
+    drogue's largest distance from the circle. Every towplane limit is then checked along it, and
+    the report says by how much each is exceeded (paper Fig. 7: "not achievable for current
+    aircraft").
+    """
+    model = scenario.cable_model()
+    period = circle.period_s
+    t = np.arange(CIRCLE_SAMPLES_PER_PERIOD) * (period / CIRCLE_SAMPLES_PER_PERIOD)
+    log(
+        f"plan: fitting the towplane path of a perfect {circle.radius_m:g} m drogue circle through the "
+        "forward model"
+    )
+    fit, stages = fit_in_rising_wind(
+        t, circle.position(t), model, period_s=period, harmonics=scenario.path.harmonics, max_iterations=10,
+        log=log,
+    )  # fmt: skip
+    orbit = fit.orbit
+    replay_model = scenario.cable_model()
+    p0, v0, a0 = orbit(np.array([orbit.t0_s]))
+    replay_model.init(p0[0], v0[0], fit.initial_positions_m, fit.initial_velocities_m_s, time_s=orbit.t0_s,
+                      tow_acceleration=a0[0])  # fmt: skip
+    history = replay_model.simulate(orbit, REPLAY_PERIODS * period, period / 640, stop_on_slack=False)
+    error = np.linalg.norm(history.drogue_m - circle.position(history.time_s), axis=1)
+    last = history.time_s >= history.time_s[-1] - period - 1e-9
+    tr, hp = history.time_s[last], history.top_position_m[last]
+    up = hp - history.positions_m[last, 0]
+    force = -history.tensions_N[last, :1] * up / np.linalg.norm(up, axis=1)[:, None]
+    p, v, a = orbit(tr)
+    limits = limits_from_scenario(scenario)
+    report = check_limits(
+        tr, p, v, a, force, limits=limits, wind=model.wind, atmosphere=model.atmosphere, gravity=model.gravity
+    )
+    exceeded = {
+        name: {
+            "limit": float(c.limit) if np.ndim(c.limit) == 0 else None,
+            "worst_value": c.worst_value,
+            "exceeded_by": max(0.0, -c.worst_margin),
+            "fraction_of_period_violated": float(np.mean(c.margin < 0)),
+        }
+        for name, c in report.checks.items()
+    }
+    state = report.state
+    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
+    directory.mkdir(parents=True, exist_ok=True)
+    towplane = {"t_s": tr, **{f"{axis}_m": p[:, i] for i, axis in enumerate("xyz")}}
+    towplane.update(bank_deg=np.degrees(state.bank_rad), airspeed_m_s=state.airspeed_m_s,
+                    climb_rate_m_s=state.climb_rate_m_s)  # fmt: skip
+    drogue = {"t_s": history.time_s, **{f"{axis}_m": history.drogue_m[:, i] for i, axis in enumerate("xyz")},
+              "error_m": error}  # fmt: skip
+    summary: dict[str, Any] = {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "status": "feasible" if report.feasible else "infeasible",
+        "method": "forward-model periodic fit (cosim.planning.periodic_fit.fit_in_rising_wind)",
+        "path": command_table(scenario.path),
+        "circle": circle.to_dict(),
+        "replay_error_max_m": float(error.max()),
+        "replay_error_rms_m": float(np.sqrt(np.mean(error**2))),
+        "replay_periods": REPLAY_PERIODS,
+        "fit": fit.to_dict(),
+        "continuation": stages,
+        "airspeed_range_m_s": [float(state.airspeed_m_s.min()), float(state.airspeed_m_s.max())],
+        "bank_range_deg": [float(np.degrees(state.bank_rad).min()), float(np.degrees(state.bank_rad).max())],
+        "towplane_altitude_range_m": [float(p[:, 2].min()), float(p[:, 2].max())],
+        "max_climb_rate_m_s": float(np.abs(state.climb_rate_m_s).max()),
+        "violated_limits": report.violated,
+        "limits": exceeded,
+        "orbit": orbit.to_dict(),
+    }
+    files = {
+        "towplane_path": str(write_table(directory / "towplane_path.csv", towplane)),
+        "drogue_path": str(write_table(directory / "drogue_path.csv", drogue)),
+        "plot": str(plot_perfect_circle(summary, p, history.drogue_m, state, report, directory / "fig7.png")),
+    }
+    summary["files"] = files
+    write_json(directory / "plan.json", summary)
+    files["summary"] = str(directory / "plan.json")
+    log(f"plan: wrote {directory}")
+    line = "perfect circle infeasible: " + "; ".join(
+        f"{name} worst {e['worst_value']:.4g} (limit {e['limit']:.4g})" if e["limit"] is not None
+        else f"{name} short by {e['exceeded_by']:.4g}"
+        for name, e in exceeded.items() if e["exceeded_by"] > 0
+    )  # fmt: skip
+    if not report.feasible:
+        if strict:
+            raise InfeasibleError(line)
+        log(line)
+    lo, hi = summary["airspeed_range_m_s"]
+    blo, bhi = summary["bank_range_deg"]
+    text = "\n".join(
+        [
+            f"plan {scenario.name}: {summary['status']} (perfect drogue circle, forward-model fit)",
+            f"  replay error (drogue)   max {summary['replay_error_max_m']:.3g} m, rms "
+            f"{summary['replay_error_rms_m']:.3g} m over {REPLAY_PERIODS} periods",
+            f"  towplane airspeed       {lo:.1f} .. {hi:.1f} m/s",
+            f"  towplane bank           {blo:.1f} .. {bhi:.1f} deg",
+            f"  towplane altitude       {p[:, 2].min():.0f} .. {p[:, 2].max():.0f} m, climb rate up to "
+            f"{summary['max_climb_rate_m_s']:.1f} m/s",
+            f"  violated limits         {', '.join(report.violated) or 'none'}",
         ]
     )
     return JobResult(summary, text)

@@ -208,3 +208,68 @@ def plot_tradeoff(rows: Sequence[dict[str, Any]], path: Path, title: str = "") -
         ax.set_ylim(bottom=0)
     fig.suptitle(title or "optimised wind orbit: what each limit costs (prescribed motion, periodic state)")
     return save_figure(fig, path)
+
+
+def plot_perfect_circle(summary: dict[str, Any], tow: np.ndarray, drogue: np.ndarray, state: Any, report: Any,
+                        path: Path) -> Path:  # fmt: skip
+    """Paper Figure 7: the towplane path that a perfect drogue circle needs in the wind.
+
+    Parameters
+    ----------
+    summary : dict
+        The plan's summary (replay error, violated limits).
+    tow : numpy.ndarray, shape (k, 3)
+        One period of the towplane path.
+    drogue : numpy.ndarray, shape (m, 3)
+        The drogue in the independent replay.
+    state : cosim.planning.limits.FlightState
+        The point-mass flight state along `tow`.
+    report : cosim.planning.limits.LimitsReport
+    path : Path
+        PNG file to write.
+    """
+    fig = plt.figure(figsize=(13, 8))
+    grid = fig.add_gridspec(2, 3)
+    view = fig.add_subplot(grid[:, 0], projection="3d")
+    loop = np.vstack([tow, tow[:1]])
+    view.plot(loop[:, 0], loop[:, 1], loop[:, 2], lw=1.2, label="towplane path")
+    view.plot(drogue[:, 0], drogue[:, 1], drogue[:, 2], lw=1.2, label="drogue (replay)")
+    view.set_xlabel("x east [m]")
+    view.set_ylabel("y north [m]")
+    view.set_zlabel("z [m]")
+    view.legend(fontsize=8)
+    top = fig.add_subplot(grid[0, 1])
+    top.plot(loop[:, 0], loop[:, 1], lw=1.0, label="towplane")
+    top.plot(drogue[:, 0], drogue[:, 1], lw=1.0, label="drogue")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("east [m]")
+    top.set_ylabel("north [m]")
+    top.set_title("top view (wind towards +x)")
+    top.legend(fontsize=8)
+    side = fig.add_subplot(grid[0, 2])
+    side.plot(loop[:, 0], loop[:, 2], lw=1.0)
+    side.set_xlabel("east [m]")
+    side.set_ylabel("towplane altitude [m]")
+    side.set_title("towplane height vs position")
+    t = state.time_s - state.time_s[0]
+    speed = fig.add_subplot(grid[1, 1])
+    speed.plot(t, state.airspeed_m_s)
+    bank = fig.add_subplot(grid[1, 2])
+    bank.plot(t, np.degrees(np.abs(state.bank_rad)))
+    for ax, names in ((speed, ("airspeed_min_m_s", "airspeed_max_m_s")), (bank, ("bank_deg",))):
+        for name in names:
+            check = report.checks.get(name)
+            if check is not None and np.ndim(check.limit) == 0:
+                ax.axhline(float(check.limit), color="r", ls=":", lw=1)
+        ax.set_xlabel("time in the period [s]")
+    speed.set_ylabel("airspeed [m/s] (limits dotted)")
+    bank.set_ylabel("|bank| [deg] (limit dotted)")
+    for ax in (top, side, speed, bank):
+        ax.grid(True, alpha=0.3)
+    violated = ", ".join(summary["violated_limits"]) or "none"
+    fig.suptitle(
+        f"paper Figure 7: towplane path for a perfect {summary['circle']['radius_m']:g} m drogue circle; "
+        f"replay error {summary['replay_error_max_m']:.2g} m; violated: {violated}",
+        fontsize=10,
+    )
+    return save_figure(fig, path)
