@@ -19,7 +19,7 @@ import os
 import numpy as np
 import pytest
 
-from cosim.physics.atmosphere import WindField
+from cosim.app.scenario import load_scenario
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.paths import Circle, equilibrium_at_airspeed
@@ -32,9 +32,8 @@ from cosim.planning.periodic_fit import (
 
 LONG = os.environ.get("COSIM_LONG") == "1"
 
-LIGHT_WIND = WindField(
-    model="power_law", east_m_s=8.0, reference_altitude_m=2500.0, exponent=0.303, floor_altitude_m=10.0
-)  # ~1.5 m/s at the ground (10 m floor), 8 m/s at the towplane: the paper's "light" wind
+# the paper's light wind (1.52 / 5.01 / 8.0 m/s at 0 / 304.8 / 2500 m; scenarios/wind_plain_orbit.toml)
+LIGHT_WIND = load_scenario("wind_plain_orbit").environment.wind
 
 
 def _model(wind=None):

@@ -100,3 +100,52 @@ def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum)
     flown_excursion = drift["drogue_excursion_m"][-1]
     assert flown_excursion == pytest.approx(settled.excursion_m, rel=0.15)
     assert flown.metrics()["max_bank_deg"] < math.degrees(scenario.towplane.max_bank_rad) + 0.5
+
+
+@pytest.mark.physics
+def test_circle_objective_brings_the_drogue_nearer_a_horizontal_circle():
+    """The other objective: the drogue's mean square distance from a free horizontal circle."""
+    from cosim.planning.wind_orbit import circle_deviation
+
+    scenario = load_scenario("wind_compensated_orbit", ["environment.wind.scale=0.5"])
+    calm = load_scenario("paper_orbit").cable_model()
+    eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
+    top_p, _, _, q, v = eq.inertial_state(0.0)
+    start = ground_timed_circle(CircleGeometry(eq.towplane_radius_m, float(top_p[2])), eq.period_s,
+                                phase_rad=math.atan2(top_p[1], top_p[0]))  # fmt: skip
+    limits = limits_from_scenario(scenario)
+    result = optimise_wind_orbit(
+        scenario.cable_model(), start, limits, objective="circle", harmonics=2, steps_per_period=80,
+        maxiter=8, start_state=(q, v),
+    )  # fmt: skip
+    before = circle_deviation(result.start_state.drogue_m)["circle_deviation_rms_m"]
+    after = circle_deviation(result.fine_drogue_m)["circle_deviation_rms_m"]
+    assert after < 0.8 * before
+    assert result.report.feasible, result.report.text()
+
+
+@pytest.mark.physics
+def test_cosim_plan_of_a_wind_orbit_writes_its_files_and_reuses_its_cache(tmp_path, monkeypatch, capsys):
+    """`cosim plan` optimises (a tiny problem here), writes the plan and fills the cache; a second plan
+    reads the cache (no optimiser iterations, same path)."""
+    import json
+
+    from cosim.app.cli import main
+
+    monkeypatch.setenv("COSIM_CACHE_DIR", str(tmp_path / "cache"))
+    args = ["plan", "wind_compensated_orbit", "--set", "path.harmonics=1", "--set", "path.iterations=2",
+            "--set", "path.samples_per_period=40", "--json"]  # fmt: skip
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    first = json.loads(capsys.readouterr().out)
+    for name in ("towplane_path.csv", "drogue_path.csv", "plan.json", "wind_orbit.png"):
+        assert (tmp_path / "a" / name).exists()
+    assert first["status"] in ("feasible", "infeasible")
+    assert set(first["limits"]) == set(MARGIN_SCALES)
+    assert first["limits_used"]["max_bank_deg"] == pytest.approx(43.0)  # the scenario's 2 deg margin
+    assert len(list((tmp_path / "cache" / "wind_orbits").glob("*.json"))) == 1
+    assert main([*args, "-o", str(tmp_path / "b")]) == 0
+    captured = capsys.readouterr()
+    second = json.loads(captured.out)
+    assert "read from the cache" in captured.err
+    assert second["orbit"] == first["orbit"]
+    assert second["excursion_m"] == pytest.approx(first["excursion_m"], rel=1e-6)

@@ -176,6 +176,8 @@ class WindOrbitCommand:
         The plan keeps this far inside the ``[towplane]`` bank limit, airspeed band and climb-rate
         limit (``bank_margin_deg`` in the file) and below the towplane's C_L,max, so that the
         autopilot has room to correct.
+    thrust_margin : float
+        ... and needs at most this fraction less than the full-throttle thrust.
     start_s : float
         When the optimised path is switched on [s]; before it the towplane flies the plain
         ground-timed circle of the same period (0: the optimised path from the start).
@@ -200,6 +202,7 @@ class WindOrbitCommand:
     airspeed_margin_m_s: float = 1.0
     climb_margin_m_s: float = 0.5
     lift_margin: float = 0.2
+    thrust_margin: float = 0.15
     start_s: float = 0.0
     duration_s: float | None = None
     blend: str = "erf"

@@ -184,6 +184,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "airspeed_margin_m_s": (non_negative, None),
         "climb_margin_m_s": (non_negative, None),
         "lift_margin": (in_range(-1e-9, 1.0), None),
+        "thrust_margin": (in_range(-1e-9, 1.0), None),
         "samples_per_period": (integer_at_least(16), None),
         "iterations": (integer_at_least(1), None),
     },

@@ -45,7 +45,7 @@ from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics import equilibrium as eq
 from cosim.planning import paths
-from cosim.planning.limits import Limits, check_limits, limits_from_scenario
+from cosim.planning.limits import Limits, TowplaneModel, check_limits, limits_from_scenario
 from cosim.planning.periodic_fit import fit_in_rising_wind
 from cosim.planning.periodic_state import FourierOrbit, PeriodicState, periodic_steady_state
 from cosim.planning.wind_orbit import (
@@ -220,17 +220,32 @@ def plain_plan(
 
 
 # --------------------------------------------------------------------------- the optimised orbit
+@dataclass(frozen=True)
+class ReducedThrust:
+    """A fraction of the towplane model's full-throttle thrust (the ``available_thrust`` of a Limits)."""
+
+    fraction: float
+
+    def __call__(
+        self, airspeed_m_s: np.ndarray, altitude_m: np.ndarray, density_kg_m3: np.ndarray
+    ) -> np.ndarray:
+        """Thrust available [N] at these airspeeds, altitudes and densities."""
+        return self.fraction * TowplaneModel().available_thrust_N(airspeed_m_s, altitude_m, density_kg_m3)
+
+
 def wind_orbit_limits(scenario: Scenario) -> Limits:
     """The ``[towplane]`` limits less the path's margins (the optimiser's constraints).
 
-    The margins apply to the bank, the airspeed band, the climb rate and the lift coefficient
-    (C_L,max of the towplane model); dV/dt, the load factor and the thrust keep their bounds.
+    The margins apply to the bank, the airspeed band, the climb rate, the lift coefficient
+    (C_L,max of the towplane model) and the full-throttle thrust; dV/dt and the load factor keep
+    their bounds.
     """
     command = scenario.path
     tp = scenario.towplane
     base = limits_from_scenario(scenario)
     return limits_from_scenario(
         scenario,
+        available_thrust=ReducedThrust(1.0 - command.thrust_margin),
         max_lift_coefficient=base.max_lift_coefficient - command.lift_margin,
         max_bank_rad=tp.max_bank_rad - command.bank_margin_rad,
         min_airspeed_m_s=tp.min_airspeed_m_s + command.airspeed_margin_m_s,
@@ -251,6 +266,7 @@ def _cache_file(scenario: Scenario, limits: Limits, start: FourierOrbit) -> Path
         "cable": data["cable"],
         "drogue": data["drogue"],
         "limits": {k: v for k, v in limits.__dict__.items() if k != "available_thrust"},
+        "thrust": repr(limits.available_thrust),
         "path": table,
         "start": np.round(start.coefficients_m, 9).tolist(),
     }
@@ -507,7 +523,7 @@ def wind_orbit_plan_job(scenario: Scenario, *, output: Path | None = None, stric
 
 # --------------------------------------------------------------------------- paper Figure 7
 #: Samples per period of the perfect circle's record (the forward fit's grid).
-CIRCLE_SAMPLES_PER_PERIOD = 320
+CIRCLE_SAMPLES_PER_PERIOD = 160
 #: Periods of the independent replay of the fitted towplane path.
 REPLAY_PERIODS = 3
 
@@ -543,8 +559,7 @@ def perfect_circle_plan_job(
         "forward model"
     )
     fit, stages = fit_in_rising_wind(
-        t, circle.position(t), model, period_s=period, harmonics=scenario.path.harmonics, max_iterations=10,
-        log=log,
+        t, circle.position(t), model, period_s=period, harmonics=scenario.path.harmonics, log=log,
     )  # fmt: skip
     orbit = fit.orbit
     replay_model = scenario.cable_model()

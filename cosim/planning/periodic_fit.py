@@ -416,6 +416,8 @@ def fit_in_rising_wind(
     model: CableModel,
     *,
     wind_scales: tuple[float, ...] = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0),
+    stage_iterations: int = 5,
+    max_iterations: int = 15,
     log=None,
     **options,
 ) -> tuple[PeriodicFit, list[dict]]:
@@ -424,6 +426,8 @@ def fit_in_rising_wind(
     In a strong wind the spectral inverse is too far from the answer for the fit to start from it
     (DESIGN.md section 3). The fit is made first with the wind scaled by ``wind_scales[0]``, and
     each later scale starts from the previous fit (orbit and cable state); the last should be 1.
+    The intermediate fits take at most `stage_iterations` Jacobians (they need only be close),
+    the last at most `max_iterations`; `options` go to :func:`fit_periodic_towplane`.
 
     Returns
     -------
@@ -433,10 +437,12 @@ def fit_in_rising_wind(
     """
     fit = None
     stages = []
-    for scale in wind_scales:
+    for k, scale in enumerate(wind_scales):
         scaled = CableModel(model.cable, model.drogue, model.atmosphere, model.wind.scaled(scale),
                             gravity=model.gravity)  # fmt: skip
-        fit = fit_periodic_towplane(record_t, record_drogue, scaled, initial=fit, **options)
+        iterations = max_iterations if k == len(wind_scales) - 1 else stage_iterations
+        fit = fit_periodic_towplane(record_t, record_drogue, scaled, initial=fit, max_iterations=iterations,
+                                    **options)  # fmt: skip
         stages.append(
             {
                 "wind_scale": float(scale),
