@@ -242,7 +242,15 @@ def test_close_roots_inside_one_grid_cell_are_found(fold):
         options={"xatol": 1e-6},
     )
     target = -peak.fun - 0.2
-    coarse = solve_orbit(model, FOLD_OMEGA * target, target, ALTITUDE, scan_points=20, stability=False)
+    coarse = solve_orbit(
+        model,
+        FOLD_OMEGA * target,
+        target,
+        ALTITUDE,
+        scan_points=20,
+        max_drogue_radius_m=2 * target,
+        stability=False,
+    )
     assert len(coarse) == 3
     low, high, far = (s.drogue_radius_m for s in coarse)
     assert low < peak.x < high and high - low < 10.0 and far > high + 20.0

@@ -1,22 +1,23 @@
 """The ``cosim`` command line: ``equilibrium``, ``plan``, ``run`` and ``sweep``.
 
 Exit codes (DESIGN.md section 5): 0 success; 2 bad input (one line on stderr, no traceback);
-1 internal failure. ``--json`` prints one JSON object on stdout; logs and progress go to stderr.
-Set ``COSIM_DEBUG=1`` to see the traceback of an internal failure.
+1 internal failure, a run that stopped early or a sweep with failed cases; 130 interrupted
+(Ctrl-C: what was computed is kept). ``--json`` prints one strict JSON object on stdout; logs and
+progress go to stderr. Set ``COSIM_DEBUG=1`` to see the traceback of an internal failure.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
+from cosim import __version__
 from cosim.app.equilibrium_job import equilibrium_job
-from cosim.app.output import JobResult, json_default
+from cosim.app.output import JobResult, to_json
 from cosim.app.plan_job import plan_job
 from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario
@@ -26,37 +27,43 @@ from cosim.errors import InputError
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's convention
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse that reports usage errors as bad input (exit 2, one line)."""
 
     def error(self, message: str) -> None:  # noqa: D401 - argparse API
-        raise InputError(f"{self.prog}: {message}")
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        raise InputError(f"{command}: {message}" if command else message)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``cosim`` command."""
     parser = _Parser(prog="cosim", description="Towed-cable co-simulation (SI units, ENU frame).")
+    parser.add_argument("--version", action="version", version=f"cosim {__version__}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
-    def common(p: argparse.ArgumentParser, scenario_required: bool = False) -> None:
-        p.add_argument(
-            "scenario",
-            nargs=None if scenario_required else "?",
-            default=None,
-            help="scenario TOML file (default: scenarios/paper_orbit.toml)",
-        )
+    def overrides(p: argparse.ArgumentParser, what: str) -> None:
         p.add_argument(
             "--set",
             dest="overrides",
             action="append",
             default=[],
             metavar="TABLE.KEY=VALUE",
-            help="override a scenario key (repeatable)",
+            help=f"override a scenario key {what} (repeatable)",
         )
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         p.add_argument("-o", "--output", type=Path, default=None, help="output directory")
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument(
+            "scenario",
+            nargs="?",
+            default=None,
+            help="scenario TOML file (default: scenarios/paper_orbit.toml)",
+        )
+        overrides(p, "")
 
     eq = sub.add_parser("equilibrium", help="relative equilibria of the towplane's nominal orbit")
     common(eq)
@@ -81,10 +88,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep", help="parameter sweep over scenario keys")
     sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
-    sweep.add_argument("-o", "--output", type=Path, default=None, help="output directory")
+    overrides(sweep, "in every case (before the sweep's own)")
     sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     sweep.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
-    sweep.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    sweep.add_argument(
+        "--retry-failed", action="store_true", help="compute the cases that failed (invalid, error) again"
+    )
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -101,26 +111,34 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_BAD_INPUT
         result = _dispatch(args)
     except InputError as exc:
-        sys.stderr.write(f"cosim: error: {exc}\n")
+        sys.stderr.write(f"cosim: error: {_one_line(exc)}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        sys.stderr.write("cosim: interrupted\n")
-        return EXIT_INTERNAL
+        sys.stderr.write("\ncosim: interrupted\n")
+        return EXIT_INTERRUPTED
     except Exception as exc:  # internal failure: one line, traceback on request
         if os.environ.get("COSIM_DEBUG"):
             traceback.print_exc()
-        sys.stderr.write(f"cosim: internal error: {type(exc).__name__}: {exc}\n")
+        sys.stderr.write(f"cosim: internal error: {type(exc).__name__}: {_one_line(exc)}\n")
         return EXIT_INTERNAL
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(result.payload, indent=2, default=json_default) + "\n")
+        sys.stdout.write(to_json(result.payload) + "\n")
     elif result.text:
         sys.stdout.write(result.text + "\n")
     return result.exit_code
 
 
+def _one_line(exc: BaseException) -> str:
+    """The message of `exc` on one line."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def _dispatch(args: argparse.Namespace) -> JobResult:
     if args.command == "sweep":
-        return sweep_job(args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler)
+        return sweep_job(
+            args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler,
+            overrides=args.overrides, retry_failed=args.retry_failed, progress=not args.quiet,
+        )  # fmt: skip
     scenario = load_scenario(args.scenario, args.overrides)
     if args.command == "equilibrium":
         return equilibrium_job(

@@ -1,18 +1,30 @@
 """What every job writes and returns: the JSON payload, its files and the exit code.
 
 Each job (one module per command: :mod:`.equilibrium_job`, :mod:`.plan_job`, :mod:`.run_job`,
-:mod:`.sweep_job`) takes a validated :class:`cosim.app.scenario.Scenario`, writes its files into
-an output directory when one is given, and returns a :class:`JobResult`.
+:mod:`.sweep_job`) takes a validated :class:`cosim.app.scenario.Scenario`, checks its output
+directory before any work (:func:`prepare_output`), writes its files there, and returns a
+:class:`JobResult`.
+
+JSON is strict (RFC 8259): a number that is missing, NaN or infinite is written as ``null``
+(:func:`json_ready`), so every file and every ``--json`` output parses with any JSON reader.
+Names that become parts of file paths (scenario and sweep names, metric names) go through
+:func:`safe_name`, so that nothing is written outside the output directory.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import os
+import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from cosim.errors import InputError
 
 
 @dataclass
@@ -24,18 +36,100 @@ class JobResult:
     exit_code: int = 0
 
 
-def json_default(value: Any) -> Any:
-    """JSON encoding of numpy scalars and arrays and of paths (the ``default`` of :func:`json.dumps`)."""
-    if isinstance(value, np.generic):
-        return value.item()
+def json_ready(value: Any) -> Any:
+    """`value` with numpy scalars and arrays, paths and tuples converted, and NaN or infinity as None.
+
+    Parameters
+    ----------
+    value : any
+        Nested dicts, lists, tuples, numbers, strings, numpy values and paths.
+
+    Returns
+    -------
+    any
+        Built from dict, list, str, int, float, bool and None only; every float is finite.
+    """
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        return json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        return json_ready(value.item())
+    if isinstance(value, complex):
+        return [json_ready(value.real), json_ready(value.imag)]
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
     if isinstance(value, Path):
         return str(value)
+    if value is None or isinstance(value, str | int | bool):
+        return value
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
+def to_json(payload: Any) -> str:
+    """Strict, indented JSON text of `payload` (:func:`json_ready`; never ``NaN`` or ``Infinity``)."""
+    return json.dumps(json_ready(payload), indent=2, allow_nan=False)
+
+
 def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write `payload` as indented JSON (numpy values converted)."""
+    """Write `payload` as strict, indented JSON (numpy values converted, NaN as null).
+
+    The file is written next to its final name and moved into place, so that a reader (or a run
+    that is killed meanwhile) never sees half a file.
+    """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(payload, indent=2, default=json_default) + "\n")
+    text = to_json(payload) + "\n"
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def safe_name(text: str, default: str = "unnamed") -> str:
+    r"""`text` as one safe file-name component: letters, digits, ``.``, ``_`` and ``-`` only.
+
+    Other characters (``/``, ``\\``, spaces, ...) become ``_``; leading dots and dashes are
+    dropped, so that the name can neither climb out of a folder (``..``) nor hide or look like an
+    option. An empty result gives `default`.
+    """
+    cleaned = _UNSAFE.sub("_", str(text)).lstrip(".-")
+    return cleaned[:120] or default
+
+
+def prepare_output(directory: Path | str, option: str = "-o") -> Path:
+    """Check that `directory` can hold the job's files, before any work is done.
+
+    Creates the directory (and its parents) if needed and writes and removes a probe file.
+
+    Parameters
+    ----------
+    directory : path
+        The output directory.
+    option : str
+        How the user named it (for the message).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        One line naming the directory and the cause: an existing file, a folder that cannot be
+        created, or one that cannot be written.
+    """
+    path = Path(directory)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path}: exists and is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".cosim-probe-"):
+            pass
+    except OSError as exc:
+        raise InputError(f"{option} {path}: cannot write there: {exc.strerror or exc}") from None
+    return path

@@ -21,11 +21,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from cosim.app.progress import log
 from cosim.errors import InputError
 
 
@@ -176,7 +175,7 @@ def path_command(table: Mapping[str, Any], source: str) -> PathCommand:
     Notes
     -----
     Keys of other kinds (left over when ``--set path.kind=...`` switches the kind) are not used;
-    a note on stderr names them.
+    :func:`unused_keys_note` names them.
     """
     kind = table["kind"]
     cls = PATH_COMMANDS[kind]
@@ -194,12 +193,24 @@ def path_command(table: Mapping[str, Any], source: str) -> PathCommand:
             values[f.name] = value
         elif f.default is dataclasses.MISSING:
             raise InputError(f"{source}: path.kind '{kind}' needs path.{key}")
-    unused = sorted(set(table) - {"kind"} - set(command_keys(kind)))
-    if unused:
-        keys = ", ".join(f"path.{key}" for key in unused)
-        accepted = ", ".join(command_keys(kind))
-        log(f"note: {source}: {keys} not used by path.kind '{kind}' (its keys: {accepted})")
     return cls(**values)
+
+
+def unused_keys_note(table: Mapping[str, Any], source: str, only: Iterable[str] | None = None) -> str:
+    """A note naming the ``[path]`` keys that its kind does not use ("" when there are none).
+
+    `only`, when given, limits the note to these keys (e.g. those set on the command line when the
+    command line also switched the kind: the file's keys of its own kind are then expected).
+    """
+    kind = table["kind"]
+    unused = sorted(set(table) - {"kind"} - set(command_keys(kind)))
+    if only is not None:
+        unused = [key for key in unused if key in set(only)]
+    if not unused:
+        return ""
+    keys = ", ".join(f"path.{key}" for key in unused)
+    accepted = ", ".join(command_keys(kind))
+    return f"note: {source}: {keys} not used by path.kind '{kind}' (its keys: {accepted})"
 
 
 def command_table(command: PathCommand) -> dict[str, Any]:

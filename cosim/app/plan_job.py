@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.app.output import JobResult, write_json
+from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.path_commands import (
     CircleCommand,
     EquilibriumTransitionCommand,
@@ -36,7 +36,8 @@ from cosim.app.path_commands import (
 )
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
-from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.app.resources import check_resources
+from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics.equilibrium import lumped_from_drogue
@@ -98,7 +99,9 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
         )
 
     if isinstance(command, CircleCommand):
-        return circle(command.radius_m, command.period_s, command.altitude_m)
+        path = circle(command.radius_m, command.period_s, command.altitude_m)
+        check_above_ground(scenario, path.altitude_m)
+        return path
     if isinstance(command, OrbitCommand):
         raise InputError(
             f"{scenario.source}: path.kind '{command.kind}' is a towplane orbit, not a drogue command; "
@@ -107,7 +110,7 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
     blend = _blend(command)
     duration = command.duration_s if duration_s is None else float(duration_s)
     if isinstance(command, EquilibriumTransitionCommand):
-        return paths.equilibrium_transition(
+        path = paths.equilibrium_transition(
             calm_cable_model(scenario),
             scenario.towplane.airspeed_m_s,
             command.from_radius_m,
@@ -117,9 +120,12 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
             blend,
             towplane_altitude_m=scenario.environment.altitude_m,
         )
-    start = circle(command.from_radius_m, command.from_period_s, command.from_altitude_m)
-    end = circle(command.to_radius_m, command.to_period_s, command.to_altitude_m)
-    return paths.CircleTransition(start, end, command.start_s, duration, blend)
+    else:
+        start = circle(command.from_radius_m, command.from_period_s, command.from_altitude_m)
+        end = circle(command.to_radius_m, command.to_period_s, command.to_altitude_m)
+        path = paths.CircleTransition(start, end, command.start_s, duration, blend)
+    check_above_ground(scenario, min(path.start.altitude_m, path.end.altitude_m))
+    return path
 
 
 def _blend(command: TransitionCommand | EquilibriumTransitionCommand) -> paths.Blend:
@@ -308,10 +314,12 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
 
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
-    """The ``cosim plan`` job: plan, verify, check, write, report."""
+    """The ``cosim plan`` job: check the output directory and the resources, plan, verify, check, write."""
+    check_resources(scenario, "plan")
+    default = Path("runs") / safe_name(scenario.name) / "plan"
+    directory = prepare_output(Path(output) if output is not None else default)
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)
-    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
     summary["files"] = write_plan_files(directory, plan, summary)
     log(f"plan: wrote {directory}")
     if not plan.feasible:

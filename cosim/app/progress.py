@@ -1,4 +1,9 @@
-"""Progress reporting on stderr for long runs (stdout stays clean for ``--json``)."""
+"""Progress reporting on stderr for long runs and sweeps (stdout stays clean for ``--json``).
+
+The bar is :mod:`tqdm`'s (elapsed time, rate and an ETA once a rate is known). On a terminal it
+redraws in place; when stderr is not a terminal (a log file, a pipe, CI) it writes a plain line
+now and then instead of carriage-return redraws, formatted by the same library.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +11,14 @@ import sys
 import time
 from typing import TextIO
 
+from tqdm import tqdm
+
+#: Plain progress lines (stderr not a terminal) are at least this far apart [s].
+LINE_INTERVAL_S = 10.0
+
 
 class Progress:
-    """A one-line progress bar on stderr, redrawn at most every `min_interval_s`.
+    """A progress bar on stderr: ``progress(fraction, detail)`` reports `fraction` (0..1) done.
 
     Parameters
     ----------
@@ -18,47 +28,116 @@ class Progress:
         Where to draw (stderr by default).
     enabled : bool, optional
         Draw nothing when false (for quiet runs and tests).
+    total : float, optional
+        What the whole is, in `unit` (a fraction 1 is `total`): e.g. the number of sweep cases.
+    unit : str, optional
+        The unit shown; the default shows a percentage.
+    min_interval_s : float, optional
+        Least time between redraws on a terminal [s].
+    line_interval_s : float, optional
+        Least time between plain lines when the stream is not a terminal [s].
     """
 
     def __init__(
-        self, label: str, stream: TextIO | None = None, enabled: bool = True, min_interval_s: float = 0.5
+        self,
+        label: str,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        *,
+        total: float = 100.0,
+        unit: str = "%",
+        min_interval_s: float = 0.5,
+        line_interval_s: float = LINE_INTERVAL_S,
     ) -> None:
         self.label = label
         self.stream = stream or sys.stderr
         self.enabled = enabled
-        self.min_interval_s = min_interval_s
-        self._start: float | None = None  # the clock starts at the first report, not at set-up
-        self._start_fraction = 0.0
-        self._last = -1e9
+        self.total = float(total)
+        self.unit = unit
+        self.line_interval_s = line_interval_s
+        self._n = 0.0
+        self._bar: tqdm | None = None
+        self._plain = not _is_terminal(self.stream)
+        self._start: float | None = None
+        self._last_line = -1e18
+        self._printed_n = -1.0
+        self._min_interval_s = min_interval_s
+        self._closed = False
+
+    def _format(self) -> str:
+        return (
+            "{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}{postfix}"
+            if self.unit == "%"
+            else ("{desc}: {n_fmt}/{total_fmt} " + self.unit + "|{bar}| {elapsed}<{remaining}{postfix}")
+        )
 
     def __call__(self, fraction: float, detail: str = "") -> None:
-        """Show `fraction` (0..1) done, with an optional `detail` text."""
-        if not self.enabled:
+        """Show `fraction` (0..1) of the whole done, with an optional `detail` text."""
+        if not self.enabled or self._closed:
             return
+        n = min(max(float(fraction), 0.0), 1.0) * self.total
         now = time.perf_counter()
         if self._start is None:
-            self._start, self._start_fraction = now, fraction
-        if now - self._last < self.min_interval_s and fraction < 1.0:
+            self._start = now
+        if self._plain:
+            self._n = n
+            if now - self._last_line >= self.line_interval_s or n >= self.total:
+                self._line(now, detail)
             return
-        self._last = now
-        fraction = min(max(fraction, 0.0), 1.0)
-        width = 30
-        filled = int(round(width * fraction))
-        elapsed = now - self._start
-        done = fraction - self._start_fraction
-        eta = elapsed * (1 - fraction) / done if done > 0 else float("nan")
-        bar = "#" * filled + "-" * (width - filled)
-        self.stream.write(
-            f"\r{self.label} [{bar}] {100 * fraction:5.1f}%  {elapsed:6.1f} s  eta {eta:5.0f} s {detail}"
-        )
-        self.stream.flush()
+        if self._bar is None:
+            self._bar = tqdm(
+                total=self.total, desc=self.label, file=self.stream, mininterval=self._min_interval_s,
+                bar_format=self._format(), dynamic_ncols=True, leave=True,
+            )  # fmt: skip
+        if detail:
+            self._bar.set_postfix_str(detail, refresh=False)
+        if n != self._n:
+            self._bar.update(n - self._n)
+            self._n = n
 
-    def done(self, message: str = "done") -> None:
-        """Finish the bar and print a closing message."""
-        if self.enabled:
-            self(1.0)
-            self.stream.write(f"\n{self.label}: {message}\n")
+    def _line(self, now: float, detail: str) -> None:
+        elapsed = now - (self._start or now)
+        line = tqdm.format_meter(
+            self._n, self.total, elapsed, prefix=self.label, bar_format=self._format().replace("|{bar}|", ""),
+            postfix=detail or None,
+        )  # fmt: skip
+        self.stream.write(line + "\n")
+        self.stream.flush()
+        self._last_line = now
+        self._printed_n = self._n
+
+    def write(self, message: str) -> None:
+        """One log line that does not break the bar."""
+        if self._bar is not None:
+            self._bar.write(message, file=self.stream)
+        else:
+            self.stream.write(message + "\n")
             self.stream.flush()
+
+    def close(self, message: str = "") -> None:
+        """Finish the bar (drawn once more, as it stands), then print `message` if given."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.enabled:
+            if self._bar is not None:
+                self._bar.close()
+            elif self._plain and self._start is not None and self._printed_n != self._n:
+                self._line(time.perf_counter(), "")
+            if message:
+                self.stream.write(f"{self.label}: {message}\n")
+                self.stream.flush()
+
+    def done(self, message: str = "") -> None:
+        """Same as :meth:`close`."""
+        self.close(message)
+
+
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
 
 
 def log(message: str) -> None:

@@ -34,25 +34,31 @@ to the stop, and its ``status`` and ``message`` in ``summary.json``.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cosim.app.output import JobResult, write_json
+from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand
 from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
 from cosim.app.plots import plot_run
 from cosim.app.progress import Progress, log
-from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.app.resources import check_resources
+from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
 from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
 from cosim.coupling.loop import CoSimulation, RunResult
+from cosim.coupling.runlog import RunLog
+from cosim.coupling.status import RunStatus
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
 from cosim.flight.towplane import Towplane
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
+from cosim.planning.limits import limits_from_scenario
+from cosim.planning.orbit_limits import orbit_limits
 
 #: Metrics copied into the payload and summary.json, in this order.
 SUMMARY_KEYS = (
@@ -184,6 +190,7 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
         raise InputError(
             f"{scenario.source}: path.kind '{command.kind}' is flown from a flatness plan (plan_path)"
         )
+    check_above_ground(scenario, sol.drogue_altitude_m)
     tilted = isinstance(command, OrbitCommand)
     tilt_m, tilt_phase = (command.tilt_amplitude_m, command.tilt_phase_rad) if tilted else (0.0, 0.0)
     geometry = OrbitGeometry(
@@ -388,12 +395,47 @@ def run_scenario(
     force_lag: str = "compensate",
     progress: Progress | None = None,
     strict: bool = False,
+    log: RunLog | None = None,
 ) -> tuple[RunResult, OrbitPlan | PathPlan]:
-    """Build and run the co-simulation of a scenario (no files written)."""
+    """Build and run the co-simulation of a scenario (no files written unless `log` streams them)."""
     co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
-    result = co.run(duration, progress=progress)
+    result = co.run(duration, progress=progress, log=log)
     return result, plan
+
+
+def orbit_limits_report(scenario: Scenario, plan: OrbitPlan | PathPlan, *, strict: bool = False):
+    """The towplane limits of a constant orbit, checked before flying (None for a flatness plan).
+
+    Under `strict` an orbit beyond a limit is refused (:class:`InfeasibleError`, exit code 2);
+    otherwise a warning names the limits exceeded and the run flies it.
+    """
+    if not isinstance(plan, OrbitPlan):
+        return None
+    geo = plan.geometry
+    report = orbit_limits(
+        plan.equilibrium, radius_m=geo.radius_m, airspeed_m_s=plan.airspeed_m_s, altitude_m=geo.altitude_m,
+        direction=plan.direction, limits=limits_from_scenario(scenario),
+        tilt_amplitude_m=geo.tilt_amplitude_m, tilt_phase_rad=geo.tilt_phase_rad,
+        wind=scenario.environment.wind, atmosphere=scenario.environment.atmosphere,
+    )  # fmt: skip
+    if not report.feasible:
+        orbit = f"the towplane orbit ({geo.radius_m:.1f} m at {plan.airspeed_m_s:.1f} m/s)"
+        line = limits_line(report, orbit)
+        if strict:
+            raise InfeasibleError(line)
+        log(f"warning: flying {line}")
+    return report
+
+
+def limits_line(report, what: str) -> str:
+    """One line naming the limits that `what` exceeds, with the worst values."""
+    parts = [
+        f"{name} {c.worst_value:.4g} (limit {float(np.max(c.limit)):.4g})" if np.ndim(c.limit) == 0
+        else f"{name} {c.worst_value:.4g} (margin {c.worst_margin:.3g})"
+        for name, c in report.checks.items() if not c.ok
+    ]  # fmt: skip
+    return f"{what} exceeds the towplane limits: " + "; ".join(parts)
 
 
 def run_job(
@@ -407,13 +449,19 @@ def run_job(
 ) -> JobResult:
     """Co-simulate a scenario and write ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, plots.
 
+    The output directory is checked before any work. The time series and cable shapes are
+    written as the run goes (:meth:`cosim.coupling.runlog.RunLog.stream_to`), and ``summary.json``
+    on every end: completed, stopped early, interrupted (Ctrl-C: status ``interrupted``, exit
+    code 130) or failed (status ``error``; the failure is then raised again).
+
     Parameters
     ----------
     scenario : Scenario
     output : Path, optional
         Output directory (default ``runs/<scenario name>``).
     strict : bool
-        Refuse an infeasible flatness plan (exit code 2) instead of flying it.
+        Refuse an infeasible flatness plan, or an orbit beyond the towplane's limits (exit code 2),
+        instead of flying it.
     progress : bool
         Progress bar on stderr.
     host : {"auto", "jsbsim", "prescribed"}, optional
@@ -424,24 +472,46 @@ def run_job(
     Returns
     -------
     JobResult
-        Exit code 0 when completed, 1 when the run stopped early (files are written either way).
+        Exit code 0 when completed, 1 when the run stopped early, 130 when interrupted (files are
+        written in every case).
     """
     host = host or scenario.simulation.host
-    directory = Path(output) if output is not None else Path("runs") / scenario.name
-    plan = choose_plan(scenario, strict=strict)
+    check_resources(scenario, "run")
+    default = Path("runs") / safe_name(scenario.name)
+    directory = prepare_output(Path(output) if output is not None else default)
+    head: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source, "host": _host_name(host)}
+    try:
+        plan = choose_plan(scenario, strict=strict)
+        limits = orbit_limits_report(scenario, plan, strict=strict)
+    except KeyboardInterrupt:
+        payload = {**head, "status": RunStatus.INTERRUPTED, "message": "interrupted while planning"}
+        write_json(directory / "summary.json", payload)
+        return JobResult(payload, f"cosim run {scenario.name}: interrupted while planning", EXIT_INTERRUPTED)
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
     if progress:
         log(f"cosim run {scenario.name}: {plan.source}; setting up (trim, autopilot design, cable state)")
-    result, plan = run_scenario(scenario, host=host, plan=plan, progress=bar)
-    bar.done(result.status if result.completed else f"stopped: {result.status}: {result.message}")
-    metrics = result.metrics(settle_s=scenario.simulation.settle_s)
-    directory.mkdir(parents=True, exist_ok=True)
-    files = {
-        "timeseries": str(result.log.write_timeseries(directory / "timeseries.csv")),
-        "cable_shapes": str(result.log.write_shapes(directory / "cable_shapes.csv")),
-    }
-    if plots:
-
+    sim = scenario.simulation
+    record = RunLog(scenario.cable.links, capacity=int(sim.duration_s / sim.output_dt_s) + 2)
+    record.stream_to(directory / "timeseries.csv", directory / "cable_shapes.csv")
+    start = time.perf_counter()
+    try:
+        result, plan = run_scenario(scenario, host=host, plan=plan, progress=bar, log=record)
+    except KeyboardInterrupt:
+        steps = int(round(record.column("t_s")[-1] / sim.dt_s)) if len(record) else 0
+        result = RunResult(record, RunStatus.INTERRUPTED, _interrupted_message(record),
+                           time.perf_counter() - start, steps)  # fmt: skip
+    except BaseException as exc:
+        record.close()
+        bar.close()
+        message = f"internal error: {type(exc).__name__}: {exc}"
+        write_json(directory / "summary.json", {**head, "status": "error", "message": message})
+        raise
+    finally:
+        record.close()
+        bar.close()
+    metrics = result.metrics(settle_s=sim.settle_s)
+    files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}
+    if plots and len(result.log) >= 2:
         for name, path in plot_run(result.log, directory, title=scenario.name).items():
             files[name] = str(path)
     payload: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source}
@@ -458,11 +528,40 @@ def run_job(
         payload["closed_loop_vs_plan"] = plan_comparison(result.log, plan)
     else:
         payload["orbit"] = _orbit_payload(plan)
+    if limits is not None:
+        payload["limits"] = _limits_payload(limits)
     payload["files"] = files
     write_json(directory / "summary.json", payload)
     files["summary"] = str(directory / "summary.json")
-    exit_code = 0 if result.completed else 1
+    if result.status == RunStatus.INTERRUPTED:
+        exit_code = EXIT_INTERRUPTED
+    else:
+        exit_code = 0 if result.completed else 1
     return JobResult(payload, _summary_text(payload, directory), exit_code)
+
+
+#: Exit code of an interrupted run (128 + SIGINT).
+EXIT_INTERRUPTED = 130
+
+
+def _interrupted_message(record: RunLog) -> str:
+    t = float(record.column("t_s")[-1]) if len(record) else 0.0
+    return f"interrupted (Ctrl-C) at t = {t:.3f} s; the data up to then is kept"
+
+
+def _limits_payload(report) -> dict[str, Any]:
+    """The orbit's limit check for ``summary.json``: feasible, which limits are exceeded, worst values."""
+    d = report.to_dict()
+    return {
+        "feasible": d["feasible"],
+        "violated": d["violated"],
+        "max_bank_deg": d["max_bank_deg"],
+        "min_airspeed_m_s": d["min_airspeed_m_s"],
+        "max_airspeed_m_s": d["max_airspeed_m_s"],
+        "max_load_factor": d["max_load_factor"],
+        "checks": {name: {k: c[k] for k in ("limit", "worst_value", "worst_time_s", "worst_margin", "ok")}
+                   for name, c in d["checks"].items()},
+    }  # fmt: skip
 
 
 def _orbit_payload(plan: OrbitPlan) -> dict[str, Any]:

@@ -4,15 +4,30 @@ A co-simulation fills a :class:`RunLog` at the output rate (one preallocated row
 per-sample allocation) and keeps cable shapes at a lower rate. The log writes
 ``timeseries.csv`` (units in the column names, angles in degrees) and ``cable_shapes.csv``
 (``t_s, node, x_m, y_m, z_m``; node 0 is the tow point).
+
+**Written as the run goes.** :meth:`RunLog.stream_to` attaches a :class:`RunRecord`: from then on
+every finished row and every shape is appended to the files as it is logged (at the output and
+shape rates, never per host step), and the files are flushed to the operating system at least
+every :data:`FLUSH_INTERVAL_S` of wall time. A run that is killed (even by SIGKILL) leaves its
+rows up to the last flush; :meth:`RunLog.close` writes the rest. The streamed files are byte for
+byte those that :meth:`RunLog.write_timeseries` and :meth:`RunLog.write_shapes` write at the end.
 """
 
 from __future__ import annotations
 
 import csv
+import time
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
+
+#: The streamed files are flushed at least this often [s of wall time].
+FLUSH_INTERVAL_S = 0.5
+#: Format of one ``cable_shapes.csv`` row.
+SHAPE_ROW_FORMAT = "%.6f,%d,%.6f,%.6f,%.6f"
+SHAPE_HEADER = "t_s,node,x_m,y_m,z_m"
 
 #: The time-series columns, in file order. Angles in degrees, everything else SI.
 TIMESERIES_COLUMNS: tuple[str, ...] = (
@@ -52,12 +67,42 @@ class RunLog:
         self._count = 0
         self.shape_times_s: list[float] = []
         self.shapes_m: list[np.ndarray] = []
+        self.record: RunRecord | None = None
 
     def __len__(self) -> int:
         return self._count
 
+    def stream_to(self, timeseries_path: Path, shapes_path: Path) -> RunRecord:
+        """Append every row and shape to these files as they are logged (module docstring).
+
+        What is logged already is written at once. Returns the :class:`RunRecord`.
+        """
+        self.record = RunRecord(timeseries_path, shapes_path)
+        for t, shape in zip(self.shape_times_s, self.shapes_m, strict=True):
+            self.record.write_shape(t, shape)
+        self.record.write_rows(self.data)
+        return self.record
+
+    def flush(self) -> None:
+        """Write every logged row to the streamed files and flush them (no-op when not streaming)."""
+        if self.record is not None:
+            self.record.write_rows(self._rows[self.record.rows_written : self._count])
+            self.record.flush()
+
+    def close(self) -> None:
+        """Write the rest and close the streamed files."""
+        if self.record is not None:
+            self.flush()
+            self.record.close()
+
     def next_row(self) -> np.ndarray:
-        """A view of the next row (pre-filled with NaN) for the caller to fill in place."""
+        """A view of the next row (pre-filled with NaN) for the caller to fill in place.
+
+        When streaming, the rows finished so far are appended to the file first.
+        """
+        record = self.record
+        if record is not None and record.rows_written < self._count:
+            record.write_rows(self._rows[record.rows_written : self._count])
         if self._count == self._rows.shape[0]:
             grown = np.full((2 * self._rows.shape[0], self._rows.shape[1]), np.nan)
             grown[: self._count] = self._rows[: self._count]
@@ -73,6 +118,8 @@ class RunLog:
         shape[1:] = nodes_m
         self.shape_times_s.append(float(time_s))
         self.shapes_m.append(shape)
+        if self.record is not None:
+            self.record.write_shape(time_s, shape)
 
     @property
     def data(self) -> np.ndarray:
@@ -103,14 +150,71 @@ class RunLog:
         times, shapes = self.shapes()
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        m, nodes = shapes.shape[:2]
-        out = np.empty((m * nodes, 5))
-        out[:, 0] = np.repeat(times, nodes)
-        out[:, 1] = np.tile(np.arange(nodes), m)
-        out[:, 2:] = shapes.reshape(-1, 3)
-        header = "t_s,node,x_m,y_m,z_m"
-        np.savetxt(path, out, delimiter=",", header=header, comments="", fmt=["%.6f", "%d"] + ["%.6f"] * 3)
+        with open(path, "w", newline="") as handle:
+            handle.write(SHAPE_HEADER + "\n")
+            for t, shape in zip(times, shapes, strict=True):
+                _write_shape_rows(handle, float(t), shape)
         return path
+
+
+def _write_shape_rows(handle: TextIO, time_s: float, shape: np.ndarray) -> None:
+    """The ``cable_shapes.csv`` rows of one shape (nodes 0..n)."""
+    handle.write(
+        "".join(SHAPE_ROW_FORMAT % (time_s, j, p[0], p[1], p[2]) + "\n" for j, p in enumerate(shape))
+    )
+
+
+def _csv_cells(row: np.ndarray) -> list[str]:
+    """One CSV row of floats, ``repr``-exact (so that reading it back gives the same numbers)."""
+    return [repr(float(v)) for v in row]
+
+
+class RunRecord:
+    """The run's CSV files, appended to as the run goes (:meth:`RunLog.stream_to`).
+
+    Parameters
+    ----------
+    timeseries_path, shapes_path : Path
+        ``timeseries.csv`` and ``cable_shapes.csv``; created (or emptied) with their header rows.
+    """
+
+    def __init__(self, timeseries_path: Path, shapes_path: Path) -> None:
+        self.paths = (Path(timeseries_path), Path(shapes_path))
+        for path in self.paths:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        self._series = open(self.paths[0], "w", newline="")
+        self._shapes = open(self.paths[1], "w", newline="")
+        self._writer = csv.writer(self._series)
+        self._writer.writerow(TIMESERIES_COLUMNS)
+        self._shapes.write(SHAPE_HEADER + "\n")
+        self.rows_written = 0
+        self._last_flush = time.monotonic()
+        self.flush()
+
+    def write_rows(self, rows: np.ndarray) -> None:
+        """Append finished rows (buffered; flushed at least every :data:`FLUSH_INTERVAL_S`)."""
+        for row in rows:
+            self._writer.writerow(_csv_cells(row))
+        self.rows_written += len(rows)
+        if time.monotonic() - self._last_flush >= FLUSH_INTERVAL_S:
+            self.flush()
+
+    def write_shape(self, time_s: float, shape: np.ndarray) -> None:
+        """Append one cable shape (buffered)."""
+        _write_shape_rows(self._shapes, float(time_s), shape)
+
+    def flush(self) -> None:
+        """Hand everything written so far to the operating system (it survives a killed process)."""
+        if not self._series.closed:
+            self._series.flush()
+            self._shapes.flush()
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        """Flush and close both files."""
+        self.flush()
+        self._series.close()
+        self._shapes.close()
 
 
 def write_table(path: Path, table: Mapping[str, np.ndarray]) -> Path:
@@ -123,7 +227,7 @@ def write_table(path: Path, table: Mapping[str, np.ndarray]) -> Path:
         writer = csv.writer(handle)
         writer.writerow(names)
         for row in data:
-            writer.writerow([repr(float(v)) for v in row])
+            writer.writerow(_csv_cells(row))
     return path
 
 

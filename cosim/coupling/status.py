@@ -17,3 +17,4 @@ class RunStatus(StrEnum):
     GROUND = "ground"  # the towplane or the drogue at the ground
     STALL = "stall"  # angle of attack at C_L,max, or airspeed below the limit
     SATURATION = "saturation"  # the autopilot saturated for longer than its limit
+    INTERRUPTED = "interrupted"  # stopped by the user (Ctrl-C); what was computed is kept

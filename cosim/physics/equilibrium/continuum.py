@@ -26,6 +26,9 @@ _single_node_force = K.COMPILED.single_node_force
 _single_node_scratch = K.COMPILED.single_node_scratch
 _njit = numba.njit(cache=True, fastmath=False)
 
+#: Without a drogue the integration starts this fraction of the cable length above the free end.
+FREE_END_START = 1e-7
+
 
 @_njit
 def _string_rhs(y, omega, mu, par, tz, te, tn, out):
@@ -106,24 +109,62 @@ class ContinuumProblem:
         return out
 
     def integrate(self, r_d: float, z_d: float, omega: float, dense: bool = False, rtol: float | None = None):
-        """Integrate from the drogue at (r_d, 0, z_d) up the cable (None if it goes slack)."""
+        """Integrate from the drogue at (r_d, 0, z_d) up the cable (None if it goes slack).
+
+        Without a drogue (no mass and no drag) the tension vanishes at the free end, where the
+        ODE's direction T/|T| is undefined. The integration then starts a short arclength s0 up
+        the cable with the first term of the series T(s) = s (mu a - f'(t0)), whose direction t0
+        is the fixed point t0 = (mu a - f'(t0)) / |mu a - f'(t0)| (:meth:`free_end_start`); the
+        error of that start is O(s0^2).
+
+        Returns
+        -------
+        scipy.integrate.OdeResult or None
+            With `dense`, ``y`` holds the n + 1 points at arclength j L / n (j = 0 the drogue).
+        """
         self.evaluations += 1
         qn = np.array([r_d, 0.0, z_d])
         y0 = np.concatenate([qn, self.drogue_tension(qn, omega)])
         rtol = self.rtol if rtol is None else rtol
+        s0 = 0.0
+        if not np.linalg.norm(y0[3:]) > 0.0:
+            s0, y0 = self.free_end_start(qn, omega)
         s_eval = np.linspace(0.0, self.length, self.links + 1) if dense else None
+        if s_eval is not None and s0 > 0.0:
+            s_eval = s_eval[1:]
 
         def slack(_s, y, _omega):
             return y[5]
 
         slack.terminal = True
         sol = solve_ivp(
-            self.rhs, (0.0, self.length), y0, method="DOP853", rtol=rtol, atol=rtol * 1e-3,
+            self.rhs, (s0, self.length), y0, method="DOP853", rtol=rtol, atol=rtol * 1e-3,
             args=(omega,), t_eval=s_eval, events=slack,
         )  # fmt: skip
         if sol.status != 0:
             return None
+        if dense and s0 > 0.0:  # put the free end itself back as the first point
+            end = np.concatenate([qn, np.zeros(3)])
+            sol.y = np.column_stack([end, sol.y])
+            sol.t = np.concatenate([[0.0], sol.t])
         return sol
+
+    def free_end_start(self, qn: np.ndarray, omega: float) -> tuple[float, np.ndarray]:
+        """Start of the integration at a free end (no drogue): arclength s0 and the state there."""
+        s0 = FREE_END_START * self.length
+        t = np.array([0.0, 0.0, 1.0])
+        for _ in range(100):  # the fixed point of the direction (the drag depends on it)
+            slope = self.rhs(0.0, np.concatenate([qn, t]), omega)[3:]
+            norm = float(np.linalg.norm(slope))
+            if not norm > 0.0:
+                break
+            t_new = slope / norm
+            if np.linalg.norm(t_new - t) < 1e-14:
+                t = t_new
+                break
+            t = t_new
+        slope = self.rhs(0.0, np.concatenate([qn, t]), omega)[3:]
+        return s0, np.concatenate([qn + s0 * t, s0 * slope])
 
     def height(self, r_d: float, z_d: float, omega: float, rtol: float | None = None) -> float:
         """Height of the top above the drogue [m] (NaN without a solution)."""

@@ -13,12 +13,10 @@ from cosim.physics.equilibrium.lumped import LumpedProblem, lumped_solution
 from cosim.physics.equilibrium.solution import RelativeEquilibrium
 from cosim.physics.equilibrium.stability import is_stable, lumped_stability
 
-#: Default upper end of the drogue-radius scan, as a multiple of the towplane radius.
-SCAN_RANGE_FACTOR = 2.0
-#: Default number of drogue-radius samples in the :func:`solve_orbit` scan (lumped model).
-SCAN_POINTS_LUMPED = 600
-#: Default number of samples for the continuum scan (each sample is an ODE solve).
-SCAN_POINTS_CONTINUUM = 150
+#: Default number of drogue-radius intervals in the :func:`solve_orbit` scan (lumped model).
+SCAN_POINTS_LUMPED = 800
+#: Default number of intervals for the continuum scan (each sample is an ODE solve).
+SCAN_POINTS_CONTINUUM = 300
 
 # ---------------------------------------------------------------------- orbits
 def _problem_for(model_or_params, kind: str):
@@ -58,16 +56,20 @@ def solve_orbit(
 ) -> list[RelativeEquilibrium]:
     """Every relative equilibrium whose tow point flies a given circle.
 
-    The towplane's rate is omega = V / R_t. The drogue radius r_d is scanned on a uniform grid
-    over [0, r_max], the top radius R_t(r_d) is computed at each point, and every sign change
-    of R_t(r_d) - R_t is refined with Brent's method. The default r_max = 2 R_t: with the
-    baseline's drag the drogue circles far inside the towplane (R_d/R_t ~ 0.06), but with
-    little cable drag the curve R_t(r_d) folds and equilibria with the drogue near or outside
-    the towplane's circle exist (a grid of 600 points, 0.6 m apart for the baseline; 150 for
-    the continuum, whose every sample is an ODE solve). Between samples where the residual has a
-    local extremum, the extremum is located (bounded minimisation) so that a pair of close
-    roots that the grid straddles is not missed. R_t(0) = 0 (a cable hanging on the axis),
-    so the scan starts below the target.
+    The towplane's rate is omega = V / R_t. For a drogue radius r_d the equilibrium from the
+    drogue up is unique (the drogue's balance fixes the last tension, and every link follows), so
+    its tow point P(r_d) = (X, Y) in the frame with the drogue on +x is a function of r_d, and the
+    equilibria are the roots of h(r_d) = |P(r_d)|^2 - R_t^2. The scan covers every drogue radius
+    the cable allows, [0, R_t + L] (the drogue is at most a cable length from the tow point), on a
+    uniform grid; every sign change of h is refined with Brent's method.
+
+    Two roots can lie inside one grid interval where the curve P passes close to the axis
+    (a drogue circle much wider than a small towplane circle, the whirling-mode branches of a
+    long chain: for each critical speed below omega a drag-free chain has a pair of equilibria
+    near the free whirl of that mode, with the tow point just on either side of the axis). For
+    each interval whose ends are outside the circle, the point of the chord P_k P_k+1 closest to
+    the axis is evaluated, and at interior local minima of h the minimum is located (bounded
+    minimisation): a value below zero splits the interval into two brackets.
 
     Parameters
     ----------
@@ -82,9 +84,9 @@ def solve_orbit(
     kind : {"lumped", "continuum"}
         Which cable model.
     scan_points : int, optional
-        Grid size (400 lumped, 120 continuum by default).
+        Grid intervals (:data:`SCAN_POINTS_LUMPED`, :data:`SCAN_POINTS_CONTINUUM` by default).
     max_drogue_radius_m : float, optional
-        Upper end of the scan (default R_t).
+        Upper end of the scan (default R_t + L, the whole range).
     stability : bool
         For lumped solutions, compute eigenvalues and the stability flag.
 
@@ -98,22 +100,35 @@ def solve_orbit(
     model, problem = _problem_for(model_or_params, kind)
     omega = airspeed_m_s / orbit_radius_m
     z_t = towplane_altitude_m
-    r_max = SCAN_RANGE_FACTOR * orbit_radius_m if max_drogue_radius_m is None else max_drogue_radius_m
+    r_max = orbit_radius_m + model.cable.length_m if max_drogue_radius_m is None else max_drogue_radius_m
     points = scan_points or (SCAN_POINTS_LUMPED if kind == "lumped" else SCAN_POINTS_CONTINUUM)
     # Scanning with a looser ODE tolerance is enough to bracket; roots are refined tightly.
     scan_rtol = 1e-8 if kind == "continuum" else None
     guess = [model.cable.length_m]
+    target2 = orbit_radius_m**2
 
-    def residual(r_d: float, rtol=None) -> float:
+    def top_xy(r_d: float, rtol=None) -> tuple[float, float]:
         eq = _solve_at(problem, kind, r_d, omega, z_t, guess[0], rtol)
         if eq is None:
-            return math.nan
+            return math.nan, math.nan
         guess[0] = eq.height_m
-        return eq.towplane_radius_m - orbit_radius_m
+        return float(eq.top_position_m[0]), float(eq.top_position_m[1])
+
+    def residual(r_d: float, rtol=None) -> float:
+        x, y = top_xy(r_d, rtol)
+        return (x * x + y * y - target2) / target2
 
     radii = np.linspace(0.0, r_max, points + 1)
-    values = np.array([residual(r, scan_rtol) for r in radii])
+    tops = np.array([top_xy(r, scan_rtol) for r in radii])
+    values = (tops[:, 0] ** 2 + tops[:, 1] ** 2 - target2) / target2
     brackets: list[tuple[float, float]] = []
+
+    def split_at(k: int, r_mid: float) -> None:
+        value = residual(r_mid, scan_rtol)
+        if math.isfinite(value) and value < 0:
+            brackets.append((radii[k], r_mid))
+            brackets.append((r_mid, radii[k + 1]))
+
     for k in range(points):
         a, b = values[k], values[k + 1]
         if not (math.isfinite(a) and math.isfinite(b)):
@@ -122,6 +137,11 @@ def solve_orbit(
             brackets.append((radii[k], radii[k]))
         elif a * b < 0:
             brackets.append((radii[k], radii[k + 1]))
+        elif a > 0:  # both ends outside the circle: does the chord pass inside it?
+            p, d = tops[k], tops[k + 1] - tops[k]
+            t = float(np.clip(-(p @ d) / max(float(d @ d), 1e-300), 0.0, 1.0))
+            if 0.0 < t < 1.0 and float(np.sum((p + t * d) ** 2)) < 2.0 * target2:
+                split_at(k, radii[k] + t * (radii[k + 1] - radii[k]))
     # close pairs of roots inside one grid interval: look at interior extrema of the residual
     for k in range(1, points):
         a, b, c = values[k - 1], values[k], values[k + 1]

@@ -1,0 +1,114 @@
+"""Resource checks before any work: the memory and the step counts that a job asks for.
+
+A scenario that is valid key by key can still ask for more than a machine has: a plan on a fine
+grid holds several arrays of (samples, n + 1, 3) numbers, a long run logs a row per output step
+and a cable shape per shape step. :func:`check_resources` estimates both before anything is
+computed and refuses (:class:`cosim.errors.InputError`, exit code 2) a job that would need more
+than :func:`memory_budget_bytes` or more than :data:`MAX_HOST_STEPS` host steps, naming the keys
+that set the size.
+
+The plan's estimate counts :data:`PLAN_ARRAYS` arrays of (padded samples, n + 1, 3) float64; the
+measured peak of ``cosim plan`` is 7.5 to 9 such arrays (paper orbit at plan_dt_s = 0.01 and
+0.005 s, the band-limited transition at 0.05 and 0.01 s: resident memory against samples).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from cosim.app.path_commands import PLANNED_KINDS
+from cosim.app.scenario import Scenario
+from cosim.errors import InputError
+from cosim.planning.flatness import PADDING_S
+
+#: Arrays of (padded samples, n + 1, 3) float64 that a plan holds at its peak (module docstring).
+PLAN_ARRAYS = 12
+#: Bytes per time-series row (29 float64 columns) and the overhead of one stored cable shape.
+ROW_BYTES = 29 * 8
+SHAPE_OVERHEAD_BYTES = 200
+#: Most host steps a run may take (at about 50 us a step, some 14 hours).
+MAX_HOST_STEPS = 1_000_000_000
+#: Fraction of the machine's physical memory that one job may ask for.
+MEMORY_FRACTION = 0.5
+
+_GIB = 1024.0**3
+
+
+def memory_budget_bytes() -> float:
+    """The memory one job may use: :data:`MEMORY_FRACTION` of the machine's physical memory [bytes]."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not a POSIX system: assume 8 GiB
+        total = 8 * _GIB
+    return MEMORY_FRACTION * float(total)
+
+
+def plan_memory_bytes(scenario: Scenario) -> float:
+    """Estimated peak memory of the flatness plan of `scenario` [bytes] (module docstring)."""
+    sim = scenario.simulation
+    window = sim.duration_s + 2.0 * PADDING_S  # circles are not padded but round up to whole periods
+    samples = window / sim.plan_dt_s
+    return PLAN_ARRAYS * samples * (scenario.cable.links + 1) * 3 * 8.0
+
+
+def run_memory_bytes(scenario: Scenario) -> float:
+    """Estimated memory of a run's log: its time-series rows and cable shapes [bytes]."""
+    sim = scenario.simulation
+    rows = sim.duration_s / sim.output_dt_s + 2
+    shapes = sim.duration_s / sim.shape_dt_s + 2
+    shape_bytes = (scenario.cable.links + 1) * 3 * 8.0 + SHAPE_OVERHEAD_BYTES
+    return rows * ROW_BYTES + shapes * shape_bytes
+
+
+def check_resources(scenario: Scenario, command: str) -> None:
+    """Refuse a job whose memory or step count is beyond this machine (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    command : {"equilibrium", "plan", "run"}
+
+    Raises
+    ------
+    InputError
+        One line with the estimate, the limit and the keys that set the size.
+    """
+    sim = scenario.simulation
+    budget = memory_budget_bytes()
+    links = scenario.cable.links
+    if command == "plan" or (command == "run" and scenario.path.kind in PLANNED_KINDS):
+        need = plan_memory_bytes(scenario)
+        if need > budget:
+            where = scenario.origin("simulation.plan_dt_s", "simulation.duration_s", "cable.links")
+            raise InputError(
+                f"{where}: the plan of simulation.duration_s = {sim.duration_s:g} s at "
+                f"simulation.plan_dt_s = {sim.plan_dt_s:g} s with cable.links = {links} needs about "
+                f"{_size(need)} of memory, more than the {_size(budget)} allowed (half of this machine's)"
+            )
+    if command == "run":
+        steps = sim.duration_s / sim.dt_s
+        if steps > MAX_HOST_STEPS:
+            raise InputError(
+                f"{scenario.origin('simulation.duration_s', 'simulation.dt_s')}: "
+                f"simulation.duration_s = {sim.duration_s:g} s at simulation.dt_s = "
+                f"{sim.dt_s:g} s is {steps:.3g} host steps, more than {MAX_HOST_STEPS:.0e}"
+            )
+        need = run_memory_bytes(scenario)
+        if need > budget:
+            where = scenario.origin(
+                "simulation.duration_s", "simulation.output_dt_s", "simulation.shape_dt_s", "cable.links"
+            )
+            raise InputError(
+                f"{where}: the run log of simulation.duration_s = {sim.duration_s:g} s "
+                f"(simulation.output_dt_s = {sim.output_dt_s:g} s, "
+                f"simulation.shape_dt_s = {sim.shape_dt_s:g} s, "
+                f"cable.links = {links}) needs about {_size(need)} of memory, "
+                f"more than the {_size(budget)} allowed"
+            )
+
+
+def _size(nbytes: float) -> str:
+    if nbytes >= _GIB:
+        return f"{nbytes / _GIB:.3g} GiB"
+    return f"{nbytes / 1024.0**2:.3g} MiB" if math.isfinite(nbytes) else "unbounded"
