@@ -2,7 +2,7 @@
 
 Exit codes (DESIGN.md section 5): 0 success; 2 bad input (one line on stderr, no traceback);
 1 internal failure, a run that stopped early or a sweep with failed cases; 130 interrupted
-(Ctrl-C: what was computed is kept). ``--json`` prints one strict JSON object on stdout; logs and
+(Ctrl-C or SIGTERM: what was computed is kept). ``--json`` prints one strict JSON object on stdout; logs and
 progress go to stderr. Set ``COSIM_DEBUG=1`` to see the traceback of an internal failure.
 """
 
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Sequence
@@ -98,9 +99,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame) -> None:  # noqa: ARG001 - signal handler API
+    """SIGTERM ends a job as Ctrl-C does: what was computed is written, status ``interrupted``."""
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     args_list = list(sys.argv[1:] if argv is None else argv)
+    if argv is None:  # the command itself (not a call from Python): SIGTERM interrupts like Ctrl-C
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         parser = build_parser()
         if not args_list:

@@ -93,11 +93,12 @@ _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 def safe_name(text: str, default: str = "unnamed") -> str:
     r"""`text` as one safe file-name component: letters, digits, ``.``, ``_`` and ``-`` only.
 
-    Other characters (``/``, ``\\``, spaces, ...) become ``_``; leading dots and dashes are
-    dropped, so that the name can neither climb out of a folder (``..``) nor hide or look like an
-    option. An empty result gives `default`.
+    Other characters (``/``, ``\\``, spaces, ...) and runs of dots become ``_``, and dots, dashes
+    and underscores are stripped from both ends, so that the name can neither climb out of a
+    folder (``..``) nor hide or look like an option. An empty result gives `default`.
     """
-    cleaned = _UNSAFE.sub("_", str(text)).lstrip(".-")
+    cleaned = re.sub(r"\.{2,}", "_", _UNSAFE.sub("_", str(text)))
+    cleaned = re.sub(r"_{2,}", "_", cleaned).strip("._-")
     return cleaned[:120] or default
 
 

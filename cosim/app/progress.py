@@ -52,7 +52,8 @@ class Progress:
         self.label = label
         self.stream = stream or sys.stderr
         self.enabled = enabled
-        self.total = float(total)
+        self.total = total
+        self._whole = isinstance(total, int)  # count whole units (cases), else a fraction
         self.unit = unit
         self.line_interval_s = line_interval_s
         self._n = 0.0
@@ -76,12 +77,15 @@ class Progress:
         if not self.enabled or self._closed:
             return
         n = min(max(float(fraction), 0.0), 1.0) * self.total
+        if self._whole:
+            n = round(n)
         now = time.perf_counter()
         if self._start is None:
             self._start = now
         if self._plain:
             self._n = n
-            if now - self._last_line >= self.line_interval_s or n >= self.total:
+            finished = n >= self.total and self._printed_n < self.total
+            if now - self._last_line >= self.line_interval_s or finished:
                 self._line(now, detail)
             return
         if self._bar is None:

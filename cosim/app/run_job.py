@@ -420,11 +420,15 @@ def orbit_limits_report(scenario: Scenario, plan: OrbitPlan | PathPlan, *, stric
         wind=scenario.environment.wind, atmosphere=scenario.environment.atmosphere,
     )  # fmt: skip
     if not report.feasible:
+        keys = [f"path.{k}" for k in ("radius_m", "period_s")] + [
+            f"towplane.{k}" for k in ("airspeed_m_s", "orbit_radius_m", "max_bank_deg", "min_airspeed_m_s",
+                                      "max_airspeed_m_s", "max_acceleration_m_s2", "max_climb_rate_m_s")
+        ]  # fmt: skip
         orbit = f"the towplane orbit ({geo.radius_m:.1f} m at {plan.airspeed_m_s:.1f} m/s)"
-        line = limits_line(report, orbit)
+        line = f"{scenario.origin(*keys)}: {limits_line(report, orbit)}"
         if strict:
             raise InfeasibleError(line)
-        log(f"warning: flying {line}")
+        log(f"warning: {line}; flying it anyway")
     return report
 
 
@@ -546,7 +550,7 @@ EXIT_INTERRUPTED = 130
 
 def _interrupted_message(record: RunLog) -> str:
     t = float(record.column("t_s")[-1]) if len(record) else 0.0
-    return f"interrupted (Ctrl-C) at t = {t:.3f} s; the data up to then is kept"
+    return f"stopped by the user at t = {t:.3f} s; the data up to then is kept"
 
 
 def _limits_payload(report) -> dict[str, Any]:

@@ -44,12 +44,26 @@ gets ``towplane.orbit_radius_m = V^2 / (g tan(max_bank))`` from its own airspeed
 relative equilibrium (mode ``equilibrium``) meaningful. ``orbit_bank_fraction = f`` does the same
 at the bank f * max_bank, leaving the autopilot (mode ``run``) a margin of bank to correct with.
 
+``--set table.key=value`` on the command line applies to every case, before ``[fixed]`` and the
+case's own keys. The base scenario (with those ``--set`` overrides) and the ``[options]`` are
+checked before any case runs: a bad one is refused (exit code 2).
+
 Execution
 ---------
-Cases run in worker processes, one per core by default (:class:`concurrent.futures.
-ProcessPoolExecutor`), or, with ``--scheduler ADDRESS``, on an existing Dask distributed cluster
-(:class:`distributed.Client`). Both go through the same ``submit`` / ``as_completed`` interface
-(:class:`LocalBackend`, :class:`DaskBackend`) and run the same :func:`run_case`.
+Cases run in worker processes, one per core by default (:class:`LocalBackend`, this module's own
+small pool), or, with ``--scheduler ADDRESS``, on an existing Dask distributed cluster
+(:class:`DaskBackend`). Both have the same ``submit`` / ``results`` interface and run the same
+:func:`run_case`; every path sent to a worker is absolute.
+
+- **A worker that dies** (killed, out of memory) loses only the case it was running: the case is
+  started again once, on a fresh worker, and recorded as ``error`` if its worker dies again.
+  Cases that had not started are not touched.
+- **Workers die with the sweep**: a local worker exits as soon as its parent is gone (Linux
+  ``PR_SET_PDEATHSIG``, and a watch on the parent's pid elsewhere), so killing the sweep leaves
+  no worker running. Ctrl-C stops the sweep (exit code 130) with every finished row kept.
+- **One sweep per folder**: ``DIR/sweep.lock`` is locked (``flock``) while a sweep writes into
+  ``DIR``; a second sweep into the same folder is refused (exit code 2). The lock goes with the
+  process, however it ends.
 
 Output
 ------
@@ -64,11 +78,18 @@ in ``error``. A failing case never stops the others.
 
 The case id is a hash of the mode, the job options and the case's overrides, so a rerun into
 the same directory recognises finished cases and skips them; only ``error`` cases are run
-again. Each case also has ``DIR/cases/<id>/``: the job's own files, ``case.json`` (the row
-and the full payload) and ``attempts.log`` (one line per time the case was started).
+again, and with ``--retry-failed`` also the ``invalid`` ones. ``results.csv`` never holds two
+rows of one case: rows to be computed again are removed before the sweep starts, and at the end
+the file is rewritten in the order of the cases. Each case also has ``DIR/cases/<id>/``: the
+job's own files, ``case.json`` (the row and the full payload) and ``attempts.log`` (one line per
+time the case was started, with the worker's pid).
 
-Plots: ``DIR/sweep_<metric>.png`` heat maps of each plot metric over the two plot axes, with
-infeasible cases boxed (orange) and failed ones crossed out (red).
+Exit code: 0 when every case has an answer (``ok``, ``infeasible``, or some ``invalid``); 1 when
+any case is ``error``, or when no case has an answer; 130 when interrupted.
+
+Plots: ``DIR/sweep_<metric>.png`` (the metric's name made safe for a file name) heat maps of
+each plot metric over the two plot axes, with infeasible cases boxed (orange) and failed ones
+crossed out (red).
 """
 
 from __future__ import annotations
@@ -79,19 +100,21 @@ import itertools
 import json
 import math
 import os
+import signal
+import threading
 import time
+from collections import deque
 from collections.abc import Iterable, Iterator, Mapping
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 from cosim.app.equilibrium_job import equilibrium_job
-from cosim.app.output import JobResult, write_json
+from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.plan_job import plan_job
 from cosim.app.plots import plt, save_figure
-from cosim.app.progress import log
+from cosim.app.progress import Progress, log
 from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
 from cosim.coupling.status import RunStatus
@@ -156,6 +179,19 @@ _TOP_KEYS = {
 }  # fmt: skip
 _TABLES = {"fixed", "grid", "cases", "options", "plot"}
 _OPTIONS = {"equilibrium": {"model", "drogue_radius_m"}, "plan": {"strict"}, "run": {"strict"}}
+#: The check of each job option's value: (test, what it must be).
+_OPTION_CHECKS = {
+    "model": (lambda v: v in ("lumped", "continuum"), "'lumped' or 'continuum'"),
+    "drogue_radius_m": (
+        lambda v: isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0,
+        "a non-negative number of metres",
+    ),
+    "strict": (lambda v: isinstance(v, bool), "true or false"),
+}
+#: Statuses of a case that failed (``--retry-failed`` computes them again).
+FAILED = (CaseStatus.INVALID, CaseStatus.ERROR)
+#: How many times a case is started again after its worker died.
+WORKER_DEATH_RETRIES = 1
 
 
 # --------------------------------------------------------------------------- sweep definition
@@ -190,18 +226,20 @@ class Sweep:
     orbit_bank_fraction: float | None = None
     metrics: tuple[str, ...] = ()
     plot: dict[str, Any] = field(default_factory=dict)
+    overrides: tuple[str, ...] = ()
 
     def specs(self, output: Path) -> list[CaseSpec]:
-        """The case specifications, with stable ids, writing under `output`/cases."""
+        """The case specifications, with stable ids, writing under `output`/cases (absolute paths)."""
         specs = []
+        output = Path(output).resolve()
         for params in self.cases:
             values = {**self.fixed, **params}
-            overrides = tuple(f"{k}={toml_value(v)}" for k, v in values.items())
+            overrides = self.overrides + tuple(f"{k}={toml_value(v)}" for k, v in values.items())
             case_id = case_identifier(self.mode, self.options, overrides, self.orbit_bank_fraction)
             specs.append(
                 CaseSpec(
                     case_id=case_id,
-                    scenario=str(self.scenario),
+                    scenario=str(Path(self.scenario).resolve()),
                     mode=self.mode,
                     overrides=overrides,
                     params=dict(params),
@@ -238,8 +276,15 @@ def case_identifier(
     return "c" + hashlib.sha1(key.encode()).hexdigest()[:12]
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> Sweep:
     """Read and check a sweep file (format in the module docstring).
+
+    Parameters
+    ----------
+    path : path
+        The sweep file.
+    overrides : iterable of str
+        ``table.key=value`` overrides applied to every case (the CLI's ``--set``).
 
     Raises
     ------
@@ -249,6 +294,8 @@ def load_sweep(path: str | Path) -> Sweep:
     file = Path(path)
     if not file.exists():
         raise InputError(f"{file}: no such sweep file")
+    if not file.is_file():
+        raise InputError(f"{file}: not a file")
     data = read_toml(file)
     unknown = set(data) - _TOP_KEYS - _TABLES
     if unknown:
@@ -259,7 +306,11 @@ def load_sweep(path: str | Path) -> Sweep:
     if "scenario" not in data or not isinstance(data["scenario"], str):
         raise InputError(f"{file}: 'scenario' (the base scenario file) is required")
     base = file.parent / data["scenario"]
-    scenario = base if base.exists() else resolve_scenario_path(data["scenario"])
+    scenario = (base if base.exists() else resolve_scenario_path(data["scenario"])).resolve()
+    if not scenario.is_file():
+        raise InputError(f"{file}: scenario {data['scenario']!r} is not a file")
+    overrides = tuple(overrides)
+    load_scenario(scenario, overrides)  # the base scenario must be valid on its own
 
     def table(name: str) -> dict[str, Any]:
         value = data.get(name, {})
@@ -277,6 +328,10 @@ def load_sweep(path: str | Path) -> Sweep:
     bad_options = set(options) - _OPTIONS[mode]
     if bad_options:
         raise InputError(f"{file}: unknown option(s) {', '.join(sorted(bad_options))} for mode '{mode}'")
+    for key, value in options.items():
+        test, what = _OPTION_CHECKS[key]
+        if not test(value):
+            raise InputError(f"{file}: option {key} must be {what}, not {value!r}")
     for key in list(fixed) + list(grid) + [k for c in explicit for k in c]:
         if "." not in key:
             raise InputError(f"{file}: sweep key '{key}' must look like table.key")
@@ -294,6 +349,8 @@ def load_sweep(path: str | Path) -> Sweep:
     clash = set(metrics) & ({"case_id", "status", "error", "elapsed_s", "cpu_s"} | set(parameters))
     if clash:
         raise InputError(f"{file}: metric name(s) {', '.join(sorted(clash))} clash with other columns")
+    if not isinstance(data.get("name", file.stem), str):
+        raise InputError(f"{file}: name must be a string")
     return Sweep(
         name=str(data.get("name", file.stem)),
         source=file,
@@ -307,6 +364,7 @@ def load_sweep(path: str | Path) -> Sweep:
         orbit_bank_fraction=None if fraction is None else float(fraction),
         metrics=tuple(metrics),
         plot=plot,
+        overrides=overrides,
     )
 
 
@@ -413,28 +471,136 @@ def find_metric(payload: Any, name: str) -> Any:
 
 
 # --------------------------------------------------------------------------- backends
+@dataclass
+class Outcome:
+    """What a backend reports for a case: its row, or why its worker gave none."""
+
+    spec: CaseSpec
+    row: dict[str, Any] | None
+    failure: str = ""  # the worker died (or the cluster lost it): the case may be retried
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this worker process end when its parent does (module docstring)."""
+    try:  # Linux: the kernel sends SIGKILL when the parent dies
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+    def watch() -> None:  # everywhere: poll the parent's pid
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(0.5)
+
+    if os.getppid() != parent_pid:  # the parent died before we could ask
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _worker_main(connection, parent_pid: int) -> None:
+    """A local worker: run the cases it is sent until it is sent None."""
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    while True:
+        try:
+            spec = connection.recv()
+        except (EOFError, OSError):
+            return
+        if spec is None:
+            return
+        connection.send(run_case(spec))
+
+
+class _Worker:
+    """One local worker process and its pipe."""
+
+    def __init__(self, context) -> None:
+        parent, child = context.Pipe()
+        self.connection = parent
+        self.process = context.Process(target=_worker_main, args=(child, os.getpid()), daemon=True)
+        self.process.start()
+        child.close()
+        self.spec: CaseSpec | None = None
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        if self.process.is_alive():
+            try:
+                self.connection.send(None)
+            except OSError:
+                pass
+            self.process.join(timeout_s if self.spec is None else 0.0)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join(timeout_s)
+        self.connection.close()
+
+
 class LocalBackend:
-    """Worker processes on this machine (one per core by default)."""
+    """Worker processes on this machine (one per core by default), one case at a time each.
+
+    A worker that dies loses only the case it holds (reported as an :class:`Outcome` with a
+    `failure`) and is replaced; queued cases wait for the next free worker.
+    """
 
     def __init__(self, workers: int | None = None) -> None:
         import multiprocessing
 
         self.workers = workers or os.cpu_count() or 1
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        self._context = multiprocessing.get_context("spawn")
+        self._pool = [_Worker(self._context) for _ in range(self.workers)]
+        self._queue: deque[CaseSpec] = deque()
 
-    def submit(self, fn, arg) -> Future:
-        """Start ``fn(arg)`` in a worker."""
-        return self._pool.submit(fn, arg)
+    def submit(self, spec: CaseSpec) -> None:
+        """Queue a case."""
+        self._queue.append(spec)
+        self._dispatch()
 
-    def as_completed(self, futures: list) -> Iterator:
-        """Yield the futures as they finish."""
-        from concurrent.futures import as_completed
+    def _dispatch(self) -> None:
+        for worker in self._pool:
+            if worker.spec is None and self._queue:
+                worker.spec = self._queue.popleft()
+                worker.connection.send(worker.spec)
 
-        return as_completed(futures)
+    def results(self) -> Iterator[Outcome]:
+        """Yield an :class:`Outcome` as each case ends, until none is queued or running."""
+        from multiprocessing.connection import wait
+
+        while True:
+            busy = [w for w in self._pool if w.spec is not None]
+            if not busy:
+                return
+            waiting = [w.connection for w in busy] + [w.process.sentinel for w in busy]
+            ready = set(wait(waiting, timeout=1.0))
+            for worker in busy:
+                spec = worker.spec
+                if worker.connection in ready or worker.connection.poll():
+                    try:
+                        row = worker.connection.recv()
+                    except (EOFError, OSError):
+                        row = None
+                    if row is not None:
+                        worker.spec = None
+                        self._dispatch()
+                        yield Outcome(spec, row)
+                        continue
+                if worker.process.sentinel in ready or not worker.process.is_alive():
+                    worker.process.join(1.0)
+                    code = worker.process.exitcode
+                    worker.spec = None
+                    worker.connection.close()
+                    self._pool[self._pool.index(worker)] = _Worker(self._context)
+                    self._dispatch()
+                    yield Outcome(spec, None, f"worker process {worker.process.pid} died (exit code {code})")
 
     def close(self) -> None:
-        """Shut the workers down (cancelling cases not started)."""
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        """Stop every worker (those still running a case are killed)."""
+        self._queue.clear()
+        for worker in self._pool:
+            worker.stop()
 
     def describe(self) -> str:
         """One line for the log."""
@@ -445,26 +611,37 @@ class DaskBackend:
     """An existing Dask distributed cluster, reached through its scheduler address."""
 
     def __init__(self, address: str) -> None:
-        from distributed import Client
+        from distributed import Client, as_completed
 
         try:
             self._client = Client(address, timeout="10s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise InputError(f"--scheduler {address}: cannot connect: {exc}") from None
         self.address = address
+        self._futures: dict[Any, CaseSpec] = {}
+        self._done = as_completed()
 
-    def submit(self, fn, arg):
-        """Start ``fn(arg)`` on the cluster."""
-        return self._client.submit(fn, arg, pure=False, key=f"cosim-case-{arg.case_id}-{time.time_ns()}")
+    def submit(self, spec: CaseSpec) -> None:
+        """Start a case on the cluster."""
+        key = f"cosim-case-{spec.case_id}-{time.time_ns()}"
+        future = self._client.submit(run_case, spec, pure=False, key=key)
+        self._futures[future] = spec
+        self._done.add(future)
 
-    def as_completed(self, futures: list) -> Iterator:
-        """Yield the futures as they finish."""
-        from distributed import as_completed
-
-        return iter(as_completed(futures))
+    def results(self) -> Iterator[Outcome]:
+        """Yield an :class:`Outcome` as each case ends."""
+        while self._futures:
+            future = next(self._done)
+            spec = self._futures.pop(future)
+            try:
+                yield Outcome(spec, future.result())
+            except Exception as exc:  # the cluster lost the worker (KilledWorker) or the task failed
+                yield Outcome(spec, None, f"{type(exc).__name__}: {exc}")
 
     def close(self) -> None:
-        """Disconnect from the cluster (the cluster keeps running)."""
+        """Cancel what is left and disconnect from the cluster (the cluster keeps running)."""
+        for future in list(self._futures):
+            future.cancel()
         self._client.close()
 
     def describe(self) -> str:
@@ -473,11 +650,58 @@ class DaskBackend:
         return f"Dask cluster at {self.address} ({workers} worker(s))"
 
 
+# --------------------------------------------------------------------------- the folder
+class FolderLock:
+    """``DIR/sweep.lock``, held (``flock``) while a sweep writes into ``DIR``.
+
+    Raises
+    ------
+    InputError
+        When another process holds it: one line with that sweep's pid.
+    """
+
+    def __init__(self, directory: Path) -> None:
+        import fcntl
+
+        self.path = Path(directory) / "sweep.lock"
+        self._handle = open(self.path, "a+")
+        try:
+            fcntl.flock(self._handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._handle.seek(0)
+            holder = self._handle.read().strip() or "unknown"
+            self._handle.close()
+            raise InputError(
+                f"-o {directory}: another sweep ({holder}) is writing into this folder; wait for it or "
+                "choose another folder"
+            ) from None
+        self._handle.seek(0)
+        self._handle.truncate()
+        self._handle.write(f"pid {os.getpid()}")
+        self._handle.flush()
+
+    def release(self) -> None:
+        """Unlock (the file stays; the lock is what counts)."""
+        if not self._handle.closed:
+            self._handle.close()
+
+
 # --------------------------------------------------------------------------- the results table
 class ResultsTable:
-    """``results.csv``: read what is there, append rows as cases finish (flushed each time)."""
+    """``results.csv``: read what is there, append rows as cases finish (flushed each time).
 
-    def __init__(self, path: Path, columns: list[str]) -> None:
+    Parameters
+    ----------
+    path : Path
+    columns : list of str
+    recompute : iterable of str
+        Statuses whose rows are removed on opening, since their cases are computed again (so that
+        no case ever has two rows).
+    """
+
+    def __init__(
+        self, path: Path, columns: list[str], recompute: Iterable[str] = (CaseStatus.ERROR,)
+    ) -> None:
         self.path = path
         self.columns = columns
         self.rows: dict[str, dict[str, str]] = {}
@@ -491,19 +715,15 @@ class ResultsTable:
                 for row in reader:
                     if row.get("status") in STATUSES and None not in row.values():
                         self.rows[row["case_id"]] = row  # later rows win
-        # rewrite cleanly (drops a torn last line from an interrupted run, duplicates)
-        tmp = path.with_suffix(".csv.tmp")
-        with open(tmp, "w", newline="") as handle:
-            writer = csv.DictWriter(handle, columns)
-            writer.writeheader()
-            writer.writerows(self.rows.values())
-        tmp.replace(path)
+        again = set(recompute)
+        self.rows = {cid: row for cid, row in self.rows.items() if row["status"] not in again}
+        self.rewrite(list(self.rows))  # drops a torn last line, duplicates and rows to recompute
         self._handle = open(path, "a", newline="")
         self._writer = csv.DictWriter(self._handle, columns, extrasaction="ignore")
 
     def finished(self) -> set[str]:
         """Ids of cases a rerun skips."""
-        return {cid for cid, row in self.rows.items() if row["status"] in FINISHED}
+        return set(self.rows)
 
     def append(self, row: Mapping[str, Any]) -> None:
         """Write one row and flush it to disk."""
@@ -513,9 +733,20 @@ class ResultsTable:
         os.fsync(self._handle.fileno())
         self.rows[str(row["case_id"])] = clean
 
+    def rewrite(self, order: list[str]) -> None:
+        """Write the file anew (atomically): the rows of `order` first, in that order, then the others."""
+        ids = [cid for cid in order if cid in self.rows] + sorted(set(self.rows) - set(order))
+        tmp = self.path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, self.columns, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(self.rows[cid] for cid in ids)
+        tmp.replace(self.path)
+
     def close(self) -> None:
         """Close the file."""
-        self._handle.close()
+        if hasattr(self, "_handle"):
+            self._handle.close()
 
 
 def _cell(value: Any) -> str:
@@ -534,6 +765,8 @@ def sweep_job(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
+    overrides: Iterable[str] = (),
+    retry_failed: bool = False,
 ) -> JobResult:
     """Run a sweep (see the module docstring) and return the CLI's :class:`JobResult`.
 
@@ -548,57 +781,64 @@ def sweep_job(
     scheduler : str, optional
         Address of a Dask distributed scheduler (``tcp://host:port``).
     progress : bool
-        One stderr line per finished case.
+        A progress bar with an ETA, and one stderr line per finished case.
+    overrides : iterable of str
+        ``table.key=value`` applied to every case, before the sweep's own keys.
+    retry_failed : bool
+        Compute the ``invalid`` cases again too (``error`` cases always are).
+
+    Returns
+    -------
+    JobResult
+        Exit code 0, 1 when a case errors or no case has an answer, 130 when interrupted.
     """
-    sweep = load_sweep(sweep_file)
+    sweep = load_sweep(sweep_file, overrides)
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, not {workers}")
-    out = Path(output) if output is not None else Path(f"sweep-{sweep.name}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output(Path(output) if output is not None else Path(f"sweep-{safe_name(sweep.name)}"))
     specs = sweep.specs(out)
     ids = [s.case_id for s in specs]
     if len(set(ids)) != len(ids):
         raise InputError(f"{sweep.source}: some cases are identical (same overrides)")
     columns = ["case_id", *sweep.parameters, "status", "error", "elapsed_s", "cpu_s", *sweep.metrics]
-    table = ResultsTable(out / "results.csv", columns)
-    done = table.finished()
-    todo = [s for s in specs if s.case_id not in done]
-    counts = dict.fromkeys(STATUSES, 0)
-    start = time.perf_counter()
+    lock = FolderLock(out)
+    table = None
     backend = None
+    interrupted = False
+    counts = dict.fromkeys(STATUSES, 0)
+    done: set[str] = set()
+    start = time.perf_counter()
     try:
+        table = ResultsTable(out / "results.csv", columns, FAILED if retry_failed else (CaseStatus.ERROR,))
+        done = table.finished() & set(ids)
+        todo = [s for s in specs if s.case_id not in done]
         if todo:
             backend = DaskBackend(scheduler) if scheduler else LocalBackend(workers)
             log(
                 f"sweep {sweep.name}: {len(specs)} case(s), {len(done)} already finished, "
                 f"{len(todo)} to run on {backend.describe()}"
             )
-            futures = {backend.submit(run_case, s): s for s in todo}
-            for k, future in enumerate(backend.as_completed(list(futures)), start=1):
-                spec = futures[future]
-                try:
-                    row = future.result()
-                except Exception as exc:  # the worker itself died
-                    row = {"case_id": spec.case_id, **spec.params}
-                    row.update(status=CaseStatus.ERROR, error=repr(exc))
-                table.append(row)
-                counts[row["status"]] += 1
-                if progress:
-                    params = ", ".join(f"{k2}={v}" for k2, v in spec.params.items())
-                    note = f": {row['error']}" if row.get("error") else ""
-                    log(f"[{k}/{len(todo)}] {spec.case_id} {row['status']} ({params}){note}")
+            _run_cases(backend, todo, table, counts, progress, f"sweep {sweep.name}")
         else:
             log(f"sweep {sweep.name}: all {len(specs)} case(s) already finished")
+    except KeyboardInterrupt:
+        interrupted = True
+        log(f"sweep {sweep.name}: interrupted; the finished rows are kept")
     finally:
         if backend is not None:
             backend.close()
-        table.close()
+        if table is not None:
+            table.close()
+            table.rewrite(ids)
+        lock.release()
     wall = time.perf_counter() - start
     rows = [table.rows[i] for i in ids if i in table.rows]
-    plots = plot_sweep(sweep, rows, out)
+    plots = [] if interrupted else plot_sweep(sweep, rows, out)
     totals = dict.fromkeys(STATUSES, 0)
     for row in rows:
         totals[row["status"]] += 1
+    answered = totals[CaseStatus.OK] + totals[CaseStatus.INFEASIBLE]
+    failed = totals[CaseStatus.ERROR] > 0 or (len(rows) == len(specs) and answered == 0)
     payload = {
         "sweep": sweep.name,
         "mode": sweep.mode,
@@ -606,20 +846,62 @@ def sweep_job(
         "output": str(out),
         "results_csv": str(out / "results.csv"),
         "cases": len(specs),
-        "computed": len(todo),
-        "skipped": len(specs) - len(todo),
+        "computed": sum(counts.values()),
+        "skipped": len(done),
         "status": totals,
         "computed_status": counts,
+        "interrupted": interrupted,
         "wall_time_s": wall,
         "plots": [str(p) for p in plots],
         "rows": rows,
     }
     text = (
-        f"sweep {sweep.name} ({sweep.mode}): {len(specs)} case(s), computed {len(todo)} in {wall:.1f} s; "
-        + ", ".join(f"{k} {v}" for k, v in totals.items())
+        f"sweep {sweep.name} ({sweep.mode}): {len(specs)} case(s), computed {sum(counts.values())} in "
+        f"{wall:.1f} s; " + ", ".join(f"{k} {v}" for k, v in totals.items())
+        + (" (interrupted)" if interrupted else "")
+        + ("; every case failed" if answered == 0 and rows else "")
         + f"\nresults: {out / 'results.csv'}"
     )
-    return JobResult(payload, text, 0)
+    exit_code = 130 if interrupted else (1 if failed else 0)
+    return JobResult(payload, text, exit_code)
+
+
+def _run_cases(
+    backend, todo: list[CaseSpec], table: ResultsTable, counts: dict, progress: bool, label: str
+) -> None:
+    """Run the cases on the backend, appending each row as it comes (counted by status in `counts`).
+
+    A case whose worker died is started once more (:data:`WORKER_DEATH_RETRIES`).
+    """
+    deaths: dict[str, int] = {}
+    bar = Progress(label, enabled=progress, total=len(todo), unit="cases")
+    for spec in todo:
+        backend.submit(spec)
+    finished = 0
+    try:
+        for outcome in backend.results():
+            spec = outcome.spec
+            if outcome.row is None:
+                deaths[spec.case_id] = deaths.get(spec.case_id, 0) + 1
+                if deaths[spec.case_id] <= WORKER_DEATH_RETRIES:
+                    if progress:
+                        bar.write(f"{spec.case_id}: {outcome.failure}; starting it again")
+                    backend.submit(spec)
+                    continue
+                row = {"case_id": spec.case_id, **spec.params, "status": CaseStatus.ERROR,
+                       "error": f"{outcome.failure} (twice)"}  # fmt: skip
+            else:
+                row = outcome.row
+            table.append(row)
+            counts[row["status"]] += 1
+            finished += 1
+            if progress:
+                params = ", ".join(f"{k}={v}" for k, v in spec.params.items())
+                note = f": {row['error']}" if row.get("error") else ""
+                bar.write(f"[{finished}/{len(todo)}] {spec.case_id} {row['status']} ({params}){note}")
+                bar(finished / len(todo))
+    finally:
+        bar.close()
 
 
 # --------------------------------------------------------------------------- plots
@@ -642,7 +924,7 @@ def plot_sweep(sweep: Sweep, rows: list[Mapping[str, str]], output: Path) -> lis
     names = [m for m in sweep.plot.get("metrics", DEFAULT_PLOT_METRICS) if m in sweep.metrics]
     written = []
     for metric in names:
-        target = output / f"sweep_{metric}.png"
+        target = output / f"sweep_{safe_name(metric)}.png"
         if _heat_map(rows, axes[0], axes[1], metric, target, sweep.name):
             written.append(target)
     return written

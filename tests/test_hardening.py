@@ -1,0 +1,381 @@
+"""Hardening (issue 11): what cannot be computed is refused at once, what was computed is kept.
+
+Table-driven: every bad input below must give exit code 2 with one line on stderr that names the
+key or the cause, within 30 s, with nothing written outside the output folder. Then the faults:
+Ctrl-C and SIGKILL during a run, a killed sweep worker, a killed sweep, two sweeps into one
+folder. Subprocesses run small scenarios (prescribed host, short plans) to stay short.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.app import cli
+from cosim.app.output import json_ready, safe_name, to_json
+from cosim.app.progress import Progress
+from cosim.app.sweep_job import load_sweep
+from cosim.coupling.runlog import RunLog
+
+PLAN_SWEEP = """
+name = "hardening"
+scenario = "paper_orbit.toml"
+mode = "plan"
+[fixed]
+"simulation.duration_s" = 32.0
+[grid]
+"path.radius_m" = [9.0, 10.0, 11.0]
+"""
+
+
+def _write(path: Path, text: str | bytes) -> Path:
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+def _sweep_file(tmp: Path, body: str, name: str = "s.toml") -> str:
+    return str(_write(tmp / name, body))
+
+
+# (id, command line (a function of the test folder), what the one line must name)
+BAD_INPUTS = [
+    ("huge-path-radius", lambda t: ["plan", "--set", "path.radius_m=1e7"], "path.radius_m"),
+    ("tiny-period", lambda t: ["plan", "--set", "path.period_s=1e-3"], "path.period_s"),
+    ("a-billion-links", lambda t: ["equilibrium", "--set", "cable.links=1000000000"], "cable.links"),
+    ("links-beyond-int64", lambda t: ["run", "--set", "cable.links=99999999999999999999"], "cable.links"),
+    ("astronomic-cable", lambda t: ["plan", "--set", "cable.length_m=1e300"], "cable.length_m"),
+    ("hypersonic-wind", lambda t: ["run", "--set", "environment.wind.model=uniform",
+                                   "--set", "environment.wind.east_m_s=1e200"], "environment.wind.east_m_s"),
+    ("wind-growing-with-height", lambda t: [
+        "run", "--set", "environment.wind.model=power_law", "--set", "environment.wind.east_m_s=10",
+        "--set", "environment.wind.reference_altitude_m=1", "--set", "environment.wind.exponent=1.9",
+    ], "environment.wind"),
+    ("plan-grid-too-fine", lambda t: ["plan", "--set", "simulation.plan_dt_s=1e-5"], "simulation.plan_dt_s"),
+    ("plan-needs-terabytes", lambda t: ["plan", "--set", "simulation.duration_s=1e7"], "memory"),
+    ("run-log-too-big", lambda t: ["run", "--set", "simulation.duration_s=5e6",
+                                   "--set", "simulation.output_dt_s=0.01"], "memory"),
+    ("duration-1e12", lambda t: ["run", "--set", "simulation.duration_s=1e12"], "simulation.duration_s"),
+    ("non-utf8-file", lambda t: ["plan", str(_write(t / "latin1.toml", b'name = "caf\xe9"\n'))], "UTF-8"),
+    ("unknown-aircraft", lambda t: ["run", "--set", "towplane.model=nope"], "towplane.model"),
+    ("aircraft-path", lambda t: ["run", "--set", "towplane.model=../../etc/x"], "towplane.model"),
+    ("scheduler-not-a-url", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP), "--scheduler", "not a url"],
+     "--scheduler"),
+    ("output-is-a-file", lambda t: ["plan", "-o", str(_write(t / "out", "x"))], "not a directory"),
+    ("output-under-a-file", lambda t: ["run", "-o", str(_write(t / "out", "x") / "sub")], "cannot write"),
+    ("dt-1e-9", lambda t: ["run", "--set", "simulation.dt_s=1e-9"], "simulation.dt_s"),
+    ("duration-1e-3", lambda t: ["run", "--set", "simulation.duration_s=1e-3"], "simulation.duration_s"),
+    ("output-dt-beyond-run", lambda t: ["run", "--set", "simulation.output_dt_s=1e6"], "simulation.output_dt_s"),
+    ("settle-beyond-run", lambda t: ["run", "--set", "simulation.settle_s=1000"], "simulation.settle_s"),
+    ("blend-after-window", lambda t: ["plan", "fig8_band_limited_transition", "--set", "path.start_s=600"],
+     "path.start_s"),
+    ("drogue-underground", lambda t: ["equilibrium", "--set", "cable.length_m=4000"], "below the ground"),
+    ("strict-orbit-beyond-limits", lambda t: ["run", "--strict", "--set", "path.radius_m=60"],
+     "exceeds the towplane limits"),
+    ("strict-plain-orbit-too-tight", lambda t: ["run", "--strict", "--set", "path.kind=orbit",
+                                                "--set", "towplane.orbit_radius_m=60"], "bank_deg"),
+    ("sweep-bad-option", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP.replace('mode = "plan"', (
+        'mode = "equilibrium"\n[options]\nmodel = "magic"')))], "option model"),
+    ("sweep-scenario-is-a-folder", lambda t: ["sweep", _sweep_file(
+        t, PLAN_SWEEP.replace('"paper_orbit.toml"', f'"{t}"'))], "not a file"),
+    ("sweep-bad-set", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP), "--set", "cable.links=0"], "cable.links"),
+    ("unknown-option", lambda t: ["plan", "--frobnicate"], "unrecognized arguments"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("argv", "named"), [pytest.param(a, n, id=i) for i, a, n in BAD_INPUTS])
+def test_bad_input_is_refused_at_once_in_one_line(argv, named, tmp_path, monkeypatch, capsys):
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    args = argv(tmp_path)
+    if "-o" not in args and args[0] != "equilibrium":
+        args += ["-o", str(tmp_path / "out")]
+    before = sorted(tmp_path.rglob("*"))
+    start = time.monotonic()
+    code = cli.main(args)
+    elapsed = time.monotonic() - start
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1, err
+    assert named in lines[0] and lines[0].startswith("cosim: error: ")
+    assert lines[0].count("cosim:") == 1  # not doubled
+    assert "Traceback" not in err
+    assert elapsed < 30.0
+    after = sorted(p for p in tmp_path.rglob("*") if not str(p).startswith(str(tmp_path / "out")))
+    assert after == [p for p in before if not str(p).startswith(str(tmp_path / "out"))] or after == before
+    assert not any(work.iterdir())  # nothing written in the current folder
+
+
+def test_set_errors_name_the_override_and_file_errors_the_file(tmp_path, capsys):
+    assert cli.main(["equilibrium", "--set", "cable.links=0"]) == 2
+    assert capsys.readouterr().err.startswith("cosim: error: --set cable.links=0: cable.links")
+    bad = _write(tmp_path / "bad.toml", "[cable]\nlinks = 0\n")
+    assert cli.main(["equilibrium", str(bad)]) == 2
+    assert capsys.readouterr().err.startswith(f"cosim: error: {bad}: cable.links")
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == "cosim 0.1.0"
+
+
+# --------------------------------------------------------------------------- what is handled
+def test_equilibrium_of_a_transition_gives_both_ends_and_plot_stays_in_output(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "eq"
+    code = cli.main(["equilibrium", "fig8_band_limited_transition", "--plot", "-o", str(out), "--json"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0
+    ends = {s["label"]: s for s in payload["solutions"]}
+    assert set(ends) == {"from", "to"}
+    # DESIGN.md section 3: at 35 m/s the 20 m drogue orbit has a period of about 46.7 s, the 10 m one 32.0 s
+    assert ends["from"]["drogue_radius_m"] == pytest.approx(20.0) and ends["from"]["period_s"] == pytest.approx(
+        46.7, abs=0.1
+    )
+    assert ends["to"]["drogue_radius_m"] == pytest.approx(10.0) and ends["to"]["period_s"] == pytest.approx(
+        32.0, abs=0.1
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["eq"]
+    assert (out / "equilibrium.png").exists() and (out / "equilibrium.json").exists()
+    # --plot without -o goes into runs/<name>/equilibrium, not the current folder
+    assert cli.main(["equilibrium", "--plot"]) == 0
+    capsys.readouterr()
+    assert (tmp_path / "runs" / "paper-orbit" / "equilibrium" / "equilibrium.png").exists()
+
+
+def test_equilibrium_json_has_eigenvalues_phase_error_estimate_and_limits(capsys):
+    assert cli.main(["equilibrium", "--drogue-radius", "60", "--json"]) == 0
+    captured = capsys.readouterr()
+    payload = json.loads(captured.out)
+    [row] = payload["solutions"]
+    lam = np.array(row["eigenvalues"])
+    assert lam.shape == (80, 2)  # 4n eigenvalues of the 20-link chain, [re, im]
+    assert row["max_growth_rate_1_s"] == pytest.approx(lam[:, 0].max())
+    assert -180.0 < row["drogue_phase_deg"] <= 180.0 and row["drogue_side"] in ("same", "opposite")
+    disc = row["discretisation"]
+    assert disc["links"] == 20 and disc["refined_links"] == 40
+    # first-order Richardson: q_inf = 2 q_2n - q_n, the error of q_n is |q_n - q_inf|
+    assert disc["extrapolated_value"] == pytest.approx(2 * disc["refined_value"] - row["towplane_radius_m"])
+    assert disc["relative_error_estimate"] > 0.01 and "discretisation error" in captured.err
+    # the 60 m drogue circle at 32 s needs a towplane at about 129 m/s banked about 69 degrees
+    limits = row["towplane_limits"]
+    assert not limits["feasible"] and {"bank_deg", "airspeed_max_m_s"} <= set(limits["violated"])
+    assert "exceeds its limits" in captured.err
+
+
+def test_continuum_without_a_drogue(capsys):
+    code = cli.main(["equilibrium", "--model", "continuum", "--set", "drogue.mass_kg=0", "--drogue-radius", "10",
+                     "--set", "drogue.drag_coefficient=0", "--json"])  # fmt: skip
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0 and len(payload["solutions"]) == 1
+
+
+def test_orbit_beyond_limits_is_flown_with_a_warning_and_named_in_the_summary(tmp_path, capsys):
+    code = cli.main(["run", "--set", "path.radius_m=60", "--set", "simulation.host=prescribed",
+                     "--set", "simulation.duration_s=10", "-o", str(tmp_path), "--quiet", "--json"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0
+    assert "exceeds the towplane limits" in captured.err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert not summary["limits"]["feasible"] and "bank_deg" in summary["limits"]["violated"]
+    assert summary["limits"]["max_bank_deg"] > 60.0
+
+
+def test_json_ready_and_safe_names():
+    assert to_json({"a": float("nan"), "b": [np.inf, np.float64(1.5)], "c": np.array([1, 2])}).replace(
+        " ", ""
+    ).replace("\n", "") == '{"a":null,"b":[null,1.5],"c":[1,2]}'
+    assert json_ready(complex(1, -2)) == [1.0, -2.0]
+    for name in ("../../etc/passwd", "..", "/abs/x", "a b\\c", ""):
+        safe = safe_name(name)
+        assert "/" not in safe and "\\" not in safe and not safe.startswith(".") and safe
+
+
+def test_scenario_name_with_a_path_stays_in_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = cli.main(["run", "--set", 'name="../../escape"', "--set", "simulation.host=prescribed",
+                     "--set", "simulation.duration_s=2", "--quiet"])  # fmt: skip
+    capsys.readouterr()
+    assert code == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
+    assert (tmp_path / "runs" / "escape" / "summary.json").exists()
+
+
+def test_progress_without_a_terminal_writes_plain_lines_with_an_eta():
+    stream = io.StringIO()
+    bar = Progress("job", stream=stream, line_interval_s=1000.0)
+    for k in range(1, 11):
+        bar(k / 10, f"step {k}")
+    bar(1.0, "done")  # the loop reports its end once more: not drawn twice
+    bar.close()
+    text = stream.getvalue()
+    assert "\r" not in text and "nan" not in text
+    lines = text.splitlines()
+    assert len(lines) == 2 and "10%" in lines[0] and "100%" in lines[1]
+    assert "<" in lines[1]  # elapsed<remaining
+
+
+def test_streamed_run_record_is_the_file_written_at_the_end(tmp_path):
+    log = RunLog(links=2, capacity=4)
+    log.stream_to(tmp_path / "a.csv", tmp_path / "a_shapes.csv")
+    rng = np.random.default_rng(1)
+    for k in range(9):
+        row = log.next_row()
+        row[:] = rng.normal(size=row.size)
+        row[0] = 0.1 * k
+        if k % 3 == 0:
+            log.add_shape(row[0], rng.normal(size=3), rng.normal(size=(2, 3)))
+    log.close()
+    log.write_timeseries(tmp_path / "b.csv")
+    log.write_shapes(tmp_path / "b_shapes.csv")
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    assert (tmp_path / "a_shapes.csv").read_bytes() == (tmp_path / "b_shapes.csv").read_bytes()
+
+
+# --------------------------------------------------------------------------- sweeps
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_sweep_rows_sorted_paths_absolute_failures_exit_1_and_retry(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    body = ('name = "eq"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n[options]\ndrogue_radius_m = 10.0\n'
+            '[grid]\n"path.period_s" = [34.0, 30.0, 32.0]\n"cable.length_m" = [2250.0, -1.0]\n')  # fmt: skip
+    sweep = _write(tmp_path / "eq.toml", body)
+    specs = load_sweep(sweep).specs(Path("relative"))
+    assert all(Path(s.scenario).is_absolute() and Path(s.output).is_absolute() for s in specs)
+    assert cli.main(["sweep", "eq.toml", "-o", "out", "--workers", "2", "--quiet"]) == 0  # 3 ok, 3 invalid
+    rows = _rows(tmp_path / "out" / "results.csv")
+    assert [r["case_id"] for r in rows] == [s.case_id for s in specs]  # in case order
+    invalid = [r["case_id"] for r in rows if r["status"] == "invalid"]
+    assert len(invalid) == 3
+    # a rerun skips the invalid cases (no worker is started); --retry-failed computes them again,
+    # without a second row
+    assert cli.main(["sweep", "eq.toml", "-o", "out", "--quiet"]) == 0
+    assert cli.main(["sweep", "eq.toml", "-o", "out", "--quiet", "--retry-failed", "--workers", "1"]) == 0
+    rows = _rows(tmp_path / "out" / "results.csv")
+    assert [r["case_id"] for r in rows] == [s.case_id for s in specs]
+    for cid in invalid:
+        assert len((tmp_path / "out" / "cases" / cid / "attempts.log").read_text().splitlines()) == 2
+    # --set applies to every case; a sweep whose every case fails exits 1
+    assert cli.main(["sweep", "eq.toml", "-o", "bad", "--quiet", "--set", "drogue.mass_kg=-1"]) == 2  # the base
+    all_bad = _write(tmp_path / "bad.toml", body.replace("2250.0, -1.0", "-2.0, -1.0"))
+    assert cli.main(["sweep", str(all_bad), "-o", "bad", "--quiet", "--workers", "1"]) == 1
+    capsys.readouterr()
+
+
+def _cli(*args: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "cosim.app.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs,
+    )  # fmt: skip
+
+
+def _wait_for(condition, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)
+
+
+def _data_rows(path: Path) -> int:
+    return sum(1 for _ in open(path)) - 1 if path.exists() else 0
+
+
+RUN = ["run", "--set", "simulation.host=prescribed", "--set", "simulation.duration_s=3000", "--quiet"]
+
+
+def test_ctrl_c_stops_a_run_with_status_interrupted_and_keeps_its_rows(tmp_path):
+    proc = _cli(*RUN, "-o", str(tmp_path), "--json")
+    series = tmp_path / "timeseries.csv"
+    _wait_for(lambda: _data_rows(series) > 20)
+    seen = _data_rows(series)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    def refuse(name):
+        raise ValueError(f"not strict JSON: {name}")
+
+    summary = json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
+    assert summary["status"] == "interrupted" and json.loads(out, parse_constant=refuse)["status"] == "interrupted"
+    rows = _data_rows(series)
+    assert rows >= seen
+    t = np.loadtxt(series, delimiter=",", skiprows=1, usecols=0)
+    assert t.size == rows and 0 < t[-1] < 3000.0 and np.all(np.diff(t) > 0)
+
+
+def test_a_killed_run_leaves_its_rows_so_far(tmp_path):
+    proc = _cli(*RUN, "-o", str(tmp_path))
+    series = tmp_path / "timeseries.csv"
+    _wait_for(lambda: _data_rows(series) > 20)
+    proc.kill()
+    proc.communicate(timeout=30)
+    t = np.loadtxt(series, delimiter=",", skiprows=1, usecols=0, ndmin=1)
+    assert t.size >= 20 and np.all(np.diff(t) > 0)
+
+
+def _first_worker_pid(out: Path) -> int:
+    _wait_for(lambda: glob.glob(str(out / "cases" / "*" / "attempts.log")))
+    log = glob.glob(str(out / "cases" / "*" / "attempts.log"))[0]
+    _wait_for(lambda: "pid=" in Path(log).read_text())
+    return int(Path(log).read_text().split("pid=")[1].split()[0])
+
+
+def test_a_killed_worker_loses_only_its_case_and_a_second_sweep_is_refused(tmp_path, capsys):
+    sweep = _write(tmp_path / "s.toml", PLAN_SWEEP)
+    out = tmp_path / "out"
+    proc = _cli("sweep", str(sweep), "-o", str(out), "--workers", "2")
+    worker = _first_worker_pid(out)
+    # the folder is the first sweep's while it runs
+    assert cli.main(["sweep", str(sweep), "-o", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "another sweep" in err and f"pid {proc.pid}" in err and len(err.strip().splitlines()) == 1
+    os.kill(worker, signal.SIGKILL)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert "died" in err and "starting it again" in err
+    rows = _rows(out / "results.csv")
+    assert len(rows) == 3 and len({r["case_id"] for r in rows}) == 3
+    assert all(r["status"] in ("ok", "infeasible") for r in rows)
+    attempts = sorted(len(Path(p).read_text().splitlines()) for p in glob.glob(str(out / "cases/*/attempts.log")))
+    assert attempts == [1, 1, 2]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process tree from /proc")
+def test_workers_die_with_a_killed_sweep(tmp_path):
+    sweep = _write(tmp_path / "s.toml", PLAN_SWEEP)
+    out = tmp_path / "out"
+    proc = _cli("sweep", str(sweep), "-o", str(out), "--workers", "2")
+    worker = _first_worker_pid(out)
+    children = [int(c) for c in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+    assert worker in children
+    proc.kill()
+    proc.communicate(timeout=30)
+    _wait_for(lambda: not any(_alive(c) for c in children), timeout_s=10.0)
