@@ -78,7 +78,8 @@ BAD_INPUTS = [
     ("output-under-a-file", lambda t: ["run", "-o", str(_write(t / "out", "x") / "sub")], "cannot write"),
     ("dt-1e-9", lambda t: ["run", "--set", "simulation.dt_s=1e-9"], "simulation.dt_s"),
     ("duration-1e-3", lambda t: ["run", "--set", "simulation.duration_s=1e-3"], "simulation.duration_s"),
-    ("output-dt-beyond-run", lambda t: ["run", "--set", "simulation.output_dt_s=1e6"], "simulation.output_dt_s"),
+    ("output-dt-beyond-run", lambda t: ["run", "--set", "simulation.output_dt_s=1e6"],
+     "simulation.output_dt_s"),
     ("settle-beyond-run", lambda t: ["run", "--set", "simulation.settle_s=1000"], "simulation.settle_s"),
     ("blend-after-window", lambda t: ["plan", "fig8_band_limited_transition", "--set", "path.start_s=600"],
      "path.start_s"),
@@ -91,7 +92,8 @@ BAD_INPUTS = [
         'mode = "equilibrium"\n[options]\nmodel = "magic"')))], "option model"),
     ("sweep-scenario-is-a-folder", lambda t: ["sweep", _sweep_file(
         t, PLAN_SWEEP.replace('"paper_orbit.toml"', f'"{t}"'))], "not a file"),
-    ("sweep-bad-set", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP), "--set", "cable.links=0"], "cable.links"),
+    ("sweep-bad-set", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP), "--set", "cable.links=0"],
+     "cable.links"),
     ("unknown-option", lambda t: ["plan", "--frobnicate"], "unrecognized arguments"),
 ]  # fmt: skip
 
@@ -146,12 +148,10 @@ def test_equilibrium_of_a_transition_gives_both_ends_and_plot_stays_in_output(tm
     ends = {s["label"]: s for s in payload["solutions"]}
     assert set(ends) == {"from", "to"}
     # DESIGN.md section 3: at 35 m/s the 20 m drogue orbit has a period of about 46.7 s, the 10 m one 32.0 s
-    assert ends["from"]["drogue_radius_m"] == pytest.approx(20.0) and ends["from"]["period_s"] == pytest.approx(
-        46.7, abs=0.1
-    )
-    assert ends["to"]["drogue_radius_m"] == pytest.approx(10.0) and ends["to"]["period_s"] == pytest.approx(
-        32.0, abs=0.1
-    )
+    assert ends["from"]["drogue_radius_m"] == pytest.approx(20.0)
+    assert ends["from"]["period_s"] == pytest.approx(46.7, abs=0.1)
+    assert ends["to"]["drogue_radius_m"] == pytest.approx(10.0)
+    assert ends["to"]["period_s"] == pytest.approx(32.0, abs=0.1)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["eq"]
     assert (out / "equilibrium.png").exists() and (out / "equilibrium.json").exists()
     # --plot without -o goes into runs/<name>/equilibrium, not the current folder
@@ -181,15 +181,16 @@ def test_equilibrium_json_has_eigenvalues_phase_error_estimate_and_limits(capsys
 
 
 def test_continuum_without_a_drogue(capsys):
-    code = cli.main(["equilibrium", "--model", "continuum", "--set", "drogue.mass_kg=0", "--drogue-radius", "10",
-                     "--set", "drogue.drag_coefficient=0", "--json"])  # fmt: skip
+    code = cli.main(["equilibrium", "--model", "continuum", "--drogue-radius", "10", "--json",
+                     "--set", "drogue.mass_kg=0", "--set", "drogue.drag_coefficient=0"])  # fmt: skip
     payload = json.loads(capsys.readouterr().out)
     assert code == 0 and len(payload["solutions"]) == 1
 
 
 def test_orbit_beyond_limits_is_flown_with_a_warning_and_named_in_the_summary(tmp_path, capsys):
     code = cli.main(["run", "--set", "path.radius_m=60", "--set", "simulation.host=prescribed",
-                     "--set", "simulation.duration_s=10", "-o", str(tmp_path), "--quiet", "--json"])  # fmt: skip
+                     "--set", "simulation.duration_s=10", "-o", str(tmp_path), "--quiet",
+                     "--json"])  # fmt: skip
     captured = capsys.readouterr()
     assert code == 0
     assert "exceeds the towplane limits" in captured.err
@@ -257,7 +258,8 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 def test_sweep_rows_sorted_paths_absolute_failures_exit_1_and_retry(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    body = ('name = "eq"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n[options]\ndrogue_radius_m = 10.0\n'
+    body = ('name = "eq"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n'
+            '[options]\ndrogue_radius_m = 10.0\n'
             '[grid]\n"path.period_s" = [34.0, 30.0, 32.0]\n"cable.length_m" = [2250.0, -1.0]\n')  # fmt: skip
     sweep = _write(tmp_path / "eq.toml", body)
     specs = load_sweep(sweep).specs(Path("relative"))
@@ -275,8 +277,9 @@ def test_sweep_rows_sorted_paths_absolute_failures_exit_1_and_retry(tmp_path, mo
     assert [r["case_id"] for r in rows] == [s.case_id for s in specs]
     for cid in invalid:
         assert len((tmp_path / "out" / "cases" / cid / "attempts.log").read_text().splitlines()) == 2
-    # --set applies to every case; a sweep whose every case fails exits 1
-    assert cli.main(["sweep", "eq.toml", "-o", "bad", "--quiet", "--set", "drogue.mass_kg=-1"]) == 2  # the base
+    # a sweep whose every case fails exits 1
+    # --set applies to every case and the base scenario is checked first
+    assert cli.main(["sweep", "eq.toml", "-o", "bad", "--quiet", "--set", "drogue.mass_kg=-1"]) == 2
     all_bad = _write(tmp_path / "bad.toml", body.replace("2250.0, -1.0", "-2.0, -1.0"))
     assert cli.main(["sweep", str(all_bad), "-o", "bad", "--quiet", "--workers", "1"]) == 1
     capsys.readouterr()
@@ -316,7 +319,8 @@ def test_ctrl_c_stops_a_run_with_status_interrupted_and_keeps_its_rows(tmp_path)
         raise ValueError(f"not strict JSON: {name}")
 
     summary = json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
-    assert summary["status"] == "interrupted" and json.loads(out, parse_constant=refuse)["status"] == "interrupted"
+    assert summary["status"] == "interrupted"
+    assert json.loads(out, parse_constant=refuse)["status"] == "interrupted"
     rows = _data_rows(series)
     assert rows >= seen
     t = np.loadtxt(series, delimiter=",", skiprows=1, usecols=0)
@@ -356,7 +360,8 @@ def test_a_killed_worker_loses_only_its_case_and_a_second_sweep_is_refused(tmp_p
     rows = _rows(out / "results.csv")
     assert len(rows) == 3 and len({r["case_id"] for r in rows}) == 3
     assert all(r["status"] in ("ok", "infeasible") for r in rows)
-    attempts = sorted(len(Path(p).read_text().splitlines()) for p in glob.glob(str(out / "cases/*/attempts.log")))
+    logs = glob.glob(str(out / "cases/*/attempts.log"))
+    attempts = sorted(len(Path(p).read_text().splitlines()) for p in logs)
     assert attempts == [1, 1, 2]
 
 
