@@ -277,9 +277,9 @@ def test_sweep_rows_sorted_paths_absolute_failures_exit_1_and_retry(tmp_path, mo
     assert [r["case_id"] for r in rows] == [s.case_id for s in specs]
     for cid in invalid:
         assert len((tmp_path / "out" / "cases" / cid / "attempts.log").read_text().splitlines()) == 2
-    # a sweep whose every case fails exits 1
     # --set applies to every case and the base scenario is checked first
     assert cli.main(["sweep", "eq.toml", "-o", "bad", "--quiet", "--set", "drogue.mass_kg=-1"]) == 2
+    # a sweep whose every case fails exits 1
     all_bad = _write(tmp_path / "bad.toml", body.replace("2250.0, -1.0", "-2.0, -1.0"))
     assert cli.main(["sweep", str(all_bad), "-o", "bad", "--quiet", "--workers", "1"]) == 1
     capsys.readouterr()
