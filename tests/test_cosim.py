@@ -187,10 +187,12 @@ def test_run_job_writes_everything(tmp_path):
         assert (tmp_path / f"{name}.png").stat().st_size > 1000
 
 
-def test_run_that_hits_the_ground_exits_1_and_keeps_files(tmp_path):
-    # The paper cable (2190 m deep in equilibrium) under a towplane at 1500 m: drogue below ground.
+def test_run_whose_equilibrium_is_below_the_ground_is_refused_before_flying(tmp_path):
+    # The paper cable (2190 m deep in equilibrium) under a towplane at 1500 m: drogue below ground
+    # (issue 11: refused as bad input, exit code 2, before anything is written).
+    from cosim.errors import InputError
+
     s = load_scenario(None, ["environment.altitude_m=1500", "simulation.duration_s=20"])
-    result = run_job(s, output=tmp_path, progress=False, host="prescribed", plots=False)
-    assert result.exit_code == 1
-    assert result.payload["status"] == "ground"
-    assert (tmp_path / "timeseries.csv").exists() and (tmp_path / "summary.json").exists()
+    with pytest.raises(InputError, match="below the ground"):
+        run_job(s, output=tmp_path, progress=False, host="prescribed", plots=False)
+    assert not (tmp_path / "timeseries.csv").exists() and not (tmp_path / "summary.json").exists()

@@ -12,7 +12,7 @@ What is answered, by the scenario's ``[path] kind`` and the options:
 Every answer carries:
 
 - ``eigenvalues`` of the lumped equilibrium in the rotating frame (``[re, im]`` pairs, 1/s, by
-  decreasing real part) and ``stable``;
+  decreasing real part) and ``stable`` (up to :data:`STABILITY_MAX_LINKS` links; null beyond);
 - ``drogue_phase_deg``: the drogue's angle about the axis from the tow point, positive ahead in
   the direction of rotation, in (-180, 180]; ``drogue_side`` is ``same`` or ``opposite`` (beyond
   90 degrees the drogue circles on the far side of the axis);
@@ -54,6 +54,8 @@ from cosim.planning.paths import equilibrium_at_airspeed
 ERROR_WARNING = 0.01
 #: The continuum's error estimate loosens its ODE tolerance by this factor.
 CONTINUUM_RTOL_FACTOR = 100.0
+#: Eigenvalues are computed up to this many links (their cost grows as n^3: some seconds here).
+STABILITY_MAX_LINKS = 300
 
 
 @dataclass
@@ -128,6 +130,10 @@ def equilibrium_job(
     }
     if not rows:
         payload["note"] = f"no relative equilibrium ({model} model) matches this request"
+    elif model == "lumped" and not _with_stability(scenario):
+        payload["note"] = (f"eigenvalues not computed above {STABILITY_MAX_LINKS} links (their cost grows as "
+                           "n^3); stable is null")  # fmt: skip
+        log(f"note: {payload['note']}")
     if directory is not None:
         write_json(directory / "equilibrium.json", payload)
     if plot:
@@ -174,7 +180,7 @@ def _answers(scenario: Scenario, model: str, drogue_radius_m: float | None) -> t
                    "from_radius_m": command.from_radius_m, "to_radius_m": command.to_radius_m}  # fmt: skip
         return request, answers
     solutions = eq.solve_orbit(_model_arg(scenario, model), tp.airspeed_m_s, tp.orbit_radius_m, altitude,
-                               kind=model)  # fmt: skip
+                               kind=model, stability=_with_stability(scenario))  # fmt: skip
     if tp.direction < 0:
         solutions = [_mirrored(s) for s in solutions]
     request = {
@@ -184,16 +190,37 @@ def _answers(scenario: Scenario, model: str, drogue_radius_m: float | None) -> t
         "period_s": 2 * math.pi * tp.orbit_radius_m / tp.airspeed_m_s,
     }
     answers = [Answer(s, f"equilibrium {k + 1}", "drogue_radius_m") for k, s in enumerate(solutions)]
-    if model == "lumped" and solutions:  # the same scan with twice the links, paired with these
-        fine_model = refined_model(scenario.cable_model())
-        fine = eq.solve_orbit(fine_model, tp.airspeed_m_s, tp.orbit_radius_m, altitude,
-                              stability=False)  # fmt: skip
-        if tp.direction < 0:
-            fine = [_mirrored(s) for s in fine]
-        for answer, match in zip(answers, match_refined(solutions, fine), strict=True):
-            answer.fine_searched = True
-            answer.fine_value = None if match is None else float(match.drogue_radius_m)
+    if model == "lumped" and solutions:
+        _follow_to_finer(scenario, answers)
     return request, answers
+
+
+def _follow_to_finer(scenario: Scenario, answers: list[Answer]) -> None:
+    """Each orbit answer's counterpart with twice the links: a local search from it, else a full scan."""
+    tp = scenario.towplane
+    altitude = scenario.environment.altitude_m
+    fine_model = refined_model(scenario.cable_model())
+    lost = []
+    for answer in answers:
+        sol = answer.solution
+        side = tp.direction * sol.phase_lead_rad  # the counter-clockwise solution's phase
+        found = eq.nearest_orbit_solution(fine_model, tp.airspeed_m_s, tp.orbit_radius_m, altitude,
+                                          sol.drogue_radius_m, same_side_as=side)  # fmt: skip
+        answer.fine_searched = True
+        answer.fine_value = None if found is None else float(found.drogue_radius_m)
+        if found is None:
+            lost.append(answer)
+    if lost:  # a full scan with twice the links, paired with the coarse solutions
+        fine = eq.solve_orbit(fine_model, tp.airspeed_m_s, tp.orbit_radius_m, altitude, stability=False)
+        coarse = [a.solution for a in answers]
+        for answer, match in zip(answers, match_refined(coarse, fine), strict=True):
+            if answer in lost:
+                answer.fine_value = None if match is None else float(match.drogue_radius_m)
+
+
+def _with_stability(scenario: Scenario) -> bool:
+    """Eigenvalues are computed up to :data:`STABILITY_MAX_LINKS` links."""
+    return scenario.cable.links <= STABILITY_MAX_LINKS
 
 
 def _model_arg(scenario: Scenario, model: str):
@@ -208,7 +235,8 @@ def _from_drogue(scenario: Scenario, model: str, radius: float, omega: float, rt
     altitude = scenario.environment.altitude_m
     try:
         if model == "lumped":
-            return eq.lumped_from_drogue(scenario.cable_model(), radius, omega, altitude, stability=True)
+            return eq.lumped_from_drogue(scenario.cable_model(), radius, omega, altitude,
+                                         stability=_with_stability(scenario))  # fmt: skip
         return eq.continuum_from_drogue(scenario.cable, scenario.drogue, scenario.environment.atmosphere,
                                         radius, omega, altitude, rtol=rtol or 1e-11)  # fmt: skip
     except ValueError as exc:
@@ -223,7 +251,7 @@ def _at_airspeed(scenario: Scenario, cable_model, radius: float, stability: bool
         raise InputError(f"{scenario.source}: {exc}") from None
     if scenario.towplane.direction < 0:
         sol = _mirrored(sol, cable_model)
-    if stability:
+    if stability and _with_stability(scenario):
         sol.eigenvalues = eq.lumped_stability(cable_model, sol)
         sol.stable = eq.is_stable(sol.eigenvalues)
     return sol

@@ -36,13 +36,14 @@ from cosim.app.path_commands import (
 )
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
-from cosim.app.resources import check_resources
+from cosim.app.resources import MAX_REPLAY_LINK_STEPS, check_resources
 from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
+from cosim.physics.cable.stepping import substeps
 from cosim.physics.equilibrium import lumped_from_drogue
 from cosim.planning import paths
-from cosim.planning.flatness import invert
+from cosim.planning.flatness import cutoff_frequencies, invert
 from cosim.planning.limits import check_limits, limits_from_scenario
 from cosim.planning.planner import fastest_transition
 from cosim.planning.replay import replay
@@ -188,6 +189,7 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
         f"plan: inverting {path.__class__.__name__} on {window[0]:g}..{window[1]:g} s at dt {window[2]:.4g} s"
     )
     trajectory = invert(path, model, window, towplane_altitude_m=scenario.environment.altitude_m)
+    check_replay_cost(scenario, trajectory, model, replay_dt_s)
     log("plan: replaying the towplane path through the forward cable model")
     report = replay(trajectory, scenario.cable_model(), dt_s=replay_dt_s)
     limits = check_limits(
@@ -199,6 +201,41 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
     plan = Plan(path, trajectory, report, limits, planner=planner)
     plan.equilibrium_comparison = equilibrium_comparison(scenario, plan)
     return plan
+
+
+def replay_rk4_steps(trajectory, model, dt_s: float | None = None) -> tuple[float, float, float]:
+    """What the replay of a plan will cost: (RK4 steps, the cable's fastest rate [rad/s], tension [N]).
+
+    The forward model sub-steps each replay step so that its RK4 stays stable at the fastest link
+    cut-off 2 sqrt(tau/(m l)) (:mod:`cosim.physics.cable.stepping`); the largest planned tension
+    of each link gives that rate.
+    """
+    dt = trajectory.dt_s if dt_s is None else float(dt_s)
+    tau = np.nanmax(np.abs(np.asarray(trajectory.tensions_N, float)), axis=0)
+    rates = cutoff_frequencies(model, np.where(np.isfinite(tau), tau, 0.0))
+    worst = int(np.argmax(rates))
+    steps = (trajectory.time_s[-1] - trajectory.time_s[0]) / dt
+    return steps * substeps(dt, float(rates[worst])), float(rates[worst]), float(tau[worst])
+
+
+def check_replay_cost(scenario: Scenario, trajectory, model, dt_s: float | None = None) -> None:
+    """Refuse a replay of more than :data:`cosim.app.resources.MAX_REPLAY_LINK_STEPS` (RK4 steps times links).
+
+    :func:`cosim.app.resources.check_resources` refused what the hanging cable's stiffness already
+    rules out; this check uses the plan's own tensions.
+
+    Raises
+    ------
+    InputError
+        With the estimate and the tension that makes the cable this stiff.
+    """
+    steps, rate, tension = replay_rk4_steps(trajectory, model, dt_s)
+    if steps * model.links > MAX_REPLAY_LINK_STEPS:
+        raise InputError(
+            f"{scenario.source}: the plan's tensions (up to {tension:.3g} N) make the cable stiff "
+            f"({rate:.3g} rad/s): replaying it would take {steps:.3g} RK4 steps of {model.links} links, "
+            f"more than {MAX_REPLAY_LINK_STEPS:.0e} link-steps; the request is beyond what this cable can do"
+        )
 
 
 def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | None:

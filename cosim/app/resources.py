@@ -17,9 +17,12 @@ from __future__ import annotations
 import math
 import os
 
-from cosim.app.path_commands import PLANNED_KINDS
+import numpy as np
+
+from cosim.app.path_commands import PLANNED_KINDS, CircleCommand
 from cosim.app.scenario import Scenario
 from cosim.errors import InputError
+from cosim.physics.cable.stepping import link_cutoff_rad_s, substeps
 from cosim.planning.flatness import PADDING_S
 
 #: Arrays of (padded samples, n + 1, 3) float64 that a plan holds at its peak (module docstring).
@@ -31,6 +34,14 @@ SHAPE_OVERHEAD_BYTES = 200
 MAX_HOST_STEPS = 1_000_000_000
 #: Fraction of the machine's physical memory that one job may ask for.
 MEMORY_FRACTION = 0.5
+#: Most samples of a plan (padding included): the inverse then takes some 20 s and its replay minutes.
+MAX_PLAN_SAMPLES = 1_000_000
+#: Most RK4 steps times links of a plan's replay: about 11 us each (the paper orbit's replay at
+#: plan_dt_s = 0.01 s: 3.8e5 link-steps in 4.2 s), so some four minutes.
+MAX_REPLAY_LINK_STEPS = 2.0e7
+#: Most RK4 steps times links of a run's cable: about 0.6 us each (12 us per step at 20 links,
+#: README), so some fifty minutes.
+MAX_RUN_LINK_STEPS = 5.0e9
 
 _GIB = 1024.0**3
 
@@ -44,12 +55,20 @@ def memory_budget_bytes() -> float:
     return MEMORY_FRACTION * float(total)
 
 
+def plan_samples(scenario: Scenario) -> float:
+    """Samples of the plan's grid: whole periods of a circle; a transition's window and its padding."""
+    sim = scenario.simulation
+    command = scenario.path
+    if isinstance(command, CircleCommand):  # rounded up to whole periods, not padded
+        window = max(1, math.ceil(sim.duration_s / command.period_s - 1e-9)) * command.period_s
+    else:
+        window = sim.duration_s + 2.0 * PADDING_S
+    return window / sim.plan_dt_s
+
+
 def plan_memory_bytes(scenario: Scenario) -> float:
     """Estimated peak memory of the flatness plan of `scenario` [bytes] (module docstring)."""
-    sim = scenario.simulation
-    window = sim.duration_s + 2.0 * PADDING_S  # circles are not padded but round up to whole periods
-    samples = window / sim.plan_dt_s
-    return PLAN_ARRAYS * samples * (scenario.cable.links + 1) * 3 * 8.0
+    return PLAN_ARRAYS * plan_samples(scenario) * (scenario.cable.links + 1) * 3 * 8.0
 
 
 def run_memory_bytes(scenario: Scenario) -> float:
@@ -59,6 +78,28 @@ def run_memory_bytes(scenario: Scenario) -> float:
     shapes = sim.duration_s / sim.shape_dt_s + 2
     shape_bytes = (scenario.cable.links + 1) * 3 * 8.0 + SHAPE_OVERHEAD_BYTES
     return rows * ROW_BYTES + shapes * shape_bytes
+
+
+def hanging_rate_rad_s(scenario: Scenario) -> float:
+    """The cable's fastest rate hanging at rest: the largest cut-off 2 sqrt(tau/(m l)) [rad/s].
+
+    Each link carries at least the weight below it in any steady orbit, so this rate is a lower
+    bound of the rate that sets the RK4 sub-steps of a plan's replay and of a run.
+    """
+    model = scenario.cable_model()
+    masses = np.asarray(model.masses_kg, float)
+    tension = model.gravity * np.cumsum(masses[::-1])[::-1]  # link j carries nodes j..n
+    return float(np.max(link_cutoff_rad_s(tension, masses, model.link_length_m)))
+
+
+def _stiffness_line(scenario: Scenario, steps: float, what: str, limit: float) -> str:
+    where = scenario.origin("cable.length_m", "cable.links", "drogue.mass_kg", "cable.linear_density_kg_m")
+    return (
+        f"{where}: the cable (cable.length_m = {scenario.cable.length_m:g} m in cable.links = "
+        f"{scenario.cable.links}) is so stiff ({hanging_rate_rad_s(scenario):.3g} rad/s hanging at rest) "
+        f"that {what} would take {steps:.3g} RK4 steps of {scenario.cable.links} links, "
+        f"more than {limit:.0e} link-steps"
+    )
 
 
 def check_resources(scenario: Scenario, command: str) -> None:
@@ -78,6 +119,18 @@ def check_resources(scenario: Scenario, command: str) -> None:
     budget = memory_budget_bytes()
     links = scenario.cable.links
     if command == "plan" or (command == "run" and scenario.path.kind in PLANNED_KINDS):
+        samples = plan_samples(scenario)
+        if samples > MAX_PLAN_SAMPLES:
+            where = scenario.origin("simulation.plan_dt_s", "simulation.duration_s", "path.period_s")
+            raise InputError(
+                f"{where}: the plan would have {samples:.3g} samples (simulation.duration_s = "
+                f"{sim.duration_s:g} s, whole drogue periods for a circle, at simulation.plan_dt_s = "
+                f"{sim.plan_dt_s:g} s), more than {MAX_PLAN_SAMPLES:.0e}"
+            )
+        dt = sim.plan_dt_s
+        replay = plan_samples(scenario) * substeps(dt, hanging_rate_rad_s(scenario))
+        if replay * links > MAX_REPLAY_LINK_STEPS:
+            raise InputError(_stiffness_line(scenario, replay, "replaying the plan", MAX_REPLAY_LINK_STEPS))
         need = plan_memory_bytes(scenario)
         if need > budget:
             where = scenario.origin("simulation.plan_dt_s", "simulation.duration_s", "cable.links")
@@ -94,6 +147,9 @@ def check_resources(scenario: Scenario, command: str) -> None:
                 f"simulation.duration_s = {sim.duration_s:g} s at simulation.dt_s = "
                 f"{sim.dt_s:g} s is {steps:.3g} host steps, more than {MAX_HOST_STEPS:.0e}"
             )
+        cable_steps = steps * substeps(sim.dt_s, hanging_rate_rad_s(scenario))
+        if cable_steps * links > MAX_RUN_LINK_STEPS:
+            raise InputError(_stiffness_line(scenario, cable_steps, "the run", MAX_RUN_LINK_STEPS))
         need = run_memory_bytes(scenario)
         if need > budget:
             where = scenario.origin(

@@ -9,7 +9,7 @@
 
 from cosim.physics.equilibrium.continuum import continuum_from_drogue
 from cosim.physics.equilibrium.lumped import lumped_from_drogue
-from cosim.physics.equilibrium.orbit import orbit_for_drogue, solve_orbit
+from cosim.physics.equilibrium.orbit import nearest_orbit_solution, orbit_for_drogue, solve_orbit
 from cosim.physics.equilibrium.solution import RelativeEquilibrium
 from cosim.physics.equilibrium.stability import (
     constraint_jacobian,
@@ -25,6 +25,7 @@ __all__ = [
     "is_stable",
     "lumped_from_drogue",
     "lumped_stability",
+    "nearest_orbit_solution",
     "orbit_for_drogue",
     "rotating_frame_accelerations",
     "solve_orbit",

@@ -182,6 +182,77 @@ def solve_orbit(
     return solutions
 
 
+def nearest_orbit_solution(
+    model: CableModel,
+    airspeed_m_s: float,
+    orbit_radius_m: float,
+    towplane_altitude_m: float,
+    drogue_radius_m: float,
+    *,
+    same_side_as: float | None = None,
+    max_expansions: int = 60,
+) -> RelativeEquilibrium | None:
+    """The equilibrium of a towplane orbit whose drogue radius is nearest a given one (lumped model).
+
+    A local search (no stability computed): from `drogue_radius_m`, intervals growing by 1.5
+    each time are examined on both sides, nearest first, for a sign change of the residual of
+    :func:`solve_orbit`; the first root whose drogue is on the side of the axis of `same_side_as`
+    (a phase lead [rad], when given) is returned. Used to follow an equilibrium to a finer
+    discretisation (:mod:`.convergence`), where a full scan would cost as much again.
+
+    Returns
+    -------
+    RelativeEquilibrium or None
+        None when no such root lies within the cable's range (0 to R_t + L).
+    """
+    _, problem = _problem_for(model, "lumped")
+    omega = airspeed_m_s / orbit_radius_m
+    z_t = towplane_altitude_m
+    r_max = orbit_radius_m + model.cable.length_m
+    guess = [model.cable.length_m]
+
+    def residual(r_d: float) -> float:
+        eq = _solve_at(problem, "lumped", r_d, omega, z_t, guess[0])
+        if eq is None:
+            return math.nan
+        guess[0] = eq.height_m
+        x, y = eq.top_position_m[0], eq.top_position_m[1]
+        return (x * x + y * y - orbit_radius_m**2) / orbit_radius_m**2
+
+    def accept(lo: float, hi: float) -> RelativeEquilibrium | None:
+        try:
+            r = brentq(residual, lo, hi, xtol=1e-12 * max(r_max, 1.0), rtol=1e-14)
+        except ValueError:
+            return None
+        eq = _solve_at(problem, "lumped", r, omega, z_t, guess[0])
+        if eq is None or (same_side_as is not None and math.cos(eq.phase_lead_rad - same_side_as) <= 0.0):
+            return None
+        return eq
+
+    r0 = float(drogue_radius_m)
+    step = 1e-3 * max(r0, 1.0)
+    inner = {+1: r0, -1: r0}
+    values = {+1: residual(r0), -1: None}
+    values[-1] = values[+1]
+    for _ in range(max_expansions):
+        for side in (-1, +1):
+            lo = inner[side]
+            hi = min(max(lo + side * step, 0.0), r_max)
+            if hi == lo:
+                continue
+            v_hi = residual(hi)
+            v_lo = values[side]
+            if math.isfinite(v_hi) and v_lo is not None and math.isfinite(v_lo) and v_lo * v_hi <= 0:
+                found = accept(min(lo, hi), max(lo, hi))
+                if found is not None:
+                    return found
+            inner[side], values[side] = hi, v_hi
+        if inner[-1] <= 0.0 and inner[+1] >= r_max:
+            break
+        step *= 1.5
+    return None
+
+
 def orbit_for_drogue(
     model_or_params,
     drogue_radius_m: float,
