@@ -127,10 +127,6 @@ def check_resources(scenario: Scenario, command: str) -> None:
                 f"{sim.duration_s:g} s, whole drogue periods for a circle, at simulation.plan_dt_s = "
                 f"{sim.plan_dt_s:g} s), more than {MAX_PLAN_SAMPLES:.0e}"
             )
-        dt = sim.plan_dt_s
-        replay = plan_samples(scenario) * substeps(dt, hanging_rate_rad_s(scenario))
-        if replay * links > MAX_REPLAY_LINK_STEPS:
-            raise InputError(_stiffness_line(scenario, replay, "replaying the plan", MAX_REPLAY_LINK_STEPS))
         need = plan_memory_bytes(scenario)
         if need > budget:
             where = scenario.origin("simulation.plan_dt_s", "simulation.duration_s", "cable.links")
@@ -139,6 +135,9 @@ def check_resources(scenario: Scenario, command: str) -> None:
                 f"simulation.plan_dt_s = {sim.plan_dt_s:g} s with cable.links = {links} needs about "
                 f"{_size(need)} of memory, more than the {_size(budget)} allowed (half of this machine's)"
             )
+        replay = samples * substeps(sim.plan_dt_s, hanging_rate_rad_s(scenario))
+        if replay * links > MAX_REPLAY_LINK_STEPS:
+            raise InputError(_stiffness_line(scenario, replay, "replaying the plan", MAX_REPLAY_LINK_STEPS))
     if command == "run":
         steps = sim.duration_s / sim.dt_s
         if steps > MAX_HOST_STEPS:
@@ -147,9 +146,6 @@ def check_resources(scenario: Scenario, command: str) -> None:
                 f"simulation.duration_s = {sim.duration_s:g} s at simulation.dt_s = "
                 f"{sim.dt_s:g} s is {steps:.3g} host steps, more than {MAX_HOST_STEPS:.0e}"
             )
-        cable_steps = steps * substeps(sim.dt_s, hanging_rate_rad_s(scenario))
-        if cable_steps * links > MAX_RUN_LINK_STEPS:
-            raise InputError(_stiffness_line(scenario, cable_steps, "the run", MAX_RUN_LINK_STEPS))
         need = run_memory_bytes(scenario)
         if need > budget:
             where = scenario.origin(
@@ -162,6 +158,9 @@ def check_resources(scenario: Scenario, command: str) -> None:
                 f"cable.links = {links}) needs about {_size(need)} of memory, "
                 f"more than the {_size(budget)} allowed"
             )
+        cable_steps = steps * substeps(sim.dt_s, hanging_rate_rad_s(scenario))
+        if cable_steps * links > MAX_RUN_LINK_STEPS:
+            raise InputError(_stiffness_line(scenario, cable_steps, "the run", MAX_RUN_LINK_STEPS))
 
 
 def _size(nbytes: float) -> str:

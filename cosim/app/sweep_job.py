@@ -192,6 +192,8 @@ _OPTION_CHECKS = {
 FAILED = (CaseStatus.INVALID, CaseStatus.ERROR)
 #: How many times a case is started again after its worker died.
 WORKER_DEATH_RETRIES = 1
+#: Workers that may die before taking a case (then the sweep gives up: an internal failure).
+MAX_LOST_WORKERS = 10
 
 
 # --------------------------------------------------------------------------- sweep definition
@@ -553,6 +555,7 @@ class LocalBackend:
         self._context = multiprocessing.get_context("spawn")
         self._pool = [_Worker(self._context) for _ in range(self.workers)]
         self._queue: deque[CaseSpec] = deque()
+        self._lost = 0
 
     def submit(self, spec: CaseSpec) -> None:
         """Queue a case."""
@@ -560,18 +563,34 @@ class LocalBackend:
         self._dispatch()
 
     def _dispatch(self) -> None:
-        for worker in self._pool:
-            if worker.spec is None and self._queue:
-                worker.spec = self._queue.popleft()
-                worker.connection.send(worker.spec)
+        for k, worker in enumerate(self._pool):
+            if worker.spec is not None or not self._queue:
+                continue
+            if not worker.process.is_alive():  # an idle worker died (killed between cases): replace it
+                worker.stop()
+                worker = self._pool[k] = _Worker(self._context)
+            spec = self._queue.popleft()
+            try:
+                worker.connection.send(spec)
+                worker.spec = spec
+            except OSError:  # it died just now: the case waits for the next worker
+                self._queue.appendleft(spec)
+                worker.stop()
+                self._pool[k] = _Worker(self._context)
+                self._lost += 1
+                if self._lost > MAX_LOST_WORKERS:
+                    raise RuntimeError("the sweep's worker processes die before they take a case") from None
 
     def results(self) -> Iterator[Outcome]:
         """Yield an :class:`Outcome` as each case ends, until none is queued or running."""
         from multiprocessing.connection import wait
 
         while True:
+            self._dispatch()
             busy = [w for w in self._pool if w.spec is not None]
             if not busy:
+                if self._queue:
+                    continue
                 return
             waiting = [w.connection for w in busy] + [w.process.sentinel for w in busy]
             ready = set(wait(waiting, timeout=1.0))
