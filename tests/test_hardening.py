@@ -89,6 +89,7 @@ BAD_INPUTS = [
     ("blend-after-window", lambda t: ["plan", "fig8_band_limited_transition", "--set", "path.start_s=600"],
      "path.start_s"),
     ("drogue-underground", lambda t: ["equilibrium", "--set", "cable.length_m=4000"], "below the ground"),
+    ("drogue-radius-1e9", lambda t: ["equilibrium", "--drogue-radius", "1e9"], "--drogue-radius"),
     ("strict-orbit-beyond-limits", lambda t: ["run", "--strict", "--set", "path.radius_m=60"],
      "exceeds the towplane limits"),
     ("strict-plain-orbit-too-tight", lambda t: ["run", "--strict", "--set", "path.kind=orbit",

@@ -41,7 +41,7 @@ from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.path_commands import CircleCommand, EquilibriumTransitionCommand, TransitionCommand
 from cosim.app.plots import plot_equilibrium
 from cosim.app.progress import log
-from cosim.app.scenario import Scenario, check_above_ground
+from cosim.app.scenario import MAX_LENGTH_M, MAX_SPEED_M_S, Scenario, check_above_ground
 from cosim.errors import InputError
 from cosim.physics import equilibrium as eq
 from cosim.physics.equilibrium.continuum import ContinuumProblem
@@ -152,6 +152,13 @@ def _answers(scenario: Scenario, model: str, drogue_radius_m: float | None) -> t
     command = scenario.path
     if drogue_radius_m is not None:
         period = _period_s(scenario)
+        speed = 2 * math.pi * drogue_radius_m / period
+        if drogue_radius_m > MAX_LENGTH_M or speed >= MAX_SPEED_M_S:
+            raise InputError(
+                f"--drogue-radius {drogue_radius_m:g}: at a period of {period:g} s the drogue would fly at "
+                f"{speed:.3g} m/s; the model takes drogue circles up to {MAX_LENGTH_M:g} m and "
+                f"{MAX_SPEED_M_S:g} m/s"
+            )
         omega = tp.direction * 2 * math.pi / period
         request = {"kind": "drogue_radius", "drogue_radius_m": drogue_radius_m, "period_s": period}
         return request, [Answer(_from_drogue(scenario, model, drogue_radius_m, omega), "drogue circle",

@@ -499,7 +499,11 @@ def run_job(
     record.stream_to(directory / "timeseries.csv", directory / "cable_shapes.csv")
     start = time.perf_counter()
     try:
-        result, plan = run_scenario(scenario, host=host, plan=plan, progress=bar, log=record)
+        # the loop's last report is its status, which the summary prints: the bar keeps the time
+        def report(fraction: float, detail: str) -> None:
+            bar(fraction, detail if detail.startswith("t =") else "")
+
+        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record)
     except KeyboardInterrupt:
         steps = int(round(record.column("t_s")[-1] / sim.dt_s)) if len(record) else 0
         result = RunResult(record, RunStatus.INTERRUPTED, _interrupted_message(record),
