@@ -43,6 +43,34 @@ def _solve_at(problem, kind: str, r_d: float, omega: float, z_t: float, guess: f
     return problem.solution(r_d, omega, z_t, guess, rtol)
 
 
+class _OrbitResidual:
+    """h(r_d) = (|P(r_d)|^2 - R_t^2) / R_t^2, with P the tow point of the equilibrium from drogue radius r_d.
+
+    Each solve starts its drogue-altitude search from the previous one's height.
+    """
+
+    def __init__(self, problem, kind: str, omega: float, z_t: float, orbit_radius_m: float, guess: float):
+        self.problem, self.kind, self.omega, self.z_t = problem, kind, omega, z_t
+        self.target2 = orbit_radius_m**2
+        self.guess = guess
+
+    def top_xy(self, r_d: float, rtol=None) -> tuple[float, float]:
+        """The tow point (X, Y) in the frame with the drogue on +x (NaN without a solution)."""
+        eq = _solve_at(self.problem, self.kind, r_d, self.omega, self.z_t, self.guess, rtol)
+        if eq is None:
+            return math.nan, math.nan
+        self.guess = eq.height_m
+        return float(eq.top_position_m[0]), float(eq.top_position_m[1])
+
+    def __call__(self, r_d: float, rtol=None) -> float:
+        x, y = self.top_xy(r_d, rtol)
+        return (x * x + y * y - self.target2) / self.target2
+
+    def solution(self, r_d: float) -> RelativeEquilibrium | None:
+        """The equilibrium at `r_d` (full tolerance)."""
+        return _solve_at(self.problem, self.kind, r_d, self.omega, self.z_t, self.guess)
+
+
 def solve_orbit(
     model_or_params,
     airspeed_m_s: float,
@@ -104,22 +132,10 @@ def solve_orbit(
     points = scan_points or (SCAN_POINTS_LUMPED if kind == "lumped" else SCAN_POINTS_CONTINUUM)
     # Scanning with a looser ODE tolerance is enough to bracket; roots are refined tightly.
     scan_rtol = 1e-8 if kind == "continuum" else None
-    guess = [model.cable.length_m]
-    target2 = orbit_radius_m**2
-
-    def top_xy(r_d: float, rtol=None) -> tuple[float, float]:
-        eq = _solve_at(problem, kind, r_d, omega, z_t, guess[0], rtol)
-        if eq is None:
-            return math.nan, math.nan
-        guess[0] = eq.height_m
-        return float(eq.top_position_m[0]), float(eq.top_position_m[1])
-
-    def residual(r_d: float, rtol=None) -> float:
-        x, y = top_xy(r_d, rtol)
-        return (x * x + y * y - target2) / target2
-
+    residual = _OrbitResidual(problem, kind, omega, z_t, orbit_radius_m, model.cable.length_m)
+    target2 = residual.target2
     radii = np.linspace(0.0, r_max, points + 1)
-    tops = np.array([top_xy(r, scan_rtol) for r in radii])
+    tops = np.array([residual.top_xy(r, scan_rtol) for r in radii])
     values = (tops[:, 0] ** 2 + tops[:, 1] ** 2 - target2) / target2
     brackets: list[tuple[float, float]] = []
 
@@ -172,7 +188,7 @@ def solve_orbit(
             roots.append(r)
     solutions = []
     for r in sorted(roots):
-        eq = _solve_at(problem, kind, r, omega, z_t, guess[0])
+        eq = residual.solution(r)
         if eq is None:
             continue
         if kind == "lumped" and stability:
@@ -206,25 +222,16 @@ def nearest_orbit_solution(
         None when no such root lies within the cable's range (0 to R_t + L).
     """
     _, problem = _problem_for(model, "lumped")
-    omega = airspeed_m_s / orbit_radius_m
-    z_t = towplane_altitude_m
     r_max = orbit_radius_m + model.cable.length_m
-    guess = [model.cable.length_m]
-
-    def residual(r_d: float) -> float:
-        eq = _solve_at(problem, "lumped", r_d, omega, z_t, guess[0])
-        if eq is None:
-            return math.nan
-        guess[0] = eq.height_m
-        x, y = eq.top_position_m[0], eq.top_position_m[1]
-        return (x * x + y * y - orbit_radius_m**2) / orbit_radius_m**2
+    residual = _OrbitResidual(problem, "lumped", airspeed_m_s / orbit_radius_m, towplane_altitude_m,
+                              orbit_radius_m, model.cable.length_m)  # fmt: skip
 
     def accept(lo: float, hi: float) -> RelativeEquilibrium | None:
         try:
             r = brentq(residual, lo, hi, xtol=1e-12 * max(r_max, 1.0), rtol=1e-14)
         except ValueError:
             return None
-        eq = _solve_at(problem, "lumped", r, omega, z_t, guess[0])
+        eq = residual.solution(r)
         if eq is None or (same_side_as is not None and math.cos(eq.phase_lead_rad - same_side_as) <= 0.0):
             return None
         return eq
