@@ -1,11 +1,11 @@
 """Sweep throughput with 1 and 2 local worker processes, and the parallel efficiency.
 
 Runs real ``equilibrium`` cases (the baseline 20-link cable, towplane orbits of 160-300 m at
-35 m/s) through :class:`cosim.app.sweep_job.LocalBackend` and :func:`cosim.app.sweep_job.run_case`, the code
-path of ``cosim sweep``. Each worker is warmed up first (process start and numba compilation are
-paid once per worker and reported separately), then `--cases` cases are timed, with the share
-of the workers' wall time they spent computing (CPU use). A second table
-gives the end-to-end ``sweep_job`` time, start-up included.
+35 m/s) through :class:`cosim.app.sweep_job.LocalBackend` (whose workers run
+:func:`cosim.app.sweep_job.run_case`), the code path of ``cosim sweep``. Each worker is warmed
+up first (process start and numba compilation are paid once per worker and reported
+separately), then `--cases` cases are timed, with the share of the workers' wall time they spent
+computing (CPU use). A second table gives the end-to-end ``sweep_job`` time, start-up included.
 
 Usage: ``python benchmarks/bench_sweep.py [--cases 24] [--max-workers 2]``. Prints markdown.
 """
@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from cosim.app.sweep_job import LocalBackend, load_sweep, run_case, sweep_job
+from cosim.app.sweep_job import LocalBackend, load_sweep, sweep_job
 
 
 def sweep_text(cases: int) -> str:
@@ -35,12 +35,14 @@ def timed_backend(sweep_file: Path, out: Path, workers: int) -> tuple[float, flo
     backend = LocalBackend(workers)
     try:
         t0 = time.perf_counter()
-        warm = [backend.submit(run_case, specs[i % len(specs)]) for i in range(2 * workers)]
-        for f in backend.as_completed(warm):
-            f.result()
+        for i in range(2 * workers):
+            backend.submit(specs[i % len(specs)])
+        for _ in backend.results():
+            pass
         t1 = time.perf_counter()
-        futures = [backend.submit(run_case, s) for s in specs]
-        rows = [f.result() for f in backend.as_completed(futures)]
+        for s in specs:
+            backend.submit(s)
+        rows = [outcome.row or {"status": "error", "cpu_s": 0.0} for outcome in backend.results()]
         t2 = time.perf_counter()
     finally:
         backend.close()
