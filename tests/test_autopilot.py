@@ -6,17 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z
+
+from cosim.flight.autopilot import Autopilot
+from cosim.flight.autopilot_design import design
+from cosim.flight.towplane import Towplane
 
 pytestmark = pytest.mark.jsbsim
-
-jsbsim = pytest.importorskip("jsbsim")
-pytest.importorskip("control")
-
-from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
-
-from cosim.flight.autopilot import Autopilot  # noqa: E402
-from cosim.flight.autopilot_design import design  # noqa: E402
-from cosim.flight.towplane import Towplane  # noqa: E402
 
 
 def fly(towplane: Towplane, autopilot: Autopilot, duration_s: float, force0: np.ndarray, every: int = 12):

@@ -62,20 +62,23 @@ def test_paper_orbit_prescribed_matches_golden_column_by_column():
     assert m["drogue_mean_altitude_m"] == pytest.approx(306.0, abs=5.0)
 
 
-#: Closed-loop tolerances. JSBSim and the cable are deterministic, so the same build reproduces
-#: the golden bit for bit; the tolerances allow for other platforms and library versions (round-off
-#: of order 1e-12 amplified by the slow, well-damped closed loop over 64 s) and are far below the
-#: effect of any change to the aircraft, autopilot or cable model (centimetres to metres).
+#: Closed-loop tolerances. JSBSim and the cable are deterministic: on this platform the run stays
+#: within 4e-7 m and 9e-4 N of the golden. The tolerances allow for other platforms and library
+#: versions (round-off amplified by the slow, well-damped closed loop over 64 s) and sit below the
+#: smallest physical change we know of, the one-frame force-lag compensation (off: 1.6 cm at the
+#: towplane, 2.5 mm in its altitude, 1.7-2.3 mm at the drogue, 0.024 N of tension, 0.005 deg of
+#: bank, 1 mm/s of airspeed; tests/test_lag_compensation.py); any change to the aircraft,
+#: autopilot or cable model moves the run by centimetres to metres.
 CLOSED_LOOP_TOLERANCES = {
-    "x_m": Tolerance(0.02),
-    "y_m": Tolerance(0.02),
-    "z_m": Tolerance(0.02),
-    "airspeed_m_s": Tolerance(0.005),
-    "bank_deg": Tolerance(0.02),
-    "drogue_x_m": Tolerance(0.005),
-    "drogue_y_m": Tolerance(0.005),
-    "drogue_z_m": Tolerance(0.005),
-    "tension_top_N": Tolerance(0.1),
+    "x_m": Tolerance(0.005),
+    "y_m": Tolerance(0.005),
+    "z_m": Tolerance(0.001),
+    "airspeed_m_s": Tolerance(0.0005),
+    "bank_deg": Tolerance(0.002),
+    "drogue_x_m": Tolerance(0.001),
+    "drogue_y_m": Tolerance(0.001),
+    "drogue_z_m": Tolerance(0.001),
+    "tension_top_N": Tolerance(0.01),
 }
 
 
@@ -92,7 +95,6 @@ def test_paper_orbit_closed_loop_matches_golden_column_by_column():
 @pytest.mark.jsbsim
 @pytest.mark.physics
 def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown():
-    pytest.importorskip("cosim.flight.autopilot")
     from cosim.coupling.metrics import fit_circle, revolution_window
     from cosim.physics import equilibrium as eq
 

@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+import distributed
 import pytest
 
 from cosim.app import cli
@@ -155,7 +156,6 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
 
 
 def test_sweep_on_a_dask_cluster_through_the_cli(one_worker, sweep_file, tmp_path, capsys):
-    distributed = pytest.importorskip("distributed")
     out1, _ = one_worker
     with distributed.LocalCluster(
         n_workers=1,

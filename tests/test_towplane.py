@@ -6,16 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z
 
+from cosim.flight.frames import M_PER_FT, enu_to_ned
+from cosim.flight.towplane import TOW_FORCE_LAG_FRAMES, Towplane
 from cosim.physics.atmosphere import WindField, isa_density
 
 pytestmark = pytest.mark.jsbsim
-
-jsbsim = pytest.importorskip("jsbsim")
-
-from cosim.flight.frames import M_PER_FT, enu_to_ned  # noqa: E402
-from cosim.flight.towplane import TOW_FORCE_LAG_FRAMES, Towplane  # noqa: E402
 
 
 def heavy_tow_force(azimuth_rad: float) -> np.ndarray:

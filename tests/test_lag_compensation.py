@@ -1,0 +1,187 @@
+"""JSBSim's one-frame tow-force lag against the coupling loop's compensation, on the JSBSim host.
+
+JSBSim's ``run()`` first integrates with the derivatives of the previous call and then evaluates
+new ones at the new state, with the tow force written before that call (DESIGN.md section 8). In
+the coupling loop, step k runs JSBSim from t_{k-1} to t_k and only then steps the cable to t_k,
+whose force F_k is written for ``run()`` k + 1. So the force in JSBSim's derivative at t_k is the
+one written after step k - 1: the cable's F_{k-1} if it is written as it is (a pure one-frame
+delay, error -dt F'), or 2 F_{k-1} - F_{k-2} with the loop's compensation (error
+-(F_k - 2 F_{k-1} + F_{k-2}), the residual of a linear extrapolation, O(dt^2 F'')).
+
+The force JSBSim applies is recovered from JSBSim's own force accounting at every frame: the total
+body-axis force that it divides by the mass for its accelerations (``forces/fb*-total-lbs``; see
+``test_towplane.py::test_tow_force_changes_acceleration_by_F_over_m``) minus its aerodynamic,
+propulsive and gear forces, rotated to the local frame by JSBSim's own Tl2b matrix. Nothing here
+reads back the tow-force properties that ``cosim.flight.towplane`` writes.
+
+In the steady orbit of the paper scenario the horizontal part of the tow force, |F_h|, turns at
+the orbit rate omega and its vertical part is nearly constant (numbers from the equilibrium
+solver, not from the run): a one-frame delay is then off by about |F_h| omega dt (0.25 N)
+*behind* the force, across it, and the extrapolation by (omega dt)^2 |F_h| (4e-4 N) *outside* the
+turning force, along it.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from cosim.app.run_job import build_simulation
+from cosim.app.scenario import load_scenario
+
+pytestmark = pytest.mark.jsbsim
+
+N_PER_LBF = 4.4482216152605  # written here, not imported: the test checks the JSBSim boundary
+#: The cable's start-up transient (the first 0.25 s, force jumps of up to 70 N per frame while the
+#: equilibrium shape meets the trimmed hitch) is left out of the frame-by-frame comparisons.
+SETTLED_S = 1.0
+
+
+def _jsbsim_tow_force_enu(fdm) -> np.ndarray:
+    """The force JSBSim applies at the external reactions now, in ENU [N], from its force totals."""
+    body = np.array(
+        [
+            fdm[f"forces/fb{c}-total-lbs"]
+            - fdm[f"forces/fb{c}-aero-lbs"]
+            - fdm[f"forces/fb{c}-prop-lbs"]
+            - fdm[f"forces/fb{c}-gear-lbs"]
+            for c in "xyz"
+        ]
+    )
+    with warnings.catch_warnings():  # jsbsim returns numpy.matrix
+        warnings.simplefilter("ignore", PendingDeprecationWarning)
+        local_to_body = np.asarray(fdm.get_propagate().get_Tl2b())
+    ned = local_to_body.T @ (body * N_PER_LBF)
+    return np.array([ned[1], ned[0], -ned[2]])
+
+
+def _paper_orbit(mode: str, duration_s: float, output_dt_s: float = 1.0):
+    scenario = load_scenario(
+        None, [f"simulation.duration_s={duration_s:g}", f"simulation.output_dt_s={output_dt_s:g}"]
+    )
+    return build_simulation(scenario, host="jsbsim", force_lag=mode)
+
+
+def _fly_recording_forces(mode: str, duration_s: float = 6.0):
+    """Fly the paper orbit; per frame k: (JSBSim's applied force at t_k, the cable's force at t_k)."""
+    co, plan = _paper_orbit(mode, duration_s)
+    host, cable = co.host, co.cable
+    fdm = host.towplane.fdm
+    applied, cable_force = [], []
+    advance, step = host.advance, cable.step
+
+    def recording_advance():
+        advance()  # run() k: derivatives at t_k
+        applied.append(_jsbsim_tow_force_enu(fdm))
+
+    def recording_step(*args, **kwargs):
+        result = step(*args, **kwargs)  # the cable at t_k
+        cable_force.append(result.force_on_towplane_N.copy())
+        return result
+
+    host.advance, cable.step = recording_advance, recording_step
+    result = co.run(duration_s)
+    assert result.status == "completed", result.message
+    keep = slice(int(round(SETTLED_S / co.dt_s)), None)
+    eq = plan.equilibrium
+    horizontal = eq.top_tension_N * math.cos(math.radians(eq.top_tension_elevation_deg))
+    return np.array(applied), np.array(cable_force), keep, co.dt_s, horizontal, abs(eq.omega_rad_s)
+
+
+def _along_and_across(error: np.ndarray, force: np.ndarray) -> tuple[float, float]:
+    """Time means of the error's horizontal components along the force and across it (ahead in the turn)."""
+    h = force[:, :2] / np.linalg.norm(force[:, :2], axis=1)[:, None]
+    ahead = np.column_stack([-h[:, 1], h[:, 0]])  # counter-clockwise orbit: the force turns this way
+    along = np.sum(error[:, :2] * h, axis=1)
+    across = np.sum(error[:, :2] * ahead, axis=1)
+    return float(np.mean(along)), float(np.mean(across))
+
+
+def test_compensated_force_jsbsim_applies_is_off_by_the_second_order_residual_only():
+    applied, F, keep, dt, F_h, omega = _fly_recording_forces("compensate")
+    # What JSBSim uses at t_k is what the loop wrote after step k - 1: 2 F_{k-1} - F_{k-2}.
+    np.testing.assert_allclose(applied[2:], 2 * F[1:-1] - F[:-2], rtol=0, atol=1e-9)
+    error = (applied - F)[keep]
+    # ... so its error against the cable's force at t_k is the extrapolation's residual, exactly:
+    np.testing.assert_allclose(error, -(F[2:] - 2 * F[1:-1] + F[:-2])[keep.start - 2 :], rtol=0, atol=1e-9)
+    along, across = _along_and_across(error, F[keep])
+    delay = 2 * F_h * math.sin(omega * dt / 2)  # what a one-frame delay would cost (0.246 N)
+    # The systematic part is the turning force's curvature, (omega dt)^2 |F_h| = 4.0e-4 N, pointing
+    # outside the turn (measured 3.8e-4 N); nothing is left across the force (measured 2e-6 N).
+    assert along == pytest.approx((omega * dt) ** 2 * F_h, rel=0.15)
+    assert abs(across) < 1e-3 * delay
+    # All of it, frame-level jitter of the cable's force included: RMS 8e-4 N, 0.33 % of the delay.
+    rms = math.sqrt(np.mean(np.sum(error**2, axis=1)))
+    assert rms < 0.01 * delay
+
+
+def test_uncompensated_force_jsbsim_applies_is_one_frame_late():
+    applied, F, keep, dt, F_h, omega = _fly_recording_forces("ignore")
+    np.testing.assert_allclose(applied[1:], F[:-1], rtol=0, atol=1e-9)  # F_{k-1} at t_k
+    error = (applied - F)[keep]
+    along, across = _along_and_across(error, F[keep])
+    # A force one frame old lags the turning force by omega dt: -|F_h| omega dt across it
+    # (measured -0.244 N against -0.246 N), and its size is the chord 2 |F_h| sin(omega dt / 2).
+    assert across == pytest.approx(-F_h * omega * dt, rel=0.03)
+    rms = math.sqrt(np.mean(np.sum(error**2, axis=1)))
+    assert rms == pytest.approx(2 * F_h * math.sin(omega * dt / 2), rel=0.03)
+
+
+def _exactly_timed(co):
+    """Make JSBSim's derivative at t_k use the cable's force at t_k itself.
+
+    After the loop writes F_k (``force_lag="ignore"``), JSBSim re-evaluates its derivatives at the
+    same state with it (a zero-length ``run()``, integration suspended, as the trim does); the next
+    ``run()`` integrates with them. The flight control system is pure gains (no filter state), so
+    the extra evaluation changes nothing else.
+    """
+    host = co.host
+    fdm = host.towplane.fdm
+    write = host.set_tow_force
+
+    def write_and_reevaluate(force):
+        write(force)
+        fdm.suspend_integration()
+        fdm.run()
+        fdm.resume_integration()
+
+    host.set_tow_force = write_and_reevaluate
+    return co
+
+
+COLUMNS = {
+    # column: tolerance; the compensation's measured effect (ignore against compensate) in brackets
+    "x_m": 3e-3,  # [1.6e-2 m]
+    "y_m": 3e-3,  # [1.6e-2 m]
+    "z_m": 1e-3,  # [2.5e-3 m]
+    "drogue_x_m": 5e-4,  # [1.7e-3 m]
+    "drogue_y_m": 5e-4,  # [2.3e-3 m]
+    "drogue_z_m": 5e-4,  # [2.2e-3 m]
+    "tension_top_N": 6e-3,  # [2.2e-2 N]
+}
+
+
+def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
+    """64 s of the paper orbit, closed loop: compensated against exactly timed, column by column.
+
+    Measured: the compensated run is within 2e-4 m (towplane), 1.5e-4 m (drogue) and 2.3e-3 N
+    (top tension) of the exactly timed one; the uncompensated run is 1.6e-2 m, 2.3e-3 m and
+    2.2e-2 N away. The tolerances sit between: at most a quarter of the lag's effect, at least
+    2.5 times what the compensation leaves.
+    """
+    duration = 64.0
+    reference = _exactly_timed(_paper_orbit("ignore", duration)[0]).run(duration)
+    runs = {mode: _paper_orbit(mode, duration)[0].run(duration) for mode in ("compensate", "ignore")}
+    for result in (reference, *runs.values()):
+        assert result.status == "completed", result.message
+    ref = reference.log.table()
+    gap = {}
+    for mode, result in runs.items():
+        table = result.log.table()
+        gap[mode] = {c: float(np.max(np.abs(table[c] - ref[c]))) for c in COLUMNS}
+    assert all(gap["compensate"][c] < tol for c, tol in COLUMNS.items()), gap["compensate"]
+    # The tolerances would see the lag: without the compensation every column is beyond them.
+    assert all(gap["ignore"][c] > tol for c, tol in COLUMNS.items()), gap["ignore"]
