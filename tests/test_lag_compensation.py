@@ -59,10 +59,12 @@ def _jsbsim_tow_force_enu(fdm) -> np.ndarray:
 
 
 def _paper_orbit(mode: str, duration_s: float, output_dt_s: float = 1.0):
+    """The paper scenario on the JSBSim host; ``mode="default"`` is what ``cosim run`` does."""
     scenario = load_scenario(
         None, [f"simulation.duration_s={duration_s:g}", f"simulation.output_dt_s={output_dt_s:g}"]
     )
-    return build_simulation(scenario, host="jsbsim", force_lag=mode)
+    options = {} if mode == "default" else {"force_lag": mode}
+    return build_simulation(scenario, host="jsbsim", **options)
 
 
 def _fly_recording_forces(mode: str, duration_s: float = 6.0):
@@ -101,7 +103,7 @@ def _along_and_across(error: np.ndarray, force: np.ndarray) -> tuple[float, floa
 
 
 def test_compensated_force_jsbsim_applies_is_off_by_the_second_order_residual_only():
-    applied, F, keep, dt, F_h, omega = _fly_recording_forces("compensate")
+    applied, F, keep, dt, F_h, omega = _fly_recording_forces("default")  # compensated
     # What JSBSim uses at t_k is what the loop wrote after step k - 1: 2 F_{k-1} - F_{k-2}.
     np.testing.assert_allclose(applied[2:], 2 * F[1:-1] - F[:-2], rtol=0, atol=1e-9)
     error = (applied - F)[keep]
@@ -174,7 +176,7 @@ def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
     """
     duration = 64.0
     reference = _exactly_timed(_paper_orbit("ignore", duration)[0]).run(duration)
-    runs = {mode: _paper_orbit(mode, duration)[0].run(duration) for mode in ("compensate", "ignore")}
+    runs = {mode: _paper_orbit(mode, duration)[0].run(duration) for mode in ("default", "ignore")}
     for result in (reference, *runs.values()):
         assert result.status == "completed", result.message
     ref = reference.log.table()
@@ -182,6 +184,6 @@ def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
     for mode, result in runs.items():
         table = result.log.table()
         gap[mode] = {c: float(np.max(np.abs(table[c] - ref[c]))) for c in COLUMNS}
-    assert all(gap["compensate"][c] < tol for c, tol in COLUMNS.items()), gap["compensate"]
+    assert all(gap["default"][c] < tol for c, tol in COLUMNS.items()), gap["default"]
     # The tolerances would see the lag: without the compensation every column is beyond them.
     assert all(gap["ignore"][c] > tol for c, tol in COLUMNS.items()), gap["ignore"]
