@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
 import numpy as np
 import pytest
@@ -16,8 +15,6 @@ from cosim.coupling.loop import CoSimulation
 from cosim.coupling.runlog import read_table
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
-
-LONG = os.environ.get("COSIM_LONG") == "1"
 
 
 @pytest.fixture(scope="module")
@@ -63,17 +60,17 @@ def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(scenario, orbit_eq
 def test_perturbed_cable_settles_to_the_equilibrium_radius(scenario, orbit_equilibrium):
     # Start from another equilibrium's shape (the 10 m drogue circle, hung 2.4 m off) under the
     # nominal orbit: the drogue must converge to the radius equilibrium.py gives for that orbit.
-    # The transient decays by about 0.6 per revolution; after 20 (40 with COSIM_LONG) revolutions
-    # what is left is below 3e-4 m (below 1e-7 m).
+    # The transient decays by about 0.6 per revolution; after 40 revolutions what is left is below
+    # 1e-7 m.
     start = eq.lumped_from_drogue(scenario.cable_model(), 10.0, 2 * math.pi / 32.0, 2500.0)
     host, _, _ = _prescribed(orbit_equilibrium, dt=1 / 30)
     top_p, _, _, q, v = start.inertial_state(0.0)
     co = CoSimulation(host, scenario.cable_model(), output_dt_s=0.5)
     co.initialize(q + (host.position_m - top_p), v)
-    revolutions = 40 if LONG else 20
+    revolutions = 40
     result = co.run(revolutions * orbit_equilibrium.period_s)
     m = result.metrics()
-    assert abs(m["drogue_radius_m"] - orbit_equilibrium.drogue_radius_m) < (1e-6 if LONG else 3e-3)
+    assert abs(m["drogue_radius_m"] - orbit_equilibrium.drogue_radius_m) < 1e-6
     first = np.hypot(result.log.column("drogue_x_m")[:64], result.log.column("drogue_y_m")[:64])
     assert np.ptp(first) > 1.0  # it really started away from the equilibrium
 

@@ -13,7 +13,6 @@ References used (never the solver's own output):
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -28,7 +27,6 @@ from cosim.physics.equilibrium import (
     solve_orbit,
 )
 
-LONG = os.environ.get("COSIM_LONG") == "1"
 SPEED = 35.0
 RADIUS = 178.25
 ALTITUDE = 2500.0
@@ -113,18 +111,20 @@ def test_equilibrium_holds_under_simulation(baseline_model, baseline):
     model = CableModel(baseline_model.cable, baseline_model.drogue)
     p, v, a, q, qv = baseline.inertial_state(0.0, phase_rad=0.3)
     model.init(p, v, q, qv, tow_acceleration=a)
-    revolutions = 10 if LONG else 2
     history = model.simulate(
-        baseline.top_motion(phase_rad=0.3), revolutions * baseline.period_s, 1 / 120, output_every=60
+        baseline.top_motion(phase_rad=0.3), 10 * baseline.period_s, 1 / 120, output_every=60
     )
     assert history.status == "ok"
+    # Measured over 10 revolutions: radius 4e-11 m, altitude 4e-10 m, nodes 1.8e-9 m.
     drogue = history.drogue_m
-    np.testing.assert_allclose(np.hypot(drogue[:, 0], drogue[:, 1]), baseline.drogue_radius_m, atol=1e-4)
-    np.testing.assert_allclose(drogue[:, 2], baseline.drogue_altitude_m, atol=1e-4)
+    np.testing.assert_allclose(
+        np.hypot(drogue[:, 0], drogue[:, 1]), baseline.drogue_radius_m, rtol=0, atol=1e-8
+    )
+    np.testing.assert_allclose(drogue[:, 2], baseline.drogue_altitude_m, rtol=0, atol=1e-8)
     # and it turns rigidly: every node where the rotating solution puts it
     for k in (len(history.time_s) // 2, -1):
         expected = baseline.inertial_state(history.time_s[k], phase_rad=0.3)[3]
-        np.testing.assert_allclose(history.positions_m[k], expected, atol=1e-3)
+        np.testing.assert_allclose(history.positions_m[k], expected, rtol=0, atol=1e-7)
 
 
 def test_wind_is_rejected():

@@ -1,14 +1,13 @@
 """The flatness inverse against physics: relative equilibria, the drag-free closed form, forward
 simulations of cable.py (replay and forward truth), the paper's causal failure, infeasibility.
 
-Short forms run by default; COSIM_LONG=1 runs the full forms (Delta t down to 0.01 s, n up to 50,
-longer windows, all wind strengths).
+Every form runs by default (Delta t down to 0.01 s, n up to 50, all wind strengths): each costs
+less than a minute. The convergence study on transitions is in test_flatness_convergence.py.
 """
 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -33,8 +32,6 @@ from cosim.planning.paths import (
     equilibrium_transition,
 )
 from cosim.planning.replay import replay
-
-LONG = os.environ.get("COSIM_LONG") == "1"
 
 OMEGA = 2 * math.pi / 32.0
 LIGHT_WIND = WindField(
@@ -169,32 +166,35 @@ def test_closed_form_is_the_small_amplitude_limit_of_the_inverse(drogue_mass):
 def test_replay_error_does_not_grow_as_dt_is_halved(baseline):
     model, eq = baseline
     path = Circle(10.0, 32.0, eq.drogue_altitude_m)
-    steps = [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.01] if LONG else [1.0, 0.5, 0.25, 0.125]
-    periods = 10 if LONG else 2
+    steps = [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.01]
     errors = []
     for dt in steps:
-        n = int(round(32.0 / dt)) * periods
+        n = int(round(32.0 / dt)) * 2
         tr = invert(path, model, dt * np.arange(n))
         rep = replay(tr, model)
         assert rep.status == "ok"
         errors.append(rep.error_max_m)
-    assert max(errors) <= 0.05
-    for coarse, fine in zip(errors, errors[1:], strict=False):
-        assert fine <= coarse * 1.5 + 1e-4  # never grows beyond round-off level noise
+    # Measured 5.5e-5, 3.05e-5 (0.5, 0.25 and 0.125 s: the replay's RK4 sub-step is 0.125 s for
+    # all three, and the error still falls by 1e-5 and 3e-7 relative), 1.6e-6, 9.0e-8, 8.6e-10 m.
+    # (10 periods instead of 2 give the same errors to three digits.)
+    assert all(fine <= coarse for coarse, fine in zip(errors, errors[1:], strict=False)), errors
+    assert errors[0] <= 1.1e-4 and errors[-1] <= 1.7e-9  # README (n = 20): 5.5e-5 and 8.6e-10 m
 
 
 def test_replay_error_does_not_grow_with_links():
-    counts = [10, 20, 30, 50] if LONG else [10, 20]
+    counts = [10, 20, 30, 50]
     errors = []
     for n in counts:
         model = _model(links=n)
         eq = lumped_from_drogue(model, 10.0, OMEGA, 2500.0)
         path = Circle(10.0, 32.0, eq.drogue_altitude_m)
-        tr = invert(path, model, 0.125 * np.arange(256 * (4 if LONG else 1)))
+        tr = invert(path, model, 0.125 * np.arange(1024))
         # towplane radius converges with n (same lumping as the equilibrium solver)
         assert np.linalg.norm(tr.tow_position_m[0, :2]) == pytest.approx(eq.towplane_radius_m, rel=1e-6)
         errors.append(replay(tr, model).error_max_m)
-    assert max(errors) <= 0.05
+    # Measured 5.2e-5, 3.0e-5, 2.6e-5, 2.3e-5 m (the README's 0.25 s column: same RK4 sub-step).
+    assert all(fine <= coarse for coarse, fine in zip(errors, errors[1:], strict=False)), errors
+    assert errors[0] <= 1.04e-4  # README: 5.2e-5 m at n = 10
 
 
 def test_causal_differences_diverge_as_dt_shrinks(baseline):
@@ -248,7 +248,7 @@ def test_forward_truth_transition_is_recovered(equilibria):
     # Fly a smooth towplane transition between the 20 m and 10 m equilibria in cable.py,
     # record the drogue, invert the record, compare with the towplane path that was flown.
     model, e20, e10 = equilibria
-    dt, T = 0.05, (600.0 if LONG else 500.0)
+    dt, T = 0.05, 600.0
     phase = math.atan2(e20.top_position_m[1], e20.top_position_m[0])
     tow = CircleTransition(
         Circle(e20.towplane_radius_m, e20.period_s, 2500.0, phase_rad=phase),
@@ -328,7 +328,7 @@ def test_radius_change_too_fast_is_reported_with_times():
 
 
 @pytest.mark.physics
-@pytest.mark.parametrize("scale", [0.1, 0.25, 1.0] if LONG else [0.1])
+@pytest.mark.parametrize("scale", [0.1, 0.25, 1.0])
 def test_wind_forward_truth_report(equilibria, scale, capsys):
     """Report: recover the plain towplane orbit from the periodic drogue record in light wind.
 
@@ -341,7 +341,7 @@ def test_wind_forward_truth_report(equilibria, scale, capsys):
     dt = period / per_orbit
     phase = math.atan2(e10.top_position_m[1], e10.top_position_m[0])
     tow = Circle(e10.towplane_radius_m, period, 2500.0, phase_rad=phase)
-    settle = int(round((1800.0 if LONG else 900.0) / period))
+    settle = int(round(1800.0 / period))
     T = (settle + 2) * period
     tg = 0.5 * dt * np.arange(int(round(2 * T / dt)) + 3)
     motion = HermiteTrajectory(tg, tow.position(tg), tow.velocity(tg), tow.acceleration(tg))

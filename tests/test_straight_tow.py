@@ -13,7 +13,6 @@ cable.py (constant density, top moving in a straight line) that starts hanging v
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -23,7 +22,6 @@ from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 
 DENSITY = 1.0
 ALTITUDE = 1500.0
-LONG = os.environ.get("COSIM_LONG") == "1"
 
 
 def critical_angle(cable: CableParameters, speed: float, mass_per_length: float | None = None) -> float:
@@ -75,12 +73,14 @@ def test_settles_to_critical_angle(speed, start_deg, duration):
     cable = CableParameters(length_m=500.0, links=25, drag_tangential=0.0)
     no_body = DrogueParameters(mass_kg=0.0, diameter_m=0.0, drag_coefficient=0.0)
     phi = critical_angle(cable, speed)
-    angles, tensions, model = tow(cable, no_body, speed, 2 * duration if LONG else duration, start_deg)
-    # every link, the lower ones included, lies at the critical angle
-    np.testing.assert_allclose(np.degrees(angles), math.degrees(phi), atol=5e-3)
-    # tension carries the tangential weight of the cable below: tau_j = mu g sin(phi) (L - s_j)
+    angles, tensions, model = tow(cable, no_body, speed, 2 * duration, start_deg)
+    # Every link, the lower ones included, lies at the critical angle, and the tension carries the
+    # tangential weight of the cable below, tau_j = mu g sin(phi) (L - s_j): this lumping puts each
+    # link's own drag and mass on its lower node, so the lumped cable's equilibrium is exact.
+    # Measured after the settling time: 1e-10 deg and 1e-11 relative (half of it: 5e-5 deg).
+    np.testing.assert_allclose(np.degrees(angles), math.degrees(phi), rtol=0, atol=1e-8)
     below = model.masses_kg[::-1].cumsum()[::-1]
-    np.testing.assert_allclose(tensions, below * GRAVITY_M_S2 * math.sin(phi), rtol=1e-3)
+    np.testing.assert_allclose(tensions, below * GRAVITY_M_S2 * math.sin(phi), rtol=1e-9)
 
 
 @pytest.mark.physics
@@ -90,12 +90,13 @@ def test_long_cable_with_tiny_drogue_lower_links():
     cable = CableParameters(length_m=2250.0, links=40, drag_tangential=0.0)
     tiny = DrogueParameters(mass_kg=0.01, diameter_m=0.01, drag_coefficient=0.0)
     phi = critical_angle(cable, speed)
-    angles, _, _ = tow(cable, tiny, speed, 500.0 if LONG else 260.0, 89.0)
+    angles, _, _ = tow(cable, tiny, speed, 500.0, 89.0)
     # The last node carries mu l + 10 g and the drag of link n only, so the last link sits
-    # exactly at the critical angle of mu_eff = mu + M/l; the links above at the cable's own.
+    # exactly at the critical angle of mu_eff = mu + M/l (measured after 500 s: 6e-11 deg); the
+    # links above at the cable's own.
     mu_eff = cable.linear_density_kg_m + tiny.mass_kg / cable.link_length_m
     assert math.degrees(angles[-1]) == pytest.approx(
-        math.degrees(critical_angle(cable, speed, mu_eff)), abs=0.01
+        math.degrees(critical_angle(cable, speed, mu_eff)), abs=1e-8
     )
     np.testing.assert_allclose(np.degrees(angles[-10:-1]), math.degrees(phi), atol=0.02)
     np.testing.assert_allclose(np.degrees(angles), math.degrees(phi), atol=0.2)
