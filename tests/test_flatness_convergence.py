@@ -144,3 +144,21 @@ def test_paper_cosine_transition_is_band_limited_and_its_plan_converges(paper_co
     # Measured 4.5e-3, 1.2e-3, 3.2e-4 m: each halving moves the towplane path about 4x less
     # (second order); asserted: at least 2x less.
     assert all(b <= a / 2 for a, b in zip(changes, changes[1:], strict=False)), changes
+
+
+def report() -> None:
+    """Print the figures the tests above assert (``python tests/test_flatness_convergence.py``)."""
+    for name, blend, duration in (
+        ("band-limited exp, 200 s", ExpBlend(), 200.0),
+        ("fastest exp, 131.5 s", ExpBlend(), 131.5),
+        ("paper's 1 - cos, 100 s", CosineBlend(), 100.0),
+    ):
+        study = _study(blend, duration)
+        print(f"{name}: steps {study.steps} s")
+        print("  replay error [m]:", ", ".join(f"{e:.5g}" for e in study.replay_errors_m))
+        print("  towplane change per halving [m]:", ", ".join(f"{c:.2g}" for c in study.towplane_changes_m()))
+        print("  towplane off the finest [m]:", ", ".join(f"{c:.2g}" for c in study.towplane_departures_m()))
+
+
+if __name__ == "__main__":
+    report()

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -93,43 +94,65 @@ def _fly_recording_forces(mode: str, duration_s: float = 6.0):
     return np.array(applied), np.array(cable_force), keep, co.dt_s, horizontal, abs(eq.omega_rad_s)
 
 
-def _along_and_across(error: np.ndarray, force: np.ndarray) -> tuple[float, float]:
-    """Time means of the error's horizontal components along the force and across it (ahead in the turn)."""
-    h = force[:, :2] / np.linalg.norm(force[:, :2], axis=1)[:, None]
+@dataclass(frozen=True)
+class ForceError:
+    """The force JSBSim applies at t_k minus the cable's force at t_k, after the start-up."""
+
+    applied: np.ndarray  # JSBSim's, every frame
+    cable: np.ndarray  # the cable's, every frame
+    error: np.ndarray  # applied - cable, settled frames
+    along_N: float  # time mean of its horizontal part along the force
+    across_N: float  # ... across it, positive ahead in the (counter-clockwise) turn
+    rms_N: float
+    settled_from: int  # first frame of `error`
+    curvature_N: float  # (omega dt)^2 |F_h|: the residual of a linear extrapolation
+    delay_N: float  # 2 |F_h| sin(omega dt / 2): the error of a one-frame delay
+    lag_N: float  # |F_h| omega dt
+
+
+def force_error(mode: str, duration_s: float = 6.0) -> ForceError:
+    applied, F, keep, dt, F_h, omega = _fly_recording_forces(mode, duration_s)
+    error = (applied - F)[keep]
+    h = F[keep, :2] / np.linalg.norm(F[keep, :2], axis=1)[:, None]
     ahead = np.column_stack([-h[:, 1], h[:, 0]])  # counter-clockwise orbit: the force turns this way
-    along = np.sum(error[:, :2] * h, axis=1)
-    across = np.sum(error[:, :2] * ahead, axis=1)
-    return float(np.mean(along)), float(np.mean(across))
+    return ForceError(
+        applied=applied,
+        cable=F,
+        error=error,
+        along_N=float(np.mean(np.sum(error[:, :2] * h, axis=1))),
+        across_N=float(np.mean(np.sum(error[:, :2] * ahead, axis=1))),
+        rms_N=math.sqrt(np.mean(np.sum(error**2, axis=1))),
+        settled_from=keep.start,
+        curvature_N=(omega * dt) ** 2 * F_h,
+        delay_N=2 * F_h * math.sin(omega * dt / 2),
+        lag_N=F_h * omega * dt,
+    )
 
 
 def test_compensated_force_jsbsim_applies_is_off_by_the_second_order_residual_only():
-    applied, F, keep, dt, F_h, omega = _fly_recording_forces("default")  # compensated
-    # What JSBSim uses at t_k is what the loop wrote after step k - 1: 2 F_{k-1} - F_{k-2}.
-    np.testing.assert_allclose(applied[2:], 2 * F[1:-1] - F[:-2], rtol=0, atol=1e-9)
-    error = (applied - F)[keep]
-    # ... so its error against the cable's force at t_k is the extrapolation's residual, exactly:
-    np.testing.assert_allclose(error, -(F[2:] - 2 * F[1:-1] + F[:-2])[keep.start - 2 :], rtol=0, atol=1e-9)
-    along, across = _along_and_across(error, F[keep])
-    delay = 2 * F_h * math.sin(omega * dt / 2)  # what a one-frame delay would cost (0.246 N)
+    e = force_error("default")  # compensated
+    F = e.cable
+    # What JSBSim uses at t_k is what the loop wrote after step k - 1: 2 F_{k-1} - F_{k-2} ...
+    np.testing.assert_allclose(e.applied[2:], 2 * F[1:-1] - F[:-2], rtol=0, atol=1e-9)
+    # ... so its error against the cable's force at t_k is the extrapolation's residual, exactly.
+    residual = -(F[2:] - 2 * F[1:-1] + F[:-2])[e.settled_from - 2 :]
+    np.testing.assert_allclose(e.error, residual, rtol=0, atol=1e-9)
     # The systematic part is the turning force's curvature, (omega dt)^2 |F_h| = 4.0e-4 N, pointing
     # outside the turn (measured 3.8e-4 N); nothing is left across the force (measured 2e-6 N).
-    assert along == pytest.approx((omega * dt) ** 2 * F_h, rel=0.15)
-    assert abs(across) < 1e-3 * delay
-    # All of it, frame-level jitter of the cable's force included: RMS 8e-4 N, 0.33 % of the delay.
-    rms = math.sqrt(np.mean(np.sum(error**2, axis=1)))
-    assert rms < 0.01 * delay
+    assert e.along_N == pytest.approx(e.curvature_N, rel=0.15)
+    assert abs(e.across_N) < 1e-3 * e.delay_N
+    # All of it, frame-level jitter of the cable's force included: RMS 8e-4 N, 0.33 % of what a
+    # one-frame delay costs (0.246 N).
+    assert e.rms_N < 0.01 * e.delay_N
 
 
 def test_uncompensated_force_jsbsim_applies_is_one_frame_late():
-    applied, F, keep, dt, F_h, omega = _fly_recording_forces("ignore")
-    np.testing.assert_allclose(applied[1:], F[:-1], rtol=0, atol=1e-9)  # F_{k-1} at t_k
-    error = (applied - F)[keep]
-    along, across = _along_and_across(error, F[keep])
+    e = force_error("ignore")
+    np.testing.assert_allclose(e.applied[1:], e.cable[:-1], rtol=0, atol=1e-9)  # F_{k-1} at t_k
     # A force one frame old lags the turning force by omega dt: -|F_h| omega dt across it
     # (measured -0.244 N against -0.246 N), and its size is the chord 2 |F_h| sin(omega dt / 2).
-    assert across == pytest.approx(-F_h * omega * dt, rel=0.03)
-    rms = math.sqrt(np.mean(np.sum(error**2, axis=1)))
-    assert rms == pytest.approx(2 * F_h * math.sin(omega * dt / 2), rel=0.03)
+    assert e.across_N == pytest.approx(-e.lag_N, rel=0.03)
+    assert e.rms_N == pytest.approx(e.delay_N, rel=0.03)
 
 
 def _exactly_timed(co):
@@ -166,6 +189,20 @@ COLUMNS = {
 }
 
 
+def closed_loop_gaps(duration_s: float = 64.0) -> dict[str, dict[str, float]]:
+    """Largest difference per column of the compensated and uncompensated runs from the exactly timed one."""
+    reference = _exactly_timed(_paper_orbit("ignore", duration_s)[0]).run(duration_s)
+    runs = {mode: _paper_orbit(mode, duration_s)[0].run(duration_s) for mode in ("default", "ignore")}
+    for result in (reference, *runs.values()):
+        assert result.status == "completed", result.message
+    ref = reference.log.table()
+    gaps = {}
+    for mode, result in runs.items():
+        table = result.log.table()
+        gaps[mode] = {c: float(np.max(np.abs(table[c] - ref[c]))) for c in COLUMNS}
+    return gaps
+
+
 def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
     """64 s of the paper orbit, closed loop: compensated against exactly timed, column by column.
 
@@ -174,16 +211,25 @@ def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
     2.2e-2 N away. The tolerances sit between: at most a quarter of the lag's effect, at least
     2.5 times what the compensation leaves.
     """
-    duration = 64.0
-    reference = _exactly_timed(_paper_orbit("ignore", duration)[0]).run(duration)
-    runs = {mode: _paper_orbit(mode, duration)[0].run(duration) for mode in ("default", "ignore")}
-    for result in (reference, *runs.values()):
-        assert result.status == "completed", result.message
-    ref = reference.log.table()
-    gap = {}
-    for mode, result in runs.items():
-        table = result.log.table()
-        gap[mode] = {c: float(np.max(np.abs(table[c] - ref[c]))) for c in COLUMNS}
-    assert all(gap["default"][c] < tol for c, tol in COLUMNS.items()), gap["default"]
+    gaps = closed_loop_gaps()
+    assert all(gaps["default"][c] < tol for c, tol in COLUMNS.items()), gaps["default"]
     # The tolerances would see the lag: without the compensation every column is beyond them.
-    assert all(gap["ignore"][c] > tol for c, tol in COLUMNS.items()), gap["ignore"]
+    assert all(gaps["ignore"][c] > tol for c, tol in COLUMNS.items()), gaps["ignore"]
+
+
+def report() -> None:
+    """Print the figures the tests above assert (``python tests/test_lag_compensation.py``)."""
+    for mode in ("default", "ignore"):
+        e = force_error(mode)
+        print(
+            f"{mode:>8}: force JSBSim applies at t_k minus the cable's at t_k: mean along the force"
+            f" {e.along_N:.3g} N (analytic curvature {e.curvature_N:.3g} N), across {e.across_N:.3g} N"
+            f" (one-frame lag {-e.lag_N:.3g} N), rms {e.rms_N:.3g} N (one-frame delay {e.delay_N:.3g} N)"
+        )
+    for mode, gap in closed_loop_gaps().items():
+        columns = ", ".join(f"{c} {g:.2g}" for c, g in gap.items())
+        print(f"{mode:>8} closed loop, 64 s, off the exactly timed coupling: {columns}")
+
+
+if __name__ == "__main__":
+    report()

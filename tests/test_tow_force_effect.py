@@ -211,8 +211,7 @@ def balance(base: Trimmed, force_enu_N: np.ndarray, prop_moment_change_Nm: np.nd
 
 
 # --------------------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def orbit_point():
+def cable_on_the_baseline_orbit() -> tuple[float, np.ndarray]:
     """Azimuth of the tow point and the force of the baseline cable's equilibrium on it (ENU)."""
     scenario = load_scenario(None)
     solutions = eq.solve_orbit(scenario.cable_model(), AIRSPEED_M_S, RADIUS_M, ALTITUDE_M)
@@ -220,6 +219,11 @@ def orbit_point():
     top, _, _, q, _ = sol.inertial_state(0.0)
     up = top - q[0]
     return math.atan2(top[1], top[0]), -sol.top_tension_N * up / np.linalg.norm(up)
+
+
+@pytest.fixture(scope="module")
+def orbit_point():
+    return cable_on_the_baseline_orbit()
 
 
 def _trim(azimuth: float, force_enu_N: np.ndarray) -> Trimmed:
@@ -277,3 +281,24 @@ def test_bank_follows_the_lateral_balance(no_tow, towed):
     # Measured agreement: 0.4 % and 2.4 % of the effect (the turn's body rates, which follow the
     # attitude, are left out of the balance).
     assert abs(trimmed.roll - expected.roll) <= 0.1 * abs(effect)
+
+
+def report() -> None:
+    """Print the figures the tests above assert (``python tests/test_tow_force_effect.py``)."""
+    azimuth, cable = cable_on_the_baseline_orbit()
+    base = _trim(azimuth, np.zeros(3))
+    for name, force in (("baseline cable", cable), ("1 kN at 45 deg", _heavy(azimuth))):
+        t = _trim(azimuth, force)
+        e = balance(base, force, t.prop_moments_Nm - base.prop_moments_Nm)
+        residual = np.max(np.abs(t.aircraft_force_enu_N - base.aircraft_force_enu_N + force))
+        pitch, roll = e.pitch - base.pitch, e.roll - base.roll
+        print(
+            f"{name}: force balance {residual:.2g} N; thrust {t.thrust_N:.2f} N against {e.thrust_N:.2f}"
+            f" (tow effect {e.thrust_N - base.thrust_N:+.1f}); pitch effect {math.degrees(pitch):+.4f} deg,"
+            f" off by {100 * abs(t.pitch - e.pitch) / abs(pitch):.2g} %; bank effect"
+            f" {math.degrees(roll):+.4f} deg, off by {100 * abs(t.roll - e.roll) / abs(roll):.2g} %"
+        )
+
+
+if __name__ == "__main__":
+    report()
