@@ -66,22 +66,22 @@ class Study:
 
     @property
     def replay_errors_m(self) -> list[float]:
+        assert all(r.status == "ok" for r in self.replays), [r.status for r in self.replays]
         return [r.error_max_m for r in self.replays]
 
 
-def _study(blend, duration_s: float) -> Study:
+def _study(blend, duration_s: float, steps: list[float] = STEPS, **inverse_options) -> Study:
     model = CableModel(CableParameters(links=20), DrogueParameters())
     margin = MARGIN_S + 0.5 * (-(2 * MARGIN_S + duration_s) % COMMON_DT)  # window: whole coarse steps
     path = equilibrium_transition(model, 35.0, 20.0, 10.0, margin, duration_s, blend)
     window = 2 * margin + duration_s
     plans, replays = [], []
-    for dt in STEPS:
-        plan = invert(path, model, (0.0, window, dt))
+    for dt in steps:
+        plan = invert(path, model, (0.0, window, dt), **inverse_options)
         assert plan.time_s[-1] == pytest.approx(window) and plan.dt_s == pytest.approx(dt)
         plans.append(plan)
         replays.append(replay(plan, model, output_every=int(round(COMMON_DT / dt))))  # same times
-        assert replays[-1].status == "ok"
-    return Study(STEPS, plans, replays)
+    return Study(list(steps), plans, replays)
 
 
 @pytest.fixture(scope="module")
@@ -158,6 +158,10 @@ def report() -> None:
         print("  replay error [m]:", ", ".join(f"{e:.5g}" for e in study.replay_errors_m))
         print("  towplane change per halving [m]:", ", ".join(f"{c:.2g}" for c in study.towplane_changes_m()))
         print("  towplane off the finest [m]:", ", ".join(f"{c:.2g}" for c in study.towplane_departures_m()))
+        permissive = _study(blend, duration, [0.04], cutoff_fraction=1.5)
+        kinds = sorted({v.kind for v in permissive.plans[0].feasibility.violations})
+        error = permissive.replay_errors_m[0]
+        print(f"  low-pass at 1.5 omega_c, 0.04 s: replay {error:.4g} m, violations {kinds}")
 
 
 if __name__ == "__main__":
