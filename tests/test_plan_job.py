@@ -118,10 +118,10 @@ def test_orbit_kind_is_not_a_drogue_command(capsys):
 
 @pytest.mark.physics
 def test_band_limited_figure8_transition_is_feasible_and_replays(tmp_path: Path, capsys):
-    """The 20 m -> 10 m transition over 200 s (exp blend) is flyable and replays to < 5 cm."""
+    """The 20 m -> 10 m transition over 200 s (exp blend) is flyable and replays to 6e-6 m (README)."""
     assert main(["plan", "scenarios/fig8_band_limited_transition.toml", "-o", str(tmp_path), "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["status"] == "feasible"
-    assert payload["replay_error_max_m"] < 0.05
+    assert payload["replay_error_max_m"] < 1.2e-5  # within 2x of the README's 6e-6 m
     lo, hi = payload["airspeed_range_m_s"]
     assert 28.0 < lo and hi < 60.0

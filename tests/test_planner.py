@@ -93,7 +93,7 @@ def test_fastest_transition_respects_the_limits_and_a_faster_one_does_not():
     assert not check.feasible
     # the search bracketed the boundary from both sides
     assert any(f for _, _, f in plan.tried) and any(not f for _, _, f in plan.tried)
-    assert 50.0 < plan.duration_s < 1000.0
+    assert 171.9 / 2 < plan.duration_s < 171.9 * 2  # README: 171.9 s with the erf blend
 
 
 def test_constrained_wind_plan_beats_the_plain_orbit_under_the_bank_limit(record_property):
