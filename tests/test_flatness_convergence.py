@@ -35,6 +35,8 @@ from cosim.planning.flatness import FlatnessTrajectory, invert
 from cosim.planning.paths import CosineBlend, ExpBlend, equilibrium_transition
 from cosim.planning.replay import ReplayReport, replay
 
+pytestmark = pytest.mark.physics
+
 LONG = os.environ.get("COSIM_LONG") == "1"
 STEPS = [0.16, 0.08, 0.04, 0.02] + ([0.01] if LONG else [])
 #: Steady orbit before and after the blend in the compared window [s].
