@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.app.output import JobResult, write_json
+from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.path_commands import (
     BLEND_NAMES,
     CircleCommand,
@@ -38,13 +38,15 @@ from cosim.app.path_commands import (
 )
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
-from cosim.app.scenario import Scenario, calm_cable_model
+from cosim.app.resources import MAX_REPLAY_LINK_STEPS, check_resources
+from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
 from cosim.app.wind_plan import perfect_circle_plan_job, uses_forward_fit, wind_orbit_plan_job
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
+from cosim.physics.cable.stepping import substeps
 from cosim.physics.equilibrium import lumped_from_drogue
 from cosim.planning import paths
-from cosim.planning.flatness import invert
+from cosim.planning.flatness import cutoff_frequencies, invert
 from cosim.planning.limits import check_limits, limits_from_scenario
 from cosim.planning.planner import fastest_transition
 from cosim.planning.replay import replay
@@ -98,7 +100,9 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
         )
 
     if isinstance(command, CircleCommand):
-        return circle(command.radius_m, command.period_s, command.altitude_m)
+        path = circle(command.radius_m, command.period_s, command.altitude_m)
+        check_above_ground(scenario, path.altitude_m)
+        return path
     if isinstance(command, OrbitCommand):
         raise InputError(
             f"{scenario.source}: path.kind '{command.kind}' is a towplane orbit, not a drogue command; "
@@ -107,7 +111,7 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
     blend = _blend(command)
     duration = command.duration_s if duration_s is None else float(duration_s)
     if isinstance(command, EquilibriumTransitionCommand):
-        return paths.equilibrium_transition(
+        path = paths.equilibrium_transition(
             calm_cable_model(scenario),
             scenario.towplane.airspeed_m_s,
             command.from_radius_m,
@@ -117,9 +121,12 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
             blend,
             towplane_altitude_m=scenario.environment.altitude_m,
         )
-    start = circle(command.from_radius_m, command.from_period_s, command.from_altitude_m)
-    end = circle(command.to_radius_m, command.to_period_s, command.to_altitude_m)
-    return paths.CircleTransition(start, end, command.start_s, duration, blend)
+    else:
+        start = circle(command.from_radius_m, command.from_period_s, command.from_altitude_m)
+        end = circle(command.to_radius_m, command.to_period_s, command.to_altitude_m)
+        path = paths.CircleTransition(start, end, command.start_s, duration, blend)
+    check_above_ground(scenario, min(path.start.altitude_m, path.end.altitude_m))
+    return path
 
 
 def _blend(command: TransitionCommand | EquilibriumTransitionCommand) -> paths.Blend:
@@ -182,6 +189,7 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
         f"plan: inverting {path.__class__.__name__} on {window[0]:g}..{window[1]:g} s at dt {window[2]:.4g} s"
     )
     trajectory = invert(path, model, window, towplane_altitude_m=scenario.environment.altitude_m)
+    check_replay_cost(scenario, trajectory, model, replay_dt_s)
     log("plan: replaying the towplane path through the forward cable model")
     report = replay(trajectory, scenario.cable_model(), dt_s=replay_dt_s)
     limits = check_limits(
@@ -193,6 +201,41 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
     plan = Plan(path, trajectory, report, limits, planner=planner)
     plan.equilibrium_comparison = equilibrium_comparison(scenario, plan)
     return plan
+
+
+def replay_rk4_steps(trajectory, model, dt_s: float | None = None) -> tuple[float, float, float]:
+    """What the replay of a plan will cost: (RK4 steps, the cable's fastest rate [rad/s], tension [N]).
+
+    The forward model sub-steps each replay step so that its RK4 stays stable at the fastest link
+    cut-off 2 sqrt(tau/(m l)) (:mod:`cosim.physics.cable.stepping`); the largest planned tension
+    of each link gives that rate.
+    """
+    dt = trajectory.dt_s if dt_s is None else float(dt_s)
+    tau = np.nanmax(np.abs(np.asarray(trajectory.tensions_N, float)), axis=0)
+    rates = cutoff_frequencies(model, np.where(np.isfinite(tau), tau, 0.0))
+    worst = int(np.argmax(rates))
+    steps = (trajectory.time_s[-1] - trajectory.time_s[0]) / dt
+    return steps * substeps(dt, float(rates[worst])), float(rates[worst]), float(tau[worst])
+
+
+def check_replay_cost(scenario: Scenario, trajectory, model, dt_s: float | None = None) -> None:
+    """Refuse a replay of more than :data:`cosim.app.resources.MAX_REPLAY_LINK_STEPS` (RK4 steps times links).
+
+    :func:`cosim.app.resources.check_resources` refused what the hanging cable's stiffness already
+    rules out; this check uses the plan's own tensions.
+
+    Raises
+    ------
+    InputError
+        With the estimate and the tension that makes the cable this stiff.
+    """
+    steps, rate, tension = replay_rk4_steps(trajectory, model, dt_s)
+    if steps * model.links > MAX_REPLAY_LINK_STEPS:
+        raise InputError(
+            f"{scenario.source}: the plan's tensions (up to {tension:.3g} N) make the cable stiff "
+            f"({rate:.3g} rad/s): replaying it would take {steps:.3g} RK4 steps of {model.links} links, "
+            f"more than {MAX_REPLAY_LINK_STEPS:.0e} link-steps; the request is beyond what this cable can do"
+        )
 
 
 def equilibrium_comparison(scenario: Scenario, plan: Plan) -> dict[str, Any] | None:
@@ -308,14 +351,19 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
 
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
-    """The ``cosim plan`` job: plan, verify, check, write, report."""
+    """The ``cosim plan`` job: check the output directory and the resources, plan, verify, check, write.
+
+    Wind orbits and drogue circles in wind have their own jobs (:mod:`cosim.app.wind_plan`).
+    """
     if isinstance(scenario.path, WindOrbitCommand):
         return wind_orbit_plan_job(scenario, output=output, strict=strict)
     if uses_forward_fit(scenario):
         return perfect_circle_plan_job(scenario, drogue_path(scenario), output=output, strict=strict)
+    check_resources(scenario, "plan")
+    default = Path("runs") / safe_name(scenario.name) / "plan"
+    directory = prepare_output(Path(output) if output is not None else default)
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)
-    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
     summary["files"] = write_plan_files(directory, plan, summary)
     log(f"plan: wrote {directory}")
     if not plan.feasible:

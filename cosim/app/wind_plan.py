@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.app.output import JobResult, json_default, write_json
+from cosim.app.output import JobResult, json_ready, prepare_output, safe_name, write_json
 from cosim.app.path_commands import BLEND_NAMES, CircleCommand, OrbitCommand, WindOrbitCommand, command_table
 from cosim.app.progress import log
 from cosim.app.scenario import Scenario, calm_cable_model
@@ -45,7 +45,7 @@ from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics import equilibrium as eq
 from cosim.planning import paths
-from cosim.planning.limits import Limits, TowplaneModel, check_limits, limits_from_scenario
+from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits, limits_from_scenario
 from cosim.planning.periodic_fit import fit_in_rising_wind
 from cosim.planning.periodic_state import FourierOrbit, PeriodicState, periodic_steady_state
 from cosim.planning.wind_orbit import (
@@ -270,7 +270,7 @@ def _cache_file(scenario: Scenario, limits: Limits, start: FourierOrbit) -> Path
         "path": table,
         "start": np.round(start.coefficients_m, 9).tolist(),
     }
-    text = json.dumps(key_data, sort_keys=True, default=json_default)
+    text = json.dumps(json_ready(key_data), sort_keys=True)
     key = hashlib.sha256(text.encode()).hexdigest()[:20]
     root = Path(os.environ.get("COSIM_CACHE_DIR") or Path.home() / ".cache" / "cosim")
     return root / "wind_orbits" / f"{key}.json"
@@ -342,10 +342,7 @@ def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[Wind
         "wall_time_s": result.wall_time_s,
         "history": result.history,
     }
-    file.parent.mkdir(parents=True, exist_ok=True)
-    partial = file.with_suffix(".tmp")
-    partial.write_text(json.dumps(cached, default=json_default))
-    partial.replace(file)
+    write_json(file, cached)
     return result, equilibrium
 
 
@@ -388,6 +385,17 @@ def needs_periodic_plan(scenario: Scenario) -> bool:
 
 
 # --------------------------------------------------------------------------- what a wind run reports
+def periodic_limits(scenario: Scenario, plan: PeriodicPlan) -> LimitsReport:
+    """The ``[towplane]`` limits along one period of the path flown from t = 0 (periodic tow force)."""
+    state = plan.state
+    p, v, a = state.orbit(state.time_s)
+    model = scenario.cable_model()
+    return check_limits(
+        state.time_s, p, v, a, state.tow_force_N, limits=limits_from_scenario(scenario), wind=model.wind,
+        atmosphere=model.atmosphere, gravity=model.gravity,
+    )  # fmt: skip
+
+
 def periodic_report(plan: PeriodicPlan, log: Any, metrics: dict[str, Any]) -> dict[str, Any]:
     """The wind-run facts of ``summary.json``: how settled the run is, and flown against predicted.
 
@@ -459,9 +467,10 @@ def wind_orbit_plan_job(scenario: Scenario, *, output: Path | None = None, stric
     point-mass flight state), ``drogue_path.csv`` (the drogue in the periodic state),
     ``plan.json`` and ``wind_orbit.png``.
     """
+    directory = prepare_output(
+        Path(output) if output is not None else Path("runs") / safe_name(scenario.name) / "plan"
+    )
     result, _ = optimised_orbit(scenario)
-    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
-    directory.mkdir(parents=True, exist_ok=True)
     s = result.report.state
     p, v, a = result.orbit(s.time_s)
     towplane = {"t_s": s.time_s}
@@ -551,6 +560,9 @@ def perfect_circle_plan_job(
     the report says by how much each is exceeded (paper Fig. 7: "not achievable for current
     aircraft").
     """
+    directory = prepare_output(
+        Path(output) if output is not None else Path("runs") / safe_name(scenario.name) / "plan"
+    )
     model = scenario.cable_model()
     period = circle.period_s
     t = np.arange(CIRCLE_SAMPLES_PER_PERIOD) * (period / CIRCLE_SAMPLES_PER_PERIOD)
@@ -587,8 +599,6 @@ def perfect_circle_plan_job(
         for name, c in report.checks.items()
     }
     state = report.state
-    directory = Path(output) if output is not None else Path("runs") / scenario.name / "plan"
-    directory.mkdir(parents=True, exist_ok=True)
     towplane = {"t_s": tr, **{f"{axis}_m": p[:, i] for i, axis in enumerate("xyz")}}
     towplane.update(bank_deg=np.degrees(state.bank_rad), airspeed_m_s=state.airspeed_m_s,
                     climb_rate_m_s=state.climb_rate_m_s)  # fmt: skip
