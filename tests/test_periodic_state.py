@@ -18,7 +18,7 @@ from scipy.integrate import quad
 
 from cosim.app.scenario import load_scenario
 from cosim.planning.paths import equilibrium_at_airspeed
-from cosim.planning.periodic_state import periodic_steady_state
+from cosim.planning.periodic_state import PeriodicForwardModel, periodic_steady_state
 from cosim.planning.wind_orbit import (
     CircleGeometry,
     airspeed_held_circle,
@@ -71,6 +71,15 @@ def test_prescribed_run_from_the_periodic_state_stays_periodic(wind_scenario, pl
     assert calm_drift[0] > 10.0
     # cost assertion: one state Jacobian (4n + 1 runs), a few chord runs and the spin-up
     assert state.jacobians == 1 and state.forward_runs < 120
+    # the same periodic motion seen a quarter period later: the path is the delayed one and a run
+    # from the advanced state repeats the rotated drogue record
+    later = state.advanced(model, 40)
+    delay = 40 * orbit.period_s / 160
+    t = np.linspace(0.0, orbit.period_s, 17)
+    assert np.allclose(later.orbit(t)[0], orbit(t + delay)[0], atol=1e-9)
+    forward = PeriodicForwardModel(model, orbit.period_s / 160, 160, orbit.omega_rad_s)
+    again = forward.run(later.positions_m, later.velocities_m_s, later.orbit.coefficients_m)
+    assert np.max(np.abs(again.drogue_m - later.drogue_m)) < 1e-3
 
 
 def test_airspeed_held_circle_holds_airspeed_circle_and_period(wind_scenario):

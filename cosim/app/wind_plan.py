@@ -346,6 +346,15 @@ def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[Wind
     return result, equilibrium
 
 
+def level_start(state: PeriodicState) -> int:
+    """The sample of a periodic path where it flies most nearly level (small climb and vertical acceleration).
+
+    The towplane is trimmed in a level turn at the run's start, so the run starts there.
+    """
+    _, v, a = state.orbit(state.time_s)
+    return int(np.argmin(v[:, 2] ** 2 + (a[:, 2] / 0.5) ** 2))
+
+
 def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
     """The optimised orbit of a ``wind_orbit`` scenario, from the start or switched on part-way."""
     command = scenario.path
@@ -357,11 +366,12 @@ def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
     )
     excursion = f"drogue excursion {result.start_excursion_m:.1f} -> {result.excursion_m:.1f} m predicted"
     if command.start_s <= 0.0:
+        state = result.state.advanced(scenario.cable_model(), level_start(result.state))
         return PeriodicPlan(
-            result.orbit, result.state, result.orbit.period_s, tp.direction, "optimised",
+            state.orbit, state, result.orbit.period_s, tp.direction, "optimised",
             equilibrium.towplane_airspeed_m_s, geometry,
             f"optimised wind orbit ({command.objective}, {command.harmonics} harmonics; {excursion}), "
-            "started in its periodic state",
+            "started in its periodic state where it flies most nearly level",
             wind_orbit=result,
         )  # fmt: skip
     duration = command.duration_s or result.orbit.period_s
@@ -371,7 +381,7 @@ def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
         motion, replace(result.start_state), result.orbit.period_s, tp.direction, "optimised",
         equilibrium.towplane_airspeed_m_s, geometry,
         f"plain ground-timed orbit, the optimised wind orbit switched on at t = {command.start_s:g} s over "
-        f"{duration:g} s ({excursion}), started in the plain orbit's periodic state",
+        f"{duration:.1f} s ({excursion}), started in the plain orbit's periodic state",
         wind_orbit=result, switch_s=float(command.start_s),
     )  # fmt: skip
 
@@ -607,13 +617,15 @@ def perfect_circle_plan_job(
     summary: dict[str, Any] = {
         "scenario": scenario.name,
         "source": scenario.source,
-        "status": "feasible" if report.feasible else "infeasible",
+        "status": "feasible" if report.feasible and history.tensions_N.min() >= 0.0 else "infeasible",
         "method": "forward-model periodic fit (cosim.planning.periodic_fit.fit_in_rising_wind)",
         "path": command_table(scenario.path),
         "circle": circle.to_dict(),
         "replay_error_max_m": float(error.max()),
         "replay_error_rms_m": float(np.sqrt(np.mean(error**2))),
         "replay_periods": REPLAY_PERIODS,
+        "min_tension_N": float(history.tensions_N.min()),
+        "cable_must_push": bool(history.tensions_N.min() < 0.0),
         "fit": fit.to_dict(),
         "continuation": stages,
         "airspeed_range_m_s": [float(state.airspeed_m_s.min()), float(state.airspeed_m_s.max())],
@@ -638,7 +650,9 @@ def perfect_circle_plan_job(
         else f"{name} short by {e['exceeded_by']:.4g}"
         for name, e in exceeded.items() if e["exceeded_by"] > 0
     )  # fmt: skip
-    if not report.feasible:
+    if summary["cable_must_push"]:
+        line += f"; cable tension down to {summary['min_tension_N']:.0f} N (the cable would have to push)"
+    if summary["status"] == "infeasible":
         if strict:
             raise InfeasibleError(line)
         log(line)
@@ -654,6 +668,8 @@ def perfect_circle_plan_job(
             f"  towplane altitude       {p[:, 2].min():.0f} .. {p[:, 2].max():.0f} m, climb rate up to "
             f"{summary['max_climb_rate_m_s']:.1f} m/s",
             f"  violated limits         {', '.join(report.violated) or 'none'}",
+            f"  cable tension           down to {summary['min_tension_N']:.0f} N"
+            + (" (the cable would have to push)" if summary["cable_must_push"] else ""),
         ]
     )
     return JobResult(summary, text)

@@ -94,6 +94,15 @@ class FourierOrbit:
         coef[:keep] = self.coefficients_m[:keep]
         return FourierOrbit(self.t0_s, self.period_s, coef)
 
+    def advanced(self, delay_s: float) -> FourierOrbit:
+        """The same path `delay_s` later: ``advanced(d)(t) = self(t + d)``, with the same time origin."""
+        coef = self.coefficients_m.copy()
+        for k in range(1, self.harmonics + 1):
+            c, s = math.cos(k * self.omega_rad_s * delay_s), math.sin(k * self.omega_rad_s * delay_s)
+            a, b = self.coefficients_m[2 * k - 1], self.coefficients_m[2 * k]
+            coef[2 * k - 1], coef[2 * k] = a * c + b * s, b * c - a * s
+        return FourierOrbit(self.t0_s, self.period_s, coef)
+
     def to_dict(self) -> dict:
         """JSON-ready form (``from_dict`` reads it back)."""
         return {
@@ -600,6 +609,37 @@ class PeriodicState:
     def drogue_excursion_m(self) -> float:
         """Peak-to-peak drogue altitude over the period [m]."""
         return float(np.ptp(self.drogue_m[:, 2]))
+
+    def advanced(self, model: CableModel, samples: int) -> PeriodicState:
+        """The same periodic motion seen from `samples` record steps later, at the same time origin.
+
+        The path becomes ``orbit.advanced(samples dt)`` and the cable state is the forward run of
+        `samples` steps from this one (the same RK4 grid, so it stays periodic); the records are
+        rotated to match.
+        """
+        steps = self.time_s.size
+        dt = self.orbit.period_s / steps
+        k = int(samples) % steps
+        if k == 0:
+            return self
+        forward = PeriodicForwardModel(model, dt, k, self.orbit.omega_rad_s)
+        out = forward.run(self.positions_m, self.velocities_m_s, self.orbit.coefficients_m)
+        return PeriodicState(
+            orbit=self.orbit.advanced(k * dt),
+            time_s=self.time_s.copy(),
+            positions_m=out.final_positions_m,
+            velocities_m_s=out.final_velocities_m_s,
+            drogue_m=np.roll(self.drogue_m, -k, axis=0),
+            tow_force_N=np.roll(self.tow_force_N, -k, axis=0),
+            min_tension_N=self.min_tension_N,
+            periodicity_error_m=self.periodicity_error_m,
+            drogue_drift_m=self.drogue_drift_m,
+            converged=self.converged,
+            jacobians=self.jacobians,
+            forward_runs=self.forward_runs + 1,
+            rk4_steps=self.rk4_steps + forward.rk4_steps,
+            wall_time_s=self.wall_time_s,
+        )
 
     def to_dict(self) -> dict:
         """Scalar facts (JSON-ready)."""
