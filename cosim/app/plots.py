@@ -6,7 +6,9 @@ Figures are written to files with the non-interactive Agg backend.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -61,7 +63,60 @@ def plot_equilibrium(solutions: Sequence, path: Path, title: str = "") -> Path:
     return save_figure(fig, path)
 
 
-def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
+@dataclass(frozen=True)
+class RunFigureContext:
+    """What the run figures draw beside the log: the plan, the tracking errors, limits, a stop.
+
+    Attributes
+    ----------
+    planned : cosim.planning.planned_path.PlannedPath, optional
+        The plan flown (drawn dashed over the flown tracks).
+    tracking : PathTracking or OrbitTracking, optional
+        From :mod:`cosim.coupling.metrics` (the deviation figure).
+    max_bank_deg : float, optional
+        Bank limit (dotted lines at +-).
+    airspeed_limits_m_s : (float, float), optional
+    stop : (float, str), optional
+        Time and status of a run that stopped early (marked on every figure).
+    """
+
+    planned: Any = None
+    tracking: Any = None
+    max_bank_deg: float | None = None
+    airspeed_limits_m_s: tuple[float, float] | None = None
+    stop: tuple[float, str] | None = None
+
+
+def _planned_at(planned, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's tow point and drogue at times `t` (linear; wrapped if periodic, NaN outside if not)."""
+    times = planned.time_s
+    tow, drogue = planned.tow_position_m, planned.drogue_m
+    if planned.period_s is not None:
+        tq = times[0] + np.mod(t - times[0], planned.period_s)
+        times = np.append(times, times[0] + planned.period_s)
+        tow, drogue = np.vstack([tow, tow[:1]]), np.vstack([drogue, drogue[:1]])
+        outside = np.zeros(t.shape, bool)
+    else:
+        tq = t
+        outside = (t < times[0]) | (t > times[-1])
+    out = []
+    for arr in (tow, drogue):
+        series = np.column_stack([np.interp(tq, times, arr[:, i]) for i in range(3)])
+        series[outside] = np.nan
+        out.append(series)
+    return out[0], out[1]
+
+
+def _mark_stop(ax, context: RunFigureContext) -> None:
+    """A red line and label at the stop time of a run that stopped early."""
+    if context.stop is not None:
+        t, status = context.stop
+        ax.axvline(t, color="r", lw=1.0, ls="--")
+        ax.text(t, 0.98, f" stopped: {status}", color="r", fontsize=8, va="top", ha="right",
+                transform=ax.get_xaxis_transform(), rotation=90)  # fmt: skip
+
+
+def plot_run(log, directory: Path, title: str = "", context: RunFigureContext | None = None) -> dict[str, Path]:
     """The figures of a co-simulation run.
 
     Parameters
@@ -70,35 +125,49 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
     directory : Path
         Where to write the PNG files.
     title : str
+    context : RunFigureContext, optional
+        The plan, the tracking errors, the limits and a stop to draw.
 
     Returns
     -------
     dict
-        Figure name -> file: ``top_view``, ``side_view``, ``drogue_altitude``, ``tension``,
-        ``bank_airspeed``, ``cable_3d``.
+        Figure name -> file: ``top_view`` (flown against planned, with the drogue close up),
+        ``side_view``, ``drogue_altitude`` (tow point and drogue altitude, flown and planned),
+        ``tension``, ``bank_airspeed`` (with the limits), ``deviation`` (when tracked),
+        ``cable_3d``.
     """
+    context = context or RunFigureContext()
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     c = log.column
     t = c("t_s")
     times, shapes = log.shapes()
+    planned = context.planned
     out: dict[str, Path] = {}
+    stopped = f" (stopped: {context.stop[1]} at t = {context.stop[0]:.1f} s)" if context.stop else ""
 
     def save(fig, name: str) -> None:
-        if title:
-            fig.suptitle(title)
+        if title or stopped:
+            fig.suptitle(title + stopped, color="r" if stopped else "k")
         out[name] = save_figure(fig, directory / f"{name}.png")
 
-    fig, ax = plt.subplots(figsize=(6.5, 6))
-    ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, label="tow point")
-    ax.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, label="drogue")
-    ax.plot(c("drogue_x_m")[-1:], c("drogue_y_m")[-1:], "ro")
-    ax.set_xlabel("x east [m]")
-    ax.set_ylabel("y north [m]")
-    ax.set_title("top view")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    fig, (whole, zoom) = plt.subplots(1, 2, figsize=(12, 6))
+    if planned is not None:
+        whole.plot(planned.tow_position_m[:, 0], planned.tow_position_m[:, 1], "k--", lw=0.8, label="tow point (plan)")
+        whole.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 1], "k:", lw=0.8, label="drogue (plan)")
+        zoom.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 1], "k--", lw=1.0, label="drogue (plan)")
+    whole.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, label="tow point (flown)")
+    whole.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, label="drogue (flown)")
+    zoom.plot(c("drogue_x_m"), c("drogue_y_m"), "C1", lw=0.8, label="drogue (flown)")
+    for ax in (whole, zoom):
+        ax.plot(c("drogue_x_m")[-1:], c("drogue_y_m")[-1:], "rx" if stopped else "ro")
+        ax.set_xlabel("x east [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    whole.set_ylabel("y north [m]")
+    whole.set_title("top view")
+    zoom.set_title("top view: the drogue")
     save(fig, "top_view")
 
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -106,8 +175,11 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
         ax.plot(shapes[k, :, 0], shapes[k, :, 2], color="0.7", lw=0.5)
     if len(times):
         ax.plot(shapes[-1, :, 0], shapes[-1, :, 2], "k.-", lw=1.0, label=f"cable at t = {times[-1]:.0f} s")
-    ax.plot(c("hitch_x_m"), c("hitch_z_m"), lw=0.8, label="tow point")
-    ax.plot(c("drogue_x_m"), c("drogue_z_m"), lw=0.8, label="drogue")
+    if planned is not None:
+        ax.plot(planned.tow_position_m[:, 0], planned.tow_position_m[:, 2], "k--", lw=0.8, label="tow point (plan)")
+        ax.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 2], "k:", lw=0.8, label="drogue (plan)")
+    ax.plot(c("hitch_x_m"), c("hitch_z_m"), lw=0.8, label="tow point (flown)")
+    ax.plot(c("drogue_x_m"), c("drogue_z_m"), lw=0.8, label="drogue (flown)")
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("altitude [m]")
     ax.set_title("side view (looking north)")
@@ -115,29 +187,54 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
     ax.legend(fontsize=8)
     save(fig, "side_view")
 
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, c("drogue_z_m"))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("drogue altitude [m]")
-    ax.grid(True, alpha=0.3)
+    fig, (upper, lower) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    if planned is not None:
+        tow_plan, drogue_plan = _planned_at(planned, t)
+        upper.plot(t, tow_plan[:, 2], "k--", lw=0.8, label="plan")
+        lower.plot(t, drogue_plan[:, 2], "k--", lw=0.8, label="plan")
+    upper.plot(t, c("hitch_z_m"), label="flown")
+    lower.plot(t, c("drogue_z_m"), label="flown")
+    upper.set_ylabel("tow point altitude [m]")
+    lower.set_ylabel("drogue altitude [m]")
+    lower.set_xlabel("time [s]")
+    for ax in (upper, lower):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        _mark_stop(ax, context)
     save(fig, "drogue_altitude")
 
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, c("tension_top_N"))
+    if planned is not None and planned.period_s is None:
+        ax.plot(planned.time_s, planned.top_tension_N, "k--", lw=0.8, label="plan")
+    elif planned is not None:
+        ax.axhline(float(np.mean(planned.top_tension_N)), color="k", ls="--", lw=0.8, label="plan")
+    ax.plot(t, c("tension_top_N"), label="flown")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("top-link tension [N]")
     ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    _mark_stop(ax, context)
     save(fig, "tension")
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     a1.plot(t, c("bank_deg"))
+    if context.max_bank_deg is not None:
+        for sign in (-1, 1):
+            a1.axhline(sign * context.max_bank_deg, color="r", ls=":", lw=1)
     a1.set_ylabel("bank [deg]")
-    a1.grid(True, alpha=0.3)
     a2.plot(t, c("airspeed_m_s"))
+    if context.airspeed_limits_m_s is not None:
+        for limit in context.airspeed_limits_m_s:
+            a2.axhline(limit, color="r", ls=":", lw=1)
     a2.set_ylabel("true airspeed [m/s]")
     a2.set_xlabel("time [s]")
-    a2.grid(True, alpha=0.3)
+    for ax in (a1, a2):
+        ax.grid(True, alpha=0.3)
+        _mark_stop(ax, context)
     save(fig, "bank_airspeed")
+
+    if context.tracking is not None and context.tracking.time_s.size:
+        _plot_deviation(context, save)
 
     if len(times):
         fig = plt.figure(figsize=(7, 7))
@@ -152,6 +249,32 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
         ax.legend(fontsize=8)
         save(fig, "cable_3d")
     return out
+
+
+def _plot_deviation(context: RunFigureContext, save) -> None:
+    """Deviation against time: the tow point's error components and the drogue's distance from plan."""
+    tr = context.tracking
+    fig, (upper, lower) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    if hasattr(tr, "along_track_m"):
+        upper.plot(tr.time_s, tr.along_track_m, lw=0.8, label="along track (ahead +)")
+        upper.plot(tr.time_s, tr.cross_track_m, lw=0.8, label="cross track (left +)")
+        upper.plot(tr.time_s, tr.vertical_m, lw=0.8, label="vertical (up +)")
+        upper.set_ylabel("tow point - plan [m]")
+        lower.plot(tr.time_s, tr.drogue_m, "C3", lw=0.8, label="|drogue - plan|")
+        lower.set_ylabel("drogue deviation [m]")
+    else:
+        upper.plot(tr.time_s, tr.radial_m, lw=0.8, label="radial (out +)")
+        upper.plot(tr.time_s, tr.vertical_m, lw=0.8, label="vertical (up +)")
+        upper.set_ylabel("tow point - orbit [m]")
+        lower.plot(tr.time_s, tr.drogue_radial_m, lw=0.8, label="radius - equilibrium's")
+        lower.plot(tr.time_s, tr.drogue_vertical_m, lw=0.8, label="altitude - equilibrium's")
+        lower.set_ylabel("drogue - equilibrium [m]")
+    lower.set_xlabel("time [s]")
+    for ax in (upper, lower):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        _mark_stop(ax, context)
+    save(fig, "deviation")
 
 
 def plot_plan(plan, path: Path, title: str = "") -> Path:

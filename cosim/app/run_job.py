@@ -1,30 +1,40 @@
-"""The ``cosim run`` job: choose the towplane orbit, start the cable in equilibrium, co-simulate, write.
+"""The ``cosim run`` job: choose what to fly, start in the coupled equilibrium, co-simulate, write.
 
-How the towplane's path is chosen (per ``[path] kind``):
+What the towplane flies (per ``[path] kind``):
 
-- ``"circle"`` (the default scenario: the drogue on a 10 m circle at 32 s). The towplane orbit
+- ``"circle"`` (the default scenario: the drogue on a 10 m circle at 32 s). The tow point's orbit
   is the one of the lumped relative equilibrium for that drogue circle
   (:func:`cosim.physics.equilibrium.lumped_from_drogue`, calm air), flown in the autopilot's
-  constant-orbit mode. The flatness inverse of a circular drogue path *is* that equilibrium
-  (DESIGN.md section 7, to 1e-6), so planning it would give the same circle; the planner is
-  only needed for non-stationary commands. ``path.center_m`` shifts the orbit centre.
-- ``"orbit"``: fly the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
-  ``path.center_m`` (default the origin); the cable starts in the equilibrium of that orbit
-  with the smallest drogue radius (:func:`cosim.physics.equilibrium.solve_orbit`, calm air).
-- ``"transition"`` and ``"equilibrium_transition"``: the flatness planner's towplane path
-  (:func:`cosim.app.plan_job.make_plan`: inverse, replay and limit check) on ``[0, duration_s]``.
-  The cable starts in the plan's own initial state; the JSBSim towplane is trimmed on the
-  plan's initial turn and flown by the autopilot's path mode (its CG path is the plan's
-  tow-point path shifted by the hitch offset); the prescribed host moves the tow point along
-  the plan exactly. The summary reports the flown drogue against the plan's prediction. An
-  infeasible plan is flown anyway (the autopilot clips bank and airspeed) unless ``strict``.
+  orbit mode. The flatness inverse of a circular drogue path *is* that equilibrium (DESIGN.md
+  section 7, to 1e-6), so planning it would give the same circle. ``path.center_m`` shifts it.
+- ``"orbit"``: the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
+  ``path.center_m``; the cable starts in the equilibrium of that orbit with the smallest drogue
+  radius (:func:`cosim.physics.equilibrium.solve_orbit`, calm air).
+- ``"transition"`` and ``"equilibrium_transition"``: the flatness planner's tow-point path
+  (:func:`cosim.app.plan_job.make_plan`: inverse, replay and limit check), flown in the
+  autopilot's path mode. An infeasible plan is flown anyway (the autopilot clips bank and
+  airspeed) unless ``strict``.
+- ``run_job(plan_dir=...)`` (``cosim run --plan DIR``) flies the plan folder of an earlier
+  ``cosim plan`` instead of planning again (:func:`read_plan_folder`).
 
-In wind the cable still starts in the calm equilibrium and settles under the wind during the
-run (use ``simulation.settle_s`` to exclude the transient from the metrics).
+**Start-up in the coupled equilibrium.** The JSBSim towplane is trimmed so that its *tow hitch*
+(not its CG) is at the tow point of the start state with that state's velocity
+(:func:`cosim.flight.trim.initialize_tow_point_orbit`), at the tow force of the cable hanging
+there; the cable starts in that state (the equilibrium, or the plan's own first state) hanging
+from the trimmed hitch, with its velocities and the tow point's acceleration. The autopilot is
+designed at that operating point (:func:`cosim.flight.autopilot_design.design_at`) and guides the
+hitch. A steady orbit is steady from t = 0. In wind the cable still starts in the calm
+equilibrium and settles under the wind during the run (``simulation.settle_s`` excludes the
+transient from the metrics).
 
-Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"``
-(the tow point moved exactly along the orbit: the cable-only check and the cheap model used
-to optimise compensated orbits). ``"auto"`` uses JSBSim when the autopilot is available.
+Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"`` (the
+tow point moved exactly along the orbit or the plan: the cable-only check). ``"auto"`` is JSBSim.
+
+Files: ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, the figures, and the plan flown
+(``towplane_path.csv``, ``drogue_path.csv``; for an orbit, one revolution of its equilibrium).
+The summary reports the tow point's tracking against the plan (along-track, cross-track,
+vertical) and the drogue's deviation from its planned path, and flags a drogue circle that has
+not settled or is poorly fitted.
 
 Exit codes: 0 for a completed run; 1 for a run that stopped early (slack cable, NaN, stall,
 ground contact, autopilot saturation). A stopped run still writes every file, with the data up
@@ -33,6 +43,7 @@ to the stop, and its ``status`` and ``message`` in ``summary.json``.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,16 +54,21 @@ import numpy as np
 from cosim.app.output import JobResult, write_json
 from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand
 from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
-from cosim.app.plots import plot_run
+from cosim.app.plots import RunFigureContext, plot_run
 from cosim.app.progress import Progress, log
 from cosim.app.scenario import Scenario, calm_cable_model
 from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
 from cosim.coupling.loop import CoSimulation, RunResult
+from cosim.coupling.metrics import orbit_tracking, path_tracking
+from cosim.coupling.runlog import read_table, write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
+from cosim.flight.autopilot_design import OperatingPoint, design_at
 from cosim.flight.towplane import Towplane
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
+from cosim.planning.flatness import HermiteTrajectory
+from cosim.planning.planned_path import PlannedPath
 
 #: Metrics copied into the payload and summary.json, in this order.
 SUMMARY_KEYS = (
@@ -60,6 +76,7 @@ SUMMARY_KEYS = (
     "message",
     "drogue_radius_m",
     "drogue_center_m",
+    "drogue_circle",
     "drogue_altitude_excursion_m",
     "drogue_mean_altitude_m",
     "drogue_fit_rms_m",
@@ -70,12 +87,63 @@ SUMMARY_KEYS = (
     "max_bank_deg",
     "min_airspeed_m_s",
     "max_airspeed_m_s",
+    "initial_tension_N",
     "max_tension_N",
     "realtime_factor",
     "wall_time_s",
     "duration_s",
     "steps",
 )
+
+#: Sample interval of the equilibrium written as an orbit run's plan files [s].
+ORBIT_PLAN_DT_S = 0.05
+
+
+@dataclass(frozen=True)
+class StartState:
+    """The tow point and the cable at the start of a run (ENU).
+
+    Attributes
+    ----------
+    tow_position_m, tow_velocity_m_s, tow_acceleration_m_s2 : numpy.ndarray (3,)
+    positions_m, velocities_m_s : numpy.ndarray (n, 3)
+        Nodes 1..n.
+    tow_force_N : numpy.ndarray (3,)
+        The cable's pull on the towplane in this state, -tau_1 t_1.
+    center_m : tuple of float
+        The centre of the tow point's turn (its orbit's centre, or its centre of curvature).
+    turn_rate_rad_s : float
+        The tow point's rate of turn about +z.
+    """
+
+    tow_position_m: np.ndarray
+    tow_velocity_m_s: np.ndarray
+    tow_acceleration_m_s2: np.ndarray
+    positions_m: np.ndarray
+    velocities_m_s: np.ndarray
+    tow_force_N: np.ndarray
+    center_m: tuple[float, float]
+    turn_rate_rad_s: float
+
+    @property
+    def azimuth_rad(self) -> float:
+        """The tow point's angle about the centre, from east towards north."""
+        return math.atan2(self.tow_position_m[1] - self.center_m[1], self.tow_position_m[0] - self.center_m[0])
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Horizontal distance of the tow point from the centre."""
+        return math.hypot(self.tow_position_m[0] - self.center_m[0], self.tow_position_m[1] - self.center_m[1])
+
+    def operating_point(self) -> OperatingPoint:
+        """The autopilot's design point of this state (:class:`cosim.flight.autopilot_design.OperatingPoint`)."""
+        return OperatingPoint.of_tow_point(self.tow_position_m, self.tow_velocity_m_s, self.tow_force_N, self.center_m)
+
+
+def tow_force(tow_position_m: np.ndarray, first_node_m: np.ndarray, tension_N: float) -> np.ndarray:
+    """The cable's pull on the towplane: the top link's tension along the link, towards its first node."""
+    down = np.asarray(first_node_m, float) - np.asarray(tow_position_m, float)
+    return tension_N * down / np.linalg.norm(down)
 
 
 @dataclass
@@ -85,7 +153,9 @@ class OrbitPlan:
     Attributes
     ----------
     geometry : OrbitGeometry
+        The tow point's orbit.
     airspeed_m_s : float
+        The tow point's speed on it (calm air).
     direction : int
         +1 counter-clockwise, -1 clockwise.
     equilibrium : cosim.physics.equilibrium.RelativeEquilibrium
@@ -100,46 +170,95 @@ class OrbitPlan:
     equilibrium: Any
     source: str
 
-    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Orbit phase of the tow point and the cable state at t = 0 (ENU, centre applied)."""
-        top_p, top_v, _, q, v = self.equilibrium.inertial_state(0.0)
-        shift = np.array([self.geometry.center_m[0], self.geometry.center_m[1], 0.0])
+    def initial_state(self) -> StartState:
+        """The equilibrium at t = 0, centre applied, lifted to a tilted orbit's altitude there."""
+        top_p, top_v, top_a, q, v = self.equilibrium.inertial_state(0.0)
+        center = self.geometry.center_m
         phase = math.atan2(top_p[1], top_p[0])
-        lift = np.array(
-            [0.0, 0.0, self.geometry.point(phase)[0][2] - top_p[2]]
-        )  # tilted orbit's altitude here
-        return phase, top_p + shift + lift, top_v, q + shift + lift, v
+        shift = np.array([center[0], center[1], self.geometry.point(phase)[0][2] - top_p[2]])
+        return StartState(
+            tow_position_m=top_p + shift,
+            tow_velocity_m_s=top_v,
+            tow_acceleration_m_s2=top_a,
+            positions_m=q + shift,
+            velocities_m_s=v,
+            tow_force_N=tow_force(top_p, q[0], self.equilibrium.top_tension_N),
+            center_m=(float(center[0]), float(center[1])),
+            turn_rate_rad_s=float(self.equilibrium.omega_rad_s),
+        )
+
+    def planned_path(self) -> PlannedPath:
+        """One revolution of the equilibrium (the tow point's circle, the drogue's, the force).
+
+        A tilted orbit's altitude schedule is not in it (the equilibrium is level).
+        """
+        sol = self.equilibrium
+        period = abs(sol.period_s)
+        steps = max(8, int(round(period / ORBIT_PLAN_DT_S)))
+        t = np.arange(steps) * (period / steps)
+        center = self.geometry.center_m
+        shift = np.array([center[0], center[1], 0.0])
+        rows = [sol.inertial_state(float(ti)) for ti in t]
+        p = np.array([r[0] for r in rows]) + shift
+        f = np.array([tow_force(r[0], r[3][0], sol.top_tension_N) for r in rows])
+        q0, v0 = rows[0][3] + shift, rows[0][4]
+        return PlannedPath(
+            time_s=t,
+            tow_position_m=p,
+            tow_velocity_m_s=np.array([r[1] for r in rows]),
+            tow_acceleration_m_s2=np.array([r[2] for r in rows]),
+            force_on_towplane_N=f,
+            top_tension_N=np.full(len(t), sol.top_tension_N),
+            drogue_m=np.array([r[3][-1] for r in rows]) + shift,
+            initial_positions_m=np.vstack([p[:1], q0]),
+            initial_velocities_m_s=np.vstack([rows[0][1][None, :], v0]),
+            period_s=period,
+        )
 
 
 @dataclass
 class PathPlan:
-    """A flatness plan to fly (path kinds ``transition`` and ``equilibrium_transition``).
+    """A tow-point path to fly (a flatness plan, or a plan folder read back).
 
     Attributes
     ----------
-    plan : cosim.app.plan_job.Plan
-        The inverse, its replay and the towplane limit check.
+    path : cosim.planning.planned_path.PlannedPath
+        The tow point's motion, the planned drogue path and the initial cable state.
     direction : int
         +1 counter-clockwise, -1 clockwise.
     source : str
         How the path was made.
+    plan : cosim.app.plan_job.Plan or None
+        The inverse, its replay and the limit check, when planned in this run.
+    summary : dict or None
+        The plan's own report (``plan.json``).
     """
 
-    plan: Any
+    path: PlannedPath
     direction: int
     source: str
+    plan: Any = None
+    summary: dict | None = None
 
-    @property
-    def trajectory(self):
-        """The :class:`cosim.planning.flatness.FlatnessTrajectory`."""
-        return self.plan.trajectory
-
-    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Orbit phase of the tow point and the cable state (nodes 1..n) at the plan's first time."""
-        traj = self.trajectory
-        top_p, top_v = traj.tow_position_m[0], traj.tow_velocity_m_s[0]
-        q, v = traj.positions_m[0, 1:], traj.velocities_m_s[0, 1:]
-        return math.atan2(top_p[1], top_p[0]), top_p.copy(), top_v.copy(), q.copy(), v.copy()
+    def initial_state(self) -> StartState:
+        """The plan's first state; the centre and rate of the tow point's turn from its curvature."""
+        path = self.path
+        p, v, a = path.tow_position_m[0], path.tow_velocity_m_s[0], path.tow_acceleration_m_s2[0]
+        speed2 = float(v[0] ** 2 + v[1] ** 2)
+        rate = float(v[0] * a[1] - v[1] * a[0]) / speed2
+        if abs(rate) < 1e-6:
+            rate = math.copysign(1e-6, rate if rate else self.direction)  # nearly straight: a wide turn
+        center = (float(p[0] - v[1] / rate), float(p[1] + v[0] / rate))
+        return StartState(
+            tow_position_m=p.copy(),
+            tow_velocity_m_s=v.copy(),
+            tow_acceleration_m_s2=a.copy(),
+            positions_m=path.initial_positions_m[1:].copy(),
+            velocities_m_s=path.initial_velocities_m_s[1:].copy(),
+            tow_force_N=path.force_on_towplane_N[0].copy(),
+            center_m=center,
+            turn_rate_rad_s=rate,
+        )
 
 
 def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
@@ -153,7 +272,51 @@ def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
     source = (
         f"flatness plan of the drogue {scenario.path.kind} (replay error {plan.replay.error_max_m:.2g} m)"
     )
-    return PathPlan(plan, scenario.towplane.direction, source)
+    return PathPlan(
+        plan.trajectory.planned_path(), scenario.towplane.direction, source, plan, plan_summary(scenario, plan)
+    )
+
+
+#: The files of a plan folder that ``cosim run --plan`` reads.
+PLAN_FILES = ("towplane_path.csv", "drogue_path.csv", "initial_cable.csv", "plan.json")
+
+
+def read_plan_folder(scenario: Scenario, directory: Path, *, strict: bool = False) -> PathPlan:
+    """The plan a ``cosim plan`` wrote into `directory`, checked against the scenario's cable.
+
+    Raises
+    ------
+    InputError
+        A missing or unreadable file, a column missing, a cable with another number of links
+        than the scenario's, or (under `strict`) a plan reported infeasible.
+    """
+    directory = Path(directory)
+    for name in PLAN_FILES:
+        if not (directory / name).is_file():
+            raise InputError(f"--plan {directory}: no {name} (a folder written by `cosim plan`)")
+    try:
+        summary = json.loads((directory / "plan.json").read_text())
+        inverse = summary.get("inverse", {})
+        period = None
+        if inverse.get("periodic"):
+            period = float(inverse["t_end_s"]) - float(inverse["t_start_s"]) + float(inverse["dt_s"])
+        tables = {name: read_table(directory / f"{name}.csv") for name in ("towplane_path", "drogue_path",
+                                                                             "initial_cable")}  # fmt: skip
+        path = PlannedPath.from_tables(tables["towplane_path"], tables["drogue_path"], tables["initial_cable"], period)
+    except KeyError as exc:
+        raise InputError(f"--plan {directory}: missing column or key {exc}") from None
+    except (ValueError, json.JSONDecodeError) as exc:
+        raise InputError(f"--plan {directory}: {exc}") from None
+    if path.links != scenario.cable.links:
+        raise InputError(
+            f"--plan {directory}: the plan's cable has {path.links} links, the scenario's {scenario.cable.links}"
+        )
+    if summary.get("status") == "infeasible":
+        line = f"plan {directory} is reported infeasible (violated: {', '.join(summary.get('violated_limits', []))})"
+        if strict:
+            raise InfeasibleError(line)
+        log(f"warning: flying an infeasible {line}")
+    return PathPlan(path, scenario.towplane.direction, f"plan folder {directory}", summary=summary)
 
 
 def plan_orbit(scenario: Scenario) -> OrbitPlan:
@@ -192,8 +355,10 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
 
 
-def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | PathPlan:
-    """A flatness plan for transition commands, else the constant orbit (module docstring)."""
+def choose_plan(scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None) -> OrbitPlan | PathPlan:
+    """A plan folder if given, a flatness plan for transition commands, else the constant orbit."""
+    if plan_dir is not None:
+        return read_plan_folder(scenario, plan_dir, strict=strict)
     if scenario.path.kind in PLANNED_KINDS:
         return plan_path(scenario, strict=strict)
     return plan_orbit(scenario)
@@ -207,7 +372,7 @@ def build_simulation(
     force_lag: str = "compensate",
     strict: bool = False,
 ) -> tuple[CoSimulation, OrbitPlan | PathPlan]:
-    """The host, the cable and the coupling, initialised at t = 0.
+    """The host, the cable and the coupling, initialised at t = 0 in the coupled start state.
 
     Parameters
     ----------
@@ -227,35 +392,31 @@ def build_simulation(
     _warm_up_kernels(scenario)
     sim = scenario.simulation
     wind = scenario.environment.wind
-    phase, top_p, top_v, q, v = plan.initial_state()
+    start = plan.initial_state()
+    q, v = start.positions_m, start.velocities_m_s
     cable = scenario.cable_model()
-    if isinstance(plan, PathPlan):
-        if host == "prescribed":
-            the_host = TrajectoryHost(
-                plan.trajectory.tow_motion(), sim.dt_s, time_s=float(plan.trajectory.time_s[0]), wind=wind
-            )
-        else:
-            the_host = _jsbsim_path_host(scenario, plan)
-            hitch, _, _ = the_host.hitch_state()
-            q = q + (hitch - top_p)
-    elif host == "prescribed":
+    if host == "jsbsim":
+        the_host = _jsbsim_host(scenario, plan, start)
+        hitch, _, _ = the_host.hitch_state()
+        q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
+    elif isinstance(plan, PathPlan):
+        path = plan.path
+        motion = HermiteTrajectory(path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2)
+        the_host = TrajectoryHost(motion, sim.dt_s, time_s=float(path.time_s[0]), wind=wind)
+    else:
         the_host = PrescribedHost(
             plan.geometry,
             plan.airspeed_m_s,
             sim.dt_s,
             direction=plan.direction,
-            phase_rad=phase,
+            phase_rad=start.azimuth_rad,
             speed_mode="ground" if wind.is_calm else "airspeed",
             wind=wind,
         )
-    else:
-        the_host = _jsbsim_host(scenario, plan, phase, top_p, q)
-        hitch, _, _ = the_host.hitch_state()
-        q = q + (hitch - top_p)  # hang the equilibrium shape from the hitch actually trimmed
     co = CoSimulation(
         the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
     )
-    co.initialize(q, v)
+    co.initialize(q, v, tow_acceleration=start.tow_acceleration_m_s2)
     return co, plan
 
 
@@ -270,113 +431,52 @@ def _warm_up_kernels(scenario: Scenario) -> None:
     model.step(0.01, 0.01, top, np.zeros(3))
 
 
-def _jsbsim_host(scenario: Scenario, plan: OrbitPlan, phase: float, top_p: np.ndarray, q: np.ndarray):
+def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartState) -> JSBSimHost:
+    """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
-    tp_cfg = scenario.towplane
-    wind = scenario.environment.wind
-    towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    # The force of the equilibrium cable on the tow point: -tau_1 t_1.
-    up = top_p - q[0]
-    force = -plan.equilibrium.top_tension_N * up / np.linalg.norm(up)
-    geo = plan.geometry
-    trim = towplane.initialize_orbit(
-        geo.radius_m,
-        plan.airspeed_m_s,
-        float(top_p[2]),
-        phase,
-        tow_force_enu_N=force,
-        center_enu_m=geo.center_m,
-        direction=plan.direction,
-        wind=None if wind.is_calm else wind,
-    )
-    if not trim.success:
-        log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
-    autopilot = Autopilot(
-        towplane,
-        max_bank_rad=tp_cfg.max_bank_rad,
-        min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
-        max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
-    )
-    autopilot.command_orbit(
-        radius_m=geo.radius_m,
-        airspeed_m_s=plan.airspeed_m_s,
-        altitude_m=geo.altitude_m,
-        center_enu_m=geo.center_m,
-        direction=plan.direction,
-        tilt_amplitude_m=geo.tilt_amplitude_m,
-        tilt_phase_rad=geo.tilt_phase_rad,
-    )
-    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
-
-
-def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """The CG path that puts the hitch on the tow-point path `p` (velocity `v`).
-
-    The CG leads the hitch along the velocity and sits above it: shift by the trimmed offset,
-    expressed along the path's direction of flight and the vertical.
+    The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
+    the start's tow force; the autopilot is designed at that operating point and flies the orbit
+    (orbit mode) or the path (path mode).
     """
-    cg, _ = towplane.cg_state()
-    hitch, hitch_v = towplane.hitch_state()
-    heading = hitch_v / np.linalg.norm(hitch_v)
-    ahead = float((cg - hitch) @ heading)
-    above = float(cg[2] - hitch[2])
-    unit_v = v / np.linalg.norm(v, axis=1)[:, None]
-    return p + ahead * unit_v + np.array([0.0, 0.0, above])
-
-
-def _jsbsim_path_host(scenario: Scenario, plan: PathPlan) -> JSBSimHost:
-    """The JSBSim towplane trimmed on the plan's first turn and flown along the plan's path."""
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
-    traj = plan.trajectory
-    t, p, v, a = traj.time_s, traj.tow_position_m, traj.tow_velocity_m_s, traj.tow_acceleration_m_s2
-    air = v[0] - wind.velocity(p[0, 2])
-    speed = float(np.linalg.norm(air))
-    lateral = float(np.linalg.norm(a[0, :2] - (a[0, :2] @ v[0, :2]) * v[0, :2] / float(v[0, :2] @ v[0, :2])))
-    radius = float(np.linalg.norm(v[0, :2]) ** 2 / lateral) if lateral > 1e-9 else math.inf
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    cx, cy = scenario.path.center_m
-    azimuth = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
-    trim = towplane.initialize_orbit(
-        radius, speed, float(p[0, 2]), azimuth, tow_force_enu_N=traj.force_on_towplane_N[0],
-        center_enu_m=(cx, cy), direction=plan.direction, wind=None if wind.is_calm else wind,
+    trim = towplane.initialize_tow_point_orbit(
+        start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
+        tow_force_enu_N=start.tow_force_N, center_enu_m=start.center_m, wind=None if wind.is_calm else wind,
     )  # fmt: skip
     if not trim.success:
-        log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
-    cg_path = _cg_path(towplane, p, v)  # the plan is the hitch's path; the autopilot flies the CG
+        log(
+            f"warning: towplane trim residual {trim.trim.residual_norm:.3g} ({trim.trim.message}), "
+            f"hitch {trim.hitch_error_m:.3g} m off the tow point"
+        )
+    gains, _ = design_at(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
     autopilot = Autopilot(
         towplane,
         max_bank_rad=tp_cfg.max_bank_rad,
         min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
+        gains=gains,
     )
-    autopilot.command_path(t, cg_path, v, a)
+    if isinstance(plan, PathPlan):
+        path = plan.path
+        autopilot.command_path(
+            path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2,
+            period_s=path.period_s,
+        )  # fmt: skip
+    else:
+        geo = plan.geometry
+        autopilot.command_orbit(
+            radius_m=geo.radius_m,
+            # The CG's airspeed of the turn: the hitch's rate on the CG's circle (calm air: the trim's).
+            airspeed_m_s=abs(start.turn_rate_rad_s) * trim.cg_radius_m,
+            altitude_m=geo.altitude_m,
+            center_enu_m=geo.center_m,
+            direction=plan.direction,
+            tilt_amplitude_m=geo.tilt_amplitude_m,
+            tilt_phase_rad=geo.tilt_phase_rad,
+        )
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
-
-
-def plan_comparison(log, plan: PathPlan) -> dict[str, float]:
-    """The flown drogue and hitch against the plan's prediction, at the log's times (inside the plan)."""
-    traj = plan.trajectory
-    t = log.column("t_s")
-    inside = (t >= traj.time_s[0]) & (t <= traj.time_s[-1])
-    if not np.any(inside):
-        return {}
-    t = t[inside]
-
-    def deviation(prefix: str, planned: np.ndarray) -> np.ndarray:
-        flown = np.stack([log.column(f"{prefix}{axis}_m")[inside] for axis in "xyz"], axis=1)
-        want = np.stack([np.interp(t, traj.time_s, planned[:, i]) for i in range(3)], axis=1)
-        return np.linalg.norm(flown - want, axis=1)
-
-    drogue = deviation("drogue_", traj.drogue_m)
-    hitch = deviation("hitch_", traj.tow_position_m)
-    return {
-        "drogue_deviation_max_m": float(drogue.max()),
-        "drogue_deviation_rms_m": float(np.sqrt(np.mean(drogue**2))),
-        "drogue_deviation_final_m": float(drogue[-1]),
-        "hitch_deviation_max_m": float(hitch.max()),
-        "hitch_deviation_rms_m": float(np.sqrt(np.mean(hitch**2))),
-    }
 
 
 def run_scenario(
@@ -396,6 +496,11 @@ def run_scenario(
     return result, plan
 
 
+def flown_plan(plan: OrbitPlan | PathPlan) -> PlannedPath:
+    """The plan a run is measured against: the path, or one revolution of the orbit's equilibrium."""
+    return plan.path if isinstance(plan, PathPlan) else plan.planned_path()
+
+
 def run_job(
     scenario: Scenario,
     *,
@@ -404,6 +509,7 @@ def run_job(
     progress: bool = True,
     host: str | None = None,
     plots: bool = True,
+    plan_dir: Path | None = None,
 ) -> JobResult:
     """Co-simulate a scenario and write ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, plots.
 
@@ -420,6 +526,8 @@ def run_job(
         Default: the scenario's ``simulation.host``.
     plots : bool
         Draw the figures.
+    plan_dir : Path, optional
+        Fly the plan folder of an earlier ``cosim plan`` (``cosim run --plan DIR``).
 
     Returns
     -------
@@ -428,7 +536,7 @@ def run_job(
     """
     host = host or scenario.simulation.host
     directory = Path(output) if output is not None else Path("runs") / scenario.name
-    plan = choose_plan(scenario, strict=strict)
+    plan = choose_plan(scenario, strict=strict, plan_dir=plan_dir)
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
     if progress:
         log(f"cosim run {scenario.name}: {plan.source}; setting up (trim, autopilot design, cable state)")
@@ -436,33 +544,47 @@ def run_job(
     bar.done(result.status if result.completed else f"stopped: {result.status}: {result.message}")
     metrics = result.metrics(settle_s=scenario.simulation.settle_s)
     directory.mkdir(parents=True, exist_ok=True)
+    planned = flown_plan(plan)
     files = {
         "timeseries": str(result.log.write_timeseries(directory / "timeseries.csv")),
         "cable_shapes": str(result.log.write_shapes(directory / "cable_shapes.csv")),
+        "towplane_path": str(write_table(directory / "towplane_path.csv", planned.towplane_table())),
+        "drogue_path": str(write_table(directory / "drogue_path.csv", planned.drogue_table())),
     }
-    if plots:
-
-        for name, path in plot_run(result.log, directory, title=scenario.name).items():
-            files[name] = str(path)
     payload: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source}
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = _host_name(host)
     if isinstance(plan, PathPlan):
-
-        predicted = plan_summary(scenario, plan.plan)
-        payload["plan"] = {
-            "source": plan.source,
-            **{k: predicted[k] for k in ("status", "replay_error_max_m", "request_deviation_max_m",
-                                         "airspeed_range_m_s", "bank_range_deg", "violated_limits")},
-        }  # fmt: skip
-        payload["closed_loop_vs_plan"] = plan_comparison(result.log, plan)
+        payload["plan"] = _plan_payload(plan)
+        tracking = path_tracking(result.log, plan.path)
     else:
         payload["orbit"] = _orbit_payload(plan)
+        tracking = orbit_tracking(result.log, plan.geometry, plan.equilibrium)
+    payload["tracking"] = tracking.summary()
+    if plots:
+        context = RunFigureContext(
+            planned=planned,
+            tracking=tracking,
+            max_bank_deg=math.degrees(scenario.towplane.max_bank_rad),
+            airspeed_limits_m_s=(scenario.towplane.min_airspeed_m_s, scenario.towplane.max_airspeed_m_s),
+            stop=None if result.completed else (float(result.log.column("t_s")[-1]), str(result.status)),
+        )
+        for name, path in plot_run(result.log, directory, title=scenario.name, context=context).items():
+            files[name] = str(path)
     payload["files"] = files
     write_json(directory / "summary.json", payload)
     files["summary"] = str(directory / "summary.json")
     exit_code = 0 if result.completed else 1
     return JobResult(payload, _summary_text(payload, directory), exit_code)
+
+
+def _plan_payload(plan: PathPlan) -> dict[str, Any]:
+    out: dict[str, Any] = {"source": plan.source, "periodic": plan.path.period_s is not None}
+    if plan.summary is not None:
+        keys = ("status", "replay_error_max_m", "request_deviation_max_m", "airspeed_range_m_s", "bank_range_deg",
+                "violated_limits")  # fmt: skip
+        out.update({k: plan.summary[k] for k in keys if k in plan.summary})
+    return out
 
 
 def _orbit_payload(plan: OrbitPlan) -> dict[str, Any]:
@@ -474,6 +596,7 @@ def _orbit_payload(plan: OrbitPlan) -> dict[str, Any]:
         "airspeed_m_s": plan.airspeed_m_s,
         "direction": "ccw" if plan.direction > 0 else "cw",
         "equilibrium_drogue_radius_m": plan.equilibrium.drogue_radius_m,
+        "equilibrium_drogue_altitude_m": plan.equilibrium.drogue_altitude_m,
         "equilibrium_top_tension_N": plan.equilibrium.top_tension_N,
     }
 
@@ -483,29 +606,50 @@ def _host_name(host: str) -> str:
 
 
 def _summary_text(p: dict[str, Any], directory: Path) -> str:
+    tr = p["tracking"]
     if "orbit" in p:
+        o = p["orbit"]
         towplane = (
-            f"  towplane orbit      {p['orbit']['radius_m']:.2f} m at {p['orbit']['airspeed_m_s']:.2f} m/s "
-            f"({p['orbit']['source']}; host {p['host']})"
+            f"  towplane orbit      {o['radius_m']:.2f} m at {o['airspeed_m_s']:.2f} m/s "
+            f"({o['source']}; host {p['host']})\n"
+            f"  tow point vs orbit  radial rms {tr['tow_point']['radial_rms_m']:.3f} m, "
+            f"max {tr['tow_point']['radial_max_m']:.3f} m; vertical max {tr['tow_point']['vertical_max_m']:.3f} m"
         )
     else:
-        c = p["closed_loop_vs_plan"]
+        tow, drogue = tr["tow_point"], tr["drogue"]
         towplane = (
             f"  towplane path       {p['plan']['source']}; host {p['host']}\n"
-            f"  flown vs plan       drogue max {c.get('drogue_deviation_max_m', math.nan):.2f} m, "
-            f"rms {c.get('drogue_deviation_rms_m', math.nan):.2f} m; "
-            f"hitch max {c.get('hitch_deviation_max_m', math.nan):.2f} m"
+            f"  tow point vs plan   rms {tow['rms_m']:.2f} m, max {tow['max_m']:.2f} m (along rms "
+            f"{tow['along_track_rms_m']:.2f}, cross {tow['cross_track_rms_m']:.2f}, vertical "
+            f"{tow['vertical_rms_m']:.2f} m)\n"
+            f"  drogue vs plan      rms {drogue['rms_m']:.2f} m, max {drogue['max_m']:.2f} m"
         )
+    circle = p.get("drogue_circle", {})
+    status = circle.get("status", "settled")
+    where = f"over {p['revolutions']} revolution(s)"
+    if status == "poor_fit":
+        radius_line = (
+            f"  drogue circle       poor fit, no radius: residual {circle.get('fit_rms_m', math.nan):.3g} m "
+            f"{where}"
+        )
+    else:
+        radius_line = (
+            f"  drogue radius       {p['drogue_radius_m']:.3f} m about ({p['drogue_center_m'][0]:.2f}, "
+            f"{p['drogue_center_m'][1]:.2f}) m {where}"
+        )
+        if status != "settled":
+            radius_line += (
+                f"\n  drogue circle       NOT SETTLED: {circle.get('reason', status)}"
+            )
     lines = [
         f"cosim run {p['scenario']}: {p['status']}" + (f" ({p['message']})" if p.get("message") else ""),
         towplane,
-        f"  drogue radius       {p['drogue_radius_m']:.3f} m about ({p['drogue_center_m'][0]:.2f}, "
-        f"{p['drogue_center_m'][1]:.2f}) m over {p['revolutions']} revolution(s)",
+        radius_line,
         f"  drogue altitude     {p['drogue_mean_altitude_m']:.1f} m, "
         f"excursion {p['drogue_altitude_excursion_m']:.3f} m",
         f"  max bank            {p['max_bank_deg']:.1f} deg; airspeed {p['min_airspeed_m_s']:.1f} .. "
         f"{p['max_airspeed_m_s']:.1f} m/s",
-        f"  max top tension     {p['max_tension_N']:.1f} N",
+        f"  top tension         {p['initial_tension_N']:.1f} N at the start, {p['max_tension_N']:.1f} N at most",
         f"  realtime factor     {p['realtime_factor']:.0f} x",
         f"  output              {directory}",
     ]
@@ -574,8 +718,10 @@ def compensate_orbit(
         result = co.run(revolutions * period)
         return result, host, cable
 
-    phase0, _, _, q0, v0 = plan.initial_state()
-    plain, host, cable = simulate(plan.geometry, (phase0, q0, v0), settle_revolutions)
+    start = plan.initial_state()
+    plain, host, cable = simulate(
+        plan.geometry, (start.azimuth_rad, start.positions_m, start.velocities_m_s), settle_revolutions
+    )
     settled = (host.theta, cable.positions_m.copy(), cable.velocities_m_s.copy())
     plain_metrics = plain.metrics()
     bank_limit = max(math.degrees(tp.max_bank_rad), float(plain_metrics["max_bank_deg"]))

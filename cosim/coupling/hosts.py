@@ -389,7 +389,8 @@ class JSBSimHost:
         Trimmed on its initial orbit by the caller.
     autopilot : object
         ``update(time_s) -> Controls`` (see :mod:`cosim.flight.autopilot`); may expose ``saturated``
-        (bool) for the saturation check.
+        (bool) for the saturation check and ``set_tow_force(force)`` for its feed-forward. It
+        guides the towplane's hitch, the tow point (``towplane.guidance_inputs()``).
     wind : WindField, optional
         Set at the towplane's altitude before every step.
     stall_alpha_rad : float
@@ -440,8 +441,11 @@ class JSBSimHost:
         return self._p, self._v, None
 
     def set_tow_force(self, force_enu_N: np.ndarray) -> None:
-        """Write the tow force (it acts one frame later)."""
+        """Write the tow force (it acts one frame later) and tell the autopilot's feed-forward."""
         self.towplane.set_tow_force(force_enu_N)
+        tell = getattr(self.autopilot, "set_tow_force", None)
+        if tell is not None:
+            tell(force_enu_N)
 
     def telemetry(self, out: np.ndarray) -> None:
         """CG state, Euler angles, true airspeed, bank and throttle from the towplane (SI, ENU)."""

@@ -124,9 +124,18 @@ class CoSimulation:
         self._force_prev = np.zeros(3)
         self._command = np.zeros(3)
 
-    def initialize(self, positions_m: np.ndarray, velocities_m_s: np.ndarray) -> None:
-        """Start the cable in the given node state under the host's current tow point."""
+    def initialize(
+        self, positions_m: np.ndarray, velocities_m_s: np.ndarray, *, tow_acceleration: np.ndarray | None = None
+    ) -> None:
+        """Start the cable in the given node state under the host's current tow point.
+
+        `tow_acceleration` is the tow point's acceleration for the initial tensions when the host
+        gives none (JSBSim: the start state's, e.g. the equilibrium's centripetal acceleration);
+        without either the initial tensions assume an unaccelerated tow point.
+        """
         p, v, a = self.host.hitch_state()
+        if a is None:
+            a = tow_acceleration
         step = self.cable.init(p, v, positions_m, velocities_m_s, time_s=self.host.time_s, tow_acceleration=a)
         self._force[:] = step.force_on_towplane_N
         self._force_prev[:] = self._force

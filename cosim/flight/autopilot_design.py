@@ -1,14 +1,29 @@
 """The autopilot's design: python-control loop shaping on the JSBSim linearization, and its margins.
 
-Gains come from :func:`design_gains`: python-control loop shaping on the SI linear model of the
-trimmed JSBSim towplane (:meth:`cosim.flight.towplane.Towplane.linearize`), loop by loop (yaw, roll,
-pitch, altitude, speed, guidance, along-track), each closed around the loops before it. Every
-PD/PID pair is solved exactly for a crossover frequency and a phase margin at that frequency
-(the loop transfer is linear in the two gains). :func:`analyze` then breaks each loop in turn with
-all the others closed and reports gain and phase margins, crossover and closed-loop bandwidth
-(:class:`DesignReport`; ``python -m cosim.flight.autopilot_design`` prints it). The controls act
-one JSBSim frame late and are held over a frame: the analysis includes a 1.5-frame delay
-(second-order Pade) on every input. The run-time law is :class:`cosim.flight.autopilot.Autopilot`.
+The design point is the operating point the autopilot flies (:class:`OperatingPoint`): the tow
+point's level orbit and the cable's pull there, magnitude *and* direction (the baseline cable
+leaves the hitch 49.5 degrees below the horizontal, its horizontal part 4.3 degrees inward of
+straight aft). :func:`linearize_design_point` trims a private towplane so that its tow hitch is
+on that orbit with that tow force and linearizes it (:meth:`cosim.flight.towplane.Towplane.linearize`);
+two more trims with a little more downward and aft pull measure the feed-forward's two
+sensitivities (lift per radian of angle of attack, thrust per unit throttle).
+
+Gains come from :func:`design_gains`, loop by loop (yaw, roll, pitch, altitude, speed, guidance,
+along-track). The guidance and altitude loops see the *hitch's* errors: the design model adds the
+lever arm from the CG to the hitch (its offset turns with the Euler angles, so a pitch-up first
+drops the hitch, and a turn-in first swings it out). Every PD/PID pair is solved exactly for a
+crossover frequency and a phase margin at that frequency (the loop transfer is linear in the two
+gains). The first pass designs each loop with the loops before it closed and the ones after it
+open; further passes re-solve every loop with *all* the others closed, until the gains settle, so
+that the margins the targets ask for are the margins of the closed-loop system.
+:func:`analyze` then breaks each loop in turn with all the others closed and reports gain and
+phase margins, crossover and closed-loop bandwidth (:class:`DesignReport`;
+``python -m cosim.flight.autopilot_design`` prints it). The controls act one JSBSim frame late and
+are held over a frame: the analysis includes a 1.5-frame delay (second-order Pade) on every input.
+The run-time law is :class:`cosim.flight.autopilot.Autopilot`.
+
+:func:`design` (trim, linearize, design, analyze) is a pure function of its arguments, the
+aircraft and the operating point, so that it can be cached.
 """
 
 from __future__ import annotations
@@ -19,17 +34,17 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from cosim.flight.kinematics import coordinated_yaw_rate, euler_pitch_rate, euler_roll_rate
+from cosim.flight.design_point import BASELINE, DesignPoint, OperatingPoint, linearize_design_point
+from cosim.flight.frames import local_to_body
+from cosim.flight.kinematics import (
+    coordinated_attitude,
+    euler_pitch_rate,
+    euler_roll_rate,
+    point_mass_flight,
+    turn_yaw_rate,
+)
 from cosim.flight.linearization import LinearModel
-from cosim.flight.towplane import Towplane
 from cosim.physics.atmosphere import GRAVITY_M_S2
-
-#: Design point (DESIGN.md section 6): baseline orbit and the baseline cable's pull.
-DESIGN_RADIUS_M = 178.25
-DESIGN_AIRSPEED_M_S = 35.0
-DESIGN_ALTITUDE_M = 2500.0
-DESIGN_TOW_TENSION_N = 233.0
-DESIGN_TOW_DEPRESSION_RAD = math.radians(80.0)
 
 _G = GRAVITY_M_S2
 
@@ -44,7 +59,8 @@ class Gains:
         phi-dot, and the integral corner [rad/s].
     sideslip / yaw_rate_s / sideslip_integral_rad_s : rudder per rad of side-slip, per rad/s of
         yaw-rate deviation from the coordinated turn's, and the integral corner.
-    pitch / pitch_rate_s : elevator per rad of pitch error, per rad/s of theta-dot.
+    pitch / pitch_rate_s / pitch_integral_rad_s : elevator per rad of pitch error, per rad/s of
+        theta-dot, and the integral corner.
     speed_per_m_s / speed_integral_rad_s : throttle per m/s of airspeed error, integral corner.
 
     Outer loops:
@@ -53,7 +69,22 @@ class Gains:
         error, per m/s of climb-rate error, integral corner.
     cross_m_s2_m / cross_rate_s / cross_integral_rad_s : lateral acceleration command per m of
         cross-track error, per m/s of cross-track rate, integral corner.
-    along_s : airspeed command per m of along-track error [1/s].
+    along_s / along_integral_rad_s : airspeed command per m of along-track error [1/s] and its
+        integral corner.
+
+    Feed-forward sensitivities (measured by trims at the design point):
+
+    design_airspeed_m_s : the aircraft's airspeed at the design point [m/s].
+    thrust_per_throttle_N, thrust_per_airspeed_N_s_m : the thrust's change per unit throttle [N]
+        and per m/s of airspeed at constant throttle [N s/m] there (JSBSim's propeller thrust in
+        the trims; the run-time law takes the thrust as linear in both).
+    lift_slope_m2_rad : lift per radian of angle of attack and per unit dynamic pressure [m^2/rad]
+        (S dC_L/d alpha, with the elevator's trim lift).
+    drag_area_m2, induced_drag_per_m2 : the drag polar D = q S C_D0 + k L^2 / (q S): S C_D0 [m^2]
+        and k / S [1/m^2].
+    rudder_per_side_N, aileron_per_side_N, bank_per_side_N : the trim rudder and aileron [1/N] per
+        newton of tow force along the body's y axis at the hitch (its yawing and rolling moments),
+        and the bank [rad/N] beyond the point mass's that the rudder's side force asks for.
     """
 
     roll_rad: float
@@ -73,6 +104,17 @@ class Gains:
     cross_rate_s: float
     cross_integral_rad_s: float
     along_s: float
+    along_integral_rad_s: float = 0.0
+    pitch_integral_rad_s: float = 0.0
+    design_airspeed_m_s: float = 35.0
+    thrust_per_throttle_N: float = 1.0e3
+    thrust_per_airspeed_N_s_m: float = 0.0
+    lift_slope_m2_rad: float = 80.0
+    drag_area_m2: float = 0.0
+    induced_drag_per_m2: float = 0.0
+    rudder_per_side_N: float = 0.0
+    aileron_per_side_N: float = 0.0
+    bank_per_side_N: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -85,21 +127,27 @@ class DesignTargets:
 
     dutch_roll_damping: float = 0.6
     sideslip_crossover_rad_s: float = 0.3
-    sideslip_integral_ratio: float = 0.2
+    sideslip_integral_ratio: float = 0.5
     roll_crossover_rad_s: float = 1.5
     roll_phase_margin_rad: float = math.radians(60.0)
     roll_integral_ratio: float = 0.1
     pitch_crossover_rad_s: float = 2.5
     pitch_phase_margin_rad: float = math.radians(60.0)
-    altitude_crossover_rad_s: float = 0.5
-    altitude_phase_margin_rad: float = math.radians(55.0)
+    pitch_integral_ratio: float = 0.1
+    altitude_crossover_rad_s: float = 0.4
+    altitude_phase_margin_rad: float = math.radians(60.0)
     altitude_integral_ratio: float = 0.15
     speed_crossover_rad_s: float = 0.5
     speed_integral_ratio: float = 0.3
-    guidance_crossover_rad_s: float = 0.4
-    guidance_phase_margin_rad: float = math.radians(55.0)
-    guidance_integral_ratio: float = 0.12
+    guidance_crossover_rad_s: float = 0.3
+    guidance_phase_margin_rad: float = math.radians(60.0)
+    guidance_integral_ratio: float = 0.25
     along_crossover_rad_s: float = 0.1
+    along_integral_ratio: float = 0.3
+    #: Passes of the design with all the other loops closed, after the sequential first pass
+    #: (stops early once no gain changes by more than `converged_relative`).
+    closed_loop_passes: int = 6
+    converged_relative: float = 1e-3
     #: Control delay in the analysis [frames]: one JSBSim frame of lag plus half a frame of hold.
     delay_frames: float = 1.5
 
@@ -116,7 +164,7 @@ class LoopMargins:
     #: Largest gain decrease tolerated [dB, negative] (-inf: any); loops with integrators or
     #: open-loop unstable modes inside are conditionally stable.
     lower_gain_margin_dB: float
-    #: Phase margin at the highest gain crossover [deg], and that crossover.
+    #: The smallest phase margin over the gain crossovers [deg], and its crossover [rad/s].
     phase_margin_deg: float
     crossover_rad_s: float
     #: Stability margin min |1 + L(j w)| (the distance of the Nyquist curve from -1).
@@ -125,6 +173,8 @@ class LoopMargins:
     bandwidth_rad_s: float
     #: Open-loop unstable poles of L (the loop broken here).
     open_loop_rhp_poles: int
+    #: Every gain crossover (|L| = 1) [rad/s].
+    gain_crossovers_rad_s: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -211,9 +261,17 @@ class _DesignPlant:
     x0: dict
     radius_m: float
     ground_speed_m_s: float
+    #: The heading rate's row (JSBSim's psi-dot) on the design state.
+    psidot_row: np.ndarray
+    #: d(hitch offset)/d(roll, pitch, heading) in the track axes (outward, forward, up): (3, 3).
+    hitch_jacobian: np.ndarray
+    #: The law's feed-forward at the trim, differentiated (see :func:`_feedforward_slopes`).
+    bank_per_left_acceleration: float
+    bank_per_speed: float
+    pitch_per_speed: float
 
 
-def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | None = None) -> _DesignPlant:
+def design_plant(lin: LinearModel, point: DesignPoint | None = None) -> _DesignPlant:
     """Reduce a :class:`LinearModel` of a counter-clockwise turn to the design model.
 
     Latitude, longitude, heading and engine speed are dropped. JSBSim's engine-speed state
@@ -221,8 +279,11 @@ def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | No
     its own +0.03 /s entry), so it is neither a flight mode nor observable. The heading's columns
     in JSBSim's linearization come from the tow force (fixed in the local frame during the
     linearization, while the real cable turns with the track) and the earth's rotation. The
-    heading-rate row drives the course-error state:
-    d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course, d(along)/dt = -dV.
+    heading-rate row drives the course-error state (outward, the heading's deviation from the
+    tangent): d(course)/dt = d(psi-dot) + dV/R - V e / R^2, d(e)/dt = V course, d(along)/dt = -dV,
+    with e the CG's outward cross-track error; the hitch's errors add the lever arm (see
+    :func:`_signal_rows`). Without `point` (tests of the reduction alone) the lever arm is zero
+    and the feed-forward is the level coordinated turn's.
     """
     idx = [lin.index(n) for n in _XN[:9]]
     i_psi = lin.index("heading_rad")
@@ -233,17 +294,97 @@ def design_plant(lin: LinearModel, radius_m: float, ground_speed_m_s: float | No
     A[:9, :9] = lin.A[np.ix_(idx, idx)]
     B[:9] = lin.B[np.ix_(idx, uidx)]
     x0 = {name: float(lin.x0[i]) for name, i in zip(_XN[:9], idx, strict=True)}
-    v = x0["airspeed_m_s"] if ground_speed_m_s is None else ground_speed_m_s
-    R = float(radius_m)
+    op = point.operating_point if point is not None else None
+    v = op.airspeed_m_s if op is not None else x0["airspeed_m_s"]
+    R = op.radius_m if op is not None else DEFAULT_RADIUS_M
     ic, ich, ia = _XN.index("cross_m"), _XN.index("course_rad"), _XN.index("along_m")
     iv = _XN.index("airspeed_m_s")
     A[ic, ich] = v
-    A[ich, :9] = lin.A[i_psi, idx]
+    psidot = np.zeros(n)
+    psidot[:9] = lin.A[i_psi, idx]
+    A[ich, :9] = psidot[:9]
     A[ich, iv] += 1.0 / R
     A[ich, ic] -= v / R**2
     B[ich] = lin.B[i_psi, uidx]
     A[ia, iv] = -1.0
-    return _DesignPlant(A=A, B=B, x0=x0, radius_m=R, ground_speed_m_s=v)
+    if point is None:
+        jac = np.zeros((3, 3))
+        c2 = math.cos(x0["roll_rad"]) ** 2
+        slopes = (-c2 / _G, -(c2 / _G) * 2.0 * v / R, 0.0)
+    else:
+        jac = _hitch_jacobian(point)
+        slopes = _feedforward_slopes(point)
+    return _DesignPlant(
+        A=A, B=B, x0=x0, radius_m=R, ground_speed_m_s=v, psidot_row=psidot, hitch_jacobian=jac,
+        bank_per_left_acceleration=slopes[0], bank_per_speed=slopes[1], pitch_per_speed=slopes[2],
+    )  # fmt: skip
+
+
+#: Radius of the linear model's orbit when no design point is given [m] (DESIGN.md section 6).
+DEFAULT_RADIUS_M = 178.25
+
+
+def _hitch_jacobian(point: DesignPoint) -> np.ndarray:
+    """d(hitch - CG)/d(roll, pitch, heading) in the track axes (outward, forward, up) at the trim.
+
+    The body offset is fixed; the Euler angles turn it (body to NED is the transpose of
+    :func:`cosim.flight.frames.local_to_body`). Central differences, step 1e-6 rad.
+    """
+    r_b = np.asarray(point.hitch_offset_body_m)
+    angles = np.array([point.bank_rad, point.pitch_rad, point.heading_rad])
+    out = np.zeros((3, 3))
+    h = 1e-6
+    for k in range(3):
+        plus, minus = angles.copy(), angles.copy()
+        plus[k] += h
+        minus[k] -= h
+        dn = (local_to_body(*plus).T @ r_b - local_to_body(*minus).T @ r_b) / (2 * h)  # NED
+        east, north, down = dn[1], dn[0], dn[2]
+        # Azimuth 0, counter-clockwise: outward is east, forward is north.
+        out[:, k] = (east, north, -down)
+    return out
+
+
+def _orbit_feedforward(point: DesignPoint, tangential_speed: float, left_acceleration: float) -> tuple[float, float]:
+    """The run-time law's orbit-mode feed-forward roll and pitch at the design point.
+
+    As :meth:`cosim.flight.autopilot.Autopilot.control_law` composes it: the reference
+    acceleration v_t^2 / R towards the centre (plus a lateral feedback acceleration), the
+    reference air velocity v_t along the tangent, the tow force, the point mass; the angle of
+    attack for the lift at the dynamic pressure flown; the coordinated attitude of that bank and
+    angle of attack. Relative to the trim (the law's bias terms), at azimuth 0 of a
+    counter-clockwise orbit.
+    """
+    op = point.operating_point
+    fx, fy, fz = point.tow_force_N
+    m, g = point.mass_kg, point.gravity_m_s2
+    q0 = 0.5 * point.air_density_kg_m3 * point.airspeed_m_s**2
+
+    def flight(v_t: float, a_left: float) -> tuple[float, float]:
+        a_in = v_t * v_t / op.radius_m + a_left  # left = inward, towards -x
+        return point_mass_flight(-a_in, 0.0, 0.0, 0.0, v_t, 0.0, fx, fy, fz, m, g)[:2]
+
+    lift0 = flight(op.airspeed_m_s, 0.0)[1]
+
+    def attitude(v_t: float, a_left: float) -> tuple[float, float]:
+        # the angle of attack for that lift at the dynamic pressure flown (the airspeed moves with v_t)
+        bank, lift = flight(v_t, a_left)
+        q_ratio = (op.airspeed_m_s / v_t) ** 2
+        alpha = point.alpha_rad + (lift * q_ratio - lift0) / (point.lift_slope_m2_rad * q0)
+        return coordinated_attitude(bank, alpha, 0.0)
+
+    roll0, pitch0 = attitude(op.airspeed_m_s, 0.0)
+    roll, pitch = attitude(tangential_speed, left_acceleration)
+    return point.bank_rad + roll - roll0, point.pitch_rad + pitch - pitch0
+
+
+def _feedforward_slopes(point: DesignPoint) -> tuple[float, float, float]:
+    """d(bank)/d(a_left), d(bank)/d(v_t), d(pitch)/d(v_t) of the orbit-mode law at the trim."""
+    v = point.operating_point.airspeed_m_s
+    ha, hv = 1e-4, 1e-5
+    bank_a = (_orbit_feedforward(point, v, ha)[0] - _orbit_feedforward(point, v, -ha)[0]) / (2 * ha)
+    plus, minus = _orbit_feedforward(point, v + hv, 0.0), _orbit_feedforward(point, v - hv, 0.0)
+    return bank_a, (plus[0] - minus[0]) / (2 * hv), (plus[1] - minus[1]) / (2 * hv)
 
 
 def _row(**entries: float) -> np.ndarray:
@@ -266,24 +407,42 @@ def _jacobian_row(fun, names: tuple[str, ...], x0: dict, h: float = 1e-6) -> np.
 
 
 def _signal_rows(plant: _DesignPlant) -> dict[str, np.ndarray]:
-    """Linearized feedback signals of the run-time law, as rows acting on the design state."""
+    """Linearized feedback signals of the run-time law, as rows acting on the design state.
+
+    The guidance signals are the hitch's: the CG's cross-track (outward), along-track and
+    altitude errors plus the lever arm's change with roll, pitch and heading (the heading's
+    deviation is the course state), and their rates with the Euler rates and the heading rate.
+    """
     x0 = plant.x0
+    per_speed = plant.ground_speed_m_s / (x0["airspeed_m_s"] * plant.radius_m)
+    phidot = _jacobian_row(euler_roll_rate, ("p_rad_s", "q_rad_s", "r_rad_s", "roll_rad", "pitch_rad"), x0)
+    thetadot = _jacobian_row(euler_pitch_rate, ("q_rad_s", "r_rad_s", "roll_rad"), x0)
+    J = plant.hitch_jacobian  # rows: outward, forward, up; columns: roll, pitch, heading
+
+    def lever(k: int) -> np.ndarray:
+        return J[k, 0] * _row(roll_rad=1.0) + J[k, 1] * _row(pitch_rad=1.0) + J[k, 2] * _row(course_rad=1.0)
+
+    def lever_rate(k: int) -> np.ndarray:
+        return J[k, 0] * phidot + J[k, 1] * thetadot + J[k, 2] * plant.psidot_row
+
     return {
         "phi": _row(roll_rad=1.0),
-        "phidot": _jacobian_row(
-            euler_roll_rate, ("p_rad_s", "q_rad_s", "r_rad_s", "roll_rad", "pitch_rad"), x0
-        ),
+        "phidot": phidot,
         "theta": _row(pitch_rad=1.0),
-        "thetadot": _jacobian_row(euler_pitch_rate, ("q_rad_s", "r_rad_s", "roll_rad"), x0),
+        "thetadot": thetadot,
         "beta": _row(beta_rad=1.0),
-        "r_dev": _row(r_rad_s=1.0)
-        - _jacobian_row(coordinated_yaw_rate, ("roll_rad", "pitch_rad", "airspeed_m_s"), x0),
+        # the law's yaw damper: r minus the yaw rate of the reference's turn, whose rate is the
+        # hitch's tangential speed (the airspeed state) over the radius in orbit mode
+        "r_dev": _row(r_rad_s=1.0) - _jacobian_row(
+            lambda roll, pitch, speed: turn_yaw_rate(speed * per_speed, roll, pitch),
+            ("roll_rad", "pitch_rad", "airspeed_m_s"), x0,
+        ),
         "V": _row(airspeed_m_s=1.0),
-        "h": _row(altitude_m=1.0),
-        "hdot": plant.A[_XN.index("altitude_m")].copy(),
-        "cross": _row(cross_m=1.0),
-        "cross_rate": plant.A[_XN.index("cross_m")].copy(),
-        "along": _row(along_m=1.0),
+        "h": _row(altitude_m=1.0) + lever(2),
+        "hdot": plant.A[_XN.index("altitude_m")] + lever_rate(2),
+        "cross": _row(cross_m=1.0) + lever(0),
+        "cross_rate": plant.A[_XN.index("cross_m")] + lever_rate(0),
+        "along": _row(along_m=1.0) - lever(1),
     }
 
 
@@ -354,13 +513,14 @@ _LOOPS = {
 
 def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str, rename: dict):
     """Controller blocks for gains `g`; mode 'orbit' (no along-track loop) or 'path'."""
-    x0 = plant.x0
-    phi0 = x0["roll_rad"]
-    c2 = math.cos(phi0) ** 2
-    # Lateral acceleration gains -> bank gains at the trim bank: dphi = -(cos^2 phi0 / g) da_left,
-    # and on a counter-clockwise circle e_left = -cross.
-    k_e, k_d = g.cross_m_s2_m * c2 / _G, g.cross_rate_s * c2 / _G
-    ff = -(c2 / _G) * (2.0 * plant.ground_speed_m_s / plant.radius_m) * rows["V"]
+    # Lateral acceleration gains -> bank gains at the trim: dphi = (d bank / d a_left) da_left of
+    # the point-mass feed-forward, and on a counter-clockwise circle e_left = -cross. The orbit
+    # mode's reference moves at the hitch's tangential speed (the airspeed state here): its
+    # feed-forward bank and pitch follow it.
+    k_bank = -plant.bank_per_left_acceleration
+    k_e, k_d = g.cross_m_s2_m * k_bank, g.cross_rate_s * k_bank
+    ff = plant.bank_per_speed * rows["V"]
+    ff_pitch = plant.pitch_per_speed * rows["V"]
     r = rename.get
     b = [
         _pid_block(
@@ -392,7 +552,7 @@ def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str,
             -rows["thetadot"],
             g.pitch,
             g.pitch_rate_s,
-            0.0,
+            g.pitch_integral_rad_s,
             cmd="theta_c_neg",
         ),
         _pid_block(
@@ -415,6 +575,7 @@ def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str,
             g.altitude_rad_m,
             g.climb_rad_s_m,
             g.altitude_integral_rad_s,
+            ff_row=ff_pitch,
         ),
         _pid_block(
             ct,
@@ -430,8 +591,8 @@ def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str,
         # The pitch block's error is theta_c - theta: feed it -theta_c through a sign block.
         ct.ss([], [], [], [[-1.0]], inputs=[r("theta_c", "theta_c")], outputs=["theta_c_neg"], name="neg"),
     ]
-    along = g.along_s if mode == "path" else 0.0
-    b.append(_pid_block(ct, "along", "V_c", -rows["along"], 0 * rows["V"], along, 0.0, 0.0))
+    along, along_i = (g.along_s, g.along_integral_rad_s) if mode == "path" else (0.0, 0.0)
+    b.append(_pid_block(ct, "along", "V_c", -rows["along"], 0 * rows["V"], along, 0.0, along_i))
     return b
 
 
@@ -509,20 +670,22 @@ def _open_response(ct, plant, g, rows, mode, dt_s, delay_frames, loop, w, signal
 
 def design_gains(
     lin: LinearModel,
-    radius_m: float = DESIGN_RADIUS_M,
+    point: DesignPoint | None = None,
     *,
     dt_s: float = 1.0 / 120.0,
     targets: DesignTargets | None = None,
 ) -> Gains:
-    """Design the gains by sequential loop shaping on the linearized JSBSim towplane.
+    """Design the gains by loop shaping on the linearized JSBSim towplane.
 
     Parameters
     ----------
     lin : LinearModel
         From :meth:`Towplane.linearize` at a counter-clockwise orbit trim (see
         :func:`linearize_design_point`).
-    radius_m : float
-        Orbit radius of the trim [m].
+    point : DesignPoint, optional
+        The trim it was taken at (orbit, lever arm, feed-forward sensitivities); without it, the
+        CG is guided on a 178.25 m orbit and the feed-forward sensitivities are left at their
+        defaults.
     dt_s : float
         Controller (JSBSim) step, for the delay in the analysis.
     targets : DesignTargets, optional
@@ -534,21 +697,33 @@ def design_gains(
     Notes
     -----
     Order: yaw (rudder), roll (aileron), pitch (elevator), altitude (pitch command), speed
-    (throttle), guidance (bank command), along-track (airspeed command). Each loop is designed
-    with the loops before it closed and the ones after it open (their gains zero). For the
-    two-gain loops the complex equation L(j wc) = -exp(j PM) is linear in the two gains and is
-    solved exactly; the single-gain loops (speed PI, along-track P) are scaled to |L(j wc)| = 1.
+    (throttle), guidance (bank command), along-track (airspeed command). The first pass designs
+    each loop with the loops before it closed and the ones after it open (their gains zero);
+    then up to ``targets.closed_loop_passes`` passes re-solve each loop with all the others
+    closed at their current gains (the yaw damper keeps its first-pass gain), until no gain
+    changes by more than ``targets.converged_relative``. For the two-gain loops the complex
+    equation L(j wc) = -exp(j PM) is linear in the two gains and is solved exactly; the PI loops
+    (side-slip, speed, along-track) are scaled to |L(j wc)| = 1.
     """
     ct = _ct()
     t = targets or DesignTargets()
-    plant = design_plant(lin, radius_m)
+    plant = design_plant(lin, point)
     rows = _signal_rows(plant)
-    zero = Gains(*([0.0] * len(Gains.__dataclass_fields__)))
-    g = zero
+    zero = Gains(*([0.0] * 17))
+    if point is not None:
+        zero = replace(
+            zero,
+            design_airspeed_m_s=point.airspeed_m_s,
+            thrust_per_throttle_N=point.thrust_per_throttle_N,
+            thrust_per_airspeed_N_s_m=point.thrust_per_airspeed_N_s_m,
+            lift_slope_m2_rad=point.lift_slope_m2_rad,
+            drag_area_m2=point.drag_area_m2,
+            induced_drag_per_m2=point.induced_drag_per_m2,
+            rudder_per_side_N=point.rudder_per_side_N,
+            aileron_per_side_N=point.aileron_per_side_N,
+            bank_per_side_N=point.bank_per_side_N,
+        )
     d = t.delay_frames
-
-    def resp(loop, w, names, mode="orbit"):
-        return _open_response(ct, plant, g, rows, mode, dt_s, d, loop, w, [sig(n) for n in names])
 
     def sig(name):
         # Signals as the controller blocks see them (sign conventions of _controller_blocks).
@@ -558,56 +733,71 @@ def design_gains(
             "-thetadot": -rows["thetadot"],
         }.get(name, rows.get(name))
 
-    def pi_loop(loop, signal, w, integral_ratio):
+    def resp(g, loop, w, names, mode="orbit"):
+        return _open_response(ct, plant, g, rows, mode, dt_s, d, loop, w, [sig(n) for n in names])
+
+    def pi_loop(g, loop, signal, w, integral_ratio, mode="orbit"):
         # Gain and integral corner of a PI law with |L(j w)| = 1.
-        (G1,) = resp(loop, w, [signal])
+        (G1,) = resp(g, loop, w, [signal], mode)
         wi = integral_ratio * w
         return _pi_gain(G1, w, wi), wi
 
-    def pd_loop(loop, signals, w, phase_margin, integral_ratio):
+    def pd_loop(g, loop, signals, w, phase_margin, integral_ratio):
         # Gains of a PD (PID) law with crossover w and that phase margin there.
-        G1, G2 = resp(loop, w, signals)
+        G1, G2 = resp(g, loop, w, signals)
         return _solve_pd(G1, G2, w, phase_margin, integral_ratio)
 
-    # 1. yaw damper on the yaw-rate deviation: the gain that damps the Dutch roll to the target
-    #    damping ratio (closed-loop eigenvalues over a gain scan, the root locus), then a
-    #    side-slip PI to the side-slip crossover.
-    kr = _yaw_damper_gain(ct, plant, g, rows, dt_s, d, t.dutch_roll_damping)
-    g = replace(g, yaw_rate_s=kr)
-    k, wi = pi_loop("yaw", "beta", t.sideslip_crossover_rad_s, t.sideslip_integral_ratio)
-    g = replace(g, sideslip=k, sideslip_integral_rad_s=wi)
-    # 2. roll
-    w = t.roll_crossover_rad_s
-    kp, kd = pd_loop("roll", ["phi", "phidot"], w, t.roll_phase_margin_rad, t.roll_integral_ratio)
-    g = replace(g, roll_rad=kp, roll_rate_s=kd, roll_integral_rad_s=t.roll_integral_ratio * w)
-    # 3. pitch
-    kp, kd = pd_loop("pitch", ["-theta", "-thetadot"], t.pitch_crossover_rad_s, t.pitch_phase_margin_rad, 0.0)
-    g = replace(g, pitch=kp, pitch_rate_s=kd)
-    # 4. altitude (break at the pitch command)
-    w = t.altitude_crossover_rad_s
-    kp, kd = pd_loop("altitude", ["h", "hdot"], w, t.altitude_phase_margin_rad, t.altitude_integral_ratio)
-    g = replace(g, altitude_rad_m=kp, climb_rad_s_m=kd, altitude_integral_rad_s=t.altitude_integral_ratio * w)
-    # 5. speed PI: |L(j wc)| = 1
-    k, wi = pi_loop("speed", "V", t.speed_crossover_rad_s, t.speed_integral_ratio)
-    g = replace(g, speed_per_m_s=k, speed_integral_rad_s=wi)
-    # 6. guidance (break at the bank command); gains converted to lateral acceleration.
-    w = t.guidance_crossover_rad_s
-    ke, kd = pd_loop(
-        "guidance", ["cross", "cross_rate"], w, t.guidance_phase_margin_rad, t.guidance_integral_ratio
-    )
-    c2 = math.cos(plant.x0["roll_rad"]) ** 2
-    g = replace(
-        g,
-        cross_m_s2_m=ke * _G / c2,
-        cross_rate_s=kd * _G / c2,
-        cross_integral_rad_s=t.guidance_integral_ratio * w,
-    )
-    # 7. along-track P (path mode), break at the airspeed command.
-    w = t.along_crossover_rad_s
-    g = replace(g, along_s=1.0)
-    (G1,) = resp("along", w, ["along"], mode="path")
-    g = replace(g, along_s=1.0 / abs(G1))
+    def one_pass(g: Gains) -> Gains:
+        k, wi = pi_loop(g, "yaw", "beta", t.sideslip_crossover_rad_s, t.sideslip_integral_ratio)
+        g = replace(g, sideslip=k, sideslip_integral_rad_s=wi)
+        w = t.roll_crossover_rad_s
+        kp, kd = pd_loop(g, "roll", ["phi", "phidot"], w, t.roll_phase_margin_rad, t.roll_integral_ratio)
+        g = replace(g, roll_rad=kp, roll_rate_s=kd, roll_integral_rad_s=t.roll_integral_ratio * w)
+        kp, kd = pd_loop(
+            g, "pitch", ["-theta", "-thetadot"], t.pitch_crossover_rad_s, t.pitch_phase_margin_rad,
+            t.pitch_integral_ratio,
+        )
+        g = replace(g, pitch=kp, pitch_rate_s=kd, pitch_integral_rad_s=t.pitch_integral_ratio * t.pitch_crossover_rad_s)
+        w = t.altitude_crossover_rad_s
+        kp, kd = pd_loop(g, "altitude", ["h", "hdot"], w, t.altitude_phase_margin_rad, t.altitude_integral_ratio)
+        g = replace(
+            g, altitude_rad_m=kp, climb_rad_s_m=kd, altitude_integral_rad_s=t.altitude_integral_ratio * w
+        )
+        k, wi = pi_loop(g, "speed", "V", t.speed_crossover_rad_s, t.speed_integral_ratio)
+        g = replace(g, speed_per_m_s=k, speed_integral_rad_s=wi)
+        w = t.guidance_crossover_rad_s
+        ke, kd = pd_loop(
+            g, "guidance", ["cross", "cross_rate"], w, t.guidance_phase_margin_rad, t.guidance_integral_ratio
+        )
+        k_bank = -plant.bank_per_left_acceleration
+        g = replace(
+            g,
+            cross_m_s2_m=ke / k_bank,
+            cross_rate_s=kd / k_bank,
+            cross_integral_rad_s=t.guidance_integral_ratio * w,
+        )
+        # Along-track PI (path mode), broken at the airspeed command.
+        k, wi = pi_loop(g, "along", "along", t.along_crossover_rad_s, t.along_integral_ratio, "path")
+        return replace(g, along_s=k, along_integral_rad_s=wi)
+
+    # Yaw damper on the yaw-rate deviation: the gain that damps the Dutch roll to the target
+    # damping ratio (closed-loop eigenvalues over a gain scan, the root locus).
+    g = replace(zero, yaw_rate_s=_yaw_damper_gain(ct, plant, zero, rows, dt_s, d, t.dutch_roll_damping))
+    # First pass: the loops after the one being designed are still open (zero gains).
+    g = one_pass(g)
+    for _ in range(t.closed_loop_passes):
+        new = one_pass(g)
+        old_v, new_v = np.array(astuple_gains(g)), np.array(astuple_gains(new))
+        change = np.max(np.abs(new_v - old_v) / np.maximum(np.abs(old_v), 1e-12))
+        g = new
+        if change < t.converged_relative:
+            break
     return g
+
+
+def astuple_gains(g: Gains) -> tuple[float, ...]:
+    """The gains as a tuple of floats, in field order."""
+    return tuple(float(v) for v in asdict(g).values())
 
 
 _OMEGA = np.logspace(-3, 3, 4000)
@@ -632,7 +822,7 @@ def _margins(ct, name: str, sig: str, L) -> LoopMargins:
     up = gm > 1.0
     down = (gm < 1.0) & (gm > 0.0)
     i_up = np.argmin(np.where(up, gm, np.inf)) if up.any() else None
-    hi = int(np.argmax(wp)) if wp.size else None
+    worst = int(np.argmin(np.abs(pm))) if wp.size else None  # the crossover nearest -180 deg
     resp = np.asarray(L(1j * _OMEGA)).reshape(-1)
     return LoopMargins(
         name=name,
@@ -640,8 +830,9 @@ def _margins(ct, name: str, sig: str, L) -> LoopMargins:
         gain_margin_dB=float(20 * np.log10(gm[i_up])) if i_up is not None else float("inf"),
         phase_crossover_rad_s=float(wg[i_up]) if i_up is not None else float("nan"),
         lower_gain_margin_dB=float(20 * np.log10(gm[down].max())) if down.any() else float("-inf"),
-        phase_margin_deg=float(pm[hi]) if hi is not None else float("inf"),
-        crossover_rad_s=float(wp[hi]) if hi is not None else float("nan"),
+        phase_margin_deg=float(pm[worst]) if worst is not None else float("inf"),
+        crossover_rad_s=float(wp[worst]) if worst is not None else float("nan"),
+        gain_crossovers_rad_s=tuple(float(w) for w in np.sort(wp)),
         stability_margin=float(np.min(np.abs(1.0 + resp))),
         bandwidth_rad_s=_bandwidth(ct, L),
         open_loop_rhp_poles=int(np.sum(np.linalg.eigvals(L.A).real > 1e-9)),
@@ -651,15 +842,26 @@ def _margins(ct, name: str, sig: str, L) -> LoopMargins:
 def analyze(
     lin: LinearModel,
     gains: Gains,
-    radius_m: float = DESIGN_RADIUS_M,
+    point: DesignPoint | None = None,
     *,
     dt_s: float = 1.0 / 120.0,
     delay_frames: float = 1.5,
-    trim: dict | None = None,
 ) -> DesignReport:
-    """Margins of every loop (broken in turn, all others closed) and the closed-loop poles."""
+    """Margins of every loop (broken in turn, all others closed) and the closed-loop poles.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        The linear model to analyze (need not be the one the gains were designed on: an
+        off-design check).
+    gains : Gains
+    point : DesignPoint, optional
+        The trim `lin` was taken at (see :func:`design_gains`).
+    dt_s, delay_frames : float
+        The control delay of the analysis.
+    """
     ct = _ct()
-    plant = design_plant(lin, radius_m)
+    plant = design_plant(lin, point)
     rows = _signal_rows(plant)
     loops = []
     for name, sig in _LOOPS.items():
@@ -671,13 +873,20 @@ def analyze(
     poles = np.linalg.eigvals(ct.feedback(L, 1).A)
     ol = np.linalg.eigvals(plant.A[:9, :9])
     x0 = plant.x0
-    trim = dict(trim or {})
-    trim.setdefault("airspeed_m_s", x0["airspeed_m_s"])
-    trim.setdefault("radius_m", radius_m)
-    trim.setdefault("altitude_m", x0["altitude_m"])
-    trim.setdefault("bank_rad", x0["roll_rad"])
-    trim.setdefault("throttle", float(lin.u0[lin.u_names.index("throttle")]))
-    trim.setdefault("tow_tension_N", float("nan"))
+    if point is not None:
+        op = point.operating_point
+        trim = {
+            "airspeed_m_s": point.airspeed_m_s, "radius_m": op.radius_m, "altitude_m": op.altitude_m,
+            "bank_rad": point.bank_rad, "throttle": point.throttle, "tow_tension_N": op.tow_tension_N,
+            "tow_depression_deg": math.degrees(op.tow_depression_rad),
+            "tow_inward_deg": math.degrees(op.tow_inward_rad),
+        }  # fmt: skip
+    else:
+        trim = {
+            "airspeed_m_s": x0["airspeed_m_s"], "radius_m": plant.radius_m, "altitude_m": x0["altitude_m"],
+            "bank_rad": x0["roll_rad"], "throttle": float(lin.u0[lin.u_names.index("throttle")]),
+            "tow_tension_N": float("nan"), "tow_depression_deg": float("nan"), "tow_inward_deg": float("nan"),
+        }  # fmt: skip
     return DesignReport(
         trim=trim,
         gains=gains,
@@ -688,68 +897,50 @@ def analyze(
     )
 
 
-def design_tow_force(
-    azimuth_rad: float,
-    direction: int = 1,
-    tension_N: float = DESIGN_TOW_TENSION_N,
-    depression_rad: float = DESIGN_TOW_DEPRESSION_RAD,
-) -> np.ndarray:
-    """The baseline cable's pull at the design point [N, ENU].
-
-    `tension_N` at `depression_rad` below the horizontal, its horizontal part straight aft.
-    """
-    forward = direction * np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
-    return tension_N * (-math.cos(depression_rad) * forward + np.array([0.0, 0.0, -math.sin(depression_rad)]))
-
-
-def linearize_design_point(
-    model: str = "towplane",
-    radius_m: float = DESIGN_RADIUS_M,
-    airspeed_m_s: float = DESIGN_AIRSPEED_M_S,
-    altitude_m: float = DESIGN_ALTITUDE_M,
-    tow_tension_N: float = DESIGN_TOW_TENSION_N,
-    dt_s: float = 1.0 / 120.0,
-) -> tuple[LinearModel, dict]:
-    """Trim a private :class:`Towplane` on a counter-clockwise orbit with the tow load; linearize it.
-
-    ``Towplane.linearize`` disturbs the state, so it never runs on the flying towplane.
-
-    Returns the linear model and a dict describing the trim.
-    """
-    tp = Towplane(model, dt_s=dt_s)
-    force = design_tow_force(0.0, 1, tow_tension_N)
-    trim = tp.initialize_orbit(radius_m, airspeed_m_s, altitude_m, 0.0, tow_force_enu_N=force)
-    if not trim.success:
-        raise RuntimeError(f"design trim failed: {trim.message} (residual {trim.residual_norm:.3g})")
-    lin = tp.linearize()
-    info = {
-        "airspeed_m_s": airspeed_m_s,
-        "radius_m": radius_m,
-        "altitude_m": altitude_m,
-        "bank_rad": trim.bank_rad,
-        "alpha_rad": trim.alpha_rad,
-        "pitch_rad": trim.pitch_rad,
-        "throttle": trim.throttle,
-        "tow_tension_N": tow_tension_N,
-    }
-    return lin, info
-
-
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=16)
 def design(
     model: str = "towplane",
-    radius_m: float = DESIGN_RADIUS_M,
-    airspeed_m_s: float = DESIGN_AIRSPEED_M_S,
-    altitude_m: float = DESIGN_ALTITUDE_M,
-    tow_tension_N: float = DESIGN_TOW_TENSION_N,
+    radius_m: float = BASELINE.radius_m,
+    airspeed_m_s: float = BASELINE.airspeed_m_s,
+    altitude_m: float = BASELINE.altitude_m,
+    tow_tension_N: float = BASELINE.tow_tension_N,
+    tow_depression_rad: float = BASELINE.tow_depression_rad,
+    tow_inward_rad: float = BASELINE.tow_inward_rad,
     dt_s: float = 1.0 / 120.0,
 ) -> tuple[Gains, DesignReport]:
-    """Trim, linearize, design and analyze at an orbit (cached per process)."""
-    lin, info = linearize_design_point(model, radius_m, airspeed_m_s, altitude_m, tow_tension_N, dt_s)
+    """Trim, linearize, design and analyze at an operating point (a pure function; cached per process).
+
+    Parameters
+    ----------
+    model : str
+        The aircraft (``aircraft/<model>/<model>.xml``).
+    radius_m, airspeed_m_s, altitude_m : float
+        The tow point's level orbit (counter-clockwise; a clockwise one is its mirror image).
+    tow_tension_N, tow_depression_rad, tow_inward_rad : float
+        The tow force there: magnitude, angle below the horizontal, angle of its horizontal part
+        inward of straight aft (:class:`OperatingPoint`).
+    dt_s : float
+        The JSBSim (controller) step.
+
+    Returns
+    -------
+    Gains
+    DesignReport
+    """
+    point = OperatingPoint(radius_m, airspeed_m_s, altitude_m, tow_tension_N, tow_depression_rad, tow_inward_rad)
+    lin, design_point = linearize_design_point(model, point, dt_s)
     targets = DesignTargets()
-    gains = design_gains(lin, radius_m, dt_s=dt_s, targets=targets)
-    report = analyze(lin, gains, radius_m, dt_s=dt_s, delay_frames=targets.delay_frames, trim=info)
+    gains = design_gains(lin, design_point, dt_s=dt_s, targets=targets)
+    report = analyze(lin, gains, design_point, dt_s=dt_s, delay_frames=targets.delay_frames)
     return gains, report
+
+
+def design_at(point: OperatingPoint, model: str = "towplane", dt_s: float = 1.0 / 120.0) -> tuple[Gains, DesignReport]:
+    """:func:`design` at an :class:`OperatingPoint`."""
+    return design(
+        model, point.radius_m, point.airspeed_m_s, point.altitude_m, point.tow_tension_N,
+        point.tow_depression_rad, point.tow_inward_rad, dt_s,
+    )  # fmt: skip
 
 
 def main() -> None:

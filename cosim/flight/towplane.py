@@ -253,17 +253,26 @@ class Towplane:
     def guidance_inputs(self) -> tuple[float, ...]:
         """The autopilot's per-frame inputs as plain floats (SI, ENU; cheaper than :meth:`state`).
 
+        The autopilot guides the tow hitch (the point the plan is made for), so the position and
+        velocity come first for the hitch; the CG's velocity is there for the wind estimate (air
+        data are measured at the CG) and the hitch's offset from the CG for the CG's share of the
+        feed-forward.
+
         Returns
         -------
         tuple of float
-            (x, y, z, vx, vy, vz) of the CG, Euler angles (roll, pitch, heading), body rates
-            (p, q, r), true airspeed, angle of attack and side-slip.
+            Hitch position (x, y, z) and velocity (vx, vy, vz), hitch minus CG (dx, dy, dz), CG
+            velocity (vx, vy, vz), Euler angles (roll, pitch, heading), body rates (p, q, r), true
+            airspeed, angle of attack and side-slip.
         """
         out = self._kinematics()
         r = self._hitch_reads
         vt, alpha, beta = self._vt_get(), self._alpha_get(), self._beta_get()
         attitude = r[EULER_ANGLES_AND_BODY_RATES].tolist()
-        return (*out[0].tolist(), *out[1].tolist(), *attitude, vt * M_PER_FT, alpha, beta)
+        return (
+            *out[2].tolist(), *out[3].tolist(), *(out[2] - out[0]).tolist(), *out[1].tolist(),
+            *attitude, vt * M_PER_FT, alpha, beta,
+        )  # fmt: skip
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
@@ -399,6 +408,9 @@ class Towplane:
     #: :func:`cosim.flight.trim.initialize_orbit`, bound as a method (``towplane.initialize_orbit(
     #: radius_m, airspeed_m_s, altitude_m, ...)``), so that its signature and defaults live in one place.
     initialize_orbit = trim.initialize_orbit
+    #: Trim the towplane so that its *tow hitch* is on a level orbit (:func:`cosim.flight.trim.
+    #: initialize_tow_point_orbit`, bound as a method like :attr:`initialize_orbit`).
+    initialize_tow_point_orbit = trim.initialize_tow_point_orbit
 
     def linearize(self) -> LinearModel:
         """Linear model about the current (trimmed) state, in SI.

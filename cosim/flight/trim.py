@@ -75,6 +75,12 @@ class TrimmableAircraft(Protocol):
     def set_tow_force(self, force_enu_N: np.ndarray) -> None:
         """Write the force of the cable on the towplane (ENU) [N]."""
 
+    def cg_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """CG position [m] and velocity [m/s] in ENU."""
+
+    def hitch_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tow-hitch position [m] and velocity [m/s] in ENU."""
+
 
 @dataclass(frozen=True)
 class TrimResult:
@@ -271,6 +277,144 @@ def initialize_orbit(
         success=bool(norm < tolerance and not saturated),
         evaluations=count[0] + 1,
         message=str(sol.message),
+    )
+
+
+@dataclass(frozen=True)
+class TowPointTrim:
+    """Outcome of :func:`initialize_tow_point_orbit`: the tow point trimmed on its orbit.
+
+    Attributes
+    ----------
+    trim : TrimResult
+        The steady-turn trim of the last iteration (its orbit is the CG's).
+    cg_radius_m, cg_azimuth_rad, cg_altitude_m : float
+        The CG's orbit that puts the hitch on the requested one.
+    airspeed_m_s : float
+        The CG's true airspeed of that trim (calm air: turn rate times the CG's radius).
+    hitch_position_enu_m, hitch_velocity_enu_m_s : numpy.ndarray
+        The hitch as trimmed (ENU).
+    hitch_error_m : float
+        Distance of the trimmed hitch from the requested point [m].
+    hitch_velocity_error_m_s : float
+        |hitch velocity - omega z x (hitch - centre)| [m/s] (the rigid rotation of the orbit, calm air).
+    iterations : int
+        Trims run.
+    """
+
+    trim: TrimResult
+    cg_radius_m: float
+    cg_azimuth_rad: float
+    cg_altitude_m: float
+    airspeed_m_s: float
+    hitch_position_enu_m: np.ndarray
+    hitch_velocity_enu_m_s: np.ndarray
+    hitch_error_m: float
+    hitch_velocity_error_m_s: float
+    iterations: int
+
+    @property
+    def success(self) -> bool:
+        """The trim converged and the hitch is within a millimetre of the requested point."""
+        return bool(self.trim.success and self.hitch_error_m < 1e-3)
+
+
+def initialize_tow_point_orbit(
+    aircraft: TrimmableAircraft,
+    radius_m: float,
+    turn_rate_rad_s: float,
+    altitude_m: float,
+    azimuth_rad: float = 0.0,
+    tow_force_enu_N: np.ndarray | None = None,
+    center_enu_m: tuple[float, float] = (0.0, 0.0),
+    wind: WindField | None = None,
+    *,
+    tolerance_m: float = 1e-4,
+    max_iterations: int = 8,
+    beta_rad: float = 0.0,
+) -> TowPointTrim:
+    """Trim the aircraft in a steady turn that puts its *tow hitch* on a given level orbit.
+
+    The hitch sits 3.8 m aft of and 0.3 m below the CG of the project's towplane (aircraft
+    XML); in a steady turn at rate omega every point of the aircraft turns rigidly about the
+    orbit axis, so the hitch is on a circle of its own, with the velocity omega z x r. This
+    finds the CG orbit (radius, azimuth, altitude) whose trimmed hitch lands on the requested
+    point of the requested circle: a fixed point on the hitch's offset from the CG, expressed
+    in the CG's radial, tangential and vertical axes (it hardly changes with the CG's orbit;
+    two or three trims reach 1e-4 m).
+
+    Parameters
+    ----------
+    aircraft : TrimmableAircraft
+        Left at the last trim (see :func:`initialize_orbit`).
+    radius_m, altitude_m : float
+        The hitch's orbit radius about `center_enu_m` and its altitude (ENU) [m].
+    turn_rate_rad_s : float
+        Rate of turn about +z [rad/s]: positive counter-clockwise seen from above.
+    azimuth_rad : float
+        The hitch's position angle about the centre, from east towards north.
+    tow_force_enu_N : array_like (3,), optional
+        Tow force acting at the IC [N, ENU].
+    center_enu_m : (float, float)
+        Orbit centre [m].
+    wind : WindField, optional
+        Wind at the CG; the airspeed is that of the CG's ground velocity omega R_cg along the
+        tangent relative to the wind there.
+    tolerance_m : float
+        Stop when the hitch is this close to the requested point.
+    max_iterations : int
+        Trims at most.
+    beta_rad : float
+        Side-slip held in the trim.
+
+    Returns
+    -------
+    TowPointTrim
+    """
+    if not radius_m > 0 or turn_rate_rad_s == 0.0:
+        raise ValueError("radius_m must be positive and turn_rate_rad_s non-zero")
+    direction = 1 if turn_rate_rad_s > 0 else -1
+    rate = abs(float(turn_rate_rad_s))
+    cx, cy = (float(c) for c in center_enu_m)
+    target = np.array([cx + radius_m * math.cos(azimuth_rad), cy + radius_m * math.sin(azimuth_rad), altitude_m])
+    cg_radius, cg_azimuth, cg_altitude = float(radius_m), float(azimuth_rad), float(altitude_m)
+    controls = None
+    for iteration in range(1, max_iterations + 1):
+        radial = np.array([math.cos(cg_azimuth), math.sin(cg_azimuth), 0.0])
+        tangent = direction * np.array([-radial[1], radial[0], 0.0])
+        wind_at_cg = np.zeros(3) if wind is None else np.asarray(wind.velocity(cg_altitude), dtype=float)
+        airspeed = float(np.linalg.norm(rate * cg_radius * tangent - wind_at_cg))
+        trim = initialize_orbit(
+            aircraft, cg_radius, airspeed, cg_altitude, cg_azimuth, tow_force_enu_N, (cx, cy), direction,
+            wind, beta_rad=beta_rad, initial_controls=controls,
+        )  # fmt: skip
+        controls = trim.controls
+        cg, _ = aircraft.cg_state()
+        hitch, hitch_v = aircraft.hitch_state()
+        error = float(np.linalg.norm(hitch - target))
+        if error < tolerance_m or iteration == max_iterations:
+            break
+        # The hitch's offset from the CG in the CG's radial, tangential (direction of flight) and
+        # vertical axes; put the CG where that offset lands on the target.
+        d = hitch - cg
+        d_radial, d_tangent = float(d @ radial), float(d @ tangent)
+        cg_radius = math.sqrt(radius_m**2 - d_tangent**2) - d_radial
+        cg_azimuth = azimuth_rad - direction * math.atan2(d_tangent, cg_radius + d_radial)
+        # The altitude by the measured miss: JSBSim's IC altitude and the ENU one differ by a
+        # constant centimetre or so (its sea-level reference against the tangent plane).
+        cg_altitude += altitude_m - float(hitch[2])
+    rigid = direction * rate * np.array([-(hitch[1] - cy), hitch[0] - cx, 0.0])
+    return TowPointTrim(
+        trim=trim,
+        cg_radius_m=cg_radius,
+        cg_azimuth_rad=cg_azimuth,
+        cg_altitude_m=cg_altitude,
+        airspeed_m_s=airspeed,
+        hitch_position_enu_m=hitch,
+        hitch_velocity_enu_m_s=hitch_v,
+        hitch_error_m=error,
+        hitch_velocity_error_m_s=float(np.linalg.norm(hitch_v - rigid)),
+        iterations=iteration,
     )
 
 

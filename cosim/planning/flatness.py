@@ -48,6 +48,7 @@ from cosim.physics.cable.forces import (
 )
 from cosim.physics.cable.kernels import quintic_basis_formula
 from cosim.physics.cable.stepping import link_cutoff_rad_s
+from cosim.planning.planned_path import PlannedPath
 
 _jit = numba.njit(cache=True)
 
@@ -515,34 +516,21 @@ class FlatnessTrajectory:
             self.time_s, self.tow_position_m, self.tow_velocity_m_s, self.tow_acceleration_m_s2
         )
 
+    def planned_path(self):
+        """This plan as a :class:`cosim.planning.planned_path.PlannedPath` (what ``cosim run`` flies)."""
+        return PlannedPath.from_trajectory(self)
+
     def towplane_table(self) -> dict[str, np.ndarray]:
         """Columns of ``towplane_path.csv``: time, tow point p, v, a, the tow force and top tension."""
-        p, v, a, f = (
-            self.tow_position_m,
-            self.tow_velocity_m_s,
-            self.tow_acceleration_m_s2,
-            self.force_on_towplane_N,
-        )
-        cols = {"t_s": self.time_s}
-        for name, arr, unit in (("", p, "m"), ("v", v, "m_s"), ("a", a, "m_s2"), ("f", f, "N")):
-            for i, axis in enumerate("xyz"):
-                cols[f"{name}{axis}_{unit}"] = arr[:, i]
-        cols["top_tension_N"] = self.top_tension_N
-        return cols
+        return self.planned_path().towplane_table()
 
     def drogue_table(self) -> dict[str, np.ndarray]:
         """Columns of ``drogue_path.csv``: the plan's drogue path."""
-        d = self.drogue_m
-        return {"t_s": self.time_s, "x_m": d[:, 0], "y_m": d[:, 1], "z_m": d[:, 2]}
+        return self.planned_path().drogue_table()
 
     def initial_cable_table(self) -> dict[str, np.ndarray]:
         """Columns of ``initial_cable.csv``: node index 0..n, position and velocity at the first time."""
-        q, v = self.positions_m[0], self.velocities_m_s[0]
-        return {
-            "node": np.arange(self.links + 1),
-            "x_m": q[:, 0], "y_m": q[:, 1], "z_m": q[:, 2],
-            "vx_m_s": v[:, 0], "vy_m_s": v[:, 1], "vz_m_s": v[:, 2],
-        }  # fmt: skip
+        return self.planned_path().initial_cable_table()
 
     def to_dict(self) -> dict:
         """Scalar facts for ``plan.json`` (replay figures are added by :mod:`cosim.planning.replay`)."""

@@ -1,0 +1,280 @@
+"""Where the autopilot is designed: the operating point, the trimmed aircraft there, and its linear model.
+
+:class:`OperatingPoint` is the tow point's level orbit and the cable's pull there, magnitude and
+direction. :func:`linearize_design_point` trims a private towplane so that its tow hitch is on
+that orbit with that pull, measures the feed-forward's aircraft model by a few more trims
+(:class:`DesignPoint`) and linearizes it (:func:`cosim.flight.linearization.linearize`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from cosim.flight.frames import N_PER_LBF, enu_to_ned, local_to_body
+from cosim.flight.kinematics import coordinated_attitude, point_mass_flight
+from cosim.flight.linearization import LinearModel
+from cosim.flight.towplane import Towplane
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A tow point's level, counter-clockwise orbit and the cable's pull on the towplane there.
+
+    The defaults are the relative equilibrium of the default scenario (paper Figure 1: the 10 m
+    drogue circle at 32 s under the 2250 m, 20-link baseline cable at 2500 m; the lumped
+    equilibrium of :func:`cosim.physics.equilibrium.lumped_from_drogue`, checked by the tests).
+
+    Attributes
+    ----------
+    radius_m, airspeed_m_s, altitude_m : float
+        The tow point's orbit radius, speed (calm air: its airspeed) and altitude.
+    tow_tension_N : float
+        Magnitude of the tow force.
+    tow_depression_rad : float
+        Angle of the tow force below the horizontal.
+    tow_inward_rad : float
+        Angle of its horizontal part from straight aft, positive towards the orbit centre.
+    """
+
+    radius_m: float = 180.6878
+    airspeed_m_s: float = 35.4780
+    altitude_m: float = 2500.0
+    tow_tension_N: float = 232.043
+    tow_depression_rad: float = math.radians(49.532)
+    tow_inward_rad: float = math.radians(4.338)
+
+    def tow_force(self, azimuth_rad: float = 0.0, direction: int = 1) -> np.ndarray:
+        """The tow force [N, ENU] at the tow point's azimuth on the orbit (`direction` +1 counter-clockwise)."""
+        return design_tow_force(
+            azimuth_rad, direction, self.tow_tension_N, self.tow_depression_rad, self.tow_inward_rad
+        )
+
+    @classmethod
+    def of_tow_point(
+        cls,
+        position_m: np.ndarray,
+        velocity_m_s: np.ndarray,
+        force_N: np.ndarray,
+        center_m: tuple[float, float] = (0.0, 0.0),
+    ) -> OperatingPoint:
+        """The operating point of a tow point on a circle about `center_m` with this tow force."""
+        p, v, f = (np.asarray(a, dtype=float) for a in (position_m, velocity_m_s, force_N))
+        outward = np.array([p[0] - center_m[0], p[1] - center_m[1], 0.0])
+        radius = float(np.linalg.norm(outward))
+        forward = np.array([v[0], v[1], 0.0]) / float(np.hypot(v[0], v[1]))
+        tension = float(np.linalg.norm(f))
+        return cls(
+            radius_m=radius,
+            airspeed_m_s=float(np.linalg.norm(v)),
+            altitude_m=float(p[2]),
+            tow_tension_N=tension,
+            tow_depression_rad=math.asin(-f[2] / tension),
+            tow_inward_rad=math.atan2(-float(f @ outward) / radius, -float(f @ forward)),
+        )
+
+
+#: The baseline operating point (the defaults of :class:`OperatingPoint`).
+BASELINE = OperatingPoint()
+
+
+@dataclass(frozen=True)
+class DesignPoint:
+    """What the design needs of the trimmed aircraft besides its linear model.
+
+    Attributes
+    ----------
+    operating_point : OperatingPoint
+    airspeed_m_s, alpha_rad, pitch_rad, bank_rad, heading_rad, throttle : float
+        The trim (the CG's airspeed; bank negative for the counter-clockwise turn).
+    cg_radius_m : float
+        Radius of the CG's circle.
+    mass_kg, gravity_m_s2, air_density_kg_m3 : float
+    tow_force_N : tuple of float
+        The tow force at the design point (azimuth 0: the hitch due east of the centre).
+    hitch_offset_m : tuple of float
+        Hitch minus CG at the trim (ENU).
+    hitch_offset_body_m : tuple of float
+        The same in body axes (x forward, y right, z down).
+    thrust_per_throttle_N, thrust_per_airspeed_N_s_m, lift_slope_m2_rad, drag_area_m2,
+    induced_drag_per_m2, rudder_per_side_N, aileron_per_side_N, bank_per_side_N : float
+        The feed-forward's aircraft model (see :class:`cosim.flight.autopilot_design.Gains`).
+    """
+
+    operating_point: OperatingPoint
+    airspeed_m_s: float
+    alpha_rad: float
+    pitch_rad: float
+    bank_rad: float
+    heading_rad: float
+    throttle: float
+    cg_radius_m: float
+    mass_kg: float
+    gravity_m_s2: float
+    air_density_kg_m3: float
+    tow_force_N: tuple[float, float, float]
+    hitch_offset_m: tuple[float, float, float]
+    hitch_offset_body_m: tuple[float, float, float]
+    thrust_per_throttle_N: float
+    lift_slope_m2_rad: float
+    thrust_per_airspeed_N_s_m: float = 0.0
+    drag_area_m2: float = 0.0
+    induced_drag_per_m2: float = 0.0
+    rudder_per_side_N: float = 0.0
+    aileron_per_side_N: float = 0.0
+    bank_per_side_N: float = 0.0
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (the report's ``trim``)."""
+        out = asdict(self)
+        out["operating_point"] = asdict(self.operating_point)
+        return out
+
+
+@dataclass(frozen=True)
+class _Steady:
+    """One feed-forward trim (:func:`linearize_design_point`)."""
+
+    lift_N: float
+    alpha_rad: float
+    throttle: float
+    drag_N: float
+    thrust_N: float
+    roll_rad: float
+    model_roll_rad: float
+    rudder: float
+    aileron: float
+
+
+def design_tow_force(
+    azimuth_rad: float,
+    direction: int = 1,
+    tension_N: float = BASELINE.tow_tension_N,
+    depression_rad: float = BASELINE.tow_depression_rad,
+    inward_rad: float = BASELINE.tow_inward_rad,
+) -> np.ndarray:
+    """The cable's pull at a point of the orbit [N, ENU].
+
+    `tension_N` at `depression_rad` below the horizontal, its horizontal part `inward_rad` from
+    straight aft towards the orbit centre.
+    """
+    forward = direction * np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
+    inward = -np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
+    horizontal = -math.cos(inward_rad) * forward + math.sin(inward_rad) * inward
+    return tension_N * (math.cos(depression_rad) * horizontal + np.array([0.0, 0.0, -math.sin(depression_rad)]))
+
+
+#: The feed-forward trims: 5 % faster on the same circle (the lift per unit dynamic pressure
+#: against the angle of attack, elevator trim included), a 10 % tighter circle at the same
+#: airspeed (the induced drag: more lift at the same dynamic pressure), 150 N more aft pull
+#: (thrust per unit throttle at the same lift) and 100 N more pull along the body's y axis (the
+#: rudder and aileron that trim its moments, and the bank the rudder's side force then needs).
+_FASTER = 0.05
+_TIGHTER = 0.10
+_EXTRA_PULL_N = 150.0
+_EXTRA_SIDE_N = 100.0
+
+
+def linearize_design_point(
+    model: str = "towplane",
+    point: OperatingPoint = BASELINE,
+    dt_s: float = 1.0 / 120.0,
+) -> tuple[LinearModel, DesignPoint]:
+    """Trim a private :class:`Towplane` with its hitch on the operating point's orbit; linearize it.
+
+    The hitch is put at azimuth 0 of the counter-clockwise orbit (due east of the centre,
+    flying north) with the operating point's tow force
+    (:func:`cosim.flight.trim.initialize_tow_point_orbit`). Two more trims of the CG on the same
+    orbit measure the feed-forward's aircraft model: 5 % faster (lift per radian of angle of
+    attack and unit dynamic pressure, with the elevator's trim lift; the thrust's change with
+    airspeed at constant throttle), on a 10 % tighter circle (the drag polar
+    D = q S C_D0 + k L^2 / (q S), from JSBSim's drag in the two trims), with 150 N more aft pull
+    (thrust per unit throttle) and with 100 N more pull along the body's y axis (rudder and
+    aileron per newton of side pull at the hitch, and the bank beyond the point mass's that the
+    rudder's side force asks for). ``Towplane.linearize`` disturbs the state, so it never runs
+    on the flying towplane.
+
+    Returns
+    -------
+    LinearModel
+    DesignPoint
+    """
+    tp = Towplane(model, dt_s=dt_s)
+    force = point.tow_force(0.0, 1)
+    turn_rate = point.airspeed_m_s / point.radius_m
+    trim = tp.initialize_tow_point_orbit(point.radius_m, turn_rate, point.altitude_m, 0.0, force)
+    if not trim.trim.success:
+        raise RuntimeError(f"design trim failed: {trim.trim.message} (residual {trim.trim.residual_norm:.3g})")
+    base = trim.trim
+    cg, _ = tp.cg_state()
+    hitch, _ = tp.hitch_state()
+    offset = hitch - cg
+    offset_body = local_to_body(base.bank_rad, base.pitch_rad, base.heading_rad) @ enu_to_ned(offset)
+    mass, gravity, rho = tp.mass_kg, tp.gravity_m_s2(), tp.air_density_kg_m3()
+    V, R = trim.airspeed_m_s, trim.cg_radius_m
+
+    def steady(radius: float, speed: float, extra: np.ndarray) -> _Steady:
+        """Trim the CG on a circle with an extra pull; what the feed-forward model needs of it."""
+        f = force + extra
+        result = tp.initialize_orbit(
+            radius, speed, trim.cg_altitude_m, trim.cg_azimuth_rad, f, initial_controls=base.controls
+        )
+        if not result.success:
+            raise RuntimeError(f"feed-forward trim failed: {result.message}")
+        a_in = speed * speed / radius
+        bank, lift, _ = point_mass_flight(-a_in, 0.0, 0.0, 0.0, speed, 0.0, *f, mass, gravity)
+        return _Steady(
+            lift_N=lift,
+            alpha_rad=result.alpha_rad,
+            throttle=result.throttle,
+            drag_N=tp.fdm["forces/fwx-aero-lbs"] * N_PER_LBF,  # JSBSim: positive aft along the air velocity
+            thrust_N=tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF,
+            roll_rad=result.bank_rad,
+            model_roll_rad=coordinated_attitude(bank, result.alpha_rad, 0.0)[0],
+            rudder=result.controls.rudder,
+            aileron=result.controls.aileron,
+        )
+
+    s0 = steady(R, V, np.zeros(3))
+    faster = (1.0 + _FASTER) * V
+    s1 = steady(R, faster, np.zeros(3))
+    s2 = steady(R / (1.0 + _TIGHTER), V, np.zeros(3))
+    s3 = steady(R, V, np.array([0.0, -_EXTRA_PULL_N, 0.0]))
+    # the body's y axis: a row of the local-to-body matrix, NED to ENU by the same axis swap
+    body_y = enu_to_ned(local_to_body(base.bank_rad, base.pitch_rad, base.heading_rad)[1])
+    s4 = steady(R, V, _EXTRA_SIDE_N * body_y)
+    # The last trims moved the aircraft: put the hitch back on the orbit before linearizing.
+    trim = tp.initialize_tow_point_orbit(point.radius_m, turn_rate, point.altitude_m, 0.0, force)
+    lin = tp.linearize()
+    q = 0.5 * rho * V * V
+    lift_per_qbar = (s1.lift_N / faster**2 - s0.lift_N / V**2) / (0.5 * rho)
+    induced = (s2.drag_N - s0.drag_N) * q / (s2.lift_N**2 - s0.lift_N**2)
+    per_throttle = (s3.thrust_N - s0.thrust_N) / (s3.throttle - s0.throttle)
+    design_point = DesignPoint(
+        operating_point=point,
+        airspeed_m_s=V,
+        alpha_rad=base.alpha_rad,
+        pitch_rad=base.pitch_rad,
+        bank_rad=base.bank_rad,
+        heading_rad=base.heading_rad,
+        throttle=base.throttle,
+        cg_radius_m=R,
+        mass_kg=mass,
+        gravity_m_s2=gravity,
+        air_density_kg_m3=rho,
+        tow_force_N=tuple(float(f) for f in force),
+        hitch_offset_m=tuple(float(d) for d in offset),
+        hitch_offset_body_m=tuple(float(d) for d in offset_body),
+        thrust_per_throttle_N=per_throttle,
+        thrust_per_airspeed_N_s_m=(s1.thrust_N - s0.thrust_N - per_throttle * (s1.throttle - s0.throttle))
+        / (faster - V),
+        lift_slope_m2_rad=lift_per_qbar / (s1.alpha_rad - s0.alpha_rad),
+        drag_area_m2=(s0.drag_N - induced * s0.lift_N**2 / q) / q,
+        induced_drag_per_m2=induced,
+        rudder_per_side_N=(s4.rudder - s0.rudder) / _EXTRA_SIDE_N,
+        aileron_per_side_N=(s4.aileron - s0.aileron) / _EXTRA_SIDE_N,
+        bank_per_side_N=((s4.roll_rad - s4.model_roll_rad) - (s0.roll_rad - s0.model_roll_rad)) / _EXTRA_SIDE_N,
+    )
+    return lin, design_point
