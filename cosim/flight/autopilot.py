@@ -29,7 +29,8 @@ Structure (all loops run at every JSBSim frame, 120 Hz):
   +-``max_altitude_error_m`` and the offset to +-``max_pitch_offset_rad``.
 - **Inner loops.** Aileron: PD on the bank error (bank rate = Euler rate phi-dot) with a slow
   integral. Elevator: PID on the pitch error (Euler rate theta-dot, zero in a steady level turn).
-  Rudder: PI on side-slip plus a yaw damper on the yaw rate's deviation from that of the
+  Rudder: the aileron's adverse yaw and the yaw due to roll rate cancelled in proportion (an
+  aileron-rudder interconnect), PI on side-slip plus a yaw damper on the yaw rate's deviation from that of the
   reference's turn, psi-dot cos(theta) cos(phi) (not g sin(phi) cos(theta) / V, which the tow
   force and a changing airspeed make wrong: the side-slip integrator would have to take that up). Throttle: PI on airspeed around the feed-forward throttle.
 
@@ -71,6 +72,9 @@ from cosim.flight.towplane import Towplane
 
 #: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
 ALTITUDE_INTEGRAL_BLEED_S = 10.0
+#: Low-pass time constant [s] of the feed-forward roll and pitch rates (differences of the
+#: feed-forward attitude between frames).
+RATE_FILTER_S = 0.5
 
 
 # ---------------------------------------------------------------------------------------------
@@ -163,6 +167,9 @@ class Autopilot:
         self._last_t: float | None = None
         self._i_roll = self._i_beta = self._i_speed = self._i_alt = self._i_cross = self._i_along = 0.0
         self._i_pitch = 0.0
+        self._bank_ff_last: float | None = None
+        self._pitch_ff_last = 0.0
+        self._bank_rate_ff = self._pitch_rate_ff = 0.0
         self._tow = tuple(float(f) for f in towplane.tow_force_enu_N)
         self.saturated = False
         self.cross_track_m = self.along_track_m = self.altitude_error_m = 0.0
@@ -441,6 +448,13 @@ class Autopilot:
         thrust -= g.thrust_per_airspeed_N_s_m * (speed_ref - self._airspeed0)
         thr_ff = self._thr0 + thrust / g.thrust_per_throttle_N
 
+        # the feed-forward attitude's rates (differenced, low-pass filtered over RATE_FILTER_S)
+        if self._bank_ff_last is not None and dt > 0.0:
+            k = dt / (RATE_FILTER_S + dt)
+            self._bank_rate_ff += k * ((bank_ff - self._bank_ff_last) / dt - self._bank_rate_ff)
+            self._pitch_rate_ff += k * ((theta_ff - self._pitch_ff_last) / dt - self._pitch_rate_ff)
+        self._bank_ff_last, self._pitch_ff_last = bank_ff, theta_ff
+
         # --- lateral: the feedback acceleration to the left, added to the reference's
         a_fb = -g.cross_m_s2_m * (e_left + g.cross_integral_rad_s * self._i_cross) - g.cross_rate_s * v_left
         mu = point_mass_flight(acx + a_fb * nx, acy + a_fb * ny, az, vax, vay, vaz, fx, fy, fz, m, grav)[0]
@@ -478,16 +492,22 @@ class Autopilot:
         r_dev = r - turn_yaw_rate(turn, phi, theta)  # the yaw rate of the reference's turn
         e_phi = phi - bank_cmd
         e_roll = e_phi + g.roll_integral_rad_s * self._i_roll
-        ail_ff = trim_scale * self._ail0 + gain_scale * g.aileron_per_side_N * side
+        ail_ff = trim_scale * self._ail0 + gain_scale * (
+            g.aileron_per_side_N * side + g.aileron_per_roll_rate_s * self._bank_rate_ff
+        )
         ail_raw = ail_ff - gain_scale * (g.roll_rad * e_roll + g.roll_rate_s * phidot)
         ail = clip(ail_raw, -1.0, 1.0)
         e_theta = theta_cmd - theta
         e_pitch = e_theta + g.pitch_integral_rad_s * self._i_pitch
-        ele_raw = trim_scale * self._ele0 - gain_scale * (g.pitch * e_pitch - g.pitch_rate_s * thetadot)
+        ele_ff = trim_scale * self._ele0 + gain_scale * g.elevator_per_pitch_rate_s * self._pitch_rate_ff
+        ele_raw = ele_ff - gain_scale * (g.pitch * e_pitch - g.pitch_rate_s * thetadot)
         ele = clip(ele_raw, -1.0, 1.0)
         e_beta = beta + g.sideslip_integral_rad_s * self._i_beta
         rud_ff = trim_scale * self._rud0 + gain_scale * g.rudder_per_side_N * side
-        rud_raw = rud_ff - gain_scale * (g.sideslip * e_beta - g.yaw_rate_s * r_dev)
+        # the rudder against the aileron's adverse yaw and the yaw due to roll rate (their ratios to the
+        # rudder's yaw in the linear model), on top of the yaw damper and side-slip PI
+        decouple = g.rudder_per_aileron * (ail - ail_ff) + g.rudder_per_roll_rate_s * phidot
+        rud_raw = rud_ff - gain_scale * (g.sideslip * e_beta - g.yaw_rate_s * r_dev) + decouple
         rud = clip(rud_raw, -1.0, 1.0)
         e_v = V - speed_cmd_c
         thr_raw = thr_ff - g.speed_per_m_s * (e_v + g.speed_integral_rad_s * self._i_speed)

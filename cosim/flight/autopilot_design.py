@@ -85,6 +85,12 @@ class Gains:
     rudder_per_side_N, aileron_per_side_N, bank_per_side_N : the trim rudder and aileron [1/N] per
         newton of tow force along the body's y axis at the hitch (its yawing and rolling moments),
         and the bank [rad/N] beyond the point mass's that the rudder's side force asks for.
+    aileron_per_roll_rate_s, elevator_per_pitch_rate_s : the aileron for a steady roll rate and the
+        elevator for a steady pitch rate of the linear model, -L_p / L_da and -M_q / M_de [s/rad]:
+        the feed-forward of the feed-forward attitude's rates.
+    rudder_per_aileron, rudder_per_roll_rate_s : rudder per unit of aileron beyond its feed-forward
+        and per rad/s of roll rate, -N_da / N_dr and -N_p / N_dr of the linear model: the rudder
+        that cancels the aileron's adverse yaw and the yaw due to roll rate.
     """
 
     roll_rad: float
@@ -115,6 +121,10 @@ class Gains:
     rudder_per_side_N: float = 0.0
     aileron_per_side_N: float = 0.0
     bank_per_side_N: float = 0.0
+    aileron_per_roll_rate_s: float = 0.0
+    elevator_per_pitch_rate_s: float = 0.0
+    rudder_per_aileron: float = 0.0
+    rudder_per_roll_rate_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -139,10 +149,10 @@ class DesignTargets:
     altitude_integral_ratio: float = 0.15
     speed_crossover_rad_s: float = 0.5
     speed_integral_ratio: float = 0.3
-    guidance_crossover_rad_s: float = 0.3
-    guidance_phase_margin_rad: float = math.radians(60.0)
+    guidance_crossover_rad_s: float = 0.45
+    guidance_phase_margin_rad: float = math.radians(55.0)
     guidance_integral_ratio: float = 0.25
-    along_crossover_rad_s: float = 0.1
+    along_crossover_rad_s: float = 0.2
     along_integral_ratio: float = 0.3
     #: Passes of the design with all the other loops closed, after the sequential first pass
     #: (stops early once no gain changes by more than `converged_relative`).
@@ -526,13 +536,16 @@ def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str,
         _pid_block(
             ct,
             "yaw",
-            "rud",
+            "rud_fb",
             rows["beta"],
             -rows["r_dev"],
             g.sideslip,
             g.yaw_rate_s,
             g.sideslip_integral_rad_s,
+            ff_row=g.rudder_per_roll_rate_s * rows["phidot"],
         ),
+        # the aileron-rudder interconnect: the controller's aileron (not the loop's open end)
+        ct.ss([], [], [], [[1.0, g.rudder_per_aileron]], inputs=["rud_fb", "ail"], outputs=["rud"], name="ari"),
         _pid_block(
             ct,
             "roll",
@@ -724,6 +737,16 @@ def design_gains(
             bank_per_side_N=point.bank_per_side_N,
         )
     d = t.delay_frames
+    ip, iq = _XN.index("p_rad_s"), _XN.index("q_rad_s")
+    ia, ie = _UN.index("aileron"), _UN.index("elevator")
+    ir, iu = _XN.index("r_rad_s"), _UN.index("rudder")
+    zero = replace(
+        zero,
+        aileron_per_roll_rate_s=-plant.A[ip, ip] / plant.B[ip, ia],
+        elevator_per_pitch_rate_s=-plant.A[iq, iq] / plant.B[iq, ie],
+        rudder_per_aileron=-plant.B[ir, ia] / plant.B[ir, iu],
+        rudder_per_roll_rate_s=-plant.A[ir, ip] / plant.B[ir, iu],
+    )
 
     def sig(name):
         # Signals as the controller blocks see them (sign conventions of _controller_blocks).
