@@ -34,8 +34,9 @@ Structure (all loops run at every JSBSim frame, 120 Hz):
   reference's turn, psi-dot cos(theta) cos(phi) (not g sin(phi) cos(theta) / V, which the tow
   force and a changing airspeed make wrong: the side-slip integrator would have to take that up). Throttle: PI on airspeed around the feed-forward throttle.
 
-The surfaces' trim deflections and gains are scheduled with the dynamic pressure at the
-reference airspeed.
+The surfaces' trim deflections are scheduled with the dynamic pressure at the reference
+airspeed; the feedback gains are not (over 33-49 m/s they keep their margins without,
+``python -m cosim.flight.autopilot_design --schedule``).
 
 Integrators stop integrating while their output (or, for the cross-track integrator, the bank
 command) is saturated in the direction the error pushes (conditional integration), and they are
@@ -483,31 +484,34 @@ class Autopilot:
         theta_cmd = theta_ff + theta_off_c
 
         # --- inner loops. The control surfaces' effectiveness goes with the dynamic pressure: the
-        # trim deflections (moments that do not: the tow force's, the propeller's) and the gains
-        # designed at the design airspeed are scaled by it at the reference airspeed.
+        # trim deflections (moments that do not: the tow force's, the propeller's) are scaled by it
+        # from the trim's to the reference airspeed's, the feed-forward deflections for the side
+        # pull and the attitude rates from the design airspeed's. The feedback gains are not
+        # scheduled: over the transitions' 33-49 m/s every loop keeps its margins without
+        # (docs/autopilot.md).
         trim_scale = (self._airspeed0 / speed_ref) ** 2
-        gain_scale = (g.design_airspeed_m_s / speed_ref) ** 2
+        effectiveness = (g.design_airspeed_m_s / speed_ref) ** 2
         phidot = euler_roll_rate(p, q, r, phi, theta)
         thetadot = euler_pitch_rate(q, r, phi)
         r_dev = r - turn_yaw_rate(turn, phi, theta)  # the yaw rate of the reference's turn
         e_phi = phi - bank_cmd
         e_roll = e_phi + g.roll_integral_rad_s * self._i_roll
-        ail_ff = trim_scale * self._ail0 + gain_scale * (
+        ail_ff = trim_scale * self._ail0 + effectiveness * (
             g.aileron_per_side_N * side + g.aileron_per_roll_rate_s * self._bank_rate_ff
         )
-        ail_raw = ail_ff - gain_scale * (g.roll_rad * e_roll + g.roll_rate_s * phidot)
+        ail_raw = ail_ff - (g.roll_rad * e_roll + g.roll_rate_s * phidot)
         ail = clip(ail_raw, -1.0, 1.0)
         e_theta = theta_cmd - theta
         e_pitch = e_theta + g.pitch_integral_rad_s * self._i_pitch
-        ele_ff = trim_scale * self._ele0 + gain_scale * g.elevator_per_pitch_rate_s * self._pitch_rate_ff
-        ele_raw = ele_ff - gain_scale * (g.pitch * e_pitch - g.pitch_rate_s * thetadot)
+        ele_ff = trim_scale * self._ele0 + effectiveness * g.elevator_per_pitch_rate_s * self._pitch_rate_ff
+        ele_raw = ele_ff - (g.pitch * e_pitch - g.pitch_rate_s * thetadot)
         ele = clip(ele_raw, -1.0, 1.0)
         e_beta = beta + g.sideslip_integral_rad_s * self._i_beta
-        rud_ff = trim_scale * self._rud0 + gain_scale * g.rudder_per_side_N * side
+        rud_ff = trim_scale * self._rud0 + effectiveness * g.rudder_per_side_N * side
         # the rudder against the aileron's adverse yaw and the yaw due to roll rate (their ratios to the
         # rudder's yaw in the linear model), on top of the yaw damper and side-slip PI
         decouple = g.rudder_per_aileron * (ail - ail_ff) + g.rudder_per_roll_rate_s * phidot
-        rud_raw = rud_ff - gain_scale * (g.sideslip * e_beta - g.yaw_rate_s * r_dev) + decouple
+        rud_raw = rud_ff - (g.sideslip * e_beta - g.yaw_rate_s * r_dev) + decouple
         rud = clip(rud_raw, -1.0, 1.0)
         e_v = V - speed_cmd_c
         thr_raw = thr_ff - g.speed_per_m_s * (e_v + g.speed_integral_rad_s * self._i_speed)

@@ -628,16 +628,19 @@ def _pi_gain(G: complex, w: float, wi: float) -> float:
     return 1.0 / abs((1.0 + wi / (1j * w)) * G)
 
 
-def _solve_pd(G1: complex, G2: complex, wc: float, pm: float, wi_ratio: float) -> tuple[float, float]:
-    """Gains (k1, k2) with k1 (1 + wi/(j wc)) G1 + k2 G2 = -exp(j pm): crossover wc, margin pm.
+def _solve_pd(
+    G1: complex, G2: complex, wc: float, pm: float, wi_ratio: float, fixed: complex = 0.0
+) -> tuple[float, float]:
+    """Gains (k1, k2) with k1 (1 + wi/(j wc)) G1 + k2 G2 + fixed = -exp(j pm): crossover wc, margin pm.
 
-    When the exact solution needs a negative gain (the plant already has the phase, e.g. a
-    well-damped roll mode needs no rate feedback), the rate gain is set to zero and k1 alone
-    gives the crossover; the phase margin is then whatever the plant leaves (reported by
-    :func:`analyze`).
+    `fixed` is the part of the loop transfer the two gains do not scale (a feed-forward of the
+    block on a measured signal). When the exact solution needs a negative gain (the plant already
+    has the phase, e.g. a well-damped roll mode needs no rate feedback), the rate gain is set to
+    zero and k1 alone gives the crossover; the phase margin is then whatever the plant leaves
+    (reported by :func:`analyze`).
     """
     a1 = (1.0 + wi_ratio * wc / (1j * wc)) * G1
-    target = -np.exp(1j * pm)
+    target = -np.exp(1j * pm) - fixed
     M = np.array([[a1.real, G2.real], [a1.imag, G2.imag]])
     k1, k2 = np.linalg.solve(M, [target.real, target.imag])
     if k1 <= 0.0 or k2 < 0.0:
@@ -765,10 +768,15 @@ def design_gains(
         wi = integral_ratio * w
         return _pi_gain(G1, w, wi), wi
 
-    def pd_loop(g, loop, signals, w, phase_margin, integral_ratio):
-        # Gains of a PD (PID) law with crossover w and that phase margin there.
+    def pd_loop(g, loop, signals, w, phase_margin, integral_ratio, fixed_row=None):
+        # Gains of a PD (PID) law with crossover w and that phase margin there; `fixed_row` is the
+        # block's feed-forward on a measured signal (in the loop transfer, not scaled by the gains).
         G1, G2 = resp(g, loop, w, signals)
-        return _solve_pd(G1, G2, w, phase_margin, integral_ratio)
+        fixed = 0.0
+        if fixed_row is not None:
+            (G3,) = _open_response(ct, plant, g, rows, "orbit", dt_s, d, loop, w, [fixed_row])
+            fixed = -G3  # L = -(block output / open input), and the feed-forward adds to the output
+        return _solve_pd(G1, G2, w, phase_margin, integral_ratio, fixed)
 
     def one_pass(g: Gains) -> Gains:
         k, wi = pi_loop(g, "yaw", "beta", t.sideslip_crossover_rad_s, t.sideslip_integral_ratio)
@@ -782,7 +790,10 @@ def design_gains(
         )
         g = replace(g, pitch=kp, pitch_rate_s=kd, pitch_integral_rad_s=t.pitch_integral_ratio * t.pitch_crossover_rad_s)
         w = t.altitude_crossover_rad_s
-        kp, kd = pd_loop(g, "altitude", ["h", "hdot"], w, t.altitude_phase_margin_rad, t.altitude_integral_ratio)
+        kp, kd = pd_loop(
+            g, "altitude", ["h", "hdot"], w, t.altitude_phase_margin_rad, t.altitude_integral_ratio,
+            plant.pitch_per_speed * rows["V"],
+        )
         g = replace(
             g, altitude_rad_m=kp, climb_rad_s_m=kd, altitude_integral_rad_s=t.altitude_integral_ratio * w
         )
@@ -790,7 +801,8 @@ def design_gains(
         g = replace(g, speed_per_m_s=k, speed_integral_rad_s=wi)
         w = t.guidance_crossover_rad_s
         ke, kd = pd_loop(
-            g, "guidance", ["cross", "cross_rate"], w, t.guidance_phase_margin_rad, t.guidance_integral_ratio
+            g, "guidance", ["cross", "cross_rate"], w, t.guidance_phase_margin_rad, t.guidance_integral_ratio,
+            plant.bank_per_speed * rows["V"],
         )
         k_bank = -plant.bank_per_left_acceleration
         g = replace(
@@ -966,10 +978,74 @@ def design_at(point: OperatingPoint, model: str = "towplane", dt_s: float = 1.0 
     )  # fmt: skip
 
 
-def main() -> None:
-    """Print the design report at the baseline design point (``python -m cosim.flight.autopilot_design``)."""
-    _, report = design()
+#: The gains a dynamic-pressure schedule would scale (the surfaces' effectiveness goes with the
+#: dynamic pressure): by (design airspeed / airspeed)^2. The run-time law does not schedule them:
+#: :func:`schedule_table` shows the margins both ways over the transitions' airspeeds.
+SCHEDULED_GAINS = ("roll_rad", "roll_rate_s", "pitch", "pitch_rate_s", "sideslip", "yaw_rate_s")
+
+#: Operating points along the flown 20 m -> 10 m transitions (about the band-limited plan's
+#: airspeeds and banks, ``scenarios/fig8_band_limited_transition.toml``): airspeed [m/s], bank [deg].
+TRANSITION_AIRSPEEDS_BANKS = ((33.6, 31.0), (40.0, 33.0), (45.0, 37.0), (48.7, 39.0))
+
+
+def scheduled(gains: Gains, airspeed_m_s: float) -> Gains:
+    """The gains under a dynamic-pressure schedule at `airspeed_m_s` (:data:`SCHEDULED_GAINS`)."""
+    scale = (gains.design_airspeed_m_s / airspeed_m_s) ** 2
+    return replace(gains, **{name: getattr(gains, name) * scale for name in SCHEDULED_GAINS})
+
+
+def off_design(
+    gains: Gains,
+    point: OperatingPoint,
+    model: str = "towplane",
+    dt_s: float = 1.0 / 120.0,
+    *,
+    schedule: bool = False,
+) -> DesignReport:
+    """The margins of `gains` at another operating point (the linearization there), as flown or scheduled."""
+    lin, design_point = linearize_design_point(model, point, dt_s)
+    applied = scheduled(gains, design_point.airspeed_m_s) if schedule else gains
+    return analyze(lin, applied, design_point, dt_s=dt_s, delay_frames=DesignTargets().delay_frames)
+
+
+def transition_points(base: OperatingPoint = BASELINE) -> list[OperatingPoint]:
+    """Level turns at :data:`TRANSITION_AIRSPEEDS_BANKS` with the base point's tow force and altitude."""
+    points = []
+    for speed, bank in TRANSITION_AIRSPEEDS_BANKS:
+        radius = speed**2 / (GRAVITY_M_S2 * math.tan(math.radians(bank)))
+        points.append(replace(base, radius_m=radius, airspeed_m_s=speed))
+    return points
+
+
+def schedule_table(gains: Gains, model: str = "towplane", dt_s: float = 1.0 / 120.0) -> str:
+    """Phase and gain margins of every loop over :func:`transition_points`, with and without the schedule."""
+    names = list(_LOOPS)
+    lines = [
+        "phase margin [deg] / gain margin [dB] of each loop (all others closed), baseline-designed gains",
+        f"{'V [m/s]':>8}{'bank':>6}{'schedule':>10}" + "".join(f"{n:>13}" for n in names),
+    ]
+    for point, (_, bank) in zip(transition_points(), TRANSITION_AIRSPEEDS_BANKS, strict=True):
+        for schedule in (False, True):
+            report = off_design(gains, point, model, dt_s, schedule=schedule)
+            cells = "".join(f"{report.loop(n).phase_margin_deg:7.1f}/{report.loop(n).gain_margin_dB:5.1f}" for n in names)
+            lines.append(f"{point.airspeed_m_s:8.1f}{bank:6.0f}{'yes' if schedule else 'no':>10}{cells}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the design report at the baseline (``python -m cosim.flight.autopilot_design [--schedule]``).
+
+    ``--schedule`` also prints the margins of the baseline design over the transitions' airspeed
+    range, with and without the dynamic-pressure schedule (:func:`schedule_table`).
+    """
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    gains, report = design()
     print(report.format())
+    if "--schedule" in args:
+        print()
+        print(schedule_table(gains))
 
 
 if __name__ == "__main__":

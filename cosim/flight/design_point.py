@@ -175,6 +175,9 @@ _FASTER = 0.05
 _TIGHTER = 0.10
 _EXTRA_PULL_N = 150.0
 _EXTRA_SIDE_N = 100.0
+#: Residual norm accepted of the feed-forward trims (the sensitivities are differences of trims
+#: a few per cent apart: 1e-2 of residual acceleration moves them by well under a per cent).
+_FEEDFORWARD_TRIM_TOLERANCE = 1e-2
 
 
 def linearize_design_point(
@@ -221,8 +224,8 @@ def linearize_design_point(
         result = tp.initialize_orbit(
             radius, speed, trim.cg_altitude_m, trim.cg_azimuth_rad, f, initial_controls=base.controls
         )
-        if not result.success:
-            raise RuntimeError(f"feed-forward trim failed: {result.message}")
+        if result.residual_norm > _FEEDFORWARD_TRIM_TOLERANCE:
+            raise RuntimeError(f"feed-forward trim failed: {result.message} (residual {result.residual_norm:.3g})")
         a_in = speed * speed / radius
         bank, lift, _ = point_mass_flight(-a_in, 0.0, 0.0, 0.0, speed, 0.0, *f, mass, gravity)
         return _Steady(
