@@ -1,4 +1,4 @@
-"""The ``cosim`` command line: ``equilibrium``, ``plan``, ``run`` and ``sweep``.
+"""The ``cosim`` command line: ``equilibrium``, ``plan``, ``run``, ``animate`` and ``sweep``.
 
 Exit codes (DESIGN.md section 5): 0 success; 2 bad input (one line on stderr, no traceback);
 1 internal failure. ``--json`` prints one JSON object on stdout; logs and progress go to stderr.
@@ -15,6 +15,7 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
+from cosim.app.animate_job import FORMATS, animate_job
 from cosim.app.equilibrium_job import equilibrium_job
 from cosim.app.output import JobResult, json_default
 from cosim.app.plan_job import plan_job
@@ -78,6 +79,22 @@ def build_parser() -> argparse.ArgumentParser:
     common(run)
     run.add_argument("--strict", action="store_true", help="exit 2 if the plan is infeasible")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--plan",
+        dest="plan_dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="fly the plan folder of an earlier `cosim plan` instead of planning again",
+    )
+
+    animate = sub.add_parser("animate", help="cable animation (GIF or MP4) of a run folder")
+    animate.add_argument("run_dir", type=Path, help="a folder written by `cosim run`")
+    animate.add_argument("-o", "--output", type=Path, default=None, help="file to write (default RUN_DIR/cable.gif)")
+    animate.add_argument("--format", dest="fmt", choices=FORMATS, default=None, help="gif (Pillow) or mp4 (ffmpeg)")
+    animate.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    animate.add_argument("--every", type=int, default=1, help="use every N-th cable shape (default 1)")
+    animate.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     sweep = sub.add_parser("sweep", help="parameter sweep over scenario keys")
     sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
@@ -119,6 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> JobResult:
+    if args.command == "animate":
+        return animate_job(args.run_dir, output=args.output, fmt=args.fmt, fps=args.fps, every=args.every)
     if args.command == "sweep":
         return sweep_job(args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler)
     scenario = load_scenario(args.scenario, args.overrides)
@@ -129,7 +148,9 @@ def _dispatch(args: argparse.Namespace) -> JobResult:
     if args.command == "plan":
         return plan_job(scenario, output=args.output, strict=args.strict)
     if args.command == "run":
-        return run_job(scenario, output=args.output, strict=args.strict, progress=not args.quiet)
+        return run_job(
+            scenario, output=args.output, strict=args.strict, progress=not args.quiet, plan_dir=args.plan_dir
+        )
     raise InputError(f"unknown command {args.command!r}")
 
 

@@ -16,6 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cosim.errors import InputError  # noqa: E402
+
 
 def save_figure(fig, path: Path, dpi: int = 110) -> Path:
     """Lay out `fig`, write it as PNG to `path` (creating its folder), close it; returns the path."""
@@ -386,3 +388,101 @@ def plot_shape_comparison(
     if title:
         fig.suptitle(title)
     return save_figure(fig, path)
+
+
+def animation_writer(fmt: str, fps: float):
+    """matplotlib's animation writer for `fmt`: Pillow for GIF, ffmpeg for MP4.
+
+    Raises
+    ------
+    InputError
+        For MP4 when ffmpeg is not installed.
+    """
+    from matplotlib import animation
+
+    if fmt == "gif":
+        return animation.PillowWriter(fps=fps)
+    if not animation.writers.is_available("ffmpeg"):
+        raise InputError("animate: MP4 needs ffmpeg, which is not installed; write a GIF instead")
+    return animation.FFMpegWriter(fps=fps)
+
+
+def draw_cable_animation(run, path: Path, writer, *, every: int = 1, dpi: int = 80, title: str = "") -> int:
+    """Animate a run's cable shapes with the tow point's and drogue's tracks; returns the frame count.
+
+    Parameters
+    ----------
+    run : cosim.app.animate_job.RunTracks
+    path : Path
+        The file to write.
+    writer : matplotlib.animation.AbstractMovieWriter
+    every : int
+        Use every `every`-th shape.
+    dpi : int
+    title : str
+    """
+    from matplotlib import animation
+
+    frames = list(range(0, len(run.shape_times_s), every))
+    fig, (side, top, zoom) = plt.subplots(1, 3, figsize=(13, 4.8))
+    everything = np.vstack([run.shapes_m.reshape(-1, 3), run.tow_track_m, run.drogue_track_m])
+    lo, hi = np.nanmin(everything, axis=0), np.nanmax(everything, axis=0)
+    pad = 0.05 * (hi - lo) + 1.0
+    side.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+    side.set_ylim(lo[2] - pad[2], hi[2] + pad[2])
+    top.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+    top.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
+    top.set_aspect("equal", adjustable="box")
+    for ax, (xl, yl, name) in zip(
+        (side, top, zoom),
+        (("x east [m]", "altitude [m]", "side view (looking north)"), ("x east [m]", "y north [m]", "top view"),
+         ("x east [m]", "y north [m]", "the drogue")),
+        strict=True,
+    ):  # fmt: skip
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(name)
+        ax.grid(True, alpha=0.3)
+    for ax, (i, j) in ((side, (0, 2)), (top, (0, 1)), (zoom, (0, 1))):
+        if run.planned_tow_m is not None and ax is not zoom:
+            ax.plot(run.planned_tow_m[:, i], run.planned_tow_m[:, j], "k--", lw=0.6)
+        if run.planned_drogue_m is not None:
+            ax.plot(run.planned_drogue_m[:, i], run.planned_drogue_m[:, j], "k:", lw=0.6)
+    cable_side, = side.plot([], [], "k.-", lw=1.0, ms=3)
+    cable_top, = top.plot([], [], "k.-", lw=1.0, ms=3)
+    tow_side, = side.plot([], [], "C0", lw=0.8, label="tow point")
+    drogue_side, = side.plot([], [], "C1", lw=0.8, label="drogue")
+    tow_top, = top.plot([], [], "C0", lw=0.8)
+    drogue_top, = top.plot([], [], "C1", lw=0.8)
+    drogue_zoom, = zoom.plot([], [], "C1", lw=0.8)
+    drogue_dot, = zoom.plot([], [], "ro")
+    zoom.set_aspect("equal", adjustable="box")
+    side.legend(fontsize=8, loc="upper right")
+    stamp = fig.suptitle(title)
+
+    def draw(k: int):
+        t = run.shape_times_s[k]
+        shape = run.shapes_m[k]
+        upto = run.track_times_s <= t + 1e-9
+        tow, drogue = run.tow_track_m[upto], run.drogue_track_m[upto]
+        cable_side.set_data(shape[:, 0], shape[:, 2])
+        cable_top.set_data(shape[:, 0], shape[:, 1])
+        tow_side.set_data(tow[:, 0], tow[:, 2])
+        drogue_side.set_data(drogue[:, 0], drogue[:, 2])
+        tow_top.set_data(tow[:, 0], tow[:, 1])
+        drogue_top.set_data(drogue[:, 0], drogue[:, 1])
+        drogue_zoom.set_data(drogue[:, 0], drogue[:, 1])
+        drogue_dot.set_data([shape[-1, 0]], [shape[-1, 1]])
+        reach = 1.5 * max(10.0, float(np.nanmax(np.abs(drogue[-200:, :2] - shape[-1, :2]))) if len(drogue) else 10.0)
+        zoom.set_xlim(shape[-1, 0] - reach, shape[-1, 0] + reach)
+        zoom.set_ylim(shape[-1, 1] - reach, shape[-1, 1] + reach)
+        stamp.set_text(f"{title}  t = {t:.1f} s" if title else f"t = {t:.1f} s")
+        return cable_side, cable_top, tow_side, drogue_side, tow_top, drogue_top, drogue_zoom, drogue_dot
+
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    movie = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    movie.save(str(path), writer=writer, dpi=dpi)
+    plt.close(fig)
+    return len(frames)

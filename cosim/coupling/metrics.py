@@ -25,6 +25,9 @@ from cosim.planning.planned_path import PlannedPath
 
 #: A circle fit whose RMS radial residual exceeds this fraction of its radius is a poor fit.
 POOR_FIT_RELATIVE = 0.05
+#: A drogue that turns less than this fraction of the towplane's revolutions about the fitted
+#: centre is not circling it (a drifting drogue's arc fits a huge circle with a small residual).
+MIN_TURNS_FRACTION = 0.9
 #: A circle whose per-revolution fits move (centre) or change (radius) by more than this fraction
 #: of the radius, or this many metres if that is more, has not settled.
 SETTLED_RELATIVE = 0.01
@@ -158,7 +161,8 @@ class CircleJudgement:
 def judge_circle(x: np.ndarray, y: np.ndarray, revolution: np.ndarray, fit: CircleFit) -> CircleJudgement:
     """Judge a circle fit of points (x, y) labelled by whole revolution (0, 1, ...; -1 outside).
 
-    Poor fit: the RMS residual above :data:`POOR_FIT_RELATIVE` of the radius. Not settled: the
+    Poor fit: the drogue turns less than :data:`MIN_TURNS_FRACTION` of the revolutions about the
+    fitted centre, or the RMS residual is above :data:`POOR_FIT_RELATIVE` of the radius. Not settled: the
     per-revolution centres drift, or the radii spread, by more than :data:`SETTLED_RELATIVE` of the
     radius (:data:`SETTLED_ABSOLUTE_M` at least). Too short: less than one whole revolution.
     """
@@ -169,7 +173,16 @@ def judge_circle(x: np.ndarray, y: np.ndarray, revolution: np.ndarray, fit: Circ
     drift = float(np.hypot(*np.subtract(fits[-1].center_m, fits[0].center_m))) if fits else math.nan
     spread = float(max(radii) - min(radii)) if radii else math.nan
     tolerance = max(SETTLED_ABSOLUTE_M, SETTLED_RELATIVE * fit.radius_m)
-    if fit.rms_m > POOR_FIT_RELATIVE * fit.radius_m:
+    inside = revolution >= 0
+    angle = np.unwrap(np.arctan2(y[inside] - fit.center_m[1], x[inside] - fit.center_m[0]))
+    turned = float(abs(angle[-1] - angle[0]) / (2 * math.pi)) if angle.size > 1 else 0.0
+    if fits and turned < MIN_TURNS_FRACTION * len(fits):
+        status = "poor_fit"
+        reason = (
+            f"the drogue does not circle the fitted centre: it turns {turned:.2f} times about it in "
+            f"{len(fits)} revolutions of the towplane (fitted radius {fit.radius_m:.4g} m)"
+        )
+    elif fit.rms_m > POOR_FIT_RELATIVE * fit.radius_m:
         status = "poor_fit"
         reason = (
             f"the drogue track is no circle: fit residual {fit.rms_m:.3g} m against a fitted radius "
