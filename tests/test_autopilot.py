@@ -22,8 +22,9 @@ from cosim.flight.towplane import Towplane  # noqa: E402
 def fly(towplane: Towplane, autopilot: Autopilot, duration_s: float, force0: np.ndarray, every: int = 12):
     """Host loop as in cosim.coupling.hosts.JSBSimHost: update -> set_controls -> tow force -> run.
 
-    The tow force keeps its direction relative to the track (the cable trails the towplane).
-    Returns a dict of arrays sampled every `every` frames.
+    The tow force keeps its direction relative to the track (the cable trails the towplane); the
+    autopilot is told it, as the host does. Positions are the hitch's, the point the autopilot
+    guides. Returns a dict of arrays sampled every `every` frames.
     """
     _, v0 = towplane.cg_state()
     chi0 = math.atan2(v0[1], v0[0])
@@ -32,15 +33,17 @@ def fly(towplane: Towplane, autopilot: Autopilot, duration_s: float, force0: np.
     for k in range(int(round(duration_s / towplane.dt_s))):
         towplane.set_controls(autopilot.update(t))
         _, v = towplane.cg_state()
-        towplane.set_tow_force(rotate_z(force0, math.atan2(v[1], v[0]) - chi0))
+        force = rotate_z(force0, math.atan2(v[1], v[0]) - chi0)
+        towplane.set_tow_force(force)
+        autopilot.set_tow_force(force)
         towplane.run()
         t += towplane.dt_s
         if k % every == 0:
             s = towplane.state()
             out["t"].append(t)
-            out["x"].append(s.position_enu_m[0])
-            out["y"].append(s.position_enu_m[1])
-            out["z"].append(s.altitude_m)
+            out["x"].append(s.hitch_position_enu_m[0])
+            out["y"].append(s.hitch_position_enu_m[1])
+            out["z"].append(s.hitch_position_enu_m[2])
             out["speed"].append(s.airspeed_m_s)
             out["bank"].append(s.roll_rad)
             out["bank_cmd"].append(autopilot.bank_command_rad)
@@ -58,10 +61,10 @@ def designed():
 def test_design_margins_from_the_jsbsim_linearisation(designed):
     """Every loop, broken in turn with all the others closed on the linearised JSBSim model
     (with the 1.5-frame control delay), has a phase margin above 30 deg and a gain margin above
-    6 dB, and the closed loop is stable although the open-loop phugoid diverges."""
+    6 dB, and the closed loop is stable with every pole faster than the open loop's slowest."""
     gains, report = designed
-    assert report.open_loop_poles.real.max() > 0.0  # the steep turn's phugoid (docs/towplane.md)
     assert report.stable
+    assert report.closed_loop_poles.real.max() < report.open_loop_poles.real.max()
     assert report.closed_loop_poles.real.max() < -0.005
     names = {m.name for m in report.loops}
     assert names == {"yaw", "roll", "pitch", "speed", "altitude", "guidance", "along"}
@@ -70,8 +73,8 @@ def test_design_margins_from_the_jsbsim_linearisation(designed):
         assert m.gain_margin_dB > 6.0, m
         assert m.stability_margin > 0.4, m
     # Time-scale separation: inner loops cross over faster than the loops they serve.
-    assert report.loop("roll").crossover_rad_s > 2.0 * report.loop("guidance").crossover_rad_s
-    assert report.loop("pitch").crossover_rad_s > 1.5 * report.loop("altitude").crossover_rad_s
+    assert max(report.loop("roll").gain_crossovers_rad_s) > 2.0 * report.loop("guidance").crossover_rad_s
+    assert max(report.loop("pitch").gain_crossovers_rad_s) > 1.5 * report.loop("altitude").crossover_rad_s
     # Guidance must act faster than the orbit's own frequency V/R (0.196 rad/s), around which
     # the radial error of a constant-bank turn oscillates.
     assert report.loop("guidance").crossover_rad_s > 1.5 * AIRSPEED_M_S / RADIUS_M
@@ -80,15 +83,17 @@ def test_design_margins_from_the_jsbsim_linearisation(designed):
 
 
 def test_holds_the_baseline_orbit_with_the_tow_load(designed):
+    """The hitch trimmed on the orbit stays on it: the feed-forward reproduces the trim."""
     tp = Towplane()
     force0 = baseline_tow_force(0.0)
-    assert tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, force0).success
+    trim = tp.initialize_tow_point_orbit(RADIUS_M, AIRSPEED_M_S / RADIUS_M, ALTITUDE_M, 0.0, force0)
+    assert trim.success
     ap = Autopilot(
         tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0]
     )
     ap.command_orbit(
         radius_m=RADIUS_M,
-        airspeed_m_s=AIRSPEED_M_S,
+        airspeed_m_s=trim.airspeed_m_s,
         altitude_m=ALTITUDE_M,
         center_enu_m=(0.0, 0.0),
         direction=1,
@@ -96,13 +101,14 @@ def test_holds_the_baseline_orbit_with_the_tow_load(designed):
     log = fly(tp, ap, 60.0, force0)
     r = np.hypot(log["x"], log["y"])
     centre, radius = fit_circle(np.column_stack([log["x"], log["y"]]))
-    # Tolerances: 1.5 m in radius (the cross-track integrator trims the last metre over ~1 min),
-    # 1 m in altitude, 0.5 m/s in airspeed.
-    assert np.max(np.abs(r - RADIUS_M)) < 1.5
-    assert radius == pytest.approx(RADIUS_M, abs=1.5)
-    assert np.linalg.norm(centre) < 1.5
-    assert np.max(np.abs(log["z"] - ALTITUDE_M)) < 1.0
-    assert np.max(np.abs(log["speed"] - AIRSPEED_M_S)) < 0.5
+    # Tolerances (measured: 0.06 m, 0.007 m, 0.001 m/s): 0.2 m in radius, 0.1 m in altitude,
+    # 0.05 m/s in airspeed. The tow force here (80 deg below the horizontal) is not the design's;
+    # the feed-forward takes the force applied, and the trim is steady from the first frame.
+    assert np.max(np.abs(r - RADIUS_M)) < 0.2
+    assert radius == pytest.approx(RADIUS_M, abs=0.2)
+    assert np.linalg.norm(centre) < 0.2
+    assert np.max(np.abs(log["z"] - ALTITUDE_M)) < 0.1
+    assert np.max(np.abs(log["speed"] - trim.airspeed_m_s)) < 0.05
     assert np.max(np.abs(log["bank"])) < math.radians(45.0)
     assert not log["saturated"].any()
     # Counter-clockwise: the position angle increases; one revolution in 2 pi R / V = 32 s.
@@ -133,13 +139,14 @@ def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed):
 
 
 def test_recovers_from_cross_track_and_altitude_offsets(designed):
-    """Start 20 m outside the circle and 10 m high (trimmed there): the altitude is within 1 m
-    after 30 s, the radius within 1.5 m after 40 s (the cross-track response undershoots by
-    about 7 m at 14 s: the 10 m descent speeds the towplane up while it turns in), and they stay
-    there."""
+    """Start 20 m outside the circle and 10 m high (the hitch trimmed there): the altitude is
+    within 0.3 m after 30 s, the radius within 1.5 m after 40 s (measured 0.09 m and 0.7 m; the
+    cross-track response undershoots by about 3 m at 15 s: the 10 m descent speeds the towplane up
+    while it turns in), and they stay there."""
     tp = Towplane()
     force0 = baseline_tow_force(0.0)
-    tp.initialize_orbit(RADIUS_M + 20.0, AIRSPEED_M_S, ALTITUDE_M + 10.0, 0.0, force0)
+    rate = AIRSPEED_M_S / (RADIUS_M + 20.0)
+    tp.initialize_tow_point_orbit(RADIUS_M + 20.0, rate, ALTITUDE_M + 10.0, 0.0, force0)
     ap = Autopilot(
         tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0]
     )
@@ -147,9 +154,9 @@ def test_recovers_from_cross_track_and_altitude_offsets(designed):
     log = fly(tp, ap, 55.0, force0)
     r = np.hypot(log["x"], log["y"])
     assert r[0] == pytest.approx(RADIUS_M + 20.0, abs=0.1)
-    assert np.min(r) > RADIUS_M - 10.0  # bounded undershoot
+    assert np.min(r) > RADIUS_M - 6.0  # bounded undershoot
     assert np.max(np.abs(r[log["t"] > 40.0] - RADIUS_M)) < 1.5
-    assert np.max(np.abs(log["z"][log["t"] > 30.0] - ALTITUDE_M)) < 1.0
+    assert np.max(np.abs(log["z"][log["t"] > 30.0] - ALTITUDE_M)) < 0.3
     assert np.max(np.abs(log["bank"])) < math.radians(45.0)
 
 
@@ -166,7 +173,7 @@ def test_follows_a_planned_circle_given_as_arrays(designed):
     acc = np.column_stack([-V * w * c, -V * w * s, np.zeros_like(t)])
     tp = Towplane()
     force0 = baseline_tow_force(0.0)
-    tp.initialize_orbit(R, V, ALTITUDE_M, 0.0, force0)
+    tp.initialize_tow_point_orbit(R, w, ALTITUDE_M, 0.0, force0)  # the hitch on the plan's first point
     ap = Autopilot(
         tp, max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0]
     )
@@ -175,10 +182,11 @@ def test_follows_a_planned_circle_given_as_arrays(designed):
     ref = np.column_stack([R * np.cos(w * log["t"]), R * np.sin(w * log["t"])])
     err = np.hypot(log["x"] - ref[:, 0], log["y"] - ref[:, 1])
     late = log["t"] > 10.0
-    # Tolerances: 2 m horizontal distance to the plan's point at time t, 1 m in altitude,
-    # 1.5 m/s in airspeed (the along-track loop trades speed for position).
-    assert np.max(err[late]) < 2.0
-    assert np.max(np.abs(log["cross"][late])) < 1.5
-    assert np.max(np.abs(log["z"] - ALTITUDE_M)) < 1.0
-    assert np.max(np.abs(log["speed"][late] - V)) < 1.5
+    # Tolerances (measured: 0.06 m, 0.04 m, 0.007 m, 0.12 m/s): 0.2 m horizontal distance to the
+    # plan's point at time t from the first frame, 0.15 m across the track, 0.05 m in altitude,
+    # 0.5 m/s in airspeed (the along-track loop trades speed for position).
+    assert np.max(err) < 0.2
+    assert np.max(np.abs(log["cross"])) < 0.15
+    assert np.max(np.abs(log["z"] - ALTITUDE_M)) < 0.05
+    assert np.max(np.abs(log["speed"][late] - V)) < 0.5
     assert not log["saturated"][late].any()

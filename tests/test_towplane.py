@@ -210,13 +210,15 @@ def test_linearization_in_si(towplane):
 
 @pytest.mark.jsbsim
 def test_guidance_inputs_are_the_state_in_the_autopilots_order():
-    """The autopilot's cheap per-frame read gives exactly the fields of Towplane.state()."""
+    """The autopilot's cheap per-frame read gives exactly the fields of Towplane.state(), the hitch first."""
     tp = Towplane()
     tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.3, tow_force_enu_N=baseline_tow_force(0.3))
     tp.run(30)
     st = tp.state()
     expected = (
-        *st.position_enu_m,
+        *st.hitch_position_enu_m,
+        *st.hitch_velocity_enu_m_s,
+        *(st.hitch_position_enu_m - st.position_enu_m),
         *st.velocity_enu_m_s,
         st.roll_rad,
         st.pitch_rad,

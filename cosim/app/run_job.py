@@ -63,7 +63,8 @@ from cosim.coupling.metrics import orbit_tracking, path_tracking
 from cosim.coupling.runlog import read_table, write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
-from cosim.flight.autopilot_design import OperatingPoint, design_at
+from cosim.flight.autopilot_design import design_at
+from cosim.flight.design_point import BASELINE, OperatingPoint
 from cosim.flight.towplane import Towplane
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
@@ -450,7 +451,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
             f"warning: towplane trim residual {trim.trim.residual_norm:.3g} ({trim.trim.message}), "
             f"hitch {trim.hitch_error_m:.3g} m off the tow point"
         )
-    gains, _ = design_at(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
+    gains = _design_gains(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
     autopilot = Autopilot(
         towplane,
         max_bank_rad=tp_cfg.max_bank_rad,
@@ -477,6 +478,16 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
             tilt_phase_rad=geo.tilt_phase_rad,
         )
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
+
+
+def _design_gains(point: OperatingPoint, model: str, dt_s: float):
+    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there."""
+    try:
+        gains, _ = design_at(point, model, dt_s)
+    except RuntimeError as exc:
+        log(f"warning: autopilot design at the start's operating point failed ({exc}); using the baseline design")
+        gains, _ = design_at(BASELINE, model, dt_s)
+    return gains
 
 
 def run_scenario(
@@ -559,6 +570,7 @@ def run_job(
         tracking = path_tracking(result.log, plan.path)
     else:
         payload["orbit"] = _orbit_payload(plan)
+        payload["orbit"]["flown"] = flown_orbit_equilibrium(scenario, result.log, metrics, plan)
         tracking = orbit_tracking(result.log, plan.geometry, plan.equilibrium)
     payload["tracking"] = tracking.summary()
     if plots:
@@ -576,6 +588,35 @@ def run_job(
     files["summary"] = str(directory / "summary.json")
     exit_code = 0 if result.completed else 1
     return JobResult(payload, _summary_text(payload, directory), exit_code)
+
+
+def flown_orbit_equilibrium(scenario: Scenario, log, metrics: dict, plan: OrbitPlan) -> dict[str, Any]:
+    """The lumped equilibrium of the tow-point orbit actually flown, against the drogue flown.
+
+    The orbit flown is the circle fitted to the tow point over the metrics' window, at the tow
+    point's mean speed and altitude there (calm air only: in wind there is no such equilibrium).
+    Of that orbit's equilibria the one nearest the planned drogue radius is reported.
+    """
+    if not scenario.environment.wind.is_calm or not metrics.get("revolutions"):
+        return {}
+    t = log.column("t_s")
+    start, end = metrics["window_s"]
+    mask = (t >= start) & (t <= end)
+    speed = float(np.mean(np.hypot(log.column("hitch_vx_m_s")[mask], log.column("hitch_vy_m_s")[mask])))
+    altitude = float(np.mean(log.column("hitch_z_m")[mask]))
+    radius = float(metrics["towplane_radius_m"])
+    solutions = eq.solve_orbit(calm_cable_model(scenario), speed, radius, altitude, kind="lumped")
+    if not solutions:
+        return {"radius_m": radius, "speed_m_s": speed, "altitude_m": altitude}
+    nearest = min(solutions, key=lambda e: abs(e.drogue_radius_m - plan.equilibrium.drogue_radius_m))
+    flown = metrics.get("drogue_radius_m", math.nan)
+    return {
+        "radius_m": radius,
+        "speed_m_s": speed,
+        "altitude_m": altitude,
+        "equilibrium_drogue_radius_m": nearest.drogue_radius_m,
+        "drogue_radius_minus_equilibrium_m": flown - nearest.drogue_radius_m,
+    }
 
 
 def _plan_payload(plan: PathPlan) -> dict[str, Any]:
@@ -615,6 +656,12 @@ def _summary_text(p: dict[str, Any], directory: Path) -> str:
             f"  tow point vs orbit  radial rms {tr['tow_point']['radial_rms_m']:.3f} m, "
             f"max {tr['tow_point']['radial_max_m']:.3f} m; vertical max {tr['tow_point']['vertical_max_m']:.3f} m"
         )
+        flown = o.get("flown", {})
+        if "equilibrium_drogue_radius_m" in flown:
+            towplane += (
+                f"\n  orbit flown         {flown['radius_m']:.2f} m at {flown['speed_m_s']:.2f} m/s: its "
+                f"equilibrium drogue radius {flown['equilibrium_drogue_radius_m']:.3f} m"
+            )
     else:
         tow, drogue = tr["tow_point"], tr["drogue"]
         towplane = (
