@@ -402,7 +402,9 @@ def build_simulation(
         q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
     elif isinstance(plan, PathPlan):
         path = plan.path
-        motion = HermiteTrajectory(path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2)
+        motion = HermiteTrajectory(
+            path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2, path.period_s
+        )
         the_host = TrajectoryHost(motion, sim.dt_s, time_s=float(path.time_s[0]), wind=wind)
     else:
         the_host = PrescribedHost(

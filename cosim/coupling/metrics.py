@@ -340,20 +340,18 @@ def path_tracking(log: RunLog, path: PlannedPath) -> PathTracking:
     """
     t = log.column("t_s")
     t0, t1 = float(path.time_s[0]), float(path.time_s[-1])
+    motion = HermiteTrajectory(
+        path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2, path.period_s
+    )
     if path.period_s is not None:
         inside = np.isfinite(t)
         tp = t0 + np.mod(t - t0, path.period_s)
         time_grid = np.append(path.time_s, t0 + path.period_s)
         wrap = np.vstack([path.drogue_m, path.drogue_m[:1]])
-        ends = {k: np.vstack([getattr(path, k), getattr(path, k)[:1]]) for k in (
-            "tow_position_m", "tow_velocity_m_s", "tow_acceleration_m_s2")}  # fmt: skip
-        motion = HermiteTrajectory(time_grid, ends["tow_position_m"], ends["tow_velocity_m_s"],
-                                   ends["tow_acceleration_m_s2"])  # fmt: skip
     else:
         inside = (t >= t0) & (t <= t1)
         tp = t
         time_grid, wrap = path.time_s, path.drogue_m
-        motion = HermiteTrajectory(path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2)
     t, tp = t[inside], tp[inside]
     if t.size == 0:
         empty = np.zeros(0)

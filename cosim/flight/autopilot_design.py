@@ -2,7 +2,7 @@
 
 The design point is the operating point the autopilot flies (:class:`OperatingPoint`): the tow
 point's level orbit and the cable's pull there, magnitude *and* direction (the baseline cable
-leaves the hitch 49.5 degrees below the horizontal, its horizontal part 4.3 degrees inward of
+leaves the hitch 49.5 degrees below the horizontal, its horizontal part 46.5 degrees inward of
 straight aft). :func:`linearize_design_point` trims a private towplane so that its tow hitch is
 on that orbit with that tow force and linearizes it (:meth:`cosim.flight.towplane.Towplane.linearize`);
 two more trims with a little more downward and aft pull measure the feed-forward's two

@@ -44,7 +44,7 @@ class OperatingPoint:
     altitude_m: float = 2500.0
     tow_tension_N: float = 232.043
     tow_depression_rad: float = math.radians(49.532)
-    tow_inward_rad: float = math.radians(4.338)
+    tow_inward_rad: float = math.radians(46.462)
 
     def tow_force(self, azimuth_rad: float = 0.0, direction: int = 1) -> np.ndarray:
         """The tow force [N, ENU] at the tow point's azimuth on the orbit (`direction` +1 counter-clockwise)."""
