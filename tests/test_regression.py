@@ -7,14 +7,19 @@ drogue stays on r = 10.000 m at 308.2 m altitude with a top tension of 232.0 N, 
 the independent numbers of DESIGN.md section 6 (R_d = 10.0 m, drogue about 306 m above sea level,
 top tension about 233 N) and the equilibrium recursion of cosim.physics.equilibrium to 1e-5 m.
 
-``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop: the JSBSim towplane trimmed on
-the equilibrium orbit (180.7 m at 35.48 m/s) with the equilibrium tow force, the autopilot in
-orbit mode, the cable coupled at every 1/120 s frame. Review: bank 35.6 deg at most (35.0 deg
-for the orbit's tan(phi) = v^2/(g R), plus the tow force and the start-up transient), airspeed
-35.47-35.50 m/s, top tension 232 N rising to 275 N in the start-up transient, drogue 308.2 m
-above sea level; the drogue radius 9.97 m over the first two revolutions is still in the
-cable's transient, and it settles to the equilibrium of the orbit flown to 2 mm (the test
-below). Regenerate both with ``python tests/golden/regenerate.py``, then review again.
+``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop and started in the coupled
+equilibrium (issue 9): the JSBSim towplane trimmed so that its tow hitch (not its CG) is on the
+equilibrium orbit (180.69 m, 35.48 m/s) with the equilibrium tow force, the cable in the
+equilibrium hanging from that hitch, the autopilot guiding the hitch in orbit mode, the cable
+coupled at every 1/120 s frame. Review: the hitch stays within 0.07 m of the orbit radius and
+0.01 m of its altitude, the CG 0.6 m inside and 0.73 m above it (the lever arm); bank -35.53 to
+-35.55 deg (35.0 deg for the orbit's tan(phi) = v^2/(g R), plus the tow force and the Euler roll
+of the bank at the trim's angle of attack), airspeed 35.37 m/s (the CG's: the hitch turns on a
+0.6 m larger circle at 35.48 m/s); top tension 232.02-232.06 N from the first sample (the
+equilibrium's 232.04 N; before the coupled start it began at 275 N), drogue at 9.999-10.012 m from
+the axis and 308.18-308.23 m high (the equilibrium's 10 m and 308.20 m). It settles to the
+equilibrium of the orbit flown to a millimetre (the test below).
+Regenerate both with ``python tests/golden/regenerate.py``, then review again.
 """
 
 from __future__ import annotations
