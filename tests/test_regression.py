@@ -16,7 +16,7 @@ coupled at every 1/120 s frame. Review: the hitch stays within 0.07 m of the orb
 -35.55 deg (35.0 deg for the orbit's tan(phi) = v^2/(g R), plus the tow force and the Euler roll
 of the bank at the trim's angle of attack), airspeed 35.37 m/s (the CG's: the hitch turns on a
 0.6 m larger circle at 35.48 m/s); top tension 232.02-232.06 N from the first sample (the
-equilibrium's 232.04 N; before the coupled start it began at 275 N), drogue at 9.999-10.012 m from
+equilibrium's 232.04 N; before the coupled start it began at 275 N), drogue at 9.998-10.013 m from
 the axis and 308.18-308.23 m high (the equilibrium's 10 m and 308.20 m). It settles to the
 equilibrium of the orbit flown to a millimetre (the test below).
 Regenerate both with ``python tests/golden/regenerate.py``, then review again.

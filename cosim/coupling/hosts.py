@@ -441,8 +441,11 @@ class JSBSimHost:
         return self._p, self._v, None
 
     def set_tow_force(self, force_enu_N: np.ndarray) -> None:
-        """Write the tow force (it acts one frame later) and tell the autopilot's feed-forward."""
+        """Write the tow force (it acts one frame later)."""
         self.towplane.set_tow_force(force_enu_N)
+
+    def observe_tow_force(self, force_enu_N: np.ndarray) -> None:
+        """The cable's pull now (not the lag-compensated command written): the autopilot's feed-forward."""
         tell = getattr(self.autopilot, "set_tow_force", None)
         if tell is not None:
             tell(force_enu_N)

@@ -6,6 +6,7 @@ Each host step of ``dt_s`` (1/120 s by default) does::
     p, v, a = host.hitch_state()         # tow point at the end of the step (ENU)
     step = cable.step(t, dt, p, v, a)    # the cable follows (sub-stepping inside if needed)
     host.set_tow_force(F)                # the tow force goes back to the host
+    host.observe_tow_force(F)            # (optional) the cable's force now, e.g. for a feed-forward
 
 **One-frame lag.** JSBSim applies a force written before ``run()`` number k only from step
 k + 1 (DESIGN.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
@@ -142,6 +143,9 @@ class CoSimulation:
         self.host.set_tow_force(self._force)
         if getattr(self.host, "force_lag_steps", 0):
             self.host.set_tow_force(self._force)  # fill the host's queue: no start-up transient
+        observe = getattr(self.host, "observe_tow_force", None)
+        if observe is not None:
+            observe(self._force)
 
     def run(
         self,
@@ -170,6 +174,7 @@ class CoSimulation:
         if log is None:
             log = RunLog(cable.links, capacity=steps // self.output_every + 2)
         compensate = self.force_lag == "compensate" and getattr(host, "force_lag_steps", 0) > 0
+        observe = getattr(host, "observe_tow_force", None)  # the cable's force now (not the command)
         force, prev, command = self._force, self._force_prev, self._command
         out_every, shape_every = self.output_every, self.shape_every
         progress_every = max(1, int(round(1.0 / dt)))
@@ -189,6 +194,8 @@ class CoSimulation:
                 host.set_tow_force(command)
             else:
                 host.set_tow_force(force)
+            if observe is not None:
+                observe(force)
             if result.slack:
                 ev = cable.slack_events[-1] if cable.slack_events else None
                 status = RunStatus.SLACK
