@@ -17,7 +17,7 @@ from cosim.planning.limits import coordinated_flight
 
 
 def test_point_mass_level_turn_without_tow_is_the_coordinated_turn():
-    """tan(bank) = v^2 / (g R), lift = m g / cos(bank), no pull: a left (counter-clockwise) turn banks negative."""
+    """tan(bank) = v^2 / (g R), lift = m g / cos(bank), no pull; a counter-clockwise turn banks negative."""
     V, R, m = 35.0, 178.25, 750.0
     bank, lift, along = point_mass_flight(-V * V / R, 0.0, 0.0, 0.0, V, 0.0, 0.0, 0.0, 0.0, m)
     expected = math.atan(V * V / (GRAVITY_M_S2 * R))

@@ -36,7 +36,7 @@ def lever_arm_body(tp: Towplane) -> np.ndarray:
 
 
 def body_to_enu(tp: Towplane) -> np.ndarray:
-    """Body-to-ENU rotation from the Euler angles (scipy, intrinsic z-y-x), the local level at the aircraft."""
+    """Body-to-ENU rotation from the Euler angles (scipy, intrinsic z-y-x), local level at the aircraft."""
     f = tp.fdm
     body_to_ned = Rotation.from_euler(
         "ZYX", [f["attitude/psi-rad"], f["attitude/theta-rad"], f["attitude/phi-rad"]]

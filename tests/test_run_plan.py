@@ -45,7 +45,15 @@ def test_strict_run_of_an_infeasible_plan_exits_2(capsys):
 
 
 def _fly(tmp_path: Path, capsys, scenario: str, overrides: list[str]) -> dict:
-    args = ["run", scenario, *sum((["--set", s] for s in overrides), []), "-o", str(tmp_path), "--json", "--quiet"]
+    args = [
+        "run",
+        scenario,
+        *sum((["--set", s] for s in overrides), []),
+        "-o",
+        str(tmp_path),
+        "--json",
+        "--quiet",
+    ]
     code = main(args)
     payload = json.loads(capsys.readouterr().out)
     assert code == 0, payload.get("message")

@@ -127,7 +127,8 @@ def test_planned_path_tables_round_trip_exactly():
     tables = path.tables()
     back = PlannedPath.from_tables(tables["towplane_path"], tables["drogue_path"], tables["initial_cable"],
                                    path.period_s)  # fmt: skip
-    for name in ("time_s", "tow_position_m", "tow_velocity_m_s", "tow_acceleration_m_s2", "force_on_towplane_N",
-                 "top_tension_N", "drogue_m", "initial_positions_m", "initial_velocities_m_s"):  # fmt: skip
+    names = ("time_s", "tow_position_m", "tow_velocity_m_s", "tow_acceleration_m_s2", "force_on_towplane_N",
+             "top_tension_N", "drogue_m", "initial_positions_m", "initial_velocities_m_s")  # fmt: skip
+    for name in names:
         assert np.array_equal(getattr(back, name), getattr(path, name)), name
     assert back.links == 20 and back.period_s == path.period_s

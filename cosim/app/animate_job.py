@@ -85,7 +85,9 @@ def read_run(directory: Path) -> RunTracks:
         table = read_table(file)
         return np.column_stack([table["x_m"], table["y_m"], table["z_m"]])
 
-    return RunTracks(times, xyz, track_t, tow, drogue, planned("towplane_path.csv"), planned("drogue_path.csv"))
+    return RunTracks(
+        times, xyz, track_t, tow, drogue, planned("towplane_path.csv"), planned("drogue_path.csv")
+    )
 
 
 def animate_job(

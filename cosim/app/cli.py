@@ -90,8 +90,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     animate = sub.add_parser("animate", help="cable animation (GIF or MP4) of a run folder")
     animate.add_argument("run_dir", type=Path, help="a folder written by `cosim run`")
-    animate.add_argument("-o", "--output", type=Path, default=None, help="file to write (default RUN_DIR/cable.gif)")
-    animate.add_argument("--format", dest="fmt", choices=FORMATS, default=None, help="gif (Pillow) or mp4 (ffmpeg)")
+    animate.add_argument(
+        "-o", "--output", type=Path, default=None, help="file to write (default RUN_DIR/cable.gif)"
+    )
+    animate.add_argument(
+        "--format", dest="fmt", choices=FORMATS, default=None, help="gif (Pillow) or mp4 (ffmpeg)"
+    )
     animate.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
     animate.add_argument("--every", type=int, default=1, help="use every N-th cable shape (default 1)")
     animate.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -118,7 +118,9 @@ def _mark_stop(ax, context: RunFigureContext) -> None:
                 transform=ax.get_xaxis_transform(), rotation=90)  # fmt: skip
 
 
-def plot_run(log, directory: Path, title: str = "", context: RunFigureContext | None = None) -> dict[str, Path]:
+def plot_run(
+    log, directory: Path, title: str = "", context: RunFigureContext | None = None
+) -> dict[str, Path]:
     """The figures of a co-simulation run.
 
     Parameters
@@ -153,13 +155,20 @@ def plot_run(log, directory: Path, title: str = "", context: RunFigureContext | 
             fig.suptitle(title + stopped, color="r" if stopped else "k")
         out[name] = save_figure(fig, directory / f"{name}.png")
 
+    def tracks(ax, i: int, j: int) -> None:
+        """The tow point and the drogue on axes (i, j) of ENU: the plan dashed, the flight solid."""
+        if planned is not None:
+            ax.plot(planned.tow_position_m[:, i], planned.tow_position_m[:, j], "k--", lw=0.8,
+                    label="tow point (plan)")  # fmt: skip
+            ax.plot(planned.drogue_m[:, i], planned.drogue_m[:, j], "k:", lw=0.8, label="drogue (plan)")
+        axis = "xyz"
+        ax.plot(c(f"hitch_{axis[i]}_m"), c(f"hitch_{axis[j]}_m"), lw=0.8, label="tow point (flown)")
+        ax.plot(c(f"drogue_{axis[i]}_m"), c(f"drogue_{axis[j]}_m"), lw=0.8, label="drogue (flown)")
+
     fig, (whole, zoom) = plt.subplots(1, 2, figsize=(12, 6))
+    tracks(whole, 0, 1)
     if planned is not None:
-        whole.plot(planned.tow_position_m[:, 0], planned.tow_position_m[:, 1], "k--", lw=0.8, label="tow point (plan)")
-        whole.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 1], "k:", lw=0.8, label="drogue (plan)")
         zoom.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 1], "k--", lw=1.0, label="drogue (plan)")
-    whole.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, label="tow point (flown)")
-    whole.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, label="drogue (flown)")
     zoom.plot(c("drogue_x_m"), c("drogue_y_m"), "C1", lw=0.8, label="drogue (flown)")
     for ax in (whole, zoom):
         ax.plot(c("drogue_x_m")[-1:], c("drogue_y_m")[-1:], "rx" if stopped else "ro")
@@ -177,11 +186,7 @@ def plot_run(log, directory: Path, title: str = "", context: RunFigureContext | 
         ax.plot(shapes[k, :, 0], shapes[k, :, 2], color="0.7", lw=0.5)
     if len(times):
         ax.plot(shapes[-1, :, 0], shapes[-1, :, 2], "k.-", lw=1.0, label=f"cable at t = {times[-1]:.0f} s")
-    if planned is not None:
-        ax.plot(planned.tow_position_m[:, 0], planned.tow_position_m[:, 2], "k--", lw=0.8, label="tow point (plan)")
-        ax.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 2], "k:", lw=0.8, label="drogue (plan)")
-    ax.plot(c("hitch_x_m"), c("hitch_z_m"), lw=0.8, label="tow point (flown)")
-    ax.plot(c("drogue_x_m"), c("drogue_z_m"), lw=0.8, label="drogue (flown)")
+    tracks(ax, 0, 2)
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("altitude [m]")
     ax.set_title("side view (looking north)")
@@ -391,7 +396,7 @@ def plot_shape_comparison(
 
 
 def animation_writer(fmt: str, fps: float):
-    """matplotlib's animation writer for `fmt`: Pillow for GIF, ffmpeg for MP4.
+    """The matplotlib animation writer for `fmt`: Pillow for GIF, ffmpeg for MP4.
 
     Raises
     ------
@@ -435,7 +440,8 @@ def draw_cable_animation(run, path: Path, writer, *, every: int = 1, dpi: int = 
     top.set_aspect("equal", adjustable="box")
     for ax, (xl, yl, name) in zip(
         (side, top, zoom),
-        (("x east [m]", "altitude [m]", "side view (looking north)"), ("x east [m]", "y north [m]", "top view"),
+        (("x east [m]", "altitude [m]", "side view (looking north)"),
+         ("x east [m]", "y north [m]", "top view"),
          ("x east [m]", "y north [m]", "the drogue")),
         strict=True,
     ):  # fmt: skip
@@ -448,14 +454,14 @@ def draw_cable_animation(run, path: Path, writer, *, every: int = 1, dpi: int = 
             ax.plot(run.planned_tow_m[:, i], run.planned_tow_m[:, j], "k--", lw=0.6)
         if run.planned_drogue_m is not None:
             ax.plot(run.planned_drogue_m[:, i], run.planned_drogue_m[:, j], "k:", lw=0.6)
-    cable_side, = side.plot([], [], "k.-", lw=1.0, ms=3)
-    cable_top, = top.plot([], [], "k.-", lw=1.0, ms=3)
-    tow_side, = side.plot([], [], "C0", lw=0.8, label="tow point")
-    drogue_side, = side.plot([], [], "C1", lw=0.8, label="drogue")
-    tow_top, = top.plot([], [], "C0", lw=0.8)
-    drogue_top, = top.plot([], [], "C1", lw=0.8)
-    drogue_zoom, = zoom.plot([], [], "C1", lw=0.8)
-    drogue_dot, = zoom.plot([], [], "ro")
+    (cable_side,) = side.plot([], [], "k.-", lw=1.0, ms=3)
+    (cable_top,) = top.plot([], [], "k.-", lw=1.0, ms=3)
+    (tow_side,) = side.plot([], [], "C0", lw=0.8, label="tow point")
+    (drogue_side,) = side.plot([], [], "C1", lw=0.8, label="drogue")
+    (tow_top,) = top.plot([], [], "C0", lw=0.8)
+    (drogue_top,) = top.plot([], [], "C1", lw=0.8)
+    (drogue_zoom,) = zoom.plot([], [], "C1", lw=0.8)
+    (drogue_dot,) = zoom.plot([], [], "ro")
     zoom.set_aspect("equal", adjustable="box")
     side.legend(fontsize=8, loc="upper right")
     stamp = fig.suptitle(title)
@@ -473,7 +479,9 @@ def draw_cable_animation(run, path: Path, writer, *, every: int = 1, dpi: int = 
         drogue_top.set_data(drogue[:, 0], drogue[:, 1])
         drogue_zoom.set_data(drogue[:, 0], drogue[:, 1])
         drogue_dot.set_data([shape[-1, 0]], [shape[-1, 1]])
-        reach = 1.5 * max(10.0, float(np.nanmax(np.abs(drogue[-200:, :2] - shape[-1, :2]))) if len(drogue) else 10.0)
+        reach = 1.5 * max(
+            10.0, float(np.nanmax(np.abs(drogue[-200:, :2] - shape[-1, :2]))) if len(drogue) else 10.0
+        )
         zoom.set_xlim(shape[-1, 0] - reach, shape[-1, 0] + reach)
         zoom.set_ylim(shape[-1, 1] - reach, shape[-1, 1] + reach)
         stamp.set_text(f"{title}  t = {t:.1f} s" if title else f"t = {t:.1f} s")

@@ -129,16 +129,22 @@ class StartState:
     @property
     def azimuth_rad(self) -> float:
         """The tow point's angle about the centre, from east towards north."""
-        return math.atan2(self.tow_position_m[1] - self.center_m[1], self.tow_position_m[0] - self.center_m[0])
+        return math.atan2(
+            self.tow_position_m[1] - self.center_m[1], self.tow_position_m[0] - self.center_m[0]
+        )
 
     @property
     def turn_radius_m(self) -> float:
         """Horizontal distance of the tow point from the centre."""
-        return math.hypot(self.tow_position_m[0] - self.center_m[0], self.tow_position_m[1] - self.center_m[1])
+        return math.hypot(
+            self.tow_position_m[0] - self.center_m[0], self.tow_position_m[1] - self.center_m[1]
+        )
 
     def operating_point(self) -> OperatingPoint:
-        """The autopilot's design point of this state (:class:`cosim.flight.autopilot_design.OperatingPoint`)."""
-        return OperatingPoint.of_tow_point(self.tow_position_m, self.tow_velocity_m_s, self.tow_force_N, self.center_m)
+        """The autopilot's design point of this state (:class:`cosim.flight.design_point.OperatingPoint`)."""
+        return OperatingPoint.of_tow_point(
+            self.tow_position_m, self.tow_velocity_m_s, self.tow_force_N, self.center_m
+        )
 
 
 def tow_force(tow_position_m: np.ndarray, first_node_m: np.ndarray, tension_N: float) -> np.ndarray:
@@ -274,7 +280,11 @@ def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
         f"flatness plan of the drogue {scenario.path.kind} (replay error {plan.replay.error_max_m:.2g} m)"
     )
     return PathPlan(
-        plan.trajectory.planned_path(), scenario.towplane.direction, source, plan, plan_summary(scenario, plan)
+        plan.trajectory.planned_path(),
+        scenario.towplane.direction,
+        source,
+        plan,
+        plan_summary(scenario, plan),
     )
 
 
@@ -303,17 +313,21 @@ def read_plan_folder(scenario: Scenario, directory: Path, *, strict: bool = Fals
             period = float(inverse["t_end_s"]) - float(inverse["t_start_s"]) + float(inverse["dt_s"])
         tables = {name: read_table(directory / f"{name}.csv") for name in ("towplane_path", "drogue_path",
                                                                              "initial_cable")}  # fmt: skip
-        path = PlannedPath.from_tables(tables["towplane_path"], tables["drogue_path"], tables["initial_cable"], period)
+        path = PlannedPath.from_tables(
+            tables["towplane_path"], tables["drogue_path"], tables["initial_cable"], period
+        )
     except KeyError as exc:
         raise InputError(f"--plan {directory}: missing column or key {exc}") from None
     except (ValueError, json.JSONDecodeError) as exc:
         raise InputError(f"--plan {directory}: {exc}") from None
     if path.links != scenario.cable.links:
         raise InputError(
-            f"--plan {directory}: the plan's cable has {path.links} links, the scenario's {scenario.cable.links}"
+            f"--plan {directory}: the plan's cable has {path.links} links, "
+            f"the scenario's {scenario.cable.links}"
         )
     if summary.get("status") == "infeasible":
-        line = f"plan {directory} is reported infeasible (violated: {', '.join(summary.get('violated_limits', []))})"
+        violated = ", ".join(summary.get("violated_limits", []))
+        line = f"plan {directory} is reported infeasible (violated: {violated})"
         if strict:
             raise InfeasibleError(line)
         log(f"warning: flying an infeasible {line}")
@@ -356,7 +370,9 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
 
 
-def choose_plan(scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None) -> OrbitPlan | PathPlan:
+def choose_plan(
+    scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None
+) -> OrbitPlan | PathPlan:
     """A plan folder if given, a flatness plan for transition commands, else the constant orbit."""
     if plan_dir is not None:
         return read_plan_folder(scenario, plan_dir, strict=strict)
@@ -487,7 +503,10 @@ def _design_gains(point: OperatingPoint, model: str, dt_s: float):
     try:
         gains, _ = design_at(point, model, dt_s)
     except RuntimeError as exc:
-        log(f"warning: autopilot design at the start's operating point failed ({exc}); using the baseline design")
+        log(
+            f"warning: autopilot design at the start's operating point failed ({exc}); "
+            "using the baseline design"
+        )
         gains, _ = design_at(BASELINE, model, dt_s)
     return gains
 
@@ -624,8 +643,14 @@ def flown_orbit_equilibrium(scenario: Scenario, log, metrics: dict, plan: OrbitP
 def _plan_payload(plan: PathPlan) -> dict[str, Any]:
     out: dict[str, Any] = {"source": plan.source, "periodic": plan.path.period_s is not None}
     if plan.summary is not None:
-        keys = ("status", "replay_error_max_m", "request_deviation_max_m", "airspeed_range_m_s", "bank_range_deg",
-                "violated_limits")  # fmt: skip
+        keys = (
+            "status",
+            "replay_error_max_m",
+            "request_deviation_max_m",
+            "airspeed_range_m_s",
+            "bank_range_deg",
+            "violated_limits",
+        )
         out.update({k: plan.summary[k] for k in keys if k in plan.summary})
     return out
 
@@ -656,7 +681,8 @@ def _summary_text(p: dict[str, Any], directory: Path) -> str:
             f"  towplane orbit      {o['radius_m']:.2f} m at {o['airspeed_m_s']:.2f} m/s "
             f"({o['source']}; host {p['host']})\n"
             f"  tow point vs orbit  radial rms {tr['tow_point']['radial_rms_m']:.3f} m, "
-            f"max {tr['tow_point']['radial_max_m']:.3f} m; vertical max {tr['tow_point']['vertical_max_m']:.3f} m"
+            f"max {tr['tow_point']['radial_max_m']:.3f} m; "
+            f"vertical max {tr['tow_point']['vertical_max_m']:.3f} m"
         )
         flown = o.get("flown", {})
         if "equilibrium_drogue_radius_m" in flown:
@@ -687,9 +713,7 @@ def _summary_text(p: dict[str, Any], directory: Path) -> str:
             f"{p['drogue_center_m'][1]:.2f}) m {where}"
         )
         if status != "settled":
-            radius_line += (
-                f"\n  drogue circle       NOT SETTLED: {circle.get('reason', status)}"
-            )
+            radius_line += f"\n  drogue circle       NOT SETTLED: {circle.get('reason', status)}"
     lines = [
         f"cosim run {p['scenario']}: {p['status']}" + (f" ({p['message']})" if p.get("message") else ""),
         towplane,
@@ -698,7 +722,8 @@ def _summary_text(p: dict[str, Any], directory: Path) -> str:
         f"excursion {p['drogue_altitude_excursion_m']:.3f} m",
         f"  max bank            {p['max_bank_deg']:.1f} deg; airspeed {p['min_airspeed_m_s']:.1f} .. "
         f"{p['max_airspeed_m_s']:.1f} m/s",
-        f"  top tension         {p['initial_tension_N']:.1f} N at the start, {p['max_tension_N']:.1f} N at most",
+        f"  top tension         {p['initial_tension_N']:.1f} N at the start, "
+        f"{p['max_tension_N']:.1f} N at most",
         f"  realtime factor     {p['realtime_factor']:.0f} x",
         f"  output              {directory}",
     ]

@@ -126,7 +126,11 @@ class CoSimulation:
         self._command = np.zeros(3)
 
     def initialize(
-        self, positions_m: np.ndarray, velocities_m_s: np.ndarray, *, tow_acceleration: np.ndarray | None = None
+        self,
+        positions_m: np.ndarray,
+        velocities_m_s: np.ndarray,
+        *,
+        tow_acceleration: np.ndarray | None = None,
     ) -> None:
         """Start the cable in the given node state under the host's current tow point.
 
@@ -251,5 +255,3 @@ class CoSimulation:
         row[_C["tow_fx_N"] : _C["tow_fz_N"] + 1] = self._force
         if shapes:
             log.add_shape(cable.time_s, p, cable.positions_m)
-
-

@@ -278,8 +278,6 @@ def run_metrics(
     return out
 
 
-
-
 # --------------------------------------------------------------------------- tracking
 def _stats(values: np.ndarray) -> tuple[float, float]:
     """RMS and largest magnitude of a series (NaN for an empty one)."""
@@ -317,8 +315,13 @@ class PathTracking:
     def summary(self) -> dict[str, object]:
         """RMS and maximum of each error (``summary.json``'s ``tracking``)."""
         tow: dict[str, float] = {}
-        for name, series in (("", self.tow_point_m), ("along_track_", self.along_track_m),
-                             ("cross_track_", self.cross_track_m), ("vertical_", self.vertical_m)):  # fmt: skip
+        parts = (
+            ("", self.tow_point_m),
+            ("along_track_", self.along_track_m),
+            ("cross_track_", self.cross_track_m),
+            ("vertical_", self.vertical_m),
+        )
+        for name, series in parts:
             tow[f"{name}rms_m"], tow[f"{name}max_m"] = _stats(series)
         rms, worst = _stats(self.drogue_m)
         window = [float(self.time_s[0]), float(self.time_s[-1])] if self.time_s.size else [math.nan, math.nan]
@@ -334,7 +337,8 @@ class PathTracking:
 def path_tracking(log: RunLog, path: PlannedPath) -> PathTracking:
     """The tow point and the drogue of a run against a :class:`PlannedPath` (module docstring).
 
-    The plan's tow point is its quintic Hermite interpolant (:class:`cosim.planning.flatness.HermiteTrajectory`),
+    The plan's tow point is its quintic Hermite interpolant
+    (:class:`cosim.planning.flatness.HermiteTrajectory`),
     its drogue linear between samples; a periodic plan wraps the time, a non-periodic one is
     compared only inside its span.
     """
@@ -393,8 +397,11 @@ class OrbitTracking:
     def summary(self) -> dict[str, object]:
         """RMS and maximum of each error (``summary.json``'s ``tracking``)."""
         out: dict[str, object] = {"against": "orbit"}
-        for key, pairs in (("tow_point", (("radial", self.radial_m), ("vertical", self.vertical_m))),
-                           ("drogue", (("radial", self.drogue_radial_m), ("vertical", self.drogue_vertical_m)))):  # fmt: skip
+        groups = (
+            ("tow_point", (("radial", self.radial_m), ("vertical", self.vertical_m))),
+            ("drogue", (("radial", self.drogue_radial_m), ("vertical", self.drogue_vertical_m))),
+        )
+        for key, pairs in groups:
             part: dict[str, float] = {}
             for name, series in pairs:
                 part[f"{name}_rms_m"], part[f"{name}_max_m"] = _stats(series)
@@ -403,7 +410,7 @@ class OrbitTracking:
 
 
 def orbit_tracking(log: RunLog, geometry, equilibrium) -> OrbitTracking:
-    """The tow point against an :class:`cosim.coupling.hosts.OrbitGeometry` and the drogue against the equilibrium."""
+    """The tow point against its orbit (:class:`cosim.coupling.hosts.OrbitGeometry`), the drogue its own."""
     t = log.column("t_s")
     cx, cy = geometry.center_m
     hx, hy, hz = (log.column(f"hitch_{axis}_m") for axis in "xyz")

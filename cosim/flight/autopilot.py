@@ -2,7 +2,8 @@
 
 The autopilot flies the **tow hitch** (the point a plan is made for, 3.8 m aft of and 0.3 m below
 the CG), not the CG: every guidance error is the hitch's (``towplane.guidance_inputs()`` gives its
-position and velocity, from the CG's with the lever arm and the body rates).
+position and velocity, from the CG's with the lever arm and the body rates). docs/autopilot.md
+describes the law, its design and what it does.
 
 Structure (all loops run at every JSBSim frame, 120 Hz):
 
@@ -11,45 +12,44 @@ Structure (all loops run at every JSBSim frame, 120 Hz):
   the planned point at time t with its planned velocity and acceleration (any time-parameterised
   path, periodic or not).
 - **Feed-forward** (point mass with the tow force, :func:`cosim.flight.kinematics.point_mass_flight`).
-  The reference acceleration of the CG (the hitch's, plus the rigid turn's omega^2 d for the
-  CG's offset d), the air velocity (reference velocity minus the wind estimate) and the tow force
-  last applied give the bank, the lift and the thrust minus drag the aircraft must make. They
-  become a feed-forward roll and pitch (the coordinated attitude of that bank, the angle of
-  attack for that lift at the reference airspeed and the reference's flight-path angle,
-  :func:`cosim.flight.kinematics.coordinated_attitude`) and a throttle (the change of thrust minus drag from the trim, over the designed thrust per
-  unit throttle). All of them are measured from the trim the autopilot starts from, so that a
-  trimmed aircraft starts with its trimmed controls (no start-up transient).
+  The reference acceleration of the CG (the hitch's, plus the rigid turn's omega^2 d for the CG's
+  offset d), the air velocity (reference velocity minus the wind estimate) and the cable's force
+  give the bank, the lift and the thrust minus drag the aircraft must make. They become a
+  feed-forward roll and pitch (the coordinated attitude of that bank, the angle of attack for that
+  lift at the dynamic pressure flown and the reference's flight-path angle,
+  :func:`cosim.flight.kinematics.coordinated_attitude`) and a throttle (the thrust for that pull
+  and the drag polar's drag, from the design's thrust model). All of them are measured from the
+  trim the autopilot starts from, so that a trimmed aircraft starts with its trimmed controls.
 - **Lateral** (bank command). The lateral feedback acceleration -k_e (e + w_i integral e) - k_d e-dot
-  on the cross-track error e (positive left of the track) is added to the reference
-  acceleration before the point-mass bank is computed, clipped to +-``max_bank_rad``.
+  on the cross-track error e (positive left of the track) is added to the reference acceleration
+  before the point-mass bank is computed, clipped to +-``max_bank_rad``.
 - **Along track** (path mode; airspeed command). The reference airspeed plus PI feedback on the
   along-track error, clipped to [min, max] airspeed. In orbit mode the commanded airspeed.
 - **Vertical** (pitch command). The feed-forward pitch plus PID feedback on the hitch's altitude
   error (its rate against the reference climb rate), the altitude error clipped to
   +-``max_altitude_error_m`` and the offset to +-``max_pitch_offset_rad``.
-- **Inner loops.** Aileron: PD on the bank error (bank rate = Euler rate phi-dot) with a slow
-  integral. Elevator: PID on the pitch error (Euler rate theta-dot, zero in a steady level turn).
-  Rudder: the aileron's adverse yaw and the yaw due to roll rate cancelled in proportion (an
-  aileron-rudder interconnect), PI on side-slip plus a yaw damper on the yaw rate's deviation from that of the
-  reference's turn, psi-dot cos(theta) cos(phi) (not g sin(phi) cos(theta) / V, which the tow
-  force and a changing airspeed make wrong: the side-slip integrator would have to take that up). Throttle: PI on airspeed around the feed-forward throttle.
-
-The surfaces' trim deflections are scheduled with the dynamic pressure at the reference
-airspeed; the feedback gains are not (over 33-49 m/s they keep their margins without,
-``python -m cosim.flight.autopilot_design --schedule``).
+- **Inner loops.** Aileron: P on the bank error with a slow integral. Elevator: PI on the pitch
+  error. Rudder: PI on side-slip, a yaw damper on the yaw rate's deviation from that of the
+  reference's turn, psi-dot cos(theta) cos(phi) (not g sin(phi) cos(theta) / V, which the tow force
+  and a changing airspeed make wrong), and the aileron's adverse yaw and the yaw due to roll rate
+  cancelled in proportion (an aileron-rudder interconnect). Throttle: PI on airspeed around the
+  feed-forward throttle. The trim deflections are scaled with the dynamic pressure at the
+  reference airspeed (they trim moments that do not scale with it: the tow force's, the
+  propeller's); the tow force's side pull and the feed-forward attitude's rates add their own
+  deflections. The feedback gains are not scheduled (over 33-49 m/s they keep their margins
+  without: ``python -m cosim.flight.autopilot_design --schedule``).
 
 Integrators stop integrating while their output (or, for the cross-track integrator, the bank
 command) is saturated in the direction the error pushes (conditional integration), and they are
 clamped.
 
-Gains and the feed-forward's two aircraft sensitivities (thrust per unit throttle, lift per radian
-of angle of attack and unit dynamic pressure) come from :mod:`cosim.flight.autopilot_design`
-(python-control loop shaping on the JSBSim linearization at the operating point;
-``python -m cosim.flight.autopilot_design`` prints the design and its margins).
+The gains and the feed-forward's aircraft model come from :mod:`cosim.flight.autopilot_design`
+(python-control loop shaping on the JSBSim linearization at the operating point, the model from
+trims there: :mod:`cosim.flight.design_point`).
 
 :meth:`Autopilot.update` reads the aircraft through ``towplane.guidance_inputs()`` (SI, ENU) and
-the reference; the law itself (:meth:`Autopilot.control_law`) is plain scalar float arithmetic
-and ``math`` only, no numpy, so that it can be compiled.
+the reference; the law itself (:meth:`Autopilot.control_law`) is plain scalar float arithmetic,
+``math`` and the compiled frame rotation of :mod:`cosim.flight.frames`, so that it can be compiled.
 """
 
 from __future__ import annotations
@@ -378,7 +378,9 @@ class Autopilot:
             path_mode, speed = True, 0.0
         return self.control_law(dt, inputs, ref, wind, path_mode, speed)
 
-    def control_law(self, dt: float, inputs, reference, wind, path_mode: bool, orbit_speed_m_s: float) -> Controls:
+    def control_law(
+        self, dt: float, inputs, reference, wind, path_mode: bool, orbit_speed_m_s: float
+    ) -> Controls:
         """The per-frame law: errors at the hitch, feed-forward, outer and inner loops, integrators.
 
         Parameters

@@ -1,26 +1,28 @@
 """The autopilot's design: python-control loop shaping on the JSBSim linearization, and its margins.
 
-The design point is the operating point the autopilot flies (:class:`OperatingPoint`): the tow
-point's level orbit and the cable's pull there, magnitude *and* direction (the baseline cable
-leaves the hitch 49.5 degrees below the horizontal, its horizontal part 46.5 degrees inward of
-straight aft). :func:`linearize_design_point` trims a private towplane so that its tow hitch is
-on that orbit with that tow force and linearizes it (:meth:`cosim.flight.towplane.Towplane.linearize`);
-two more trims with a little more downward and aft pull measure the feed-forward's two
-sensitivities (lift per radian of angle of attack, thrust per unit throttle).
+The design point is the operating point the autopilot flies
+(:class:`cosim.flight.design_point.OperatingPoint`): the tow point's level orbit and the cable's
+pull there, magnitude *and* direction (the baseline cable leaves the hitch 49.5 degrees below the
+horizontal, its horizontal part 46.5 degrees inward of straight aft).
+:func:`cosim.flight.design_point.linearize_design_point` trims a private towplane with its tow
+hitch on that orbit, measures the feed-forward's aircraft model by a few more trims and
+linearizes it.
 
 Gains come from :func:`design_gains`, loop by loop (yaw, roll, pitch, altitude, speed, guidance,
 along-track). The guidance and altitude loops see the *hitch's* errors: the design model adds the
 lever arm from the CG to the hitch (its offset turns with the Euler angles, so a pitch-up first
 drops the hitch, and a turn-in first swings it out). Every PD/PID pair is solved exactly for a
 crossover frequency and a phase margin at that frequency (the loop transfer is linear in the two
-gains). The first pass designs each loop with the loops before it closed and the ones after it
-open; further passes re-solve every loop with *all* the others closed, until the gains settle, so
-that the margins the targets ask for are the margins of the closed-loop system.
-:func:`analyze` then breaks each loop in turn with all the others closed and reports gain and
-phase margins, crossover and closed-loop bandwidth (:class:`DesignReport`;
-``python -m cosim.flight.autopilot_design`` prints it). The controls act one JSBSim frame late and
-are held over a frame: the analysis includes a 1.5-frame delay (second-order Pade) on every input.
-The run-time law is :class:`cosim.flight.autopilot.Autopilot`.
+gains; the block's feed-forward on measured signals is part of it). The first pass designs each
+loop with the loops before it closed and the ones after it open; further passes re-solve every
+loop with *all* the others closed, until the gains settle, so that the margins the targets ask
+for are the margins of the closed-loop system. :func:`analyze` then breaks each loop in turn with
+all the others closed and reports gain and phase margins (the smallest phase margin over all gain
+crossovers), crossover and closed-loop bandwidth (:class:`DesignReport`;
+``python -m cosim.flight.autopilot_design`` prints it, ``--schedule`` also the margins over the
+transitions' airspeeds). The controls act one JSBSim frame late and are held over a frame: the
+analysis includes a 1.5-frame delay (second-order Pade) on every input. The run-time law is
+:class:`cosim.flight.autopilot.Autopilot`.
 
 :func:`design` (trim, linearize, design, analyze) is a pure function of its arguments, the
 aircraft and the operating point, so that it can be cached.
@@ -355,7 +357,9 @@ def _hitch_jacobian(point: DesignPoint) -> np.ndarray:
     return out
 
 
-def _orbit_feedforward(point: DesignPoint, tangential_speed: float, left_acceleration: float) -> tuple[float, float]:
+def _orbit_feedforward(
+    point: DesignPoint, tangential_speed: float, left_acceleration: float
+) -> tuple[float, float]:
     """The run-time law's orbit-mode feed-forward roll and pitch at the design point.
 
     As :meth:`cosim.flight.autopilot.Autopilot.control_law` composes it: the reference
@@ -443,9 +447,11 @@ def _signal_rows(plant: _DesignPlant) -> dict[str, np.ndarray]:
         "beta": _row(beta_rad=1.0),
         # the law's yaw damper: r minus the yaw rate of the reference's turn, whose rate is the
         # hitch's tangential speed (the airspeed state) over the radius in orbit mode
-        "r_dev": _row(r_rad_s=1.0) - _jacobian_row(
+        "r_dev": _row(r_rad_s=1.0)
+        - _jacobian_row(
             lambda roll, pitch, speed: turn_yaw_rate(speed * per_speed, roll, pitch),
-            ("roll_rad", "pitch_rad", "airspeed_m_s"), x0,
+            ("roll_rad", "pitch_rad", "airspeed_m_s"),
+            x0,
         ),
         "V": _row(airspeed_m_s=1.0),
         "h": _row(altitude_m=1.0) + lever(2),
@@ -545,7 +551,9 @@ def _controller_blocks(ct, plant: _DesignPlant, g: Gains, rows: dict, mode: str,
             ff_row=g.rudder_per_roll_rate_s * rows["phidot"],
         ),
         # the aileron-rudder interconnect: the controller's aileron (not the loop's open end)
-        ct.ss([], [], [], [[1.0, g.rudder_per_aileron]], inputs=["rud_fb", "ail"], outputs=["rud"], name="ari"),
+        ct.ss(
+            [], [], [], [[1.0, g.rudder_per_aileron]], inputs=["rud_fb", "ail"], outputs=["rud"], name="ari"
+        ),
         _pid_block(
             ct,
             "roll",
@@ -785,13 +793,27 @@ def design_gains(
         kp, kd = pd_loop(g, "roll", ["phi", "phidot"], w, t.roll_phase_margin_rad, t.roll_integral_ratio)
         g = replace(g, roll_rad=kp, roll_rate_s=kd, roll_integral_rad_s=t.roll_integral_ratio * w)
         kp, kd = pd_loop(
-            g, "pitch", ["-theta", "-thetadot"], t.pitch_crossover_rad_s, t.pitch_phase_margin_rad,
+            g,
+            "pitch",
+            ["-theta", "-thetadot"],
+            t.pitch_crossover_rad_s,
+            t.pitch_phase_margin_rad,
             t.pitch_integral_ratio,
         )
-        g = replace(g, pitch=kp, pitch_rate_s=kd, pitch_integral_rad_s=t.pitch_integral_ratio * t.pitch_crossover_rad_s)
+        g = replace(
+            g,
+            pitch=kp,
+            pitch_rate_s=kd,
+            pitch_integral_rad_s=t.pitch_integral_ratio * t.pitch_crossover_rad_s,
+        )
         w = t.altitude_crossover_rad_s
         kp, kd = pd_loop(
-            g, "altitude", ["h", "hdot"], w, t.altitude_phase_margin_rad, t.altitude_integral_ratio,
+            g,
+            "altitude",
+            ["h", "hdot"],
+            w,
+            t.altitude_phase_margin_rad,
+            t.altitude_integral_ratio,
             plant.pitch_per_speed * rows["V"],
         )
         g = replace(
@@ -801,7 +823,12 @@ def design_gains(
         g = replace(g, speed_per_m_s=k, speed_integral_rad_s=wi)
         w = t.guidance_crossover_rad_s
         ke, kd = pd_loop(
-            g, "guidance", ["cross", "cross_rate"], w, t.guidance_phase_margin_rad, t.guidance_integral_ratio,
+            g,
+            "guidance",
+            ["cross", "cross_rate"],
+            w,
+            t.guidance_phase_margin_rad,
+            t.guidance_integral_ratio,
             plant.bank_per_speed * rows["V"],
         )
         k_bank = -plant.bank_per_left_acceleration
@@ -962,7 +989,9 @@ def design(
     Gains
     DesignReport
     """
-    point = OperatingPoint(radius_m, airspeed_m_s, altitude_m, tow_tension_N, tow_depression_rad, tow_inward_rad)
+    point = OperatingPoint(
+        radius_m, airspeed_m_s, altitude_m, tow_tension_N, tow_depression_rad, tow_inward_rad
+    )
     lin, design_point = linearize_design_point(model, point, dt_s)
     targets = DesignTargets()
     gains = design_gains(lin, design_point, dt_s=dt_s, targets=targets)
@@ -970,7 +999,9 @@ def design(
     return gains, report
 
 
-def design_at(point: OperatingPoint, model: str = "towplane", dt_s: float = 1.0 / 120.0) -> tuple[Gains, DesignReport]:
+def design_at(
+    point: OperatingPoint, model: str = "towplane", dt_s: float = 1.0 / 120.0
+) -> tuple[Gains, DesignReport]:
     """:func:`design` at an :class:`OperatingPoint`."""
     return design(
         model, point.radius_m, point.airspeed_m_s, point.altitude_m, point.tow_tension_N,
@@ -1027,7 +1058,9 @@ def schedule_table(gains: Gains, model: str = "towplane", dt_s: float = 1.0 / 12
     for point, (_, bank) in zip(transition_points(), TRANSITION_AIRSPEEDS_BANKS, strict=True):
         for schedule in (False, True):
             report = off_design(gains, point, model, dt_s, schedule=schedule)
-            cells = "".join(f"{report.loop(n).phase_margin_deg:7.1f}/{report.loop(n).gain_margin_dB:5.1f}" for n in names)
+            cells = "".join(
+                f"{report.loop(n).phase_margin_deg:7.1f}/{report.loop(n).gain_margin_dB:5.1f}" for n in names
+            )
             lines.append(f"{point.airspeed_m_s:8.1f}{bank:6.0f}{'yes' if schedule else 'no':>10}{cells}")
     return "\n".join(lines)
 

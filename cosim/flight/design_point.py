@@ -47,7 +47,7 @@ class OperatingPoint:
     tow_inward_rad: float = math.radians(46.462)
 
     def tow_force(self, azimuth_rad: float = 0.0, direction: int = 1) -> np.ndarray:
-        """The tow force [N, ENU] at the tow point's azimuth on the orbit (`direction` +1 counter-clockwise)."""
+        """The tow force [N, ENU] at an azimuth on the orbit (`direction` +1: counter-clockwise)."""
         return design_tow_force(
             azimuth_rad, direction, self.tow_tension_N, self.tow_depression_rad, self.tow_inward_rad
         )
@@ -163,7 +163,9 @@ def design_tow_force(
     forward = direction * np.array([-math.sin(azimuth_rad), math.cos(azimuth_rad), 0.0])
     inward = -np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
     horizontal = -math.cos(inward_rad) * forward + math.sin(inward_rad) * inward
-    return tension_N * (math.cos(depression_rad) * horizontal + np.array([0.0, 0.0, -math.sin(depression_rad)]))
+    return tension_N * (
+        math.cos(depression_rad) * horizontal + np.array([0.0, 0.0, -math.sin(depression_rad)])
+    )
 
 
 #: The feed-forward trims: 5 % faster on the same circle (the lift per unit dynamic pressure
@@ -209,7 +211,9 @@ def linearize_design_point(
     turn_rate = point.airspeed_m_s / point.radius_m
     trim = tp.initialize_tow_point_orbit(point.radius_m, turn_rate, point.altitude_m, 0.0, force)
     if not trim.trim.success:
-        raise RuntimeError(f"design trim failed: {trim.trim.message} (residual {trim.trim.residual_norm:.3g})")
+        raise RuntimeError(
+            f"design trim failed: {trim.trim.message} (residual {trim.trim.residual_norm:.3g})"
+        )
     base = trim.trim
     cg, _ = tp.cg_state()
     hitch, _ = tp.hitch_state()
@@ -225,7 +229,9 @@ def linearize_design_point(
             radius, speed, trim.cg_altitude_m, trim.cg_azimuth_rad, f, initial_controls=base.controls
         )
         if result.residual_norm > _FEEDFORWARD_TRIM_TOLERANCE:
-            raise RuntimeError(f"feed-forward trim failed: {result.message} (residual {result.residual_norm:.3g})")
+            raise RuntimeError(
+                f"feed-forward trim failed: {result.message} (residual {result.residual_norm:.3g})"
+            )
         a_in = speed * speed / radius
         bank, lift, _ = point_mass_flight(-a_in, 0.0, 0.0, 0.0, speed, 0.0, *f, mass, gravity)
         return _Steady(
@@ -278,6 +284,7 @@ def linearize_design_point(
         induced_drag_per_m2=induced,
         rudder_per_side_N=(s4.rudder - s0.rudder) / _EXTRA_SIDE_N,
         aileron_per_side_N=(s4.aileron - s0.aileron) / _EXTRA_SIDE_N,
-        bank_per_side_N=((s4.roll_rad - s4.model_roll_rad) - (s0.roll_rad - s0.model_roll_rad)) / _EXTRA_SIDE_N,
+        bank_per_side_N=((s4.roll_rad - s4.model_roll_rad) - (s0.roll_rad - s0.model_roll_rad))
+        / _EXTRA_SIDE_N,
     )
     return lin, design_point

@@ -96,7 +96,7 @@ def point_mass_flight(
 
 
 def coordinated_attitude(bank_rad: float, alpha_rad: float, flight_path_rad: float) -> tuple[float, float]:
-    """Euler roll and pitch [rad] of coordinated flight (no side-slip) at this bank, angle of attack and climb.
+    """Euler roll and pitch [rad] of coordinated flight (no side-slip) at a bank, angle of attack and climb.
 
     `bank_rad` is the bank about the air velocity (the wind axes' roll, that of
     :func:`point_mass_flight`); the body axes are the wind axes turned up by alpha about the

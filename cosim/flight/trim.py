@@ -376,7 +376,9 @@ def initialize_tow_point_orbit(
     direction = 1 if turn_rate_rad_s > 0 else -1
     rate = abs(float(turn_rate_rad_s))
     cx, cy = (float(c) for c in center_enu_m)
-    target = np.array([cx + radius_m * math.cos(azimuth_rad), cy + radius_m * math.sin(azimuth_rad), altitude_m])
+    target = np.array(
+        [cx + radius_m * math.cos(azimuth_rad), cy + radius_m * math.sin(azimuth_rad), altitude_m]
+    )
     cg_radius, cg_azimuth, cg_altitude = float(radius_m), float(azimuth_rad), float(altitude_m)
     controls = None
     for iteration in range(1, max_iterations + 1):

@@ -517,7 +517,7 @@ class FlatnessTrajectory:
         )
 
     def planned_path(self):
-        """This plan as a :class:`cosim.planning.planned_path.PlannedPath` (what ``cosim run`` flies)."""
+        """The plan as a :class:`cosim.planning.planned_path.PlannedPath` (what ``cosim run`` flies)."""
         return PlannedPath.from_trajectory(self)
 
     def towplane_table(self) -> dict[str, np.ndarray]:
