@@ -69,6 +69,7 @@ from cosim.flight.autopilot import Autopilot
 from cosim.flight.autopilot_design import design_at
 from cosim.flight.design_point import BASELINE, OperatingPoint
 from cosim.flight.towplane import Towplane
+from cosim.flight.trim import PRIMING_FRAMES
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
 from cosim.planning.flatness import HermiteTrajectory
@@ -469,6 +470,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
     trim = towplane.initialize_tow_point_orbit(
         start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
         tow_force_enu_N=start.tow_force_N, center_enu_m=start.center_m, wind=None if wind.is_calm else wind,
+        prime_frames=PRIMING_FRAMES,
     )  # fmt: skip
     if not trim.success:
         log(

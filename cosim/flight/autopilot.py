@@ -16,7 +16,7 @@ Structure (all loops run at every JSBSim frame, 120 Hz):
   offset d), the air velocity (reference velocity minus the wind estimate) and the cable's force
   give the bank, the lift and the thrust minus drag the aircraft must make. They become a
   feed-forward roll and pitch (the coordinated attitude of that bank, the angle of attack for that
-  lift at the dynamic pressure flown and the reference's flight-path angle,
+  lift at the reference airspeed's dynamic pressure and the reference's flight-path angle,
   :func:`cosim.flight.kinematics.coordinated_attitude`) and a throttle (the thrust for that pull
   and the drag polar's drag, from the design's thrust model). All of them are measured from the
   trim the autopilot starts from, so that a trimmed aircraft starts with its trimmed controls.
@@ -114,8 +114,11 @@ class Autopilot:
     Attributes
     ----------
     saturated : bool
-        True while the bank or airspeed command is clipped or the throttle or elevator is at a
-        stop.
+        True while the bank or airspeed command is clipped or the elevator is at a stop.
+    throttle_limited : bool
+        True while the throttle is at a stop (idle or full). Not counted as saturation: with the
+        thrust feed-forward a steep climb (descent) of a tilted orbit flies at full throttle (idle)
+        for a while, and the airspeed loop's clipping and the stall checks see what follows.
     bank_command_rad, airspeed_command_m_s, altitude_command_m, pitch_command_rad : float
         The last commands of the outer loops.
     bank_feedforward_rad, pitch_feedforward_rad, throttle_feedforward : float
@@ -172,7 +175,7 @@ class Autopilot:
         self._pitch_ff_last = 0.0
         self._bank_rate_ff = self._pitch_rate_ff = 0.0
         self._tow = tuple(float(f) for f in towplane.tow_force_enu_N)
-        self.saturated = False
+        self.saturated = self.throttle_limited = False
         self.cross_track_m = self.along_track_m = self.altitude_error_m = 0.0
         self.wind_estimate_enu_m_s = (0.0, 0.0, 0.0)
         self._wind_initialized = False
@@ -436,8 +439,10 @@ class Autopilot:
         mu_ff, lift_ff, along_ff = point_mass_flight(acx, acy, az, vax, vay, vaz, fx, fy, fz, m, grav)
         speed_ref = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
         gamma_ref = math.asin(clip(vaz / speed_ref, -0.5, 0.5))
-        # the angle of attack for that lift at the dynamic pressure flown
-        q_ratio = (self._airspeed0 / V) ** 2
+        # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
+        # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
+        # fall slower still; the altitude loop trades height for speed instead)
+        q_ratio = (self._airspeed0 / speed_ref) ** 2
         alpha_ff = self._alpha0 + (lift_ff * q_ratio - self._lift0) / self._lift_per_rad
         bank_ff, theta_ff = coordinated_attitude(mu_ff, alpha_ff, gamma_ref)
         # the tow force's side pull at the hitch needs rudder, whose side force needs more bank
@@ -518,7 +523,8 @@ class Autopilot:
         e_v = V - speed_cmd_c
         thr_raw = thr_ff - g.speed_per_m_s * (e_v + g.speed_integral_rad_s * self._i_speed)
         thr = clip(thr_raw, 0.0, 1.0)
-        saturated |= (ele != ele_raw) or (thr != thr_raw)
+        saturated |= ele != ele_raw
+        self.throttle_limited = thr != thr_raw
 
         # --- integrators, conditional (no integration while the output is at a stop and the error
         # would push it further)

@@ -365,7 +365,7 @@ def _orbit_feedforward(
     As :meth:`cosim.flight.autopilot.Autopilot.control_law` composes it: the reference
     acceleration v_t^2 / R towards the centre (plus a lateral feedback acceleration), the
     reference air velocity v_t along the tangent, the tow force, the point mass; the angle of
-    attack for the lift at the dynamic pressure flown; the coordinated attitude of that bank and
+    attack for the lift at the commanded airspeed; the coordinated attitude of that bank and
     angle of attack. Relative to the trim (the law's bias terms), at azimuth 0 of a
     counter-clockwise orbit.
     """
@@ -381,10 +381,9 @@ def _orbit_feedforward(
     lift0 = flight(op.airspeed_m_s, 0.0)[1]
 
     def attitude(v_t: float, a_left: float) -> tuple[float, float]:
-        # the angle of attack for that lift at the dynamic pressure flown (the airspeed moves with v_t)
+        # the angle of attack for that lift at the commanded airspeed's dynamic pressure (the trim's)
         bank, lift = flight(v_t, a_left)
-        q_ratio = (op.airspeed_m_s / v_t) ** 2
-        alpha = point.alpha_rad + (lift * q_ratio - lift0) / (point.lift_slope_m2_rad * q0)
+        alpha = point.alpha_rad + (lift - lift0) / (point.lift_slope_m2_rad * q0)
         return coordinated_attitude(bank, alpha, 0.0)
 
     roll0, pitch0 = attitude(op.airspeed_m_s, 0.0)

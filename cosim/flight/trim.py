@@ -332,6 +332,7 @@ def initialize_tow_point_orbit(
     tolerance_m: float = 1e-4,
     max_iterations: int = 8,
     beta_rad: float = 0.0,
+    prime_frames: int = 0,
 ) -> TowPointTrim:
     """Trim the aircraft in a steady turn that puts its *tow hitch* on a given level orbit.
 
@@ -358,24 +359,38 @@ def initialize_tow_point_orbit(
     center_enu_m : (float, float)
         Orbit centre [m].
     wind : WindField, optional
-        Wind at the CG; the airspeed is that of the CG's ground velocity omega R_cg along the
-        tangent relative to the wind there.
+        Wind at the CG. The airspeed stays omega R_cg, the calm orbit's (what an aircraft holding
+        its airspeed on the orbit flies), with the ground track along the tangent; in wind the
+        hitch's ground velocity then differs from the rigid rotation.
     tolerance_m : float
         Stop when the hitch is this close to the requested point.
     max_iterations : int
         Trims at most.
     beta_rad : float
         Side-slip held in the trim.
+    prime_frames : int
+        Trim this many JSBSim frames earlier on the turn (the azimuth and the tow force turned back
+        by omega times that time) and fly them with the trimmed controls, the tow force turning
+        with the orbit, before the clock is set to 0 (:data:`PRIMING_FRAMES`). JSBSim's multistep
+        integrators (Adams-Bashforth for the translational state) start from a history filled with
+        the derivatives at ``run_ic()``: without priming, the first two frames move the position off
+        the velocity by up to 1e-2 m/s, and a cable coupled from the first frame feels it as a
+        +-50 N jolt of its stiff top link. Primed, the hitch is on the target to about 1e-4 m.
 
     Returns
     -------
     TowPointTrim
+        Its hitch and error are those after the priming.
     """
     if not radius_m > 0 or turn_rate_rad_s == 0.0:
         raise ValueError("radius_m must be positive and turn_rate_rad_s non-zero")
     direction = 1 if turn_rate_rad_s > 0 else -1
     rate = abs(float(turn_rate_rad_s))
     cx, cy = (float(c) for c in center_enu_m)
+    lead = float(turn_rate_rad_s) * prime_frames * aircraft.dt_s  # the angle turned while priming
+    force = np.zeros(3) if tow_force_enu_N is None else np.asarray(tow_force_enu_N, dtype=float)
+    final_azimuth, azimuth_rad = azimuth_rad, azimuth_rad - lead
+    tow_force_enu_N = _turned(force, -lead)
     target = np.array(
         [cx + radius_m * math.cos(azimuth_rad), cy + radius_m * math.sin(azimuth_rad), altitude_m]
     )
@@ -384,8 +399,7 @@ def initialize_tow_point_orbit(
     for iteration in range(1, max_iterations + 1):
         radial = np.array([math.cos(cg_azimuth), math.sin(cg_azimuth), 0.0])
         tangent = direction * np.array([-radial[1], radial[0], 0.0])
-        wind_at_cg = np.zeros(3) if wind is None else np.asarray(wind.velocity(cg_altitude), dtype=float)
-        airspeed = float(np.linalg.norm(rate * cg_radius * tangent - wind_at_cg))
+        airspeed = rate * cg_radius
         trim = initialize_orbit(
             aircraft, cg_radius, airspeed, cg_altitude, cg_azimuth, tow_force_enu_N, (cx, cy), direction,
             wind, beta_rad=beta_rad, initial_controls=controls,
@@ -405,6 +419,15 @@ def initialize_tow_point_orbit(
         # The altitude by the measured miss: JSBSim's IC altitude and the ENU one differ by a
         # constant centimetre or so (its sea-level reference against the tangent plane).
         cg_altitude += altitude_m - float(hitch[2])
+    if prime_frames > 0:
+        for k in range(prime_frames):
+            aircraft.set_tow_force(_turned(force, -lead + (k + 1) * turn_rate_rad_s * aircraft.dt_s))
+            aircraft.fdm.run()
+        aircraft.fdm.set_sim_time(0.0)
+        hitch, hitch_v = aircraft.hitch_state()
+        target = np.array([cx + radius_m * math.cos(final_azimuth), cy + radius_m * math.sin(final_azimuth),
+                           altitude_m])  # fmt: skip
+        error = float(np.linalg.norm(hitch - target))
     rigid = direction * rate * np.array([-(hitch[1] - cy), hitch[0] - cx, 0.0])
     return TowPointTrim(
         trim=trim,
@@ -418,6 +441,16 @@ def initialize_tow_point_orbit(
         hitch_velocity_error_m_s=float(np.linalg.norm(hitch_v - rigid)),
         iterations=iteration,
     )
+
+
+#: JSBSim frames the coupled start primes the integrators with (:func:`initialize_tow_point_orbit`).
+PRIMING_FRAMES = 4
+
+
+def _turned(vector: np.ndarray, angle_rad: float) -> np.ndarray:
+    """`vector` turned by `angle_rad` about the vertical."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1], vector[2]])
 
 
 def _initial_guess(fdm: Any, orbit: _Orbit, force: np.ndarray) -> tuple[float, float, float]:
