@@ -6,6 +6,7 @@ Each host step of ``dt_s`` (1/120 s by default) does::
     p, v, a = host.hitch_state()         # tow point at the end of the step (ENU)
     step = cable.step(t, dt, p, v, a)    # the cable follows (sub-stepping inside if needed)
     host.set_tow_force(F)                # the tow force goes back to the host
+    host.observe_tow_force(F)            # (optional) the cable's force now, e.g. for a feed-forward
 
 **One-frame lag.** JSBSim applies a force written before ``run()`` number k only from step
 k + 1 (DESIGN.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
@@ -124,15 +125,31 @@ class CoSimulation:
         self._force_prev = np.zeros(3)
         self._command = np.zeros(3)
 
-    def initialize(self, positions_m: np.ndarray, velocities_m_s: np.ndarray) -> None:
-        """Start the cable in the given node state under the host's current tow point."""
+    def initialize(
+        self,
+        positions_m: np.ndarray,
+        velocities_m_s: np.ndarray,
+        *,
+        tow_acceleration: np.ndarray | None = None,
+    ) -> None:
+        """Start the cable in the given node state under the host's current tow point.
+
+        `tow_acceleration` is the tow point's acceleration for the initial tensions when the host
+        gives none (JSBSim: the start state's, e.g. the equilibrium's centripetal acceleration);
+        without either the initial tensions assume an unaccelerated tow point.
+        """
         p, v, a = self.host.hitch_state()
+        if a is None:
+            a = tow_acceleration
         step = self.cable.init(p, v, positions_m, velocities_m_s, time_s=self.host.time_s, tow_acceleration=a)
         self._force[:] = step.force_on_towplane_N
         self._force_prev[:] = self._force
         self.host.set_tow_force(self._force)
         if getattr(self.host, "force_lag_steps", 0):
             self.host.set_tow_force(self._force)  # fill the host's queue: no start-up transient
+        observe = getattr(self.host, "observe_tow_force", None)
+        if observe is not None:
+            observe(self._force)
 
     def run(
         self,
@@ -161,6 +178,7 @@ class CoSimulation:
         if log is None:
             log = RunLog(cable.links, capacity=steps // self.output_every + 2)
         compensate = self.force_lag == "compensate" and getattr(host, "force_lag_steps", 0) > 0
+        observe = getattr(host, "observe_tow_force", None)  # the cable's force now (not the command)
         force, prev, command = self._force, self._force_prev, self._command
         out_every, shape_every = self.output_every, self.shape_every
         progress_every = max(1, int(round(1.0 / dt)))
@@ -180,6 +198,8 @@ class CoSimulation:
                 host.set_tow_force(command)
             else:
                 host.set_tow_force(force)
+            if observe is not None:
+                observe(force)
             if result.slack:
                 ev = cable.slack_events[-1] if cable.slack_events else None
                 status = RunStatus.SLACK
@@ -235,5 +255,3 @@ class CoSimulation:
         row[_C["tow_fx_N"] : _C["tow_fz_N"] + 1] = self._force
         if shapes:
             log.add_shape(cable.time_s, p, cable.positions_m)
-
-
