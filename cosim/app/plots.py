@@ -6,13 +6,17 @@ Figures are written to files with the non-interactive Agg backend.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from cosim.errors import InputError  # noqa: E402
 
 
 def save_figure(fig, path: Path, dpi: int = 110) -> Path:
@@ -61,7 +65,62 @@ def plot_equilibrium(solutions: Sequence, path: Path, title: str = "") -> Path:
     return save_figure(fig, path)
 
 
-def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
+@dataclass(frozen=True)
+class RunFigureContext:
+    """What the run figures draw beside the log: the plan, the tracking errors, limits, a stop.
+
+    Attributes
+    ----------
+    planned : cosim.planning.planned_path.PlannedPath, optional
+        The plan flown (drawn dashed over the flown tracks).
+    tracking : PathTracking or OrbitTracking, optional
+        From :mod:`cosim.coupling.metrics` (the deviation figure).
+    max_bank_deg : float, optional
+        Bank limit (dotted lines at +-).
+    airspeed_limits_m_s : (float, float), optional
+    stop : (float, str), optional
+        Time and status of a run that stopped early (marked on every figure).
+    """
+
+    planned: Any = None
+    tracking: Any = None
+    max_bank_deg: float | None = None
+    airspeed_limits_m_s: tuple[float, float] | None = None
+    stop: tuple[float, str] | None = None
+
+
+def _planned_at(planned, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's tow point and drogue at times `t` (linear; wrapped if periodic, NaN outside if not)."""
+    times = planned.time_s
+    tow, drogue = planned.tow_position_m, planned.drogue_m
+    if planned.period_s is not None:
+        tq = times[0] + np.mod(t - times[0], planned.period_s)
+        times = np.append(times, times[0] + planned.period_s)
+        tow, drogue = np.vstack([tow, tow[:1]]), np.vstack([drogue, drogue[:1]])
+        outside = np.zeros(t.shape, bool)
+    else:
+        tq = t
+        outside = (t < times[0]) | (t > times[-1])
+    out = []
+    for arr in (tow, drogue):
+        series = np.column_stack([np.interp(tq, times, arr[:, i]) for i in range(3)])
+        series[outside] = np.nan
+        out.append(series)
+    return out[0], out[1]
+
+
+def _mark_stop(ax, context: RunFigureContext) -> None:
+    """A red line and label at the stop time of a run that stopped early."""
+    if context.stop is not None:
+        t, status = context.stop
+        ax.axvline(t, color="r", lw=1.0, ls="--")
+        ax.text(t, 0.98, f" stopped: {status}", color="r", fontsize=8, va="top", ha="right",
+                transform=ax.get_xaxis_transform(), rotation=90)  # fmt: skip
+
+
+def plot_run(
+    log, directory: Path, title: str = "", context: RunFigureContext | None = None
+) -> dict[str, Path]:
     """The figures of a co-simulation run.
 
     Parameters
@@ -70,35 +129,56 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
     directory : Path
         Where to write the PNG files.
     title : str
+    context : RunFigureContext, optional
+        The plan, the tracking errors, the limits and a stop to draw.
 
     Returns
     -------
     dict
-        Figure name -> file: ``top_view``, ``side_view``, ``drogue_altitude``, ``tension``,
-        ``bank_airspeed``, ``cable_3d``.
+        Figure name -> file: ``top_view`` (flown against planned, with the drogue close up),
+        ``side_view``, ``drogue_altitude`` (tow point and drogue altitude, flown and planned),
+        ``tension``, ``bank_airspeed`` (with the limits), ``deviation`` (when tracked),
+        ``cable_3d``.
     """
+    context = context or RunFigureContext()
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     c = log.column
     t = c("t_s")
     times, shapes = log.shapes()
+    planned = context.planned
     out: dict[str, Path] = {}
+    stopped = f" (stopped: {context.stop[1]} at t = {context.stop[0]:.1f} s)" if context.stop else ""
 
     def save(fig, name: str) -> None:
-        if title:
-            fig.suptitle(title)
+        if title or stopped:
+            fig.suptitle(title + stopped, color="r" if stopped else "k")
         out[name] = save_figure(fig, directory / f"{name}.png")
 
-    fig, ax = plt.subplots(figsize=(6.5, 6))
-    ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, label="tow point")
-    ax.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, label="drogue")
-    ax.plot(c("drogue_x_m")[-1:], c("drogue_y_m")[-1:], "ro")
-    ax.set_xlabel("x east [m]")
-    ax.set_ylabel("y north [m]")
-    ax.set_title("top view")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    def tracks(ax, i: int, j: int) -> None:
+        """The tow point and the drogue on axes (i, j) of ENU: the plan dashed, the flight solid."""
+        if planned is not None:
+            ax.plot(planned.tow_position_m[:, i], planned.tow_position_m[:, j], "k--", lw=0.8,
+                    label="tow point (plan)")  # fmt: skip
+            ax.plot(planned.drogue_m[:, i], planned.drogue_m[:, j], "k:", lw=0.8, label="drogue (plan)")
+        axis = "xyz"
+        ax.plot(c(f"hitch_{axis[i]}_m"), c(f"hitch_{axis[j]}_m"), lw=0.8, label="tow point (flown)")
+        ax.plot(c(f"drogue_{axis[i]}_m"), c(f"drogue_{axis[j]}_m"), lw=0.8, label="drogue (flown)")
+
+    fig, (whole, zoom) = plt.subplots(1, 2, figsize=(12, 6))
+    tracks(whole, 0, 1)
+    if planned is not None:
+        zoom.plot(planned.drogue_m[:, 0], planned.drogue_m[:, 1], "k--", lw=1.0, label="drogue (plan)")
+    zoom.plot(c("drogue_x_m"), c("drogue_y_m"), "C1", lw=0.8, label="drogue (flown)")
+    for ax in (whole, zoom):
+        ax.plot(c("drogue_x_m")[-1:], c("drogue_y_m")[-1:], "rx" if stopped else "ro")
+        ax.set_xlabel("x east [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    whole.set_ylabel("y north [m]")
+    whole.set_title("top view")
+    zoom.set_title("top view: the drogue")
     save(fig, "top_view")
 
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -106,8 +186,7 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
         ax.plot(shapes[k, :, 0], shapes[k, :, 2], color="0.7", lw=0.5)
     if len(times):
         ax.plot(shapes[-1, :, 0], shapes[-1, :, 2], "k.-", lw=1.0, label=f"cable at t = {times[-1]:.0f} s")
-    ax.plot(c("hitch_x_m"), c("hitch_z_m"), lw=0.8, label="tow point")
-    ax.plot(c("drogue_x_m"), c("drogue_z_m"), lw=0.8, label="drogue")
+    tracks(ax, 0, 2)
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("altitude [m]")
     ax.set_title("side view (looking north)")
@@ -115,29 +194,54 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
     ax.legend(fontsize=8)
     save(fig, "side_view")
 
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, c("drogue_z_m"))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("drogue altitude [m]")
-    ax.grid(True, alpha=0.3)
+    fig, (upper, lower) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    if planned is not None:
+        tow_plan, drogue_plan = _planned_at(planned, t)
+        upper.plot(t, tow_plan[:, 2], "k--", lw=0.8, label="plan")
+        lower.plot(t, drogue_plan[:, 2], "k--", lw=0.8, label="plan")
+    upper.plot(t, c("hitch_z_m"), label="flown")
+    lower.plot(t, c("drogue_z_m"), label="flown")
+    upper.set_ylabel("tow point altitude [m]")
+    lower.set_ylabel("drogue altitude [m]")
+    lower.set_xlabel("time [s]")
+    for ax in (upper, lower):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        _mark_stop(ax, context)
     save(fig, "drogue_altitude")
 
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, c("tension_top_N"))
+    if planned is not None and planned.period_s is None:
+        ax.plot(planned.time_s, planned.top_tension_N, "k--", lw=0.8, label="plan")
+    elif planned is not None:
+        ax.axhline(float(np.mean(planned.top_tension_N)), color="k", ls="--", lw=0.8, label="plan")
+    ax.plot(t, c("tension_top_N"), label="flown")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("top-link tension [N]")
     ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    _mark_stop(ax, context)
     save(fig, "tension")
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     a1.plot(t, c("bank_deg"))
+    if context.max_bank_deg is not None:
+        for sign in (-1, 1):
+            a1.axhline(sign * context.max_bank_deg, color="r", ls=":", lw=1)
     a1.set_ylabel("bank [deg]")
-    a1.grid(True, alpha=0.3)
     a2.plot(t, c("airspeed_m_s"))
+    if context.airspeed_limits_m_s is not None:
+        for limit in context.airspeed_limits_m_s:
+            a2.axhline(limit, color="r", ls=":", lw=1)
     a2.set_ylabel("true airspeed [m/s]")
     a2.set_xlabel("time [s]")
-    a2.grid(True, alpha=0.3)
+    for ax in (a1, a2):
+        ax.grid(True, alpha=0.3)
+        _mark_stop(ax, context)
     save(fig, "bank_airspeed")
+
+    if context.tracking is not None and context.tracking.time_s.size:
+        _plot_deviation(context, save)
 
     if len(times):
         fig = plt.figure(figsize=(7, 7))
@@ -152,6 +256,32 @@ def plot_run(log, directory: Path, title: str = "") -> dict[str, Path]:
         ax.legend(fontsize=8)
         save(fig, "cable_3d")
     return out
+
+
+def _plot_deviation(context: RunFigureContext, save) -> None:
+    """Deviation against time: the tow point's error components and the drogue's distance from plan."""
+    tr = context.tracking
+    fig, (upper, lower) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    if hasattr(tr, "along_track_m"):
+        upper.plot(tr.time_s, tr.along_track_m, lw=0.8, label="along track (ahead +)")
+        upper.plot(tr.time_s, tr.cross_track_m, lw=0.8, label="cross track (left +)")
+        upper.plot(tr.time_s, tr.vertical_m, lw=0.8, label="vertical (up +)")
+        upper.set_ylabel("tow point - plan [m]")
+        lower.plot(tr.time_s, tr.drogue_m, "C3", lw=0.8, label="|drogue - plan|")
+        lower.set_ylabel("drogue deviation [m]")
+    else:
+        upper.plot(tr.time_s, tr.radial_m, lw=0.8, label="radial (out +)")
+        upper.plot(tr.time_s, tr.vertical_m, lw=0.8, label="vertical (up +)")
+        upper.set_ylabel("tow point - orbit [m]")
+        lower.plot(tr.time_s, tr.drogue_radial_m, lw=0.8, label="radius - equilibrium's")
+        lower.plot(tr.time_s, tr.drogue_vertical_m, lw=0.8, label="altitude - equilibrium's")
+        lower.set_ylabel("drogue - equilibrium [m]")
+    lower.set_xlabel("time [s]")
+    for ax in (upper, lower):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        _mark_stop(ax, context)
+    save(fig, "deviation")
 
 
 def plot_plan(plan, path: Path, title: str = "") -> Path:
@@ -263,3 +393,104 @@ def plot_shape_comparison(
     if title:
         fig.suptitle(title)
     return save_figure(fig, path)
+
+
+def animation_writer(fmt: str, fps: float):
+    """The matplotlib animation writer for `fmt`: Pillow for GIF, ffmpeg for MP4.
+
+    Raises
+    ------
+    InputError
+        For MP4 when ffmpeg is not installed.
+    """
+    from matplotlib import animation
+
+    if fmt == "gif":
+        return animation.PillowWriter(fps=fps)
+    if not animation.writers.is_available("ffmpeg"):
+        raise InputError("animate: MP4 needs ffmpeg, which is not installed; write a GIF instead")
+    return animation.FFMpegWriter(fps=fps)
+
+
+def draw_cable_animation(run, path: Path, writer, *, every: int = 1, dpi: int = 80, title: str = "") -> int:
+    """Animate a run's cable shapes with the tow point's and drogue's tracks; returns the frame count.
+
+    Parameters
+    ----------
+    run : cosim.app.animate_job.RunTracks
+    path : Path
+        The file to write.
+    writer : matplotlib.animation.AbstractMovieWriter
+    every : int
+        Use every `every`-th shape.
+    dpi : int
+    title : str
+    """
+    from matplotlib import animation
+
+    frames = list(range(0, len(run.shape_times_s), every))
+    fig, (side, top, zoom) = plt.subplots(1, 3, figsize=(13, 4.8))
+    everything = np.vstack([run.shapes_m.reshape(-1, 3), run.tow_track_m, run.drogue_track_m])
+    lo, hi = np.nanmin(everything, axis=0), np.nanmax(everything, axis=0)
+    pad = 0.05 * (hi - lo) + 1.0
+    side.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+    side.set_ylim(lo[2] - pad[2], hi[2] + pad[2])
+    top.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+    top.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
+    top.set_aspect("equal", adjustable="box")
+    for ax, (xl, yl, name) in zip(
+        (side, top, zoom),
+        (("x east [m]", "altitude [m]", "side view (looking north)"),
+         ("x east [m]", "y north [m]", "top view"),
+         ("x east [m]", "y north [m]", "the drogue")),
+        strict=True,
+    ):  # fmt: skip
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(name)
+        ax.grid(True, alpha=0.3)
+    for ax, (i, j) in ((side, (0, 2)), (top, (0, 1)), (zoom, (0, 1))):
+        if run.planned_tow_m is not None and ax is not zoom:
+            ax.plot(run.planned_tow_m[:, i], run.planned_tow_m[:, j], "k--", lw=0.6)
+        if run.planned_drogue_m is not None:
+            ax.plot(run.planned_drogue_m[:, i], run.planned_drogue_m[:, j], "k:", lw=0.6)
+    (cable_side,) = side.plot([], [], "k.-", lw=1.0, ms=3)
+    (cable_top,) = top.plot([], [], "k.-", lw=1.0, ms=3)
+    (tow_side,) = side.plot([], [], "C0", lw=0.8, label="tow point")
+    (drogue_side,) = side.plot([], [], "C1", lw=0.8, label="drogue")
+    (tow_top,) = top.plot([], [], "C0", lw=0.8)
+    (drogue_top,) = top.plot([], [], "C1", lw=0.8)
+    (drogue_zoom,) = zoom.plot([], [], "C1", lw=0.8)
+    (drogue_dot,) = zoom.plot([], [], "ro")
+    zoom.set_aspect("equal", adjustable="box")
+    side.legend(fontsize=8, loc="upper right")
+    stamp = fig.suptitle(title)
+
+    def draw(k: int):
+        t = run.shape_times_s[k]
+        shape = run.shapes_m[k]
+        upto = run.track_times_s <= t + 1e-9
+        tow, drogue = run.tow_track_m[upto], run.drogue_track_m[upto]
+        cable_side.set_data(shape[:, 0], shape[:, 2])
+        cable_top.set_data(shape[:, 0], shape[:, 1])
+        tow_side.set_data(tow[:, 0], tow[:, 2])
+        drogue_side.set_data(drogue[:, 0], drogue[:, 2])
+        tow_top.set_data(tow[:, 0], tow[:, 1])
+        drogue_top.set_data(drogue[:, 0], drogue[:, 1])
+        drogue_zoom.set_data(drogue[:, 0], drogue[:, 1])
+        drogue_dot.set_data([shape[-1, 0]], [shape[-1, 1]])
+        reach = 1.5 * max(
+            10.0, float(np.nanmax(np.abs(drogue[-200:, :2] - shape[-1, :2]))) if len(drogue) else 10.0
+        )
+        zoom.set_xlim(shape[-1, 0] - reach, shape[-1, 0] + reach)
+        zoom.set_ylim(shape[-1, 1] - reach, shape[-1, 1] + reach)
+        stamp.set_text(f"{title}  t = {t:.1f} s" if title else f"t = {t:.1f} s")
+        return cable_side, cable_top, tow_side, drogue_side, tow_top, drogue_top, drogue_zoom, drogue_dot
+
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    movie = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    movie.save(str(path), writer=writer, dpi=dpi)
+    plt.close(fig)
+    return len(frames)

@@ -1,35 +1,48 @@
-"""The ``cosim run`` job: choose the towplane orbit, start the cable in equilibrium, co-simulate, write.
+"""The ``cosim run`` job: choose what to fly, start in the coupled equilibrium, co-simulate, write.
 
-How the towplane's path is chosen (per ``[path] kind``):
+What the towplane flies (per ``[path] kind``):
 
-- ``"circle"`` (the default scenario: the drogue on a 10 m circle at 32 s). The towplane orbit
+- ``"circle"`` (the default scenario: the drogue on a 10 m circle at 32 s). The tow point's orbit
   is the one of the lumped relative equilibrium for that drogue circle
   (:func:`cosim.physics.equilibrium.lumped_from_drogue`, calm air), flown in the autopilot's
-  constant-orbit mode. The flatness inverse of a circular drogue path *is* that equilibrium
-  (DESIGN.md section 7, to 1e-6), so planning it would give the same circle; the planner is
-  only needed for non-stationary commands. ``path.center_m`` shifts the orbit centre.
-- ``"orbit"``: fly the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
-  ``path.center_m`` (default the origin); the cable starts in the equilibrium of that orbit
-  with the smallest drogue radius (:func:`cosim.physics.equilibrium.solve_orbit`, calm air).
-- ``"transition"`` and ``"equilibrium_transition"``: the flatness planner's towplane path
-  (:func:`cosim.app.plan_job.make_plan`: inverse, replay and limit check) on ``[0, duration_s]``.
-  The cable starts in the plan's own initial state; the JSBSim towplane is trimmed on the
-  plan's initial turn and flown by the autopilot's path mode (its CG path is the plan's
-  tow-point path shifted by the hitch offset); the prescribed host moves the tow point along
-  the plan exactly. The summary reports the flown drogue against the plan's prediction. An
-  infeasible plan is flown anyway (the autopilot clips bank and airspeed) unless ``strict``.
+  orbit mode. The flatness inverse of a circular drogue path *is* that equilibrium (DESIGN.md
+  section 7, to 1e-6), so planning it would give the same circle. ``path.center_m`` shifts it.
+- ``"orbit"``: the ``[towplane]`` nominal orbit (``airspeed_m_s``, ``orbit_radius_m``) about
+  ``path.center_m``; the cable starts in the equilibrium of that orbit with the smallest drogue
+  radius (:func:`cosim.physics.equilibrium.solve_orbit`, calm air).
+- ``"transition"`` and ``"equilibrium_transition"``: the flatness planner's tow-point path
+  (:func:`cosim.app.plan_job.make_plan`: inverse, replay and limit check), flown in the
+  autopilot's path mode. An infeasible plan is flown anyway (the autopilot clips bank and
+  airspeed) unless ``strict``.
+- ``run_job(plan_dir=...)`` (``cosim run --plan DIR``) flies the plan folder of an earlier
+  ``cosim plan`` instead of planning again (:func:`read_plan_folder`).
 
-- ``"wind_orbit"``, and ``"circle"`` or ``"orbit"`` in wind: a periodic towplane path
-  (:mod:`cosim.app.wind_plan`): the optimised wind orbit, or the plain orbit timed by
-  ``path.timing``. The cable starts in the periodic steady state of that path (prescribed
-  motion), not in the calm equilibrium, so the run is settled from its first revolution; the
-  summary reports the drift of the drogue's mean position per revolution and the flown excursion
-  against the prescribed-motion prediction. The JSBSim towplane flies an airspeed-held orbit in
-  the autopilot's orbit mode and every other periodic path in its path mode.
+**Start-up in the coupled equilibrium.** The JSBSim towplane is trimmed so that its *tow hitch*
+(not its CG) is at the tow point of the start state with that state's velocity
+(:func:`cosim.flight.trim.initialize_tow_point_orbit`), at the tow force of the cable hanging
+there; the cable starts in that state (the equilibrium, or the plan's own first state) hanging
+from the trimmed hitch, with its velocities and the tow point's acceleration. The autopilot is
+designed at that operating point (:func:`cosim.flight.autopilot_design.design_at`) and guides the
+hitch. A steady orbit is steady from t = 0.
 
-Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"``
-(the tow point moved exactly along the orbit or path: the cable-only check). ``"auto"`` uses
-JSBSim when the autopilot is available.
+**In wind** (``"wind_orbit"``, and ``"circle"`` or ``"orbit"`` in wind) the towplane flies a
+periodic path (:mod:`cosim.app.wind_plan`): the optimised wind orbit, or the plain orbit timed by
+``path.timing``. The cable starts in the periodic steady state of that path (prescribed motion),
+not in the calm equilibrium, so the run is settled from its first revolution; the summary reports
+the drift of the drogue's mean position per revolution and the flown excursion against the
+prescribed-motion prediction. The JSBSim towplane is trimmed on the path's first turn and flies
+the path, whatever its timing, in the autopilot's path mode (in the orbit mode an airspeed-held
+orbit falls behind its prescribed timing by about 20 m per revolution, and the cable leaves the
+periodic state computed for it).
+
+Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"`` (the
+tow point moved exactly along the orbit or the plan: the cable-only check). ``"auto"`` is JSBSim.
+
+Files: ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, the figures, and the plan flown
+(``towplane_path.csv``, ``drogue_path.csv``; for an orbit, one revolution of its equilibrium).
+The summary reports the tow point's tracking against the plan (along-track, cross-track,
+vertical) and the drogue's deviation from its planned path, and flags a drogue circle that has
+not settled or is poorly fitted.
 
 Exit codes: 0 for a completed run; 1 for a run that stopped early (slack cable, NaN, stall,
 ground contact, autopilot saturation). A stopped run still writes every file, with the data up
@@ -38,9 +51,10 @@ to the stop, and its ``status`` and ``message`` in ``summary.json``.
 
 from __future__ import annotations
 
+import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +63,7 @@ import numpy as np
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand, WindOrbitCommand
 from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
-from cosim.app.plots import plot_run
+from cosim.app.plots import RunFigureContext, plot_run
 from cosim.app.progress import Progress, log
 from cosim.app.resources import check_resources
 from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
@@ -65,15 +79,21 @@ from cosim.app.wind_plan import (
 )
 from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
 from cosim.coupling.loop import CoSimulation, RunResult
-from cosim.coupling.runlog import RunLog
+from cosim.coupling.metrics import orbit_tracking, path_tracking
+from cosim.coupling.runlog import RunLog, read_table, write_table
 from cosim.coupling.status import RunStatus
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
+from cosim.flight.autopilot_design import design_at
+from cosim.flight.design_point import BASELINE, OperatingPoint
 from cosim.flight.towplane import Towplane
+from cosim.flight.trim import PRIMING_FRAMES
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
+from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.limits import limits_from_scenario
 from cosim.planning.orbit_limits import orbit_limits
+from cosim.planning.planned_path import PlannedPath
 from cosim.planning.wind_orbit import CircleGeometry
 
 #: Metrics copied into the payload and summary.json, in this order.
@@ -82,6 +102,7 @@ SUMMARY_KEYS = (
     "message",
     "drogue_radius_m",
     "drogue_center_m",
+    "drogue_circle",
     "drogue_altitude_excursion_m",
     "drogue_mean_altitude_m",
     "drogue_fit_rms_m",
@@ -92,12 +113,69 @@ SUMMARY_KEYS = (
     "max_bank_deg",
     "min_airspeed_m_s",
     "max_airspeed_m_s",
+    "initial_tension_N",
     "max_tension_N",
     "realtime_factor",
     "wall_time_s",
     "duration_s",
     "steps",
 )
+
+#: Sample interval of the equilibrium written as an orbit run's plan files [s].
+ORBIT_PLAN_DT_S = 0.05
+
+
+@dataclass(frozen=True)
+class StartState:
+    """The tow point and the cable at the start of a run (ENU).
+
+    Attributes
+    ----------
+    tow_position_m, tow_velocity_m_s, tow_acceleration_m_s2 : numpy.ndarray (3,)
+    positions_m, velocities_m_s : numpy.ndarray (n, 3)
+        Nodes 1..n.
+    tow_force_N : numpy.ndarray (3,)
+        The cable's pull on the towplane in this state, -tau_1 t_1.
+    center_m : tuple of float
+        The centre of the tow point's turn (its orbit's centre, or its centre of curvature).
+    turn_rate_rad_s : float
+        The tow point's rate of turn about +z.
+    """
+
+    tow_position_m: np.ndarray
+    tow_velocity_m_s: np.ndarray
+    tow_acceleration_m_s2: np.ndarray
+    positions_m: np.ndarray
+    velocities_m_s: np.ndarray
+    tow_force_N: np.ndarray
+    center_m: tuple[float, float]
+    turn_rate_rad_s: float
+
+    @property
+    def azimuth_rad(self) -> float:
+        """The tow point's angle about the centre, from east towards north."""
+        return math.atan2(
+            self.tow_position_m[1] - self.center_m[1], self.tow_position_m[0] - self.center_m[0]
+        )
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Horizontal distance of the tow point from the centre."""
+        return math.hypot(
+            self.tow_position_m[0] - self.center_m[0], self.tow_position_m[1] - self.center_m[1]
+        )
+
+    def operating_point(self) -> OperatingPoint:
+        """The autopilot's design point of this state (:class:`cosim.flight.design_point.OperatingPoint`)."""
+        return OperatingPoint.of_tow_point(
+            self.tow_position_m, self.tow_velocity_m_s, self.tow_force_N, self.center_m
+        )
+
+
+def tow_force(tow_position_m: np.ndarray, first_node_m: np.ndarray, tension_N: float) -> np.ndarray:
+    """The cable's pull on the towplane: the top link's tension along the link, towards its first node."""
+    down = np.asarray(first_node_m, float) - np.asarray(tow_position_m, float)
+    return tension_N * down / np.linalg.norm(down)
 
 
 @dataclass
@@ -107,7 +185,9 @@ class OrbitPlan:
     Attributes
     ----------
     geometry : OrbitGeometry
+        The tow point's orbit.
     airspeed_m_s : float
+        The tow point's speed on it (calm air).
     direction : int
         +1 counter-clockwise, -1 clockwise.
     equilibrium : cosim.physics.equilibrium.RelativeEquilibrium
@@ -122,46 +202,95 @@ class OrbitPlan:
     equilibrium: Any
     source: str
 
-    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Orbit phase of the tow point and the cable state at t = 0 (ENU, centre applied)."""
-        top_p, top_v, _, q, v = self.equilibrium.inertial_state(0.0)
-        shift = np.array([self.geometry.center_m[0], self.geometry.center_m[1], 0.0])
+    def initial_state(self) -> StartState:
+        """The equilibrium at t = 0, centre applied, lifted to a tilted orbit's altitude there."""
+        top_p, top_v, top_a, q, v = self.equilibrium.inertial_state(0.0)
+        center = self.geometry.center_m
         phase = math.atan2(top_p[1], top_p[0])
-        lift = np.array(
-            [0.0, 0.0, self.geometry.point(phase)[0][2] - top_p[2]]
-        )  # tilted orbit's altitude here
-        return phase, top_p + shift + lift, top_v, q + shift + lift, v
+        shift = np.array([center[0], center[1], self.geometry.point(phase)[0][2] - top_p[2]])
+        return StartState(
+            tow_position_m=top_p + shift,
+            tow_velocity_m_s=top_v,
+            tow_acceleration_m_s2=top_a,
+            positions_m=q + shift,
+            velocities_m_s=v,
+            tow_force_N=tow_force(top_p, q[0], self.equilibrium.top_tension_N),
+            center_m=(float(center[0]), float(center[1])),
+            turn_rate_rad_s=float(self.equilibrium.omega_rad_s),
+        )
+
+    def planned_path(self) -> PlannedPath:
+        """One revolution of the equilibrium (the tow point's circle, the drogue's, the force).
+
+        A tilted orbit's altitude schedule is not in it (the equilibrium is level).
+        """
+        sol = self.equilibrium
+        period = abs(sol.period_s)
+        steps = max(8, int(round(period / ORBIT_PLAN_DT_S)))
+        t = np.arange(steps) * (period / steps)
+        center = self.geometry.center_m
+        shift = np.array([center[0], center[1], 0.0])
+        rows = [sol.inertial_state(float(ti)) for ti in t]
+        p = np.array([r[0] for r in rows]) + shift
+        f = np.array([tow_force(r[0], r[3][0], sol.top_tension_N) for r in rows])
+        q0, v0 = rows[0][3] + shift, rows[0][4]
+        return PlannedPath(
+            time_s=t,
+            tow_position_m=p,
+            tow_velocity_m_s=np.array([r[1] for r in rows]),
+            tow_acceleration_m_s2=np.array([r[2] for r in rows]),
+            force_on_towplane_N=f,
+            top_tension_N=np.full(len(t), sol.top_tension_N),
+            drogue_m=np.array([r[3][-1] for r in rows]) + shift,
+            initial_positions_m=np.vstack([p[:1], q0]),
+            initial_velocities_m_s=np.vstack([rows[0][1][None, :], v0]),
+            period_s=period,
+        )
 
 
 @dataclass
 class PathPlan:
-    """A flatness plan to fly (path kinds ``transition`` and ``equilibrium_transition``).
+    """A tow-point path to fly (a flatness plan, or a plan folder read back).
 
     Attributes
     ----------
-    plan : cosim.app.plan_job.Plan
-        The inverse, its replay and the towplane limit check.
+    path : cosim.planning.planned_path.PlannedPath
+        The tow point's motion, the planned drogue path and the initial cable state.
     direction : int
         +1 counter-clockwise, -1 clockwise.
     source : str
         How the path was made.
+    plan : cosim.app.plan_job.Plan or None
+        The inverse, its replay and the limit check, when planned in this run.
+    summary : dict or None
+        The plan's own report (``plan.json``).
     """
 
-    plan: Any
+    path: PlannedPath
     direction: int
     source: str
+    plan: Any = None
+    summary: dict | None = None
 
-    @property
-    def trajectory(self):
-        """The :class:`cosim.planning.flatness.FlatnessTrajectory`."""
-        return self.plan.trajectory
-
-    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Orbit phase of the tow point and the cable state (nodes 1..n) at the plan's first time."""
-        traj = self.trajectory
-        top_p, top_v = traj.tow_position_m[0], traj.tow_velocity_m_s[0]
-        q, v = traj.positions_m[0, 1:], traj.velocities_m_s[0, 1:]
-        return math.atan2(top_p[1], top_p[0]), top_p.copy(), top_v.copy(), q.copy(), v.copy()
+    def initial_state(self) -> StartState:
+        """The plan's first state; the centre and rate of the tow point's turn from its curvature."""
+        path = self.path
+        p, v, a = path.tow_position_m[0], path.tow_velocity_m_s[0], path.tow_acceleration_m_s2[0]
+        speed2 = float(v[0] ** 2 + v[1] ** 2)
+        rate = float(v[0] * a[1] - v[1] * a[0]) / speed2
+        if abs(rate) < 1e-6:
+            rate = math.copysign(1e-6, rate if rate else self.direction)  # nearly straight: a wide turn
+        center = (float(p[0] - v[1] / rate), float(p[1] + v[0] / rate))
+        return StartState(
+            tow_position_m=p.copy(),
+            tow_velocity_m_s=v.copy(),
+            tow_acceleration_m_s2=a.copy(),
+            positions_m=path.initial_positions_m[1:].copy(),
+            velocities_m_s=path.initial_velocities_m_s[1:].copy(),
+            tow_force_N=path.force_on_towplane_N[0].copy(),
+            center_m=center,
+            turn_rate_rad_s=rate,
+        )
 
 
 def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
@@ -175,7 +304,59 @@ def plan_path(scenario: Scenario, *, strict: bool = False) -> PathPlan:
     source = (
         f"flatness plan of the drogue {scenario.path.kind} (replay error {plan.replay.error_max_m:.2g} m)"
     )
-    return PathPlan(plan, scenario.towplane.direction, source)
+    return PathPlan(
+        plan.trajectory.planned_path(),
+        scenario.towplane.direction,
+        source,
+        plan,
+        plan_summary(scenario, plan),
+    )
+
+
+#: The files of a plan folder that ``cosim run --plan`` reads.
+PLAN_FILES = ("towplane_path.csv", "drogue_path.csv", "initial_cable.csv", "plan.json")
+
+
+def read_plan_folder(scenario: Scenario, directory: Path, *, strict: bool = False) -> PathPlan:
+    """The plan a ``cosim plan`` wrote into `directory`, checked against the scenario's cable.
+
+    Raises
+    ------
+    InputError
+        A missing or unreadable file, a column missing, a cable with another number of links
+        than the scenario's, or (under `strict`) a plan reported infeasible.
+    """
+    directory = Path(directory)
+    for name in PLAN_FILES:
+        if not (directory / name).is_file():
+            raise InputError(f"--plan {directory}: no {name} (a folder written by `cosim plan`)")
+    try:
+        summary = json.loads((directory / "plan.json").read_text())
+        inverse = summary.get("inverse", {})
+        period = None
+        if inverse.get("periodic"):
+            period = float(inverse["t_end_s"]) - float(inverse["t_start_s"]) + float(inverse["dt_s"])
+        tables = {name: read_table(directory / f"{name}.csv") for name in ("towplane_path", "drogue_path",
+                                                                             "initial_cable")}  # fmt: skip
+        path = PlannedPath.from_tables(
+            tables["towplane_path"], tables["drogue_path"], tables["initial_cable"], period
+        )
+    except KeyError as exc:
+        raise InputError(f"--plan {directory}: missing column or key {exc}") from None
+    except (ValueError, json.JSONDecodeError) as exc:
+        raise InputError(f"--plan {directory}: {exc}") from None
+    if path.links != scenario.cable.links:
+        raise InputError(
+            f"--plan {directory}: the plan's cable has {path.links} links, "
+            f"the scenario's {scenario.cable.links}"
+        )
+    if summary.get("status") == "infeasible":
+        violated = ", ".join(summary.get("violated_limits", []))
+        line = f"plan {directory} is reported infeasible (violated: {violated})"
+        if strict:
+            raise InfeasibleError(line)
+        log(f"warning: flying an infeasible {line}")
+    return PathPlan(path, scenario.towplane.direction, f"plan folder {directory}", summary=summary)
 
 
 def plan_orbit(scenario: Scenario) -> OrbitPlan:
@@ -206,8 +387,14 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
 
 
-def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | PathPlan | PeriodicPlan:
-    """A flatness plan for transitions, a periodic path in wind, else the constant orbit (see above)."""
+#: Any plan ``cosim run`` flies.
+RunPlan = OrbitPlan | PathPlan | PeriodicPlan
+
+
+def choose_plan(scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None) -> RunPlan:
+    """A plan folder if given, a flatness plan for transitions, a periodic path in wind, else the orbit."""
+    if plan_dir is not None:
+        return read_plan_folder(scenario, plan_dir, strict=strict)
     if scenario.path.kind in PLANNED_KINDS:
         return plan_path(scenario, strict=strict)
     if isinstance(scenario.path, WindOrbitCommand):
@@ -224,18 +411,18 @@ def choose_plan(scenario: Scenario, *, strict: bool = False) -> OrbitPlan | Path
 
 def build_simulation(
     scenario: Scenario,
-    plan: OrbitPlan | PathPlan | None = None,
+    plan: RunPlan | None = None,
     *,
     host: str = "auto",
     force_lag: str = "compensate",
     strict: bool = False,
-) -> tuple[CoSimulation, OrbitPlan | PathPlan]:
-    """The host, the cable and the coupling, initialised at t = 0.
+) -> tuple[CoSimulation, RunPlan]:
+    """The host, the cable and the coupling, initialised at t = 0 in the coupled start state.
 
     Parameters
     ----------
     scenario : Scenario
-    plan : OrbitPlan or PathPlan, optional
+    plan : OrbitPlan, PathPlan or PeriodicPlan, optional
         Default :func:`choose_plan`.
     host : {"auto", "jsbsim", "prescribed"}
     force_lag : {"compensate", "ignore"}
@@ -255,48 +442,35 @@ def build_simulation(
     _warm_up_kernels(scenario)
     sim = scenario.simulation
     wind = scenario.environment.wind
-    phase, top_p, top_v, q, v = plan.initial_state()
+    start = _periodic_start(scenario, plan) if isinstance(plan, PeriodicPlan) else plan.initial_state()
+    q, v = start.positions_m, start.velocities_m_s
     cable = scenario.cable_model()
-    if isinstance(plan, PathPlan | PeriodicPlan):
-        if host == "prescribed":
-            motion, t0 = _plan_motion(plan)
-            the_host = TrajectoryHost(motion, sim.dt_s, time_s=t0, wind=wind)
-        elif isinstance(plan, PeriodicPlan) and plan.timing == "airspeed":
-            g = plan.geometry
-            geometry = OrbitGeometry(
-                g.radius_m, g.altitude_m, g.center_m, g.tilt_amplitude_m, g.tilt_phase_rad
-            )
-            the_host = _jsbsim_host(
-                scenario, geometry, plan.airspeed_m_s, plan.direction, phase, top_p, plan.initial_tow_force_N
-            )
-        else:
-            the_host = _jsbsim_path_host(scenario, plan)
-        if host != "prescribed":
-            hitch, _, _ = the_host.hitch_state()
-            q = q + (hitch - top_p)  # hang the cable from the hitch actually trimmed
-    elif host == "prescribed":
+    if host == "jsbsim":
+        the_host = _jsbsim_host(scenario, plan, start)
+        hitch, _, _ = the_host.hitch_state()
+        q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
+    elif isinstance(plan, PeriodicPlan):
+        the_host = TrajectoryHost(plan.motion, sim.dt_s, time_s=0.0, wind=wind)
+    elif isinstance(plan, PathPlan):
+        path = plan.path
+        motion = HermiteTrajectory(
+            path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2, path.period_s
+        )
+        the_host = TrajectoryHost(motion, sim.dt_s, time_s=float(path.time_s[0]), wind=wind)
+    else:
         the_host = PrescribedHost(
             plan.geometry,
             plan.airspeed_m_s,
             sim.dt_s,
             direction=plan.direction,
-            phase_rad=phase,
+            phase_rad=start.azimuth_rad,
             speed_mode="ground" if wind.is_calm else "airspeed",
             wind=wind,
         )
-    else:
-        # The force of the equilibrium cable on the tow point: -tau_1 t_1.
-        up = top_p - q[0]
-        force = -plan.equilibrium.top_tension_N * up / np.linalg.norm(up)
-        the_host = _jsbsim_host(
-            scenario, plan.geometry, plan.airspeed_m_s, plan.direction, phase, top_p, force
-        )
-        hitch, _, _ = the_host.hitch_state()
-        q = q + (hitch - top_p)  # hang the equilibrium shape from the hitch actually trimmed
     co = CoSimulation(
         the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
     )
-    co.initialize(q, v)
+    co.initialize(q, v, tow_acceleration=start.tow_acceleration_m_s2)
     return co, plan
 
 
@@ -311,156 +485,109 @@ def _warm_up_kernels(scenario: Scenario) -> None:
     model.step(0.01, 0.01, top, np.zeros(3))
 
 
-def _plan_motion(plan: PathPlan | PeriodicPlan):
-    """The tow point's motion ``f(t) -> (p, v, a)`` of a plan and its start time."""
-    if isinstance(plan, PeriodicPlan):
-        return plan.motion, 0.0
-    return plan.trajectory.tow_motion(), float(plan.trajectory.time_s[0])
+def _periodic_start(scenario: Scenario, plan: PeriodicPlan) -> StartState:
+    """The start of a periodic wind path, its turn measured in the air.
 
-
-def _jsbsim_host(
-    scenario: Scenario,
-    geo: OrbitGeometry,
-    airspeed_m_s: float,
-    direction: int,
-    phase: float,
-    top_p: np.ndarray,
-    force: np.ndarray,
-):
-    """The JSBSim towplane trimmed on the orbit `geo` with the tow force `force`, in the orbit mode."""
-    tp_cfg = scenario.towplane
-    wind = scenario.environment.wind
-    towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    trim = towplane.initialize_orbit(
-        geo.radius_m,
-        airspeed_m_s,
-        float(top_p[2]),
-        phase,
-        tow_force_enu_N=force,
-        center_enu_m=geo.center_m,
-        direction=direction,
-        wind=None if wind.is_calm else wind,
-    )
-    if not trim.success:
-        log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
-    autopilot = Autopilot(
-        towplane,
-        max_bank_rad=tp_cfg.max_bank_rad,
-        min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
-        max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
-    )
-    autopilot.command_orbit(
-        radius_m=geo.radius_m,
-        airspeed_m_s=airspeed_m_s,
-        altitude_m=geo.altitude_m,
-        center_enu_m=geo.center_m,
-        direction=direction,
-        tilt_amplitude_m=geo.tilt_amplitude_m,
-        tilt_phase_rad=geo.tilt_phase_rad,
-    )
-    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
-
-
-def _cg_path(towplane, p: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """The CG path that puts the hitch on the tow-point path `p` (velocity `v`).
-
-    The CG leads the hitch along the velocity and sits above it: shift by the trimmed offset,
-    expressed along the path's direction of flight and the vertical.
+    The towplane is trimmed in a steady turn through the air at its airspeed (the trim's airspeed
+    is its turn rate times its radius), so the turn is the osculating circle of the tow point's
+    *air-relative* motion: airspeed |v - w|, rate a_n / |v - w| with a_n the horizontal
+    acceleration normal to the track (in a wind that varies with height only, the ground and the
+    air-relative acceleration of a level path are the same). The paths start where the wind
+    blows along the track (:func:`cosim.app.wind_plan.steady_start`), so the trimmed ground
+    velocity is the path's.
     """
-    cg, _ = towplane.cg_state()
-    hitch, hitch_v = towplane.hitch_state()
-    heading = hitch_v / np.linalg.norm(hitch_v)
-    ahead = float((cg - hitch) @ heading)
-    above = float(cg[2] - hitch[2])
-    unit_v = v / np.linalg.norm(v, axis=1)[:, None]
-    return p + ahead * unit_v + np.array([0.0, 0.0, above])
+    start = _path_plan(scenario, plan).initial_state()
+    p, v, a = start.tow_position_m, start.tow_velocity_m_s, start.tow_acceleration_m_s2
+    air = v - scenario.environment.wind.velocity(float(p[2]))
+    airspeed = float(np.hypot(air[0], air[1]))
+    rate = float(air[0] * a[1] - air[1] * a[0]) / airspeed**2
+    if abs(rate) < 1e-6:
+        rate = math.copysign(1e-6, rate if rate else plan.direction)
+    center = (float(p[0] - air[1] / rate), float(p[1] + air[0] / rate))
+    return replace(start, center_m=center, turn_rate_rad_s=rate)
 
 
-def _path_samples(scenario: Scenario, plan: PathPlan | PeriodicPlan):
-    """(t, p, v, a, initial tow force, period or None) of the tow-point path the autopilot follows."""
-    if isinstance(plan, PathPlan):
-        traj = plan.trajectory
-        t, p, v, a = traj.time_s, traj.tow_position_m, traj.tow_velocity_m_s, traj.tow_acceleration_m_s2
-        return t, p, v, a, traj.force_on_towplane_N[0], None
-    dt = scenario.simulation.plan_dt_s
-    if plan.switch_s is None:  # one period, repeated by the autopilot
-        steps = max(8, int(round(plan.period_s / dt)))
-        t = np.arange(steps) * (plan.period_s / steps)
-        period = plan.period_s
-    else:
-        t = np.arange(0.0, scenario.simulation.duration_s + plan.period_s, dt)
-        period = None
-    p, v, a = plan.motion(t)
-    return t, p, v, a, plan.initial_tow_force_N, period
+def _path_plan(scenario: Scenario, plan: PeriodicPlan) -> PathPlan:
+    """A periodic wind path as the tow-point path the autopilot follows (its :class:`PlannedPath`)."""
+    path = plan.planned_path(scenario.simulation.duration_s, scenario.simulation.plan_dt_s)
+    return PathPlan(path, plan.direction, plan.source)
 
 
-def _jsbsim_path_host(scenario: Scenario, plan: PathPlan | PeriodicPlan) -> JSBSimHost:
-    """The JSBSim towplane trimmed on the path's first turn and flown along it (the path mode)."""
+def _jsbsim_host(scenario: Scenario, plan: RunPlan, start: StartState) -> JSBSimHost:
+    """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
+
+    The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
+    the start's tow force; the autopilot is designed at that operating point and flies the orbit
+    (orbit mode) or the path (path mode: a flatness plan, a plan folder, every periodic wind path).
+    """
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
-    t, p, v, a, force0, period = _path_samples(scenario, plan)
-    air = v[0] - wind.velocity(p[0, 2])
-    speed = float(np.linalg.norm(air))
-    normal = a[0, :2] - (a[0, :2] @ v[0, :2]) * v[0, :2] / float(v[0, :2] @ v[0, :2])
-    lateral = float(np.linalg.norm(normal))
-    radius = float(np.linalg.norm(v[0, :2]) ** 2 / lateral) if lateral > 1e-9 else math.inf
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
-    # trim on the osculating circle of the path's start (its centre of curvature)
-    cx, cy = scenario.path.center_m if lateral <= 1e-9 else p[0, :2] + radius * normal / lateral
-    azimuth = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
-    trim = towplane.initialize_orbit(
-        radius, speed, float(p[0, 2]), azimuth, tow_force_enu_N=force0,
-        center_enu_m=(cx, cy), direction=plan.direction, wind=None if wind.is_calm else wind,
+    trim = towplane.initialize_tow_point_orbit(
+        start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
+        tow_force_enu_N=start.tow_force_N, center_enu_m=start.center_m, wind=None if wind.is_calm else wind,
+        prime_frames=PRIMING_FRAMES,
     )  # fmt: skip
     if not trim.success:
-        log(f"warning: towplane trim residual {trim.residual_norm:.3g} ({trim.message})")
-    cg_path = _cg_path(towplane, p, v)  # the plan is the hitch's path; the autopilot flies the CG
+        log(
+            f"warning: towplane trim residual {trim.trim.residual_norm:.3g} ({trim.trim.message}), "
+            f"hitch {trim.hitch_error_m:.3g} m off the tow point"
+        )
+    gains = _design_gains(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
     autopilot = Autopilot(
         towplane,
         max_bank_rad=tp_cfg.max_bank_rad,
         min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
+        gains=gains,
     )
-    autopilot.command_path(t, cg_path, v, a, period_s=period)
+    if isinstance(plan, PeriodicPlan):
+        plan = _path_plan(scenario, plan)
+    if isinstance(plan, PathPlan):
+        path = plan.path
+        autopilot.command_path(
+            path.time_s, path.tow_position_m, path.tow_velocity_m_s, path.tow_acceleration_m_s2,
+            period_s=path.period_s,
+        )  # fmt: skip
+    else:
+        geo = plan.geometry
+        autopilot.command_orbit(
+            radius_m=geo.radius_m,
+            # The CG's airspeed of the turn: the hitch's rate on the CG's circle (calm air: the trim's).
+            airspeed_m_s=abs(start.turn_rate_rad_s) * trim.cg_radius_m,
+            altitude_m=geo.altitude_m,
+            center_enu_m=geo.center_m,
+            direction=plan.direction,
+            tilt_amplitude_m=geo.tilt_amplitude_m,
+            tilt_phase_rad=geo.tilt_phase_rad,
+        )
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
-def plan_comparison(log, plan: PathPlan) -> dict[str, float]:
-    """The flown drogue and hitch against the plan's prediction, at the log's times (inside the plan)."""
-    traj = plan.trajectory
-    t = log.column("t_s")
-    inside = (t >= traj.time_s[0]) & (t <= traj.time_s[-1])
-    if not np.any(inside):
-        return {}
-    t = t[inside]
-
-    def deviation(prefix: str, planned: np.ndarray) -> np.ndarray:
-        flown = np.stack([log.column(f"{prefix}{axis}_m")[inside] for axis in "xyz"], axis=1)
-        want = np.stack([np.interp(t, traj.time_s, planned[:, i]) for i in range(3)], axis=1)
-        return np.linalg.norm(flown - want, axis=1)
-
-    drogue = deviation("drogue_", traj.drogue_m)
-    hitch = deviation("hitch_", traj.tow_position_m)
-    return {
-        "drogue_deviation_max_m": float(drogue.max()),
-        "drogue_deviation_rms_m": float(np.sqrt(np.mean(drogue**2))),
-        "drogue_deviation_final_m": float(drogue[-1]),
-        "hitch_deviation_max_m": float(hitch.max()),
-        "hitch_deviation_rms_m": float(np.sqrt(np.mean(hitch**2))),
-    }
+def _design_gains(point: OperatingPoint, model: str, dt_s: float):
+    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there."""
+    try:
+        gains, _ = design_at(point, model, dt_s)
+    except RuntimeError as exc:
+        log(
+            f"warning: autopilot design at the start's operating point failed ({exc}); "
+            "using the baseline design"
+        )
+        gains, _ = design_at(BASELINE, model, dt_s)
+    return gains
 
 
 def run_scenario(
     scenario: Scenario,
     *,
     host: str = "auto",
-    plan: OrbitPlan | PathPlan | None = None,
+    plan: RunPlan | None = None,
     duration_s: float | None = None,
     force_lag: str = "compensate",
     progress: Progress | None = None,
     strict: bool = False,
     log: RunLog | None = None,
-) -> tuple[RunResult, OrbitPlan | PathPlan]:
+) -> tuple[RunResult, RunPlan]:
     """Build and run the co-simulation of a scenario (no files written unless `log` streams them)."""
     co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
@@ -468,15 +595,19 @@ def run_scenario(
     return result, plan
 
 
-def orbit_limits_report(
-    scenario: Scenario, plan: OrbitPlan | PathPlan | PeriodicPlan, *, strict: bool = False
-):
-    """The towplane limits of a constant orbit or a periodic path, checked before flying.
+def flown_plan(scenario: Scenario, plan: RunPlan) -> PlannedPath:
+    """The plan a run is measured against: the path, the periodic wind path, or the orbit's equilibrium."""
+    if isinstance(plan, PeriodicPlan):
+        return _path_plan(scenario, plan).path
+    return plan.path if isinstance(plan, PathPlan) else plan.planned_path()
 
-    None for a flatness plan (its plan reports its limits).
 
-    Under `strict` an orbit beyond a limit is refused (:class:`InfeasibleError`, exit code 2);
-    otherwise a warning names the limits exceeded and the run flies it.
+def orbit_limits_report(scenario: Scenario, plan: RunPlan, *, strict: bool = False):
+    """The towplane limits of a constant orbit or a periodic wind path, checked before flying.
+
+    None for a flatness plan (its plan reports its limits). Under `strict` an orbit beyond a limit
+    is refused (:class:`InfeasibleError`, exit code 2); otherwise a warning names the limits
+    exceeded and the run flies it.
     """
     if isinstance(plan, PeriodicPlan):
         report = periodic_limits(scenario, plan)
@@ -522,6 +653,7 @@ def run_job(
     progress: bool = True,
     host: str | None = None,
     plots: bool = True,
+    plan_dir: Path | None = None,
 ) -> JobResult:
     """Co-simulate a scenario and write ``timeseries.csv``, ``cable_shapes.csv``, ``summary.json``, plots.
 
@@ -544,6 +676,8 @@ def run_job(
         Default: the scenario's ``simulation.host``.
     plots : bool
         Draw the figures.
+    plan_dir : Path, optional
+        Fly the plan folder of an earlier ``cosim plan`` (``cosim run --plan DIR``).
 
     Returns
     -------
@@ -557,7 +691,7 @@ def run_job(
     directory = prepare_output(Path(output) if output is not None else default)
     head: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source, "host": _host_name(host)}
     try:
-        plan = choose_plan(scenario, strict=strict)
+        plan = choose_plan(scenario, strict=strict, plan_dir=plan_dir)
         limits = orbit_limits_report(scenario, plan, strict=strict)
     except KeyboardInterrupt:
         payload = {**head, "status": RunStatus.INTERRUPTED, "message": "interrupted while planning"}
@@ -590,30 +724,38 @@ def run_job(
         record.close()
         bar.close()
     metrics = result.metrics(settle_s=sim.settle_s)
+    planned = flown_plan(scenario, plan)
     files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}
-    if plots and len(result.log) >= 2:
-        for name, path in plot_run(result.log, directory, title=scenario.name).items():
-            files[name] = str(path)
+    files["towplane_path"] = str(write_table(directory / "towplane_path.csv", planned.towplane_table()))
+    files["drogue_path"] = str(write_table(directory / "drogue_path.csv", planned.drogue_table()))
     payload: dict[str, Any] = {"scenario": scenario.name, "source": scenario.source}
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = _host_name(host)
     if isinstance(plan, PathPlan):
-
-        predicted = plan_summary(scenario, plan.plan)
-        payload["plan"] = {
-            "source": plan.source,
-            **{k: predicted[k] for k in ("status", "replay_error_max_m", "request_deviation_max_m",
-                                         "airspeed_range_m_s", "bank_range_deg", "violated_limits")},
-        }  # fmt: skip
-        payload["closed_loop_vs_plan"] = plan_comparison(result.log, plan)
+        payload["plan"] = _plan_payload(plan)
+        tracking = path_tracking(result.log, plan.path)
     elif isinstance(plan, PeriodicPlan):
         payload.update(periodic_report(plan, result.log, metrics))
-        if plots:
-            files.update(periodic_plots(plan, result.log, payload, directory, scenario.name))
+        tracking = path_tracking(result.log, planned)
     else:
         payload["orbit"] = _orbit_payload(plan)
+        payload["orbit"]["flown"] = flown_orbit_equilibrium(scenario, result.log, metrics, plan)
+        tracking = orbit_tracking(result.log, plan.geometry, plan.equilibrium)
+    payload["tracking"] = tracking.summary()
     if limits is not None:
         payload["limits"] = _limits_payload(limits)
+    if plots and len(result.log) >= 2:
+        context = RunFigureContext(
+            planned=planned,
+            tracking=tracking,
+            max_bank_deg=math.degrees(scenario.towplane.max_bank_rad),
+            airspeed_limits_m_s=(scenario.towplane.min_airspeed_m_s, scenario.towplane.max_airspeed_m_s),
+            stop=None if result.completed else (float(result.log.column("t_s")[-1]), str(result.status)),
+        )
+        for name, path in plot_run(result.log, directory, title=scenario.name, context=context).items():
+            files[name] = str(path)
+        if isinstance(plan, PeriodicPlan):
+            files.update(periodic_plots(plan, result.log, payload, directory, scenario.name))
     payload["files"] = files
     write_json(directory / "summary.json", payload)
     files["summary"] = str(directory / "summary.json")
@@ -622,6 +764,50 @@ def run_job(
     else:
         exit_code = 0 if result.completed else 1
     return JobResult(payload, _summary_text(payload, directory), exit_code)
+
+
+def flown_orbit_equilibrium(scenario: Scenario, log, metrics: dict, plan: OrbitPlan) -> dict[str, Any]:
+    """The lumped equilibrium of the tow-point orbit actually flown, against the drogue flown.
+
+    The orbit flown is the circle fitted to the tow point over the metrics' window, at the tow
+    point's mean speed and altitude there (calm air only: in wind there is no such equilibrium).
+    Of that orbit's equilibria the one nearest the planned drogue radius is reported.
+    """
+    if not scenario.environment.wind.is_calm or not metrics.get("revolutions"):
+        return {}
+    t = log.column("t_s")
+    start, end = metrics["window_s"]
+    mask = (t >= start) & (t <= end)
+    speed = float(np.mean(np.hypot(log.column("hitch_vx_m_s")[mask], log.column("hitch_vy_m_s")[mask])))
+    altitude = float(np.mean(log.column("hitch_z_m")[mask]))
+    radius = float(metrics["towplane_radius_m"])
+    solutions = eq.solve_orbit(calm_cable_model(scenario), speed, radius, altitude, kind="lumped")
+    if not solutions:
+        return {"radius_m": radius, "speed_m_s": speed, "altitude_m": altitude}
+    nearest = min(solutions, key=lambda e: abs(e.drogue_radius_m - plan.equilibrium.drogue_radius_m))
+    flown = metrics.get("drogue_radius_m", math.nan)
+    return {
+        "radius_m": radius,
+        "speed_m_s": speed,
+        "altitude_m": altitude,
+        "equilibrium_drogue_radius_m": nearest.drogue_radius_m,
+        "drogue_radius_minus_equilibrium_m": flown - nearest.drogue_radius_m,
+    }
+
+
+def _plan_payload(plan: PathPlan) -> dict[str, Any]:
+    out: dict[str, Any] = {"source": plan.source, "periodic": plan.path.period_s is not None}
+    if plan.summary is not None:
+        keys = (
+            "status",
+            "replay_error_max_m",
+            "request_deviation_max_m",
+            "airspeed_range_m_s",
+            "bank_range_deg",
+            "violated_limits",
+        )
+        out.update({k: plan.summary[k] for k in keys if k in plan.summary})
+    return out
 
 
 #: Exit code of an interrupted run (128 + SIGINT).
@@ -657,6 +843,7 @@ def _orbit_payload(plan: OrbitPlan) -> dict[str, Any]:
         "airspeed_m_s": plan.airspeed_m_s,
         "direction": "ccw" if plan.direction > 0 else "cw",
         "equilibrium_drogue_radius_m": plan.equilibrium.drogue_radius_m,
+        "equilibrium_drogue_altitude_m": plan.equilibrium.drogue_altitude_m,
         "equilibrium_top_tension_N": plan.equilibrium.top_tension_N,
     }
 
@@ -666,38 +853,67 @@ def _host_name(host: str) -> str:
 
 
 def _summary_text(p: dict[str, Any], directory: Path) -> str:
+    tr = p["tracking"]
     if "settled" in p:
         s, f = p["settled"], p["flown_vs_prediction"]
+        tow = tr["tow_point"]
         towplane = (
             f"  towplane path       {p['path']['source']}; host {p['host']}\n"
+            f"  tow point vs plan   rms {tow['rms_m']:.2f} m, max {tow['max_m']:.2f} m\n"
             f"  settled             the drogue's mean position drifts {s['first_drift_m']:.3f} m in the "
             f"first revolution, at most {s['max_drift_m']:.3f} m per revolution\n"
             f"  flown vs predicted  drogue excursion {f['drogue_excursion_flown_m']:.1f} m flown, "
             f"{f['drogue_excursion_predicted_m']:.1f} m predicted (prescribed motion)"
         )
     elif "orbit" in p:
+        o = p["orbit"]
         towplane = (
-            f"  towplane orbit      {p['orbit']['radius_m']:.2f} m at {p['orbit']['airspeed_m_s']:.2f} m/s "
-            f"({p['orbit']['source']}; host {p['host']})"
+            f"  towplane orbit      {o['radius_m']:.2f} m at {o['airspeed_m_s']:.2f} m/s "
+            f"({o['source']}; host {p['host']})\n"
+            f"  tow point vs orbit  radial rms {tr['tow_point']['radial_rms_m']:.3f} m, "
+            f"max {tr['tow_point']['radial_max_m']:.3f} m; "
+            f"vertical max {tr['tow_point']['vertical_max_m']:.3f} m"
         )
+        flown = o.get("flown", {})
+        if "equilibrium_drogue_radius_m" in flown:
+            towplane += (
+                f"\n  orbit flown         {flown['radius_m']:.2f} m at {flown['speed_m_s']:.2f} m/s: its "
+                f"equilibrium drogue radius {flown['equilibrium_drogue_radius_m']:.3f} m"
+            )
     else:
-        c = p["closed_loop_vs_plan"]
+        tow, drogue = tr["tow_point"], tr["drogue"]
         towplane = (
             f"  towplane path       {p['plan']['source']}; host {p['host']}\n"
-            f"  flown vs plan       drogue max {c.get('drogue_deviation_max_m', math.nan):.2f} m, "
-            f"rms {c.get('drogue_deviation_rms_m', math.nan):.2f} m; "
-            f"hitch max {c.get('hitch_deviation_max_m', math.nan):.2f} m"
+            f"  tow point vs plan   rms {tow['rms_m']:.2f} m, max {tow['max_m']:.2f} m (along rms "
+            f"{tow['along_track_rms_m']:.2f}, cross {tow['cross_track_rms_m']:.2f}, vertical "
+            f"{tow['vertical_rms_m']:.2f} m)\n"
+            f"  drogue vs plan      rms {drogue['rms_m']:.2f} m, max {drogue['max_m']:.2f} m"
         )
+    circle = p.get("drogue_circle", {})
+    status = circle.get("status", "settled")
+    where = f"over {p['revolutions']} revolution(s)"
+    if status == "poor_fit":
+        radius_line = (
+            f"  drogue circle       poor fit, no radius: residual {circle.get('fit_rms_m', math.nan):.3g} m "
+            f"{where}"
+        )
+    else:
+        radius_line = (
+            f"  drogue radius       {p['drogue_radius_m']:.3f} m about ({p['drogue_center_m'][0]:.2f}, "
+            f"{p['drogue_center_m'][1]:.2f}) m {where}"
+        )
+        if status != "settled":
+            radius_line += f"\n  drogue circle       NOT SETTLED: {circle.get('reason', status)}"
     lines = [
         f"cosim run {p['scenario']}: {p['status']}" + (f" ({p['message']})" if p.get("message") else ""),
         towplane,
-        f"  drogue radius       {p['drogue_radius_m']:.3f} m about ({p['drogue_center_m'][0]:.2f}, "
-        f"{p['drogue_center_m'][1]:.2f}) m over {p['revolutions']} revolution(s)",
+        radius_line,
         f"  drogue altitude     {p['drogue_mean_altitude_m']:.1f} m, "
         f"excursion {p['drogue_altitude_excursion_m']:.3f} m",
         f"  max bank            {p['max_bank_deg']:.1f} deg; airspeed {p['min_airspeed_m_s']:.1f} .. "
         f"{p['max_airspeed_m_s']:.1f} m/s",
-        f"  max top tension     {p['max_tension_N']:.1f} N",
+        f"  top tension         {p['initial_tension_N']:.1f} N at the start, "
+        f"{p['max_tension_N']:.1f} N at most",
         f"  realtime factor     {p['realtime_factor']:.0f} x",
         f"  output              {directory}",
     ]

@@ -48,6 +48,7 @@ from cosim.planning import paths
 from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits, limits_from_scenario
 from cosim.planning.periodic_fit import fit_in_rising_wind
 from cosim.planning.periodic_state import FourierOrbit, PeriodicState, periodic_steady_state
+from cosim.planning.planned_path import PlannedPath
 from cosim.planning.wind_orbit import (
     CircleGeometry,
     SwitchedOrbit,
@@ -103,8 +104,7 @@ class PeriodicPlan:
     direction : int
         +1 counter-clockwise, -1 clockwise.
     timing : {"airspeed", "ground", "optimised"}
-        How the path is timed (the autopilot flies ``"airspeed"`` in its orbit mode, the others as
-        a time-parameterised path).
+        How the path is timed (the JSBSim autopilot flies each as a time-parameterised path).
     airspeed_m_s : float
         Nominal airspeed (the orbit mode's command).
     geometry : CircleGeometry
@@ -127,17 +127,43 @@ class PeriodicPlan:
     wind_orbit: WindOrbit | None = None
     switch_s: float | None = None
 
-    def initial_state(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Orbit phase of the tow point and the cable state (nodes 1..n) at t = 0."""
-        p, v, _ = self.motion(np.zeros(1))
-        cx, cy = self.geometry.center_m
-        phase = math.atan2(p[0, 1] - cy, p[0, 0] - cx)
-        return (
-            phase,
-            p[0].copy(),
-            v[0].copy(),
-            self.state.positions_m.copy(),
-            self.state.velocities_m_s.copy(),
+    def planned_path(self, duration_s: float, dt_s: float) -> PlannedPath:
+        """The path as a :class:`PlannedPath`: what the autopilot follows and the run is measured against.
+
+        Not switched: one period on the periodic state's own grid (``period_s`` set, so it repeats),
+        with the state's tow force and drogue. Switched: ``[0, duration_s + period_s]`` every `dt_s`;
+        the tow force and the drogue are those of the plain orbit's periodic state before the switch
+        and of the optimised orbit's after it (within the blend, the optimised one's: no prediction).
+        Node 0 of the initial cable is the tow point.
+        """
+        if self.switch_s is None:
+            t = self.state.time_s
+            p, v, a = self.motion(t)
+            force, drogue, period = self.state.tow_force_N, self.state.drogue_m, self.period_s
+        else:
+            t = np.arange(0.0, duration_s + self.period_s, dt_s)
+            p, v, a = self.motion(t)
+            after = self.wind_orbit.state
+            before = self.state
+            early = (t < self.switch_s)[:, None]
+            force = np.where(
+                early, _periodic_sample(before, t, "tow_force_N"), _periodic_sample(after, t, "tow_force_N")
+            )
+            drogue = np.where(
+                early, _periodic_sample(before, t, "drogue_m"), _periodic_sample(after, t, "drogue_m")
+            )
+            period = None
+        return PlannedPath(
+            time_s=t,
+            tow_position_m=p,
+            tow_velocity_m_s=v,
+            tow_acceleration_m_s2=a,
+            force_on_towplane_N=force,
+            top_tension_N=np.linalg.norm(force, axis=1),
+            drogue_m=drogue,
+            initial_positions_m=np.vstack([p[:1], self.state.positions_m]),
+            initial_velocities_m_s=np.vstack([v[:1], self.state.velocities_m_s]),
+            period_s=period,
         )
 
     @property
@@ -153,6 +179,16 @@ class PeriodicPlan:
             out["plain_ground_timed"] = self.wind_orbit.start_state.to_dict()
             out["optimised_fine_grid_excursion_m"] = self.wind_orbit.excursion_m
         return out
+
+
+def _periodic_sample(state: PeriodicState, t: np.ndarray, name: str) -> np.ndarray:
+    """A periodic state's record `name` (N, 3) at times `t`, wrapped by its period, linear between samples."""
+    period = state.orbit.period_s
+    grid = np.append(state.time_s, state.time_s[0] + period)
+    values = getattr(state, name)
+    values = np.vstack([values, values[:1]])
+    phase = state.time_s[0] + np.mod(np.asarray(t, float) - state.time_s[0], period)
+    return np.column_stack([np.interp(phase, grid, values[:, i]) for i in range(values.shape[1])])
 
 
 # --------------------------------------------------------------------------- plain orbits
@@ -212,10 +248,12 @@ def plain_plan(
     orbit = plain_orbit(geometry, airspeed_m_s, timing, scenario, direction=direction, phase_rad=phase)
     start = orbit(np.zeros(1))[0][0]
     state = settled_state(scenario, orbit, (q + (start - top_p), v))
+    state = state.advanced(scenario.cable_model(), steady_start(state, scenario.environment.wind))
     how = "airspeed held" if timing == "airspeed" else "constant angular rate (ground-timed)"
     return PeriodicPlan(
-        orbit, state, orbit.period_s, direction, timing, airspeed_m_s, geometry,
-        f"{source}, {how}, started in its periodic state (prescribed motion)",
+        state.orbit, state, orbit.period_s, direction, timing, airspeed_m_s, geometry,
+        f"{source}, {how}, started in its periodic state (prescribed motion) where it is nearest a steady "
+        "level turn with the wind along the track",
     )  # fmt: skip
 
 
@@ -346,13 +384,28 @@ def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[Wind
     return result, equilibrium
 
 
-def level_start(state: PeriodicState) -> int:
-    """The sample of a periodic path where it flies most nearly level (small climb and vertical acceleration).
+def steady_start(state: PeriodicState, wind: Any) -> int:
+    """The sample of a periodic path nearest a steady level turn with the wind along the track.
 
-    The towplane is trimmed in a level turn at the run's start, so the run starts there.
+    That is where the climb rate, the vertical acceleration, the along-track acceleration and the
+    wind across the track are smallest, and the airspeed is high (``v_z^2 + (a_z / 0.5)^2 +
+    (a_t / 0.5)^2 + (w_c / 0.5)^2 + ((V_max - V) / 5)^2``, a_t the horizontal acceleration along the
+    track, w_c the wind across it, V the airspeed: of the upwind and the downwind point of a
+    ground-timed circle, the upwind one, far from the stall). The towplane is
+    trimmed in a steady level turn through the air at the run's start, which flies the path's
+    ground velocity only where the wind is along the track; started there, the autopilot's start-up
+    transient (which the slow cable keeps for many revolutions) is least.
     """
-    _, v, a = state.orbit(state.time_s)
-    return int(np.argmin(v[:, 2] ** 2 + (a[:, 2] / 0.5) ** 2))
+    p, v, a = state.orbit(state.time_s)
+    speed = np.hypot(v[:, 0], v[:, 1])
+    speed = np.where(speed > 0, speed, 1.0)
+    along = (a[:, 0] * v[:, 0] + a[:, 1] * v[:, 1]) / speed
+    w = np.array([wind.velocity(float(z)) for z in p[:, 2]])
+    across = (w[:, 1] * v[:, 0] - w[:, 0] * v[:, 1]) / speed
+    airspeed = np.linalg.norm(v - w, axis=1)
+    slower = (airspeed.max() - airspeed) / 5.0
+    cost = v[:, 2] ** 2 + (a[:, 2] / 0.5) ** 2 + (along / 0.5) ** 2 + (across / 0.5) ** 2 + slower**2
+    return int(np.argmin(cost))
 
 
 def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
@@ -366,12 +419,15 @@ def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
     )
     excursion = f"drogue excursion {result.start_excursion_m:.1f} -> {result.excursion_m:.1f} m predicted"
     if command.start_s <= 0.0:
-        state = result.state.advanced(scenario.cable_model(), level_start(result.state))
+        state = result.state.advanced(
+            scenario.cable_model(), steady_start(result.state, scenario.environment.wind)
+        )
         return PeriodicPlan(
             state.orbit, state, result.orbit.period_s, tp.direction, "optimised",
             equilibrium.towplane_airspeed_m_s, geometry,
             f"optimised wind orbit ({command.objective}, {command.harmonics} harmonics; {excursion}), "
-            "started in its periodic state where it flies most nearly level",
+            "started in its periodic state where it is nearest a steady level turn with the wind along "
+            "the track",
             wind_orbit=result,
         )  # fmt: skip
     duration = command.duration_s or result.orbit.period_s

@@ -48,6 +48,7 @@ from cosim.physics.cable.forces import (
 )
 from cosim.physics.cable.kernels import quintic_basis_formula
 from cosim.physics.cable.stepping import link_cutoff_rad_s
+from cosim.planning.planned_path import PlannedPath
 
 _jit = numba.njit(cache=True)
 
@@ -515,34 +516,21 @@ class FlatnessTrajectory:
             self.time_s, self.tow_position_m, self.tow_velocity_m_s, self.tow_acceleration_m_s2
         )
 
+    def planned_path(self):
+        """The plan as a :class:`cosim.planning.planned_path.PlannedPath` (what ``cosim run`` flies)."""
+        return PlannedPath.from_trajectory(self)
+
     def towplane_table(self) -> dict[str, np.ndarray]:
         """Columns of ``towplane_path.csv``: time, tow point p, v, a, the tow force and top tension."""
-        p, v, a, f = (
-            self.tow_position_m,
-            self.tow_velocity_m_s,
-            self.tow_acceleration_m_s2,
-            self.force_on_towplane_N,
-        )
-        cols = {"t_s": self.time_s}
-        for name, arr, unit in (("", p, "m"), ("v", v, "m_s"), ("a", a, "m_s2"), ("f", f, "N")):
-            for i, axis in enumerate("xyz"):
-                cols[f"{name}{axis}_{unit}"] = arr[:, i]
-        cols["top_tension_N"] = self.top_tension_N
-        return cols
+        return self.planned_path().towplane_table()
 
     def drogue_table(self) -> dict[str, np.ndarray]:
         """Columns of ``drogue_path.csv``: the plan's drogue path."""
-        d = self.drogue_m
-        return {"t_s": self.time_s, "x_m": d[:, 0], "y_m": d[:, 1], "z_m": d[:, 2]}
+        return self.planned_path().drogue_table()
 
     def initial_cable_table(self) -> dict[str, np.ndarray]:
         """Columns of ``initial_cable.csv``: node index 0..n, position and velocity at the first time."""
-        q, v = self.positions_m[0], self.velocities_m_s[0]
-        return {
-            "node": np.arange(self.links + 1),
-            "x_m": q[:, 0], "y_m": q[:, 1], "z_m": q[:, 2],
-            "vx_m_s": v[:, 0], "vy_m_s": v[:, 1], "vz_m_s": v[:, 2],
-        }  # fmt: skip
+        return self.planned_path().initial_cable_table()
 
     def to_dict(self) -> dict:
         """Scalar facts for ``plan.json`` (replay figures are added by :mod:`cosim.planning.replay`)."""
@@ -573,17 +561,26 @@ class HermiteTrajectory:
 
     Calling it with times (k,) returns (p, v, a), each (k, 3): the form
     :meth:`cosim.physics.cable.CableModel.simulate` expects for prescribed top motion. Outside the
-    samples it holds the end interval's polynomial.
+    samples it holds the end interval's polynomial; with `period_s` the motion repeats instead
+    (time wraps modulo the period, and the last interval closes onto the first sample).
     """
 
-    def __init__(self, time_s: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray):
+    def __init__(
+        self, time_s: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray, period_s: float | None = None
+    ):
         self.t = np.asarray(time_s, float)
         self.data = np.stack([p, v, a], axis=1)  # (N, 3, 3)
+        self.period_s = period_s
+        if period_s is not None:
+            self.t = np.append(self.t, self.t[0] + period_s)
+            self.data = np.concatenate([self.data, self.data[:1]])
         self.calls = 0
 
     def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at times `t` (quintic Hermite)."""
         t = np.atleast_1d(np.asarray(t, float))
+        if self.period_s is not None:
+            t = self.t[0] + np.mod(t - self.t[0], self.period_s)
         self.calls += 1
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
         t0 = self.t[k]
