@@ -81,7 +81,7 @@ def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
 @pytest.mark.jsbsim
 def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum):
     from cosim.app.run_job import run_scenario
-    from cosim.app.wind_plan import PeriodicPlan
+    from cosim.app.wind_plan import PeriodicPlan, steady_start
     from cosim.coupling.metrics import revolution_drift
     from cosim.planning.wind_orbit import evaluate_wind_orbit
 
@@ -90,8 +90,11 @@ def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum)
         scenario.cable_model(), result.orbit, result.limits, start_state=result.start_state,
         initial=result.state, steps_per_period=640,
     )  # fmt: skip
+    # flown from where the path is nearest a steady level turn, as `cosim run` flies it
+    wind = scenario.environment.wind
+    state = settled.state.advanced(scenario.cable_model(), steady_start(settled.state, wind))
     geometry = CircleGeometry(178.5, 2500.0)
-    plan = PeriodicPlan(result.orbit, settled.state, result.orbit.period_s, 1, "optimised", 35.0, geometry,
+    plan = PeriodicPlan(state.orbit, state, result.orbit.period_s, 1, "optimised", 35.0, geometry,
                         "test: optimised wind orbit", wind_orbit=settled)  # fmt: skip
     revolutions = 6 if LONG else 3
     flown, _ = run_scenario(scenario, plan=plan, duration_s=revolutions * result.orbit.period_s)

@@ -54,7 +54,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -140,6 +140,8 @@ class StartState:
         The centre of the tow point's turn (its orbit's centre, or its centre of curvature).
     turn_rate_rad_s : float
         The tow point's rate of turn about +z.
+    wind_m_s : numpy.ndarray (3,)
+        The wind at the tow point (zero in calm air).
     """
 
     tow_position_m: np.ndarray
@@ -150,6 +152,7 @@ class StartState:
     tow_force_N: np.ndarray
     center_m: tuple[float, float]
     turn_rate_rad_s: float
+    wind_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def azimuth_rad(self) -> float:
@@ -166,9 +169,12 @@ class StartState:
         )
 
     def operating_point(self) -> OperatingPoint:
-        """The autopilot's design point of this state (:class:`cosim.flight.design_point.OperatingPoint`)."""
+        """The autopilot's design point of this state (:class:`cosim.flight.design_point.OperatingPoint`).
+
+        Its airspeed is the tow point's speed through the air (the velocity less `wind_m_s`).
+        """
         return OperatingPoint.of_tow_point(
-            self.tow_position_m, self.tow_velocity_m_s, self.tow_force_N, self.center_m
+            self.tow_position_m, self.tow_velocity_m_s - self.wind_m_s, self.tow_force_N, self.center_m
         )
 
 
@@ -488,23 +494,26 @@ def _warm_up_kernels(scenario: Scenario) -> None:
 def _periodic_start(scenario: Scenario, plan: PeriodicPlan) -> StartState:
     """The start of a periodic wind path, its turn measured in the air.
 
-    The towplane is trimmed in a steady turn through the air at its airspeed (the trim's airspeed
-    is its turn rate times its radius), so the turn is the osculating circle of the tow point's
-    *air-relative* motion: airspeed |v - w|, rate a_n / |v - w| with a_n the horizontal
-    acceleration normal to the track (in a wind that varies with height only, the ground and the
-    air-relative acceleration of a level path are the same). The paths start where the wind
-    blows along the track (:func:`cosim.app.wind_plan.steady_start`), so the trimmed ground
-    velocity is the path's.
+    The towplane is trimmed in a steady turn through the air (its airspeed the turn rate times
+    the radius) with its ground track along the tangent of that circle. So the circle's tangent
+    is the path's ground track, and its rate and radius are those of the tow point's
+    *air-relative* velocity v - w: rate (v - w) x a / |v - w|^2 (in a wind that varies with height
+    only, the ground and the air-relative acceleration of a level path are the same), radius
+    |v - w| / rate. The trimmed ground velocity is then the path's, whatever the wind's angle to
+    the track, and the autopilot is designed at the tow point's airspeed.
     """
     start = _path_plan(scenario, plan).initial_state()
     p, v, a = start.tow_position_m, start.tow_velocity_m_s, start.tow_acceleration_m_s2
-    air = v - scenario.environment.wind.velocity(float(p[2]))
-    airspeed = float(np.hypot(air[0], air[1]))
-    rate = float(air[0] * a[1] - air[1] * a[0]) / airspeed**2
+    wind = np.asarray(scenario.environment.wind.velocity(float(p[2])), float)
+    air = v - wind
+    rate = float(air[0] * a[1] - air[1] * a[0]) / float(air[0] ** 2 + air[1] ** 2)
     if abs(rate) < 1e-6:
         rate = math.copysign(1e-6, rate if rate else plan.direction)
-    center = (float(p[0] - air[1] / rate), float(p[1] + air[0] / rate))
-    return replace(start, center_m=center, turn_rate_rad_s=rate)
+    radius = float(np.hypot(air[0], air[1])) / abs(rate)
+    track = np.array([v[0], v[1]]) / float(np.hypot(v[0], v[1]))
+    left = np.array([-track[1], track[0]])
+    center = p[:2] + math.copysign(radius, rate) * left
+    return replace(start, center_m=(float(center[0]), float(center[1])), turn_rate_rad_s=rate, wind_m_s=wind)
 
 
 def _path_plan(scenario: Scenario, plan: PeriodicPlan) -> PathPlan:

@@ -253,7 +253,7 @@ def plain_plan(
     return PeriodicPlan(
         state.orbit, state, orbit.period_s, direction, timing, airspeed_m_s, geometry,
         f"{source}, {how}, started in its periodic state (prescribed motion) where it is nearest a steady "
-        "level turn with the wind along the track",
+        "level turn",
     )  # fmt: skip
 
 
@@ -385,26 +385,24 @@ def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[Wind
 
 
 def steady_start(state: PeriodicState, wind: Any) -> int:
-    """The sample of a periodic path nearest a steady level turn with the wind along the track.
+    """The sample of a periodic path nearest a steady level turn, at a high airspeed.
 
     That is where the climb rate, the vertical acceleration, the along-track acceleration and the
-    wind across the track are smallest, and the airspeed is high (``v_z^2 + (a_z / 0.5)^2 +
-    (a_t / 0.5)^2 + (w_c / 0.5)^2 + ((V_max - V) / 5)^2``, a_t the horizontal acceleration along the
+    wind across the track are smallest and the airspeed is high (``(v_z / 0.5)^2 + (a_z / 0.5)^2 +
+    (a_t / 0.5)^2 + (w_c / 2)^2 + ((V_max - V) / 5)^2``, a_t the horizontal acceleration along the
     track, w_c the wind across it, V the airspeed: of the upwind and the downwind point of a
-    ground-timed circle, the upwind one, far from the stall). The towplane is
-    trimmed in a steady level turn through the air at the run's start, which flies the path's
-    ground velocity only where the wind is along the track; started there, the autopilot's start-up
-    transient (which the slow cable keeps for many revolutions) is least.
+    ground-timed circle, the upwind one, far from the stall).
+    The towplane is trimmed in a steady level turn at the run's start; started there, the
+    autopilot's start-up transient (which the slow cable keeps for many revolutions) is least.
     """
     p, v, a = state.orbit(state.time_s)
     speed = np.hypot(v[:, 0], v[:, 1])
-    speed = np.where(speed > 0, speed, 1.0)
-    along = (a[:, 0] * v[:, 0] + a[:, 1] * v[:, 1]) / speed
+    along = (a[:, 0] * v[:, 0] + a[:, 1] * v[:, 1]) / np.where(speed > 0, speed, 1.0)
     w = np.array([wind.velocity(float(z)) for z in p[:, 2]])
-    across = (w[:, 1] * v[:, 0] - w[:, 0] * v[:, 1]) / speed
+    across = (w[:, 1] * v[:, 0] - w[:, 0] * v[:, 1]) / np.where(speed > 0, speed, 1.0)
     airspeed = np.linalg.norm(v - w, axis=1)
     slower = (airspeed.max() - airspeed) / 5.0
-    cost = v[:, 2] ** 2 + (a[:, 2] / 0.5) ** 2 + (along / 0.5) ** 2 + (across / 0.5) ** 2 + slower**2
+    cost = (v[:, 2] / 0.5) ** 2 + (a[:, 2] / 0.5) ** 2 + (along / 0.5) ** 2 + (across / 2.0) ** 2 + slower**2
     return int(np.argmin(cost))
 
 
@@ -426,8 +424,7 @@ def wind_orbit_plan(scenario: Scenario) -> PeriodicPlan:
             state.orbit, state, result.orbit.period_s, tp.direction, "optimised",
             equilibrium.towplane_airspeed_m_s, geometry,
             f"optimised wind orbit ({command.objective}, {command.harmonics} harmonics; {excursion}), "
-            "started in its periodic state where it is nearest a steady level turn with the wind along "
-            "the track",
+            "started in its periodic state where it is nearest a steady level turn",
             wind_orbit=result,
         )  # fmt: skip
     duration = command.duration_s or result.orbit.period_s
