@@ -142,14 +142,14 @@ def plot_wind_switch(log: Any, path: Path, switch: dict[str, float], title: str 
     c = log.column
     t = c("t_s")
     fig, (drogue, tow) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
-    drogue.plot(t, c("drogue_z_m"), lw=1.0, label="drogue (flown)")
+    drogue.plot(t, c("drogue_z_m"), lw=1.0, label="drogue (this run)")
     drogue.axvline(switch["switch_s"], color="k", ls="--", lw=1, label="optimised orbit switched on")
     drogue.set_ylabel("drogue altitude [m]")
     drogue.set_title(
-        f"excursion: plain {switch['plain_excursion_flown_m']:.0f} m flown "
-        f"({switch['plain_excursion_predicted_m']:.0f} m predicted), optimised "
-        f"{switch['optimised_excursion_flown_m']:.0f} m flown "
-        f"({switch['optimised_excursion_predicted_m']:.0f} m predicted)",
+        f"excursion: plain {switch['plain_excursion_flown_m']:.0f} m in this run "
+        f"({switch['plain_excursion_predicted_m']:.0f} m periodic state), optimised "
+        f"{switch['optimised_excursion_flown_m']:.0f} m in this run "
+        f"({switch['optimised_excursion_predicted_m']:.0f} m periodic state)",
         fontsize=10,
     )
     drogue.legend(fontsize=8)
