@@ -76,6 +76,8 @@ ALTITUDE_INTEGRAL_BLEED_S = 10.0
 #: Low-pass time constant [s] of the feed-forward roll and pitch rates (differences of the
 #: feed-forward attitude between frames).
 RATE_FILTER_S = 0.5
+#: Half-width [s] of the central differences of the planned thrust for the throttle's lead.
+LEAD_STEP_S = 0.25
 
 
 # ---------------------------------------------------------------------------------------------
@@ -226,6 +228,57 @@ class Autopilot:
         qbar = 0.5 * self._rho * airspeed * airspeed
         return qbar * self.gains.drag_area_m2 + self.gains.induced_drag_per_m2 * lift * lift / qbar
 
+    def _reference_flight(
+        self,
+        wx: float,
+        wy: float,
+        wz: float,
+        ax: float,
+        ay: float,
+        az: float,
+        nx: float,
+        ny: float,
+        speed_ratio2: float,
+        wex: float,
+        wey: float,
+        wez: float,
+        dx: float,
+        dy: float,
+        fx: float,
+        fy: float,
+        fz: float,
+        path_mode: bool,
+        orbit_speed_m_s: float,
+    ) -> tuple[float, ...]:
+        """The point-mass flight of the CG for a reference velocity and acceleration of the hitch.
+
+        The reference's acceleration normal to its track (left normal (nx, ny)) is taken at the
+        hitch's own speed along the track (`speed_ratio2`: that speed over the reference's,
+        squared; the curvature of the plan times that speed squared: a hitch running slow turns
+        no tighter than the plan). The CG's reference motion is the hitch's, shifted by the rigid
+        turn's kinematics for the offset (dx, dy) = hitch - CG; the point mass then gives the bank,
+        lift and pull the aircraft must make, and the thrust for that pull plus the polar's drag at
+        the reference airspeed (thrust linear in throttle and airspeed about the trim).
+
+        Returns
+        -------
+        tuple of float
+            turn rate, the CG's air velocity (3), its horizontal acceleration (2), the bank, lift and
+            thrust minus drag of :func:`point_mass_flight`, the reference airspeed, and the thrust's
+            change from the trim [N].
+        """
+        extra = (ax * nx + ay * ny) * (speed_ratio2 - 1.0)
+        ax, ay = ax + extra * nx, ay + extra * ny
+        vh2 = wx * wx + wy * wy or 1e-18
+        turn = (wx * ay - wy * ax) / vh2
+        vax, vay, vaz = wx + turn * dy - wex, wy - turn * dx - wey, wz - wez
+        acx, acy = ax + turn * turn * dx, ay + turn * turn * dy
+        mu, lift, along = point_mass_flight(acx, acy, az, vax, vay, vaz, fx, fy, fz, self._mass, self._g)
+        speed = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
+        thrust = along + self._drag(speed, lift) - self._thrust0
+        thrust -= self.gains.thrust_per_airspeed_N_s_m * (speed - self._airspeed0)
+        return (turn, vax, vay, vaz, acx, acy, mu, lift, along, speed, thrust)
+
     # ----- commands -----------------------------------------------------------------------------
     def command_orbit(
         self,
@@ -375,14 +428,25 @@ class Autopilot:
         wind = self._wind_update(alpha, beta, V, phi, theta, psi, cvx, cvy, cvz, dt)
         if self._mode == "orbit":
             ref = self._orbit_reference(hx, hy, hvx, hvy)
+            before = after = ref
             path_mode, speed = False, self._orbit_speed
         else:
+            before = self.path_reference(t - LEAD_STEP_S)
+            after = self.path_reference(t + LEAD_STEP_S)
             ref = self.path_reference(t)
             path_mode, speed = True, 0.0
-        return self.control_law(dt, inputs, ref, wind, path_mode, speed)
+        return self.control_law(dt, inputs, ref, wind, path_mode, speed, before, after)
 
     def control_law(
-        self, dt: float, inputs, reference, wind, path_mode: bool, orbit_speed_m_s: float
+        self,
+        dt: float,
+        inputs,
+        reference,
+        wind,
+        path_mode: bool,
+        orbit_speed_m_s: float,
+        before=None,
+        after=None,
     ) -> Controls:
         """The per-frame law: errors at the hitch, feed-forward, outer and inner loops, integrators.
 
@@ -400,6 +464,9 @@ class Autopilot:
             Close the along-track loop and take the reference airspeed from the reference velocity.
         orbit_speed_m_s : float
             Orbit mode: the commanded airspeed.
+        before, after : three sequences of 3 floats, optional
+            Path mode: the reference ``LEAD_STEP_S`` before and after (the throttle's lead over
+            the thrust's lags); default `reference` (no lead).
 
         Returns
         -------
@@ -410,6 +477,8 @@ class Autopilot:
         (rx, ry, rz), (wx, wy, wz), (ax, ay, az) = reference
         wex, wey, wez = wind
         fx, fy, fz = self._tow
+        before = reference if before is None else before
+        after = reference if after is None else after
         saturated = False
 
         # --- errors at the hitch, in the reference's horizontal track axes
@@ -427,17 +496,14 @@ class Autopilot:
         # running slow turns no tighter than the plan). The CG's reference motion is the hitch's,
         # shifted by the rigid turn's kinematics for the offset d = hitch - CG; the point mass
         # then gives the bank, lift and pull the aircraft must make.
+        ratio = 1.0
         if path_mode:
             s_t = hvx * tx + hvy * ty
-            a_n = ax * nx + ay * ny
-            extra = a_n * (s_t * s_t / (vh * vh) - 1.0)
-            ax, ay = ax + extra * nx, ay + extra * ny
-        turn = (wx * ay - wy * ax) / (vh * vh)
-        vax, vay, vaz = wx + turn * dy - wex, wy - turn * dx - wey, wz - wez
-        acx, acy = ax + turn * turn * dx, ay + turn * turn * dy
-        m, grav = self._mass, self._g
-        mu_ff, lift_ff, along_ff = point_mass_flight(acx, acy, az, vax, vay, vaz, fx, fy, fz, m, grav)
-        speed_ref = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
+            ratio = s_t * s_t / (vh * vh)
+        speed_o = orbit_speed_m_s
+        (turn, vax, vay, vaz, acx, acy, mu_ff, lift_ff, _, speed_ref, thrust) = self._reference_flight(
+            wx, wy, wz, ax, ay, az, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, path_mode, speed_o
+        )
         gamma_ref = math.asin(clip(vaz / speed_ref, -0.5, 0.5))
         # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
         # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
@@ -450,10 +516,22 @@ class Autopilot:
         bank_side = self._roll_bias + g.bank_per_side_N * side * self._lift0 / lift_ff
         bank_ff += bank_side
         theta_ff += self._pitch_bias
-        # the throttle for the thrust of that pull plus the polar's drag at the reference airspeed
-        # (thrust linear in throttle and airspeed about the trim)
-        thrust = along_ff + self._drag(speed_ref, lift_ff) - self._thrust0
-        thrust -= g.thrust_per_airspeed_N_s_m * (speed_ref - self._airspeed0)
+        # The throttle leads the thrust it asks for by the inverse of the thrust's two lags behind
+        # the throttle (engine and propeller speed, about 2 s in all): T + (t1 + t2) T' + t1 t2 T'',
+        # the derivatives from the plan's reference LEAD_STEP_S before and after (path mode).
+        if path_mode:
+            (wmx, wmy, wmz), (amx, amy, amz) = before[1], before[2]
+            (wpx, wpy, wpz), (apx, apy, apz) = after[1], after[2]
+            thrust_m = self._reference_flight(
+                wmx, wmy, wmz, amx, amy, amz, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, True, 0.0
+            )[10]
+            thrust_p = self._reference_flight(
+                wpx, wpy, wpz, apx, apy, apz, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, True, 0.0
+            )[10]
+            h = LEAD_STEP_S
+            rate = (thrust_p - thrust_m) / (2.0 * h)
+            curvature = (thrust_p - 2.0 * thrust + thrust_m) / (h * h)
+            thrust += g.thrust_lag_s * rate + g.thrust_lag_product_s2 * curvature
         thr_ff = self._thr0 + thrust / g.thrust_per_throttle_N
 
         # the feed-forward attitude's rates (differenced, low-pass filtered over RATE_FILTER_S)
@@ -465,6 +543,7 @@ class Autopilot:
 
         # --- lateral: the feedback acceleration to the left, added to the reference's
         a_fb = -g.cross_m_s2_m * (e_left + g.cross_integral_rad_s * self._i_cross) - g.cross_rate_s * v_left
+        m, grav = self._mass, self._g
         mu = point_mass_flight(acx + a_fb * nx, acy + a_fb * ny, az, vax, vay, vaz, fx, fy, fz, m, grav)[0]
         bank_raw = coordinated_attitude(mu, alpha_ff, gamma_ref)[0] + bank_side
         bank_cmd = clip(bank_raw, -self.max_bank_rad, self.max_bank_rad)

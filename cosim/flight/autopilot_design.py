@@ -93,6 +93,10 @@ class Gains:
     rudder_per_aileron, rudder_per_roll_rate_s : rudder per unit of aileron beyond its feed-forward
         and per rad/s of roll rate, -N_da / N_dr and -N_p / N_dr of the linear model: the rudder
         that cancels the aileron's adverse yaw and the yaw due to roll rate.
+    thrust_lag_s, thrust_lag_product_s2 : the sum t1 + t2 [s] and the product t1 t2 [s^2] of the
+        thrust's two lags behind the throttle (:func:`cosim.flight.design_point.thrust_response`):
+        the design model's throttle acts through 1 / ((1 + t1 s)(1 + t2 s)), and the law's
+        throttle feed-forward leads by its inverse, T + (t1 + t2) T' + t1 t2 T''.
     """
 
     roll_rad: float
@@ -127,6 +131,8 @@ class Gains:
     elevator_per_pitch_rate_s: float = 0.0
     rudder_per_aileron: float = 0.0
     rudder_per_roll_rate_s: float = 0.0
+    thrust_lag_s: float = 0.0
+    thrust_lag_product_s2: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -281,6 +287,8 @@ class _DesignPlant:
     bank_per_left_acceleration: float
     bank_per_speed: float
     pitch_per_speed: float
+    #: The thrust's two lags behind the throttle [s] (zero: none).
+    thrust_time_constants_s: tuple[float, float] = (0.0, 0.0)
 
 
 def design_plant(lin: LinearModel, point: DesignPoint | None = None) -> _DesignPlant:
@@ -329,6 +337,7 @@ def design_plant(lin: LinearModel, point: DesignPoint | None = None) -> _DesignP
     return _DesignPlant(
         A=A, B=B, x0=x0, radius_m=R, ground_speed_m_s=v, psidot_row=psidot, hitch_jacobian=jac,
         bank_per_left_acceleration=slopes[0], bank_per_speed=slopes[1], pitch_per_speed=slopes[2],
+        thrust_time_constants_s=(0.0, 0.0) if point is None else point.thrust_time_constants_s,
     )  # fmt: skip
 
 
@@ -507,6 +516,10 @@ def _plant_sys(ct, plant: _DesignPlant, dt_s: float, delay_frames: float, rename
             d = ct.tf2ss(ct.tf(num, den))
         else:
             d = ct.ss([], [], [], [[1.0]])
+        if sig == "thr":  # the engine's and propeller's lags behind the throttle (not in JSBSim's A, B)
+            for tau in plant.thrust_time_constants_s:
+                if tau > 0.0:
+                    d = ct.series(d, ct.tf2ss(ct.tf([1.0], [tau, 1.0])))
         blocks.append(ct.ss(d, inputs=[rename.get(sig, sig)], outputs=[f"ud[{i}]"], name=f"delay{i}"))
     return blocks
 
@@ -745,6 +758,8 @@ def design_gains(
             rudder_per_side_N=point.rudder_per_side_N,
             aileron_per_side_N=point.aileron_per_side_N,
             bank_per_side_N=point.bank_per_side_N,
+            thrust_lag_s=float(sum(point.thrust_time_constants_s)),
+            thrust_lag_product_s2=float(np.prod(point.thrust_time_constants_s)),
         )
     d = t.delay_frames
     ip, iq = _XN.index("p_rad_s"), _XN.index("q_rad_s")

@@ -9,9 +9,10 @@ that orbit with that pull, measures the feed-forward's aircraft model by a few m
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from cosim.flight.frames import N_PER_LBF, enu_to_ned, local_to_body
 from cosim.flight.kinematics import coordinated_attitude, point_mass_flight
@@ -101,6 +102,9 @@ class DesignPoint:
     thrust_per_throttle_N, thrust_per_airspeed_N_s_m, lift_slope_m2_rad, drag_area_m2,
     induced_drag_per_m2, rudder_per_side_N, aileron_per_side_N, bank_per_side_N : float
         The feed-forward's aircraft model (see :class:`cosim.flight.autopilot_design.Gains`).
+    thrust_time_constants_s : tuple of float
+        The thrust's response to the throttle, two real lags (engine and propeller speed:
+        :func:`thrust_response`).
     """
 
     operating_point: OperatingPoint
@@ -125,6 +129,7 @@ class DesignPoint:
     rudder_per_side_N: float = 0.0
     aileron_per_side_N: float = 0.0
     bank_per_side_N: float = 0.0
+    thrust_time_constants_s: tuple[float, float] = (0.0, 0.0)
 
     def to_dict(self) -> dict:
         """JSON-ready form (the report's ``trim``)."""
@@ -177,6 +182,9 @@ _FASTER = 0.05
 _TIGHTER = 0.10
 _EXTRA_PULL_N = 150.0
 _EXTRA_SIDE_N = 100.0
+#: The throttle step of :func:`thrust_response` and how long its thrust is recorded [s].
+_THROTTLE_STEP = 0.02
+_THRUST_RESPONSE_S = 6.0
 #: Residual norm accepted of the feed-forward trims (the sensitivities are differences of trims
 #: a few per cent apart: 1e-2 of residual acceleration moves them by well under a per cent).
 _FEEDFORWARD_TRIM_TOLERANCE = 1e-2
@@ -256,6 +264,8 @@ def linearize_design_point(
     s4 = steady(R, V, _EXTRA_SIDE_N * body_y)
     # The last trims moved the aircraft: put the hitch back on the orbit before linearizing.
     trim = tp.initialize_tow_point_orbit(point.radius_m, turn_rate, point.altitude_m, 0.0, force)
+    lags = thrust_response(tp)
+    trim = tp.initialize_tow_point_orbit(point.radius_m, turn_rate, point.altitude_m, 0.0, force)
     lin = tp.linearize()
     q = 0.5 * rho * V * V
     lift_per_qbar = (s1.lift_N / faster**2 - s0.lift_N / V**2) / (0.5 * rho)
@@ -286,5 +296,41 @@ def linearize_design_point(
         aileron_per_side_N=(s4.aileron - s0.aileron) / _EXTRA_SIDE_N,
         bank_per_side_N=((s4.roll_rad - s4.model_roll_rad) - (s0.roll_rad - s0.model_roll_rad))
         / _EXTRA_SIDE_N,
+        thrust_time_constants_s=lags,
     )
     return lin, design_point
+
+
+def thrust_response(tp: Towplane) -> tuple[float, float]:
+    """The two time constants [s] of the thrust's response to a throttle step, from the trimmed state.
+
+    JSBSim's piston engine and propeller make the thrust follow the throttle with a lag (the
+    intake manifold and the propeller's speed: about 0.3 s and 1.7 s at the baseline, where the
+    propeller runs below its governor's 2700 rpm; on the governor, at 50 m/s, about 0.8 s), which
+    its linearization does not show (the engine-speed state feeds no other state). The trimmed
+    aircraft is flown for ``_THRUST_RESPONSE_S`` with its throttle stepped by ``_THROTTLE_STEP``
+    and the thrust's change is fitted by K (1 - (t1 exp(-t/t1) - t2 exp(-t/t2)) / (t1 - t2)), one
+    frame of delay included. The towplane is left off its trim.
+    """
+    controls = tp.controls
+    stepped = replace(controls, throttle=min(1.0, controls.throttle + _THROTTLE_STEP))
+    thrust0 = tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF
+    frames = int(round(_THRUST_RESPONSE_S / tp.dt_s))
+    rise = np.empty(frames)
+    for k in range(frames):
+        tp.set_controls(stepped)
+        tp.run()
+        rise[k] = tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF - thrust0
+    time = (np.arange(frames) + 1) * tp.dt_s - tp.dt_s  # acting from the next frame
+
+    def step(x: np.ndarray) -> np.ndarray:
+        gain, t1, t2 = x
+        if abs(t1 - t2) < 1e-6:
+            t2 = t1 + 1e-6
+        return gain * (1.0 - (t1 * np.exp(-time / t1) - t2 * np.exp(-time / t2)) / (t1 - t2))
+
+    fit = least_squares(
+        lambda x: step(x) - rise, [rise[-1], 0.3, 1.5], bounds=([-np.inf, 1e-3, 1e-3], [np.inf, 10.0, 10.0])
+    )
+    t1, t2 = sorted(float(v) for v in fit.x[1:])
+    return (t1, t2)
