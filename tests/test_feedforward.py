@@ -103,3 +103,46 @@ def test_feedforward_reproduces_the_trim_at_another_flight_condition(airspeed, r
     assert math.degrees(ap.bank_feedforward_rad - trim.trim.bank_rad) == pytest.approx(0.0, abs=0.3)
     assert math.degrees(ap.pitch_feedforward_rad - trim.trim.pitch_rad) == pytest.approx(0.0, abs=0.3)
     assert ap.throttle_feedforward == pytest.approx(trim.trim.throttle, abs=0.02)
+
+
+@pytest.mark.jsbsim
+def test_thrust_lags_identified_by_a_step_predict_the_thrust_of_an_oscillating_throttle():
+    """The engine's and propeller's lags behind the throttle (design_point.thrust_response, from a
+    0.02 step) predict JSBSim's thrust under another input, a +-0.03 throttle oscillation at
+    0.7 rad/s (the fastest transition's oscillations): amplitude within 10 %, phase within 10 deg
+    (measured 3 % and 8 deg; the airspeed's own oscillation is not modelled here). The
+    instantaneous thrust the design assumed before is 55 % too large and 56 deg early there."""
+    from dataclasses import replace
+
+    from cosim.flight.design_point import thrust_response
+    from cosim.flight.frames import N_PER_LBF
+    from cosim.flight.towplane import Towplane
+
+    tp = Towplane("towplane", dt_s=1.0 / 120.0)
+    force = BASELINE.tow_force(0.0)
+    tp.initialize_orbit(178.25, 35.0, 2500.0, 0.0, force)
+    t1, t2 = thrust_response(tp)
+    assert 0.1 < t1 < 0.6 and 1.2 < t2 < 2.2  # manifold and propeller speed, at 2250 rpm
+    tp.initialize_orbit(178.25, 35.0, 2500.0, 0.0, force)
+    trim = tp.controls
+    thrust0 = tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF
+    w, amp, dt = 0.7, 0.03, tp.dt_s
+    n = int(round(4 * 2 * math.pi / w / dt))  # four periods
+    time = np.arange(n) * dt
+    thrust = np.empty(n)
+    for k in range(n):
+        tp.set_controls(replace(trim, throttle=trim.throttle + amp * math.sin(w * time[k])))
+        tp.run()
+        thrust[k] = tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF - thrust0
+    # the last two periods against the first harmonic
+    last = time >= time[-1] - 2 * 2 * math.pi / w
+    basis = np.column_stack([np.sin(w * time[last]), np.cos(w * time[last]), np.ones(last.sum())])
+    (s, c, _), *_ = np.linalg.lstsq(basis, thrust[last], rcond=None)
+    flown = complex(s, c)  # thrust ~ Im(flown e^{j w t}) convention: s sin + c cos
+    per_throttle = 4465.0  # the design point's thrust per unit throttle (trims, docs/autopilot.md)
+    lagged = per_throttle * amp * np.exp(-1j * w * dt) / ((1 + 1j * w * t1) * (1 + 1j * w * t2))
+    predicted = complex(lagged.real, lagged.imag)
+    assert abs(flown) == pytest.approx(abs(predicted), rel=0.10)
+    assert math.degrees(abs(np.angle(flown / predicted))) < 10.0
+    assert abs(per_throttle * amp) > 1.4 * abs(flown)
+    assert math.degrees(abs(np.angle(flown))) > 45.0
