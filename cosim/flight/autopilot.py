@@ -277,7 +277,13 @@ class Autopilot:
         speed = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
         thrust = along + self._drag(speed, lift) - self._thrust0
         thrust -= self.gains.thrust_per_airspeed_N_s_m * (speed - self._airspeed0)
-        return (turn, vax, vay, vaz, acx, acy, mu, lift, along, speed, thrust)
+        gamma = math.asin(clip(vaz / speed, -0.5, 0.5))
+        # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
+        # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
+        # fall slower still; the altitude loop trades height for speed instead)
+        alpha = self._alpha0 + (lift * (self._airspeed0 / speed) ** 2 - self._lift0) / self._lift_per_rad
+        roll, pitch = coordinated_attitude(mu, alpha, gamma)
+        return (turn, vax, vay, vaz, acx, acy, mu, lift, along, speed, thrust, gamma, alpha, roll, pitch)
 
     # ----- commands -----------------------------------------------------------------------------
     def command_orbit(
@@ -501,41 +507,35 @@ class Autopilot:
             s_t = hvx * tx + hvy * ty
             ratio = s_t * s_t / (vh * vh)
         speed_o = orbit_speed_m_s
-        (turn, vax, vay, vaz, acx, acy, mu_ff, lift_ff, _, speed_ref, thrust) = self._reference_flight(
-            wx, wy, wz, ax, ay, az, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, path_mode, speed_o
-        )
-        gamma_ref = math.asin(clip(vaz / speed_ref, -0.5, 0.5))
-        # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
-        # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
-        # fall slower still; the altitude loop trades height for speed instead)
-        q_ratio = (self._airspeed0 / speed_ref) ** 2
-        alpha_ff = self._alpha0 + (lift_ff * q_ratio - self._lift0) / self._lift_per_rad
-        bank_ff, theta_ff = coordinated_attitude(mu_ff, alpha_ff, gamma_ref)
+        args = (nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz)
+        flight = self._reference_flight(wx, wy, wz, ax, ay, az, *args, path_mode, speed_o)
+        turn, vax, vay, vaz, acx, acy, mu_ff, lift_ff = flight[:8]
+        speed_ref, thrust, gamma_ref, alpha_ff, bank_ff, theta_ff = flight[9:]
+        if path_mode:
+            # The plan's reference LEAD_STEP_S before and after give the rates of the feed-forward
+            # attitude and thrust (central differences, without the lag of differencing the
+            # feed-forward in time). The throttle leads by the inverse of the thrust's two lags
+            # behind the throttle (engine and propeller speed, about 2 s in all):
+            # T + (t1 + t2) T' + t1 t2 T''.
+            (wmx, wmy, wmz), (amx, amy, amz) = before[1], before[2]
+            (wpx, wpy, wpz), (apx, apy, apz) = after[1], after[2]
+            early = self._reference_flight(wmx, wmy, wmz, amx, amy, amz, *args, True, 0.0)
+            late = self._reference_flight(wpx, wpy, wpz, apx, apy, apz, *args, True, 0.0)
+            h = LEAD_STEP_S
+            self._bank_rate_ff = (late[13] - early[13]) / (2.0 * h)
+            self._pitch_rate_ff = (late[14] - early[14]) / (2.0 * h)
+            rate = (late[10] - early[10]) / (2.0 * h)
+            curvature = (late[10] - 2.0 * thrust + early[10]) / (h * h)
+            thrust += g.thrust_lag_s * rate + g.thrust_lag_product_s2 * curvature
         # the tow force's side pull at the hitch needs rudder, whose side force needs more bank
         side = self._side_pull(phi, theta, psi) - self._side0
         bank_side = self._roll_bias + g.bank_per_side_N * side * self._lift0 / lift_ff
         bank_ff += bank_side
         theta_ff += self._pitch_bias
-        # The throttle leads the thrust it asks for by the inverse of the thrust's two lags behind
-        # the throttle (engine and propeller speed, about 2 s in all): T + (t1 + t2) T' + t1 t2 T'',
-        # the derivatives from the plan's reference LEAD_STEP_S before and after (path mode).
-        if path_mode:
-            (wmx, wmy, wmz), (amx, amy, amz) = before[1], before[2]
-            (wpx, wpy, wpz), (apx, apy, apz) = after[1], after[2]
-            thrust_m = self._reference_flight(
-                wmx, wmy, wmz, amx, amy, amz, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, True, 0.0
-            )[10]
-            thrust_p = self._reference_flight(
-                wpx, wpy, wpz, apx, apy, apz, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, True, 0.0
-            )[10]
-            h = LEAD_STEP_S
-            rate = (thrust_p - thrust_m) / (2.0 * h)
-            curvature = (thrust_p - 2.0 * thrust + thrust_m) / (h * h)
-            thrust += g.thrust_lag_s * rate + g.thrust_lag_product_s2 * curvature
         thr_ff = self._thr0 + thrust / g.thrust_per_throttle_N
 
-        # the feed-forward attitude's rates (differenced, low-pass filtered over RATE_FILTER_S)
-        if self._bank_ff_last is not None and dt > 0.0:
+        # orbit mode: the feed-forward attitude's rates differenced, low-pass filtered over RATE_FILTER_S
+        if not path_mode and self._bank_ff_last is not None and dt > 0.0:
             k = dt / (RATE_FILTER_S + dt)
             self._bank_rate_ff += k * ((bank_ff - self._bank_ff_last) / dt - self._bank_rate_ff)
             self._pitch_rate_ff += k * ((theta_ff - self._pitch_ff_last) / dt - self._pitch_rate_ff)
