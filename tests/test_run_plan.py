@@ -3,7 +3,8 @@
 The tolerances are those of issue 9 (calm air, JSBSim host): the tow point within 0.5 m RMS and
 2 m at most of its plan over the whole flight, the drogue within 1 m of its planned path
 throughout. CI flies a short form of the band-limited transition (40 s on the 20 m orbit, the
-200 s exp blend, 60 s on the 10 m orbit); COSIM_LONG=1 flies the shipped scenarios whole.
+200 s exp blend, 60 s on the 10 m orbit; COSIM_LONG=1 flies the shipped scenario whole) and the
+fastest transition whole (500 s of flight, about 40 s).
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def _fly(tmp_path: Path, capsys, scenario: str, overrides: list[str]) -> dict:
 def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path, capsys, long_run):
     """JSBSim + autopilot flying the plan: the tow point and the drogue on their plan throughout.
 
-    Measured (short form): tow point 0.31 m RMS, 0.59 m at most; drogue 0.72 m at most; the drogue
+    Measured (short form): tow point 0.29 m RMS, 0.55 m at most; drogue 0.71 m at most; the drogue
     ends on the 10 m circle, the orbit of the plan's end (radius within 0.25 m: the final orbit is
     only 60 s old here).
     """
@@ -86,27 +87,28 @@ def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path
 
 @pytest.mark.jsbsim
 @pytest.mark.physics
-def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys, long_run):
+def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys):
     """cosim.planning.planner picks the fastest feasible duration; the plan is flown closed loop.
 
     The plan must be feasible at 1.1x the fastest duration, and the flight must end on the 10 m
     equilibrium: drogue radius within 0.25 m of 10 m and the drogue's mean altitude within 5 m of
-    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking: this plan asks for climbs and
-    descents of up to 3.7 m/s with 6-9 s oscillations of the tow point's vertical speed and
-    acceleration (the cable's link modes at the band limit), faster than the autopilot's attitude
-    loops follow: measured 0.7 m RMS, 3.2 m at most at the tow point and 1.9 m at the drogue,
-    outside issue 9's 0.5 m / 2 m / 1 m (docs/autopilot.md). The bounds here are the measured
-    performance with a margin, so that a regression shows.
+    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking: this plan dives 92 m, accelerates
+    from 35 to 51 m/s and back to 31 m/s, with 6-9 s oscillations of the tow point's vertical and
+    along-track acceleration (the cable's link modes at the band limit): measured 0.67 m RMS,
+    2.91 m at most at the tow point (cross-track 2.77 m at t = 146 s) and 1.48 m at the drogue,
+    still outside issue 9's 0.5 m / 2 m / 1 m (docs/autopilot.md, known limitations; before the
+    thrust's lags were modelled and led: 0.65 m, 3.11 m and 2.04 m). The bounds here are the
+    measured performance with a 10 % margin, so that a regression shows. The whole flight (500 s,
+    about 40 s of planning and flying) runs by default.
     """
-    if not long_run:
-        pytest.skip("the full fastest transition (500 s) runs with COSIM_LONG=1")
     payload = _fly(tmp_path, capsys, "scenarios/fig8_fastest_transition.toml", [])
     assert payload["plan"]["status"] == "feasible"
     assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
     assert payload["drogue_mean_altitude_m"] == pytest.approx(306.5, abs=5.0)
     tow, drogue = payload["tracking"]["tow_point"], payload["tracking"]["drogue"]
-    assert tow["rms_m"] < 1.0 and tow["max_m"] < 4.0, tow
-    assert drogue["max_m"] < 2.5, drogue
+    assert tow["rms_m"] < 0.75 and tow["max_m"] < 3.2, tow
+    assert drogue["max_m"] < 1.65, drogue
+    assert tow["vertical_max_m"] < 1.1, tow
 
 
 def test_plan_reports_the_planner_duration(tmp_path: Path, capsys):
