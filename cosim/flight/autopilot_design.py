@@ -146,7 +146,7 @@ class DesignTargets:
     dutch_roll_damping: float = 0.6
     sideslip_crossover_rad_s: float = 0.3
     sideslip_integral_ratio: float = 0.5
-    roll_crossover_rad_s: float = 1.5
+    roll_crossover_rad_s: float = 2.5
     roll_phase_margin_rad: float = math.radians(60.0)
     roll_integral_ratio: float = 0.1
     pitch_crossover_rad_s: float = 2.5
@@ -157,7 +157,7 @@ class DesignTargets:
     altitude_integral_ratio: float = 0.15
     speed_crossover_rad_s: float = 0.5
     speed_integral_ratio: float = 0.3
-    guidance_crossover_rad_s: float = 0.45
+    guidance_crossover_rad_s: float = 0.55
     guidance_phase_margin_rad: float = math.radians(55.0)
     guidance_integral_ratio: float = 0.25
     along_crossover_rad_s: float = 0.2
