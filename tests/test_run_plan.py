@@ -67,7 +67,7 @@ def _fly(tmp_path: Path, capsys, scenario: str, overrides: list[str]) -> dict:
 def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path, capsys, long_run):
     """JSBSim + autopilot flying the plan: the tow point and the drogue on their plan throughout.
 
-    Measured (short form): tow point 0.29 m RMS, 0.55 m at most; drogue 0.71 m at most; the drogue
+    Measured (short form): tow point 0.14 m RMS, 0.24 m at most; drogue 0.34 m at most; the drogue
     ends on the 10 m circle, the orbit of the plan's end (radius within 0.25 m: the final orbit is
     only 60 s old here).
     """
@@ -92,23 +92,24 @@ def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys)
 
     The plan must be feasible at 1.1x the fastest duration, and the flight must end on the 10 m
     equilibrium: drogue radius within 0.25 m of 10 m and the drogue's mean altitude within 5 m of
-    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking: this plan dives 92 m, accelerates
-    from 35 to 51 m/s and back to 31 m/s, with 6-9 s oscillations of the tow point's vertical and
-    along-track acceleration (the cable's link modes at the band limit): measured 0.67 m RMS,
-    2.91 m at most at the tow point (cross-track 2.77 m at t = 146 s) and 1.48 m at the drogue,
-    still outside issue 9's 0.5 m / 2 m / 1 m (docs/autopilot.md, known limitations; before the
-    thrust's lags were modelled and led: 0.65 m, 3.11 m and 2.04 m). The bounds here are the
-    measured performance with a 10 % margin, so that a regression shows. The whole flight (500 s,
-    about 40 s of planning and flying) runs by default.
+    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking, issue 9's tolerances: the tow point
+    within 0.5 m RMS and 2 m at most of its plan over the whole flight, the drogue within 1 m of
+    its planned path throughout. This plan dives 92 m, accelerates from 35 to 51 m/s and back to
+    31 m/s, with 6-9 s oscillations of the tow point's planned acceleration (the cable's link modes
+    at the band limit). Measured: 0.38 m RMS, 1.69 m at most at the tow point (cross-track 1.56 m),
+    0.84 m at the drogue (before the thrust's lags were modelled and the roll and guidance loops
+    made faster: 0.65 m, 3.11 m and 2.04 m). The whole flight (500 s, about 40 s of planning and
+    flying) runs by default.
     """
     payload = _fly(tmp_path, capsys, "scenarios/fig8_fastest_transition.toml", [])
     assert payload["plan"]["status"] == "feasible"
     assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
     assert payload["drogue_mean_altitude_m"] == pytest.approx(306.5, abs=5.0)
     tow, drogue = payload["tracking"]["tow_point"], payload["tracking"]["drogue"]
-    assert tow["rms_m"] < 0.75 and tow["max_m"] < 3.2, tow
-    assert drogue["max_m"] < 1.65, drogue
-    assert tow["vertical_max_m"] < 1.1, tow
+    assert tow["rms_m"] < 0.5 and tow["max_m"] < 2.0, tow
+    assert drogue["max_m"] < 1.0, drogue
+    for part in ("along_track", "cross_track", "vertical"):
+        assert tow[f"{part}_max_m"] <= tow["max_m"] + 1e-12
 
 
 def test_plan_reports_the_planner_duration(tmp_path: Path, capsys):
