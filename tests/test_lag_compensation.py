@@ -179,13 +179,13 @@ def _exactly_timed(co):
 
 COLUMNS = {
     # column: tolerance; the compensation's measured effect (ignore against compensate) in brackets
-    "x_m": 3e-3,  # [1.6e-2 m]
-    "y_m": 3e-3,  # [1.6e-2 m]
-    "z_m": 1e-3,  # [2.5e-3 m]
-    "drogue_x_m": 5e-4,  # [1.7e-3 m]
-    "drogue_y_m": 5e-4,  # [2.3e-3 m]
-    "drogue_z_m": 5e-4,  # [2.2e-3 m]
-    "tension_top_N": 6e-3,  # [2.2e-2 N]
+    "x_m": 5e-4,  # [2.0e-3 m]
+    "y_m": 6e-4,  # [2.6e-3 m]
+    "z_m": 3e-4,  # [1.3e-3 m]
+    "drogue_x_m": 9e-5,  # [3.7e-4 m]
+    "drogue_y_m": 9e-5,  # [3.9e-4 m]
+    "drogue_z_m": 1.1e-4,  # [4.6e-4 m]
+    "tension_top_N": 2.5e-3,  # [1.0e-2 N]
 }
 
 
@@ -206,10 +206,12 @@ def closed_loop_gaps(duration_s: float = 64.0) -> dict[str, dict[str, float]]:
 def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
     """64 s of the paper orbit, closed loop: compensated against exactly timed, column by column.
 
-    Measured: the compensated run is within 2e-4 m (towplane), 1.5e-4 m (drogue) and 2.3e-3 N
-    (top tension) of the exactly timed one; the uncompensated run is 1.6e-2 m, 2.3e-3 m and
-    2.2e-2 N away. The tolerances sit between: at most a quarter of the lag's effect, at least
-    2.5 times what the compensation leaves.
+    Measured: the compensated run is within 1.6e-5 m (towplane), 1.2e-5 m (drogue) and 1.1e-3 N
+    (top tension) of the exactly timed one; the uncompensated run is 2.6e-3 m, 4.6e-4 m and
+    1.0e-2 N away (the autopilot with the 2.5 rad/s roll and 0.55 rad/s guidance loops holds the
+    orbit against the lag more tightly than the earlier one: 1.6e-2 m, 2.3e-3 m, 2.2e-2 N). The
+    tolerances sit between: at most a quarter of the lag's effect, at least twice what the
+    compensation leaves.
     """
     gaps = closed_loop_gaps()
     assert all(gaps["default"][c] < tol for c, tol in COLUMNS.items()), gaps["default"]
