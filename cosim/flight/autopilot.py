@@ -20,6 +20,10 @@ Structure (all loops run at every JSBSim frame, 120 Hz):
   :func:`cosim.flight.kinematics.coordinated_attitude`) and a throttle (the thrust for that pull
   and the drag polar's drag, from the design's thrust model). All of them are measured from the
   trim the autopilot starts from, so that a trimmed aircraft starts with its trimmed controls.
+  In path mode the plan's reference ``LEAD_STEP_S`` before and after gives the feed-forward's
+  rates (central differences): the attitude's, and the thrust's, by which the throttle leads
+  the thrust's two lags behind it (engine and propeller speed, about 2 s in all:
+  T + (t1 + t2) T' + t1 t2 T'', :func:`cosim.flight.design_point.thrust_response`).
 - **Lateral** (bank command). The lateral feedback acceleration -k_e (e + w_i integral e) - k_d e-dot
   on the cross-track error e (positive left of the track) is added to the reference acceleration
   before the point-mass bank is computed, clipped to +-``max_bank_rad``.
@@ -76,7 +80,8 @@ ALTITUDE_INTEGRAL_BLEED_S = 10.0
 #: Low-pass time constant [s] of the feed-forward roll and pitch rates (differences of the
 #: feed-forward attitude between frames).
 RATE_FILTER_S = 0.5
-#: Half-width [s] of the central differences of the planned thrust for the throttle's lead.
+#: Half-width [s] of the central differences of the planned feed-forward (path mode): the attitude
+#: rates and the throttle's lead over the thrust's lags.
 LEAD_STEP_S = 0.25
 
 
@@ -264,8 +269,9 @@ class Autopilot:
         -------
         tuple of float
             turn rate, the CG's air velocity (3), its horizontal acceleration (2), the bank, lift and
-            thrust minus drag of :func:`point_mass_flight`, the reference airspeed, and the thrust's
-            change from the trim [N].
+            thrust minus drag of :func:`point_mass_flight`, the reference airspeed, the thrust's
+            change from the trim [N], the flight-path angle, the angle of attack for that lift at
+            the reference's dynamic pressure, and the coordinated roll and pitch of that flight.
         """
         extra = (ax * nx + ay * ny) * (speed_ratio2 - 1.0)
         ax, ay = ax + extra * nx, ay + extra * ny
@@ -497,11 +503,8 @@ class Autopilot:
         v_left = (hvx - wx) * nx + (hvy - wy) * ny
         e_h = hz - rz
 
-        # --- feed-forward. The reference's acceleration normal to its track is taken at the hitch's
-        # own speed along the track (the curvature of the plan times that speed squared: a hitch
-        # running slow turns no tighter than the plan). The CG's reference motion is the hitch's,
-        # shifted by the rigid turn's kinematics for the offset d = hitch - CG; the point mass
-        # then gives the bank, lift and pull the aircraft must make.
+        # --- feed-forward: the point-mass flight of the CG for the reference (_reference_flight),
+        # its normal acceleration taken at the hitch's own speed along the track.
         ratio = 1.0
         if path_mode:
             s_t = hvx * tx + hvy * ty
