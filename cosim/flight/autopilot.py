@@ -77,7 +77,7 @@ from cosim.flight.towplane import Towplane
 
 #: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
 ALTITUDE_INTEGRAL_BLEED_S = 10.0
-#: Low-pass time constant [s] of the feed-forward roll and pitch rates (differences of the
+#: Low-pass time constant [s] of the feed-forward roll and pitch rates in orbit mode (differences of the
 #: feed-forward attitude between frames).
 RATE_FILTER_S = 0.5
 #: Half-width [s] of the central differences of the planned feed-forward (path mode): the attitude
