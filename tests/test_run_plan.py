@@ -67,15 +67,17 @@ def _fly(tmp_path: Path, capsys, scenario: str, overrides: list[str]) -> dict:
 def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path, capsys, long_run):
     """JSBSim + autopilot flying the plan: the tow point and the drogue on their plan throughout.
 
-    Measured (short form): tow point 0.14 m RMS, 0.24 m at most; drogue 0.34 m at most; the drogue
-    ends on the 10 m circle, the orbit of the plan's end (radius within 0.25 m: the final orbit is
-    only 60 s old here).
+    Issue 9 asks 0.5 m RMS and 2 m at most at the tow point and 1 m at the drogue; README reports
+    the whole flight (COSIM_LONG=1) at 0.109 m RMS, 0.253 m at most and 0.345 m at the drogue, and
+    the short form here measures 0.14 m, 0.24 m and 0.34 m: asserted within 2x of both (issue 13),
+    0.22 m RMS, 0.48 m at most, 0.68 m at the drogue. The drogue ends on the 10 m circle, the orbit
+    of the plan's end (radius within 0.25 m: the final orbit is only 60 s old here).
     """
     overrides = [] if long_run else SHORT
     payload = _fly(tmp_path, capsys, "scenarios/fig8_band_limited_transition.toml", overrides)
     tow, drogue = payload["tracking"]["tow_point"], payload["tracking"]["drogue"]
-    assert tow["rms_m"] < 0.5 and tow["max_m"] < 2.0, tow
-    assert drogue["max_m"] < 1.0, drogue
+    assert tow["rms_m"] < 0.22 and tow["max_m"] < 0.48, tow
+    assert drogue["max_m"] < 0.68, drogue
     for part in ("along_track", "cross_track", "vertical"):
         assert tow[f"{part}_rms_m"] <= tow["rms_m"] + 1e-12
     assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
@@ -98,12 +100,13 @@ def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys)
     31 m/s, with 6-9 s oscillations of the tow point's planned acceleration (the cable's link modes
     at the band limit). Measured: 0.38 m RMS, 1.69 m at most at the tow point (cross-track 1.56 m),
     0.84 m at the drogue (before the thrust's lags were modelled and the roll and guidance loops
-    made faster: 0.65 m, 3.11 m and 2.04 m). The whole flight (500 s, about 40 s of planning and
-    flying) runs by default.
+    made faster: 0.65 m, 3.11 m and 2.04 m); issue 9's tolerances are within 2x of those figures
+    (issue 13). The drogue ends on 9.9982 m (README), asserted within 2x of its 1.8 mm from the
+    10 m circle. The whole flight (500 s, about 40 s of planning and flying) runs by default.
     """
     payload = _fly(tmp_path, capsys, "scenarios/fig8_fastest_transition.toml", [])
     assert payload["plan"]["status"] == "feasible"
-    assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
+    assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.0036)
     assert payload["drogue_mean_altitude_m"] == pytest.approx(306.5, abs=5.0)
     tow, drogue = payload["tracking"]["tow_point"], payload["tracking"]["drogue"]
     assert tow["rms_m"] < 0.5 and tow["max_m"] < 2.0, tow
