@@ -3,7 +3,8 @@
 The tolerances are those of issue 9 (calm air, JSBSim host): the tow point within 0.5 m RMS and
 2 m at most of its plan over the whole flight, the drogue within 1 m of its planned path
 throughout. CI flies a short form of the band-limited transition (40 s on the 20 m orbit, the
-200 s exp blend, 60 s on the 10 m orbit); COSIM_LONG=1 flies the shipped scenarios whole.
+200 s exp blend, 60 s on the 10 m orbit; COSIM_LONG=1 flies the shipped scenario whole) and the
+fastest transition whole (500 s of flight, about 40 s).
 """
 
 from __future__ import annotations
@@ -66,15 +67,17 @@ def _fly(tmp_path: Path, capsys, scenario: str, overrides: list[str]) -> dict:
 def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path, capsys, long_run):
     """JSBSim + autopilot flying the plan: the tow point and the drogue on their plan throughout.
 
-    Measured (short form): tow point 0.31 m RMS, 0.59 m at most; drogue 0.72 m at most; the drogue
-    ends on the 10 m circle, the orbit of the plan's end (radius within 0.25 m: the final orbit is
-    only 60 s old here).
+    Issue 9 asks 0.5 m RMS and 2 m at most at the tow point and 1 m at the drogue; README reports
+    the whole flight (COSIM_LONG=1) at 0.109 m RMS, 0.253 m at most and 0.345 m at the drogue, and
+    the short form here measures 0.14 m, 0.24 m and 0.34 m: asserted within 2x of both (issue 13),
+    0.22 m RMS, 0.48 m at most, 0.68 m at the drogue. The drogue ends on the 10 m circle, the orbit
+    of the plan's end (radius within 0.25 m: the final orbit is only 60 s old here).
     """
     overrides = [] if long_run else SHORT
     payload = _fly(tmp_path, capsys, "scenarios/fig8_band_limited_transition.toml", overrides)
     tow, drogue = payload["tracking"]["tow_point"], payload["tracking"]["drogue"]
-    assert tow["rms_m"] < 0.5 and tow["max_m"] < 2.0, tow
-    assert drogue["max_m"] < 1.0, drogue
+    assert tow["rms_m"] < 0.22 and tow["max_m"] < 0.48, tow
+    assert drogue["max_m"] < 0.68, drogue
     for part in ("along_track", "cross_track", "vertical"):
         assert tow[f"{part}_rms_m"] <= tow["rms_m"] + 1e-12
     assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
@@ -86,27 +89,30 @@ def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path
 
 @pytest.mark.jsbsim
 @pytest.mark.physics
-def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys, long_run):
+def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys):
     """cosim.planning.planner picks the fastest feasible duration; the plan is flown closed loop.
 
     The plan must be feasible at 1.1x the fastest duration, and the flight must end on the 10 m
     equilibrium: drogue radius within 0.25 m of 10 m and the drogue's mean altitude within 5 m of
-    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking: this plan asks for climbs and
-    descents of up to 3.7 m/s with 6-9 s oscillations of the tow point's vertical speed and
-    acceleration (the cable's link modes at the band limit), faster than the autopilot's attitude
-    loops follow: measured 0.7 m RMS, 3.2 m at most at the tow point and 1.9 m at the drogue,
-    outside issue 9's 0.5 m / 2 m / 1 m (docs/autopilot.md). The bounds here are the measured
-    performance with a margin, so that a regression shows.
+    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking, issue 9's tolerances: the tow point
+    within 0.5 m RMS and 2 m at most of its plan over the whole flight, the drogue within 1 m of
+    its planned path throughout. This plan dives 92 m, accelerates from 35 to 51 m/s and back to
+    31 m/s, with 6-9 s oscillations of the tow point's planned acceleration (the cable's link modes
+    at the band limit). Measured: 0.38 m RMS, 1.69 m at most at the tow point (cross-track 1.56 m),
+    0.84 m at the drogue (before the thrust's lags were modelled and the roll and guidance loops
+    made faster: 0.65 m, 3.11 m and 2.04 m); issue 9's tolerances are within 2x of those figures
+    (issue 13). The drogue ends on 9.9982 m (README), asserted within 2x of its 1.8 mm from the
+    10 m circle. The whole flight (500 s, about 40 s of planning and flying) runs by default.
     """
-    if not long_run:
-        pytest.skip("the full fastest transition (500 s) runs with COSIM_LONG=1")
     payload = _fly(tmp_path, capsys, "scenarios/fig8_fastest_transition.toml", [])
     assert payload["plan"]["status"] == "feasible"
-    assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.25)
+    assert payload["drogue_radius_m"] == pytest.approx(10.0, abs=0.0036)
     assert payload["drogue_mean_altitude_m"] == pytest.approx(306.5, abs=5.0)
     tow, drogue = payload["tracking"]["tow_point"], payload["tracking"]["drogue"]
-    assert tow["rms_m"] < 1.0 and tow["max_m"] < 4.0, tow
-    assert drogue["max_m"] < 2.5, drogue
+    assert tow["rms_m"] < 0.5 and tow["max_m"] < 2.0, tow
+    assert drogue["max_m"] < 1.0, drogue
+    for part in ("along_track", "cross_track", "vertical"):
+        assert tow[f"{part}_max_m"] <= tow["max_m"] + 1e-12
 
 
 def test_plan_reports_the_planner_duration(tmp_path: Path, capsys):
