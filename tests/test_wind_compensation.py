@@ -91,7 +91,7 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
 @pytest.mark.skipif(not LONG, reason="the shipped optimisation takes minutes on a cold cache (COSIM_LONG=1)")
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 10 acceptance not met: flown in JSBSim the shipped optimised orbit stalls at t = 5.8 s "
+    reason="issue 10 acceptance not met: flown in JSBSim the shipped optimised orbit stalls at t = 36 s "
     "(the autopilot's path mode falls behind its airspeed and climb demands)",
 )
 def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
