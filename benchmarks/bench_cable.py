@@ -39,7 +39,7 @@ def time_steps(links: int, steps: int = 6000, repeats: int = 5) -> tuple[float, 
     for _ in range(repeats):
         start = time.perf_counter()
         for _ in range(steps - 1):
-            model.step(model.time_s, dt, pos[k], vel[k])
+            model.advance(model.time_s, dt, pos[k], vel[k])
             k += 1
         best = min(best, (time.perf_counter() - start) / (steps - 1))
     return best * 1e6, model.rk4_steps_taken / model.steps_taken

@@ -171,16 +171,16 @@ class CoSimulation:
         for k in range(1, steps + 1):
             host.advance()
             p, v, a = host.hitch_state()
-            result = cable.step(cable.time_s, dt, p, v, a)
+            slack = cable.advance(cable.time_s, dt, p, v, a)
             prev[:] = force
-            force[:] = result.force_on_towplane_N
+            force[:] = cable.tow_force_N
             if compensate:
                 np.multiply(force, 2.0, out=command)
                 command -= prev
                 host.set_tow_force(command)
             else:
                 host.set_tow_force(force)
-            if result.slack:
+            if slack:
                 ev = cable.slack_events[-1] if cable.slack_events else None
                 status = RunStatus.SLACK
                 message = (

@@ -37,7 +37,8 @@ import math
 
 import numpy as np
 
-from cosim.flight.autopilot_design import Gains, design, main
+from cosim.flight.autopilot_design import Gains, main
+from cosim.flight.design_cache import design_gains as cached_design_gains
 from cosim.flight.controls import Controls, clip
 from cosim.flight.frames import air_velocity_enu
 from cosim.flight.kinematics import (
@@ -67,7 +68,8 @@ class Autopilot:
     min_airspeed_m_s, max_airspeed_m_s : float
         Limits of the airspeed command [m/s].
     gains : Gains, optional
-        Default: :func:`design` at the baseline design point (cached per process).
+        Default: :func:`cosim.flight.autopilot_design.design` at the baseline design point, through
+        the disk cache of :func:`cosim.flight.design_cache.design_gains`.
     trim_controls : Controls, optional
         Feed-forward controls; default ``towplane.controls`` at construction.
     trim_pitch_rad : float, optional
@@ -121,7 +123,7 @@ class Autopilot:
         self.max_bank_rad = float(max_bank_rad)
         self.min_airspeed_m_s = float(min_airspeed_m_s)
         self.max_airspeed_m_s = float(max_airspeed_m_s)
-        self.gains = gains if gains is not None else design(towplane.model, dt_s=towplane.dt_s)[0]
+        self.gains = gains if gains is not None else cached_design_gains(towplane.model, dt_s=towplane.dt_s)
         c = trim_controls if trim_controls is not None else towplane.controls
         self._thr0, self._ele0 = float(c.throttle), float(c.elevator)
         self._ail0, self._rud0 = float(c.aileron), float(c.rudder)

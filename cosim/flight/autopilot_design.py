@@ -743,11 +743,19 @@ def design(
     altitude_m: float = DESIGN_ALTITUDE_M,
     tow_tension_N: float = DESIGN_TOW_TENSION_N,
     dt_s: float = 1.0 / 120.0,
-) -> tuple[Gains, DesignReport]:
-    """Trim, linearize, design and analyze at an orbit (cached per process)."""
+    *,
+    margins: bool = True,
+) -> tuple[Gains, DesignReport | None]:
+    """Trim, linearize, design and analyze at an orbit (cached per process).
+
+    With ``margins=False`` the analysis (the report, most of the cost) is skipped and None
+    returned in its place: what flying needs (:func:`cosim.flight.design_cache.design_gains`).
+    """
     lin, info = linearize_design_point(model, radius_m, airspeed_m_s, altitude_m, tow_tension_N, dt_s)
     targets = DesignTargets()
     gains = design_gains(lin, radius_m, dt_s=dt_s, targets=targets)
+    if not margins:
+        return gains, None
     report = analyze(lin, gains, radius_m, dt_s=dt_s, delay_frames=targets.delay_frames, trim=info)
     return gains, report
 

@@ -1,7 +1,8 @@
 """Hitch kinematics: the CG and tow-hitch position and velocity in ENU from JSBSim's raw properties.
 
-One compiled call per frame (:func:`hitch_kinematics`) on the values of :data:`HITCH_PROPERTIES`,
-read in that order: this runs at every frame of the coupled loop.
+One compiled call per frame (:func:`hitch_kinematics`) on the values of :data:`FRAME_PROPERTIES`,
+read in that order once per JSBSim frame (:meth:`cosim.flight.towplane.Towplane.run`): this runs at
+every frame of the coupled loop.
 
 - Position: the CG (ECEF) plus the body-to-ECEF rotation of the hitch offset.
 - Velocity: the CG's earth-relative velocity plus omega x r_hitch, with omega the body rate relative
@@ -17,8 +18,11 @@ import numpy as np
 
 from cosim.flight.frames import M_PER_FT, M_PER_IN, ecef_to_ned_matrix, local_to_body
 
-#: JSBSim properties read for :func:`hitch_kinematics`, in the order it expects.
-HITCH_PROPERTIES = (
+#: JSBSim properties read once per frame, in the order :func:`hitch_kinematics` expects: the CG's
+#: position and velocity (ECEF), its geodetic latitude and longitude, the Euler angles, the body
+#: rates, the CG's location in the structural frame (it moves as fuel burns), then the air data
+#: the autopilot needs.
+FRAME_PROPERTIES = (
     "position/ecef-x-ft",
     "position/ecef-y-ft",
     "position/ecef-z-ft",
@@ -33,32 +37,39 @@ HITCH_PROPERTIES = (
     "velocities/p-rad_sec",
     "velocities/q-rad_sec",
     "velocities/r-rad_sec",
-    "external_reactions/tow/location-x-in",
-    "external_reactions/tow/location-y-in",
-    "external_reactions/tow/location-z-in",
     "inertia/cg-x-in",
     "inertia/cg-y-in",
     "inertia/cg-z-in",
+    "velocities/vt-fps",
+    "aero/alpha-rad",
+    "aero/beta-rad",
 )
-#: Where the Euler angles (roll, pitch, heading [rad]) and the body rates (p, q, r [rad/s]) stand
-#: in the values of :data:`HITCH_PROPERTIES`.
+#: The hitch's location in the structural frame [in]: a constant of the aircraft file, read once.
+HITCH_LOCATION_PROPERTIES = (
+    "external_reactions/tow/location-x-in",
+    "external_reactions/tow/location-y-in",
+    "external_reactions/tow/location-z-in",
+)
+#: Where the Euler angles (roll, pitch, heading [rad]), the body rates (p, q, r [rad/s]) and the air
+#: data (true airspeed [ft/s], angle of attack and side-slip [rad]) stand in :data:`FRAME_PROPERTIES`.
 EULER_ANGLES = slice(8, 11)
 BODY_RATES = slice(11, 14)
 EULER_ANGLES_AND_BODY_RATES = slice(8, 14)
+AIR_DATA = slice(17, 20)
 
 
 @numba.njit(cache=True)
-def hitch_kinematics(reads, origin_ecef, ecef_to_enu, out):
+def hitch_kinematics(reads, frame, out):
     """CG and hitch position and velocity in ENU [m, m/s] from raw JSBSim values (ft, rad, in).
 
     Parameters
     ----------
-    reads : numpy.ndarray (20,)
-        The values of :data:`HITCH_PROPERTIES`, in its order.
-    origin_ecef : numpy.ndarray (3,)
-        Origin of the ENU frame in ECEF [m].
-    ecef_to_enu : numpy.ndarray (3, 3)
-        Rotation from ECEF to the ENU axes.
+    reads : tuple or numpy.ndarray
+        The values of :data:`FRAME_PROPERTIES`, in its order (a tuple of floats: what the
+        property reads give, with no array to fill).
+    frame : numpy.ndarray (5, 3)
+        Rows 0-2: the rotation from ECEF to the ENU axes; row 3: the ENU origin in ECEF [m];
+        row 4: the hitch location in the structural frame [in] (:data:`HITCH_LOCATION_PROPERTIES`).
     out : numpy.ndarray (4, 3)
         Written: rows CG position, CG velocity, hitch position, hitch velocity.
 
@@ -69,33 +80,32 @@ def hitch_kinematics(reads, origin_ecef, ecef_to_enu, out):
     """
     ned = ecef_to_ned_matrix(reads[6], reads[7])
     l2b = local_to_body(reads[8], reads[9], reads[10])
-    r = np.array(
-        [
-            -(reads[14] - reads[17]) * M_PER_IN,
-            (reads[15] - reads[18]) * M_PER_IN,
-            -(reads[16] - reads[19]) * M_PER_IN,
-        ]
-    )
-    w = np.array([reads[11], reads[12], reads[13]])
-    wxr = np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
-    b2e = (l2b @ ned).T
+    rx = -(frame[4, 0] - reads[14]) * M_PER_IN
+    ry = (frame[4, 1] - reads[15]) * M_PER_IN
+    rz = -(frame[4, 2] - reads[16]) * M_PER_IN
+    wx, wy, wz = reads[11], reads[12], reads[13]
+    wxr = (wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx)
+    r = (rx, ry, rz)
     cg_p = np.empty(3)
     cg_v = np.empty(3)
     p_ecef = np.empty(3)
     v_ecef = np.empty(3)
     for i in range(3):
-        cg_p[i] = reads[i] * M_PER_FT - origin_ecef[i]
+        cg_p[i] = reads[i] * M_PER_FT - frame[3, i]
         cg_v[i] = reads[3 + i] * M_PER_FT
         p_ecef[i] = cg_p[i]
         v_ecef[i] = cg_v[i]
         for k in range(3):
-            p_ecef[i] += b2e[i, k] * r[k]
-            v_ecef[i] += b2e[i, k] * wxr[k]
+            b2e = 0.0  # (L2B @ NED)[k, i]
+            for m in range(3):
+                b2e += l2b[k, m] * ned[m, i]
+            p_ecef[i] += b2e * r[k]
+            v_ecef[i] += b2e * wxr[k]
     for i in range(3):
         for row in range(4):
             out[row, i] = 0.0
         for k in range(3):
-            out[0, i] += ecef_to_enu[i, k] * cg_p[k]
-            out[1, i] += ecef_to_enu[i, k] * cg_v[k]
-            out[2, i] += ecef_to_enu[i, k] * p_ecef[k]
-            out[3, i] += ecef_to_enu[i, k] * v_ecef[k]
+            out[0, i] += frame[i, k] * cg_p[k]
+            out[1, i] += frame[i, k] * cg_v[k]
+            out[2, i] += frame[i, k] * p_ecef[k]
+            out[3, i] += frame[i, k] * v_ecef[k]

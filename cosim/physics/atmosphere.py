@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba.extending import register_jitable
 
 #: The model's gravity (DESIGN.md section 2): the one value every weight and turn formula uses.
 GRAVITY_M_S2 = 9.81
@@ -45,11 +46,12 @@ def isa_density(altitude_m: np.ndarray | float) -> np.ndarray:
 _ISA_EXPONENT = ISA_DEFINITION_G0_M_S2 / (ISA_GAS_CONSTANT_J_KG_K * ISA_LAPSE_RATE_K_M)
 
 
+@register_jitable
 def density_formula(z, constant_density):
     """Density at altitude `z`: ISA when `constant_density` <= 0, else that constant.
 
     Written with numpy ufuncs only, so that it works on scalars and arrays and compiles
-    unchanged under numba (the cable kernel calls it at every node and stage).
+    unchanged under numba (registered with numba: compiled into compiled callers).
     """
     if constant_density > 0.0:
         return constant_density + 0.0 * z
@@ -59,10 +61,57 @@ def density_formula(z, constant_density):
     return pressure / (ISA_GAS_CONSTANT_J_KG_K * temperature)
 
 
+def _isa_series(center_m: float, degree: int) -> tuple[float, ...]:
+    """Taylor coefficients of the ISA density about `center_m`, in powers of (z - center_m).
+
+    rho(z) = rho(c) (T(z) / T(c))^e with e = g0 / (R L) - 1 and T(z) / T(c) = 1 - L (z - c) / T(c),
+    so the binomial series gives the coefficients rho(c) binom(e, k) (-L / T(c))^k.
+    """
+    exponent = _ISA_EXPONENT - 1.0
+    ratio = -ISA_LAPSE_RATE_K_M / (ISA_SEA_LEVEL_TEMPERATURE_K - ISA_LAPSE_RATE_K_M * center_m)
+    coefficient = float(density_formula(np.float64(center_m), 0.0))
+    series = []
+    for k in range(degree + 1):
+        series.append(coefficient)
+        coefficient *= (exponent - k) / (k + 1) * ratio
+    return tuple(series)
+
+
+#: The altitudes [m] where :func:`isa_density_scalar` sums the series (about 5 km, degree 14):
+#: within 4e-16 of the closed form evaluated in extended precision there (the closed form in
+#: double precision: 1e-15), at a seventh of the cost of its power.
+ISA_SERIES_RANGE_M = (-1000.0, ISA_TROPOPAUSE_M)
+_ISA_SERIES_CENTER_M = 5000.0
+_ISA_SERIES = _isa_series(_ISA_SERIES_CENTER_M, 14)
+
+
+@register_jitable
+def isa_density_scalar(z: float) -> float:
+    """ISA density [kg/m^3] at one altitude `z` [m], for compiled loops over many points.
+
+    Inside :data:`ISA_SERIES_RANGE_M` it sums the Taylor series of :func:`density_formula` about
+    5 km (Horner), elsewhere it is :func:`density_formula` itself. Registered with numba: compiled
+    into compiled callers (the cable kernels call it at every node and RK4 stage), plain Python
+    otherwise.
+    """
+    if ISA_SERIES_RANGE_M[0] <= z <= ISA_SERIES_RANGE_M[1]:
+        t = z - _ISA_SERIES_CENTER_M
+        value = _ISA_SERIES[len(_ISA_SERIES) - 1]
+        for k in range(len(_ISA_SERIES) - 2, -1, -1):
+            value = value * t + _ISA_SERIES[k]
+        return value
+    return float(density_formula(z, 0.0))
+
+
 #: Integer codes of the wind models, as passed to :func:`wind_formula`.
 WIND_CODES = {"none": 0, "uniform": 1, "power_law": 2, "table": 3}
 
 
+#: The code of the tabulated wind, the one model whose formula needs arrays.
+WIND_TABLE_CODE = WIND_CODES["table"]
+
+
+@register_jitable
 def wind_formula(
     z, code, east, north, reference_altitude, exponent, floor_altitude, table_z, table_e, table_n
 ):
@@ -70,14 +119,24 @@ def wind_formula(
 
     Like :func:`density_formula`, this works on scalars and arrays and compiles under numba.
     """
+    if code == WIND_TABLE_CODE:
+        return np.interp(z, table_z, table_e), np.interp(z, table_z, table_n)
+    return analytic_wind_formula(z, code, east, north, reference_altitude, exponent, floor_altitude)
+
+
+@register_jitable
+def analytic_wind_formula(z, code, east, north, reference_altitude, exponent, floor_altitude):
+    """:func:`wind_formula` of the models given by a formula (every code but the table's).
+
+    Scalars only in its arguments besides `z`, so that compiled loops call it without the
+    reference counting that array arguments cost.
+    """
     if code == 0:
         return 0.0 * z, 0.0 * z
     if code == 1:
         return east + 0.0 * z, north + 0.0 * z
-    if code == 2:
-        scale = (np.maximum(z, floor_altitude) / reference_altitude) ** exponent
-        return east * scale, north * scale
-    return np.interp(z, table_z, table_e), np.interp(z, table_z, table_n)
+    scale = (np.maximum(z, floor_altitude) / reference_altitude) ** exponent
+    return east * scale, north * scale
 
 
 @dataclass(frozen=True)

@@ -167,6 +167,8 @@ def _build_propagator():
         q = q0.copy()
         v = v0.copy()
         tau = np.empty(n)
+        work_v = np.empty((K.N_WORK_VECTORS, n, 3))
+        work_s = np.empty((K.N_WORK_SCALARS, n))
         tp = np.empty((3, 3))
         tv = np.empty((3, 3))
         ta = np.empty((3, 3))
@@ -185,7 +187,7 @@ def _build_propagator():
                 top_at(coef, w, s0, tp, tv, ta, 0)
                 top_at(coef, w, s0 + 0.5 * h, tp, tv, ta, 1)
                 top_at(coef, w, s0 + h, tp, tv, ta, 2)
-                m, drag_rate = rk4(q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau)
+                m, drag_rate = rk4(q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau, work_v, work_s)
                 total += 1
                 if m < min_tau:
                     min_tau = m

@@ -9,7 +9,23 @@ u_j = (q_{j-1} - q_j)/|q_{j-1} - q_j| points up the cable. Node j carries the ma
 of link j; node n also carries the drogue.
 
 Packed scalar parameters ``par`` (indices given by the ``P_*`` constants) keep the call
-signature short, which matters for numba's dispatch cost at 120 Hz.
+signatures short. The host-rate entry point :func:`host_step` goes further: everything the model
+owns (state, tow-point samples, masses, parameters, wind table, outputs and work arrays) lives in
+one float array, the model's *buffer* (:func:`buffer_views` names its parts), so that a host step
+is one dispatch with one array argument besides the tow point (numba's dispatch costs about
+0.1 us per array argument, against a few us for the whole step). No kernel allocates: the work
+arrays (``work_v`` (N_WORK_VECTORS, n, 3), ``work_s`` (N_WORK_SCALARS, n)) are the caller's.
+
+The last evaluation of an RK4 step (the end state, for the tensions and the tow force) is the
+first of the next one: within a host step's sub-steps it is used as it is, across host steps it
+is kept in the buffer and shifted to the new tow-point acceleration (:func:`_keep_end`,
+:func:`_start_from_end`: the tensions are affine in it), so a host step costs four force and
+tension evaluations per RK4 step, not five.
+
+Compiled with ``error_model="numpy"`` (a division by zero gives inf or NaN, which the coupling
+loop reports as a non-finite state, instead of a test and a Python exception at every division)
+and ``fastmath={"contract"}`` only (fused multiply-adds; no reassociation, NaN and inf are kept),
+so the compiled and reference paths agree to round-off, not bit for bit.
 """
 
 from __future__ import annotations
@@ -19,9 +35,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from cosim.physics.atmosphere import density_formula, wind_formula
+from cosim.physics.atmosphere import WIND_TABLE_CODE, analytic_wind_formula, isa_density_scalar, wind_formula
 from cosim.physics.cable.forces import link_drag_coefficients, node_force
-from cosim.physics.cable.stepping import fastest_rate_rad_s
+from cosim.physics.cable.stepping import fastest_rate_rad_s, substeps
 
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
 # (module-level functions, so numba's on-disk cache is reused across processes), and once by
@@ -39,14 +55,13 @@ if globals().get("_REFERENCE_MODE"):
 else:
     import numba
 
-    _jit = numba.njit(cache=True, fastmath=False)
+    _jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
     # small helpers of the hot loops, inlined by numba itself (a plain call of a compiled helper
     # that takes arrays costs about as much as the helper's work: measured 1.8 -> 2.3 us per
-    # node_forces at n = 20)
-    _jit_inline = numba.njit(cache=True, fastmath=False, inline="always")
+    # node_forces at n = 20). Not the large kernels: inlining node_forces and accelerations into
+    # the RK4 saves 5 % of a host step's instructions but doubles the first compilation (to 27 s).
+    _jit_inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 
-density = _jit(density_formula)
-wind = _jit(wind_formula)
 #: The cable's fastest rate (:func:`cosim.physics.cable.stepping.fastest_rate_rad_s`), for callers in Python.
 fastest_rate = _jit(fastest_rate_rad_s)
 
@@ -66,6 +81,38 @@ P_WIND_REF_ALT = 12
 P_WIND_EXPONENT = 13
 P_WIND_FLOOR = 14
 N_PARAMS = 15
+
+# Rows of the work arrays: vectors (n, 3) and scalars (n,) per node.
+W_FORCE = 0  # external force on each node
+W_TANGENT = 1  # unit link tangents
+W_STAGE_Q = 2  # RK4 stage state
+W_STAGE_V = 3
+W_ACCELERATION = 4  # the stage's accelerations
+W_SUM_Q = 5  # the RK4 weighted sums of the stage derivatives
+W_SUM_V = 6
+W_SAVED_Q = 7  # the end state of the last host step (to reuse its evaluation at the next start)
+W_SAVED_V = 8
+N_WORK_VECTORS = 9
+S_LENGTH = 0  # link lengths
+S_LOWER = 1  # the tridiagonal tension system
+S_DIAG = 2
+S_UPPER = 3
+S_RHS = 4
+S_SWEEP_C = 5  # the Thomas sweep
+S_SWEEP_D = 6
+S_TENSION = 7  # the stage's tensions
+S_UNIT_RESPONSE = 8  # the tension system's solution for a unit right-hand side in row 1
+N_WORK_SCALARS = 9
+
+# Counters and flags of the model buffer (see buffer_views).
+C_RATE = 0  # the cable's fastest rate after the last step [1/s] (chooses the next sub-step count)
+C_HAS_ACCELERATION = 1  # 1 when the tow point's acceleration at the current time is known
+C_STEPS = 2  # host steps taken
+C_RK4_STEPS = 3  # RK4 steps taken
+C_END_KEPT = 4  # 1 when the work arrays hold the end state's evaluation (kernels._keep_end)
+C_END_DRAG_RATE = 5  # its drag rate [1/s]
+C_FULL_STARTS = 6  # host steps whose start state was evaluated afresh (a cost counter)
+N_COUNTERS = 7
 
 
 @_jit_inline
@@ -90,6 +137,9 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     n = q.shape[0]
     l = par[P_LINK_LENGTH]
     code = int(par[P_WIND_CODE])
+    constant_density = par[P_CONSTANT_DENSITY]
+    east, north = par[P_WIND_EAST], par[P_WIND_NORTH]
+    reference_altitude, exponent, floor = par[P_WIND_REF_ALT], par[P_WIND_EXPONENT], par[P_WIND_FLOOR]
     drag_rate = 0.0
     for j in range(n):
         dx, dy, dz = link_vector(q, q0, j)
@@ -102,19 +152,11 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
         u[j, 1] = uy
         u[j, 2] = uz
         z = q[j, 2]
-        rho = density(z, par[P_CONSTANT_DENSITY])
-        we, wn = wind(
-            z,
-            code,
-            par[P_WIND_EAST],
-            par[P_WIND_NORTH],
-            par[P_WIND_REF_ALT],
-            par[P_WIND_EXPONENT],
-            par[P_WIND_FLOOR],
-            tz,
-            te,
-            tn,
-        )
+        rho = constant_density if constant_density > 0.0 else isa_density_scalar(z)
+        if code == WIND_TABLE_CODE:
+            we, wn = wind_formula(z, code, 0.0, 0.0, 1.0, 0.0, 0.0, tz, te, tn)
+        else:
+            we, wn = analytic_wind_formula(z, code, east, north, reference_altitude, exponent, floor)
         rx = v[j, 0] - we
         ry = v[j, 1] - wn
         rz = v[j, 2]
@@ -158,26 +200,27 @@ def single_node_force(qi, vi, dx, dy, dz, mass, par, tz, te, tn, scratch, out):
 
 
 @_jit
-def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
+def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, work_s):
     """Node accelerations and link tensions of the inextensible cable.
 
     Solves the tridiagonal system from the twice-differentiated constraints
     |q_{j-1} - q_j|^2 = l^2, with Baumgarte stabilisation, in O(n) (Thomas algorithm).
-    Fills `acc` (n, 3) and `tau` (n,). Returns (minimum raw tension [N], drag rate [1/s]).
+    Fills `acc` (n, 3) and `tau` (n,); uses rows ``W_FORCE``, ``W_TANGENT`` of `work_v` and
+    ``S_LENGTH`` .. ``S_SWEEP_D`` of `work_s`. Returns (minimum raw tension [N], drag rate [1/s]).
     A negative raw tension means a slack link; with ``par[P_ALLOW_SLACK]`` set, such links
     are re-solved with zero tension (active set) instead.
     """
     n = q.shape[0]
-    f = np.empty((n, 3))
-    u = np.empty((n, 3))
-    dlen = np.empty(n)
+    f = work_v[W_FORCE]
+    u = work_v[W_TANGENT]
+    dlen = work_s[S_LENGTH]
+    lower = work_s[S_LOWER]
+    diag = work_s[S_DIAG]
+    upper = work_s[S_UPPER]
+    rhs = work_s[S_RHS]
     drag_rate = node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen)
     l = par[P_LINK_LENGTH]
     w = par[P_BAUMGARTE_OMEGA]
-    lower = np.zeros(n)
-    diag = np.zeros(n)
-    upper = np.zeros(n)
-    rhs = np.zeros(n)
     for j in range(n):
         # d_j = q_{j-1} - q_j and its rate
         ddx, ddy, ddz = link_vector(v, v0, j)
@@ -194,6 +237,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
         if j == 0:
             r -= dx * a0[0] + dy * a0[1] + dz * a0[2]
             diag[j] = -dl * inv_m
+            lower[j] = 0.0
         else:
             inv_mp = 1.0 / masses[j - 1]
             r -= (dx * f[j - 1, 0] + dy * f[j - 1, 1] + dz * f[j - 1, 2]) * inv_mp
@@ -201,8 +245,12 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
             lower[j] = (dx * u[j - 1, 0] + dy * u[j - 1, 1] + dz * u[j - 1, 2]) * inv_mp
         if j < n - 1:
             upper[j] = (dx * u[j + 1, 0] + dy * u[j + 1, 1] + dz * u[j + 1, 2]) * inv_m
+        else:
+            upper[j] = 0.0
         rhs[j] = r
-    solve_tridiagonal(lower, diag, upper, rhs, tau)
+    sweep_c = work_s[S_SWEEP_C]
+    sweep_d = work_s[S_SWEEP_D]
+    solve_tridiagonal(lower, diag, upper, rhs, tau, sweep_c, sweep_d)
     min_tau = tau[0]
     for j in range(n):
         if tau[j] < min_tau:
@@ -219,7 +267,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
                     changed = True
             if not changed:
                 break
-            solve_tridiagonal(lower, diag, upper, rhs, tau)
+            solve_tridiagonal(lower, diag, upper, rhs, tau, sweep_c, sweep_d)
         for j in range(n):
             if tau[j] < 0.0:
                 tau[j] = 0.0
@@ -232,11 +280,12 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau):
 
 
 @_jit
-def solve_tridiagonal(lower, diag, upper, rhs, x):
-    """Thomas algorithm: lower[j] x[j-1] + diag[j] x[j] + upper[j] x[j+1] = rhs[j]."""
+def solve_tridiagonal(lower, diag, upper, rhs, x, c, d):
+    """Thomas algorithm: lower[j] x[j-1] + diag[j] x[j] + upper[j] x[j+1] = rhs[j].
+
+    `c` and `d` (n,) are its work arrays.
+    """
     n = diag.shape[0]
-    c = np.empty(n)
-    d = np.empty(n)
     c[0] = upper[0] / diag[0]
     d[0] = rhs[0] / diag[0]
     for j in range(1, n):
@@ -248,49 +297,160 @@ def solve_tridiagonal(lower, diag, upper, rhs, x):
         x[j] = d[j] - c[j] * x[j + 1]
 
 
-@_jit_inline
-def _stage(q, v, dq, dv, h, qs, vs):
-    """An RK4 stage state: qs = q + h dq, vs = v + h dv."""
-    for j in range(q.shape[0]):
-        for k in range(3):
-            qs[j, k] = q[j, k] + h * dq[j, k]
-            vs[j, k] = v[j, k] + h * dv[j, k]
-
-
 @_jit
-def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out):
+def rk4(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out, work_v, work_s):
     """One classical RK4 step of the cable under prescribed top motion.
 
     `top_p`, `top_v`, `top_a` are (3, 3): the tow point at t, t + dt/2 and t + dt.
     Updates `q`, `v` in place and fills `tau_out` with the tensions at the end state.
+    `work_v` (N_WORK_VECTORS, n, 3) and `work_s` (N_WORK_SCALARS, n) are the work arrays.
     Returns (minimum raw tension over all stages [N], largest drag rate [1/s]).
     """
+    acc = work_v[W_ACCELERATION]
+    tau = work_s[S_TENSION]
+    m1, r1 = accelerations(
+        q, v, top_p[0], top_v[0], top_a[0], masses, par, tz, te, tn, acc, tau, work_v, work_s
+    )
+    low, rate, _, _ = rk4_from_start(
+        q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out, work_v, work_s
+    )
+    return min(m1, low), max(r1, rate)
+
+
+@_jit
+def rk4_from_start(q, v, top_p, top_v, top_a, dt, masses, par, tz, te, tn, tau_out, work_v, work_s):
+    """:func:`rk4` with the accelerations at the start state already in ``work_v[W_ACCELERATION]``.
+
+    Returns (minimum raw tension [N], largest drag rate [1/s]) over the stages after the first,
+    and the same two of the end state alone. The end state's evaluation is left in the work
+    arrays (forces, tangents, link lengths, the tension system, its accelerations in
+    ``W_ACCELERATION``): the start of a following step from the same state
+    (:func:`_start_from_end`).
+
+    The stage derivatives are summed as they come (q: v + 2 k2 + 2 k3 + k4 with k_i the stage
+    velocities; v: the same with the stage accelerations), in the order of the classical formula.
+    """
     n = q.shape[0]
-    k1v = np.empty((n, 3))
-    k2v = np.empty((n, 3))
-    k3v = np.empty((n, 3))
-    k4v = np.empty((n, 3))
-    tau = np.empty(n)
-    qs = np.empty((n, 3))
-    vs = np.empty((n, 3))
-    m1, r1 = accelerations(q, v, top_p[0], top_v[0], top_a[0], masses, par, tz, te, tn, k1v, tau)
+    qs = work_v[W_STAGE_Q]
+    vs = work_v[W_STAGE_V]
+    acc = work_v[W_ACCELERATION]
+    sum_q = work_v[W_SUM_Q]
+    sum_v = work_v[W_SUM_V]
+    tau = work_s[S_TENSION]
     h = 0.5 * dt
-    _stage(q, v, v, k1v, h, qs, vs)
-    k2q = vs.copy()
-    m2, r2 = accelerations(qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, k2v, tau)
-    _stage(q, v, k2q, k2v, h, qs, vs)
-    k3q = vs.copy()
-    m3, r3 = accelerations(qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, k3v, tau)
-    _stage(q, v, k3q, k3v, dt, qs, vs)
-    k4q = vs.copy()
-    m4, r4 = accelerations(qs, vs, top_p[2], top_v[2], top_a[2], masses, par, tz, te, tn, k4v, tau)
+    for j in range(n):
+        for k in range(3):
+            vs[j, k] = v[j, k] + h * acc[j, k]
+            qs[j, k] = q[j, k] + h * v[j, k]
+            sum_q[j, k] = v[j, k] + 2.0 * vs[j, k]
+            sum_v[j, k] = acc[j, k]
+    m2, r2 = accelerations(
+        qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, acc, tau, work_v, work_s
+    )
+    for j in range(n):
+        for k in range(3):
+            qs[j, k] = q[j, k] + h * vs[j, k]
+            vs[j, k] = v[j, k] + h * acc[j, k]
+            sum_q[j, k] += 2.0 * vs[j, k]
+            sum_v[j, k] += 2.0 * acc[j, k]
+    m3, r3 = accelerations(
+        qs, vs, top_p[1], top_v[1], top_a[1], masses, par, tz, te, tn, acc, tau, work_v, work_s
+    )
+    for j in range(n):
+        for k in range(3):
+            qs[j, k] = q[j, k] + dt * vs[j, k]
+            vs[j, k] = v[j, k] + dt * acc[j, k]
+            sum_q[j, k] += vs[j, k]
+            sum_v[j, k] += 2.0 * acc[j, k]
+    m4, r4 = accelerations(
+        qs, vs, top_p[2], top_v[2], top_a[2], masses, par, tz, te, tn, acc, tau, work_v, work_s
+    )
     s = dt / 6.0
     for j in range(n):
         for k in range(3):
-            q[j, k] += s * (v[j, k] + 2.0 * k2q[j, k] + 2.0 * k3q[j, k] + k4q[j, k])
-            v[j, k] += s * (k1v[j, k] + 2.0 * k2v[j, k] + 2.0 * k3v[j, k] + k4v[j, k])
-    m5, r5 = accelerations(q, v, top_p[2], top_v[2], top_a[2], masses, par, tz, te, tn, k1v, tau_out)
-    return min(m1, m2, m3, m4, m5), max(r1, r2, r3, r4, r5)
+            q[j, k] += s * sum_q[j, k]
+            v[j, k] += s * (sum_v[j, k] + acc[j, k])
+    m5, r5 = accelerations(
+        q, v, top_p[2], top_v[2], top_a[2], masses, par, tz, te, tn, acc, tau_out, work_v, work_s
+    )
+    return min(m2, m3, m4, m5), max(r2, r3, r4, r5), m5, r5
+
+
+@_jit_inline
+def _keep_end(q, v, tau, par, work_v, work_s, low):
+    """After the end state's evaluation: keep what the next step's start needs; True if it can.
+
+    The start of the next host step is the same state under the same tow point, but for the
+    tow point's acceleration (a cubic interpolant is only continuous in velocity): the tensions
+    are affine in that acceleration (it enters row 1 of the tension system alone), so the start
+    is the end state's tensions plus a multiple of the system's response to a unit right-hand
+    side in row 1, kept here with a copy of the state. Not when the active set of a slack link
+    changed the system (`low` < 0 with slack allowed).
+    """
+    if par[P_ALLOW_SLACK] > 0.0 and low < 0.0:
+        return False
+    n = q.shape[0]
+    saved_q = work_v[W_SAVED_Q]
+    saved_v = work_v[W_SAVED_V]
+    for j in range(n):
+        for k in range(3):
+            saved_q[j, k] = q[j, k]
+            saved_v[j, k] = v[j, k]
+    lower = work_s[S_LOWER]
+    diag = work_s[S_DIAG]
+    c = work_s[S_SWEEP_C]
+    d = work_s[S_SWEEP_D]
+    z = work_s[S_UNIT_RESPONSE]
+    d[0] = 1.0 / diag[0]
+    for j in range(1, n):
+        d[j] = -lower[j] * d[j - 1] / (diag[j] - lower[j] * c[j - 1])
+    z[n - 1] = d[n - 1]
+    for j in range(n - 2, -1, -1):
+        z[j] = d[j] - c[j] * z[j + 1]
+    for j in range(n):
+        work_s[S_TENSION, j] = tau[j]
+    return True
+
+
+@_jit_inline
+def _start_from_end(q, v, a0, a_end, masses, par, work_v, work_s):
+    """The start of a host step from the end state of the previous one (see :func:`_keep_end`).
+
+    `a0` is the tow point's acceleration at the start of this step, `a_end` the one the end
+    state was evaluated with. Fills ``work_v[W_ACCELERATION]`` and ``work_s[S_TENSION]``;
+    returns the minimum raw tension, or NaN when the state was changed since (or a link would be
+    slack with slack allowed): then evaluate it afresh.
+    """
+    n = q.shape[0]
+    saved_q = work_v[W_SAVED_Q]
+    saved_v = work_v[W_SAVED_V]
+    for j in range(n):
+        for k in range(3):
+            if q[j, k] != saved_q[j, k] or v[j, k] != saved_v[j, k]:
+                return np.nan
+    u = work_v[W_TANGENT]
+    f = work_v[W_FORCE]
+    dl = work_s[S_LENGTH, 0]
+    # the change of row 1's right-hand side, -d_1 . (a0 - a_end), d_1 = l_1 u_1
+    shift = 0.0
+    for k in range(3):
+        shift -= dl * u[0, k] * (a0[k] - a_end[k])
+    tau = work_s[S_TENSION]
+    z = work_s[S_UNIT_RESPONSE]
+    low = np.inf
+    for j in range(n):
+        tau[j] += shift * z[j]
+        if tau[j] < low:
+            low = tau[j]
+    if par[P_ALLOW_SLACK] > 0.0 and low < 0.0:
+        return np.nan
+    acc = work_v[W_ACCELERATION]
+    for j in range(n):
+        inv_m = 1.0 / masses[j]
+        for k in range(3):
+            below = tau[j + 1] * u[j + 1, k] if j < n - 1 else 0.0
+            acc[j, k] = (f[j, k] + tau[j] * u[j, k] - below) * inv_m
+    return low
 
 
 def quintic_basis_formula(s, T):
@@ -362,39 +522,149 @@ def hermite(top0, top1, has_acc, T, s, out):
 
 
 @_jit
-def host_step(q, v, top0, top1, has_acc, T, substeps, masses, par, tz, te, tn, tau_out, force_out):
-    """Advance the cable over one host step T in `substeps` RK4 steps (tow point interpolated).
+def host_step(buf, tow_p, tow_v, tow_a, T):
+    """Advance the cable of the model buffer `buf` over one host step of length T.
 
-    When the end acceleration is unknown (`has_acc` false) it is taken from the cubic
-    interpolant and written into ``top1[2]``. Returns (minimum raw tension [N], the
-    fastest rate of the cable [1/s] for choosing the next step's sub-step count). `force_out`
-    receives the force on the tow point, -tau_1 u_1, at the end of the step.
+    `tow_p`, `tow_v` (3,) are the tow point at the end of the step, `tow_a` its acceleration or
+    None. The tow point follows a quintic Hermite interpolant over the step when its
+    acceleration is known at both ends, else a cubic one through the positions and velocities
+    (whose end acceleration is then kept as the tow point's). The step is split into the fewest
+    RK4 sub-steps that keep it stable at the rate the previous step left
+    (:func:`cosim.physics.cable.stepping.substeps`). Updates the buffer's state, tensions,
+    force on the tow point (-tau_1 u_1 at the end), tow-point samples and counters; returns the
+    minimum raw tension over the step [N] (negative: a link went slack).
     """
-    tp = np.empty((3, 3))
-    tv = np.empty((3, 3))
-    ta = np.empty((3, 3))
-    sample = np.empty((3, 3))
-    h = T / substeps
+    if tow_p.shape[0] != 3 or tow_v.shape[0] != 3 or (tow_a is not None and tow_a.shape[0] != 3):
+        raise ValueError("the tow point's position, velocity and acceleration must have shape (3,)")
+    (q, v, top0, top1, masses, par, tau_out, force, counters, tz, te, tn, work_v, work_s, samples) = (
+        buffer_views(buf)
+    )
+    for k in range(3):
+        top1[0, k] = tow_p[k]
+        top1[1, k] = tow_v[k]
+    has_acc = False
+    if tow_a is not None:
+        has_acc = counters[C_HAS_ACCELERATION] > 0.0
+        if has_acc:
+            for k in range(3):
+                top1[2, k] = tow_a[k]
+        counters[C_HAS_ACCELERATION] = 1.0
+    else:
+        counters[C_HAS_ACCELERATION] = 0.0
+    sub = substeps(T, counters[C_RATE])
+    tp = samples[0]
+    tv = samples[1]
+    ta = samples[2]
+    point = samples[3]
+    acc = work_v[W_ACCELERATION]
+    tau = work_s[S_TENSION]
+    h = T / sub
     min_tau = np.inf
     rate = 0.0
-    for i in range(substeps):
+    end_tau = np.nan
+    end_rate = 0.0
+    for i in range(sub):
         for stage in range(3):
-            hermite(top0, top1, has_acc, T, (i + 0.5 * stage) / substeps, sample)
+            hermite(top0, top1, has_acc, T, (i + 0.5 * stage) / sub, point)
             for k in range(3):
-                tp[stage, k] = sample[0, k]
-                tv[stage, k] = sample[1, k]
-                ta[stage, k] = sample[2, k]
-        m, r = rk4(q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau_out)
-        if m < min_tau:
-            min_tau = m
-        if r > rate:
-            rate = r
+                tp[stage, k] = point[0, k]
+                tv[stage, k] = point[1, k]
+                ta[stage, k] = point[2, k]
+        # The start: the end of the previous sub-step as it is (same state, same tow point), the
+        # end of the previous host step shifted to this step's tow-point acceleration, or afresh.
+        if i == 0:
+            end_tau = np.nan
+            if counters[C_END_KEPT] > 0.0:
+                end_tau = _start_from_end(q, v, ta[0], top0[2], masses, par, work_v, work_s)
+                end_rate = counters[C_END_DRAG_RATE]
+            if not end_tau == end_tau:
+                end_tau, end_rate = accelerations(
+                    q, v, tp[0], tv[0], ta[0], masses, par, tz, te, tn, acc, tau, work_v, work_s
+                )
+                counters[C_FULL_STARTS] += 1.0
+        m, r, end_tau_next, end_rate_next = rk4_from_start(
+            q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau_out, work_v, work_s
+        )
+        min_tau = min(min_tau, m, end_tau)
+        rate = max(rate, r, end_rate)
+        end_tau, end_rate = end_tau_next, end_rate_next
+    counters[C_END_KEPT] = 1.0 if _keep_end(q, v, tau_out, par, work_v, work_s, end_tau) else 0.0
+    counters[C_END_DRAG_RATE] = end_rate
     if not has_acc:
         for k in range(3):
             top1[2, k] = ta[2, k]
-    rate = fastest_rate_rad_s(tau_out, masses, par[P_LINK_LENGTH], rate, par[P_BAUMGARTE_OMEGA])
-    tow_force(top1[0], q[0], tau_out[0], force_out)
-    return min_tau, rate
+    counters[C_RATE] = fastest_rate_rad_s(tau_out, masses, par[P_LINK_LENGTH], rate, par[P_BAUMGARTE_OMEGA])
+    counters[C_STEPS] += 1.0
+    counters[C_RK4_STEPS] += sub
+    tow_force(top1[0], q[0], tau_out[0], force)
+    for row in range(3):
+        for k in range(3):
+            top0[row, k] = top1[row, k]
+    return min_tau
+
+
+@_jit_inline
+def buffer_layout(n, k):
+    """Offsets of the parts of a model buffer for n links and a wind table of k rows (see buffer_views)."""
+    o_state = 2
+    o_top = o_state + 6 * n
+    o_mass = o_top + 18
+    o_par = o_mass + n
+    o_tau = o_par + N_PARAMS
+    o_force = o_tau + n
+    o_count = o_force + 3
+    o_table = o_count + N_COUNTERS
+    o_work_v = o_table + 3 * k
+    o_work_s = o_work_v + 3 * n * N_WORK_VECTORS
+    o_samples = o_work_s + n * N_WORK_SCALARS
+    size = o_samples + 36
+    return (o_state, o_top, o_mass, o_par, o_tau, o_force, o_count, o_table, o_work_v, o_work_s, o_samples,
+            size)  # fmt: skip
+
+
+def new_buffer(links: int, table_rows: int) -> np.ndarray:
+    """A zeroed model buffer for `links` links and a wind table of `table_rows` rows."""
+    buf = np.zeros(buffer_layout(links, table_rows)[-1])
+    buf[0] = links
+    buf[1] = table_rows
+    return buf
+
+
+@_jit_inline
+def buffer_views(buf):
+    """The named parts of a model buffer (views; ``buf[0]`` is n, ``buf[1]`` the wind table's rows k).
+
+    Returns (positions (n, 3), velocities (n, 3), tow point at the start of the step (3, 3) and at
+    its end (3, 3), rows [position, velocity, acceleration], masses (n,), par (N_PARAMS,),
+    tensions (n,), force on the tow point (3,), counters (N_COUNTERS,), wind table altitude,
+    east and north (k,), work_v (N_WORK_VECTORS, n, 3), work_s (N_WORK_SCALARS, n), the
+    tow-point samples of a sub-step (4, 3, 3)).
+    """
+    n = int(buf[0])
+    k = int(buf[1])
+    o_state, o_top, o_mass, o_par, o_tau, o_force, o_count, o_table, o_work_v, o_work_s, o_samples, size = (
+        buffer_layout(n, k)
+    )
+    state = buf[o_state:o_top].reshape((2, n, 3))
+    tops = buf[o_top:o_mass].reshape((2, 3, 3))
+    table = buf[o_table:o_work_v].reshape((3, k))
+    return (
+        state[0],
+        state[1],
+        tops[0],
+        tops[1],
+        buf[o_mass:o_par],
+        buf[o_par:o_tau],
+        buf[o_tau:o_force],
+        buf[o_force:o_count],
+        buf[o_count:o_table],
+        table[0],
+        table[1],
+        table[2],
+        buf[o_work_v:o_work_s].reshape((N_WORK_VECTORS, n, 3)),
+        buf[o_work_s:o_samples].reshape((N_WORK_SCALARS, n)),
+        buf[o_samples:size].reshape((4, 3, 3)),
+    )
 
 
 @_jit
@@ -422,6 +692,7 @@ _KERNELS = (
     "solve_tridiagonal",
     "hermite",
     "host_step",
+    "buffer_views",
     "tow_force",
     "fastest_rate",
 )

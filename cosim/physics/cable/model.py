@@ -121,9 +121,28 @@ class CableModel:
         self.slack_mode = slack
         self._k = K.COMPILED if kernel == "compiled" else K.REFERENCE
         n = cable.links
-        self.masses_kg = np.full(n, cable.linear_density_kg_m * cable.link_length_m)
+        code, east, north, zref, expo, floor, tz, te, tn = self.wind.kernel_args()
+        # One buffer holds everything the host-rate kernel works on (kernels.buffer_views); the
+        # attributes below are views of it.
+        self._buffer = K.new_buffer(n, len(tz))
+        (
+            self.positions_m,
+            self.velocities_m_s,
+            self._top_start,
+            self._top_end,
+            self.masses_kg,
+            par,
+            self.tensions_N,
+            self.tow_force_N,
+            self._counters,
+            *table,
+            self._work_v,
+            self._work_s,
+            _,
+        ) = K.REFERENCE.buffer_views(self._buffer)
+        self.masses_kg[:] = cable.linear_density_kg_m * cable.link_length_m
         self.masses_kg[-1] += drogue.mass_kg
-        par = np.zeros(K.N_PARAMS)
+        self.masses_kg.flags.writeable = False
         par[K.P_LINK_LENGTH] = cable.link_length_m
         par[K.P_DIAMETER] = cable.diameter_m
         par[K.P_DRAG_NORMAL] = cable.drag_normal
@@ -133,23 +152,15 @@ class CableModel:
         par[K.P_CONSTANT_DENSITY] = self.atmosphere.constant_density
         par[K.P_BAUMGARTE_OMEGA] = baumgarte_omega
         par[K.P_ALLOW_SLACK] = 1.0 if slack == "allow" else 0.0
-        code, east, north, zref, expo, floor, tz, te, tn = self.wind.kernel_args()
         par[K.P_WIND_CODE : K.P_WIND_FLOOR + 1] = (code, east, north, zref, expo, floor)
         self._par = par
-        self._table = (np.ascontiguousarray(tz), np.ascontiguousarray(te), np.ascontiguousarray(tn))
-        self.positions_m = np.zeros((n, 3))
-        self.velocities_m_s = np.zeros((n, 3))
-        self.tensions_N = np.zeros(n)
+        for view, values in zip(table, (tz, te, tn), strict=True):
+            view[:] = values
+        self._table = tuple(table)
+        self._host_step = self._k.host_step
         self.time_s = 0.0
         self.slack_events: list[SlackEvent] = []
         self.status = "uninitialized"
-        self.steps_taken = 0
-        self.rk4_steps_taken = 0
-        self._top_array = np.zeros((3, 3))
-        self._top_spare = np.zeros((3, 3))
-        self._top_has_acceleration = False
-        self._rate_limit = 0.0
-        self._tau_buffer = np.zeros(n)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -177,6 +188,16 @@ class CableModel:
     def wind_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The wind-table arrays (altitude, east, north) that the kernels take after the parameters."""
         return self._table
+
+    @property
+    def steps_taken(self) -> int:
+        """Host steps taken (:meth:`step`, :meth:`advance`)."""
+        return int(self._counters[K.C_STEPS])
+
+    @property
+    def rk4_steps_taken(self) -> int:
+        """RK4 steps taken (host steps and their sub-steps, prescribed steps)."""
+        return int(self._counters[K.C_RK4_STEPS])
 
     @property
     def drogue_position_m(self) -> np.ndarray:
@@ -222,6 +243,7 @@ class CableModel:
             *self._table,
             acc,
             tau,
+            *_work_arrays(n),
         )
         return acc, tau
 
@@ -266,7 +288,7 @@ class CableModel:
     ) -> np.ndarray:
         """Link length errors |q_{j-1} - q_j| - l [m]."""
         q = self.positions_m if positions is None else positions
-        top = self._top_array[0] if top_position is None else top_position
+        top = self._top_start[0] if top_position is None else top_position
         chain = np.vstack([np.asarray(top, float)[None, :], q])
         return np.linalg.norm(chain[:-1] - chain[1:], axis=1) - self.link_length_m
 
@@ -300,16 +322,19 @@ class CableModel:
             Force on the towplane and tensions in the initial state.
         """
         n = self.links
-        self.positions_m = np.array(_vec(positions, (n, 3)))
-        self.velocities_m_s = np.array(_vec(velocities, (n, 3)))
-        a0 = np.zeros(3) if tow_acceleration is None else _vec(tow_acceleration, (3,))
-        self._top_array = np.array([_vec(tow_position, (3,)), _vec(tow_velocity, (3,)), a0])
-        self._top_has_acceleration = tow_acceleration is not None
+        self.positions_m[:] = _vec(positions, (n, 3))
+        self.velocities_m_s[:] = _vec(velocities, (n, 3))
+        top = self._top_start
+        top[0] = _vec(tow_position, (3,))
+        top[1] = _vec(tow_velocity, (3,))
+        top[2] = 0.0 if tow_acceleration is None else _vec(tow_acceleration, (3,))
+        self._counters[K.C_HAS_ACCELERATION] = float(tow_acceleration is not None)
+        self._counters[K.C_END_KEPT] = 0.0
         self.time_s = float(time_s)
         self.status = "ok"
         self.slack_events = []
-        acc, tau = self.accelerations(*self._top_array, self.positions_m, self.velocities_m_s)
-        self.tensions_N = tau
+        _, tau = self.accelerations(*top, self.positions_m, self.velocities_m_s)
+        self.tensions_N[:] = tau
         self._update_rate_limit(tau)
         self._record_slack(tau)
         return self._result(slack=bool(np.any(tau < 0)))
@@ -340,7 +365,25 @@ class CableModel:
         Returns
         -------
         CableStep
-            Force on the towplane and tensions at the end of the step.
+            Force on the towplane and tensions at the end of the step (copies).
+        """
+        a = None if tow_acceleration is None else _vec(tow_acceleration, (3,))
+        slack = self.advance(time_s, dt_s, _vec(tow_position, (3,)), _vec(tow_velocity, (3,)), a)
+        return CableStep(self.tow_force_N.copy(), self.tensions_N.copy(), slack)
+
+    def advance(
+        self,
+        time_s: float,
+        dt_s: float,
+        tow_position: np.ndarray,
+        tow_velocity: np.ndarray,
+        tow_acceleration: np.ndarray | None = None,
+    ) -> bool:
+        """:meth:`step` without its conversions and copies, for a host's loop: True if a link went slack.
+
+        `tow_position`, `tow_velocity` and `tow_acceleration` must be float arrays of shape (3,).
+        The force on the towplane and the tensions at the end of the step are then in
+        :attr:`tow_force_N` and :attr:`tensions_N`, arrays that every step overwrites.
         """
         if self.status == "uninitialized":
             raise RuntimeError("CableModel.step() called before init()")
@@ -348,39 +391,12 @@ class CableModel:
             raise ValueError(f"step starts at t={time_s} but the cable is at t={self.time_s}")
         if not dt_s > 0:
             raise ValueError("dt_s must be positive")
-        top1 = self._top_spare  # double-buffered: no allocation at the host rate
-        top1[0] = tow_position
-        top1[1] = tow_velocity
-        has_acc = tow_acceleration is not None and self._top_has_acceleration
-        if has_acc:
-            top1[2] = tow_acceleration
-        sub = substeps(dt_s, self._rate_limit)
-        tau = self.tensions_N
-        force = np.empty(3)
-        min_tau, self._rate_limit = self._k.host_step(
-            self.positions_m,
-            self.velocities_m_s,
-            self._top_array,
-            top1,
-            has_acc,
-            dt_s,
-            sub,
-            self.masses_kg,
-            self._par,
-            *self._table,
-            tau,
-            force,
-        )
-        self._top_spare = self._top_array
-        self._top_array = top1
-        self._top_has_acceleration = tow_acceleration is not None
+        min_tau = self._host_step(self._buffer, tow_position, tow_velocity, tow_acceleration, dt_s)
         self.time_s += dt_s
-        self.steps_taken += 1
-        self.rk4_steps_taken += sub
-        slack = min_tau < 0.0
-        if slack:
-            self._record_slack(tau, min_tau)
-        return CableStep(force, tau.copy(), slack)
+        if min_tau < 0.0:
+            self._record_slack(self.tensions_N, min_tau)
+            return True
+        return False
 
     def advance_prescribed(self, dt_s: float, top_samples: np.ndarray) -> bool:
         """Advance one RK4 step of exactly `dt_s` under exactly known top motion.
@@ -399,12 +415,12 @@ class CableModel:
             True if a link went slack during the step.
         """
         slack = self._rk4(np.ascontiguousarray(top_samples, dtype=float), dt_s)
-        self._top_array = np.array(top_samples[2])
+        self._top_start[:] = top_samples[2]
         return slack
 
     def stable_step_s(self) -> float:
         """The largest RK4 step currently considered stable [s]."""
-        return stable_step_s(self._rate_limit)
+        return stable_step_s(self._counters[K.C_RATE])
 
     def simulate(
         self,
@@ -442,11 +458,11 @@ class CableModel:
         records_q = [self.positions_m.copy()]
         records_v = [self.velocities_m_s.copy()]
         records_tau = [self.tensions_N.copy()]
-        records_top = [self._top_array[0].copy()]
+        records_top = [self._top_start[0].copy()]
         status = "ok"
         for k in range(steps):
             t_start = t0 + k * dt_s
-            sub = substeps(dt_s, self._rate_limit)
+            sub = substeps(dt_s, self._counters[K.C_RATE])
             h = dt_s / sub
             slack = False
             for i in range(sub):
@@ -463,7 +479,7 @@ class CableModel:
                 records_q.append(self.positions_m.copy())
                 records_v.append(self.velocities_m_s.copy())
                 records_tau.append(self.tensions_N.copy())
-                records_top.append(self._top_array[0].copy())
+                records_top.append(self._top_start[0].copy())
             if progress is not None and k % 200 == 0:
                 progress((k + 1) / steps)
             if status != "ok":
@@ -480,7 +496,7 @@ class CableModel:
 
     # ------------------------------------------------------------------ internals
     def _rk4(self, samples: np.ndarray, h: float) -> bool:
-        tau = self._tau_buffer
+        tau = self.tensions_N
         top = np.ascontiguousarray(samples.transpose(1, 0, 2))
         min_tau, drag_rate = self._k.rk4(
             self.positions_m,
@@ -493,10 +509,12 @@ class CableModel:
             self._par,
             *self._table,
             tau,
+            self._work_v,
+            self._work_s,
         )
-        self.tensions_N = tau.copy()
         self.time_s += h
-        self.rk4_steps_taken += 1
+        self._counters[K.C_RK4_STEPS] += 1
+        self._counters[K.C_END_KEPT] = 0.0
         self._update_rate_limit(tau, drag_rate)
         if min_tau < 0.0:
             self._record_slack(tau, min_tau)
@@ -504,7 +522,7 @@ class CableModel:
         return False
 
     def _update_rate_limit(self, tau: np.ndarray, drag_rate: float = 0.0) -> None:
-        self._rate_limit = float(
+        self._counters[K.C_RATE] = float(
             self._k.fastest_rate(
                 tau, self.masses_kg, self.link_length_m, drag_rate, self._par[K.P_BAUMGARTE_OMEGA]
             )
@@ -521,9 +539,13 @@ class CableModel:
             self.status = "slack"
 
     def _result(self, slack: bool) -> CableStep:
-        force = np.empty(3)
-        self._k.tow_force(self._top_array[0], self.positions_m[0], self.tensions_N[0], force)
-        return CableStep(force, self.tensions_N.copy(), slack)
+        self._k.tow_force(self._top_start[0], self.positions_m[0], self.tensions_N[0], self.tow_force_N)
+        return CableStep(self.tow_force_N.copy(), self.tensions_N.copy(), slack)
+
+
+def _work_arrays(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fresh work arrays of the kernels for n links (for the calls outside the host step)."""
+    return np.empty((K.N_WORK_VECTORS, n, 3)), np.empty((K.N_WORK_SCALARS, n))
 
 
 def _vec(value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:

@@ -1,0 +1,205 @@
+"""A disk cache of the autopilot's gains: :func:`cosim.flight.autopilot_design.design` once per design point.
+
+The design (trim, JSBSim linearization, python-control loop shaping) takes seconds and gives the
+same gains every time for the same inputs, so :func:`design_gains` keeps them on disk, keyed by
+everything they depend on:
+
+- the arguments of :func:`~cosim.flight.autopilot_design.design` as it is called, defaults
+  filled in (the aircraft, the trim condition, the tow force, the time step);
+- the content of the aircraft's directory (its JSBSim XML);
+- the source of the code that computes them (every module of :mod:`cosim.flight` and the
+  atmosphere of :mod:`cosim.physics`), and the versions of JSBSim, python-control, numpy and
+  scipy.
+
+A cached entry is a small JSON file in :func:`cache_directory` (``$COSIM_CACHE_DIR``, else
+``$XDG_CACHE_HOME/cosim``, else ``~/.cache/cosim``) under ``autopilot-design/``. The gains are
+stored as exact decimal representations of their floats, so a cached design flies bit for bit
+like a fresh one. ``COSIM_FRESH_DESIGN=1`` (or ``fresh=True``, ``cosim run --fresh-design``)
+designs afresh and replaces the entry. The margin analysis is not part of it: it is a report
+(``python -m cosim.flight.autopilot_design``), not needed to fly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import inspect
+import json
+import os
+import sys
+import tempfile
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.flight import autopilot_design
+from cosim.flight.autopilot_design import Gains
+from cosim.flight.towplane import default_aircraft_dir
+
+#: Environment variable naming the cache directory.
+CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
+#: Environment variable that, set to 1 (or yes, true), makes every design fresh.
+FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
+#: Bump when the layout of an entry changes.
+FORMAT_VERSION = 1
+#: Packages whose versions enter the key.
+_PACKAGES = ("jsbsim", "control", "numpy", "scipy")
+#: Source files whose content enters the key: the flight layer and the atmosphere.
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+_SOURCE_GLOBS = ("flight/*.py", "physics/atmosphere.py")
+
+
+def cache_directory() -> Path:
+    """The per-user cache directory of cosim (not created here)."""
+    explicit = os.environ.get(CACHE_DIRECTORY_ENV)
+    if explicit:
+        return Path(explicit).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "cosim"
+
+
+def fresh_requested() -> bool:
+    """True when :data:`FRESH_DESIGN_ENV` asks for fresh designs."""
+    return os.environ.get(FRESH_DESIGN_ENV, "").strip().lower() in ("1", "yes", "true", "on")
+
+
+def design_arguments(*args: Any, **kwargs: Any) -> dict[str, Any]:
+    """The arguments of a call of :func:`~cosim.flight.autopilot_design.design`, by name, defaults filled in."""
+    bound = inspect.signature(autopilot_design.design).bind(*args, **kwargs)
+    bound.apply_defaults()
+    arguments = dict(bound.arguments)
+    arguments.pop("margins", None)  # a report, not an input of the gains
+    return arguments
+
+
+def design_key(arguments: dict[str, Any]) -> str:
+    """The cache key (hex SHA-256) of a design with these :func:`design_arguments`."""
+    model = str(arguments.get("model", "towplane"))
+    aircraft = Path(arguments.get("aircraft_dir") or default_aircraft_dir()) / model
+    identity = {
+        "format": FORMAT_VERSION,
+        "arguments": {name: _plain(value) for name, value in sorted(arguments.items())},
+        "aircraft": _tree_digest(aircraft),
+        "code": _code_digest(),
+        "versions": {name: _version(name) for name in _PACKAGES},
+    }
+    text = json.dumps(identity, sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
+    """The gains of ``design(*args, **kwargs)``, from the disk cache when it holds them.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        As for :func:`cosim.flight.autopilot_design.design`.
+    fresh : bool, optional
+        Design afresh and replace the cached entry; default :func:`fresh_requested`.
+
+    Returns
+    -------
+    Gains
+        Exactly the gains the design gives. A design that is not cached is announced on stderr
+        with its duration; a cache that cannot be written is reported there and the gains are
+        returned all the same.
+    """
+    arguments = design_arguments(*args, **kwargs)
+    path = entry_path(arguments)
+    if fresh is None:
+        fresh = fresh_requested()
+    if not fresh:
+        cached = _read(path)
+        if cached is not None:
+            return cached
+    _note(f"autopilot design: {'fresh' if fresh else 'not cached'}, designing (python-control)...")
+    start = time.perf_counter()
+    gains = autopilot_design.design(**arguments, margins=False)[0]
+    stored = _write(path, gains, arguments)
+    where = f"cached in {path.parent}" if stored else "not cached"
+    _note(f"autopilot design: done in {time.perf_counter() - start:.1f} s ({where})")
+    return gains
+
+
+def entry_path(arguments: dict[str, Any]) -> Path:
+    """Where the entry of a design with these :func:`design_arguments` is (or would be) stored."""
+    return cache_directory() / "autopilot-design" / f"{design_key(arguments)}.json"
+
+
+def is_cached(*args: Any, **kwargs: Any) -> bool:
+    """True when the design of these arguments is in the cache (and fresh designs are not asked for)."""
+    return not fresh_requested() and _read(entry_path(design_arguments(*args, **kwargs))) is not None
+
+
+# ------------------------------------------------------------------------------------ internals
+def _read(path: Path) -> Gains | None:
+    try:
+        data = json.loads(path.read_text())
+        return Gains(**{name: float(value) for name, value in data["gains"].items()})
+    except (OSError, ValueError, KeyError, TypeError):
+        return None  # absent, unreadable or of another layout: design afresh
+
+
+def _write(path: Path, gains: Gains, arguments: dict[str, Any]) -> bool:
+    entry = {
+        "format": FORMAT_VERSION,
+        "gains": asdict(gains),
+        "arguments": {name: _plain(value) for name, value in arguments.items()},
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # write and rename: readers (other runs, sweep workers) never see a partial entry
+        with tempfile.NamedTemporaryFile("w", dir=path.parent, suffix=".tmp", delete=False) as handle:
+            json.dump(entry, handle, indent=1)
+        os.replace(handle.name, path)
+        return True
+    except OSError as exc:
+        _note(f"autopilot design: cannot write the cache {path.parent} ({exc.strerror or exc})")
+        return False
+
+
+def _plain(value: Any) -> Any:
+    """A JSON form of an argument that tells different values apart (floats exactly, by repr)."""
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, float | np.floating):
+        return float(value)
+    if isinstance(value, np.ndarray | list | tuple):
+        try:
+            return np.asarray(value, dtype=float).tolist()
+        except (TypeError, ValueError):
+            return [_plain(v) for v in value]
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return repr(value)  # dataclasses (a wind field, say): their repr shows every field
+
+
+def _tree_digest(directory: Path) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(p for p in directory.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(directory)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _code_digest() -> str:
+    digest = hashlib.sha256()
+    for pattern in _SOURCE_GLOBS:
+        for path in sorted(_PACKAGE_ROOT.glob(pattern)):
+            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _version(package: str) -> str:
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return "absent"
+
+
+def _note(message: str) -> None:
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()
