@@ -7,14 +7,19 @@ drogue stays on r = 10.000 m at 308.2 m altitude with a top tension of 232.0 N, 
 the independent numbers of DESIGN.md section 6 (R_d = 10.0 m, drogue about 306 m above sea level,
 top tension about 233 N) and the equilibrium recursion of cosim.physics.equilibrium to 1e-5 m.
 
-``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop: the JSBSim towplane trimmed on
-the equilibrium orbit (180.7 m at 35.48 m/s) with the equilibrium tow force, the autopilot in
-orbit mode, the cable coupled at every 1/120 s frame. Review: bank 35.6 deg at most (35.0 deg
-for the orbit's tan(phi) = v^2/(g R), plus the tow force and the start-up transient), airspeed
-35.47-35.50 m/s, top tension 232 N rising to 275 N in the start-up transient, drogue 308.2 m
-above sea level; the drogue radius 9.97 m over the first two revolutions is still in the
-cable's transient, and it settles to the equilibrium of the orbit flown to 2 mm (the test
-below). Regenerate both with ``python tests/golden/regenerate.py``, then review again.
+``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop and started in the coupled
+equilibrium (issue 9): the JSBSim towplane trimmed so that its tow hitch (not its CG) is on the
+equilibrium orbit (180.69 m, 35.48 m/s) with the equilibrium tow force, the cable in the
+equilibrium hanging from that hitch, the autopilot guiding the hitch in orbit mode, the cable
+coupled at every 1/120 s frame. Review: the hitch stays within 0.07 m of the orbit radius and
+0.01 m of its altitude, the CG 0.6 m inside and 0.73 m above it (the lever arm); bank -35.53 to
+-35.55 deg (35.0 deg for the orbit's tan(phi) = v^2/(g R), plus the tow force and the Euler roll
+of the bank at the trim's angle of attack), airspeed 35.37 m/s (the CG's: the hitch turns on a
+0.6 m larger circle at 35.48 m/s); top tension 232.02-232.06 N from the first sample (the
+equilibrium's 232.04 N; before the coupled start it began at 275 N), drogue at 9.998-10.013 m from
+the axis and 308.18-308.23 m high (the equilibrium's 10 m and 308.20 m). It settles to the
+equilibrium of the orbit flown to a millimetre (the test below).
+Regenerate both with ``python tests/golden/regenerate.py``, then review again.
 """
 
 from __future__ import annotations
@@ -62,20 +67,23 @@ def test_paper_orbit_prescribed_matches_golden_column_by_column():
     assert m["drogue_mean_altitude_m"] == pytest.approx(306.0, abs=5.0)
 
 
-#: Closed-loop tolerances. JSBSim and the cable are deterministic, so the same build reproduces
-#: the golden bit for bit; the tolerances allow for other platforms and library versions (round-off
-#: of order 1e-12 amplified by the slow, well-damped closed loop over 64 s) and are far below the
-#: effect of any change to the aircraft, autopilot or cable model (centimetres to metres).
+#: Closed-loop tolerances. JSBSim and the cable are deterministic: on this platform the run stays
+#: within 4e-7 m and 9e-4 N of the golden. The tolerances allow for other platforms and library
+#: versions (round-off amplified by the slow, well-damped closed loop over 64 s) and sit below the
+#: smallest physical change we know of, the one-frame force-lag compensation (off: 1.6 cm at the
+#: towplane, 2.5 mm in its altitude, 1.7-2.3 mm at the drogue, 0.024 N of tension, 0.005 deg of
+#: bank, 1 mm/s of airspeed; tests/test_lag_compensation.py); any change to the aircraft,
+#: autopilot or cable model moves the run by centimetres to metres.
 CLOSED_LOOP_TOLERANCES = {
-    "x_m": Tolerance(0.02),
-    "y_m": Tolerance(0.02),
-    "z_m": Tolerance(0.02),
-    "airspeed_m_s": Tolerance(0.005),
-    "bank_deg": Tolerance(0.02),
-    "drogue_x_m": Tolerance(0.005),
-    "drogue_y_m": Tolerance(0.005),
-    "drogue_z_m": Tolerance(0.005),
-    "tension_top_N": Tolerance(0.1),
+    "x_m": Tolerance(0.005),
+    "y_m": Tolerance(0.005),
+    "z_m": Tolerance(0.001),
+    "airspeed_m_s": Tolerance(0.0005),
+    "bank_deg": Tolerance(0.002),
+    "drogue_x_m": Tolerance(0.001),
+    "drogue_y_m": Tolerance(0.001),
+    "drogue_z_m": Tolerance(0.001),
+    "tension_top_N": Tolerance(0.01),
 }
 
 
@@ -92,7 +100,6 @@ def test_paper_orbit_closed_loop_matches_golden_column_by_column():
 @pytest.mark.jsbsim
 @pytest.mark.physics
 def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown():
-    pytest.importorskip("cosim.flight.autopilot")
     from cosim.coupling.metrics import fit_circle, revolution_window
     from cosim.physics import equilibrium as eq
 

@@ -6,16 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z  # noqa: E402
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z
 
+from cosim.flight.frames import M_PER_FT, enu_to_ned
+from cosim.flight.towplane import TOW_FORCE_LAG_FRAMES, Towplane
 from cosim.physics.atmosphere import WindField, isa_density
 
 pytestmark = pytest.mark.jsbsim
-
-jsbsim = pytest.importorskip("jsbsim")
-
-from cosim.flight.frames import M_PER_FT, enu_to_ned  # noqa: E402
-from cosim.flight.towplane import TOW_FORCE_LAG_FRAMES, Towplane  # noqa: E402
 
 
 def heavy_tow_force(azimuth_rad: float) -> np.ndarray:
@@ -210,13 +207,15 @@ def test_linearization_in_si(towplane):
 
 @pytest.mark.jsbsim
 def test_guidance_inputs_are_the_state_in_the_autopilots_order():
-    """The autopilot's cheap per-frame read gives exactly the fields of Towplane.state()."""
+    """The autopilot's cheap per-frame read gives exactly the fields of Towplane.state(), the hitch first."""
     tp = Towplane()
     tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.3, tow_force_enu_N=baseline_tow_force(0.3))
     tp.run(30)
     st = tp.state()
     expected = (
-        *st.position_enu_m,
+        *st.hitch_position_enu_m,
+        *st.hitch_velocity_enu_m_s,
+        *(st.hitch_position_enu_m - st.position_enu_m),
         *st.velocity_enu_m_s,
         st.roll_rad,
         st.pitch_rad,

@@ -67,7 +67,7 @@ def fresh_requested() -> bool:
 
 
 def design_arguments(*args: Any, **kwargs: Any) -> dict[str, Any]:
-    """The arguments of a call of :func:`~cosim.flight.autopilot_design.design`, by name, defaults filled in."""
+    """The arguments of a call of :func:`~cosim.flight.autopilot_design.design` by name, with defaults."""
     bound = inspect.signature(autopilot_design.design).bind(*args, **kwargs)
     bound.apply_defaults()
     arguments = dict(bound.arguments)

@@ -35,8 +35,10 @@ must accept it or extrapolate the force by one frame.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,10 +60,12 @@ from cosim.flight.frames import (
     local_to_body,
 )
 from cosim.flight.hitch import (
+    AIR_DATA,
     BODY_RATES,
     EULER_ANGLES,
     EULER_ANGLES_AND_BODY_RATES,
-    HITCH_PROPERTIES,
+    FRAME_PROPERTIES,
+    HITCH_LOCATION_PROPERTIES,
     hitch_kinematics,
 )
 from cosim.flight.linearization import LinearModel
@@ -97,6 +101,20 @@ _TOW_PROPERTIES = (
     "external_reactions/tow/y",
     "external_reactions/tow/z",
 )
+
+
+def _changes_state(function: Callable[..., Any]) -> Callable[..., Any]:
+    """`function` (towplane, ...) as a method that marks the frame's read-out stale before and after."""
+
+    @functools.wraps(function)
+    def method(self: Towplane, *args: Any, **kwargs: Any) -> Any:
+        self._stale()
+        try:
+            return function(self, *args, **kwargs)
+        finally:
+            self._stale()
+
+    return method
 
 
 def default_aircraft_dir() -> Path:
@@ -183,18 +201,25 @@ class Towplane:
         self.prop_advance = float(prop_advance)
         #: The ENU frame of every position and velocity in and out of the wrapper.
         self.frame = EnuFrame(math.radians(origin_lat_deg), math.radians(origin_lon_deg))
-        self._hitch_reads = np.zeros(len(HITCH_PROPERTIES))
         # Property nodes for the per-frame reads and writes: a node's get/set is about 5x cheaper
         # than a lookup by name (0.06 against 0.3 us), which matters at 120 Hz.
         self._property_manager = fdm.get_property_manager()
         self._nodes: dict[str, Any] = {}
-        self._hitch_getters = [self._node(name).get_double_value for name in HITCH_PROPERTIES]
+        self._frame_getters = tuple(self._node(name).get_double_value for name in FRAME_PROPERTIES)
         self._state_getters = [self._node(name).get_double_value for name in _STATE_PROPERTIES]
         self._control_setters = [self._node(name).set_double_value for name in _CONTROL_PROPERTIES]
         self._tow_setters = [self._node(name).set_double_value for name in _TOW_PROPERTIES]
-        self._vt_get = self._node("velocities/vt-fps").get_double_value
-        self._alpha_get = self._node("aero/alpha-rad").get_double_value
-        self._beta_get = self._node("aero/beta-rad").get_double_value
+        # What the hitch kinematics needs besides the per-frame reads (hitch.hitch_kinematics).
+        self._frame_geometry = np.empty((5, 3))
+        self._frame_geometry[0:3] = self.frame.ecef_to_enu
+        self._frame_geometry[3] = self.frame.origin_ecef_m
+        self._frame_geometry[4] = [self._node(name).get_double_value() for name in HITCH_LOCATION_PROPERTIES]
+        # The per-frame read-out: read and computed once after every run() (Towplane.run), used by
+        # every reader of that frame; any other change of JSBSim's state (trim, linearization)
+        # marks it stale and the next reader reads afresh.
+        self._reads = np.zeros(len(FRAME_PROPERTIES))
+        self._kin = np.zeros((4, 3))
+        self._fresh = False
         self._controls = Controls()
         self._tow_enu = np.zeros(3)
         #: Frames run so far to settle the engine (a cost counter).
@@ -223,17 +248,30 @@ class Towplane:
     def _set(self, name: str, value: float) -> None:
         self._node(name).set_double_value(value)
 
+    def _read_frame(self) -> None:
+        """Read :data:`~cosim.flight.hitch.FRAME_PROPERTIES` and compute the kinematics.
+
+        Only :meth:`run` marks the result as the frame's (fresh): a reader between other changes
+        of the state (a trim's iterations) reads afresh every time.
+        """
+        reads = self._reads
+        reads[:] = [get() for get in self._frame_getters]
+        hitch_kinematics(reads, self._frame_geometry, self._kin)
+
     def _kinematics(self) -> np.ndarray:
         """CG and hitch position and velocity in ENU, rows (p_cg, v_cg, p_hitch, v_hitch) [m, m/s].
 
-        One compiled call (:func:`cosim.flight.hitch.hitch_kinematics`) on the raw property
-        values: this runs at every frame of the coupled loop.
+        The read-out of the last :meth:`run` (one compiled call of
+        :func:`cosim.flight.hitch.hitch_kinematics` on the raw property values), or a fresh one
+        when JSBSim's state was changed otherwise since. A copy: callers may keep it.
         """
-        reads = self._hitch_reads
-        reads[:] = [get() for get in self._hitch_getters]
-        out = np.empty((4, 3))
-        hitch_kinematics(reads, self.frame.origin_ecef_m, self.frame.ecef_to_enu, out)
-        return out
+        if not self._fresh:
+            self._read_frame()
+        return self._kin.copy()
+
+    def _stale(self) -> None:
+        """JSBSim's state was changed other than by :meth:`run`: read it afresh when next asked."""
+        self._fresh = False
 
     def cg_state(self) -> tuple[np.ndarray, np.ndarray]:
         """CG position [m] and velocity [m/s] in ENU."""
@@ -253,22 +291,32 @@ class Towplane:
     def guidance_inputs(self) -> tuple[float, ...]:
         """The autopilot's per-frame inputs as plain floats (SI, ENU; cheaper than :meth:`state`).
 
+        The autopilot guides the tow hitch (the point the plan is made for), so the position and
+        velocity come first for the hitch; the CG's velocity is there for the wind estimate (air
+        data are measured at the CG) and the hitch's offset from the CG for the CG's share of the
+        feed-forward.
+
         Returns
         -------
         tuple of float
-            (x, y, z, vx, vy, vz) of the CG, Euler angles (roll, pitch, heading), body rates
-            (p, q, r), true airspeed, angle of attack and side-slip.
+            Hitch position (x, y, z) and velocity (vx, vy, vz), hitch minus CG (dx, dy, dz), CG
+            velocity (vx, vy, vz), Euler angles (roll, pitch, heading), body rates (p, q, r), true
+            airspeed, angle of attack and side-slip.
         """
-        out = self._kinematics()
-        r = self._hitch_reads
-        vt, alpha, beta = self._vt_get(), self._alpha_get(), self._beta_get()
-        attitude = r[EULER_ANGLES_AND_BODY_RATES].tolist()
-        return (*out[0].tolist(), *out[1].tolist(), *attitude, vt * M_PER_FT, alpha, beta)
+        if not self._fresh:
+            self._read_frame()
+        cg_x, cg_y, cg_z, cg_vx, cg_vy, cg_vz, x, y, z, vx, vy, vz = self._kin.ravel().tolist()
+        r = self._reads
+        vt, alpha, beta = r[AIR_DATA].tolist()
+        return (
+            x, y, z, vx, vy, vz, x - cg_x, y - cg_y, z - cg_z, cg_vx, cg_vy, cg_vz,
+            *r[EULER_ANGLES_AND_BODY_RATES].tolist(), vt * M_PER_FT, alpha, beta,
+        )  # fmt: skip
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
         p, v, hp, hv = self._kinematics()
-        reads = self._hitch_reads
+        reads = self._reads
         roll, pitch, heading = reads[EULER_ANGLES]
         time_s, vt_fps, alpha, beta, throttle, nz, rpm, thrust_lbf = [get() for get in self._state_getters]
         return TowplaneState(
@@ -390,15 +438,21 @@ class Towplane:
         RuntimeError
             If JSBSim reports a failure.
         """
+        self._fresh = False
         for _ in range(steps):
             if not self.fdm.run():
                 raise RuntimeError("JSBSim run() returned False")
+        self._read_frame()
+        self._fresh = True
 
     # ----- trim and linearization ------------------------------------------------------------
     #: Place the towplane on a level circular orbit and trim it there with the tow force applied:
     #: :func:`cosim.flight.trim.initialize_orbit`, bound as a method (``towplane.initialize_orbit(
     #: radius_m, airspeed_m_s, altitude_m, ...)``), so that its signature and defaults live in one place.
-    initialize_orbit = trim.initialize_orbit
+    initialize_orbit = _changes_state(trim.initialize_orbit)
+    #: Trim the towplane so that its *tow hitch* is on a level orbit (:func:`cosim.flight.trim.
+    #: initialize_tow_point_orbit`, bound as a method like :attr:`initialize_orbit`).
+    initialize_tow_point_orbit = _changes_state(trim.initialize_tow_point_orbit)
 
     def linearize(self) -> LinearModel:
         """Linear model about the current (trimmed) state, in SI.
@@ -406,4 +460,8 @@ class Towplane:
         :func:`cosim.flight.linearization.linearize` of this towplane's JSBSim model; it leaves the
         state disturbed, so linearize a towplane that does not fly on.
         """
-        return linearization.linearize(self.fdm)
+        self._stale()
+        try:
+            return linearization.linearize(self.fdm)
+        finally:
+            self._stale()
