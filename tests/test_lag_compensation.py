@@ -74,18 +74,18 @@ def _fly_recording_forces(mode: str, duration_s: float = 6.0):
     host, cable = co.host, co.cable
     fdm = host.towplane.fdm
     applied, cable_force = [], []
-    advance, step = host.advance, cable.step
+    advance, step = host.advance, cable.advance
 
     def recording_advance():
         advance()  # run() k: derivatives at t_k
         applied.append(_jsbsim_tow_force_enu(fdm))
 
     def recording_step(*args, **kwargs):
-        result = step(*args, **kwargs)  # the cable at t_k
-        cable_force.append(result.force_on_towplane_N.copy())
-        return result
+        slack = step(*args, **kwargs)  # the cable at t_k
+        cable_force.append(cable.tow_force_N.copy())
+        return slack
 
-    host.advance, cable.step = recording_advance, recording_step
+    host.advance, cable.advance = recording_advance, recording_step
     result = co.run(duration_s)
     assert result.status == "completed", result.message
     keep = slice(int(round(SETTLED_S / co.dt_s)), None)

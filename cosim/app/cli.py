@@ -25,6 +25,7 @@ from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario
 from cosim.app.sweep_job import sweep_job
 from cosim.errors import InputError
+from cosim.flight.design_cache import FRESH_DESIGN_ENV
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -87,6 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
     common(run)
     run.add_argument("--strict", action="store_true", help="exit 2 if the plan is infeasible")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--fresh-design",
+        action="store_true",
+        help=f"design the autopilot afresh instead of using the design cache (as {FRESH_DESIGN_ENV}=1)",
+    )
     run.add_argument(
         "--plan",
         dest="plan_dir",
@@ -178,6 +184,8 @@ def _dispatch(args: argparse.Namespace) -> JobResult:
     if args.command == "plan":
         return plan_job(scenario, output=args.output, strict=args.strict)
     if args.command == "run":
+        if args.fresh_design:
+            os.environ[FRESH_DESIGN_ENV] = "1"  # read by the design cache, here and in any worker
         return run_job(
             scenario, output=args.output, strict=args.strict, progress=not args.quiet, plan_dir=args.plan_dir
         )

@@ -66,7 +66,7 @@ from cosim.coupling.runlog import RunLog, read_table, write_table
 from cosim.coupling.status import RunStatus
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
-from cosim.flight.autopilot_design import design_at
+from cosim.flight.design_cache import design_gains_at
 from cosim.flight.design_point import BASELINE, OperatingPoint
 from cosim.flight.towplane import Towplane
 from cosim.flight.trim import PRIMING_FRAMES
@@ -507,16 +507,19 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
 
 
 def _design_gains(point: OperatingPoint, model: str, dt_s: float):
-    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there."""
+    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there.
+
+    From the design cache when it holds them (:mod:`cosim.flight.design_cache`; ``COSIM_FRESH_DESIGN=1``
+    or ``cosim run --fresh-design`` designs afresh), without the margin analysis.
+    """
     try:
-        gains, _ = design_at(point, model, dt_s)
+        return design_gains_at(point, model, dt_s)
     except RuntimeError as exc:
         log(
             f"warning: autopilot design at the start's operating point failed ({exc}); "
             "using the baseline design"
         )
-        gains, _ = design_at(BASELINE, model, dt_s)
-    return gains
+        return design_gains_at(BASELINE, model, dt_s)
 
 
 def run_scenario(
@@ -620,6 +623,7 @@ def run_job(
         Exit code 0 when completed, 1 when the run stopped early, 130 when interrupted (files are
         written in every case).
     """
+    job_start = time.perf_counter()
     host = host or scenario.simulation.host
     check_resources(scenario, "run")
     default = Path("runs") / safe_name(scenario.name)
@@ -658,6 +662,7 @@ def run_job(
     finally:
         record.close()
         bar.close()
+    flown_at = time.perf_counter()
     metrics = result.metrics(settle_s=sim.settle_s)
     planned = flown_plan(plan)
     files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}
@@ -687,6 +692,13 @@ def run_job(
         for name, path in plot_run(result.log, directory, title=scenario.name, context=context).items():
             files[name] = str(path)
     payload["files"] = files
+    done = time.perf_counter()
+    # where the job's time went: planning and set-up, the flight loop, the report (metrics, figures)
+    payload["timing_s"] = {
+        "setup": flown_at - job_start - result.wall_time_s,
+        "flight": result.wall_time_s,
+        "report": done - flown_at,
+    }
     write_json(directory / "summary.json", payload)
     files["summary"] = str(directory / "summary.json")
     if result.status == RunStatus.INTERRUPTED:

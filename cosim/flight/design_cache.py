@@ -124,6 +124,20 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
     return gains
 
 
+def design_gains_at(
+    point: autopilot_design.OperatingPoint,
+    model: str = "towplane",
+    dt_s: float = 1.0 / 120.0,
+    *,
+    fresh: bool | None = None,
+) -> Gains:
+    """:func:`design_gains` at an operating point (the arguments of `autopilot_design.design_at`)."""
+    return design_gains(
+        model, point.radius_m, point.airspeed_m_s, point.altitude_m, point.tow_tension_N,
+        point.tow_depression_rad, point.tow_inward_rad, dt_s, fresh=fresh,
+    )  # fmt: skip
+
+
 def entry_path(arguments: dict[str, Any]) -> Path:
     """Where the entry of a design with these :func:`design_arguments` is (or would be) stored."""
     return cache_directory() / "autopilot-design" / f"{design_key(arguments)}.json"

@@ -1,0 +1,93 @@
+"""The autopilot's design cache: a warm start designs nothing, the key tells inputs apart, fresh on request.
+
+The design itself (trim, linearization, loop shaping) is replaced by a counting stand-in: what is
+tested is the cache's bookkeeping (a cost assertion: how many designs a sequence of requests
+costs) and that a stored design comes back bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+
+import pytest
+
+from cosim.flight import autopilot_design, design_cache
+from cosim.flight.design_point import BASELINE
+
+
+def _awkward_gains(seed: float) -> autopilot_design.Gains:
+    """Gains whose floats do not survive a short decimal form (1/3, 0.1 + 0.2, subnormals, ...)."""
+    values = (1.0 / 3.0, 0.1 + 0.2, 5e-324, -math.pi, 1e300, 2.0**-40, seed)
+    names = [f.name for f in dataclasses.fields(autopilot_design.Gains)]
+    return autopilot_design.Gains(**{n: values[i % len(values)] * (1 + i) for i, n in enumerate(names)})
+
+
+@pytest.fixture
+def counted_design(monkeypatch, tmp_path):
+    """A stand-in for autopilot_design.design that counts its calls; the cache in a temporary folder."""
+    monkeypatch.setenv(design_cache.CACHE_DIRECTORY_ENV, str(tmp_path))
+    monkeypatch.delenv(design_cache.FRESH_DESIGN_ENV, raising=False)
+    calls = []
+
+    def design(*args, margins=True, **kwargs):
+        assert margins is False, "flying needs no margin analysis"
+        calls.append(design_cache.design_arguments(*args, **kwargs))
+        return _awkward_gains(float(len(calls))), None
+
+    design.__signature__ = inspect.signature(autopilot_design.design)
+    monkeypatch.setattr(autopilot_design, "design", design)
+    return calls
+
+
+def test_a_second_request_designs_nothing_and_returns_the_same_floats(counted_design):
+    first = design_cache.design_gains_at(BASELINE)
+    second = design_cache.design_gains_at(BASELINE)
+    assert len(counted_design) == 1
+    assert dataclasses.astuple(first) == dataclasses.astuple(second)  # exact, not approximate
+    assert design_cache.is_cached(*counted_design[0].values())
+
+
+def test_the_key_tells_tow_force_and_trim_condition_apart(counted_design):
+    design_cache.design_gains_at(BASELINE)
+    design_cache.design_gains_at(dataclasses.replace(BASELINE, tow_tension_N=BASELINE.tow_tension_N + 1e-9))
+    design_cache.design_gains_at(dataclasses.replace(BASELINE, airspeed_m_s=BASELINE.airspeed_m_s + 1.0))
+    design_cache.design_gains_at(BASELINE, dt_s=1.0 / 60.0)
+    assert len(counted_design) == 4
+    design_cache.design_gains_at(BASELINE)
+    assert len(counted_design) == 4
+
+
+def test_fresh_design_by_argument_and_by_environment(counted_design, monkeypatch):
+    design_cache.design_gains_at(BASELINE)
+    design_cache.design_gains_at(BASELINE, fresh=True)
+    assert len(counted_design) == 2
+    monkeypatch.setenv(design_cache.FRESH_DESIGN_ENV, "1")
+    design_cache.design_gains_at(BASELINE)
+    assert len(counted_design) == 3
+    monkeypatch.delenv(design_cache.FRESH_DESIGN_ENV)
+    replaced = design_cache.design_gains_at(BASELINE)
+    assert len(counted_design) == 3
+    assert replaced.roll_rad == _awkward_gains(3.0).roll_rad  # the fresh design replaced the entry
+
+
+def test_the_key_follows_the_aircraft_file_and_the_code(counted_design, monkeypatch, tmp_path):
+    aircraft = tmp_path / "aircraft" / "towplane"
+    aircraft.mkdir(parents=True)
+    (aircraft / "towplane.xml").write_text("<fdm_config/>")
+    monkeypatch.setattr(design_cache, "default_aircraft_dir", lambda: tmp_path / "aircraft")
+    arguments = design_cache.design_arguments()
+    before = design_cache.design_key(arguments)
+    (aircraft / "towplane.xml").write_text("<fdm_config name='changed'/>")
+    assert design_cache.design_key(arguments) != before
+    monkeypatch.setattr(design_cache, "_code_digest", lambda: "another version of the code")
+    assert len({before, design_cache.design_key(arguments)}) == 2
+
+
+def test_an_unwritable_cache_still_flies(counted_design, monkeypatch, tmp_path):
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    monkeypatch.setenv(design_cache.CACHE_DIRECTORY_ENV, str(blocked))
+    gains = design_cache.design_gains_at(BASELINE)
+    assert dataclasses.astuple(gains) == dataclasses.astuple(_awkward_gains(1.0))

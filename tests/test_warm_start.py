@@ -1,0 +1,71 @@
+"""A warm start compiles no numba kernel: a second process loads every kernel from numba's disk cache.
+
+Two fresh interpreters run the per-frame work of a coupled run (the cable's host step, its
+initial state, the hitch kinematics). The first may compile; in the second, every numba
+dispatcher of the package must report cache hits only (``Dispatcher.stats``), and numba's cache
+files must be left as they were. A cost assertion, not a timing.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cosim
+
+_PROBE = r"""
+import json, sys
+import numpy as np
+import numba
+from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
+from cosim.physics.cable import kernels
+from cosim.physics.cable.parameters import DrogueParameters
+from cosim.physics.atmosphere import Atmosphere, WindField
+from cosim.flight import hitch
+
+cable = CableParameters(length_m=100.0, links=5)
+model = CableModel(cable, DrogueParameters(), Atmosphere(), WindField())
+top = np.array([0.0, 0.0, 500.0])
+q, v = straight_hanging_state(top, cable)
+model.init(top, np.zeros(3), q, v, tow_acceleration=np.zeros(3))
+for k in range(3):
+    model.advance(model.time_s, 1 / 120, top + [0.01 * k, 0.0, 0.0], np.array([1.2, 0.0, 0.0]))
+reads = np.zeros(len(hitch.FRAME_PROPERTIES))
+reads[6] = 0.7
+hitch.hitch_kinematics(reads, np.zeros((5, 3)), np.zeros((4, 3)))
+stats = {}
+for module in (kernels, hitch):
+    for name, obj in vars(module).items():
+        if isinstance(obj, numba.core.registry.CPUDispatcher) and obj.signatures:
+            s = obj.stats
+            stats[module.__name__ + "." + name] = [sum(s.cache_hits.values()), sum(s.cache_misses.values())]
+print(json.dumps(stats))
+"""
+
+
+def _cache_files() -> dict[str, tuple[int, int]]:
+    root = Path(cosim.__file__).parent
+    return {
+        str(p): (p.stat().st_size, p.stat().st_mtime_ns)
+        for pattern in ("*.nbi", "*.nbc")
+        for p in root.rglob(pattern)
+    }
+
+
+def _probe() -> dict[str, list[int]]:
+    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_second_process_loads_every_kernel_from_the_cache():
+    _probe()  # may compile (a cold cache after an edit)
+    before = _cache_files()
+    stats = _probe()
+    assert "cosim.physics.cable.kernels.host_step" in stats
+    assert "cosim.flight.hitch.hitch_kinematics" in stats
+    compiled = {name: misses for name, (_, misses) in stats.items() if misses}
+    assert not compiled, f"recompiled on a warm start: {compiled}"
+    assert all(hits > 0 for hits, _ in stats.values())
+    assert _cache_files() == before
