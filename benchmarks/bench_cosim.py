@@ -1,57 +1,147 @@
-"""Speed of the coupled JSBSim + cable run, as a real-time factor and as a ratio to bare JSBSim.
+"""Where the user waits: a coupled frame against a bare JSBSim frame, and the set-up of ``cosim run``.
 
-Both runs use the same towplane model, trim, time step (1/120 s) and duration, in the same
-process: the bare run steps JSBSim alone (the trimmed controls held, the equilibrium tow force
-held); the coupled run is the full loop of :mod:`cosim.coupling` (autopilot, JSBSim, hitch read,
-cable step with n = 20, tow force write, logging at 10 Hz). Warm-up (numba kernels, trim) is
-excluded. Targets (issue 4): coupled >= 200x real time, coupled / bare <= 6.
+All in one process (the ratios are measured within one run; the machine is shared), each part
+repeated (``--repeats``, default 3) and reported as min / median / max:
 
-Usage: ``python benchmarks/bench_cosim.py [duration_s]`` (default 60 s simulated).
+- **Frame ratio.** The default scenario built as ``cosim run`` builds it, warmed up for 1 s, then
+  flown for ``--duration`` seconds; right after each coupled run, the same JSBSim model is stepped
+  bare for as many frames (trimmed controls and the last tow force held). coupled / bare per
+  frame is computed per repeat. Targets (issue 12): <= 4, goal 3.
+- **Per-frame parts** of the coupled loop, timed on the live simulation after the runs: JSBSim's
+  ``run()``, the frame's property reads and hitch kinematics, the autopilot's update (guidance and
+  control law), the control and tow-force writes, the cable's host step at n = 20
+  (``bench_cable.py``'s orbit).
+- **Set-up share of the default** ``cosim run`` on a warm start: the command is run once to warm
+  the caches (design cache, numba's, matplotlib's), then ``--repeats`` times as a user runs it
+  (a new process, ``cosim run --quiet``, default scenario); its ``summary.json`` says how long the
+  flight and the report took (``timing_s``), the rest of the wall time is set-up (interpreter and
+  imports, planning, trim, design, cable state). Target: set-up <= 50 % (goal: the whole run
+  under 2 s).
+
+Usage: ``python benchmarks/bench_cosim.py [--duration S] [--repeats N] [--json FILE]``.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
-from cosim.app.run_job import build_simulation, plan_orbit
-from cosim.app.scenario import load_scenario
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_cable import time_steps  # noqa: E402
+
+from cosim.app.run_job import build_simulation, plan_orbit  # noqa: E402
+from cosim.app.scenario import load_scenario  # noqa: E402
 
 
-def main(duration_s: float = 60.0) -> dict:
+def frame_ratio(duration_s: float, repeats: int) -> tuple[list[dict], object]:
+    """Coupled and bare microseconds per frame, `repeats` times in a row; and the simulation."""
     scenario = load_scenario(None)
-    plan = plan_orbit(scenario)
-    steps = int(round(duration_s / scenario.simulation.dt_s))
-
-    co, _ = build_simulation(scenario, plan, host="jsbsim")
+    co, _ = build_simulation(scenario, plan_orbit(scenario), host="jsbsim")
     co.run(1.0)  # warm-up outside the timing
-    result = co.run(duration_s)
-    coupled_s = result.wall_time_s
+    fdm = co.host.towplane.fdm
+    rows = []
+    for _ in range(repeats):
+        result = co.run(duration_s)
+        steps = result.steps
+        start = time.perf_counter()
+        for _ in range(steps):
+            fdm.run()
+        bare_s = time.perf_counter() - start
+        coupled_us, bare_us = 1e6 * result.wall_time_s / steps, 1e6 * bare_s / steps
+        rows.append({"coupled_us": coupled_us, "bare_us": bare_us, "ratio": coupled_us / bare_us,
+                     "status": str(result.status)})  # fmt: skip
+    return rows, co
 
-    # Bare JSBSim: same model, same trim and tow force, same steps, nothing else.
-    towplane = co.host.towplane
-    fdm = towplane.fdm
+
+def _per_call_us(function, calls: int = 3000) -> float:
+    function()
     start = time.perf_counter()
-    for _ in range(steps):
-        fdm.run()
-    bare_s = time.perf_counter() - start
+    for _ in range(calls):
+        function()
+    return 1e6 * (time.perf_counter() - start) / calls
 
-    out = {
-        "duration_s": duration_s,
-        "steps": steps,
-        "coupled_wall_s": coupled_s,
-        "coupled_realtime_factor": duration_s / coupled_s,
-        "coupled_us_per_step": 1e6 * coupled_s / steps,
-        "bare_wall_s": bare_s,
-        "bare_realtime_factor": duration_s / bare_s,
-        "bare_us_per_step": 1e6 * bare_s / steps,
-        "coupled_over_bare": coupled_s / bare_s,
-        "status": result.status,
+
+def frame_parts(co) -> dict[str, float]:
+    """Microseconds per call of each part of a coupled frame (on the live simulation)."""
+    host = co.host
+    towplane, autopilot = host.towplane, host.autopilot
+    clock = [host.time_s]
+
+    def update():
+        clock[0] += host.dt_s
+        return autopilot.update(clock[0])
+
+    controls = update()
+    force = co.cable.tow_force_N.copy()
+    parts = {
+        "jsbsim_run": _per_call_us(towplane.fdm.run),
+        "frame_read_and_hitch": _per_call_us(towplane._read_frame),
+        "autopilot_update": _per_call_us(update),
+        "control_write": _per_call_us(lambda: towplane.set_controls(controls)),
+        "tow_force_write": _per_call_us(lambda: towplane.set_tow_force(force)),
     }
-    for key, value in out.items():
-        print(f"{key:26s} {value:.4g}" if isinstance(value, float) else f"{key:26s} {value}")
-    return out
+    parts["cable_step_n20"] = time_steps(20, steps=3000, repeats=3)[0]
+    return parts
+
+
+def end_to_end(repeats: int) -> list[dict]:
+    """Wall time of the default ``cosim run`` in a new process and its parts (warm caches)."""
+    command = [sys.executable, "-m", "cosim.app.cli", "run", "--quiet"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats + 1):
+            out = Path(tmp) / f"run{i}"
+            start = time.perf_counter()
+            subprocess.run([*command, "-o", str(out)], check=True, capture_output=True, env=os.environ.copy())
+            wall = time.perf_counter() - start
+            if i == 0:
+                continue  # warms the design cache, numba's and matplotlib's
+            timing = json.loads((out / "summary.json").read_text())["timing_s"]
+            setup = wall - timing["flight"] - timing["report"]
+            rows.append({"wall_s": wall, "setup_s": setup, "flight_s": timing["flight"],
+                         "report_s": timing["report"], "setup_share": setup / wall})  # fmt: skip
+    return rows
+
+
+def _spread(values: list[float]) -> str:
+    return f"{min(values):.3g} / {statistics.median(values):.3g} / {max(values):.3g}"
+
+
+def main(argv: list[str] | None = None) -> dict:
+    """Run the three measurements and print them (min / median / max over the repeats)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=30.0, help="simulated seconds per coupled run")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", type=Path, default=None, help="also write the results here")
+    args = parser.parse_args(argv)
+    print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.machine()}, "
+          f"{os.cpu_count()} cores, python {platform.python_version()}")  # fmt: skip
+    frames, co = frame_ratio(args.duration, args.repeats)
+    parts = frame_parts(co)
+    runs = end_to_end(args.repeats)
+    print(f"coupled frame [us]        {_spread([r['coupled_us'] for r in frames])}")
+    print(f"bare JSBSim frame [us]    {_spread([r['bare_us'] for r in frames])}")
+    print(f"coupled / bare            {_spread([r['ratio'] for r in frames])}   (target <= 4, goal 3)")
+    for name, us in parts.items():
+        print(f"  {name:24s}{us:7.2f} us")
+    print(f"cosim run, wall [s]       {_spread([r['wall_s'] for r in runs])}")
+    for key in ("setup_s", "flight_s", "report_s"):
+        print(f"  {key:24s}{_spread([r[key] for r in runs])}")
+    print(f"set-up share              {_spread([r['setup_share'] for r in runs])}   (target <= 0.5)")
+    result = {"frames": frames, "parts_us": parts, "runs": runs}
+    if args.json is not None:
+        args.json.write_text(json.dumps(result, indent=1))
+    return result
 
 
 if __name__ == "__main__":
-    main(float(sys.argv[1]) if len(sys.argv) > 1 else 60.0)
+    main()

@@ -35,6 +35,7 @@ must accept it or extrapolate the force by one frame.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import os
@@ -220,7 +221,7 @@ class Towplane:
         self._reads = np.zeros(len(FRAME_PROPERTIES))
         self._kin = np.zeros((4, 3))
         self._fresh = False
-        self._controls = Controls()
+        self._control_values = dataclasses.astuple(Controls())
         self._tow_enu = np.zeros(3)
         #: Frames run so far to settle the engine (a cost counter).
         self.settle_frames = 0
@@ -305,12 +306,12 @@ class Towplane:
         """
         if not self._fresh:
             self._read_frame()
-        cg_x, cg_y, cg_z, cg_vx, cg_vy, cg_vz, x, y, z, vx, vy, vz = self._kin.ravel().tolist()
-        r = self._reads
-        vt, alpha, beta = r[AIR_DATA].tolist()
+        (cg_x, cg_y, cg_z), (cg_vx, cg_vy, cg_vz), (x, y, z), (vx, vy, vz) = self._kin.tolist()
+        r = self._reads.tolist()
+        vt, alpha, beta = r[AIR_DATA]
         return (
             x, y, z, vx, vy, vz, x - cg_x, y - cg_y, z - cg_z, cg_vx, cg_vy, cg_vz,
-            *r[EULER_ANGLES_AND_BODY_RATES].tolist(), vt * M_PER_FT, alpha, beta,
+            *r[EULER_ANGLES_AND_BODY_RATES], vt * M_PER_FT, alpha, beta,
         )  # fmt: skip
 
     def state(self) -> TowplaneState:
@@ -393,27 +394,38 @@ class Towplane:
 
         Values are clipped to their ranges (throttle 0..1, surfaces -1..1).
         """
-        c = controls or self._controls
-        new = Controls(
-            throttle=clip(c.throttle if throttle is None else throttle, 0.0, 1.0),
-            elevator=clip(c.elevator if elevator is None else elevator, -1.0, 1.0),
-            aileron=clip(c.aileron if aileron is None else aileron, -1.0, 1.0),
-            rudder=clip(c.rudder if rudder is None else rudder, -1.0, 1.0),
+        c = controls or self.controls
+        self.set_control_values(
+            c.throttle if throttle is None else throttle,
+            c.elevator if elevator is None else elevator,
+            c.aileron if aileron is None else aileron,
+            c.rudder if rudder is None else rudder,
         )
+        return self.controls
+
+    def set_control_values(self, throttle: float, elevator: float, aileron: float, rudder: float) -> None:
+        """:meth:`set_controls` on four plain floats, without a :class:`Controls` (the per-frame path).
+
+        Clipped the same way (throttle 0..1, surfaces -1..1); :attr:`controls` gives them back.
+        """
         throttle_, elevator_, aileron_, rudder_, mixture_, advance_ = self._control_setters
-        throttle_(new.throttle)
-        elevator_(new.elevator)
-        aileron_(new.aileron)
-        rudder_(new.rudder)
+        values = (
+            clip(throttle, 0.0, 1.0), clip(elevator, -1.0, 1.0),
+            clip(aileron, -1.0, 1.0), clip(rudder, -1.0, 1.0),
+        )  # fmt: skip
+        throttle_(values[0])
+        elevator_(values[1])
+        aileron_(values[2])
+        rudder_(values[3])
         mixture_(self.mixture)
         advance_(self.prop_advance)
-        self._controls = new
-        return new
+        self._control_values = values
 
     @property
     def controls(self) -> Controls:
         """The commands last set."""
-        return self._controls
+        throttle, elevator, aileron, rudder = self._control_values
+        return Controls(throttle=throttle, elevator=elevator, aileron=aileron, rudder=rudder)
 
     def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray:
         """Set JSBSim's wind to the field's value at the towplane's altitude; returns it (ENU m/s).
