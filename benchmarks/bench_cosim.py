@@ -4,8 +4,9 @@ All in one process (the ratios are measured within one run; the machine is share
 repeated (``--repeats``, default 3) and reported as min / median / max:
 
 - **Frame ratio.** The default scenario built as ``cosim run`` builds it, warmed up for 1 s, then
-  flown for ``--duration`` seconds; right after each coupled run, the same JSBSim model is stepped
-  bare for as many frames (trimmed controls and the last tow force held). coupled / bare per
+  flown for ``--duration`` seconds; right after each coupled run, a twin of its JSBSim model
+  (same trim, same tow force) is stepped bare for as many frames (trimmed controls and the tow
+  force held). coupled / bare per
   frame is computed per repeat. Targets (issue 12): <= 4, goal 3.
 - **Per-frame parts** of the coupled loop, timed on the live simulation after the runs: JSBSim's
   ``run()``, the frame's property reads and hitch kinematics, the autopilot's update (guidance and
@@ -45,9 +46,12 @@ from cosim.app.scenario import load_scenario  # noqa: E402
 def frame_ratio(duration_s: float, repeats: int) -> tuple[list[dict], object]:
     """Coupled and bare microseconds per frame, `repeats` times in a row; and the simulation."""
     scenario = load_scenario(None)
-    co, _ = build_simulation(scenario, plan_orbit(scenario), host="jsbsim")
+    plan = plan_orbit(scenario)
+    co, _ = build_simulation(scenario, plan, host="jsbsim")
     co.run(1.0)  # warm-up outside the timing
-    fdm = co.host.towplane.fdm
+    # the bare frames on a twin (same trim and tow force): stepping the coupled one alone would
+    # move its towplane away from its cable
+    fdm = build_simulation(scenario, plan, host="jsbsim")[0].host.towplane.fdm
     rows = []
     for _ in range(repeats):
         result = co.run(duration_s)

@@ -429,7 +429,8 @@ class JSBSimHost:
     def advance(self) -> None:
         """Autopilot -> controls -> wind at the towplane -> one JSBSim frame."""
         tp = self.towplane
-        tp.set_controls(self.autopilot.update(self.time_s))
+        c = self.autopilot.update(self.time_s)
+        tp.set_control_values(c.throttle, c.elevator, c.aileron, c.rudder)
         if self.wind is not None:
             tp.set_wind(self.wind, float(self._p[2]))
         tp.run()
@@ -452,24 +453,22 @@ class JSBSimHost:
 
     def telemetry(self, out: np.ndarray) -> None:
         """CG state, Euler angles, true airspeed, bank and throttle from the towplane (SI, ENU)."""
-        st = self.towplane.state()
-        out[0:3] = st.position_enu_m
-        out[3:6] = st.velocity_enu_m_s
-        out[6] = math.degrees(st.roll_rad)
-        out[7] = math.degrees(st.pitch_rad)
-        out[8] = math.degrees(st.heading_rad) % 360.0
-        out[9] = st.airspeed_m_s
+        tp = self.towplane
+        out[0:3], out[3:6] = tp.cg_state()
+        roll, pitch, heading, airspeed, _, _ = tp.attitude_and_air_data()
+        out[6] = math.degrees(roll)
+        out[7] = math.degrees(pitch)
+        out[8] = math.degrees(heading) % 360.0
+        out[9] = airspeed
         out[10] = out[6]
-        out[11] = st.throttle
+        out[11] = tp.throttle_position
 
     def check(self) -> tuple[RunStatus, str] | None:
         """Stall (alpha or airspeed) and autopilot saturation beyond the time limit."""
-        st = self.towplane.state()
-        alpha = st.alpha_rad
+        _, _, _, speed, alpha, _ = self.towplane.attitude_and_air_data()
         if alpha >= self.stall_alpha_rad:
             angle = math.degrees(alpha)
             return RunStatus.STALL, f"angle of attack {angle:.1f} deg at t = {self.time_s:.2f} s"
-        speed = st.airspeed_m_s
         if speed < self.min_airspeed_m_s:
             limit = self.min_airspeed_m_s
             message = f"airspeed {speed:.1f} m/s below {limit:.1f} at t = {self.time_s:.2f} s"

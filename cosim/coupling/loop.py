@@ -179,7 +179,9 @@ class CoSimulation:
             log = RunLog(cable.links, capacity=steps // self.output_every + 2)
         compensate = self.force_lag == "compensate" and getattr(host, "force_lag_steps", 0) > 0
         observe = getattr(host, "observe_tow_force", None)  # the cable's force now (not the command)
-        force, prev, command = self._force, self._force_prev, self._command
+        force, command = self._force, self._command
+        cable_force = cable.tow_force_N  # overwritten by every cable step
+        px, py, pz = force.tolist()  # the force of the previous frame, as floats (cheaper at 120 Hz)
         out_every, shape_every = self.output_every, self.shape_every
         progress_every = max(1, int(round(1.0 / dt)))
         status, message = RunStatus.COMPLETED, ""
@@ -190,14 +192,14 @@ class CoSimulation:
             host.advance()
             p, v, a = host.hitch_state()
             slack = cable.advance(cable.time_s, dt, p, v, a)
-            prev[:] = force
-            force[:] = cable.tow_force_N
-            if compensate:
-                np.multiply(force, 2.0, out=command)
-                command -= prev
+            fx, fy, fz = cable_force.tolist()
+            force[0], force[1], force[2] = fx, fy, fz
+            if compensate:  # the linear extrapolation 2 F_k - F_(k-1)
+                command[0], command[1], command[2] = fx + fx - px, fy + fy - py, fz + fz - pz
                 host.set_tow_force(command)
             else:
                 host.set_tow_force(force)
+            px, py, pz = fx, fy, fz
             if observe is not None:
                 observe(force)
             if slack:
@@ -207,7 +209,7 @@ class CoSimulation:
                     f"link {ev.link} went slack (tension {ev.tension_N:.3g} N) at t = {ev.time_s:.3f} s"
                     if ev else "a link went slack"
                 )  # fmt: skip
-            elif not (math.isfinite(force[0]) and math.isfinite(force[1]) and math.isfinite(force[2])):
+            elif not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
                 status, message = RunStatus.NAN, f"non-finite tow force at t = {cable.time_s:.3f} s"
             if k % out_every == 0 or status != RunStatus.COMPLETED:
                 if status == RunStatus.COMPLETED:

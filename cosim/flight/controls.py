@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from numba.extending import register_jitable
+
 
 @dataclass(frozen=True)
 class Controls:
@@ -27,6 +29,7 @@ class Controls:
     rudder: float = 0.0
 
 
+@register_jitable
 def clip(value: float, lower: float, upper: float) -> float:
     """`value` clipped to [lower, upper], as a float (cheaper than numpy on scalars, called at 120 Hz).
 

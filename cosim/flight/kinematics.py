@@ -1,22 +1,31 @@
-"""Aircraft kinematics shared by the autopilot's run-time law and its linear design (one definition)."""
+"""Aircraft kinematics shared by the autopilot's run-time law and its linear design (one definition).
+
+The functions are numba ``register_jitable``: plain Python when called from Python, compiled into
+the compiled law of :mod:`cosim.flight.autopilot_law`.
+"""
 
 from __future__ import annotations
 
 import math
 
+from numba.extending import register_jitable
+
 from cosim.physics.atmosphere import GRAVITY_M_S2
 
 
+@register_jitable
 def euler_roll_rate(p: float, q: float, r: float, roll: float, pitch: float) -> float:
     """phi-dot [rad/s] from the body rates (zero in a steady turn, unlike p)."""
     return p + math.tan(pitch) * (q * math.sin(roll) + r * math.cos(roll))
 
 
+@register_jitable
 def euler_pitch_rate(q: float, r: float, roll: float) -> float:
     """theta-dot [rad/s] from the body rates (zero in a steady level turn, unlike q)."""
     return q * math.cos(roll) - r * math.sin(roll)
 
 
+@register_jitable
 def turn_yaw_rate(turn_rate_rad_s: float, roll: float, pitch: float) -> float:
     """Body yaw rate r [rad/s] of a steady turn at `turn_rate_rad_s` about ENU +z (counter-clockwise +).
 
@@ -39,6 +48,7 @@ def bank_for_left_acceleration(a_left_m_s2: float, gravity_m_s2: float = GRAVITY
 # ---------------------------------------------------------------------------------------------
 
 
+@register_jitable
 def point_mass_flight(
     ax: float,
     ay: float,
@@ -95,6 +105,7 @@ def point_mass_flight(
     return bank, math.sqrt(lx * lx + ly * ly + lz * lz), along
 
 
+@register_jitable
 def coordinated_attitude(bank_rad: float, alpha_rad: float, flight_path_rad: float) -> tuple[float, float]:
     """Euler roll and pitch [rad] of coordinated flight (no side-slip) at a bank, angle of attack and climb.
 

@@ -208,6 +208,7 @@ class Towplane:
         self._nodes: dict[str, Any] = {}
         self._frame_getters = tuple(self._node(name).get_double_value for name in FRAME_PROPERTIES)
         self._state_getters = [self._node(name).get_double_value for name in _STATE_PROPERTIES]
+        self._throttle_position = self._node("fcs/throttle-pos-norm").get_double_value
         self._control_setters = [self._node(name).set_double_value for name in _CONTROL_PROPERTIES]
         self._tow_setters = [self._node(name).set_double_value for name in _TOW_PROPERTIES]
         # What the hitch kinematics needs besides the per-frame reads (hitch.hitch_kinematics).
@@ -273,6 +274,18 @@ class Towplane:
     def _stale(self) -> None:
         """JSBSim's state was changed other than by :meth:`run`: read it afresh when next asked."""
         self._fresh = False
+
+    def attitude_and_air_data(self) -> tuple[float, ...]:
+        """Roll, pitch, heading [rad], true airspeed [m/s], angle of attack and side-slip [rad] (floats).
+
+        From the frame's read-out (:meth:`state` reads more and builds a snapshot).
+        """
+        if not self._fresh:
+            self._read_frame()
+        r = self._reads.tolist()
+        roll, pitch, heading = r[EULER_ANGLES]
+        vt, alpha, beta = r[AIR_DATA]
+        return roll, pitch, heading, vt * M_PER_FT, alpha, beta
 
     def cg_state(self) -> tuple[np.ndarray, np.ndarray]:
         """CG position [m] and velocity [m/s] in ENU."""
@@ -340,6 +353,11 @@ class Towplane:
             hitch_position_enu_m=hp,
             hitch_velocity_enu_m_s=hv,
         )
+
+    @property
+    def throttle_position(self) -> float:
+        """The throttle's position (0..1)."""
+        return self._throttle_position()
 
     @property
     def mass_kg(self) -> float:

@@ -1,0 +1,420 @@
+"""The autopilot's per-frame law on one float buffer, compiled with numba or run as plain Python.
+
+The same source is used twice (as :mod:`cosim.physics.cable.kernels` is): :data:`COMPILED` runs
+it compiled by numba (what :class:`cosim.flight.autopilot.Autopilot` flies with), :data:`REFERENCE`
+runs this very file as ordinary Python (readable, debuggable); the tests compare the two. Tuning
+the law means editing this file once.
+
+One frame (:func:`update`): the time step from the last call, the wind estimate (the CG's
+ground velocity minus its air velocity, low-pass filtered), the orbit reference at the hitch's
+azimuth (orbit mode; a path's reference is written into the buffer by the caller), then
+:func:`control_law`: errors at the hitch in the reference's track axes, the point-mass
+feed-forward (bank, attitude, throttle, trim surfaces for the tow force's side pull), the outer
+loops (cross track -> lateral acceleration -> bank, along track -> airspeed, altitude ->
+pitch), the inner loops (aileron, elevator, rudder, throttle) and their conditional integrators.
+:mod:`cosim.flight.autopilot` describes the law and its design.
+
+Everything the law works on is one float array, the autopilot's *buffer* (:func:`buffer_views`
+names its parts): the gains (:data:`GAIN_NAMES`, in that order), the parameters (``P_*``:
+limits, the trim's reference point, the commanded orbit), the state (``S_*``: integrators,
+filters, wind estimate), the frame's inputs (``towplane.guidance_inputs()``), the reference,
+the tow force and the outputs (``O_*``: controls and what the law reports).
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+from cosim.flight.controls import clip
+from cosim.flight.frames import air_velocity_enu, local_to_body
+from cosim.flight.kinematics import (
+    coordinated_attitude,
+    euler_pitch_rate,
+    euler_roll_rate,
+    point_mass_flight,
+    turn_yaw_rate,
+)
+
+# This file is executed twice: as ``cosim.flight.autopilot_law`` with the kernels compiled by numba
+# (module-level functions, so numba's disk cache is reused across processes), and by
+# :func:`_reference_law` as a separate module with ``_REFERENCE_MODE`` set, where ``_jit`` is the
+# identity. The kinematics it calls are numba ``register_jitable`` (compiled into the compiled
+# law, plain Python in the reference) or compiled frame rotations.
+if globals().get("_REFERENCE_MODE"):
+
+    def _jit(func):
+        return func
+
+else:
+    import numba
+
+    _jit = numba.njit(cache=True, error_model="numpy")
+
+#: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
+ALTITUDE_INTEGRAL_BLEED_S = 10.0
+#: Low-pass time constant [s] of the feed-forward roll and pitch rates (differences of the
+#: feed-forward attitude between frames).
+RATE_FILTER_S = 0.5
+
+#: The gains the law uses, in the buffer's order (fields of :class:`cosim.flight.autopilot_design.Gains`).
+GAIN_NAMES = (
+    "roll_rad", "roll_rate_s", "roll_integral_rad_s",
+    "sideslip", "yaw_rate_s", "sideslip_integral_rad_s",
+    "pitch", "pitch_rate_s", "pitch_integral_rad_s",
+    "speed_per_m_s", "speed_integral_rad_s",
+    "altitude_rad_m", "climb_rad_s_m", "altitude_integral_rad_s",
+    "cross_m_s2_m", "cross_rate_s", "cross_integral_rad_s",
+    "along_s", "along_integral_rad_s",
+    "design_airspeed_m_s", "thrust_per_throttle_N", "thrust_per_airspeed_N_s_m",
+    "drag_area_m2", "induced_drag_per_m2",
+    "rudder_per_side_N", "aileron_per_side_N", "bank_per_side_N",
+    "aileron_per_roll_rate_s", "elevator_per_pitch_rate_s",
+    "rudder_per_aileron", "rudder_per_roll_rate_s",
+)  # fmt: skip
+(
+    G_ROLL, G_ROLL_RATE, G_ROLL_INTEGRAL,
+    G_SIDESLIP, G_YAW_RATE, G_SIDESLIP_INTEGRAL,
+    G_PITCH, G_PITCH_RATE, G_PITCH_INTEGRAL,
+    G_SPEED, G_SPEED_INTEGRAL,
+    G_ALTITUDE, G_CLIMB, G_ALTITUDE_INTEGRAL,
+    G_CROSS, G_CROSS_RATE, G_CROSS_INTEGRAL,
+    G_ALONG, G_ALONG_INTEGRAL,
+    G_DESIGN_AIRSPEED, G_THRUST_PER_THROTTLE, G_THRUST_PER_AIRSPEED,
+    G_DRAG_AREA, G_INDUCED_DRAG,
+    G_RUDDER_PER_SIDE, G_AILERON_PER_SIDE, G_BANK_PER_SIDE,
+    G_AILERON_PER_ROLL_RATE, G_ELEVATOR_PER_PITCH_RATE,
+    G_RUDDER_PER_AILERON, G_RUDDER_PER_ROLL_RATE,
+) = range(len(GAIN_NAMES))  # fmt: skip
+N_GAINS = len(GAIN_NAMES)
+
+# Parameters: limits, the feed-forward's reference point (the trim), the commanded orbit.
+(
+    P_MASS, P_GRAVITY, P_MAX_BANK, P_MIN_AIRSPEED, P_MAX_AIRSPEED, P_MAX_PITCH_OFFSET,
+    P_MAX_ALTITUDE_ERROR, P_ZONE_CROSS, P_ZONE_ALONG, P_WIND_TIME_CONSTANT,
+    P_THROTTLE0, P_ELEVATOR0, P_AILERON0, P_RUDDER0,
+    P_AIRSPEED0, P_ALPHA0, P_LIFT0, P_LIFT_PER_RAD, P_THRUST0, P_ROLL_BIAS, P_PITCH_BIAS, P_SIDE0,
+    P_DENSITY,
+    P_ORBIT_RADIUS, P_ORBIT_CX, P_ORBIT_CY, P_ORBIT_DIRECTION, P_ORBIT_ALTITUDE,
+    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED,
+    N_PARAMS,
+) = range(32)  # fmt: skip
+
+# State: integrators, the feed-forward attitude's last values and filtered rates, the wind estimate.
+(
+    S_I_ROLL, S_I_BETA, S_I_SPEED, S_I_ALTITUDE, S_I_CROSS, S_I_ALONG, S_I_PITCH,
+    S_BANK_FF_LAST, S_PITCH_FF_LAST, S_BANK_RATE_FF, S_PITCH_RATE_FF,
+    S_WIND_EAST, S_WIND_NORTH, S_WIND_UP, S_WIND_INITIALIZED, S_LAST_TIME,
+    N_STATE,
+) = range(17)  # fmt: skip
+
+#: Length of the frame's inputs (``towplane.guidance_inputs()``), the reference (position,
+#: velocity, acceleration) and the tow force.
+N_INPUTS = 21
+N_REFERENCE = 9
+
+# Outputs: the controls, then what the law reports (commands, feed-forward, errors, flags).
+(
+    O_THROTTLE, O_ELEVATOR, O_AILERON, O_RUDDER,
+    O_BANK_COMMAND, O_BANK_FEEDFORWARD, O_PITCH_COMMAND, O_PITCH_FEEDFORWARD, O_THROTTLE_FEEDFORWARD,
+    O_AIRSPEED_COMMAND, O_ALTITUDE_COMMAND, O_CROSS_TRACK, O_ALONG_TRACK, O_ALTITUDE_ERROR,
+    O_SATURATED, O_THROTTLE_LIMITED,
+    N_OUTPUTS,
+) = range(17)  # fmt: skip
+
+#: Modes of :func:`update`.
+MODE_ORBIT = 0
+MODE_PATH = 1
+
+_O_GAINS = 0
+_O_PARAMS = _O_GAINS + N_GAINS
+_O_STATE = _O_PARAMS + N_PARAMS
+_O_INPUTS = _O_STATE + N_STATE
+_O_REFERENCE = _O_INPUTS + N_INPUTS
+_O_WIND = _O_REFERENCE + N_REFERENCE
+_O_TOW = _O_WIND + 3
+_O_OUTPUTS = _O_TOW + 3
+BUFFER_SIZE = _O_OUTPUTS + N_OUTPUTS
+#: Slices of the buffer (for the Python side).
+GAINS = slice(_O_GAINS, _O_PARAMS)
+PARAMS = slice(_O_PARAMS, _O_STATE)
+STATE = slice(_O_STATE, _O_INPUTS)
+INPUTS = slice(_O_INPUTS, _O_REFERENCE)
+REFERENCE = slice(_O_REFERENCE, _O_WIND)
+WIND = slice(_O_WIND, _O_TOW)
+TOW = slice(_O_TOW, _O_OUTPUTS)
+OUTPUTS = slice(_O_OUTPUTS, BUFFER_SIZE)
+
+
+@_jit
+def buffer_views(buf):
+    """The named parts of an autopilot buffer: gains, params, state, inputs, reference, wind, tow, outputs."""
+    return (
+        buf[_O_GAINS:_O_PARAMS],
+        buf[_O_PARAMS:_O_STATE],
+        buf[_O_STATE:_O_INPUTS],
+        buf[_O_INPUTS:_O_REFERENCE],
+        buf[_O_REFERENCE:_O_WIND],
+        buf[_O_WIND:_O_TOW],
+        buf[_O_TOW:_O_OUTPUTS],
+        buf[_O_OUTPUTS:BUFFER_SIZE],
+    )
+
+
+@_jit
+def side_pull(par, tow, roll, pitch, heading):
+    """The tow force along the body's y axis [N] (its yawing and rolling moments need trim)."""
+    m = local_to_body(roll, pitch, heading)  # NED to body; the tow force is ENU
+    return m[1, 0] * tow[1] + m[1, 1] * tow[0] - m[1, 2] * tow[2]
+
+
+@_jit
+def polar_drag(g, par, airspeed, lift):
+    """The design's drag polar: q S C_D0 + k L^2 / (q S) [N]."""
+    qbar = 0.5 * par[P_DENSITY] * airspeed * airspeed
+    return qbar * g[G_DRAG_AREA] + g[G_INDUCED_DRAG] * lift * lift / qbar
+
+
+@_jit
+def wind_update(par, st, inp, dt, wind):
+    """The wind estimate into `wind` (3,): the CG's ground velocity minus its air velocity, filtered."""
+    east, north, up = air_velocity_enu(inp[18], inp[19], inp[20], inp[12], inp[13], inp[14])
+    raw_e, raw_n, raw_u = inp[9] - east, inp[10] - north, inp[11] - up
+    if st[S_WIND_INITIALIZED] == 0.0:
+        st[S_WIND_EAST], st[S_WIND_NORTH], st[S_WIND_UP] = raw_e, raw_n, raw_u
+        st[S_WIND_INITIALIZED] = 1.0
+    else:
+        k = dt / (par[P_WIND_TIME_CONSTANT] + dt)
+        st[S_WIND_EAST] += k * (raw_e - st[S_WIND_EAST])
+        st[S_WIND_NORTH] += k * (raw_n - st[S_WIND_NORTH])
+        st[S_WIND_UP] += k * (raw_u - st[S_WIND_UP])
+    wind[0], wind[1], wind[2] = st[S_WIND_EAST], st[S_WIND_NORTH], st[S_WIND_UP]
+
+
+@_jit
+def orbit_reference(par, px, py, vx, vy, ref):
+    """The reference on the circle at the hitch's azimuth, at the hitch's tangential speed, into `ref` (9,)."""
+    cx, cy, direction, radius = par[P_ORBIT_CX], par[P_ORBIT_CY], par[P_ORBIT_DIRECTION], par[P_ORBIT_RADIUS]
+    dx, dy = px - cx, py - cy
+    rad = math.hypot(dx, dy) or 1e-9
+    ux, uy = dx / rad, dy / rad
+    tx, ty = -direction * uy, direction * ux  # unit tangent in the flight direction
+    v_t = vx * tx + vy * ty
+    rate = direction * v_t / rad  # d(azimuth)/dt
+    z, zdot, zddot = par[P_ORBIT_ALTITUDE], 0.0, 0.0
+    tilt = par[P_TILT_AMPLITUDE]
+    if tilt != 0.0:
+        phase = math.atan2(uy, ux) - par[P_TILT_PHASE]
+        z += tilt * math.cos(phase)
+        zdot = -tilt * math.sin(phase) * rate
+        zddot = -tilt * math.cos(phase) * rate * rate
+    a_in = v_t * v_t / radius
+    ref[0], ref[1], ref[2] = cx + radius * ux, cy + radius * uy, z
+    ref[3], ref[4], ref[5] = v_t * tx, v_t * ty, zdot
+    ref[6], ref[7], ref[8] = -a_in * ux, -a_in * uy, zddot
+
+
+@_jit
+def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s, out):
+    """The per-frame law: errors at the hitch, feed-forward, outer and inner loops, integrators.
+
+    `inp` holds ``towplane.guidance_inputs()``, `ref` the tow point's reference position,
+    velocity and acceleration (ENU), `wind` the wind estimate, `tow` the tow force (ENU);
+    `path_mode` closes the along-track loop and takes the reference airspeed from the reference
+    velocity, else `orbit_speed_m_s` is the commanded airspeed. Updates the state `st`, writes
+    the controls and the reports into `out`.
+    """
+    hx, hy, hz, hvx, hvy, hvz, dx, dy = inp[0], inp[1], inp[2], inp[3], inp[4], inp[5], inp[6], inp[7]
+    phi, theta, psi, p, q, r, V, beta = inp[12], inp[13], inp[14], inp[15], inp[16], inp[17], inp[18], inp[20]
+    rx, ry, rz = ref[0], ref[1], ref[2]
+    wx, wy, wz = ref[3], ref[4], ref[5]
+    ax, ay, az = ref[6], ref[7], ref[8]
+    wex, wey, wez = wind[0], wind[1], wind[2]
+    fx, fy, fz = tow[0], tow[1], tow[2]
+    saturated = False
+
+    # --- errors at the hitch, in the reference's horizontal track axes
+    vh = math.hypot(wx, wy) or 1e-9
+    tx, ty = wx / vh, wy / vh
+    nx, ny = -ty, tx  # left normal
+    ex, ey = hx - rx, hy - ry
+    e_left = ex * nx + ey * ny
+    e_along = -(ex * tx + ey * ty) if path_mode else 0.0  # positive: behind the reference
+    v_left = (hvx - wx) * nx + (hvy - wy) * ny
+    e_h = hz - rz
+
+    # --- feed-forward. The reference's acceleration normal to its track is taken at the hitch's
+    # own speed along the track (the curvature of the plan times that speed squared: a hitch
+    # running slow turns no tighter than the plan). The CG's reference motion is the hitch's,
+    # shifted by the rigid turn's kinematics for the offset d = hitch - CG; the point mass
+    # then gives the bank, lift and pull the aircraft must make.
+    if path_mode:
+        s_t = hvx * tx + hvy * ty
+        a_n = ax * nx + ay * ny
+        extra = a_n * (s_t * s_t / (vh * vh) - 1.0)
+        ax, ay = ax + extra * nx, ay + extra * ny
+    turn = (wx * ay - wy * ax) / (vh * vh)
+    vax, vay, vaz = wx + turn * dy - wex, wy - turn * dx - wey, wz - wez
+    acx, acy = ax + turn * turn * dx, ay + turn * turn * dy
+    m, grav = par[P_MASS], par[P_GRAVITY]
+    mu_ff, lift_ff, along_ff = point_mass_flight(acx, acy, az, vax, vay, vaz, fx, fy, fz, m, grav)
+    speed_ref = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
+    gamma_ref = math.asin(clip(vaz / speed_ref, -0.5, 0.5))
+    # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
+    # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
+    # fall slower still; the altitude loop trades height for speed instead)
+    airspeed0, lift0 = par[P_AIRSPEED0], par[P_LIFT0]
+    q_ratio = (airspeed0 / speed_ref) ** 2
+    alpha_ff = par[P_ALPHA0] + (lift_ff * q_ratio - lift0) / par[P_LIFT_PER_RAD]
+    bank_ff, theta_ff = coordinated_attitude(mu_ff, alpha_ff, gamma_ref)
+    # the tow force's side pull at the hitch needs rudder, whose side force needs more bank
+    side = side_pull(par, tow, phi, theta, psi) - par[P_SIDE0]
+    bank_side = par[P_ROLL_BIAS] + g[G_BANK_PER_SIDE] * side * lift0 / lift_ff
+    bank_ff += bank_side
+    theta_ff += par[P_PITCH_BIAS]
+    # the throttle for the thrust of that pull plus the polar's drag at the reference airspeed
+    # (thrust linear in throttle and airspeed about the trim)
+    thrust = along_ff + polar_drag(g, par, speed_ref, lift_ff) - par[P_THRUST0]
+    thrust -= g[G_THRUST_PER_AIRSPEED] * (speed_ref - airspeed0)
+    thr_ff = par[P_THROTTLE0] + thrust / g[G_THRUST_PER_THROTTLE]
+
+    # the feed-forward attitude's rates (differenced, low-pass filtered over RATE_FILTER_S)
+    if st[S_BANK_FF_LAST] == st[S_BANK_FF_LAST] and dt > 0.0:  # not NaN: a last value exists
+        k = dt / (RATE_FILTER_S + dt)
+        st[S_BANK_RATE_FF] += k * ((bank_ff - st[S_BANK_FF_LAST]) / dt - st[S_BANK_RATE_FF])
+        st[S_PITCH_RATE_FF] += k * ((theta_ff - st[S_PITCH_FF_LAST]) / dt - st[S_PITCH_RATE_FF])
+    st[S_BANK_FF_LAST], st[S_PITCH_FF_LAST] = bank_ff, theta_ff
+
+    # --- lateral: the feedback acceleration to the left, added to the reference's
+    a_fb = -g[G_CROSS] * (e_left + g[G_CROSS_INTEGRAL] * st[S_I_CROSS]) - g[G_CROSS_RATE] * v_left
+    mu = point_mass_flight(acx + a_fb * nx, acy + a_fb * ny, az, vax, vay, vaz, fx, fy, fz, m, grav)[0]
+    bank_raw = coordinated_attitude(mu, alpha_ff, gamma_ref)[0] + bank_side
+    max_bank = par[P_MAX_BANK]
+    bank_cmd = clip(bank_raw, -max_bank, max_bank)
+    if bank_cmd != bank_raw:
+        saturated = True
+    elif abs(e_left) < par[P_ZONE_CROSS]:
+        st[S_I_CROSS] += e_left * dt
+
+    # --- along track -> airspeed command
+    speed_cmd = speed_ref
+    if path_mode:
+        speed_cmd += g[G_ALONG] * (e_along + g[G_ALONG_INTEGRAL] * st[S_I_ALONG])
+    speed_cmd_c = clip(speed_cmd, par[P_MIN_AIRSPEED], par[P_MAX_AIRSPEED])
+    if speed_cmd_c != speed_cmd:
+        saturated = True
+    elif path_mode and abs(e_along) < par[P_ZONE_ALONG]:
+        st[S_I_ALONG] += e_along * dt
+
+    # --- vertical -> pitch command
+    max_e_h = par[P_MAX_ALTITUDE_ERROR]
+    e_h_lim = clip(e_h, -max_e_h, max_e_h)
+    e_alt = e_h_lim + g[G_ALTITUDE_INTEGRAL] * st[S_I_ALTITUDE]
+    theta_off = -(g[G_ALTITUDE] * e_alt + g[G_CLIMB] * (hvz - wz))
+    theta_off_c = clip(theta_off, -par[P_MAX_PITCH_OFFSET], par[P_MAX_PITCH_OFFSET])
+    theta_cmd = theta_ff + theta_off_c
+
+    # --- inner loops. The control surfaces' effectiveness goes with the dynamic pressure: the
+    # trim deflections (moments that do not: the tow force's, the propeller's) are scaled by it
+    # from the trim's to the reference airspeed's, the feed-forward deflections for the side
+    # pull and the attitude rates from the design airspeed's. The feedback gains are not
+    # scheduled: over the transitions' 33-49 m/s every loop keeps its margins without
+    # (docs/autopilot.md).
+    trim_scale = (airspeed0 / speed_ref) ** 2
+    effectiveness = (g[G_DESIGN_AIRSPEED] / speed_ref) ** 2
+    phidot = euler_roll_rate(p, q, r, phi, theta)
+    thetadot = euler_pitch_rate(q, r, phi)
+    r_dev = r - turn_yaw_rate(turn, phi, theta)  # the yaw rate of the reference's turn
+    e_phi = phi - bank_cmd
+    e_roll = e_phi + g[G_ROLL_INTEGRAL] * st[S_I_ROLL]
+    ail_ff = trim_scale * par[P_AILERON0] + effectiveness * (
+        g[G_AILERON_PER_SIDE] * side + g[G_AILERON_PER_ROLL_RATE] * st[S_BANK_RATE_FF]
+    )
+    ail_raw = ail_ff - (g[G_ROLL] * e_roll + g[G_ROLL_RATE] * phidot)
+    ail = clip(ail_raw, -1.0, 1.0)
+    e_theta = theta_cmd - theta
+    e_pitch = e_theta + g[G_PITCH_INTEGRAL] * st[S_I_PITCH]
+    ele_ff = trim_scale * par[P_ELEVATOR0]
+    ele_ff += effectiveness * g[G_ELEVATOR_PER_PITCH_RATE] * st[S_PITCH_RATE_FF]
+    ele_raw = ele_ff - (g[G_PITCH] * e_pitch - g[G_PITCH_RATE] * thetadot)
+    ele = clip(ele_raw, -1.0, 1.0)
+    e_beta = beta + g[G_SIDESLIP_INTEGRAL] * st[S_I_BETA]
+    rud_ff = trim_scale * par[P_RUDDER0] + effectiveness * g[G_RUDDER_PER_SIDE] * side
+    # the rudder against the aileron's adverse yaw and the yaw due to roll rate (their ratios to the
+    # rudder's yaw in the linear model), on top of the yaw damper and side-slip PI
+    decouple = g[G_RUDDER_PER_AILERON] * (ail - ail_ff) + g[G_RUDDER_PER_ROLL_RATE] * phidot
+    rud_raw = rud_ff - (g[G_SIDESLIP] * e_beta - g[G_YAW_RATE] * r_dev) + decouple
+    rud = clip(rud_raw, -1.0, 1.0)
+    e_v = V - speed_cmd_c
+    thr_raw = thr_ff - g[G_SPEED] * (e_v + g[G_SPEED_INTEGRAL] * st[S_I_SPEED])
+    thr = clip(thr_raw, 0.0, 1.0)
+    saturated |= ele != ele_raw
+
+    # --- integrators, conditional (no integration while the output is at a stop and the error
+    # would push it further)
+    if ail == ail_raw or (ail_raw > ail) == (e_phi > 0.0):
+        st[S_I_ROLL] += e_phi * dt
+    if rud == rud_raw or (rud_raw > rud) == (beta > 0.0):
+        st[S_I_BETA] += beta * dt
+    if thr == thr_raw or (thr_raw > thr) == (e_v > 0.0):
+        st[S_I_SPEED] += e_v * dt
+    if ele == ele_raw or (ele_raw > ele) == (e_theta > 0.0):
+        st[S_I_PITCH] += e_theta * dt
+    # The altitude integrator works inside the +-max_altitude_error_m band. Outside it, it bleeds
+    # towards zero (time constant ALTITUDE_INTEGRAL_BLEED_S): merely freezing it could leave a
+    # stale integral that cancels the saturated proportional term, and the aircraft would then
+    # hold a steady sink (seen after a fast transition: 110 m lost in 250 s).
+    if theta_off_c == theta_off and ele == ele_raw and abs(e_h) < max_e_h:
+        st[S_I_ALTITUDE] += e_h * dt
+    elif abs(e_h) >= max_e_h:
+        st[S_I_ALTITUDE] *= 1.0 - min(1.0, dt / ALTITUDE_INTEGRAL_BLEED_S)
+
+    out[O_THROTTLE], out[O_ELEVATOR], out[O_AILERON], out[O_RUDDER] = thr, ele, ail, rud
+    out[O_BANK_COMMAND], out[O_BANK_FEEDFORWARD] = bank_cmd, bank_ff
+    out[O_PITCH_COMMAND], out[O_PITCH_FEEDFORWARD] = theta_cmd, theta_ff
+    out[O_THROTTLE_FEEDFORWARD], out[O_AIRSPEED_COMMAND], out[O_ALTITUDE_COMMAND] = thr_ff, speed_cmd_c, rz
+    out[O_CROSS_TRACK], out[O_ALONG_TRACK], out[O_ALTITUDE_ERROR] = e_left, e_along, e_h
+    out[O_SATURATED] = 1.0 if saturated else 0.0
+    out[O_THROTTLE_LIMITED] = 1.0 if thr != thr_raw else 0.0
+
+
+@_jit
+def update(buf, time_s, mode):
+    """One frame on the buffer `buf`: time step, wind estimate, reference (orbit mode), the law.
+
+    The frame's inputs (and in path mode the reference) are in the buffer already. Returns the
+    time step used [s] (0 at the first call).
+    """
+    g, par, st, inp, ref, wind, tow, out = buffer_views(buf)
+    last = st[S_LAST_TIME]
+    dt = 0.0 if last != last else max(0.0, time_s - last)  # NaN: the first call
+    st[S_LAST_TIME] = time_s
+    wind_update(par, st, inp, dt, wind)
+    path_mode = mode == MODE_PATH
+    if not path_mode:
+        orbit_reference(par, inp[0], inp[1], inp[3], inp[4], ref)
+    control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, par[P_ORBIT_AIRSPEED], out)
+    return dt
+
+
+_LAW = ("buffer_views", "side_pull", "polar_drag", "wind_update", "orbit_reference", "control_law", "update")
+
+
+def _reference_law() -> SimpleNamespace:
+    """The law of this same file executed as plain Python (a second module, no numba)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("cosim.flight._autopilot_law_reference", __file__)
+    module = importlib.util.module_from_spec(spec)
+    module._REFERENCE_MODE = True
+    spec.loader.exec_module(module)
+    return SimpleNamespace(**{name: getattr(module, name) for name in _LAW})
+
+
+#: The law compiled by numba (what the autopilot flies with by default).
+COMPILED = SimpleNamespace(**{name: globals()[name] for name in _LAW})
+if globals().get("_REFERENCE_MODE"):
+    REFERENCE = COMPILED
+else:
+    #: The same source run as ordinary Python: the readable reference path.
+    REFERENCE = _reference_law()
