@@ -193,7 +193,7 @@ def wind_update(par, st, inp, dt, wind):
 
 @_jit
 def orbit_reference(par, px, py, vx, vy, ref):
-    """The reference on the circle at the hitch's azimuth, at the hitch's tangential speed, into `ref` (9,)."""
+    """The reference on the circle at the hitch's azimuth, at its tangential speed, into `ref` (9,)."""
     cx, cy, direction, radius = par[P_ORBIT_CX], par[P_ORBIT_CY], par[P_ORBIT_DIRECTION], par[P_ORBIT_RADIUS]
     dx, dy = px - cx, py - cy
     rad = math.hypot(dx, dy) or 1e-9
