@@ -91,3 +91,20 @@ def test_an_unwritable_cache_still_flies(counted_design, monkeypatch, tmp_path):
     monkeypatch.setenv(design_cache.CACHE_DIRECTORY_ENV, str(blocked))
     gains = design_cache.design_gains_at(BASELINE)
     assert dataclasses.astuple(gains) == dataclasses.astuple(_awkward_gains(1.0))
+
+
+def test_run_fresh_design_flag_asks_the_cache_for_a_fresh_design(monkeypatch):
+    from cosim.app import cli
+    from cosim.app.output import JobResult
+
+    monkeypatch.setenv(design_cache.FRESH_DESIGN_ENV, "0")  # restored after the test
+    seen = []
+
+    def fake_run_job(scenario, **options):
+        seen.append(design_cache.fresh_requested())
+        return JobResult({})
+
+    monkeypatch.setattr(cli, "run_job", fake_run_job)
+    assert cli.main(["run", "--quiet"]) == 0
+    assert cli.main(["run", "--quiet", "--fresh-design"]) == 0
+    assert seen == [False, True]
