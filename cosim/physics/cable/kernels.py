@@ -279,7 +279,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
     return min_tau, drag_rate
 
 
-@_jit
+@_jit_inline
 def solve_tridiagonal(lower, diag, upper, rhs, x, c, d):
     """Thomas algorithm: lower[j] x[j-1] + diag[j] x[j] + upper[j] x[j+1] = rhs[j].
 
@@ -490,10 +490,10 @@ def quintic_basis_formula(s, T):
     return b, db, ddb
 
 
-quintic_basis = _jit(quintic_basis_formula)
+quintic_basis = _jit_inline(quintic_basis_formula)
 
 
-@_jit
+@_jit_inline
 def hermite(top0, top1, has_acc, T, s, out):
     """Tow point at fraction `s` of a host step of length T, into `out` (3, 3) = [p, v, a].
 
@@ -667,7 +667,7 @@ def buffer_views(buf):
     )
 
 
-@_jit
+@_jit_inline
 def tow_force(top, first, tension, out):
     """The cable's force on the tow point, F_tow = -tau_1 u_1, into `out` (3,).
 
