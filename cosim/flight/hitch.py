@@ -109,3 +109,36 @@ def hitch_kinematics(reads, frame, out):
             out[1, i] += frame[i, k] * cg_v[k]
             out[2, i] += frame[i, k] * p_ecef[k]
             out[3, i] += frame[i, k] * v_ecef[k]
+
+
+#: Length of the guidance inputs (:func:`guidance_values`).
+N_GUIDANCE_INPUTS = 21
+
+
+@numba.njit(cache=True)
+def guidance_values(kin, reads, out):
+    """The autopilot's per-frame inputs from the frame's kinematics and reads, into `out` (21,).
+
+    Hitch position (x, y, z) and velocity, hitch minus CG, CG velocity (ENU, m and m/s), Euler
+    angles, body rates, true airspeed [m/s], angle of attack and side-slip
+    (:meth:`cosim.flight.towplane.Towplane.guidance_inputs` gives them as floats).
+
+    Parameters
+    ----------
+    kin : numpy.ndarray (4, 3)
+        Rows CG position, CG velocity, hitch position, hitch velocity (:func:`hitch_kinematics`).
+    reads : numpy.ndarray
+        The values of :data:`FRAME_PROPERTIES`.
+    out : numpy.ndarray (21,)
+        Written.
+    """
+    for i in range(3):
+        out[i] = kin[2, i]
+        out[3 + i] = kin[3, i]
+        out[6 + i] = kin[2, i] - kin[0, i]
+        out[9 + i] = kin[1, i]
+    for i in range(6):
+        out[12 + i] = reads[8 + i]  # Euler angles and body rates
+    out[18] = reads[17] * M_PER_FT
+    out[19] = reads[18]
+    out[20] = reads[19]

@@ -64,9 +64,10 @@ from cosim.flight.hitch import (
     AIR_DATA,
     BODY_RATES,
     EULER_ANGLES,
-    EULER_ANGLES_AND_BODY_RATES,
     FRAME_PROPERTIES,
     HITCH_LOCATION_PROPERTIES,
+    N_GUIDANCE_INPUTS,
+    guidance_values,
     hitch_kinematics,
 )
 from cosim.flight.linearization import LinearModel
@@ -221,6 +222,7 @@ class Towplane:
         # marks it stale and the next reader reads afresh.
         self._reads = np.zeros(len(FRAME_PROPERTIES))
         self._kin = np.zeros((4, 3))
+        self._guidance = np.zeros(N_GUIDANCE_INPUTS)
         self._fresh = False
         self._control_values = dataclasses.astuple(Controls())
         self._tow_enu = np.zeros(3)
@@ -317,15 +319,15 @@ class Towplane:
             velocity (vx, vy, vz), Euler angles (roll, pitch, heading), body rates (p, q, r), true
             airspeed, angle of attack and side-slip.
         """
+        out = self._guidance
+        self.guidance_inputs_into(out)
+        return tuple(out.tolist())
+
+    def guidance_inputs_into(self, out: np.ndarray) -> None:
+        """:meth:`guidance_inputs` into a float array `out` (21,), with no Python floats made (per frame)."""
         if not self._fresh:
             self._read_frame()
-        (cg_x, cg_y, cg_z), (cg_vx, cg_vy, cg_vz), (x, y, z), (vx, vy, vz) = self._kin.tolist()
-        r = self._reads.tolist()
-        vt, alpha, beta = r[AIR_DATA]
-        return (
-            x, y, z, vx, vy, vz, x - cg_x, y - cg_y, z - cg_z, cg_vx, cg_vy, cg_vz,
-            *r[EULER_ANGLES_AND_BODY_RATES], vt * M_PER_FT, alpha, beta,
-        )  # fmt: skip
+        guidance_values(self._kin, self._reads, out)
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
