@@ -46,6 +46,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -395,6 +396,7 @@ def build_simulation(
     host: str = "auto",
     force_lag: str = "compensate",
     strict: bool = False,
+    stage: Callable[[str], None] | None = None,
 ) -> tuple[CoSimulation, OrbitPlan | PathPlan]:
     """The host, the cable and the coupling, initialised at t = 0 in the coupled start state.
 
@@ -407,12 +409,16 @@ def build_simulation(
     force_lag : {"compensate", "ignore"}
     strict : bool
         Refuse an infeasible flatness plan (exit code 2).
+    stage : callable, optional
+        ``stage(name)`` as each step of the set-up begins (the run's progress on stderr).
     """
+    stage = stage or (lambda name: None)
     plan = plan or choose_plan(scenario, strict=strict)
     if host == "auto":
         host = "jsbsim"
     if host not in ("jsbsim", "prescribed"):
         raise InputError(f"host must be 'jsbsim' or 'prescribed', not {host!r}")
+    stage("cable kernels")
     _warm_up_kernels(scenario)
     sim = scenario.simulation
     wind = scenario.environment.wind
@@ -420,7 +426,7 @@ def build_simulation(
     q, v = start.positions_m, start.velocities_m_s
     cable = scenario.cable_model()
     if host == "jsbsim":
-        the_host = _jsbsim_host(scenario, plan, start)
+        the_host = _jsbsim_host(scenario, plan, start, stage)
         hitch, _, _ = the_host.hitch_state()
         q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
     elif isinstance(plan, PathPlan):
@@ -439,6 +445,7 @@ def build_simulation(
             speed_mode="ground" if wind.is_calm else "airspeed",
             wind=wind,
         )
+    stage("cable state")
     co = CoSimulation(
         the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
     )
@@ -457,7 +464,9 @@ def _warm_up_kernels(scenario: Scenario) -> None:
     model.step(0.01, 0.01, top, np.zeros(3))
 
 
-def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartState) -> JSBSimHost:
+def _jsbsim_host(
+    scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartState, stage: Callable[[str], None]
+) -> JSBSimHost:
     """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
     The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
@@ -466,6 +475,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
     """
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
+    stage("towplane trim")
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
     trim = towplane.initialize_tow_point_orbit(
         start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
@@ -477,6 +487,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
             f"warning: towplane trim residual {trim.trim.residual_norm:.3g} ({trim.trim.message}), "
             f"hitch {trim.hitch_error_m:.3g} m off the tow point"
         )
+    stage("autopilot design")
     gains = _design_gains(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
     autopilot = Autopilot(
         towplane,
@@ -532,9 +543,10 @@ def run_scenario(
     progress: Progress | None = None,
     strict: bool = False,
     log: RunLog | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> tuple[RunResult, OrbitPlan | PathPlan]:
     """Build and run the co-simulation of a scenario (no files written unless `log` streams them)."""
-    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict)
+    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict, stage=stage)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
     result = co.run(duration, progress=progress, log=log)
     return result, plan
@@ -648,7 +660,11 @@ def run_job(
         def report(fraction: float, detail: str) -> None:
             bar(fraction, detail if detail.startswith("t =") else "")
 
-        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record)
+        def stage(name: str) -> None:
+            if progress:
+                log(f"cosim run {scenario.name}: set-up: {name}")
+
+        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record, stage=stage)
     except KeyboardInterrupt:
         steps = int(round(record.column("t_s")[-1] / sim.dt_s)) if len(record) else 0
         result = RunResult(record, RunStatus.INTERRUPTED, _interrupted_message(record),
