@@ -21,6 +21,7 @@ designs afresh and replaces the entry. The margin analysis is not part of it: it
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import inspect
@@ -199,7 +200,9 @@ def _tree_digest(directory: Path) -> str:
     return digest.hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
 def _code_digest() -> str:
+    """Digest of the source files the gains depend on (once per process: its code does not change)."""
     digest = hashlib.sha256()
     for pattern in _SOURCE_GLOBS:
         for path in sorted(_PACKAGE_ROOT.glob(pattern)):
