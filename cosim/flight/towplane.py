@@ -387,9 +387,13 @@ class Towplane:
         (JSBSim does not renormalize the direction). It acts from the next frame but one; see the
         module docstring.
         """
-        force = np.asarray(force_enu_N, dtype=float)
-        north, east, down = enu_to_ned_components(*force.tolist())
-        self._tow_enu = force.copy()
+        if isinstance(force_enu_N, np.ndarray):
+            values = force_enu_N.tolist()
+        else:
+            values = [float(f) for f in force_enu_N]
+        north, east, down = enu_to_ned_components(*values)
+        tow = self._tow_enu
+        tow[0], tow[1], tow[2] = values
         magnitude, x, y, z = self._tow_setters
         magnitude(1.0)  # the direction carries the lbf components
         x(north / N_PER_LBF)
