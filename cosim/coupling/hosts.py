@@ -380,6 +380,11 @@ def point_mass_bank_rad(
 
 
 # --------------------------------------------------------------------------- JSBSim host
+def _control_values(controls) -> tuple[float, float, float, float]:
+    """Throttle, elevator, aileron and rudder of a :class:`cosim.flight.controls.Controls`-like object."""
+    return controls.throttle, controls.elevator, controls.aileron, controls.rudder
+
+
 class JSBSimHost:
     """The JSBSim towplane flown by an autopilot, as a :class:`Host`.
 
@@ -388,7 +393,8 @@ class JSBSimHost:
     towplane : cosim.flight.towplane.Towplane
         Trimmed on its initial orbit by the caller.
     autopilot : object
-        ``update(time_s) -> Controls`` (see :mod:`cosim.flight.autopilot`); may expose ``saturated``
+        ``update(time_s) -> Controls`` (see :mod:`cosim.flight.autopilot`), or ``update_values(time_s)``
+        giving the four controls as floats (used when present); may expose ``saturated``
         (bool) for the saturation check and ``set_tow_force(force)`` for its feed-forward. It
         guides the towplane's hitch, the tow point (``towplane.guidance_inputs()``).
     wind : WindField, optional
@@ -425,12 +431,14 @@ class JSBSimHost:
         self.time_s = float(towplane.time_s)
         self._saturated_since: float | None = None
         self._p, self._v = towplane.hitch_state()
+        # the autopilot's per-frame controls as four floats (no Controls object at 120 Hz)
+        values = getattr(autopilot, "update_values", None)
+        self._update = values if values is not None else lambda t: _control_values(autopilot.update(t))
 
     def advance(self) -> None:
         """Autopilot -> controls -> wind at the towplane -> one JSBSim frame."""
         tp = self.towplane
-        c = self.autopilot.update(self.time_s)
-        tp.set_control_values(c.throttle, c.elevator, c.aileron, c.rudder)
+        tp.set_control_values(*self._update(self.time_s))
         if self.wind is not None:
             tp.set_wind(self.wind, float(self._p[2]))
         tp.run()
