@@ -10,8 +10,8 @@ repeated (``--repeats``, default 3) and reported as min / median / max:
   frame is computed per repeat. Targets (issue 12): <= 4, goal 3.
 - **Per-frame parts** of the coupled loop, timed on the live simulation after the runs: JSBSim's
   ``run()``, the frame's property reads and hitch kinematics, the autopilot's update (guidance and
-  control law), the control and tow-force writes, the cable's host step at n = 20
-  (``bench_cable.py``'s orbit).
+  control law; also on the law's plain-Python reference path), the control and tow-force writes,
+  the cable's host step at n = 20 (``bench_cable.py``'s orbit).
 - **Set-up share of the default** ``cosim run`` on a warm start: the command is run once to warm
   the caches (design cache, numba's, matplotlib's), then ``--repeats`` times as a user runs it
   (a new process, ``cosim run --quiet``, default scenario); its ``summary.json`` says how long the
@@ -41,6 +41,7 @@ from bench_cable import time_steps  # noqa: E402
 
 from cosim.app.run_job import build_simulation, plan_orbit  # noqa: E402
 from cosim.app.scenario import load_scenario  # noqa: E402
+from cosim.flight import autopilot_law  # noqa: E402
 
 
 def frame_ratio(duration_s: float, repeats: int) -> tuple[list[dict], object]:
@@ -93,6 +94,11 @@ def frame_parts(co) -> dict[str, float]:
         "control_write": _per_call_us(lambda: towplane.set_controls(controls)),
         "tow_force_write": _per_call_us(lambda: towplane.set_tow_force(force)),
     }
+    compiled = getattr(autopilot, "_law", None)
+    if compiled is not None:  # the same update on the law's plain-Python reference path
+        autopilot._law = autopilot_law.REFERENCE
+        parts["autopilot_update_reference_law"] = _per_call_us(update, 1000)
+        autopilot._law = compiled
     parts["cable_step_n20"] = time_steps(20, steps=3000, repeats=3)[0]
     return parts
 
