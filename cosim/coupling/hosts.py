@@ -434,6 +434,7 @@ class JSBSimHost:
         # the autopilot's per-frame controls as four floats (no Controls object at 120 Hz)
         values = getattr(autopilot, "update_values", None)
         self._update = values if values is not None else lambda t: _control_values(autopilot.update(t))
+        self._tell = getattr(autopilot, "set_tow_force", None)
 
     def advance(self) -> None:
         """Autopilot -> controls -> wind at the towplane -> one JSBSim frame."""
@@ -455,9 +456,8 @@ class JSBSimHost:
 
     def observe_tow_force(self, force_enu_N: np.ndarray) -> None:
         """The cable's pull now (not the lag-compensated command written): the autopilot's feed-forward."""
-        tell = getattr(self.autopilot, "set_tow_force", None)
-        if tell is not None:
-            tell(force_enu_N)
+        if self._tell is not None:
+            self._tell(force_enu_N)
 
     def telemetry(self, out: np.ndarray) -> None:
         """CG state, Euler angles, true airspeed, bank and throttle from the towplane (SI, ENU)."""

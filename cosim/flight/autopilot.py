@@ -383,8 +383,7 @@ class Autopilot:
 
     def set_tow_force(self, force_enu_N) -> None:
         """The tow force acting on the aircraft now (ENU) [N], for the feed-forward (the host sets it)."""
-        tow = self._tow
-        tow[0], tow[1], tow[2] = force_enu_N[0], force_enu_N[1], force_enu_N[2]
+        self._tow[:] = force_enu_N
 
     # ----- reference --------------------------------------------------------------------------
     def path_reference(self, t: float):
