@@ -20,6 +20,10 @@ Structure (all loops run at every JSBSim frame, 120 Hz):
   :func:`cosim.flight.kinematics.coordinated_attitude`) and a throttle (the thrust for that pull
   and the drag polar's drag, from the design's thrust model). All of them are measured from the
   trim the autopilot starts from, so that a trimmed aircraft starts with its trimmed controls.
+  In path mode the plan's reference ``LEAD_STEP_S`` before and after gives the feed-forward's
+  rates (central differences): the attitude's, and the thrust's, by which the throttle leads
+  the thrust's two lags behind it (engine and propeller speed, about 2 s in all:
+  T + (t1 + t2) T' + t1 t2 T'', :func:`cosim.flight.design_point.thrust_response`).
 - **Lateral** (bank command). The lateral feedback acceleration -k_e (e + w_i integral e) - k_d e-dot
   on the cross-track error e (positive left of the track) is added to the reference acceleration
   before the point-mass bank is computed, clipped to +-``max_bank_rad``.
@@ -428,14 +432,23 @@ class Autopilot:
             raise RuntimeError("no command: call command_orbit() or command_path() first")
         self.towplane.guidance_inputs_into(self._inputs)
         if self._mode_code == _L.MODE_PATH:
-            p, v, a = self.path_reference(time_s)
-            self._reference[:] = (*p, *v, *a)
+            t, h = float(time_s), _L.LEAD_STEP_S
+            (p, v, a), (pb, vb, ab), (pa, va, aa) = (self.path_reference(t + d) for d in (0.0, -h, h))
+            self._reference[:] = (*p, *v, *a, *pb, *vb, *ab, *pa, *va, *aa)
         self._law.update(self._buffer, float(time_s), self._mode_code)
         throttle, elevator, aileron, rudder = self._out[: _L.O_RUDDER + 1].tolist()
         return throttle, elevator, aileron, rudder
 
     def control_law(
-        self, dt: float, inputs, reference, wind, path_mode: bool, orbit_speed_m_s: float
+        self,
+        dt: float,
+        inputs,
+        reference,
+        wind,
+        path_mode: bool,
+        orbit_speed_m_s: float,
+        before=None,
+        after=None,
     ) -> Controls:
         """The per-frame law alone (:func:`cosim.flight.autopilot_law.control_law`) on given inputs.
 
@@ -453,13 +466,17 @@ class Autopilot:
             Close the along-track loop and take the reference airspeed from the reference velocity.
         orbit_speed_m_s : float
             Orbit mode: the commanded airspeed.
+        before, after : three sequences of 3 floats, optional
+            Path mode: the reference ``LEAD_STEP_S`` before and after (the feed-forward's rates
+            and the throttle's lead over the thrust's lags); default `reference` (no lead).
 
         Returns
         -------
         Controls
         """
         self._inputs[:] = inputs
-        self._reference[:] = [value for part in reference for value in part]
+        parts = (reference, reference if before is None else before, reference if after is None else after)
+        self._reference[:] = [value for state in parts for part in state for value in part]
         self._wind[:] = wind
         self._law.control_law(
             self._g_buf, self._par, self._state, self._inputs, self._reference, self._wind, self._tow,

@@ -53,9 +53,12 @@ else:
 
 #: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
 ALTITUDE_INTEGRAL_BLEED_S = 10.0
-#: Low-pass time constant [s] of the feed-forward roll and pitch rates (differences of the
+#: Low-pass time constant [s] of the feed-forward roll and pitch rates in orbit mode (differences of the
 #: feed-forward attitude between frames).
 RATE_FILTER_S = 0.5
+#: Half-width [s] of the central differences of the planned feed-forward (path mode): the attitude
+#: rates and the throttle's lead over the thrust's lags.
+LEAD_STEP_S = 0.25
 
 #: The gains the law uses, in the buffer's order (fields of :class:`cosim.flight.autopilot_design.Gains`).
 GAIN_NAMES = (
@@ -71,6 +74,7 @@ GAIN_NAMES = (
     "rudder_per_side_N", "aileron_per_side_N", "bank_per_side_N",
     "aileron_per_roll_rate_s", "elevator_per_pitch_rate_s",
     "rudder_per_aileron", "rudder_per_roll_rate_s",
+    "thrust_lag_s", "thrust_lag_product_s2",
 )  # fmt: skip
 (
     G_ROLL, G_ROLL_RATE, G_ROLL_INTEGRAL,
@@ -85,6 +89,7 @@ GAIN_NAMES = (
     G_RUDDER_PER_SIDE, G_AILERON_PER_SIDE, G_BANK_PER_SIDE,
     G_AILERON_PER_ROLL_RATE, G_ELEVATOR_PER_PITCH_RATE,
     G_RUDDER_PER_AILERON, G_RUDDER_PER_ROLL_RATE,
+    G_THRUST_LAG, G_THRUST_LAG_PRODUCT,
 ) = range(len(GAIN_NAMES))  # fmt: skip
 N_GAINS = len(GAIN_NAMES)
 
@@ -108,10 +113,10 @@ N_GAINS = len(GAIN_NAMES)
     N_STATE,
 ) = range(17)  # fmt: skip
 
-#: Length of the frame's inputs (``towplane.guidance_inputs()``), the reference (position,
-#: velocity, acceleration) and the tow force.
+#: Length of the frame's inputs (``towplane.guidance_inputs()``) and of the reference: position,
+#: velocity and acceleration now, then (path mode) the same LEAD_STEP_S before and after.
 N_INPUTS = 21
-N_REFERENCE = 9
+N_REFERENCE = 27
 
 # Outputs: the controls, then what the law reports (commands, feed-forward, errors, flags).
 (
@@ -215,11 +220,52 @@ def orbit_reference(par, px, py, vx, vy, ref):
 
 
 @_jit
+def reference_flight(
+    g, par, wx, wy, wz, ax, ay, az, nx, ny, speed_ratio2, wex, wey, wez, dx, dy, fx, fy, fz, path_mode,
+    orbit_speed_m_s,
+):  # fmt: skip
+    """The point-mass flight of the CG for a reference velocity and acceleration of the hitch.
+
+    The reference's acceleration normal to its track (left normal (nx, ny)) is taken at the
+    hitch's own speed along the track (`speed_ratio2`: that speed over the reference's,
+    squared; the curvature of the plan times that speed squared: a hitch running slow turns
+    no tighter than the plan). The CG's reference motion is the hitch's, shifted by the rigid
+    turn's kinematics for the offset (dx, dy) = hitch - CG; the point mass then gives the bank,
+    lift and pull the aircraft must make, and the thrust for that pull plus the polar's drag at
+    the reference airspeed (thrust linear in throttle and airspeed about the trim).
+
+    Returns the turn rate, the CG's air velocity (3), its horizontal acceleration (2), the bank,
+    lift and thrust minus drag of :func:`point_mass_flight`, the reference airspeed, the thrust's
+    change from the trim [N], the flight-path angle, the angle of attack for that lift at the
+    reference's dynamic pressure, and the coordinated roll and pitch of that flight.
+    """
+    extra = (ax * nx + ay * ny) * (speed_ratio2 - 1.0)
+    ax, ay = ax + extra * nx, ay + extra * ny
+    vh2 = wx * wx + wy * wy or 1e-18
+    turn = (wx * ay - wy * ax) / vh2
+    vax, vay, vaz = wx + turn * dy - wex, wy - turn * dx - wey, wz - wez
+    acx, acy = ax + turn * turn * dx, ay + turn * turn * dy
+    mu, lift, along = point_mass_flight(acx, acy, az, vax, vay, vaz, fx, fy, fz, par[P_MASS], par[P_GRAVITY])
+    speed = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
+    airspeed0 = par[P_AIRSPEED0]
+    thrust = along + polar_drag(g, par, speed, lift) - par[P_THRUST0]
+    thrust -= g[G_THRUST_PER_AIRSPEED] * (speed - airspeed0)
+    gamma = math.asin(clip(vaz / speed, -0.5, 0.5))
+    # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
+    # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
+    # fall slower still; the altitude loop trades height for speed instead)
+    alpha = par[P_ALPHA0] + (lift * (airspeed0 / speed) ** 2 - par[P_LIFT0]) / par[P_LIFT_PER_RAD]
+    roll, pitch = coordinated_attitude(mu, alpha, gamma)
+    return (turn, vax, vay, vaz, acx, acy, mu, lift, along, speed, thrust, gamma, alpha, roll, pitch)
+
+
+@_jit
 def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s, out):
     """The per-frame law: errors at the hitch, feed-forward, outer and inner loops, integrators.
 
     `inp` holds ``towplane.guidance_inputs()``, `ref` the tow point's reference position,
-    velocity and acceleration (ENU), `wind` the wind estimate, `tow` the tow force (ENU);
+    velocity and acceleration (ENU), then in path mode the same :data:`LEAD_STEP_S` before and
+    after (the feed-forward's rates), `wind` the wind estimate, `tow` the tow force (ENU);
     `path_mode` closes the along-track loop and takes the reference airspeed from the reference
     velocity, else `orbit_speed_m_s` is the commanded airspeed. Updates the state `st`, writes
     the controls and the reports into `out`.
@@ -243,43 +289,48 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     v_left = (hvx - wx) * nx + (hvy - wy) * ny
     e_h = hz - rz
 
-    # --- feed-forward. The reference's acceleration normal to its track is taken at the hitch's
-    # own speed along the track (the curvature of the plan times that speed squared: a hitch
-    # running slow turns no tighter than the plan). The CG's reference motion is the hitch's,
-    # shifted by the rigid turn's kinematics for the offset d = hitch - CG; the point mass
-    # then gives the bank, lift and pull the aircraft must make.
+    # --- feed-forward: the point-mass flight of the CG for the reference (reference_flight),
+    # its normal acceleration taken at the hitch's own speed along the track.
+    ratio = 1.0
     if path_mode:
         s_t = hvx * tx + hvy * ty
-        a_n = ax * nx + ay * ny
-        extra = a_n * (s_t * s_t / (vh * vh) - 1.0)
-        ax, ay = ax + extra * nx, ay + extra * ny
-    turn = (wx * ay - wy * ax) / (vh * vh)
-    vax, vay, vaz = wx + turn * dy - wex, wy - turn * dx - wey, wz - wez
-    acx, acy = ax + turn * turn * dx, ay + turn * turn * dy
-    m, grav = par[P_MASS], par[P_GRAVITY]
-    mu_ff, lift_ff, along_ff = point_mass_flight(acx, acy, az, vax, vay, vaz, fx, fy, fz, m, grav)
-    speed_ref = math.sqrt(vax * vax + vay * vay + vaz * vaz) if path_mode else orbit_speed_m_s
-    gamma_ref = math.asin(clip(vaz / speed_ref, -0.5, 0.5))
-    # the angle of attack for that lift at the reference's dynamic pressure (not the one flown:
-    # with the throttle at a stop, an aircraft falling slow would pitch up to hold its lift and
-    # fall slower still; the altitude loop trades height for speed instead)
-    airspeed0, lift0 = par[P_AIRSPEED0], par[P_LIFT0]
-    q_ratio = (airspeed0 / speed_ref) ** 2
-    alpha_ff = par[P_ALPHA0] + (lift_ff * q_ratio - lift0) / par[P_LIFT_PER_RAD]
-    bank_ff, theta_ff = coordinated_attitude(mu_ff, alpha_ff, gamma_ref)
+        ratio = s_t * s_t / (vh * vh)
+    flight = reference_flight(
+        g, par, wx, wy, wz, ax, ay, az, nx, ny, ratio, wex, wey, wez, dx, dy, fx, fy, fz, path_mode,
+        orbit_speed_m_s,
+    )  # fmt: skip
+    turn, vax, vay, vaz, acx, acy, mu_ff, lift_ff = flight[:8]
+    speed_ref, thrust, gamma_ref, alpha_ff, bank_ff, theta_ff = flight[9:]
+    if path_mode:
+        # The plan's reference LEAD_STEP_S before and after give the rates of the feed-forward
+        # attitude and thrust (central differences, without the lag of differencing the
+        # feed-forward in time). The throttle leads by the inverse of the thrust's two lags
+        # behind the throttle (engine and propeller speed, about 2 s in all):
+        # T + (t1 + t2) T' + t1 t2 T''.
+        early = reference_flight(
+            g, par, ref[12], ref[13], ref[14], ref[15], ref[16], ref[17], nx, ny, ratio,
+            wex, wey, wez, dx, dy, fx, fy, fz, True, 0.0,
+        )  # fmt: skip
+        late = reference_flight(
+            g, par, ref[21], ref[22], ref[23], ref[24], ref[25], ref[26], nx, ny, ratio,
+            wex, wey, wez, dx, dy, fx, fy, fz, True, 0.0,
+        )  # fmt: skip
+        h = LEAD_STEP_S
+        st[S_BANK_RATE_FF] = (late[13] - early[13]) / (2.0 * h)
+        st[S_PITCH_RATE_FF] = (late[14] - early[14]) / (2.0 * h)
+        rate = (late[10] - early[10]) / (2.0 * h)
+        curvature = (late[10] - 2.0 * thrust + early[10]) / (h * h)
+        thrust += g[G_THRUST_LAG] * rate + g[G_THRUST_LAG_PRODUCT] * curvature
     # the tow force's side pull at the hitch needs rudder, whose side force needs more bank
+    lift0, airspeed0 = par[P_LIFT0], par[P_AIRSPEED0]
     side = side_pull(par, tow, phi, theta, psi) - par[P_SIDE0]
     bank_side = par[P_ROLL_BIAS] + g[G_BANK_PER_SIDE] * side * lift0 / lift_ff
     bank_ff += bank_side
     theta_ff += par[P_PITCH_BIAS]
-    # the throttle for the thrust of that pull plus the polar's drag at the reference airspeed
-    # (thrust linear in throttle and airspeed about the trim)
-    thrust = along_ff + polar_drag(g, par, speed_ref, lift_ff) - par[P_THRUST0]
-    thrust -= g[G_THRUST_PER_AIRSPEED] * (speed_ref - airspeed0)
     thr_ff = par[P_THROTTLE0] + thrust / g[G_THRUST_PER_THROTTLE]
 
-    # the feed-forward attitude's rates (differenced, low-pass filtered over RATE_FILTER_S)
-    if st[S_BANK_FF_LAST] == st[S_BANK_FF_LAST] and dt > 0.0:  # not NaN: a last value exists
+    # orbit mode: the feed-forward attitude's rates differenced, low-pass filtered over RATE_FILTER_S
+    if not path_mode and st[S_BANK_FF_LAST] == st[S_BANK_FF_LAST] and dt > 0.0:  # not NaN: a last value
         k = dt / (RATE_FILTER_S + dt)
         st[S_BANK_RATE_FF] += k * ((bank_ff - st[S_BANK_FF_LAST]) / dt - st[S_BANK_RATE_FF])
         st[S_PITCH_RATE_FF] += k * ((theta_ff - st[S_PITCH_FF_LAST]) / dt - st[S_PITCH_RATE_FF])
@@ -287,6 +338,7 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
 
     # --- lateral: the feedback acceleration to the left, added to the reference's
     a_fb = -g[G_CROSS] * (e_left + g[G_CROSS_INTEGRAL] * st[S_I_CROSS]) - g[G_CROSS_RATE] * v_left
+    m, grav = par[P_MASS], par[P_GRAVITY]
     mu = point_mass_flight(acx + a_fb * nx, acy + a_fb * ny, az, vax, vay, vaz, fx, fy, fz, m, grav)[0]
     bank_raw = coordinated_attitude(mu, alpha_ff, gamma_ref)[0] + bank_side
     max_bank = par[P_MAX_BANK]
@@ -397,7 +449,10 @@ def update(buf, time_s, mode):
     return dt
 
 
-_LAW = ("buffer_views", "side_pull", "polar_drag", "wind_update", "orbit_reference", "control_law", "update")
+_LAW = (
+    "buffer_views", "side_pull", "polar_drag", "wind_update", "orbit_reference", "reference_flight",
+    "control_law", "update",
+)  # fmt: skip
 
 
 def _reference_law() -> SimpleNamespace:
