@@ -46,6 +46,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -66,7 +67,7 @@ from cosim.coupling.runlog import RunLog, read_table, write_table
 from cosim.coupling.status import RunStatus
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
-from cosim.flight.autopilot_design import design_at
+from cosim.flight.design_cache import design_gains_at
 from cosim.flight.design_point import BASELINE, OperatingPoint
 from cosim.flight.towplane import Towplane
 from cosim.flight.trim import PRIMING_FRAMES
@@ -395,6 +396,7 @@ def build_simulation(
     host: str = "auto",
     force_lag: str = "compensate",
     strict: bool = False,
+    stage: Callable[[str], None] | None = None,
 ) -> tuple[CoSimulation, OrbitPlan | PathPlan]:
     """The host, the cable and the coupling, initialised at t = 0 in the coupled start state.
 
@@ -407,12 +409,16 @@ def build_simulation(
     force_lag : {"compensate", "ignore"}
     strict : bool
         Refuse an infeasible flatness plan (exit code 2).
+    stage : callable, optional
+        ``stage(name)`` as each step of the set-up begins (the run's progress on stderr).
     """
+    stage = stage or (lambda name: None)
     plan = plan or choose_plan(scenario, strict=strict)
     if host == "auto":
         host = "jsbsim"
     if host not in ("jsbsim", "prescribed"):
         raise InputError(f"host must be 'jsbsim' or 'prescribed', not {host!r}")
+    stage("cable kernels")
     _warm_up_kernels(scenario)
     sim = scenario.simulation
     wind = scenario.environment.wind
@@ -420,7 +426,7 @@ def build_simulation(
     q, v = start.positions_m, start.velocities_m_s
     cable = scenario.cable_model()
     if host == "jsbsim":
-        the_host = _jsbsim_host(scenario, plan, start)
+        the_host = _jsbsim_host(scenario, plan, start, stage)
         hitch, _, _ = the_host.hitch_state()
         q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
     elif isinstance(plan, PathPlan):
@@ -439,6 +445,7 @@ def build_simulation(
             speed_mode="ground" if wind.is_calm else "airspeed",
             wind=wind,
         )
+    stage("cable state")
     co = CoSimulation(
         the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
     )
@@ -457,7 +464,9 @@ def _warm_up_kernels(scenario: Scenario) -> None:
     model.step(0.01, 0.01, top, np.zeros(3))
 
 
-def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartState) -> JSBSimHost:
+def _jsbsim_host(
+    scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartState, stage: Callable[[str], None]
+) -> JSBSimHost:
     """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
     The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
@@ -466,6 +475,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
     """
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
+    stage("towplane trim")
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
     trim = towplane.initialize_tow_point_orbit(
         start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
@@ -477,6 +487,7 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
             f"warning: towplane trim residual {trim.trim.residual_norm:.3g} ({trim.trim.message}), "
             f"hitch {trim.hitch_error_m:.3g} m off the tow point"
         )
+    stage("autopilot design")
     gains = _design_gains(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
     autopilot = Autopilot(
         towplane,
@@ -507,16 +518,19 @@ def _jsbsim_host(scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartSta
 
 
 def _design_gains(point: OperatingPoint, model: str, dt_s: float):
-    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there."""
+    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there.
+
+    From the design cache when it holds them (:mod:`cosim.flight.design_cache`; ``COSIM_FRESH_DESIGN=1``
+    or ``cosim run --fresh-design`` designs afresh), without the margin analysis.
+    """
     try:
-        gains, _ = design_at(point, model, dt_s)
+        return design_gains_at(point, model, dt_s)
     except RuntimeError as exc:
         log(
             f"warning: autopilot design at the start's operating point failed ({exc}); "
             "using the baseline design"
         )
-        gains, _ = design_at(BASELINE, model, dt_s)
-    return gains
+        return design_gains_at(BASELINE, model, dt_s)
 
 
 def run_scenario(
@@ -529,9 +543,10 @@ def run_scenario(
     progress: Progress | None = None,
     strict: bool = False,
     log: RunLog | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> tuple[RunResult, OrbitPlan | PathPlan]:
     """Build and run the co-simulation of a scenario (no files written unless `log` streams them)."""
-    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict)
+    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict, stage=stage)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
     result = co.run(duration, progress=progress, log=log)
     return result, plan
@@ -620,6 +635,7 @@ def run_job(
         Exit code 0 when completed, 1 when the run stopped early, 130 when interrupted (files are
         written in every case).
     """
+    job_start = time.perf_counter()
     host = host or scenario.simulation.host
     check_resources(scenario, "run")
     default = Path("runs") / safe_name(scenario.name)
@@ -644,7 +660,11 @@ def run_job(
         def report(fraction: float, detail: str) -> None:
             bar(fraction, detail if detail.startswith("t =") else "")
 
-        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record)
+        def stage(name: str) -> None:
+            if progress:
+                log(f"cosim run {scenario.name}: set-up: {name}")
+
+        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record, stage=stage)
     except KeyboardInterrupt:
         steps = int(round(record.column("t_s")[-1] / sim.dt_s)) if len(record) else 0
         result = RunResult(record, RunStatus.INTERRUPTED, _interrupted_message(record),
@@ -658,6 +678,7 @@ def run_job(
     finally:
         record.close()
         bar.close()
+    flown_at = time.perf_counter()
     metrics = result.metrics(settle_s=sim.settle_s)
     planned = flown_plan(plan)
     files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}
@@ -687,6 +708,13 @@ def run_job(
         for name, path in plot_run(result.log, directory, title=scenario.name, context=context).items():
             files[name] = str(path)
     payload["files"] = files
+    done = time.perf_counter()
+    # where the job's time went: planning and set-up, the flight loop, the report (metrics, figures)
+    payload["timing_s"] = {
+        "setup": flown_at - job_start - result.wall_time_s,
+        "flight": result.wall_time_s,
+        "report": done - flown_at,
+    }
     write_json(directory / "summary.json", payload)
     files["summary"] = str(directory / "summary.json")
     if result.status == RunStatus.INTERRUPTED:
