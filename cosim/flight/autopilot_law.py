@@ -24,7 +24,6 @@ the tow force and the outputs (``O_*``: controls and what the law reports).
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 from cosim.flight.controls import clip
 from cosim.flight.frames import air_velocity_enu, local_to_body
@@ -35,12 +34,14 @@ from cosim.flight.kinematics import (
     point_mass_flight,
     turn_yaw_rate,
 )
+from cosim.physics.dual_source import compiled_and_reference
 
 # This file is executed twice: as ``cosim.flight.autopilot_law`` with the kernels compiled by numba
 # (module-level functions, so numba's disk cache is reused across processes), and by
-# :func:`_reference_law` as a separate module with ``_REFERENCE_MODE`` set, where ``_jit`` is the
-# identity. The kinematics it calls are numba ``register_jitable`` (compiled into the compiled
-# law, plain Python in the reference) or compiled frame rotations.
+# :func:`cosim.physics.dual_source.compiled_and_reference` as a separate module with
+# ``_REFERENCE_MODE`` set, where ``_jit`` is the identity. The kinematics it calls are numba
+# ``register_jitable`` (compiled into the compiled law, plain Python in the reference) or compiled
+# frame rotations.
 if globals().get("_REFERENCE_MODE"):
 
     def _jit(func):
@@ -455,21 +456,6 @@ _LAW = (
 )  # fmt: skip
 
 
-def _reference_law() -> SimpleNamespace:
-    """The law of this same file executed as plain Python (a second module, no numba)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("cosim.flight._autopilot_law_reference", __file__)
-    module = importlib.util.module_from_spec(spec)
-    module._REFERENCE_MODE = True
-    spec.loader.exec_module(module)
-    return SimpleNamespace(**{name: getattr(module, name) for name in _LAW})
-
-
-#: The law compiled by numba (what the autopilot flies with by default).
-COMPILED = SimpleNamespace(**{name: globals()[name] for name in _LAW})
-if globals().get("_REFERENCE_MODE"):
-    REFERENCE = COMPILED
-else:
-    #: The same source run as ordinary Python: the readable reference path.
-    REFERENCE = _reference_law()
+# COMPILED: the law compiled by numba (what the autopilot flies with by default); REFERENCE: the same source
+# run as ordinary Python, the readable reference path.
+COMPILED, REFERENCE = compiled_and_reference(globals(), "cosim.flight._autopilot_law_reference", _LAW)

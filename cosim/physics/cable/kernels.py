@@ -31,20 +31,20 @@ so the compiled and reference paths agree to round-off, not bit for bit.
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 
 from cosim.physics.atmosphere import WIND_TABLE_CODE, analytic_wind_formula, isa_density_scalar, wind_formula
 from cosim.physics.cable.forces import link_drag_coefficients, node_force
 from cosim.physics.cable.stepping import fastest_rate_rad_s, substeps
+from cosim.physics.dual_source import compiled_and_reference
 
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
 # (module-level functions, so numba's on-disk cache is reused across processes), and once by
-# :func:`_reference_kernels` as a separate module with ``_REFERENCE_MODE`` set, where ``_jit`` is
-# the identity and the very same source runs as plain Python. The force law and the rate rule
-# (:mod:`.forces`, :mod:`.stepping`) are numba ``register_jitable`` functions: compiled into the
-# compiled kernels, plain Python in the reference ones.
+# :func:`cosim.physics.dual_source.compiled_and_reference` as a separate module with
+# ``_REFERENCE_MODE`` set, where ``_jit`` is the identity and the very same source runs as plain
+# Python. The force law and the rate rule (:mod:`.forces`, :mod:`.stepping`) are numba
+# ``register_jitable`` functions: compiled into the compiled kernels, plain Python in the reference ones.
 if globals().get("_REFERENCE_MODE"):
 
     def _jit(func):
@@ -698,21 +698,6 @@ _KERNELS = (
 )
 
 
-def _reference_kernels() -> SimpleNamespace:
-    """The kernels of this same file executed as plain Python (a second module, no numba)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("cosim.physics.cable._kernels_reference", __file__)
-    module = importlib.util.module_from_spec(spec)
-    module._REFERENCE_MODE = True
-    spec.loader.exec_module(module)
-    return SimpleNamespace(**{name: getattr(module, name) for name in _KERNELS})
-
-
-#: The kernels compiled by numba (the default path of :class:`cosim.physics.cable.CableModel`).
-COMPILED = SimpleNamespace(**{name: globals()[name] for name in _KERNELS})
-if globals().get("_REFERENCE_MODE"):
-    REFERENCE = COMPILED
-else:
-    #: The same source run as ordinary Python: the readable reference path.
-    REFERENCE = _reference_kernels()
+# COMPILED: the kernels compiled by numba (the default path of :class:`cosim.physics.cable.CableModel`);
+# REFERENCE: the same source run as ordinary Python, the readable reference path.
+COMPILED, REFERENCE = compiled_and_reference(globals(), "cosim.physics.cable._kernels_reference", _KERNELS)
