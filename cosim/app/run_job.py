@@ -54,6 +54,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -84,7 +85,7 @@ from cosim.coupling.runlog import RunLog, read_table, write_table
 from cosim.coupling.status import RunStatus
 from cosim.errors import InfeasibleError, InputError
 from cosim.flight.autopilot import Autopilot
-from cosim.flight.autopilot_design import design_at
+from cosim.flight.design_cache import design_gains_at
 from cosim.flight.design_point import BASELINE, OperatingPoint
 from cosim.flight.towplane import Towplane
 from cosim.flight.trim import PRIMING_FRAMES
@@ -422,6 +423,7 @@ def build_simulation(
     host: str = "auto",
     force_lag: str = "compensate",
     strict: bool = False,
+    stage: Callable[[str], None] | None = None,
 ) -> tuple[CoSimulation, RunPlan]:
     """The host, the cable and the coupling, initialised at t = 0 in the coupled start state.
 
@@ -434,7 +436,10 @@ def build_simulation(
     force_lag : {"compensate", "ignore"}
     strict : bool
         Refuse an infeasible flatness plan (exit code 2).
+    stage : callable, optional
+        ``stage(name)`` as each step of the set-up begins (the run's progress on stderr).
     """
+    stage = stage or (lambda name: None)
     plan = plan or choose_plan(scenario, strict=strict)
     if isinstance(plan, PeriodicPlan) and force_lag == "compensate":
         # In the settled wind states the extrapolated force 2 F_k - F_(k-1) makes the coupled loop
@@ -445,6 +450,7 @@ def build_simulation(
         host = "jsbsim"
     if host not in ("jsbsim", "prescribed"):
         raise InputError(f"host must be 'jsbsim' or 'prescribed', not {host!r}")
+    stage("cable kernels")
     _warm_up_kernels(scenario)
     sim = scenario.simulation
     wind = scenario.environment.wind
@@ -452,7 +458,7 @@ def build_simulation(
     q, v = start.positions_m, start.velocities_m_s
     cable = scenario.cable_model()
     if host == "jsbsim":
-        the_host = _jsbsim_host(scenario, plan, start)
+        the_host = _jsbsim_host(scenario, plan, start, stage)
         hitch, _, _ = the_host.hitch_state()
         q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
     elif isinstance(plan, PeriodicPlan):
@@ -473,6 +479,7 @@ def build_simulation(
             speed_mode="ground" if wind.is_calm else "airspeed",
             wind=wind,
         )
+    stage("cable state")
     co = CoSimulation(
         the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
     )
@@ -522,7 +529,9 @@ def _path_plan(scenario: Scenario, plan: PeriodicPlan) -> PathPlan:
     return PathPlan(path, plan.direction, plan.source)
 
 
-def _jsbsim_host(scenario: Scenario, plan: RunPlan, start: StartState) -> JSBSimHost:
+def _jsbsim_host(
+    scenario: Scenario, plan: RunPlan, start: StartState, stage: Callable[[str], None]
+) -> JSBSimHost:
     """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
     The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
@@ -531,6 +540,7 @@ def _jsbsim_host(scenario: Scenario, plan: RunPlan, start: StartState) -> JSBSim
     """
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
+    stage("towplane trim")
     towplane = Towplane(tp_cfg.model, dt_s=scenario.simulation.dt_s)
     trim = towplane.initialize_tow_point_orbit(
         start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
@@ -542,6 +552,7 @@ def _jsbsim_host(scenario: Scenario, plan: RunPlan, start: StartState) -> JSBSim
             f"warning: towplane trim residual {trim.trim.residual_norm:.3g} ({trim.trim.message}), "
             f"hitch {trim.hitch_error_m:.3g} m off the tow point"
         )
+    stage("autopilot design")
     gains = _design_gains(start.operating_point(), tp_cfg.model, scenario.simulation.dt_s)
     autopilot = Autopilot(
         towplane,
@@ -574,16 +585,19 @@ def _jsbsim_host(scenario: Scenario, plan: RunPlan, start: StartState) -> JSBSim
 
 
 def _design_gains(point: OperatingPoint, model: str, dt_s: float):
-    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there."""
+    """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there.
+
+    From the design cache when it holds them (:mod:`cosim.flight.design_cache`; ``COSIM_FRESH_DESIGN=1``
+    or ``cosim run --fresh-design`` designs afresh), without the margin analysis.
+    """
     try:
-        gains, _ = design_at(point, model, dt_s)
+        return design_gains_at(point, model, dt_s)
     except RuntimeError as exc:
         log(
             f"warning: autopilot design at the start's operating point failed ({exc}); "
             "using the baseline design"
         )
-        gains, _ = design_at(BASELINE, model, dt_s)
-    return gains
+        return design_gains_at(BASELINE, model, dt_s)
 
 
 def run_scenario(
@@ -596,9 +610,10 @@ def run_scenario(
     progress: Progress | None = None,
     strict: bool = False,
     log: RunLog | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> tuple[RunResult, RunPlan]:
     """Build and run the co-simulation of a scenario (no files written unless `log` streams them)."""
-    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict)
+    co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict, stage=stage)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
     result = co.run(duration, progress=progress, log=log)
     return result, plan
@@ -694,6 +709,7 @@ def run_job(
         Exit code 0 when completed, 1 when the run stopped early, 130 when interrupted (files are
         written in every case).
     """
+    job_start = time.perf_counter()
     host = host or scenario.simulation.host
     check_resources(scenario, "run")
     default = Path("runs") / safe_name(scenario.name)
@@ -718,7 +734,11 @@ def run_job(
         def report(fraction: float, detail: str) -> None:
             bar(fraction, detail if detail.startswith("t =") else "")
 
-        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record)
+        def stage(name: str) -> None:
+            if progress:
+                log(f"cosim run {scenario.name}: set-up: {name}")
+
+        result, plan = run_scenario(scenario, host=host, plan=plan, progress=report, log=record, stage=stage)
     except KeyboardInterrupt:
         steps = int(round(record.column("t_s")[-1] / sim.dt_s)) if len(record) else 0
         result = RunResult(record, RunStatus.INTERRUPTED, _interrupted_message(record),
@@ -732,6 +752,7 @@ def run_job(
     finally:
         record.close()
         bar.close()
+    flown_at = time.perf_counter()
     metrics = result.metrics(settle_s=sim.settle_s)
     planned = flown_plan(scenario, plan)
     files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}
@@ -766,6 +787,13 @@ def run_job(
         if isinstance(plan, PeriodicPlan):
             files.update(periodic_plots(plan, result.log, payload, directory, scenario.name))
     payload["files"] = files
+    done = time.perf_counter()
+    # where the job's time went: planning and set-up, the flight loop, the report (metrics, figures)
+    payload["timing_s"] = {
+        "setup": flown_at - job_start - result.wall_time_s,
+        "flight": result.wall_time_s,
+        "report": done - flown_at,
+    }
     write_json(directory / "summary.json", payload)
     files["summary"] = str(directory / "summary.json")
     if result.status == RunStatus.INTERRUPTED:

@@ -380,6 +380,11 @@ def point_mass_bank_rad(
 
 
 # --------------------------------------------------------------------------- JSBSim host
+def _control_values(controls) -> tuple[float, float, float, float]:
+    """Throttle, elevator, aileron and rudder of a :class:`cosim.flight.controls.Controls`-like object."""
+    return controls.throttle, controls.elevator, controls.aileron, controls.rudder
+
+
 class JSBSimHost:
     """The JSBSim towplane flown by an autopilot, as a :class:`Host`.
 
@@ -388,7 +393,8 @@ class JSBSimHost:
     towplane : cosim.flight.towplane.Towplane
         Trimmed on its initial orbit by the caller.
     autopilot : object
-        ``update(time_s) -> Controls`` (see :mod:`cosim.flight.autopilot`); may expose ``saturated``
+        ``update(time_s) -> Controls`` (see :mod:`cosim.flight.autopilot`), or ``update_values(time_s)``
+        giving the four controls as floats (used when present); may expose ``saturated``
         (bool) for the saturation check and ``set_tow_force(force)`` for its feed-forward. It
         guides the towplane's hitch, the tow point (``towplane.guidance_inputs()``).
     wind : WindField, optional
@@ -425,11 +431,15 @@ class JSBSimHost:
         self.time_s = float(towplane.time_s)
         self._saturated_since: float | None = None
         self._p, self._v = towplane.hitch_state()
+        # the autopilot's per-frame controls as four floats (no Controls object at 120 Hz)
+        values = getattr(autopilot, "update_values", None)
+        self._update = values if values is not None else lambda t: _control_values(autopilot.update(t))
+        self._tell = getattr(autopilot, "set_tow_force", None)
 
     def advance(self) -> None:
         """Autopilot -> controls -> wind at the towplane -> one JSBSim frame."""
         tp = self.towplane
-        tp.set_controls(self.autopilot.update(self.time_s))
+        tp.set_control_values(*self._update(self.time_s))
         if self.wind is not None:
             tp.set_wind(self.wind, float(self._p[2]))
         tp.run()
@@ -446,30 +456,27 @@ class JSBSimHost:
 
     def observe_tow_force(self, force_enu_N: np.ndarray) -> None:
         """The cable's pull now (not the lag-compensated command written): the autopilot's feed-forward."""
-        tell = getattr(self.autopilot, "set_tow_force", None)
-        if tell is not None:
-            tell(force_enu_N)
+        if self._tell is not None:
+            self._tell(force_enu_N)
 
     def telemetry(self, out: np.ndarray) -> None:
         """CG state, Euler angles, true airspeed, bank and throttle from the towplane (SI, ENU)."""
-        st = self.towplane.state()
-        out[0:3] = st.position_enu_m
-        out[3:6] = st.velocity_enu_m_s
-        out[6] = math.degrees(st.roll_rad)
-        out[7] = math.degrees(st.pitch_rad)
-        out[8] = math.degrees(st.heading_rad) % 360.0
-        out[9] = st.airspeed_m_s
+        tp = self.towplane
+        out[0:3], out[3:6] = tp.cg_state()
+        roll, pitch, heading, airspeed, _, _ = tp.attitude_and_air_data()
+        out[6] = math.degrees(roll)
+        out[7] = math.degrees(pitch)
+        out[8] = math.degrees(heading) % 360.0
+        out[9] = airspeed
         out[10] = out[6]
-        out[11] = st.throttle
+        out[11] = tp.throttle_position
 
     def check(self) -> tuple[RunStatus, str] | None:
         """Stall (alpha or airspeed) and autopilot saturation beyond the time limit."""
-        st = self.towplane.state()
-        alpha = st.alpha_rad
+        _, _, _, speed, alpha, _ = self.towplane.attitude_and_air_data()
         if alpha >= self.stall_alpha_rad:
             angle = math.degrees(alpha)
             return RunStatus.STALL, f"angle of attack {angle:.1f} deg at t = {self.time_s:.2f} s"
-        speed = st.airspeed_m_s
         if speed < self.min_airspeed_m_s:
             limit = self.min_airspeed_m_s
             message = f"airspeed {speed:.1f} m/s below {limit:.1f} at t = {self.time_s:.2f} s"

@@ -983,7 +983,9 @@ def design(
     tow_depression_rad: float = BASELINE.tow_depression_rad,
     tow_inward_rad: float = BASELINE.tow_inward_rad,
     dt_s: float = 1.0 / 120.0,
-) -> tuple[Gains, DesignReport]:
+    *,
+    margins: bool = True,
+) -> tuple[Gains, DesignReport | None]:
     """Trim, linearize, design and analyze at an operating point (a pure function; cached per process).
 
     Parameters
@@ -997,11 +999,14 @@ def design(
         inward of straight aft (:class:`OperatingPoint`).
     dt_s : float
         The JSBSim (controller) step.
+    margins : bool
+        With False the margin analysis (a report, not needed to fly) is skipped and None returned
+        in its place (:func:`cosim.flight.design_cache.design_gains`).
 
     Returns
     -------
     Gains
-    DesignReport
+    DesignReport or None
     """
     point = OperatingPoint(
         radius_m, airspeed_m_s, altitude_m, tow_tension_N, tow_depression_rad, tow_inward_rad
@@ -1009,6 +1014,8 @@ def design(
     lin, design_point = linearize_design_point(model, point, dt_s)
     targets = DesignTargets()
     gains = design_gains(lin, design_point, dt_s=dt_s, targets=targets)
+    if not margins:
+        return gains, None
     report = analyze(lin, gains, design_point, dt_s=dt_s, delay_frames=targets.delay_frames)
     return gains, report
 

@@ -35,8 +35,11 @@ must accept it or extrapolate the force by one frame.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,10 +61,13 @@ from cosim.flight.frames import (
     local_to_body,
 )
 from cosim.flight.hitch import (
+    AIR_DATA,
     BODY_RATES,
     EULER_ANGLES,
-    EULER_ANGLES_AND_BODY_RATES,
-    HITCH_PROPERTIES,
+    FRAME_PROPERTIES,
+    HITCH_LOCATION_PROPERTIES,
+    N_GUIDANCE_INPUTS,
+    guidance_values,
     hitch_kinematics,
 )
 from cosim.flight.linearization import LinearModel
@@ -97,6 +103,20 @@ _TOW_PROPERTIES = (
     "external_reactions/tow/y",
     "external_reactions/tow/z",
 )
+
+
+def _changes_state(function: Callable[..., Any]) -> Callable[..., Any]:
+    """`function` (towplane, ...) as a method that marks the frame's read-out stale before and after."""
+
+    @functools.wraps(function)
+    def method(self: Towplane, *args: Any, **kwargs: Any) -> Any:
+        self._stale()
+        try:
+            return function(self, *args, **kwargs)
+        finally:
+            self._stale()
+
+    return method
 
 
 def default_aircraft_dir() -> Path:
@@ -183,19 +203,28 @@ class Towplane:
         self.prop_advance = float(prop_advance)
         #: The ENU frame of every position and velocity in and out of the wrapper.
         self.frame = EnuFrame(math.radians(origin_lat_deg), math.radians(origin_lon_deg))
-        self._hitch_reads = np.zeros(len(HITCH_PROPERTIES))
         # Property nodes for the per-frame reads and writes: a node's get/set is about 5x cheaper
         # than a lookup by name (0.06 against 0.3 us), which matters at 120 Hz.
         self._property_manager = fdm.get_property_manager()
         self._nodes: dict[str, Any] = {}
-        self._hitch_getters = [self._node(name).get_double_value for name in HITCH_PROPERTIES]
+        self._frame_getters = tuple(self._node(name).get_double_value for name in FRAME_PROPERTIES)
         self._state_getters = [self._node(name).get_double_value for name in _STATE_PROPERTIES]
+        self._throttle_position = self._node("fcs/throttle-pos-norm").get_double_value
         self._control_setters = [self._node(name).set_double_value for name in _CONTROL_PROPERTIES]
         self._tow_setters = [self._node(name).set_double_value for name in _TOW_PROPERTIES]
-        self._vt_get = self._node("velocities/vt-fps").get_double_value
-        self._alpha_get = self._node("aero/alpha-rad").get_double_value
-        self._beta_get = self._node("aero/beta-rad").get_double_value
-        self._controls = Controls()
+        # What the hitch kinematics needs besides the per-frame reads (hitch.hitch_kinematics).
+        self._frame_geometry = np.empty((5, 3))
+        self._frame_geometry[0:3] = self.frame.ecef_to_enu
+        self._frame_geometry[3] = self.frame.origin_ecef_m
+        self._frame_geometry[4] = [self._node(name).get_double_value() for name in HITCH_LOCATION_PROPERTIES]
+        # The per-frame read-out: read and computed once after every run() (Towplane.run), used by
+        # every reader of that frame; any other change of JSBSim's state (trim, linearization)
+        # marks it stale and the next reader reads afresh.
+        self._reads = np.zeros(len(FRAME_PROPERTIES))
+        self._kin = np.zeros((4, 3))
+        self._guidance = np.zeros(N_GUIDANCE_INPUTS)
+        self._fresh = False
+        self._control_values = dataclasses.astuple(Controls())
         self._tow_enu = np.zeros(3)
         #: Frames run so far to settle the engine (a cost counter).
         self.settle_frames = 0
@@ -223,17 +252,42 @@ class Towplane:
     def _set(self, name: str, value: float) -> None:
         self._node(name).set_double_value(value)
 
+    def _read_frame(self) -> None:
+        """Read :data:`~cosim.flight.hitch.FRAME_PROPERTIES` and compute the kinematics.
+
+        Only :meth:`run` marks the result as the frame's (fresh): a reader between other changes
+        of the state (a trim's iterations) reads afresh every time.
+        """
+        reads = self._reads
+        reads[:] = [get() for get in self._frame_getters]
+        hitch_kinematics(reads, self._frame_geometry, self._kin)
+
     def _kinematics(self) -> np.ndarray:
         """CG and hitch position and velocity in ENU, rows (p_cg, v_cg, p_hitch, v_hitch) [m, m/s].
 
-        One compiled call (:func:`cosim.flight.hitch.hitch_kinematics`) on the raw property
-        values: this runs at every frame of the coupled loop.
+        The read-out of the last :meth:`run` (one compiled call of
+        :func:`cosim.flight.hitch.hitch_kinematics` on the raw property values), or a fresh one
+        when JSBSim's state was changed otherwise since. A copy: callers may keep it.
         """
-        reads = self._hitch_reads
-        reads[:] = [get() for get in self._hitch_getters]
-        out = np.empty((4, 3))
-        hitch_kinematics(reads, self.frame.origin_ecef_m, self.frame.ecef_to_enu, out)
-        return out
+        if not self._fresh:
+            self._read_frame()
+        return self._kin.copy()
+
+    def _stale(self) -> None:
+        """JSBSim's state was changed other than by :meth:`run`: read it afresh when next asked."""
+        self._fresh = False
+
+    def attitude_and_air_data(self) -> tuple[float, ...]:
+        """Roll, pitch, heading [rad], true airspeed [m/s], angle of attack and side-slip [rad] (floats).
+
+        From the frame's read-out (:meth:`state` reads more and builds a snapshot).
+        """
+        if not self._fresh:
+            self._read_frame()
+        r = self._reads.tolist()
+        roll, pitch, heading = r[EULER_ANGLES]
+        vt, alpha, beta = r[AIR_DATA]
+        return roll, pitch, heading, vt * M_PER_FT, alpha, beta
 
     def cg_state(self) -> tuple[np.ndarray, np.ndarray]:
         """CG position [m] and velocity [m/s] in ENU."""
@@ -265,19 +319,20 @@ class Towplane:
             velocity (vx, vy, vz), Euler angles (roll, pitch, heading), body rates (p, q, r), true
             airspeed, angle of attack and side-slip.
         """
-        out = self._kinematics()
-        r = self._hitch_reads
-        vt, alpha, beta = self._vt_get(), self._alpha_get(), self._beta_get()
-        attitude = r[EULER_ANGLES_AND_BODY_RATES].tolist()
-        return (
-            *out[2].tolist(), *out[3].tolist(), *(out[2] - out[0]).tolist(), *out[1].tolist(),
-            *attitude, vt * M_PER_FT, alpha, beta,
-        )  # fmt: skip
+        out = self._guidance
+        self.guidance_inputs_into(out)
+        return tuple(out.tolist())
+
+    def guidance_inputs_into(self, out: np.ndarray) -> None:
+        """:meth:`guidance_inputs` into a float array `out` (21,), with no Python floats made (per frame)."""
+        if not self._fresh:
+            self._read_frame()
+        guidance_values(self._kin, self._reads, out)
 
     def state(self) -> TowplaneState:
         """Current state in SI and ENU."""
         p, v, hp, hv = self._kinematics()
-        reads = self._hitch_reads
+        reads = self._reads
         roll, pitch, heading = reads[EULER_ANGLES]
         time_s, vt_fps, alpha, beta, throttle, nz, rpm, thrust_lbf = [get() for get in self._state_getters]
         return TowplaneState(
@@ -300,6 +355,11 @@ class Towplane:
             hitch_position_enu_m=hp,
             hitch_velocity_enu_m_s=hv,
         )
+
+    @property
+    def throttle_position(self) -> float:
+        """The throttle's position (0..1)."""
+        return self._throttle_position()
 
     @property
     def mass_kg(self) -> float:
@@ -327,9 +387,13 @@ class Towplane:
         (JSBSim does not renormalize the direction). It acts from the next frame but one; see the
         module docstring.
         """
-        force = np.asarray(force_enu_N, dtype=float)
-        north, east, down = enu_to_ned_components(*force.tolist())
-        self._tow_enu = force.copy()
+        if isinstance(force_enu_N, np.ndarray):
+            values = force_enu_N.tolist()
+        else:
+            values = [float(f) for f in force_enu_N]
+        north, east, down = enu_to_ned_components(*values)
+        tow = self._tow_enu
+        tow[0], tow[1], tow[2] = values
         magnitude, x, y, z = self._tow_setters
         magnitude(1.0)  # the direction carries the lbf components
         x(north / N_PER_LBF)
@@ -354,27 +418,38 @@ class Towplane:
 
         Values are clipped to their ranges (throttle 0..1, surfaces -1..1).
         """
-        c = controls or self._controls
-        new = Controls(
-            throttle=clip(c.throttle if throttle is None else throttle, 0.0, 1.0),
-            elevator=clip(c.elevator if elevator is None else elevator, -1.0, 1.0),
-            aileron=clip(c.aileron if aileron is None else aileron, -1.0, 1.0),
-            rudder=clip(c.rudder if rudder is None else rudder, -1.0, 1.0),
+        c = controls or self.controls
+        self.set_control_values(
+            c.throttle if throttle is None else throttle,
+            c.elevator if elevator is None else elevator,
+            c.aileron if aileron is None else aileron,
+            c.rudder if rudder is None else rudder,
         )
+        return self.controls
+
+    def set_control_values(self, throttle: float, elevator: float, aileron: float, rudder: float) -> None:
+        """:meth:`set_controls` on four plain floats, without a :class:`Controls` (the per-frame path).
+
+        Clipped the same way (throttle 0..1, surfaces -1..1); :attr:`controls` gives them back.
+        """
         throttle_, elevator_, aileron_, rudder_, mixture_, advance_ = self._control_setters
-        throttle_(new.throttle)
-        elevator_(new.elevator)
-        aileron_(new.aileron)
-        rudder_(new.rudder)
+        values = (
+            clip(throttle, 0.0, 1.0), clip(elevator, -1.0, 1.0),
+            clip(aileron, -1.0, 1.0), clip(rudder, -1.0, 1.0),
+        )  # fmt: skip
+        throttle_(values[0])
+        elevator_(values[1])
+        aileron_(values[2])
+        rudder_(values[3])
         mixture_(self.mixture)
         advance_(self.prop_advance)
-        self._controls = new
-        return new
+        self._control_values = values
 
     @property
     def controls(self) -> Controls:
         """The commands last set."""
-        return self._controls
+        throttle, elevator, aileron, rudder = self._control_values
+        return Controls(throttle=throttle, elevator=elevator, aileron=aileron, rudder=rudder)
 
     def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray:
         """Set JSBSim's wind to the field's value at the towplane's altitude; returns it (ENU m/s).
@@ -399,18 +474,21 @@ class Towplane:
         RuntimeError
             If JSBSim reports a failure.
         """
+        self._fresh = False
         for _ in range(steps):
             if not self.fdm.run():
                 raise RuntimeError("JSBSim run() returned False")
+        self._read_frame()
+        self._fresh = True
 
     # ----- trim and linearization ------------------------------------------------------------
     #: Place the towplane on a level circular orbit and trim it there with the tow force applied:
     #: :func:`cosim.flight.trim.initialize_orbit`, bound as a method (``towplane.initialize_orbit(
     #: radius_m, airspeed_m_s, altitude_m, ...)``), so that its signature and defaults live in one place.
-    initialize_orbit = trim.initialize_orbit
+    initialize_orbit = _changes_state(trim.initialize_orbit)
     #: Trim the towplane so that its *tow hitch* is on a level orbit (:func:`cosim.flight.trim.
     #: initialize_tow_point_orbit`, bound as a method like :attr:`initialize_orbit`).
-    initialize_tow_point_orbit = trim.initialize_tow_point_orbit
+    initialize_tow_point_orbit = _changes_state(trim.initialize_tow_point_orbit)
 
     def linearize(self) -> LinearModel:
         """Linear model about the current (trimmed) state, in SI.
@@ -418,4 +496,8 @@ class Towplane:
         :func:`cosim.flight.linearization.linearize` of this towplane's JSBSim model; it leaves the
         state disturbed, so linearize a towplane that does not fly on.
         """
-        return linearization.linearize(self.fdm)
+        self._stale()
+        try:
+            return linearization.linearize(self.fdm)
+        finally:
+            self._stale()

@@ -201,12 +201,14 @@ def _build_propagator():
         v = v0.copy()
         tau = np.empty(n)
         acc = np.empty((n, 3))
+        work_v = np.empty((K.N_WORK_VECTORS, n, 3))
+        work_s = np.empty((K.N_WORK_SCALARS, n))
         tp = np.empty((3, 3))
         tv = np.empty((3, 3))
         ta = np.empty((3, 3))
         top = np.empty(3)
         top_at(coef, w, 0.0, tp, tv, ta, 0)
-        accelerations(q, v, tp[0], tv[0], ta[0], masses, par, tz, te, tn, acc, tau)
+        accelerations(q, v, tp[0], tv[0], ta[0], masses, par, tz, te, tn, acc, tau, work_v, work_s)
         for k in range(3):
             top[k] = tp[0, k]
         rate = rate0
@@ -225,7 +227,7 @@ def _build_propagator():
                 top_at(coef, w, s0, tp, tv, ta, 0)
                 top_at(coef, w, s0 + 0.5 * h, tp, tv, ta, 1)
                 top_at(coef, w, s0 + h, tp, tv, ta, 2)
-                m, drag_rate = rk4(q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau)
+                m, drag_rate = rk4(q, v, tp, tv, ta, h, masses, par, tz, te, tn, tau, work_v, work_s)
                 total += 1
                 if m < min_tau:
                     min_tau = m
