@@ -19,7 +19,7 @@ import os
 import numpy as np
 import pytest
 
-from cosim.physics.atmosphere import WindField
+from cosim.app.scenario import load_scenario
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.paths import Circle, equilibrium_at_airspeed
@@ -32,9 +32,8 @@ from cosim.planning.periodic_fit import (
 
 LONG = os.environ.get("COSIM_LONG") == "1"
 
-LIGHT_WIND = WindField(
-    model="power_law", east_m_s=8.0, reference_altitude_m=2500.0, exponent=0.303, floor_altitude_m=10.0
-)  # ~1.5 m/s at the ground (10 m floor), 8 m/s at the towplane: the paper's "light" wind
+# the paper's light wind (1.52 / 5.01 / 8.0 m/s at 0 / 304.8 / 2500 m; scenarios/wind_plain_orbit.toml)
+LIGHT_WIND = load_scenario("wind_plain_orbit").environment.wind
 
 
 def _model(wind=None):
@@ -94,11 +93,15 @@ def test_forward_model_equals_cable_simulate():
     tp, tv, ta, q, v = eq.inertial_state(0.0)
     steps, dt = 200, eq.period_s / 320
     fm = PeriodicForwardModel(model, dt, steps, orbit.omega_rad_s)
-    drogue, qT, vT, _ = fm.run(q, v, orbit.coefficients_m)
+    drogue, force, qT, vT, _ = fm.run(q, v, orbit.coefficients_m)
     p0, v0, a0 = orbit(np.zeros(1))
     model.init(p0[0], v0[0], q, v, tow_acceleration=a0[0])
     hist = model.simulate(orbit, steps * dt, dt, stop_on_slack=False)
     assert np.max(np.abs(drogue - hist.drogue_m[:steps])) < 1e-8
+    # the tow force -tau_1 u_1 of the simulated states (u_1 from node 1 up to the tow point)
+    up = hist.top_position_m[:steps] - hist.positions_m[:steps, 0]
+    expected = -hist.tensions_N[:steps, :1] * up / np.linalg.norm(up, axis=1)[:, None]
+    assert np.max(np.abs(force - expected)) < 1e-6 * np.max(np.abs(expected))
     assert np.max(np.abs(qT - hist.positions_m[-1])) < 1e-8
     assert np.max(np.abs(vT - hist.velocities_m_s[-1])) < 1e-8
     assert fm.runs == 1 and fm.rk4_steps == model.rk4_steps_taken

@@ -29,15 +29,18 @@ import numpy as np
 
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.path_commands import (
+    BLEND_NAMES,
     CircleCommand,
     EquilibriumTransitionCommand,
     OrbitCommand,
     TransitionCommand,
+    WindOrbitCommand,
 )
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
 from cosim.app.resources import MAX_REPLAY_LINK_STEPS, check_resources
 from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
+from cosim.app.wind_plan import perfect_circle_plan_job, uses_forward_fit, wind_orbit_plan_job
 from cosim.coupling.runlog import write_table
 from cosim.errors import InfeasibleError, InputError
 from cosim.physics.cable.stepping import substeps
@@ -47,9 +50,6 @@ from cosim.planning.flatness import cutoff_frequencies, invert
 from cosim.planning.limits import check_limits, limits_from_scenario
 from cosim.planning.planner import fastest_transition
 from cosim.planning.replay import replay
-
-#: The scenario's blend names and the :func:`cosim.planning.paths.make_blend` names they select.
-BLEND_NAMES = {"erf": "erf", "polynomial": "smoothstep", "exp": "exp", "cosine": "cosine"}
 
 
 @dataclass
@@ -351,7 +351,14 @@ def write_plan_files(directory: Path, plan: Plan, summary: dict[str, Any]) -> di
 
 
 def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = False):
-    """The ``cosim plan`` job: check the output directory and the resources, plan, verify, check, write."""
+    """The ``cosim plan`` job: check the output directory and the resources, plan, verify, check, write.
+
+    Wind orbits and drogue circles in wind have their own jobs (:mod:`cosim.app.wind_plan`).
+    """
+    if isinstance(scenario.path, WindOrbitCommand):
+        return wind_orbit_plan_job(scenario, output=output, strict=strict)
+    if uses_forward_fit(scenario):
+        return perfect_circle_plan_job(scenario, drogue_path(scenario), output=output, strict=strict)
     check_resources(scenario, "plan")
     default = Path("runs") / safe_name(scenario.name) / "plan"
     directory = prepare_output(Path(output) if output is not None else default)

@@ -23,9 +23,17 @@ What the towplane flies (per ``[path] kind``):
 there; the cable starts in that state (the equilibrium, or the plan's own first state) hanging
 from the trimmed hitch, with its velocities and the tow point's acceleration. The autopilot is
 designed at that operating point (:func:`cosim.flight.autopilot_design.design_at`) and guides the
-hitch. A steady orbit is steady from t = 0. In wind the cable still starts in the calm
-equilibrium and settles under the wind during the run (``simulation.settle_s`` excludes the
-transient from the metrics).
+hitch. A steady orbit is steady from t = 0.
+
+**In wind** (``"wind_orbit"``, and ``"circle"`` or ``"orbit"`` in wind) the towplane flies a
+periodic path (:mod:`cosim.app.wind_plan`): the optimised wind orbit, or the plain orbit timed by
+``path.timing``. The cable starts in the periodic steady state of that path (prescribed motion),
+not in the calm equilibrium, so the run is settled from its first revolution; the summary reports
+the drift of the drogue's mean position per revolution and the flown excursion against the
+prescribed-motion prediction. The JSBSim towplane is trimmed on the path's first turn and flies
+the path, whatever its timing, in the autopilot's path mode (in the orbit mode an airspeed-held
+orbit falls behind its prescribed timing by about 20 m per revolution, and the cable leaves the
+periodic state computed for it).
 
 Hosts: ``"jsbsim"`` (the JSBSim towplane and its autopilot, the default) or ``"prescribed"`` (the
 tow point moved exactly along the orbit or the plan: the cable-only check). ``"auto"`` is JSBSim.
@@ -47,19 +55,29 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
-from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand
+from cosim.app.path_commands import PLANNED_KINDS, CircleCommand, OrbitCommand, WindOrbitCommand
 from cosim.app.plan_job import infeasibility_line, make_plan, plan_summary
 from cosim.app.plots import RunFigureContext, plot_run
 from cosim.app.progress import Progress, log
 from cosim.app.resources import check_resources
 from cosim.app.scenario import Scenario, calm_cable_model, check_above_ground
+from cosim.app.wind_plan import (
+    PeriodicPlan,
+    needs_periodic_plan,
+    nominal_equilibrium,
+    periodic_limits,
+    periodic_plots,
+    periodic_report,
+    plain_plan,
+    wind_orbit_plan,
+)
 from cosim.coupling.hosts import JSBSimHost, OrbitGeometry, PrescribedHost, TrajectoryHost
 from cosim.coupling.loop import CoSimulation, RunResult
 from cosim.coupling.metrics import orbit_tracking, path_tracking
@@ -77,6 +95,7 @@ from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.limits import limits_from_scenario
 from cosim.planning.orbit_limits import orbit_limits
 from cosim.planning.planned_path import PlannedPath
+from cosim.planning.wind_orbit import CircleGeometry
 
 #: Metrics copied into the payload and summary.json, in this order.
 SUMMARY_KEYS = (
@@ -122,6 +141,8 @@ class StartState:
         The centre of the tow point's turn (its orbit's centre, or its centre of curvature).
     turn_rate_rad_s : float
         The tow point's rate of turn about +z.
+    wind_m_s : numpy.ndarray (3,)
+        The wind at the tow point (zero in calm air).
     """
 
     tow_position_m: np.ndarray
@@ -132,6 +153,7 @@ class StartState:
     tow_force_N: np.ndarray
     center_m: tuple[float, float]
     turn_rate_rad_s: float
+    wind_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def azimuth_rad(self) -> float:
@@ -148,9 +170,12 @@ class StartState:
         )
 
     def operating_point(self) -> OperatingPoint:
-        """The autopilot's design point of this state (:class:`cosim.flight.design_point.OperatingPoint`)."""
+        """The autopilot's design point of this state (:class:`cosim.flight.design_point.OperatingPoint`).
+
+        Its airspeed is the tow point's speed through the air (the velocity less `wind_m_s`).
+        """
         return OperatingPoint.of_tow_point(
-            self.tow_position_m, self.tow_velocity_m_s, self.tow_force_N, self.center_m
+            self.tow_position_m, self.tow_velocity_m_s - self.wind_m_s, self.tow_force_N, self.center_m
         )
 
 
@@ -352,18 +377,9 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
         omega = direction * 2 * math.pi / period
         sol = eq.lumped_from_drogue(model, radius, omega, altitude)
         source = f"lumped equilibrium for the drogue circle r = {radius:g} m, T = {period:g} s"
-    elif isinstance(command, OrbitCommand):
+    elif isinstance(command, OrbitCommand | WindOrbitCommand):
         tp = scenario.towplane
-        solutions = eq.solve_orbit(model, tp.airspeed_m_s, tp.orbit_radius_m, altitude, kind="lumped")
-        if not solutions:
-            raise InputError(
-                f"{scenario.source}: no relative equilibrium for the towplane orbit "
-                f"{tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
-            )
-        stable = [s for s in solutions if s.stable is not False] or solutions
-        sol = min(stable, key=lambda s: s.drogue_radius_m)
-        if direction < 0:
-            sol = eq.lumped_from_drogue(model, sol.drogue_radius_m, -abs(sol.omega_rad_s), altitude)
+        sol = nominal_equilibrium(scenario, direction)
         source = f"[towplane] orbit {tp.orbit_radius_m:g} m at {tp.airspeed_m_s:g} m/s"
     else:
         raise InputError(
@@ -378,32 +394,43 @@ def plan_orbit(scenario: Scenario) -> OrbitPlan:
     return OrbitPlan(geometry, sol.towplane_airspeed_m_s, direction, sol, source)
 
 
-def choose_plan(
-    scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None
-) -> OrbitPlan | PathPlan:
-    """A plan folder if given, a flatness plan for transition commands, else the constant orbit."""
+#: Any plan ``cosim run`` flies.
+RunPlan = OrbitPlan | PathPlan | PeriodicPlan
+
+
+def choose_plan(scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None) -> RunPlan:
+    """A plan folder if given, a flatness plan for transitions, a periodic path in wind, else the orbit."""
     if plan_dir is not None:
         return read_plan_folder(scenario, plan_dir, strict=strict)
     if scenario.path.kind in PLANNED_KINDS:
         return plan_path(scenario, strict=strict)
-    return plan_orbit(scenario)
+    if isinstance(scenario.path, WindOrbitCommand):
+        return wind_orbit_plan(scenario)
+    orbit = plan_orbit(scenario)
+    if needs_periodic_plan(scenario):
+        g = orbit.geometry
+        geometry = CircleGeometry(g.radius_m, g.altitude_m, g.center_m, g.tilt_amplitude_m, g.tilt_phase_rad)
+        return plain_plan(
+            scenario, geometry, orbit.airspeed_m_s, orbit.direction, orbit.equilibrium, orbit.source
+        )
+    return orbit
 
 
 def build_simulation(
     scenario: Scenario,
-    plan: OrbitPlan | PathPlan | None = None,
+    plan: RunPlan | None = None,
     *,
     host: str = "auto",
     force_lag: str = "compensate",
     strict: bool = False,
     stage: Callable[[str], None] | None = None,
-) -> tuple[CoSimulation, OrbitPlan | PathPlan]:
+) -> tuple[CoSimulation, RunPlan]:
     """The host, the cable and the coupling, initialised at t = 0 in the coupled start state.
 
     Parameters
     ----------
     scenario : Scenario
-    plan : OrbitPlan or PathPlan, optional
+    plan : OrbitPlan, PathPlan or PeriodicPlan, optional
         Default :func:`choose_plan`.
     host : {"auto", "jsbsim", "prescribed"}
     force_lag : {"compensate", "ignore"}
@@ -414,6 +441,11 @@ def build_simulation(
     """
     stage = stage or (lambda name: None)
     plan = plan or choose_plan(scenario, strict=strict)
+    if isinstance(plan, PeriodicPlan) and force_lag == "compensate":
+        # In the settled wind states the extrapolated force 2 F_k - F_(k-1) makes the coupled loop
+        # unstable (a three-frame oscillation of the top tension that grows to a slack cable within
+        # 1-30 s); the plain one-frame lag is stable, and its error (F' dt, about 0.2 N) is negligible.
+        force_lag = "ignore"
     if host == "auto":
         host = "jsbsim"
     if host not in ("jsbsim", "prescribed"):
@@ -422,13 +454,15 @@ def build_simulation(
     _warm_up_kernels(scenario)
     sim = scenario.simulation
     wind = scenario.environment.wind
-    start = plan.initial_state()
+    start = _periodic_start(scenario, plan) if isinstance(plan, PeriodicPlan) else plan.initial_state()
     q, v = start.positions_m, start.velocities_m_s
     cable = scenario.cable_model()
     if host == "jsbsim":
         the_host = _jsbsim_host(scenario, plan, start, stage)
         hitch, _, _ = the_host.hitch_state()
         q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
+    elif isinstance(plan, PeriodicPlan):
+        the_host = TrajectoryHost(plan.motion, sim.dt_s, time_s=0.0, wind=wind)
     elif isinstance(plan, PathPlan):
         path = plan.path
         motion = HermiteTrajectory(
@@ -464,14 +498,45 @@ def _warm_up_kernels(scenario: Scenario) -> None:
     model.step(0.01, 0.01, top, np.zeros(3))
 
 
+def _periodic_start(scenario: Scenario, plan: PeriodicPlan) -> StartState:
+    """The start of a periodic wind path, its turn measured in the air.
+
+    The towplane is trimmed in a steady turn through the air (its airspeed the turn rate times
+    the radius) with its ground track along the tangent of that circle. So the circle's tangent
+    is the path's ground track, and its rate and radius are those of the tow point's
+    *air-relative* velocity v - w: rate (v - w) x a / |v - w|^2 (in a wind that varies with height
+    only, the ground and the air-relative acceleration of a level path are the same), radius
+    |v - w| / rate. The trimmed ground velocity is then the path's, whatever the wind's angle to
+    the track, and the autopilot is designed at the tow point's airspeed.
+    """
+    start = _path_plan(scenario, plan).initial_state()
+    p, v, a = start.tow_position_m, start.tow_velocity_m_s, start.tow_acceleration_m_s2
+    wind = np.asarray(scenario.environment.wind.velocity(float(p[2])), float)
+    air = v - wind
+    rate = float(air[0] * a[1] - air[1] * a[0]) / float(air[0] ** 2 + air[1] ** 2)
+    if abs(rate) < 1e-6:
+        rate = math.copysign(1e-6, rate if rate else plan.direction)
+    radius = float(np.hypot(air[0], air[1])) / abs(rate)
+    track = np.array([v[0], v[1]]) / float(np.hypot(v[0], v[1]))
+    left = np.array([-track[1], track[0]])
+    center = p[:2] + math.copysign(radius, rate) * left
+    return replace(start, center_m=(float(center[0]), float(center[1])), turn_rate_rad_s=rate, wind_m_s=wind)
+
+
+def _path_plan(scenario: Scenario, plan: PeriodicPlan) -> PathPlan:
+    """A periodic wind path as the tow-point path the autopilot follows (its :class:`PlannedPath`)."""
+    path = plan.planned_path(scenario.simulation.duration_s, scenario.simulation.plan_dt_s)
+    return PathPlan(path, plan.direction, plan.source)
+
+
 def _jsbsim_host(
-    scenario: Scenario, plan: OrbitPlan | PathPlan, start: StartState, stage: Callable[[str], None]
+    scenario: Scenario, plan: RunPlan, start: StartState, stage: Callable[[str], None]
 ) -> JSBSimHost:
     """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
     The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
     the start's tow force; the autopilot is designed at that operating point and flies the orbit
-    (orbit mode) or the path (path mode).
+    (orbit mode) or the path (path mode: a flatness plan, a plan folder, every periodic wind path).
     """
     tp_cfg = scenario.towplane
     wind = scenario.environment.wind
@@ -496,6 +561,8 @@ def _jsbsim_host(
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
         gains=gains,
     )
+    if isinstance(plan, PeriodicPlan):
+        plan = _path_plan(scenario, plan)
     if isinstance(plan, PathPlan):
         path = plan.path
         autopilot.command_path(
@@ -537,14 +604,14 @@ def run_scenario(
     scenario: Scenario,
     *,
     host: str = "auto",
-    plan: OrbitPlan | PathPlan | None = None,
+    plan: RunPlan | None = None,
     duration_s: float | None = None,
     force_lag: str = "compensate",
     progress: Progress | None = None,
     strict: bool = False,
     log: RunLog | None = None,
     stage: Callable[[str], None] | None = None,
-) -> tuple[RunResult, OrbitPlan | PathPlan]:
+) -> tuple[RunResult, RunPlan]:
     """Build and run the co-simulation of a scenario (no files written unless `log` streams them)."""
     co, plan = build_simulation(scenario, plan, host=host, force_lag=force_lag, strict=strict, stage=stage)
     duration = scenario.simulation.duration_s if duration_s is None else duration_s
@@ -552,26 +619,33 @@ def run_scenario(
     return result, plan
 
 
-def flown_plan(plan: OrbitPlan | PathPlan) -> PlannedPath:
-    """The plan a run is measured against: the path, or one revolution of the orbit's equilibrium."""
+def flown_plan(scenario: Scenario, plan: RunPlan) -> PlannedPath:
+    """The plan a run is measured against: the path, the periodic wind path, or the orbit's equilibrium."""
+    if isinstance(plan, PeriodicPlan):
+        return _path_plan(scenario, plan).path
     return plan.path if isinstance(plan, PathPlan) else plan.planned_path()
 
 
-def orbit_limits_report(scenario: Scenario, plan: OrbitPlan | PathPlan, *, strict: bool = False):
-    """The towplane limits of a constant orbit, checked before flying (None for a flatness plan).
+def orbit_limits_report(scenario: Scenario, plan: RunPlan, *, strict: bool = False):
+    """The towplane limits of a constant orbit or a periodic wind path, checked before flying.
 
-    Under `strict` an orbit beyond a limit is refused (:class:`InfeasibleError`, exit code 2);
-    otherwise a warning names the limits exceeded and the run flies it.
+    None for a flatness plan (its plan reports its limits). Under `strict` an orbit beyond a limit
+    is refused (:class:`InfeasibleError`, exit code 2); otherwise a warning names the limits
+    exceeded and the run flies it.
     """
-    if not isinstance(plan, OrbitPlan):
+    if isinstance(plan, PeriodicPlan):
+        report = periodic_limits(scenario, plan)
+        geo = plan.geometry
+    elif isinstance(plan, OrbitPlan):
+        geo = plan.geometry
+        report = orbit_limits(
+            plan.equilibrium, radius_m=geo.radius_m, airspeed_m_s=plan.airspeed_m_s,
+            altitude_m=geo.altitude_m, direction=plan.direction, limits=limits_from_scenario(scenario),
+            tilt_amplitude_m=geo.tilt_amplitude_m, tilt_phase_rad=geo.tilt_phase_rad,
+            wind=scenario.environment.wind, atmosphere=scenario.environment.atmosphere,
+        )  # fmt: skip
+    else:
         return None
-    geo = plan.geometry
-    report = orbit_limits(
-        plan.equilibrium, radius_m=geo.radius_m, airspeed_m_s=plan.airspeed_m_s, altitude_m=geo.altitude_m,
-        direction=plan.direction, limits=limits_from_scenario(scenario),
-        tilt_amplitude_m=geo.tilt_amplitude_m, tilt_phase_rad=geo.tilt_phase_rad,
-        wind=scenario.environment.wind, atmosphere=scenario.environment.atmosphere,
-    )  # fmt: skip
     if not report.feasible:
         keys = [f"path.{k}" for k in ("radius_m", "period_s")] + [
             f"towplane.{k}" for k in ("airspeed_m_s", "orbit_radius_m", "max_bank_deg", "min_airspeed_m_s",
@@ -680,7 +754,7 @@ def run_job(
         bar.close()
     flown_at = time.perf_counter()
     metrics = result.metrics(settle_s=sim.settle_s)
-    planned = flown_plan(plan)
+    planned = flown_plan(scenario, plan)
     files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}
     files["towplane_path"] = str(write_table(directory / "towplane_path.csv", planned.towplane_table()))
     files["drogue_path"] = str(write_table(directory / "drogue_path.csv", planned.drogue_table()))
@@ -690,6 +764,9 @@ def run_job(
     if isinstance(plan, PathPlan):
         payload["plan"] = _plan_payload(plan)
         tracking = path_tracking(result.log, plan.path)
+    elif isinstance(plan, PeriodicPlan):
+        payload.update(periodic_report(plan, result.log, metrics))
+        tracking = path_tracking(result.log, planned)
     else:
         payload["orbit"] = _orbit_payload(plan)
         payload["orbit"]["flown"] = flown_orbit_equilibrium(scenario, result.log, metrics, plan)
@@ -707,6 +784,8 @@ def run_job(
         )
         for name, path in plot_run(result.log, directory, title=scenario.name, context=context).items():
             files[name] = str(path)
+        if isinstance(plan, PeriodicPlan):
+            files.update(periodic_plots(plan, result.log, payload, directory, scenario.name))
     payload["files"] = files
     done = time.perf_counter()
     # where the job's time went: planning and set-up, the flight loop, the report (metrics, figures)
@@ -812,7 +891,18 @@ def _host_name(host: str) -> str:
 
 def _summary_text(p: dict[str, Any], directory: Path) -> str:
     tr = p["tracking"]
-    if "orbit" in p:
+    if "settled" in p:
+        s, f = p["settled"], p["flown_vs_prediction"]
+        tow = tr["tow_point"]
+        towplane = (
+            f"  towplane path       {p['path']['source']}; host {p['host']}\n"
+            f"  tow point vs plan   rms {tow['rms_m']:.2f} m, max {tow['max_m']:.2f} m\n"
+            f"  settled             the drogue's mean position drifts {s['first_drift_m']:.3f} m in the "
+            f"first revolution, at most {s['max_drift_m']:.3f} m per revolution\n"
+            f"  flown vs predicted  drogue excursion {f['drogue_excursion_flown_m']:.1f} m flown, "
+            f"{f['drogue_excursion_predicted_m']:.1f} m predicted (prescribed motion)"
+        )
+    elif "orbit" in p:
         o = p["orbit"]
         towplane = (
             f"  towplane orbit      {o['radius_m']:.2f} m at {o['airspeed_m_s']:.2f} m/s "
@@ -865,119 +955,3 @@ def _summary_text(p: dict[str, Any], directory: Path) -> str:
         f"  output              {directory}",
     ]
     return "\n".join(lines)
-
-
-# --------------------------------------------------------------------------- wind compensation
-@dataclass
-class Compensation:
-    """A compensated towplane orbit and how it was found (:func:`compensate_orbit`).
-
-    Attributes
-    ----------
-    geometry : OrbitGeometry
-        The shifted, tilted orbit.
-    plain_metrics, compensated_metrics : dict
-        Metrics of the plain and the compensated orbit (prescribed-motion runs).
-    reduction : float
-        1 - compensated excursion / plain excursion.
-    evaluations : int
-        Cable simulations used by the optimiser.
-    """
-
-    geometry: OrbitGeometry
-    plain_metrics: dict
-    compensated_metrics: dict
-    reduction: float
-    evaluations: int
-
-
-def compensate_orbit(
-    scenario: Scenario,
-    *,
-    dt_s: float = 0.05,
-    settle_revolutions: int = 14,
-    trial_revolutions: int = 8,
-    max_evaluations: int = 60,
-) -> Compensation:
-    """Tilt the towplane orbit to minimise the drogue's vertical excursion in wind.
-
-    The towplane holds its airspeed on a ground circle of the nominal radius. In a wind that
-    varies only with altitude the problem is invariant under horizontal translation, so moving
-    the orbit centre alone moves the drogue with it and changes nothing; what changes the
-    tow-point-to-drogue distance over a revolution is the orbit's shape. The free parameters are
-    therefore the tilt amplitude A and phase theta_A of :class:`OrbitGeometry` (altitude varying
-    once per revolution). Each trial is a prescribed-motion cable run (cheap: no JSBSim), started
-    from the settled plain-orbit state moved with the orbit, over `trial_revolutions`; the
-    objective is the drogue's peak-to-peak altitude over its last three revolutions, plus
-    penalties for a bank beyond max(bank limit, the plain orbit's bank) (point-mass bank with
-    the tow force) and a climb rate beyond the limit. Nelder-Mead, from the plain orbit.
-    """
-    from scipy.optimize import minimize
-
-    plan = plan_orbit(scenario)
-    tp = scenario.towplane
-    wind = scenario.environment.wind
-    period = 2 * math.pi * plan.geometry.radius_m / plan.airspeed_m_s
-
-    def simulate(geometry, start, revolutions):
-        phase, q, v = start
-        host = PrescribedHost(geometry, plan.airspeed_m_s, dt_s, direction=plan.direction, phase_rad=phase,
-                              speed_mode="airspeed", wind=wind)  # fmt: skip
-        cable = scenario.cable_model()
-        co = CoSimulation(host, cable, output_dt_s=max(dt_s, 0.25), shape_dt_s=1e9)
-        co.initialize(q, v)
-        result = co.run(revolutions * period)
-        return result, host, cable
-
-    start = plan.initial_state()
-    plain, host, cable = simulate(
-        plan.geometry, (start.azimuth_rad, start.positions_m, start.velocities_m_s), settle_revolutions
-    )
-    settled = (host.theta, cable.positions_m.copy(), cable.velocities_m_s.copy())
-    plain_metrics = plain.metrics()
-    bank_limit = max(math.degrees(tp.max_bank_rad), float(plain_metrics["max_bank_deg"]))
-    base = plan.geometry
-    count = [0]
-
-    def geometry_of(x):
-        return OrbitGeometry(base.radius_m, base.altitude_m, base.center_m, float(x[0]), float(x[1]))
-
-    def moved_start(geometry):
-        theta, q, v = settled
-        p_old, _, _ = base.point(theta)
-        p_new, _, _ = geometry.point(theta)
-        return theta, q + (p_new - p_old), v
-
-    def objective(x):
-        count[0] += 1
-        geometry = geometry_of(x)
-        try:
-            result, _, _ = simulate(geometry, moved_start(geometry), trial_revolutions)
-        except ValueError:
-            return 1e6
-        if not result.completed:
-            return 1e6
-        m = result.metrics()
-        climb = float(np.max(np.abs(result.log.column("vz_m_s"))))
-        penalty = 100.0 * max(0.0, m["max_bank_deg"] - bank_limit)
-        penalty += 100.0 * max(0.0, climb - tp.max_climb_rate_m_s)
-        return m["drogue_altitude_excursion_m"] + penalty
-
-    best = None
-    for start_phase in (0.0, math.pi / 2, math.pi, 3 * math.pi / 2):  # coarse look at the phase first
-        value = objective((10.0, start_phase))
-        if best is None or value < best[0]:
-            best = (value, start_phase)
-    x0 = np.array([10.0, best[1]])
-    simplex = np.array([x0, x0 + (8.0, 0.0), x0 + (0.0, 0.8)])
-    found = minimize(objective, x0, method="Nelder-Mead",
-                     options={"initial_simplex": simplex, "maxfev": max_evaluations, "xatol": 0.2,
-                              "fatol": 0.05})  # fmt: skip
-    geometry = geometry_of(found.x)
-    final, _, _ = simulate(geometry, moved_start(geometry), settle_revolutions)
-    comp_metrics = final.metrics()
-    comp_metrics["max_climb_rate_m_s"] = float(np.max(np.abs(final.log.column("vz_m_s"))))
-    reduction = (
-        1.0 - comp_metrics["drogue_altitude_excursion_m"] / plain_metrics["drogue_altitude_excursion_m"]
-    )
-    return Compensation(geometry, plain_metrics, comp_metrics, reduction, count[0])

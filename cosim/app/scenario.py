@@ -79,6 +79,7 @@ def integer_at_least(lower: int, upper: int | None = None) -> Check:
             return None if ok else f"must be an integer >= {lower}"
         return None if ok and value <= upper else f"must be an integer from {lower} to {upper}"
 
+    check.integer = True  # the loader keeps integers for this check (it makes other numbers floats)
     return check
 
 
@@ -243,6 +244,18 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "fastest_margin": (in_range(1.0, 10.0), None),
         "tilt_amplitude_m": (zero_up_to(1000.0, _M), None),
         "tilt_phase_deg": (in_range(-360.0, 360.0, closed=True), None),
+        "timing": (one_of("airspeed", "ground"), None),
+        "objective": (one_of("excursion", "circle"), None),
+        "method": (one_of("auto", "flatness", "forward_fit"), None),
+        "harmonics": (integer_at_least(1, 32), None),
+        "vertical_weight": (zero_up_to(1e3), None),
+        "bank_margin_deg": (zero_up_to(30.0, " (degrees)"), None),
+        "airspeed_margin_m_s": (zero_up_to(20.0), None),
+        "climb_margin_m_s": (zero_up_to(20.0), None),
+        "lift_margin": (in_range(0.0, 1.0, closed=True), None),
+        "thrust_margin": (in_range(0.0, 1.0, closed=True), None),
+        "samples_per_period": (integer_at_least(16, 4096), None),
+        "iterations": (integer_at_least(1, 10000), None),
     },
     "simulation": {
         "duration_s": (in_range(MIN_DURATION_S, MAX_TIME_S, _S, closed=True), 180.0),
@@ -666,8 +679,9 @@ def _validated(data: Mapping[str, Any], origin: _Origins) -> dict[str, dict[str,
         for key, (check, default) in keys.items():
             if key in flat[table]:
                 value = flat[table][key]
+                integer = getattr(check, "integer", False)
                 if isinstance(value, int) and not isinstance(value, bool) and check not in (string, boolean):
-                    if not isinstance(default, int) or isinstance(default, bool):
+                    if not integer and (not isinstance(default, int) or isinstance(default, bool)):
                         value = float(value) if _number(value) else value
                 problem = check(value)
                 if problem:

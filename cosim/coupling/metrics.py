@@ -10,6 +10,10 @@
   distance from its planned path.
 - :func:`orbit_tracking`: the tow point's radial and vertical distance from the orbit it flies,
   and the drogue's from the equilibrium's circle.
+- :func:`revolution_drift`: how settled a periodic run is (the drogue's mean position per
+  revolution and its change).
+
+The circle fit itself is :func:`cosim.planning.circle_fit.fit_circle` (re-exported here).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.coupling.runlog import RunLog
+from cosim.planning.circle_fit import CircleFit, fit_circle
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.planned_path import PlannedPath
 
@@ -33,56 +38,19 @@ MIN_TURNS_FRACTION = 0.9
 SETTLED_RELATIVE = 0.01
 SETTLED_ABSOLUTE_M = 0.01
 
-
-# --------------------------------------------------------------------------- circle fit
-@dataclass(frozen=True)
-class CircleFit:
-    """A least-squares circle: centre, radius and RMS radial residual [m]."""
-
-    center_m: tuple[float, float]
-    radius_m: float
-    rms_m: float
-
-
-def fit_circle(x: np.ndarray, y: np.ndarray, iterations: int = 20) -> CircleFit:
-    """Least-squares (geometric) circle through points (x, y).
-
-    The algebraic (Kasa) fit gives the start; Gauss-Newton iterations then minimise the sum of
-    squared radial distances sum (|p_i - c| - R)^2.
-
-    Parameters
-    ----------
-    x, y : array_like, shape (N,)
-        Points [m], N >= 3, not all on a line.
-    iterations : int
-        Gauss-Newton iterations at most (it stops when the update is below 1e-12 m).
-
-    Returns
-    -------
-    CircleFit
-    """
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
-    if x.size < 3:
-        raise ValueError("a circle fit needs at least 3 points")
-    # Algebraic fit: x^2 + y^2 = 2 a x + 2 b y + c, in coordinates centred on the mean (conditioning).
-    mx, my = float(np.mean(x)), float(np.mean(y))
-    u, v = x - mx, y - my
-    design = np.column_stack([2 * u, 2 * v, np.ones_like(u)])
-    (a, b, c), *_ = np.linalg.lstsq(design, u * u + v * v, rcond=None)
-    radius = math.sqrt(max(c + a * a + b * b, 0.0))
-    for _ in range(iterations):
-        du, dv = u - a, v - b
-        dist = np.hypot(du, dv)
-        dist = np.where(dist > 0, dist, 1e-300)
-        resid = dist - radius
-        jac = np.column_stack([-du / dist, -dv / dist, -np.ones_like(dist)])
-        step, *_ = np.linalg.lstsq(jac, -resid, rcond=None)
-        a, b, radius = a + step[0], b + step[1], radius + step[2]
-        if np.max(np.abs(step)) < 1e-12:
-            break
-    resid = np.hypot(u - a, v - b) - radius
-    return CircleFit((float(a + mx), float(b + my)), float(abs(radius)), float(np.sqrt(np.mean(resid**2))))
+__all__ = [
+    "CircleFit",
+    "CircleJudgement",
+    "OrbitTracking",
+    "PathTracking",
+    "fit_circle",
+    "judge_circle",
+    "orbit_tracking",
+    "path_tracking",
+    "revolution_drift",
+    "revolution_window",
+    "run_metrics",
+]
 
 
 def revolution_window(
@@ -424,3 +392,53 @@ def orbit_tracking(log: RunLog, geometry, equilibrium) -> OrbitTracking:
         drogue_radial_m=np.hypot(dx - cx, dy - cy) - equilibrium.drogue_radius_m,
         drogue_vertical_m=dz - equilibrium.drogue_altitude_m,
     )
+
+
+# --------------------------------------------------------------------------- settling
+def revolution_drift(
+    log: RunLog, period_s: float, *, start_s: float = 0.0, end_s: float | None = None
+) -> dict[str, object]:
+    """How settled a periodic run is: the drogue's mean position over each revolution and its drift.
+
+    Revolution k covers ``[start_s + k T, start_s + (k + 1) T)`` with T = `period_s` (the period
+    of the towplane's path), up to `end_s` (default: the end of the log). In a periodic state the
+    mean position repeats; the drift of revolution k is the distance between the means of
+    revolutions k - 1 and k.
+
+    Returns
+    -------
+    dict
+        ``period_s``, ``revolution_start_s`` (list), ``drogue_mean_m`` (list of [x, y, z]),
+        ``drogue_excursion_m`` (peak-to-peak altitude per revolution), ``drift_m`` (one per
+        revolution after the first), ``first_drift_m`` and ``max_drift_m`` (NaN with fewer than two
+        revolutions).
+    """
+    t = log.column("t_s")
+    end = float(t[-1]) if end_s is None else min(float(end_s), float(t[-1]))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    count = int((end - start_s + 0.5 * dt) // period_s) if period_s > 0 else 0
+    drogue = np.stack([log.column(f"drogue_{axis}_m") for axis in "xyz"], axis=1)
+    starts, means, excursions = [], [], []
+    for k in range(max(count, 0)):
+        t0 = start_s + k * period_s
+        inside = (t >= t0 - 1e-9) & (t < t0 + period_s - 1e-9)
+        samples = int(np.count_nonzero(inside))
+        if samples < 2:
+            break
+        # the mean over exactly one period: the record interpolated at the midpoints of equal parts
+        grid = t0 + (np.arange(samples) + 0.5) * (period_s / samples)
+        resampled = np.stack([np.interp(grid, t, drogue[:, i]) for i in range(3)], axis=1)
+        starts.append(t0)
+        means.append(resampled.mean(axis=0))
+        excursions.append(float(np.ptp(drogue[inside, 2])))
+    drift = [float(np.linalg.norm(b - a)) for a, b in zip(means[:-1], means[1:], strict=True)]
+    nan = float("nan")
+    return {
+        "period_s": float(period_s),
+        "revolution_start_s": starts,
+        "drogue_mean_m": [[float(x) for x in m] for m in means],
+        "drogue_excursion_m": excursions,
+        "drift_m": drift,
+        "first_drift_m": drift[0] if drift else nan,
+        "max_drift_m": max(drift) if drift else nan,
+    }
