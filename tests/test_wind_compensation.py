@@ -115,3 +115,22 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
     assert metrics["max_bank_deg"] <= 45.0
     assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
     assert abs(result.log.column("vz_m_s")).max() <= 5.0
+
+
+@pytest.mark.physics
+@pytest.mark.jsbsim
+def test_ground_timed_plain_orbit_flown_in_jsbsim_saturates_as_the_readme_says():
+    """The paper's prescribed kinematics cannot be flown: README says the autopilot saturates.
+
+    The ground-timed circle asks for 27 m/s of airspeed downwind (below the 28 m/s limit), a lift
+    coefficient over C_L,max and more thrust than the engine gives; README reports the flown run
+    (`cosim run scenarios/wind_plain_orbit.toml --set path.timing=ground`) stopping on saturation
+    at t = 41.3 s. Asserted within 2x of that time (issue 13), with the limit it hits.
+    """
+    scenario = load_scenario("wind_plain_orbit", ["path.timing=ground"])
+    plan = choose_plan(scenario)
+    result, _ = run_scenario(scenario, host="jsbsim", plan=plan, duration_s=3 * plan.period_s)
+    assert result.status == "saturation", (result.status, result.message)
+    stop_s = result.log.column("t_s")[-1]
+    assert 41.3 / 2 < stop_s < 2 * 41.3
+    assert result.log.column("airspeed_m_s").min() < 30.0  # pulled towards the 28 m/s limit downwind
