@@ -109,6 +109,15 @@ def _planned_at(planned, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return out[0], out[1]
 
 
+def _finish_time_axes(axes, context: RunFigureContext, *, legend: bool = True) -> None:
+    """Grid, legend and the stop mark on each time-series axis of a run figure."""
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        if legend:
+            ax.legend(fontsize=8)
+        _mark_stop(ax, context)
+
+
 def _mark_stop(ax, context: RunFigureContext) -> None:
     """A red line and label at the stop time of a run that stopped early."""
     if context.stop is not None:
@@ -204,10 +213,7 @@ def plot_run(
     upper.set_ylabel("tow point altitude [m]")
     lower.set_ylabel("drogue altitude [m]")
     lower.set_xlabel("time [s]")
-    for ax in (upper, lower):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        _mark_stop(ax, context)
+    _finish_time_axes((upper, lower), context)
     save(fig, "drogue_altitude")
 
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -218,9 +224,7 @@ def plot_run(
     ax.plot(t, c("tension_top_N"), label="flown")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("top-link tension [N]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    _mark_stop(ax, context)
+    _finish_time_axes((ax,), context)
     save(fig, "tension")
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -235,9 +239,7 @@ def plot_run(
             a2.axhline(limit, color="r", ls=":", lw=1)
     a2.set_ylabel("true airspeed [m/s]")
     a2.set_xlabel("time [s]")
-    for ax in (a1, a2):
-        ax.grid(True, alpha=0.3)
-        _mark_stop(ax, context)
+    _finish_time_axes((a1, a2), context, legend=False)
     save(fig, "bank_airspeed")
 
     if context.tracking is not None and context.tracking.time_s.size:
@@ -277,10 +279,7 @@ def _plot_deviation(context: RunFigureContext, save) -> None:
         lower.plot(tr.time_s, tr.drogue_vertical_m, lw=0.8, label="altitude - equilibrium's")
         lower.set_ylabel("drogue - equilibrium [m]")
     lower.set_xlabel("time [s]")
-    for ax in (upper, lower):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        _mark_stop(ax, context)
+    _finish_time_axes((upper, lower), context)
     save(fig, "deviation")
 
 
