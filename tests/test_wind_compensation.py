@@ -91,8 +91,9 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
 @pytest.mark.skipif(not LONG, reason="the shipped optimisation takes minutes on a cold cache (COSIM_LONG=1)")
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 10 acceptance not met: flown in JSBSim the shipped optimised orbit stalls at t = 36 s "
-    "(the autopilot's path mode falls behind its airspeed and climb demands)",
+    reason="issue 10 acceptance not met: flown in JSBSim the shipped optimised orbit stalls at t = 36 s; "
+    "margins wide enough to fly (bank 5 deg, C_L 0.4, thrust 30 %) leave 186-196 m flown, 8-13 % below "
+    "the plain orbit's 214 m (README, the paper's light wind)",
 )
 def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
     scenario = load_scenario("wind_compensated_orbit")

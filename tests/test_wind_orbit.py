@@ -81,8 +81,8 @@ def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
 @pytest.mark.jsbsim
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 10 acceptance not met: the autopilot's path mode does not track the optimised orbit "
-    "(tow point 13-17 m rms off, climb overshoot to 6-7 m/s) and saturates or stalls within 10-80 s",
+    reason="issue 10 acceptance not met: with 2 deg of bank and 0.5 m/s of climb in hand the autopilot's "
+    "path mode overshoots (bank by about 5 deg, climb by 1.5 m/s) and stalls or saturates within 10-80 s",
 )
 def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum):
     from cosim.app.run_job import run_scenario
