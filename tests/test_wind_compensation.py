@@ -91,6 +91,13 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
     assert 441.0 < east < 1764.0 and 40.0 < north < 160.0
     assert 306.5 + 209.0 / 2 < up < 306.5 + 2 * 209.0  # 209 m above the calm equilibrium's 306.5 m
     assert result.metrics()["max_bank_deg"] == pytest.approx(45.8, abs=0.5)
+    # the tow point against the periodic path it flies: README 4.1 m RMS, 7.0 m at most
+    from cosim.app.run_job import flown_plan
+    from cosim.coupling.metrics import path_tracking
+
+    tracking = path_tracking(result.log, flown_plan(load_scenario("wind_plain_orbit"), plan)).summary()
+    assert 4.1 / 2 < tracking["tow_point"]["rms_m"] < 2 * 4.1
+    assert tracking["tow_point"]["max_m"] < 2 * 7.0
 
 
 @pytest.mark.physics
