@@ -118,7 +118,9 @@ def test_holds_the_baseline_orbit_with_the_tow_load(designed):
 
 def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed):
     """With a 25 deg limit the 35 deg orbit cannot be flown: the command stays clipped, the
-    autopilot says so, and the towplane flies the coordinated turn of 25 deg, R = V^2/(g tan 25)."""
+    autopilot says so, and the towplane flies the coordinated turn of 25 deg, R = V^2/(g tan 25).
+    (Orbit mode commands the steady bank at the limit itself; path mode keeps the roll loop's
+    overshoot allowance inside it.)"""
     limit = math.radians(25.0)
     tp = Towplane()
     force0 = baseline_tow_force(0.0)

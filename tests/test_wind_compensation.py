@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import os
 
+import numpy as np
 import pytest
 
 from cosim.app.run_job import choose_plan, run_scenario
@@ -127,18 +128,22 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
 
 @pytest.mark.physics
 @pytest.mark.jsbsim
-def test_ground_timed_plain_orbit_flown_in_jsbsim_saturates_as_the_readme_says():
-    """The paper's prescribed kinematics cannot be flown: README says the autopilot saturates.
+def test_ground_timed_plain_orbit_cannot_be_flown_within_the_limits_as_the_readme_says():
+    """The paper's prescribed kinematics cannot be flown within the towplane's limits (README).
 
     The ground-timed circle asks for 27 m/s of airspeed downwind (below the 28 m/s limit), a lift
-    coefficient over C_L,max and more thrust than the engine gives; README reports the flown run
-    (`cosim run scenarios/wind_plain_orbit.toml --set path.timing=ground`) stopping on saturation
-    at t = 41.3 s. Asserted within 2x of that time (issue 13), with the limit it hits.
+    coefficient over C_L,max and more thrust than the engine gives. README reports the flown run
+    (`cosim run scenarios/wind_plain_orbit.toml --set path.timing=ground`): the airspeed falls to
+    26.7 m/s and the tow point runs 37 m RMS (52 m at most) from its path. Asserted over three
+    revolutions: below the airspeed limit, and tens of metres off the path (within 2x, issue 13).
     """
     scenario = load_scenario("wind_plain_orbit", ["path.timing=ground"])
     plan = choose_plan(scenario)
     result, _ = run_scenario(scenario, host="jsbsim", plan=plan, duration_s=3 * plan.period_s)
-    assert result.status == "saturation", (result.status, result.message)
-    stop_s = result.log.column("t_s")[-1]
-    assert 41.3 / 2 < stop_s < 2 * 41.3
-    assert result.log.column("airspeed_m_s").min() < 30.0  # pulled towards the 28 m/s limit downwind
+    log = result.log
+    assert log.column("airspeed_m_s").min() < scenario.towplane.min_airspeed_m_s
+    t = log.column("t_s")
+    hitch = np.column_stack([log.column(f"hitch_{c}_m") for c in "xyz"])
+    planned, _, _ = plan.motion(t)
+    off = np.linalg.norm(hitch - planned, axis=1)
+    assert off.max() > 52.0 / 2

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from cosim.app.scenario import load_scenario
+from cosim.app.wind_plan import engine_limits
 from cosim.planning.limits import check_limits, limits_from_scenario
 from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.planner import MARGIN_SCALES
@@ -37,7 +38,12 @@ def optimum():
     top_p, _, _, q, v = eq.inertial_state(0.0)
     geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))
     start = ground_timed_circle(geometry, eq.period_s, phase_rad=math.atan2(top_p[1], top_p[0]))
-    limits = limits_from_scenario(scenario, max_bank_rad=math.radians(43.0), max_climb_rate_m_s=4.5)
+    # flying margins like the shipped scenario's: 2 deg of bank, 3 m/s of airspeed, 1 m/s of climb,
+    # 0.3 of C_L, 15 % of thrust at both ends of the engine's range
+    limits = engine_limits(
+        scenario, 0.15, max_bank_rad=math.radians(43.0), max_climb_rate_m_s=4.0, min_airspeed_m_s=31.0,
+        max_lift_coefficient=1.3,
+    )
     result = optimise_wind_orbit(
         scenario.cable_model(), start, limits, harmonics=4 if LONG else 2,
         steps_per_period=160 if LONG else 80, maxiter=100 if LONG else 12, start_state=(q, v),
@@ -79,11 +85,6 @@ def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
 
 @pytest.mark.physics
 @pytest.mark.jsbsim
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 10 acceptance not met: with 2 deg of bank and 0.5 m/s of climb in hand the autopilot's "
-    "path mode overshoots (bank by about 5 deg, climb by 1.5 m/s) and stalls or saturates within 10-80 s",
-)
 def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum):
     from cosim.app.run_job import run_scenario
     from cosim.app.wind_plan import PeriodicPlan, steady_start
@@ -107,7 +108,10 @@ def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum)
     drift = revolution_drift(flown.log, result.orbit.period_s)
     flown_excursion = drift["drogue_excursion_m"][-1]
     assert flown_excursion == pytest.approx(settled.excursion_m, rel=0.15)
-    assert flown.metrics()["max_bank_deg"] < math.degrees(scenario.towplane.max_bank_rad) + 0.5
+    metrics = flown.metrics()
+    assert metrics["max_bank_deg"] <= math.degrees(scenario.towplane.max_bank_rad)
+    assert metrics["min_airspeed_m_s"] >= scenario.towplane.min_airspeed_m_s
+    assert np.abs(flown.log.column("vz_m_s")).max() <= scenario.towplane.max_climb_rate_m_s
 
 
 @pytest.mark.physics

@@ -216,6 +216,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "airspeed_m_s": (in_range(0.0, 150.0, " (m/s: is this in knots or km/h?)"), 35.0),
         "orbit_radius_m": (up_to(MAX_LENGTH_M, _M), 178.25),
         "max_bank_deg": (in_range(2.0, 90.0, DEG), 45.0),
+        "bank_protection_deg": (zero_up_to(10.0, " (degrees)"), 0.0),
         "min_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 28.0),
         "max_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 60.0),
         "max_acceleration_m_s2": (up_to(100.0, " (m/s^2)"), 3.0),
@@ -295,6 +296,9 @@ class TowplaneConfig:
     max_acceleration_m_s2: float
     max_climb_rate_m_s: float
     direction: int  # +1 counter-clockwise seen from above, -1 clockwise
+    #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
+    #: overshoot past a clipped command stays inside the limit).
+    bank_protection_rad: float = 0.0
 
     @property
     def orbit_rate_rad_s(self) -> float:
@@ -537,6 +541,7 @@ def scenario_from_dict(
         max_acceleration_m_s2=float(tp["max_acceleration_m_s2"]),
         max_climb_rate_m_s=float(tp["max_climb_rate_m_s"]),
         direction=1 if tp["direction"] == "ccw" else -1,
+        bank_protection_rad=math.radians(tp["bank_protection_deg"]),
     )
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
     sim = SimulationConfig(

@@ -60,7 +60,7 @@ from cosim.planning.wind_orbit import (
 )
 
 #: Bump when the optimiser changes what it returns for the same inputs (invalidates the cache).
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 #: Samples per period of the settled start's periodic state (its forward model's record step T / N).
 SETTLE_SAMPLES_PER_PERIOD = 640
 
@@ -271,19 +271,52 @@ class ReducedThrust:
         return self.fraction * TowplaneModel().available_thrust_N(airspeed_m_s, altitude_m, density_kg_m3)
 
 
+@dataclass(frozen=True)
+class ThrustAboveIdle:
+    """Idle thrust plus a fraction of the full-throttle thrust (the ``min_thrust`` of a Limits)."""
+
+    fraction: float
+
+    def __call__(
+        self, airspeed_m_s: np.ndarray, altitude_m: np.ndarray, density_kg_m3: np.ndarray
+    ) -> np.ndarray:
+        """The least thrust [N] a path may ask for at these airspeeds, altitudes and densities."""
+        model = TowplaneModel()
+        return model.idle_thrust_N + self.fraction * model.available_thrust_N(
+            airspeed_m_s, altitude_m, density_kg_m3
+        )
+
+
+def engine_limits(scenario: Scenario, thrust_margin: float = 0.0, **changes: Any) -> Limits:
+    """The ``[towplane]`` limits with the engine's whole range: full throttle, idle and its lags.
+
+    The thrust (led by the engine's two lags, :func:`cosim.planning.limits.thrust_command`) is
+    kept `thrust_margin` of the full-throttle thrust inside both ends, full throttle and idle;
+    `changes` replace any other field.
+    """
+    return limits_from_scenario(
+        scenario,
+        available_thrust=ReducedThrust(1.0 - thrust_margin),
+        min_thrust=ThrustAboveIdle(thrust_margin),
+        thrust_lags_s=TowplaneModel().thrust_time_constants_s,
+        **changes,
+    )
+
+
 def wind_orbit_limits(scenario: Scenario) -> Limits:
     """The ``[towplane]`` limits less the path's margins (the optimiser's constraints).
 
     The margins apply to the bank, the airspeed band, the climb rate, the lift coefficient
-    (C_L,max of the towplane model) and the full-throttle thrust; dV/dt and the load factor keep
-    their bounds.
+    (C_L,max of the towplane model) and the thrust at both ends of the engine's range (full
+    throttle and idle, the thrust command leading the engine's lags: :func:`engine_limits`);
+    dV/dt and the load factor keep their bounds.
     """
     command = scenario.path
     tp = scenario.towplane
     base = limits_from_scenario(scenario)
-    return limits_from_scenario(
+    return engine_limits(
         scenario,
-        available_thrust=ReducedThrust(1.0 - command.thrust_margin),
+        command.thrust_margin,
         max_lift_coefficient=base.max_lift_coefficient - command.lift_margin,
         max_bank_rad=tp.max_bank_rad - command.bank_margin_rad,
         min_airspeed_m_s=tp.min_airspeed_m_s + command.airspeed_margin_m_s,
@@ -303,8 +336,8 @@ def _cache_file(scenario: Scenario, limits: Limits, start: FourierOrbit) -> Path
         "environment": data["environment"],
         "cable": data["cable"],
         "drogue": data["drogue"],
-        "limits": {k: v for k, v in limits.__dict__.items() if k != "available_thrust"},
-        "thrust": repr(limits.available_thrust),
+        "limits": {k: v for k, v in limits.__dict__.items() if k not in ("available_thrust", "min_thrust")},
+        "thrust": [repr(limits.available_thrust), repr(limits.min_thrust)],
         "path": table,
         "start": np.round(start.coefficients_m, 9).tolist(),
     }
@@ -454,8 +487,8 @@ def periodic_limits(scenario: Scenario, plan: PeriodicPlan) -> LimitsReport:
     p, v, a = state.orbit(state.time_s)
     model = scenario.cable_model()
     return check_limits(
-        state.time_s, p, v, a, state.tow_force_N, limits=limits_from_scenario(scenario), wind=model.wind,
-        atmosphere=model.atmosphere, gravity=model.gravity,
+        state.time_s, p, v, a, state.tow_force_N, limits=engine_limits(scenario), wind=model.wind,
+        atmosphere=model.atmosphere, gravity=model.gravity, periodic=True,
     )  # fmt: skip
 
 

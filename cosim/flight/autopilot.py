@@ -85,9 +85,17 @@ class Autopilot:
         Trimmed by the caller, with the tow force of the trim applied; the trim's controls,
         attitude, airspeed and tow force are the feed-forward's reference point.
     max_bank_rad : float
-        Hard limit of the bank command [rad].
+        The bank limit [rad]; the bank command is clipped ``bank_protection_rad`` inside it.
     min_airspeed_m_s, max_airspeed_m_s : float
         Limits of the airspeed command [m/s].
+    max_climb_rate_m_s : float
+        Limit of the vertical rate the altitude loop asks for (climb and descent) [m/s]: the
+        reference's climb rate plus the altitude error's correction is clipped to it.
+    bank_protection_rad : float
+        How far inside ``max_bank_rad`` the bank command is clipped [rad], room for the roll
+        loop's overshoot past a clipped command (flown on the optimised wind orbit, the roll runs
+        up to 1.9 deg past a command clipped at 44 deg when it ramps into the clip at 5 deg/s).
+        0: the command goes up to the limit.
     gains : Gains, optional
         Default: :func:`cosim.flight.autopilot_design.design` at the baseline design point, through
         the disk cache of :func:`cosim.flight.design_cache.design_gains`.
@@ -137,6 +145,8 @@ class Autopilot:
         min_airspeed_m_s: float = 28.0,
         max_airspeed_m_s: float = 60.0,
         *,
+        max_climb_rate_m_s: float = math.inf,
+        bank_protection_rad: float = 0.0,
         gains: Gains | None = None,
         trim_controls: Controls | None = None,
         trim_pitch_rad: float | None = None,
@@ -151,6 +161,10 @@ class Autopilot:
             raise ValueError("max_bank_rad must be in (0, pi/2)")
         if not 0.0 < min_airspeed_m_s < max_airspeed_m_s:
             raise ValueError("need 0 < min_airspeed_m_s < max_airspeed_m_s")
+        if not max_climb_rate_m_s > 0.0:
+            raise ValueError("max_climb_rate_m_s must be positive")
+        if not 0.0 <= bank_protection_rad < max_bank_rad:
+            raise ValueError("bank_protection_rad must be in [0, max_bank_rad)")
         if law not in ("compiled", "reference"):
             raise ValueError(f"law must be 'compiled' or 'reference', not {law!r}")
         self.towplane = towplane
@@ -158,6 +172,8 @@ class Autopilot:
         self.max_bank_rad = float(max_bank_rad)
         self.min_airspeed_m_s = float(min_airspeed_m_s)
         self.max_airspeed_m_s = float(max_airspeed_m_s)
+        self.max_climb_rate_m_s = float(max_climb_rate_m_s)
+        self.bank_protection_rad = float(bank_protection_rad)
         self.gains = gains if gains is not None else cached_design_gains(towplane.model, dt_s=towplane.dt_s)
         # Everything the law works on is one buffer (autopilot_law.buffer_views); these are views of it.
         self._buffer = np.zeros(_L.BUFFER_SIZE)
@@ -223,7 +239,8 @@ class Autopilot:
         """The limits and the feed-forward's reference point into the law's parameters."""
         par = self._par
         par[_L.P_MASS], par[_L.P_GRAVITY] = self._mass, self._g
-        par[_L.P_MAX_BANK] = self.max_bank_rad
+        par[_L.P_MAX_BANK] = self.max_bank_rad - self.bank_protection_rad
+        par[_L.P_MAX_CLIMB] = self.max_climb_rate_m_s
         par[_L.P_MIN_AIRSPEED], par[_L.P_MAX_AIRSPEED] = self.min_airspeed_m_s, self.max_airspeed_m_s
         par[_L.P_MAX_PITCH_OFFSET] = self.max_pitch_offset_rad
         par[_L.P_MAX_ALTITUDE_ERROR] = self.max_altitude_error_m

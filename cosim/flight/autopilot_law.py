@@ -102,9 +102,9 @@ N_GAINS = len(GAIN_NAMES)
     P_AIRSPEED0, P_ALPHA0, P_LIFT0, P_LIFT_PER_RAD, P_THRUST0, P_ROLL_BIAS, P_PITCH_BIAS, P_SIDE0,
     P_DENSITY,
     P_ORBIT_RADIUS, P_ORBIT_CX, P_ORBIT_CY, P_ORBIT_DIRECTION, P_ORBIT_ALTITUDE,
-    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED,
+    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED, P_MAX_CLIMB,
     N_PARAMS,
-) = range(32)  # fmt: skip
+) = range(33)  # fmt: skip
 
 # State: integrators, the feed-forward attitude's last values and filtered rates, the wind estimate.
 (
@@ -363,7 +363,17 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     max_e_h = par[P_MAX_ALTITUDE_ERROR]
     e_h_lim = clip(e_h, -max_e_h, max_e_h)
     e_alt = e_h_lim + g[G_ALTITUDE_INTEGRAL] * st[S_I_ALTITUDE]
-    theta_off = -(g[G_ALTITUDE] * e_alt + g[G_CLIMB] * (hvz - wz))
+    # the vertical rate asked for: the reference's, plus k_h / k_hdot per metre of altitude error,
+    # held inside the climb-rate limit (the same law as -(k_h e_alt + k_hdot (hdot - hdot_ref))
+    # while inside it)
+    climb_limited = False
+    if g[G_CLIMB] > 0.0:
+        climb_raw = wz - g[G_ALTITUDE] / g[G_CLIMB] * e_alt
+        climb_cmd = clip(climb_raw, -par[P_MAX_CLIMB], par[P_MAX_CLIMB])
+        climb_limited = climb_cmd != climb_raw
+        theta_off = -g[G_CLIMB] * (hvz - climb_cmd)
+    else:
+        theta_off = -(g[G_ALTITUDE] * e_alt + g[G_CLIMB] * (hvz - wz))
     theta_off_c = clip(theta_off, -par[P_MAX_PITCH_OFFSET], par[P_MAX_PITCH_OFFSET])
     theta_cmd = theta_ff + theta_off_c
 
@@ -380,8 +390,11 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     r_dev = r - turn_yaw_rate(turn, phi, theta)  # the yaw rate of the reference's turn
     e_phi = phi - bank_cmd
     e_roll = e_phi + g[G_ROLL_INTEGRAL] * st[S_I_ROLL]
+    # the planned roll rate's aileron only while the bank command follows the plan: a clipped
+    # command does not move, and leading it would roll the aircraft past the limit
+    bank_rate_ff = st[S_BANK_RATE_FF] if bank_cmd == bank_raw else 0.0
     ail_ff = trim_scale * par[P_AILERON0] + effectiveness * (
-        g[G_AILERON_PER_SIDE] * side + g[G_AILERON_PER_ROLL_RATE] * st[S_BANK_RATE_FF]
+        g[G_AILERON_PER_SIDE] * side + g[G_AILERON_PER_ROLL_RATE] * bank_rate_ff
     )
     ail_raw = ail_ff - (g[G_ROLL] * e_roll + g[G_ROLL_RATE] * phidot)
     ail = clip(ail_raw, -1.0, 1.0)
@@ -417,7 +430,7 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     # towards zero (time constant ALTITUDE_INTEGRAL_BLEED_S): merely freezing it could leave a
     # stale integral that cancels the saturated proportional term, and the aircraft would then
     # hold a steady sink (seen after a fast transition: 110 m lost in 250 s).
-    if theta_off_c == theta_off and ele == ele_raw and abs(e_h) < max_e_h:
+    if theta_off_c == theta_off and ele == ele_raw and not climb_limited and abs(e_h) < max_e_h:
         st[S_I_ALTITUDE] += e_h * dt
     elif abs(e_h) >= max_e_h:
         st[S_I_ALTITUDE] *= 1.0 - min(1.0, dt / ALTITUDE_INTEGRAL_BLEED_S)

@@ -39,6 +39,16 @@ horizontal wind at the towplane's altitude, rho(z) the air density.
    the Gagg-Ferrar altitude lapse (1.132 sigma - 0.132, sigma = rho/rho_0) times a constant
    propeller efficiency; the available thrust is that power over V (taken at no less than
    `TowplaneModel.min_thrust_speed_m_s`, so that it stays finite). The margin is T_avail - T.
+   The engine cannot push backwards either: at idle the towplane's propeller makes about 0 N
+   (JSBSim: -8 N at 28-45 m/s and 2500 m for every throttle below 0.18), so a path whose
+   thrust required is negative (a descent or a deceleration steeper than drag alone gives) is
+   not flyable; :attr:`Limits.min_thrust` checks T >= T_min.
+6a. **Thrust command.** The engine's thrust follows the throttle with two lags t1, t2 (the
+   manifold and the propeller's speed); to make the thrust T(t) the throttle must ask for
+   T_c = T + (t1 + t2) dT/dt + t1 t2 d2T/dt2 (what the autopilot's feed-forward commands).
+   With :attr:`Limits.thrust_lags_s` set, both thrust checks apply to T_c instead of T, so that
+   the throttle stays inside its range while it leads the lags (derivatives by central
+   differences, wrapped around for a periodic path).
 7. **Climb rate** is dz/dt = v_z (inertial; the wind is horizontal). The limit is on |v_z|
    (climb and descent).
 8. **Longitudinal acceleration** is dV/dt = e_v . (a - (dw/dz) v_z), the rate of change of the
@@ -93,6 +103,14 @@ class TowplaneModel:
         rises to about 0.8 at 60 m/s, so the constant is conservative at the higher speeds.
     min_thrust_speed_m_s : float
         The available thrust P/V is evaluated at no less than this airspeed.
+    idle_thrust_N : float
+        Thrust at idle (the least the engine makes): JSBSim's towplane makes -8 N at 28-45 m/s
+        and 2500 m for any throttle below 0.18; 0 N here.
+    thrust_time_constants_s : tuple of float
+        The thrust's two lags behind the throttle (t1, t2) [s]: JSBSim's towplane at 30 m/s and
+        2500 m with the cable's pull (``cosim.flight.design_point.thrust_response``: 0.29 and
+        2.19 s), where they are slowest in the band the wind orbits fly (0.35 / 1.68 s at 35 m/s,
+        0.41 / 1.35 s at 40 m/s); checked in ``tests/test_thrust_floor.py``.
     """
 
     mass_kg: float = 750.0
@@ -103,6 +121,8 @@ class TowplaneModel:
     sea_level_power_W: float = 134_000.0
     propeller_efficiency: float = 0.65
     min_thrust_speed_m_s: float = 15.0
+    idle_thrust_N: float = 0.0
+    thrust_time_constants_s: tuple[float, float] = (0.29, 2.19)
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "wing_area_m2", "sea_level_power_W", "propeller_efficiency"):
@@ -154,6 +174,12 @@ class Limits:
     available_thrust : callable, optional
         ``f(airspeed_m_s, altitude_m, density_kg_m3) -> thrust_N``; the towplane model's full
         throttle thrust by default. Checked as thrust required <= available.
+    min_thrust : callable, optional
+        ``f(airspeed_m_s, altitude_m, density_kg_m3) -> thrust_N``, the least thrust the path may
+        ask for (idle plus any margin); checked as thrust required >= it. None: not checked.
+    thrust_lags_s : tuple of float, optional
+        (t1, t2) [s]: when given, the thrust checks apply to the thrust command that leads the
+        engine's two lags (module docstring, step 6a) instead of the thrust required.
     """
 
     max_bank_rad: float | None = math.radians(45.0)
@@ -164,6 +190,8 @@ class Limits:
     max_climb_rate_m_s: float | None = 5.0
     max_lift_coefficient: float | None = TowplaneModel.max_lift_coefficient
     available_thrust: ThrustFunction | None = None
+    min_thrust: ThrustFunction | None = None
+    thrust_lags_s: tuple[float, float] | None = None
 
     def with_bank_deg(self, bank_deg: float) -> Limits:
         """A copy with another bank limit given in degrees."""
@@ -197,7 +225,7 @@ class FlightState:
     time_s, airspeed_m_s, bank_rad (signed, + right wing down), load_factor, lift_N,
     lift_coefficient, thrust_minus_drag_N, drag_N, thrust_required_N, power_required_W,
     thrust_available_N, climb_rate_m_s, longitudinal_acceleration_m_s2, flight_path_angle_rad,
-    altitude_m.
+    altitude_m, density_kg_m3.
     """
 
     time_s: np.ndarray
@@ -215,6 +243,7 @@ class FlightState:
     climb_rate_m_s: np.ndarray
     longitudinal_acceleration_m_s2: np.ndarray
     flight_path_angle_rad: np.ndarray
+    density_kg_m3: np.ndarray
 
 
 def flight_state(
@@ -301,6 +330,7 @@ def flight_state(
         climb_rate_m_s=v[:, 2].copy(),
         longitudinal_acceleration_m_s2=np.einsum("ij,ij->i", dv_air, e_v),
         flight_path_angle_rad=np.arcsin(np.clip(e_v[:, 2], -1.0, 1.0)),
+        density_kg_m3=np.broadcast_to(np.asarray(rho, float), t.shape).copy(),
     )
 
 
@@ -510,18 +540,21 @@ def check_limits(
     atmosphere: Atmosphere | None = None,
     aircraft: TowplaneModel | None = None,
     gravity: float = GRAVITY_M_S2,
+    periodic: bool = False,
 ) -> LimitsReport:
     """Check a towplane path against the towplane's limits.
 
     Parameters are those of :func:`flight_state`, plus `limits` (:class:`Limits` defaults when
-    omitted). Limits set to ``None`` are not checked.
+    omitted) and `periodic` (the samples are one period of a periodic path, evenly spaced: the
+    thrust command's derivatives wrap around). Limits set to ``None`` are not checked.
 
     Returns
     -------
     LimitsReport
         Checks named ``bank_deg``, ``airspeed_min_m_s``, ``airspeed_max_m_s``, ``load_factor``,
         ``lift_coefficient``, ``longitudinal_acceleration_m_s2``, ``climb_rate_m_s`` and
-        ``thrust_N`` (required against available).
+        ``thrust_N`` (required, or commanded when ``limits.thrust_lags_s`` is set, against
+        available) and ``thrust_min_N`` (the same against ``limits.min_thrust``).
     """
     limits = limits or Limits()
     state = flight_state(
@@ -558,5 +591,46 @@ def check_limits(
         limits.max_longitudinal_acceleration_m_s2,
     )
     add("climb_rate_m_s", np.abs(state.climb_rate_m_s), limits.max_climb_rate_m_s)
-    add("thrust_N", state.thrust_required_N, state.thrust_available_N)
+    thrust = state.thrust_required_N
+    if limits.thrust_lags_s is not None:
+        thrust = thrust_command(t, thrust, limits.thrust_lags_s, periodic=periodic)
+    add("thrust_N", thrust, state.thrust_available_N)
+    if limits.min_thrust is not None:
+        floor = limits.min_thrust(state.airspeed_m_s, state.altitude_m, state.density_kg_m3)
+        floor = np.asarray(floor, float)
+        add("thrust_min_N", thrust, np.broadcast_to(floor, t.shape).copy(), "min")
     return LimitsReport(state, checks)
+
+
+def thrust_command(
+    time_s: np.ndarray, thrust_N: np.ndarray, lags_s: tuple[float, float], *, periodic: bool = False
+) -> np.ndarray:
+    """The throttle's thrust command T + (t1 + t2) dT/dt + t1 t2 d2T/dt2 that makes the thrust T(t).
+
+    Parameters
+    ----------
+    time_s, thrust_N : arrays (k,)
+        Sample times (evenly spaced when `periodic`) and the thrust wanted there.
+    lags_s : (float, float)
+        The engine's two lags behind the throttle [s].
+    periodic : bool
+        The samples are one period (the last sample is one step before the first again):
+        central differences wrap around. Otherwise :func:`numpy.gradient` (one-sided at the ends).
+
+    Returns
+    -------
+    ndarray (k,)
+    """
+    t = np.asarray(time_s, float)
+    thrust = np.asarray(thrust_N, float)
+    t1, t2 = (float(x) for x in lags_s)
+    if periodic:
+        h = (t[-1] - t[0]) / (t.size - 1)
+        ahead, behind = np.roll(thrust, -1), np.roll(thrust, 1)
+        first = (ahead - behind) / (2.0 * h)
+        second = (ahead - 2.0 * thrust + behind) / h**2
+    else:
+        first = np.gradient(thrust, t)
+        second = np.gradient(first, t)
+    return thrust + (t1 + t2) * first + t1 * t2 * second
+

@@ -76,6 +76,7 @@ MARGIN_SCALES: dict[str, float] = {
     "longitudinal_acceleration_m_s2": 1.0,
     "climb_rate_m_s": 1.0,
     "thrust_N": 500.0,
+    "thrust_min_N": 500.0,
 }
 #: Scale of the cable's minimum-tension margin [N].
 TENSION_SCALE_N = 50.0
@@ -546,7 +547,8 @@ def wind_plan(
                 ev = evaluate_path(path, stage_model, t, limits, checks=names, aircraft=aircraft)
                 radial, vertical = circle_deviation(circle, ev.trajectory.drogue_m)
                 objective = float(np.mean(radial**2 + vertical**2)) + regularisation * float(x @ x)
-                margins = [ev.report.checks[c].margin / MARGIN_SCALES.get(c, 1.0) for c in names]
+                checked = [c for c in names if c in ev.report.checks]
+                margins = [ev.report.checks[c].margin / MARGIN_SCALES.get(c, 1.0) for c in checked]
                 margins.append(np.min(ev.trajectory.tensions_N, axis=1) / TENSION_SCALE_N)
                 cons = np.concatenate(margins) - safety
                 cons = np.where(np.isfinite(cons), cons, -1e6)

@@ -29,7 +29,8 @@ The optimised orbit (:func:`optimise_wind_orbit`)
       radius and altitude are free, with the vertical part weighted by ``vertical_weight``.
 
     Constraints: every check of :func:`cosim.planning.limits.check_limits` (bank, airspeed band,
-    load factor, lift coefficient, dV/dt, climb rate, thrust) at every sample, with the tow
+    load factor, lift coefficient, dV/dt, climb rate, thrust up to full throttle and down to
+    idle, led by the engine's lags when the limits give them) at every sample, with the tow
     force of the periodic state; their gradients by finite differences of the point-mass check
     with the tow force moved along its reduced Jacobian. The optimiser is SLSQP
     (:func:`scipy.optimize.minimize`) with these exact-model gradients. Free coefficients: all
@@ -489,7 +490,7 @@ def optimise_wind_orbit(
         C = c.reshape(shape)
         report = check_limits(
             t, B @ C, dB @ C, ddB @ C, force, limits=limits, wind=model.wind, atmosphere=model.atmosphere,
-            aircraft=aircraft, gravity=model.gravity,
+            aircraft=aircraft, gravity=model.gravity, periodic=True,
         )  # fmt: skip
         return limit_margins(report, names) - safety
 
@@ -748,6 +749,7 @@ def _check_names(limits: Limits) -> list[str]:
         ("longitudinal_acceleration_m_s2", limits.max_longitudinal_acceleration_m_s2),
         ("climb_rate_m_s", limits.max_climb_rate_m_s),
         ("thrust_N", 0.0),
+        ("thrust_min_N", limits.min_thrust),
     )
     for name, value in pairs:
         if value is not None:
@@ -777,7 +779,7 @@ def fine_check(
     p, v, a = orbit(t)
     report = check_limits(
         t, p, v, a, run.tow_force_N, limits=limits, wind=model.wind, atmosphere=model.atmosphere,
-        aircraft=aircraft, gravity=model.gravity,
+        aircraft=aircraft, gravity=model.gravity, periodic=True,
     )  # fmt: skip
     return report, run.drogue_m
 
