@@ -20,8 +20,10 @@ from cosim.flight.design_point import BASELINE
 def _awkward_gains(seed: float) -> autopilot_design.Gains:
     """Gains whose floats do not survive a short decimal form (1/3, 0.1 + 0.2, subnormals, ...)."""
     values = (1.0 / 3.0, 0.1 + 0.2, 5e-324, -math.pi, 1e300, 2.0**-40, seed)
-    names = [f.name for f in dataclasses.fields(autopilot_design.Gains)]
-    return autopilot_design.Gains(**{n: values[i % len(values)] * (1 + i) for i, n in enumerate(names)})
+    names = [f.name for f in dataclasses.fields(autopilot_design.Gains) if f.name != "thrust_map"]
+    gains = {n: values[i % len(values)] * (1 + i) for i, n in enumerate(names)}
+    engine_map = ((1.0 / 3.0, 0.1 + 0.2), (0.5 + 2.0**-40, 1e300 * seed))  # the engine's (throttle, thrust)
+    return autopilot_design.Gains(**gains, thrust_map=engine_map)
 
 
 @pytest.fixture

@@ -76,6 +76,15 @@ from cosim.flight.towplane import Towplane
 # ---------------------------------------------------------------------------------------------
 # The run-time autopilot
 # ---------------------------------------------------------------------------------------------
+def engine_map_knots(pairs: tuple[tuple[float, float], ...], most: int) -> list[tuple[float, float]]:
+    """At most `most` of the engine map's (throttle, thrust) pairs, its ends kept (evenly thinned)."""
+    pairs = list(pairs)
+    if len(pairs) <= most:
+        return pairs
+    keep = sorted({int(round(i)) for i in np.linspace(0, len(pairs) - 1, most)})
+    return [pairs[i] for i in keep]
+
+
 class Autopilot:
     """Tow-point autopilot of the JSBSim towplane: orbit and path modes (see the module docstring).
 
@@ -253,6 +262,10 @@ class Autopilot:
         par[_L.P_LIFT_PER_RAD], par[_L.P_THRUST0] = self._lift_per_rad, self._thrust0
         par[_L.P_ROLL_BIAS], par[_L.P_PITCH_BIAS] = self._roll_bias, self._pitch_bias
         par[_L.P_SIDE0], par[_L.P_DENSITY] = self._side0, self._rho
+        knots = engine_map_knots(self.gains.thrust_map, _L.N_MAP_MAX)
+        par[_L.P_MAP_COUNT] = len(knots)
+        par[_L.P_MAP : _L.P_MAP + 2 * len(knots)] = np.ravel(knots) if knots else []
+        par[_L.P_MAP_THRUST0] = self._law.map_thrust(par, self._thr0) if len(knots) >= 2 else math.nan
 
     # ----- what the law reports (its outputs and state) -------------------------------------------
     @property

@@ -97,6 +97,9 @@ class Gains:
         thrust's two lags behind the throttle (:func:`cosim.flight.design_point.thrust_response`):
         the design model's throttle acts through 1 / ((1 + t1 s)(1 + t2 s)), and the law's
         throttle feed-forward leads by its inverse, T + (t1 + t2) T' + t1 t2 T''.
+    thrust_map : (throttle, thrust [N]) pairs, the engine's static map at the design airspeed
+        (:class:`cosim.flight.design_point.DesignPoint`); the law turns thrust into throttle
+        through it (empty: linearly, ``thrust_per_throttle_N``).
     """
 
     roll_rad: float
@@ -133,6 +136,7 @@ class Gains:
     rudder_per_roll_rate_s: float = 0.0
     thrust_lag_s: float = 0.0
     thrust_lag_product_s2: float = 0.0
+    thrust_map: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -235,7 +239,11 @@ class DesignReport:
         lines.append("")
         lines.append("gains:")
         for k, v in asdict(self.gains).items():
-            lines.append(f"  {k:<26}{v: .5g}")
+            if k == "thrust_map":
+                knots = ", ".join(f"{a:.3f}: {b:.0f} N" for a, b in v)
+                lines.append(f"  {k:<26}{knots or '(none: linear)'}")
+            else:
+                lines.append(f"  {k:<26}{v: .5g}")
         cl = self.closed_loop_poles
         slow = cl[np.argmax(cl.real)]
         ol = self.open_loop_poles
@@ -760,6 +768,7 @@ def design_gains(
             bank_per_side_N=point.bank_per_side_N,
             thrust_lag_s=float(sum(point.thrust_time_constants_s)),
             thrust_lag_product_s2=float(np.prod(point.thrust_time_constants_s)),
+            thrust_map=tuple(point.thrust_map),
         )
     d = t.delay_frames
     ip, iq = _XN.index("p_rad_s"), _XN.index("q_rad_s")
@@ -872,8 +881,8 @@ def design_gains(
 
 
 def astuple_gains(g: Gains) -> tuple[float, ...]:
-    """The gains as a tuple of floats, in field order."""
-    return tuple(float(v) for v in asdict(g).values())
+    """The scalar gains as a tuple of floats, in field order (the engine map left out: data, not a gain)."""
+    return tuple(float(v) for name, v in asdict(g).items() if name != "thrust_map")
 
 
 _OMEGA = np.logspace(-3, 3, 4000)

@@ -103,8 +103,13 @@ N_GAINS = len(GAIN_NAMES)
     P_DENSITY,
     P_ORBIT_RADIUS, P_ORBIT_CX, P_ORBIT_CY, P_ORBIT_DIRECTION, P_ORBIT_ALTITUDE,
     P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED, P_MAX_CLIMB,
-    N_PARAMS,
-) = range(33)  # fmt: skip
+    P_MAP_COUNT, P_MAP_THRUST0, P_MAP,
+) = range(35)  # fmt: skip
+#: Most knots of the engine's static map (thrust against throttle) in the parameters: the
+#: (throttle, thrust) pairs from ``P_MAP`` on, ``P_MAP_COUNT`` of them; ``P_MAP_THRUST0`` is the
+#: map's thrust at the trim's throttle.
+N_MAP_MAX = 16
+N_PARAMS = P_MAP + 2 * N_MAP_MAX
 
 # State: integrators, the feed-forward attitude's last values and filtered rates, the wind estimate.
 (
@@ -261,6 +266,30 @@ def reference_flight(
 
 
 @_jit
+def map_throttle(par, thrust):
+    """The throttle for a thrust [N] through the engine's static map (piecewise linear, ends extended)."""
+    n = int(par[P_MAP_COUNT])
+    k = 0
+    while k < n - 2 and thrust > par[P_MAP + 2 * k + 3]:
+        k += 1
+    d0, t0 = par[P_MAP + 2 * k], par[P_MAP + 2 * k + 1]
+    d1, t1 = par[P_MAP + 2 * k + 2], par[P_MAP + 2 * k + 3]
+    return d0 + (thrust - t0) * (d1 - d0) / (t1 - t0)
+
+
+@_jit
+def map_thrust(par, throttle):
+    """The thrust [N] of a throttle on the engine's static map (the inverse of :func:`map_throttle`)."""
+    n = int(par[P_MAP_COUNT])
+    k = 0
+    while k < n - 2 and throttle > par[P_MAP + 2 * k + 2]:
+        k += 1
+    d0, t0 = par[P_MAP + 2 * k], par[P_MAP + 2 * k + 1]
+    d1, t1 = par[P_MAP + 2 * k + 2], par[P_MAP + 2 * k + 3]
+    return t0 + (throttle - d0) * (t1 - t0) / (d1 - d0)
+
+
+@_jit
 def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s, out):
     """The per-frame law: errors at the hitch, feed-forward, outer and inner loops, integrators.
 
@@ -328,7 +357,14 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     bank_side = par[P_ROLL_BIAS] + g[G_BANK_PER_SIDE] * side * lift0 / lift_ff
     bank_ff += bank_side
     theta_ff += par[P_PITCH_BIAS]
-    thr_ff = par[P_THROTTLE0] + thrust / g[G_THRUST_PER_THROTTLE]
+    # the thrust wanted, in throttle: through the engine's static map when the design measured
+    # it (far from linear: about 1300 N per unit of throttle near 0.4, 5700 N near 0.9), else
+    # linearly with the design point's slope
+    engine_map = par[P_MAP_COUNT] >= 2.0
+    if engine_map:
+        thr_ff = map_throttle(par, par[P_MAP_THRUST0] + thrust)
+    else:
+        thr_ff = par[P_THROTTLE0] + thrust / g[G_THRUST_PER_THROTTLE]
 
     # orbit mode: the feed-forward attitude's rates differenced, low-pass filtered over RATE_FILTER_S
     if not path_mode and st[S_BANK_FF_LAST] == st[S_BANK_FF_LAST] and dt > 0.0:  # not NaN: a last value
@@ -412,7 +448,11 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     rud_raw = rud_ff - (g[G_SIDESLIP] * e_beta - g[G_YAW_RATE] * r_dev) + decouple
     rud = clip(rud_raw, -1.0, 1.0)
     e_v = V - speed_cmd_c
-    thr_raw = thr_ff - g[G_SPEED] * (e_v + g[G_SPEED_INTEGRAL] * st[S_I_SPEED])
+    speed_fb = g[G_SPEED] * (e_v + g[G_SPEED_INTEGRAL] * st[S_I_SPEED])
+    if engine_map:  # the speed loop's feedback as thrust (its design slope), through the map too
+        thr_raw = map_throttle(par, par[P_MAP_THRUST0] + thrust - g[G_THRUST_PER_THROTTLE] * speed_fb)
+    else:
+        thr_raw = thr_ff - speed_fb
     thr = clip(thr_raw, 0.0, 1.0)
     saturated |= ele != ele_raw
 
@@ -465,7 +505,7 @@ def update(buf, time_s, mode):
 
 _LAW = (
     "buffer_views", "side_pull", "polar_drag", "wind_update", "orbit_reference", "reference_flight",
-    "control_law", "update",
+    "control_law", "update", "map_thrust", "map_throttle",
 )  # fmt: skip
 
 

@@ -45,7 +45,7 @@ CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
 #: Bump when the layout of an entry changes.
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
@@ -153,9 +153,16 @@ def is_cached(*args: Any, **kwargs: Any) -> bool:
 def _read(path: Path) -> Gains | None:
     try:
         data = json.loads(path.read_text())
-        return Gains(**{name: float(value) for name, value in data["gains"].items()})
+        return Gains(**{name: _gain(name, value) for name, value in data["gains"].items()})
     except (OSError, ValueError, KeyError, TypeError):
         return None  # absent, unreadable or of another layout: design afresh
+
+
+def _gain(name: str, value: Any) -> Any:
+    """A gain read back from JSON: a float, or the engine map's (throttle, thrust) pairs."""
+    if name == "thrust_map":
+        return tuple((float(a), float(b)) for a, b in value)
+    return float(value)
 
 
 def _write(path: Path, gains: Gains, arguments: dict[str, Any]) -> bool:

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from cosim.flight.controls import Controls
 from cosim.flight.frames import N_PER_LBF, enu_to_ned, local_to_body
 from cosim.flight.kinematics import coordinated_attitude, point_mass_flight
 from cosim.flight.linearization import LinearModel
@@ -105,6 +106,10 @@ class DesignPoint:
     thrust_time_constants_s : tuple of float
         The thrust's response to the throttle, two real lags (engine and propeller speed:
         :func:`thrust_response`).
+    thrust_map : tuple of (throttle, thrust [N]) pairs
+        The engine's static thrust against throttle at the design airspeed and altitude
+        (steady trims, throttle increasing): far from linear, 1300 N per unit of throttle near
+        0.4 and 5700 N near 0.9 at 30 m/s, the propeller on its governor above about 0.9.
     """
 
     operating_point: OperatingPoint
@@ -130,6 +135,7 @@ class DesignPoint:
     aileron_per_side_N: float = 0.0
     bank_per_side_N: float = 0.0
     thrust_time_constants_s: tuple[float, float] = (0.0, 0.0)
+    thrust_map: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict:
         """JSON-ready form (the report's ``trim``)."""
@@ -185,6 +191,12 @@ _EXTRA_SIDE_N = 100.0
 #: The throttle step of :func:`thrust_response` and how long its thrust is recorded [s].
 _THROTTLE_STEP = 0.02
 _THRUST_RESPONSE_S = 6.0
+#: The engine's static map (thrust against throttle at the design airspeed): trims of the CG on
+#: the design circle with these extra aft pulls [N] (the cable's pull plus them spans the engine
+#: from near idle to near full throttle); trims that do not converge (a throttle at its stop)
+#: are left out.
+_THRUST_MAP_PULLS_N = (-1000.0, -850.0, -700.0, -550.0, -400.0, -200.0, 0.0, 250.0, 500.0, 750.0,
+                       1000.0, 1200.0, 1400.0, 1600.0)  # fmt: skip
 #: Residual norm accepted of the feed-forward trims (the sensitivities are differences of trims
 #: a few per cent apart: 1e-2 of residual acceleration moves them by well under a per cent).
 _FEEDFORWARD_TRIM_TOLERANCE = 1e-2
@@ -262,6 +274,7 @@ def linearize_design_point(
     # the body's y axis: a row of the local-to-body matrix, NED to ENU by the same axis swap
     body_y = enu_to_ned(local_to_body(base.bank_rad, base.pitch_rad, base.heading_rad)[1])
     s4 = steady(R, V, _EXTRA_SIDE_N * body_y)
+    thrust_map = _static_thrust_map(tp, R, V, trim.cg_altitude_m, trim.cg_azimuth_rad, force, base.controls)
     # The last trims moved the aircraft: put the hitch back on the orbit before linearizing.
     trim = tp.initialize_tow_point_orbit(point.radius_m, turn_rate, point.altitude_m, 0.0, force)
     lags = thrust_response(tp)
@@ -297,8 +310,34 @@ def linearize_design_point(
         bank_per_side_N=((s4.roll_rad - s4.model_roll_rad) - (s0.roll_rad - s0.model_roll_rad))
         / _EXTRA_SIDE_N,
         thrust_time_constants_s=lags,
+        thrust_map=thrust_map,
     )
     return lin, design_point
+
+
+def _static_thrust_map(
+    tp: Towplane, radius_m: float, airspeed_m_s: float, altitude_m: float, azimuth_rad: float,
+    force: np.ndarray, controls: Controls,
+) -> tuple[tuple[float, float], ...]:  # fmt: skip
+    """(throttle, thrust) of steady trims on the design circle with the extra aft pulls of the map.
+
+    The hitch flies north at azimuth 0, so an aft pull is along -north. Sorted by throttle,
+    strictly increasing in both.
+    """
+    pairs = []
+    for pull in _THRUST_MAP_PULLS_N:
+        result = tp.initialize_orbit(
+            radius_m, airspeed_m_s, altitude_m, azimuth_rad, force + np.array([0.0, -pull, 0.0]),
+            initial_controls=controls,
+        )  # fmt: skip
+        if result.residual_norm <= _FEEDFORWARD_TRIM_TOLERANCE and 0.0 < result.throttle < 1.0:
+            pairs.append((float(result.throttle), float(tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF)))
+    pairs.sort()
+    increasing = [pairs[0]] if pairs else []
+    for throttle, thrust in pairs[1:]:
+        if throttle > increasing[-1][0] + 1e-6 and thrust > increasing[-1][1]:
+            increasing.append((throttle, thrust))
+    return tuple(increasing)
 
 
 def thrust_response(tp: Towplane) -> tuple[float, float]:
