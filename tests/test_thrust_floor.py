@@ -42,13 +42,19 @@ def test_thrust_command_fed_through_the_two_lags_gives_back_the_wanted_thrust():
     out = solve_ivp(
         engine, (0.0, period), [wanted(0.0), rate0], t_eval=t, rtol=1e-9, atol=1e-6, max_step=0.02
     )
-    # the second difference on 640 samples is accurate to O(h^2 T''''): a few newtons of 1500
+    # the differences over +-0.25 s are accurate to O(step^2) of the derivatives: a few newtons
     assert np.max(np.abs(out.y[0] - wanted(t))) < 5.0
     # the lead is not negligible: the command differs from the thrust by hundreds of newtons
     assert np.max(np.abs(command - wanted(t))) > 300.0
-    # one-sided ends without periodicity: the same in the interior (to the stencils' O(h^2))
+    # without periodicity: the same 0.25 s differences inside, held at the ends
     open_command = thrust_command(t, wanted(t), (t1, t2))
-    assert np.max(np.abs(open_command[5:-5] - command[5:-5])) < 0.05
+    inside = (t > 0.3) & (t < period - 0.3)
+    assert np.max(np.abs(open_command[inside] - command[inside])) < 1e-6
+    # the lead step is the autopilot's own (the command the planner checks is the one it flies)
+    from cosim.flight.autopilot_law import LEAD_STEP_S
+    from cosim.planning.limits import THRUST_COMMAND_STEP_S
+
+    assert THRUST_COMMAND_STEP_S == LEAD_STEP_S
 
 
 def test_floor_flags_a_descent_steeper_than_drag_allows():

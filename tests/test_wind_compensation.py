@@ -8,10 +8,10 @@
   angular rate (its airspeed swings by twice the wind at the towplane), the airspeed-held one
   keeps its airspeed (its period is longer than 2 pi R / V). Their drogue bobs about 230 m and
   215 m (DESIGN.md section 3: about 231 m prescribed ground-timed, about 214 m JSBSim).
-* COSIM_LONG=1: the shipped optimised orbit (wind_compensated_orbit.toml; its optimisation takes a
-  few minutes on a cold cache) flown in JSBSim cuts the plain orbit's excursion by at least 25 %
-  within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and agrees with its prescribed-motion
-  prediction within 15 %.
+* The shipped optimised orbit (wind_compensated_orbit.toml; its optimisation takes about 1.5 min
+  on a cold cache) flown in JSBSim cuts the plain orbit's excursion by at least 25 % within 45 deg
+  of bank, 28-60 m/s and 5 m/s of climb, and agrees with its prescribed-motion prediction within
+  15 % (the issue's acceptance).
 """
 
 from __future__ import annotations
@@ -103,14 +103,14 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
 
 @pytest.mark.physics
 @pytest.mark.jsbsim
-@pytest.mark.skipif(not LONG, reason="the shipped optimisation takes minutes on a cold cache (COSIM_LONG=1)")
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 10 acceptance not met: flown in JSBSim the shipped optimised orbit stalls at t = 36 s; "
-    "margins wide enough to fly (bank 5 deg, C_L 0.4, thrust 30 %) leave 186-196 m flown, 8-13 % below "
-    "the plain orbit's 214 m (README, the paper's light wind)",
-)
 def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
+    """Issue 10's acceptance, flown: the shipped optimised orbit against the airspeed-held plain orbit.
+
+    Both flown closed loop in JSBSim from their periodic states (the optimisation runs on a cold
+    cache: about 1.5 min). The optimised orbit's drogue bobs at least 25 % less than the plain
+    orbit's, within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and within 15 % of its
+    prescribed-motion prediction.
+    """
     scenario = load_scenario("wind_compensated_orbit")
     plan = choose_plan(scenario)
     result, _ = run_scenario(scenario, plan=plan)
@@ -134,8 +134,9 @@ def test_ground_timed_plain_orbit_cannot_be_flown_within_the_limits_as_the_readm
     The ground-timed circle asks for 27 m/s of airspeed downwind (below the 28 m/s limit), a lift
     coefficient over C_L,max and more thrust than the engine gives. README reports the flown run
     (`cosim run scenarios/wind_plain_orbit.toml --set path.timing=ground`): the airspeed falls to
-    26.7 m/s and the tow point runs 37 m RMS (52 m at most) from its path. Asserted over three
-    revolutions: below the airspeed limit, and tens of metres off the path (within 2x, issue 13).
+    27.5 m/s, the tow point runs 24 m RMS (45 m at most) from its path, and the autopilot saturates
+    from t = 42.0 s. Asserted over three revolutions: below the airspeed limit, and tens of metres
+    off the path (within 2x, issue 13).
     """
     scenario = load_scenario("wind_plain_orbit", ["path.timing=ground"])
     plan = choose_plan(scenario)
@@ -146,4 +147,4 @@ def test_ground_timed_plain_orbit_cannot_be_flown_within_the_limits_as_the_readm
     hitch = np.column_stack([log.column(f"hitch_{c}_m") for c in "xyz"])
     planned, _, _ = plan.motion(t)
     off = np.linalg.norm(hitch - planned, axis=1)
-    assert off.max() > 52.0 / 2
+    assert off.max() > 45.0 / 2

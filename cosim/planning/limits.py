@@ -48,7 +48,7 @@ horizontal wind at the towplane's altitude, rho(z) the air density.
    T_c = T + (t1 + t2) dT/dt + t1 t2 d2T/dt2 (what the autopilot's feed-forward commands).
    With :attr:`Limits.thrust_lags_s` set, both thrust checks apply to T_c instead of T, so that
    the throttle stays inside its range while it leads the lags (derivatives by central
-   differences, wrapped around for a periodic path).
+   differences over the autopilot's 0.25 s lead step, wrapped around for a periodic path).
 7. **Climb rate** is dz/dt = v_z (inertial; the wind is horizontal). The limit is on |v_z|
    (climb and descent).
 8. **Longitudinal acceleration** is dV/dt = e_v . (a - (dw/dz) v_z), the rate of change of the
@@ -602,20 +602,35 @@ def check_limits(
     return LimitsReport(state, checks)
 
 
+#: Half-width [s] of the central differences of the thrust command: the autopilot's own lead step
+#: (``cosim.flight.autopilot_law.LEAD_STEP_S``). The engine answers over seconds; differences over
+#: a finer grid would only amplify the cable's fast ripple in the tow force (a hundredth of a
+#: newton over 0.02 s is 10 N of second derivative).
+THRUST_COMMAND_STEP_S = 0.25
+
+
 def thrust_command(
-    time_s: np.ndarray, thrust_N: np.ndarray, lags_s: tuple[float, float], *, periodic: bool = False
+    time_s: np.ndarray,
+    thrust_N: np.ndarray,
+    lags_s: tuple[float, float],
+    *,
+    periodic: bool = False,
+    step_s: float = THRUST_COMMAND_STEP_S,
 ) -> np.ndarray:
     """The throttle's thrust command T + (t1 + t2) dT/dt + t1 t2 d2T/dt2 that makes the thrust T(t).
 
     Parameters
     ----------
     time_s, thrust_N : arrays (k,)
-        Sample times (evenly spaced when `periodic`) and the thrust wanted there.
+        Sample times (increasing; evenly spaced when `periodic`) and the thrust wanted there.
     lags_s : (float, float)
         The engine's two lags behind the throttle [s].
     periodic : bool
-        The samples are one period (the last sample is one step before the first again):
-        central differences wrap around. Otherwise :func:`numpy.gradient` (one-sided at the ends).
+        The samples are one period (the last sample is one step before the first again): the
+        differences wrap around, over the whole number of samples nearest `step_s`. Otherwise
+        the thrust is interpolated at t +- `step_s` (held at the ends).
+    step_s : float
+        Half-width of the central differences [s].
 
     Returns
     -------
@@ -626,11 +641,13 @@ def thrust_command(
     t1, t2 = (float(x) for x in lags_s)
     if periodic:
         h = (t[-1] - t[0]) / (t.size - 1)
-        ahead, behind = np.roll(thrust, -1), np.roll(thrust, 1)
-        first = (ahead - behind) / (2.0 * h)
-        second = (ahead - 2.0 * thrust + behind) / h**2
+        k = max(1, int(round(step_s / h)))
+        step = k * h
+        ahead, behind = np.roll(thrust, -k), np.roll(thrust, k)
     else:
-        first = np.gradient(thrust, t)
-        second = np.gradient(first, t)
+        step = float(step_s)
+        ahead, behind = np.interp(t + step, t, thrust), np.interp(t - step, t, thrust)
+    first = (ahead - behind) / (2.0 * step)
+    second = (ahead - 2.0 * thrust + behind) / step**2
     return thrust + (t1 + t2) * first + t1 * t2 * second
 
