@@ -446,6 +446,11 @@ class JSBSimHost:
         self.time_s += self.dt_s
         self._p, self._v = tp.hitch_state()
 
+    def frames_stepped(self, time_s: float) -> None:
+        """Frames were stepped by compiled code (:mod:`cosim.coupling.frame_kernel`) up to `time_s`."""
+        self.time_s = float(time_s)
+        self._p, self._v = self.towplane.hitch_state()
+
     def hitch_state(self) -> tuple[np.ndarray, np.ndarray, None]:
         """Hitch position and velocity (ENU); JSBSim gives no hitch acceleration here."""
         return self._p, self._v, None

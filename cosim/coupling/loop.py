@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cosim.coupling.frame_kernel import NON_FINITE, SLACK, CompiledFrames
 from cosim.coupling.hosts import Host
 from cosim.coupling.metrics import run_metrics
 from cosim.coupling.runlog import COLUMN_INDEX, TOWPLANE_SLICE, RunLog
@@ -102,6 +103,10 @@ class CoSimulation:
         Cable-shape sample interval [s].
     force_lag : {"compensate", "ignore"}
         How to treat a host's one-frame force lag (module docstring).
+    frames : {"compiled", "reference"}
+        ``"compiled"``: a JSBSim host whose autopilot flies the compiled law is stepped by one
+        compiled call per frame (:mod:`cosim.coupling.frame_kernel`); ``"reference"``: every host
+        through its Python objects (the readable path, which the tests compare with the compiled one).
     """
 
     def __init__(
@@ -112,6 +117,7 @@ class CoSimulation:
         output_dt_s: float = 0.1,
         shape_dt_s: float = 2.0,
         force_lag: str = "compensate",
+        frames: str = "compiled",
     ) -> None:
         if force_lag not in ("compensate", "ignore"):
             raise ValueError(f"force_lag must be 'compensate' or 'ignore', not {force_lag!r}")
@@ -120,7 +126,11 @@ class CoSimulation:
         self.dt_s = float(host.dt_s)
         self.output_every = max(1, int(round(output_dt_s / self.dt_s)))
         self.shape_every = max(1, int(round(shape_dt_s / self.dt_s)))
+        if frames not in ("compiled", "reference"):
+            raise ValueError(f"frames must be 'compiled' or 'reference', not {frames!r}")
         self.force_lag = force_lag
+        self.frames = frames
+        self._compiled: CompiledFrames | None = None
         self._force = np.zeros(3)
         self._force_prev = np.zeros(3)
         self._command = np.zeros(3)
@@ -178,64 +188,101 @@ class CoSimulation:
         if log is None:
             log = RunLog(cable.links, capacity=steps // self.output_every + 2)
         compensate = self.force_lag == "compensate" and getattr(host, "force_lag_steps", 0) > 0
-        observe = getattr(host, "observe_tow_force", None)  # the cable's force now (not the command)
-        force, command = self._force, self._command
-        cable_force = cable.tow_force_N  # overwritten by every cable step
-        px, py, pz = force.tolist()  # the force of the previous frame, as floats (cheaper at 120 Hz)
         out_every, shape_every = self.output_every, self.shape_every
         progress_every = max(1, int(round(1.0 / dt)))
+        compiled = self._compiled_frames(compensate)
+        if compiled is not None:
+            compiled.start(steps, out_every, self._force)
+            frame, sync = compiled.frame, compiled.sync
+        else:
+            frame, sync = self._reference_frames(compensate), None
         status, message = RunStatus.COMPLETED, ""
         self._record(log, shapes=True)
         start = time.perf_counter()
         k = 0
         for k in range(1, steps + 1):
-            host.advance()
-            p, v, a = host.hitch_state()
-            slack = cable.advance(cable.time_s, dt, p, v, a)
-            fx, fy, fz = cable_force.tolist()
-            force[0], force[1], force[2] = fx, fy, fz
-            if compensate:  # the linear extrapolation 2 F_k - F_(k-1)
-                command[0], command[1], command[2] = fx + fx - px, fy + fy - py, fz + fz - pz
-                host.set_tow_force(command)
-            else:
-                host.set_tow_force(force)
-            px, py, pz = fx, fy, fz
-            if observe is not None:
-                observe(force)
-            if slack:
-                ev = cable.slack_events[-1] if cable.slack_events else None
-                status = RunStatus.SLACK
-                message = (
-                    f"link {ev.link} went slack (tension {ev.tension_N:.3g} N) at t = {ev.time_s:.3f} s"
-                    if ev else "a link went slack"
-                )  # fmt: skip
-            elif not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
-                status, message = RunStatus.NAN, f"non-finite tow force at t = {cable.time_s:.3f} s"
+            code = frame()
+            if code:
+                if code == SLACK:
+                    ev = cable.slack_events[-1] if cable.slack_events else None
+                    status = RunStatus.SLACK
+                    message = (
+                        f"link {ev.link} went slack (tension {ev.tension_N:.3g} N) at t = {ev.time_s:.3f} s"
+                        if ev else "a link went slack"
+                    )  # fmt: skip
+                else:
+                    status, message = RunStatus.NAN, f"non-finite tow force at t = {cable.time_s:.3f} s"
             if k % out_every == 0 or status != RunStatus.COMPLETED:
+                if sync is not None:
+                    sync()
                 if status == RunStatus.COMPLETED:
                     status, message = self._checks()
                 self._record(log, shapes=k % shape_every == 0 or status != RunStatus.COMPLETED)
             if status != RunStatus.COMPLETED:
                 break
             if progress is not None and k % progress_every == 0:
+                if sync is not None:
+                    sync()
                 progress(k / steps, f"t = {cable.time_s:6.1f} s")
         wall = time.perf_counter() - start
+        if sync is not None:
+            sync()
         if progress is not None:
             progress(1.0 if status == RunStatus.COMPLETED else k / max(steps, 1), status)
         return RunResult(log, status, message, wall, k)
 
     # ------------------------------------------------------------------ internals
+    def _compiled_frames(self, compensate: bool) -> CompiledFrames | None:
+        """The compiled frames of this host and cable (:mod:`cosim.coupling.frame_kernel`), if used."""
+        if self.frames != "compiled" or not CompiledFrames.available(self.host):
+            return None
+        if self._compiled is None or self._compiled.compensate != compensate:
+            self._compiled = CompiledFrames(self.host, self.cable, self._force, compensate=compensate)
+        return self._compiled
+
+    def _reference_frames(self, compensate: bool) -> Callable[[], int]:
+        """One frame on the Python objects (the reference path): ``frame() -> 0, SLACK or NON_FINITE``."""
+        host, cable, dt = self.host, self.cable, self.dt_s
+        observe = getattr(host, "observe_tow_force", None)  # the cable's force now (not the command)
+        force, command = self._force, self._command
+        cable_force = cable.tow_force_N  # overwritten by every cable step
+        previous = force.tolist()  # the force of the previous frame, as floats (cheaper at 120 Hz)
+
+        def frame() -> int:
+            host.advance()
+            p, v, a = host.hitch_state()
+            slack = cable.advance(cable.time_s, dt, p, v, a)
+            fx, fy, fz = cable_force.tolist()
+            force[0], force[1], force[2] = fx, fy, fz
+            if compensate:  # the linear extrapolation 2 F_k - F_(k-1)
+                px, py, pz = previous
+                command[0], command[1], command[2] = fx + fx - px, fy + fy - py, fz + fz - pz
+                host.set_tow_force(command)
+            else:
+                host.set_tow_force(force)
+            previous[0], previous[1], previous[2] = fx, fy, fz
+            if observe is not None:
+                observe(force)
+            if slack:
+                return SLACK
+            if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+                return NON_FINITE
+            return 0
+
+        return frame
+
     def _checks(self) -> tuple[RunStatus, str]:
         cable, host = self.cable, self.host
         t = cable.time_s
-        if not (np.all(np.isfinite(cable.positions_m)) and np.all(np.isfinite(cable.velocities_m_s))):
+        if not cable.state_is_finite():
             return RunStatus.NAN, f"non-finite cable state at t = {t:.3f} s"
         p, _, _ = host.hitch_state()
-        if not np.all(np.isfinite(p)):
+        x, y, z = p.tolist()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             return RunStatus.NAN, f"non-finite towplane state at t = {t:.3f} s"
-        if p[2] <= 0.0:
-            return RunStatus.GROUND, f"towplane at the ground (z = {p[2]:.1f} m) at t = {t:.3f} s"
-        zd = cable.positions_m[-1, 2]
+        if z <= 0.0:
+            return RunStatus.GROUND, f"towplane at the ground (z = {z:.1f} m) at t = {t:.3f} s"
+        zd = float(cable.positions_m[-1, 2])
         if zd <= 0.0:
             return RunStatus.GROUND, f"drogue at the ground (z = {zd:.1f} m) at t = {t:.3f} s"
         found = host.check()

@@ -420,6 +420,24 @@ class Autopilot:
         a = [a0[i] + s * (a1[i] - a0[i]) for i in range(3)]
         return p, v, a
 
+    def write_path_reference(self, time_s: float) -> None:
+        """Path mode: the reference at `time_s` and ``LEAD_STEP_S`` before and after, into the buffer."""
+        t, h = float(time_s), _L.LEAD_STEP_S
+        (p, v, a), (pb, vb, ab), (pa, va, aa) = (self.path_reference(t + d) for d in (0.0, -h, h))
+        self._reference[:] = (*p, *v, *a, *pb, *vb, *ab, *pa, *va, *aa)
+
+    def compiled_law(self) -> tuple[np.ndarray, int] | None:
+        """The law's buffer and mode, for a compiled caller of :func:`cosim.flight.autopilot_law.update`.
+
+        Such a caller does what :meth:`update_values` does, in its own compiled code: the frame's
+        inputs into the buffer (:func:`cosim.flight.hitch.guidance_values`), in path mode the
+        reference first (:meth:`write_path_reference`), then the law. None while there is no
+        command or when the autopilot flies the law's plain-Python reference path.
+        """
+        if self._mode is None or self._law is not _L.COMPILED:
+            return None
+        return self._buffer, self._mode_code
+
     # ----- the control law ----------------------------------------------------------------------
     def update(self, time_s: float) -> Controls:
         """One step: read ``towplane.guidance_inputs()`` and the reference, return the controls."""
@@ -432,9 +450,7 @@ class Autopilot:
             raise RuntimeError("no command: call command_orbit() or command_path() first")
         self.towplane.guidance_inputs_into(self._inputs)
         if self._mode_code == _L.MODE_PATH:
-            t, h = float(time_s), _L.LEAD_STEP_S
-            (p, v, a), (pb, vb, ab), (pa, va, aa) = (self.path_reference(t + d) for d in (0.0, -h, h))
-            self._reference[:] = (*p, *v, *a, *pb, *vb, *ab, *pa, *va, *aa)
+            self.write_path_reference(time_s)
         self._law.update(self._buffer, float(time_s), self._mode_code)
         throttle, elevator, aileron, rudder = self._out[: _L.O_RUDDER + 1].tolist()
         return throttle, elevator, aileron, rudder

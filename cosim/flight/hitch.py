@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
-from cosim.flight.frames import M_PER_FT, M_PER_IN, ecef_to_ned_matrix, local_to_body
+from cosim.flight.frames import M_PER_FT, M_PER_IN, N_PER_LBF, ecef_to_ned_matrix, local_to_body
 
 #: JSBSim properties read once per frame, in the order :func:`hitch_kinematics` expects: the CG's
 #: position and velocity (ECEF), its geodetic latitude and longitude, the Euler angles, the body
@@ -56,6 +57,17 @@ EULER_ANGLES = slice(8, 11)
 BODY_RATES = slice(11, 14)
 EULER_ANGLES_AND_BODY_RATES = slice(8, 14)
 AIR_DATA = slice(17, 20)
+
+#: The towplane's *frame buffer* (:attr:`cosim.flight.towplane.Towplane.frame_buffer`), one float array:
+#: the frame's reads (:data:`FRAME_PROPERTIES`), the kinematics computed from them (rows CG position,
+#: CG velocity, hitch position, hitch velocity) and the frame geometry of :func:`hitch_kinematics`.
+N_READS = len(FRAME_PROPERTIES)
+FRAME_READS = slice(0, N_READS)
+FRAME_KINEMATICS = slice(N_READS, N_READS + 12)
+FRAME_GEOMETRY = slice(N_READS + 12, N_READS + 27)
+FRAME_BUFFER_SIZE = N_READS + 27
+#: Where the hitch's altitude (ENU z [m]) stands in the frame buffer.
+FRAME_HITCH_ALTITUDE = N_READS + 8
 
 
 @numba.njit(cache=True)
@@ -109,6 +121,55 @@ def hitch_kinematics(reads, frame, out):
             out[1, i] += frame[i, k] * cg_v[k]
             out[2, i] += frame[i, k] * p_ecef[k]
             out[3, i] += frame[i, k] * v_ecef[k]
+
+
+@numba.njit(cache=True)
+def frame_views(buf):
+    """The frame buffer's reads (N_READS,), kinematics (4, 3) and geometry (5, 3), as views."""
+    return (
+        buf[0:N_READS],
+        buf[N_READS : N_READS + 12].reshape((4, 3)),
+        buf[N_READS + 12 : N_READS + 27].reshape((5, 3)),
+    )
+
+
+@numba.njit(cache=True)
+def read_frame(values, buf):
+    """The frame's property values into the frame buffer, with their kinematics.
+
+    `values` is a tuple in :data:`FRAME_PROPERTIES` order; the kinematics are :func:`hitch_kinematics`'s.
+    The compiled form of ``Towplane._read_frame``.
+    """
+    reads, kin, geometry = frame_views(buf)
+    for i in range(N_READS):
+        reads[i] = values[i]
+    hitch_kinematics(reads, geometry, kin)
+
+
+def frame_reader(getters):
+    """A function that calls the 20 property getters of :data:`FRAME_PROPERTIES` and returns their values.
+
+    A tuple built in one expression (0.56 us for the 20 reads, against 0.87 us for a list comprehension
+    and 1.7 us into an array); :func:`read_frame` takes it as it is.
+    """
+    (g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10, g11, g12, g13, g14, g15, g16, g17, g18, g19) = getters
+
+    def read() -> tuple[float, ...]:
+        return (
+            g0(), g1(), g2(), g3(), g4(), g5(), g6(), g7(), g8(), g9(),
+            g10(), g11(), g12(), g13(), g14(), g15(), g16(), g17(), g18(), g19(),
+        )  # fmt: skip
+
+    return read
+
+
+@register_jitable
+def tow_force_components_lbf(east_N: float, north_N: float, up_N: float) -> tuple[float, float, float]:
+    """A tow force in ENU [N] as the NED components [lbf] of JSBSim's ``external_reactions/tow/x|y|z``.
+
+    Written with magnitude 1: JSBSim does not renormalise the direction.
+    """
+    return north_N / N_PER_LBF, east_N / N_PER_LBF, -up_N / N_PER_LBF
 
 
 #: Length of the guidance inputs (:func:`guidance_values`).

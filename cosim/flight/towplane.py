@@ -57,18 +57,23 @@ from cosim.flight.frames import (
     N_PER_LBF,
     EnuFrame,
     enu_to_ned,
-    enu_to_ned_components,
     local_to_body,
 )
 from cosim.flight.hitch import (
     AIR_DATA,
     BODY_RATES,
     EULER_ANGLES,
+    FRAME_BUFFER_SIZE,
+    FRAME_GEOMETRY,
+    FRAME_KINEMATICS,
     FRAME_PROPERTIES,
+    FRAME_READS,
     HITCH_LOCATION_PROPERTIES,
     N_GUIDANCE_INPUTS,
+    frame_reader,
     guidance_values,
     hitch_kinematics,
+    tow_force_components_lbf,
 )
 from cosim.flight.linearization import LinearModel
 from cosim.physics.atmosphere import WindField
@@ -122,6 +127,28 @@ def _changes_state(function: Callable[..., Any]) -> Callable[..., Any]:
 def default_aircraft_dir() -> Path:
     """The repository's ``aircraft/`` directory, located relative to the package."""
     return Path(__file__).resolve().parents[2] / "aircraft"
+
+
+@dataclass(frozen=True)
+class FrameIO:
+    """The towplane's per-frame JSBSim calls for a compiled coupling loop (:meth:`Towplane.frame_io`).
+
+    Attributes
+    ----------
+    run : callable
+        ``run() -> bool``: one JSBSim frame (False on failure).
+    read : callable
+        ``read() -> tuple``: the frame's :data:`~cosim.flight.hitch.FRAME_PROPERTIES` values.
+    control_setters : tuple of callable
+        Throttle, elevator, aileron, rudder commands (normalized).
+    tow_setters : tuple of callable
+        The tow force's NED components [lbf] (its magnitude is 1).
+    """
+
+    run: Callable[[], bool]
+    read: Callable[[], tuple]
+    control_setters: tuple
+    tow_setters: tuple
 
 
 @dataclass(frozen=True)
@@ -212,16 +239,17 @@ class Towplane:
         self._throttle_position = self._node("fcs/throttle-pos-norm").get_double_value
         self._control_setters = [self._node(name).set_double_value for name in _CONTROL_PROPERTIES]
         self._tow_setters = [self._node(name).set_double_value for name in _TOW_PROPERTIES]
-        # What the hitch kinematics needs besides the per-frame reads (hitch.hitch_kinematics).
-        self._frame_geometry = np.empty((5, 3))
+        # The per-frame read-out: read and computed once after every run() (Towplane.run), used by
+        # every reader of that frame; any other change of JSBSim's state (trim, linearization)
+        # marks it stale and the next reader reads afresh. The reads, their kinematics and what
+        # the hitch kinematics needs besides (hitch.hitch_kinematics) are views of one array.
+        self.frame_buffer = np.zeros(FRAME_BUFFER_SIZE)
+        self._reads = self.frame_buffer[FRAME_READS]
+        self._kin = self.frame_buffer[FRAME_KINEMATICS].reshape(4, 3)
+        self._frame_geometry = self.frame_buffer[FRAME_GEOMETRY].reshape(5, 3)
         self._frame_geometry[0:3] = self.frame.ecef_to_enu
         self._frame_geometry[3] = self.frame.origin_ecef_m
         self._frame_geometry[4] = [self._node(name).get_double_value() for name in HITCH_LOCATION_PROPERTIES]
-        # The per-frame read-out: read and computed once after every run() (Towplane.run), used by
-        # every reader of that frame; any other change of JSBSim's state (trim, linearization)
-        # marks it stale and the next reader reads afresh.
-        self._reads = np.zeros(len(FRAME_PROPERTIES))
-        self._kin = np.zeros((4, 3))
         self._guidance = np.zeros(N_GUIDANCE_INPUTS)
         self._fresh = False
         self._control_values = dataclasses.astuple(Controls())
@@ -391,14 +419,14 @@ class Towplane:
             values = force_enu_N.tolist()
         else:
             values = [float(f) for f in force_enu_N]
-        north, east, down = enu_to_ned_components(*values)
+        north, east, down = tow_force_components_lbf(*values)
         tow = self._tow_enu
         tow[0], tow[1], tow[2] = values
         magnitude, x, y, z = self._tow_setters
         magnitude(1.0)  # the direction carries the lbf components
-        x(north / N_PER_LBF)
-        y(east / N_PER_LBF)
-        z(down / N_PER_LBF)
+        x(north)
+        y(east)
+        z(down)
 
     @property
     def tow_force_enu_N(self) -> np.ndarray:
@@ -479,6 +507,37 @@ class Towplane:
             if not self.fdm.run():
                 raise RuntimeError("JSBSim run() returned False")
         self._read_frame()
+        self._fresh = True
+
+    def frame_io(self) -> FrameIO:
+        """The per-frame reads and writes for a compiled coupling loop (:class:`FrameIO`).
+
+        The caller steps JSBSim with ``FrameIO.run`` and passes ``FrameIO.read()`` to
+        :func:`cosim.flight.hitch.read_frame` with :attr:`frame_buffer`; it writes the controls (clipped,
+        as :meth:`set_control_values` does) and the tow force's lbf components
+        (:func:`cosim.flight.hitch.tow_force_components_lbf`) with the setters, then calls
+        :meth:`frames_stepped`. The constant commands (mixture, propeller, the tow force's magnitude 1)
+        are written here, once.
+        """
+        _, _, _, _, mixture, advance = self._control_setters
+        mixture(self.mixture)
+        advance(self.prop_advance)
+        self._tow_setters[0](1.0)
+        return FrameIO(
+            run=self.fdm.run,
+            read=frame_reader(self._frame_getters),
+            control_setters=tuple(self._control_setters[:4]),
+            tow_setters=tuple(self._tow_setters[1:]),
+        )
+
+    def frames_stepped(self, control_values: tuple[float, ...], tow_force_enu_N: np.ndarray) -> None:
+        """Frames were stepped through :meth:`frame_io`: keep what they wrote.
+
+        `control_values` and `tow_force_enu_N` are the controls and the tow force last written; the
+        frame buffer holds the last frame's read-out.
+        """
+        self._control_values = tuple(control_values)
+        self._tow_enu[:] = tow_force_enu_N
         self._fresh = True
 
     # ----- trim and linearization ------------------------------------------------------------

@@ -667,6 +667,17 @@ def buffer_views(buf):
     )
 
 
+@_jit
+def state_is_finite(buf):
+    """True if the node positions and velocities of the model buffer `buf` are all finite."""
+    q, v = buffer_views(buf)[:2]
+    for j in range(q.shape[0]):
+        for k in range(3):
+            if not (math.isfinite(q[j, k]) and math.isfinite(v[j, k])):
+                return False
+    return True
+
+
 @_jit_inline
 def tow_force(top, first, tension, out):
     """The cable's force on the tow point, F_tow = -tau_1 u_1, into `out` (3,).
@@ -694,6 +705,7 @@ _KERNELS = (
     "host_step",
     "buffer_views",
     "tow_force",
+    "state_is_finite",
     "fastest_rate",
 )
 

@@ -398,6 +398,31 @@ class CableModel:
             return True
         return False
 
+    def state_is_finite(self) -> bool:
+        """True if every node position and velocity is finite (one kernel call, no temporary arrays)."""
+        return bool(self._k.state_is_finite(self._buffer))
+
+    @property
+    def host_step_buffer(self) -> np.ndarray:
+        """The model's buffer, for a compiled caller of :func:`cosim.physics.cable.kernels.host_step`.
+
+        Such a caller does what :meth:`advance` does in its own compiled code and then reports the
+        steps with :meth:`host_steps_taken`.
+        """
+        return self._buffer
+
+    def host_steps_taken(self, time_s: float, min_tension_N: float) -> bool:
+        """Compiled host steps (:attr:`host_step_buffer`) brought the model to `time_s`: True if slack.
+
+        `min_tension_N` is the last step's minimum tension (negative: a link went slack, recorded
+        as :meth:`advance` records it).
+        """
+        self.time_s = float(time_s)
+        if min_tension_N < 0.0:
+            self._record_slack(self.tensions_N, min_tension_N)
+            return True
+        return False
+
     def advance_prescribed(self, dt_s: float, top_samples: np.ndarray) -> bool:
         """Advance one RK4 step of exactly `dt_s` under exactly known top motion.
 

@@ -1,0 +1,273 @@
+"""One compiled call per coupled frame: the towplane's read-out, the cable, the tow force, the autopilot.
+
+:class:`cosim.coupling.loop.CoSimulation` steps a :class:`~cosim.coupling.hosts.JSBSimHost` whose
+autopilot flies the compiled law through :class:`CompiledFrames`. A frame is then::
+
+    fdm.run()                                   # JSBSim (through FrameIO.run)
+    frame(read(), towplane, cable, autopilot, loop)   # one numba call, below
+    four control and three tow-force property writes
+
+and :func:`coupled_frame` does in compiled code what the Python objects do between two ``run()``
+(the reference path, :meth:`CoSimulation.run` on any host, which the tests compare with this one
+frame by frame): the frame's read-out and hitch kinematics (:func:`cosim.flight.hitch.read_frame`),
+the cable's host step (:func:`cosim.physics.cable.kernels.host_step`), the tow force's one-frame
+extrapolation and its lbf components, the cable's force into the autopilot's feed-forward, and
+the autopilot's law for the next frame (:func:`cosim.flight.autopilot_law.update`, after
+:func:`cosim.flight.hitch.guidance_values`). The law runs ahead, at the end of a frame, only
+when nothing can look at the autopilot before the next frame: not in a frame that stops the
+run (slack, non-finite force), not at an output sample (the loop's checks read the autopilot's
+saturation), not in the run's last frame. Then the next frame computes it first, as the reference
+path does (:meth:`CompiledFrames.frame`).
+
+The Python objects (host and cable times, hitch state, the towplane's read-out, the loop's force)
+are brought up to date at every output sample and at the end (:meth:`CompiledFrames.sync`).
+
+Everything the kernel works on lives in four float arrays owned by their objects (the towplane's
+frame buffer, the cable's and the autopilot's buffers) and the loop's (``L_*`` below); it
+allocates nothing.
+
+**numba's disk cache.** numba keys a cached function on its own file only, but this kernel
+compiles in the cable kernels, the hitch kinematics and the autopilot's law from other modules.
+So the cache of this module is dropped whenever any source of :mod:`cosim.flight`,
+:mod:`cosim.physics` or this file has changed since it was written (:func:`_drop_stale_cache`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from cosim.flight import autopilot_law
+from cosim.flight.controls import clip
+from cosim.flight.hitch import (
+    FRAME_HITCH_ALTITUDE,
+    frame_views,
+    guidance_values,
+    read_frame,
+    tow_force_components_lbf,
+)
+from cosim.physics.cable import kernels
+
+# The loop's buffer: times, settings, counters, the force (cable's now, previous frame's, written).
+(
+    L_HOST_TIME, L_CABLE_TIME, L_DT, L_COMPENSATE, L_OBSERVE, L_MODE, L_FRAME, L_STEPS, L_OUTPUT_EVERY,
+    L_MIN_TENSION, L_FORCE, _, _, L_PREVIOUS, _, _, L_COMMAND, _, _, LOOP_BUFFER_SIZE,
+) = range(20)  # fmt: skip
+
+#: Bits of :func:`coupled_frame`'s code.
+SLACK = 1
+NON_FINITE = 2
+LAW_PENDING = 4
+
+
+@numba.njit(cache=True, error_model="numpy")
+def coupled_frame(values, towplane, cable, autopilot, loop):
+    """Everything of a coupled frame after JSBSim's ``run()`` (module docstring), in one call.
+
+    Parameters
+    ----------
+    values : tuple of float
+        The frame's JSBSim properties (:data:`cosim.flight.hitch.FRAME_PROPERTIES`).
+    towplane, cable, autopilot, loop : numpy.ndarray
+        The towplane's frame buffer, the cable model's and the autopilot's buffers, the loop's
+        buffer (``L_*``).
+
+    Returns
+    -------
+    code : int
+        Bits :data:`SLACK`, :data:`NON_FINITE`, :data:`LAW_PENDING` (the law did not run ahead).
+    throttle, elevator, aileron, rudder : float
+        The next frame's controls, clipped (when the law ran ahead).
+    north, east, down : float
+        The tow force to write [lbf].
+    """
+    read_frame(values, towplane)
+    reads, kin, _ = frame_views(towplane)
+    dt = loop[L_DT]
+    loop[L_HOST_TIME] += dt
+    min_tension = kernels.host_step(cable, kin[2], kin[3], None, dt)
+    loop[L_CABLE_TIME] += dt
+    loop[L_MIN_TENSION] = min_tension
+    force = kernels.buffer_views(cable)[7]
+    fx, fy, fz = force[0], force[1], force[2]
+    px, py, pz = loop[L_PREVIOUS], loop[L_PREVIOUS + 1], loop[L_PREVIOUS + 2]
+    if loop[L_COMPENSATE] > 0.0:  # the linear extrapolation 2 F_k - F_(k-1)
+        cx, cy, cz = fx + fx - px, fy + fy - py, fz + fz - pz
+    else:
+        cx, cy, cz = fx, fy, fz
+    loop[L_FORCE], loop[L_FORCE + 1], loop[L_FORCE + 2] = fx, fy, fz
+    loop[L_PREVIOUS], loop[L_PREVIOUS + 1], loop[L_PREVIOUS + 2] = fx, fy, fz
+    loop[L_COMMAND], loop[L_COMMAND + 1], loop[L_COMMAND + 2] = cx, cy, cz
+    north, east, down = tow_force_components_lbf(cx, cy, cz)
+    g, par, st, inputs, ref, wind, tow, out = autopilot_law.buffer_views(autopilot)
+    if loop[L_OBSERVE] > 0.0:  # the cable's force now, for the feed-forward
+        tow[0], tow[1], tow[2] = fx, fy, fz
+    code = 0
+    if min_tension < 0.0:
+        code = SLACK
+    elif not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+        code = NON_FINITE
+    frame = loop[L_FRAME] + 1.0
+    loop[L_FRAME] = frame
+    if code != 0 or frame % loop[L_OUTPUT_EVERY] == 0.0 or frame >= loop[L_STEPS]:
+        return code | LAW_PENDING, 0.0, 0.0, 0.0, 0.0, north, east, down
+    guidance_values(kin, reads, inputs)
+    autopilot_law.update(autopilot, loop[L_HOST_TIME], int(loop[L_MODE]))
+    return (
+        code,
+        clip(out[0], 0.0, 1.0),
+        clip(out[1], -1.0, 1.0),
+        clip(out[2], -1.0, 1.0),
+        clip(out[3], -1.0, 1.0),
+        north,
+        east,
+        down,
+    )
+
+
+class CompiledFrames:
+    """A JSBSim host and a cable stepped by :func:`coupled_frame`, one call per frame.
+
+    Parameters
+    ----------
+    host : cosim.coupling.hosts.JSBSimHost
+        Its autopilot flies the compiled law (:meth:`cosim.flight.autopilot.Autopilot.compiled_law`).
+    cable : cosim.physics.cable.CableModel
+        Initialised, at the host's time.
+    force : numpy.ndarray (3,)
+        The loop's force array (the cable's force now), kept up to date by :meth:`sync`.
+    compensate : bool
+        Write the extrapolated force ``2 F_k - F_(k-1)`` (else ``F_k``).
+    """
+
+    def __init__(self, host, cable, force: np.ndarray, *, compensate: bool) -> None:
+        self.host, self.cable, self.force = host, cable, force
+        self.compensate = bool(compensate)
+        self.cable_buffer = cable.host_step_buffer
+        self.towplane = host.towplane
+        self.loop = np.zeros(LOOP_BUFFER_SIZE)
+        loop = self.loop
+        loop[L_DT] = host.dt_s
+        loop[L_COMPENSATE] = 1.0 if compensate else 0.0
+        loop[L_OBSERVE] = 1.0 if getattr(host.autopilot, "set_tow_force", None) is not None else 0.0
+        self.controls: tuple[float, ...] = ()
+        #: ``frame() -> int``: one coupled frame (set by :meth:`start`).
+        self.frame: Callable[[], int] | None = None
+
+    @staticmethod
+    def available(host) -> bool:
+        """True if `host` can be stepped by :class:`CompiledFrames` (JSBSim, flying the compiled law)."""
+        compiled_law = getattr(getattr(host, "autopilot", None), "compiled_law", None)
+        return hasattr(host, "towplane") and compiled_law is not None and compiled_law() is not None
+
+    def start(self, steps: int, output_every: int, previous_force: np.ndarray) -> None:
+        """Before a run of `steps` frames from the current state of host and cable: sets :attr:`frame`."""
+        loop, cable, host, towplane = self.loop, self.cable, self.host, self.towplane
+        if cable.status == "uninitialized":
+            raise RuntimeError("CableModel.step() called before init()")
+        autopilot_buffer, mode = host.autopilot.compiled_law()
+        loop[L_MODE] = mode
+        c = towplane.controls
+        self.controls = (c.throttle, c.elevator, c.aileron, c.rudder)
+        loop[L_HOST_TIME] = host.time_s
+        loop[L_CABLE_TIME] = cable.time_s
+        loop[L_FRAME] = 0.0
+        loop[L_STEPS] = steps
+        loop[L_OUTPUT_EVERY] = output_every
+        loop[L_MIN_TENSION] = 0.0
+        loop[L_PREVIOUS : L_PREVIOUS + 3] = previous_force
+        # what a frame calls, bound once (a frame's Python is a few attribute-free calls)
+        io = towplane.frame_io()
+        run, read, kernel = io.run, io.read, coupled_frame
+        set_north, set_east, set_down = io.tow_setters
+        set_throttle, set_elevator, set_aileron, set_rudder = io.control_setters
+        frame_buffer, cable_buffer = towplane.frame_buffer, self.cable_buffer
+        update, set_controls = host._update, towplane.set_control_values
+        wind, set_wind = host.wind, towplane.set_wind
+        write_reference = host.autopilot.write_path_reference if mode == autopilot_law.MODE_PATH else None
+        sync = self.sync
+        pending = True
+
+        def frame() -> int:
+            """One coupled frame: 0, or the code's SLACK or NON_FINITE bit."""
+            nonlocal pending
+            if pending:  # the law for this frame first, as the reference path computes it
+                self.controls = update(host.time_s)
+                set_controls(*self.controls)
+            if wind is not None:
+                set_wind(wind, float(frame_buffer[FRAME_HITCH_ALTITUDE]))
+            if write_reference is not None:  # for the law's run ahead, at the next frame's time
+                write_reference(loop[L_HOST_TIME] + loop[L_DT])
+            if not run():
+                raise RuntimeError("JSBSim run() returned False")
+            code, throttle, elevator, aileron, rudder, north, east, down = kernel(
+                read(), frame_buffer, cable_buffer, autopilot_buffer, loop
+            )
+            set_north(north)
+            set_east(east)
+            set_down(down)
+            if code:
+                pending = True
+                if code == LAW_PENDING:
+                    return 0
+                sync()
+                return code & (SLACK | NON_FINITE)
+            pending = False
+            set_throttle(throttle)
+            set_elevator(elevator)
+            set_aileron(aileron)
+            set_rudder(rudder)
+            self.controls = (throttle, elevator, aileron, rudder)
+            return 0
+
+        self.frame = frame
+
+    def sync(self) -> None:
+        """The Python objects brought up to date with the buffers (times, hitch, read-out, force)."""
+        loop = self.loop
+        self.cable.host_steps_taken(loop[L_CABLE_TIME], loop[L_MIN_TENSION])
+        loop[L_MIN_TENSION] = 0.0  # a slack step is recorded once
+        self.force[:] = loop[L_FORCE : L_FORCE + 3]
+        self.towplane.frames_stepped(self.controls, loop[L_COMMAND : L_COMMAND + 3])
+        self.host.frames_stepped(loop[L_HOST_TIME])
+
+
+def _sources_digest() -> str:
+    """SHA-256 of the sources this module's kernel compiles in (all of cosim.flight, cosim.physics)."""
+    package = Path(__file__).resolve().parents[1]
+    files = [Path(__file__).resolve()]
+    for part in ("flight", "physics"):
+        files += sorted((package / part).rglob("*.py"))
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(str(path.relative_to(package)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _drop_stale_cache() -> None:
+    """Drop :func:`coupled_frame`'s numba cache if a source it compiles in changed since it was cached."""
+    cache = getattr(coupled_frame, "_cache", None)
+    path = getattr(cache, "_cache_path", None)
+    if path is None:
+        return
+    stamp = Path(path) / "frame_kernel.sources.sha256"
+    digest = _sources_digest()
+    try:
+        if stamp.read_text() == digest:
+            return
+    except OSError:
+        pass
+    cache.flush()
+    try:
+        stamp.write_text(digest)
+    except OSError:
+        pass
+
+
+_drop_stale_cache()
