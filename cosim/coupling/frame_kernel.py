@@ -192,17 +192,19 @@ class CompiledFrames:
         write_reference = host.autopilot.write_path_reference if mode == autopilot_law.MODE_PATH else None
         sync = self.sync
         pending = True
+        frames = 0
 
         def frame() -> int:
             """One coupled frame: 0, or the code's SLACK or NON_FINITE bit."""
-            nonlocal pending
+            nonlocal pending, frames
+            frames += 1
             if pending:  # the law for this frame first, as the reference path computes it
                 self.controls = update(host.time_s)
                 set_controls(*self.controls)
             if wind is not None:
                 set_wind(wind, float(frame_buffer[FRAME_HITCH_ALTITUDE]))
-            if write_reference is not None:  # for the law's run ahead, at the next frame's time
-                write_reference(loop[L_HOST_TIME] + loop[L_DT])
+            if write_reference is not None and frames % output_every and frames < steps:
+                write_reference(loop[L_HOST_TIME] + loop[L_DT])  # for the law's run ahead: the next frame's
             if not run():
                 raise RuntimeError("JSBSim run() returned False")
             code, throttle, elevator, aileron, rudder, north, east, down = kernel(

@@ -9,6 +9,7 @@ import math
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 M_PER_FT = 0.3048
 N_PER_LBF = 4.4482216152605
@@ -80,6 +81,13 @@ def ecef_to_enu_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
     return np.array([[e[0], e[1], e[2]], [n[0], n[1], n[2]], [u[0], u[1], u[2]]])
 
 
+@register_jitable
+def ecef_to_ned_rows(lat_rad: float, lon_rad: float) -> tuple:
+    """:func:`ecef_to_ned_matrix` as three row 3-tuples (north, east, down axes in ECEF)."""
+    e, n, u = enu_axes_in_ecef(lat_rad, lon_rad)
+    return n, e, (-u[0], -u[1], -u[2])
+
+
 @numba.njit(cache=True)
 def ecef_to_ned_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
     """Rotation matrix taking ECEF vectors to NED at geodetic (lat, lon)."""
@@ -128,23 +136,36 @@ class EnuFrame:
         return ecef_to_geodetic(self.origin_ecef_m + self.vector_to_ecef(position_enu_m))
 
 
+@register_jitable
+def local_to_body_rows(roll_rad: float, pitch_rad: float, heading_rad: float) -> tuple:
+    """:func:`local_to_body` as three row 3-tuples (no array: the per-frame kinematics allocate nothing)."""
+    sf, cf = math.sin(roll_rad), math.cos(roll_rad)
+    st, ct = math.sin(pitch_rad), math.cos(pitch_rad)
+    sp, cp = math.sin(heading_rad), math.cos(heading_rad)
+    return (
+        (ct * cp, ct * sp, -st),
+        (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+        (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct),
+    )
+
+
 @numba.njit(cache=True)
 def local_to_body(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
     """Rotation matrix taking NED vectors to body axes for Euler angles (phi, theta, psi).
 
-    The 3-2-1 (yaw, pitch, roll) sequence; compiled, so that the hitch kinematics at the host
-    rate call this same matrix.
+    The 3-2-1 (yaw, pitch, roll) sequence (:func:`local_to_body_rows`); compiled, so that the
+    hitch kinematics at the host rate use this same matrix.
     """
-    sf, cf = math.sin(roll_rad), math.cos(roll_rad)
-    st, ct = math.sin(pitch_rad), math.cos(pitch_rad)
-    sp, cp = math.sin(heading_rad), math.cos(heading_rad)
-    return np.array(
-        [
-            [ct * cp, ct * sp, -st],
-            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
-            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
-        ]
-    )
+    a, b, c = local_to_body_rows(roll_rad, pitch_rad, heading_rad)
+    return np.array([[a[0], a[1], a[2]], [b[0], b[1], b[2]], [c[0], c[1], c[2]]])
+
+
+@register_jitable
+def air_velocity_body_components(airspeed_m_s: float, alpha_rad: float, beta_rad: float) -> tuple:
+    """:func:`air_velocity_body` as a 3-tuple (x forward, y right, z down)."""
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
+    cb, sb = math.cos(beta_rad), math.sin(beta_rad)
+    return airspeed_m_s * ca * cb, airspeed_m_s * sb, airspeed_m_s * sa * cb
 
 
 @numba.njit(cache=True)
@@ -153,9 +174,8 @@ def air_velocity_body(airspeed_m_s: float, alpha_rad: float, beta_rad: float) ->
 
     V (cos a cos b, sin b, sin a cos b): x forward, y right, z down.
     """
-    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
-    cb, sb = math.cos(beta_rad), math.sin(beta_rad)
-    return np.array([airspeed_m_s * ca * cb, airspeed_m_s * sb, airspeed_m_s * sa * cb])
+    x, y, z = air_velocity_body_components(airspeed_m_s, alpha_rad, beta_rad)
+    return np.array([x, y, z])
 
 
 @numba.njit(cache=True)
@@ -172,11 +192,11 @@ def air_velocity_enu(
     :func:`air_velocity_body` rotated by the transpose of :func:`local_to_body` (body to NED),
     then NED to ENU. Compiled and on plain floats: the autopilot calls it at every frame.
     """
-    v = air_velocity_body(airspeed_m_s, alpha_rad, beta_rad)
-    m = local_to_body(roll_rad, pitch_rad, heading_rad)
-    north = m[0, 0] * v[0] + m[1, 0] * v[1] + m[2, 0] * v[2]
-    east = m[0, 1] * v[0] + m[1, 1] * v[1] + m[2, 1] * v[2]
-    down = m[0, 2] * v[0] + m[1, 2] * v[1] + m[2, 2] * v[2]
+    v = air_velocity_body_components(airspeed_m_s, alpha_rad, beta_rad)
+    m0, m1, m2 = local_to_body_rows(roll_rad, pitch_rad, heading_rad)
+    north = m0[0] * v[0] + m1[0] * v[1] + m2[0] * v[2]
+    east = m0[1] * v[0] + m1[1] * v[1] + m2[1] * v[2]
+    down = m0[2] * v[0] + m1[2] * v[1] + m2[2] * v[2]
     return east, north, -down
 
 

@@ -14,10 +14,9 @@ every frame of the coupled loop.
 from __future__ import annotations
 
 import numba
-import numpy as np
 from numba.extending import register_jitable
 
-from cosim.flight.frames import M_PER_FT, M_PER_IN, N_PER_LBF, ecef_to_ned_matrix, local_to_body
+from cosim.flight.frames import M_PER_FT, M_PER_IN, N_PER_LBF, ecef_to_ned_rows, local_to_body_rows
 
 #: JSBSim properties read once per frame, in the order :func:`hitch_kinematics` expects: the CG's
 #: position and velocity (ECEF), its geodetic latitude and longitude, the Euler angles, the body
@@ -88,31 +87,21 @@ def hitch_kinematics(reads, frame, out):
     Notes
     -----
     Body-to-ECEF = (L2B @ ECEF2NED)^T with the frames of :func:`cosim.flight.frames.local_to_body`
-    and :func:`cosim.flight.frames.ecef_to_ned_matrix`; v_hitch = v_cg + B (omega x r_b).
+    and :func:`cosim.flight.frames.ecef_to_ned_matrix` (as tuples: nothing allocated);
+    v_hitch = v_cg + B (omega x r_b).
     """
-    ned = ecef_to_ned_matrix(reads[6], reads[7])
-    l2b = local_to_body(reads[8], reads[9], reads[10])
+    ned = ecef_to_ned_rows(reads[6], reads[7])
+    l2b = local_to_body_rows(reads[8], reads[9], reads[10])
     rx = -(frame[4, 0] - reads[14]) * M_PER_IN
     ry = (frame[4, 1] - reads[15]) * M_PER_IN
     rz = -(frame[4, 2] - reads[16]) * M_PER_IN
     wx, wy, wz = reads[11], reads[12], reads[13]
     wxr = (wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx)
     r = (rx, ry, rz)
-    cg_p = np.empty(3)
-    cg_v = np.empty(3)
-    p_ecef = np.empty(3)
-    v_ecef = np.empty(3)
-    for i in range(3):
-        cg_p[i] = reads[i] * M_PER_FT - frame[3, i]
-        cg_v[i] = reads[3 + i] * M_PER_FT
-        p_ecef[i] = cg_p[i]
-        v_ecef[i] = cg_v[i]
-        for k in range(3):
-            b2e = 0.0  # (L2B @ NED)[k, i]
-            for m in range(3):
-                b2e += l2b[k, m] * ned[m, i]
-            p_ecef[i] += b2e * r[k]
-            v_ecef[i] += b2e * wxr[k]
+    cg_p0, cg_v0, p0, v0 = _in_ecef(reads, frame, ned, l2b, r, wxr, 0)
+    cg_p1, cg_v1, p1, v1 = _in_ecef(reads, frame, ned, l2b, r, wxr, 1)
+    cg_p2, cg_v2, p2, v2 = _in_ecef(reads, frame, ned, l2b, r, wxr, 2)
+    cg_p, cg_v, p_ecef, v_ecef = (cg_p0, cg_p1, cg_p2), (cg_v0, cg_v1, cg_v2), (p0, p1, p2), (v0, v1, v2)
     for i in range(3):
         for row in range(4):
             out[row, i] = 0.0
@@ -121,6 +110,22 @@ def hitch_kinematics(reads, frame, out):
             out[1, i] += frame[i, k] * cg_v[k]
             out[2, i] += frame[i, k] * p_ecef[k]
             out[3, i] += frame[i, k] * v_ecef[k]
+
+
+@register_jitable
+def _in_ecef(reads, frame, ned, l2b, r, wxr, i):
+    """Component i of the CG's and the hitch's position and velocity (ECEF, from the ENU origin)."""
+    cg_p = reads[i] * M_PER_FT - frame[3, i]
+    cg_v = reads[3 + i] * M_PER_FT
+    p = cg_p
+    v = cg_v
+    for k in range(3):
+        b2e = 0.0  # (L2B @ NED)[k, i]
+        for m in range(3):
+            b2e += l2b[k][m] * ned[m][i]
+        p += b2e * r[k]
+        v += b2e * wxr[k]
+    return cg_p, cg_v, p, v
 
 
 @numba.njit(cache=True)
