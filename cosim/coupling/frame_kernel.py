@@ -46,6 +46,7 @@ from cosim.flight import autopilot_law
 from cosim.flight.controls import clip
 from cosim.flight.hitch import (
     FRAME_HITCH_ALTITUDE,
+    N_READS,
     frame_views,
     guidance_values,
     read_frame,
@@ -183,10 +184,13 @@ class CompiledFrames:
         loop[L_PREVIOUS : L_PREVIOUS + 3] = previous_force
         # what a frame calls, bound once (a frame's Python is a few attribute-free calls)
         io = towplane.frame_io()
-        run, read, kernel = io.run, io.read, coupled_frame
+        run, read, kernel = io.run, io.read, _entry_point()
         set_north, set_east, set_down = io.tow_setters
         set_throttle, set_elevator, set_aileron, set_rudder = io.control_setters
         frame_buffer, cable_buffer = towplane.frame_buffer, self.cable_buffer
+        for buffer in (frame_buffer, cable_buffer, autopilot_buffer, loop):  # the kernel's signature
+            if not (buffer.dtype == np.float64 and buffer.ndim == 1 and buffer.flags.c_contiguous):
+                raise TypeError("the compiled frame's buffers must be contiguous float64 vectors")
         update, set_controls = host._update, towplane.set_control_values
         wind, set_wind = host.wind, towplane.set_wind
         write_reference = host.autopilot.write_path_reference if mode == autopilot_law.MODE_PATH else None
@@ -237,6 +241,20 @@ class CompiledFrames:
         self.force[:] = loop[L_FORCE : L_FORCE + 3]
         self.towplane.frames_stepped(self.controls, loop[L_COMMAND : L_COMMAND + 3])
         self.host.frames_stepped(loop[L_HOST_TIME])
+
+
+#: The argument types of :func:`coupled_frame`: the frame's reads and four float buffers.
+_SIGNATURE = (numba.types.UniTuple(numba.types.float64, N_READS),) + (numba.types.float64[::1],) * 4
+
+
+def _entry_point() -> Callable:
+    """:func:`coupled_frame` compiled for :data:`_SIGNATURE` (or loaded from the cache), called directly.
+
+    A call of the compiled entry point skips the dispatcher's typing of the 24 arguments (about
+    0.4 us a frame); the callers pass exactly these types (checked in :meth:`CompiledFrames.start`).
+    """
+    entry = coupled_frame.compile(_SIGNATURE)
+    return entry if callable(entry) else coupled_frame
 
 
 def _sources_digest() -> str:
