@@ -55,6 +55,7 @@ def test_a_flight_on_the_reference_law_flies_the_same_controls():
     controls = []
     for law in ("compiled", "reference"):
         co, _ = build_simulation(scenario, choose_plan(scenario), host="jsbsim")
+        co.frames = "reference"  # every frame through update_values (the compiled frames: test_frame_kernel)
         autopilot = co.host.autopilot
         if law == "reference":
             autopilot._law = L.REFERENCE

@@ -82,13 +82,13 @@ def test_a_compiled_frame_calls_no_per_frame_python_method(monkeypatch):
     co = _simulation(None, "compiled")
     co.output_every = 12
     counts = {"kernel": 0}
-    kernel = frame_kernel.coupled_frame
+    kernel = frame_kernel._entry_point()
 
     def counted_kernel(*args):
         counts["kernel"] += 1
         return kernel(*args)
 
-    monkeypatch.setattr(frame_kernel, "coupled_frame", counted_kernel)
+    monkeypatch.setattr(frame_kernel, "_entry_point", lambda: counted_kernel)
     for cls, method in (
         (JSBSimHost, "advance"),
         (CableModel, "advance"),
@@ -159,3 +159,19 @@ def test_the_sources_digest_covers_the_law_and_the_cable_kernels(monkeypatch):
     frame_kernel._sources_digest()
     for module in ("autopilot_law.py", "kernels.py", "hitch.py", "frames.py", "forces.py", "frame_kernel.py"):
         assert module in read
+
+
+def test_objects_with_a_replaced_per_frame_method_are_stepped_through_their_methods():
+    """A recorder put on the host (as tests do) sees every frame: the compiled path steps aside."""
+    co = _simulation(None, "compiled")
+    frames = []
+    advance = co.host.advance
+
+    def recording():
+        frames.append(co.host.time_s)
+        advance()
+
+    co.host.advance = recording
+    result = co.run(24 * co.dt_s)
+    assert len(frames) == result.steps == 24
+    assert co._compiled is None

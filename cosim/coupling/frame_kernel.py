@@ -131,6 +131,11 @@ def coupled_frame(values, towplane, cable, autopilot, loop):
     )
 
 
+#: The per-frame methods that :func:`coupled_frame` does the work of.
+_HOST_FRAME_METHODS = {"advance", "hitch_state", "set_tow_force", "observe_tow_force"}
+_TOWPLANE_FRAME_METHODS = {"run", "set_tow_force", "set_control_values", "set_wind", "guidance_inputs_into"}
+
+
 class CompiledFrames:
     """A JSBSim host and a cable stepped by :func:`coupled_frame`, one call per frame.
 
@@ -161,10 +166,22 @@ class CompiledFrames:
         self.frame: Callable[[], int] | None = None
 
     @staticmethod
-    def available(host) -> bool:
-        """True if `host` can be stepped by :class:`CompiledFrames` (JSBSim, flying the compiled law)."""
+    def available(host, cable) -> bool:
+        """True if `host` and `cable` can be stepped by :class:`CompiledFrames`.
+
+        The host must be JSBSim's with an autopilot flying the compiled law; and no per-frame
+        method of the host, its towplane or the cable may be replaced on the object (a test's
+        recorder, say): such objects are stepped through their methods.
+        """
         compiled_law = getattr(getattr(host, "autopilot", None), "compiled_law", None)
-        return hasattr(host, "towplane") and compiled_law is not None and compiled_law() is not None
+        if not (hasattr(host, "towplane") and compiled_law is not None and compiled_law() is not None):
+            return False
+        replaced = (
+            set(vars(host)) & _HOST_FRAME_METHODS
+            or set(vars(host.towplane)) & _TOWPLANE_FRAME_METHODS
+            or "advance" in vars(cable)
+        )
+        return not replaced
 
     def start(self, steps: int, output_every: int, previous_force: np.ndarray) -> None:
         """Before a run of `steps` frames from the current state of host and cable: sets :attr:`frame`."""

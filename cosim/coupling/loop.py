@@ -234,7 +234,7 @@ class CoSimulation:
     # ------------------------------------------------------------------ internals
     def _compiled_frames(self, compensate: bool) -> CompiledFrames | None:
         """The compiled frames of this host and cable (:mod:`cosim.coupling.frame_kernel`), if used."""
-        if self.frames != "compiled" or not CompiledFrames.available(self.host):
+        if self.frames != "compiled" or not CompiledFrames.available(self.host, self.cable):
             return None
         if self._compiled is None or self._compiled.compensate != compensate:
             self._compiled = CompiledFrames(self.host, self.cable, self._force, compensate=compensate)
