@@ -8,10 +8,13 @@ repeated (``--repeats``, default 3) and reported as min / median / max:
   (same trim, same tow force) is stepped bare for as many frames (trimmed controls and the tow
   force held). coupled / bare per
   frame is computed per repeat. Targets (issue 12): <= 4, goal 3.
-- **Per-frame parts** of the coupled loop, timed on the live simulation after the runs: JSBSim's
-  ``run()``, the frame's property reads and hitch kinematics, the autopilot's update (guidance and
-  control law; also on the law's plain-Python reference path), the control and tow-force writes,
-  the cable's host step at n = 20 (``bench_cable.py``'s orbit).
+- **Per-frame parts** of the coupled loop, timed on the live simulation after the runs. The
+  compiled frame (what the coupled loop runs, :mod:`cosim.coupling.frame_kernel`): the whole
+  frame without the loop's output samples, JSBSim's ``run()``, the 20 property reads, the
+  compiled call (read-out, cable, force, law) and the seven property writes. The reference
+  path's parts (the Python objects, ``CoSimulation(frames="reference")``): the frame's reads and
+  hitch kinematics, the autopilot's update (also on the law's plain-Python reference path), the
+  control and tow-force writes, the cable's host step at n = 20 (``bench_cable.py``'s orbit).
 - **Set-up share of the default** ``cosim run`` on a warm start: the command is run once to warm
   the caches (design cache, numba's, matplotlib's), then ``--repeats`` times as a user runs it
   (a new process, ``cosim run --quiet``, default scenario); its ``summary.json`` says how long the
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -75,6 +79,34 @@ def _per_call_us(function, calls: int = 3000) -> float:
     return 1e6 * (time.perf_counter() - start) / calls
 
 
+def compiled_frame_parts(co, frames: int = 1200) -> dict[str, float]:
+    """Microseconds per frame of the compiled frame and its parts, flying on for `frames` frames."""
+    compiled = co._compiled_frames(compensate=True)
+    compiled.start(frames, frames + 1, co._force)  # no output sample in between
+    start = time.perf_counter()
+    for _ in range(frames):
+        compiled.frame()
+    whole = 1e6 * (time.perf_counter() - start) / frames
+    compiled.sync()
+    io = co.host.towplane.frame_io()
+    setter = io.control_setters[0]
+    value = co.host.towplane.controls.throttle
+
+    def writes():
+        for _ in range(7):
+            setter(value)
+
+    run, reads, written = _per_call_us(io.run), _per_call_us(io.read), _per_call_us(writes)
+    # the compiled call is what is left (calling it alone would step the cable without the towplane)
+    return {
+        "compiled_frame": whole,
+        "  jsbsim_run": run,
+        "  property_reads (20)": reads,
+        "  compiled_call": whole - run - reads - written,
+        "  property_writes (7)": written,
+    }
+
+
 def frame_parts(co) -> dict[str, float]:
     """Microseconds per call of each part of a coupled frame (on the live simulation)."""
     host = co.host
@@ -87,8 +119,9 @@ def frame_parts(co) -> dict[str, float]:
 
     controls = update()
     force = co.cable.tow_force_N.copy()
-    parts = {
-        "jsbsim_run": _per_call_us(towplane.fdm.run),
+    parts = compiled_frame_parts(co)
+    parts |= {
+        "reference path:": math.nan,
         "frame_read_and_hitch": _per_call_us(towplane._read_frame),
         "autopilot_update": _per_call_us(update),
         "control_write": _per_call_us(lambda: towplane.set_controls(controls)),
@@ -142,7 +175,7 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"bare JSBSim frame [us]    {_spread([r['bare_us'] for r in frames])}")
     print(f"coupled / bare            {_spread([r['ratio'] for r in frames])}   (target <= 4, goal 3)")
     for name, us in parts.items():
-        print(f"  {name:24s}{us:7.2f} us")
+        print(f"  {name:30s}" + ("" if math.isnan(us) else f"{us:7.2f} us"))
     print(f"cosim run, wall [s]       {_spread([r['wall_s'] for r in runs])}")
     for key in ("setup_s", "flight_s", "report_s"):
         print(f"  {key:24s}{_spread([r[key] for r in runs])}")

@@ -1,9 +1,9 @@
 """A warm start compiles no numba kernel: a second process loads every kernel from numba's disk cache.
 
 Two fresh interpreters run the per-frame work of a coupled run (the cable's host step, its
-initial state, the hitch kinematics). The first may compile; in the second, every numba
-dispatcher of the package must report cache hits only (``Dispatcher.stats``), and numba's cache
-files must be left as they were. A cost assertion, not a timing.
+initial state, the hitch kinematics, the compiled coupled frame). The first may compile; in the
+second, every numba dispatcher of the package must report cache hits only (``Dispatcher.stats``),
+and numba's cache files must be left as they were. A cost assertion, not a timing.
 """
 
 from __future__ import annotations
@@ -35,8 +35,21 @@ for k in range(3):
 reads = np.zeros(len(hitch.FRAME_PROPERTIES))
 reads[6] = 0.7
 hitch.hitch_kinematics(reads, np.zeros((5, 3)), np.zeros((4, 3)))
+# the coupled frame's kernel (the cable above, a towplane frame at rest, an autopilot buffer); the
+# loop buffer asks for no law (every frame an output sample), which is compiled in all the same
+from cosim.coupling import frame_kernel
+from cosim.flight import autopilot_law
+loop = np.zeros(frame_kernel.LOOP_BUFFER_SIZE)
+loop[frame_kernel.L_DT] = 1 / 120
+loop[frame_kernel.L_OUTPUT_EVERY] = 1
+loop[frame_kernel.L_STEPS] = 10
+values = tuple(0.7 if i == 6 else 0.0 for i in range(hitch.N_READS))
+frame_buffer = np.zeros(hitch.FRAME_BUFFER_SIZE)
+frame_kernel.coupled_frame(
+    values, frame_buffer, model.host_step_buffer, np.zeros(autopilot_law.BUFFER_SIZE), loop
+)
 stats = {}
-for module in (kernels, hitch):
+for module in (kernels, hitch, frame_kernel):
     for name, obj in vars(module).items():
         if isinstance(obj, numba.core.registry.CPUDispatcher) and obj.signatures:
             s = obj.stats
@@ -65,6 +78,7 @@ def test_second_process_loads_every_kernel_from_the_cache():
     stats = _probe()
     assert "cosim.physics.cable.kernels.host_step" in stats
     assert "cosim.flight.hitch.hitch_kinematics" in stats
+    assert "cosim.coupling.frame_kernel.coupled_frame" in stats
     compiled = {name: misses for name, (_, misses) in stats.items() if misses}
     assert not compiled, f"recompiled on a warm start: {compiled}"
     assert all(hits > 0 for hits, _ in stats.values())

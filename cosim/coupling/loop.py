@@ -22,8 +22,13 @@ force), ``"ground"`` (the towplane or the drogue below the ground), ``"stall"`` 
 ``"saturation"`` (reported by the host: see :meth:`Host.check`). Otherwise ``"completed"``.
 Everything logged until the stop is kept, and the stopping sample is always logged.
 
-The hot path allocates nothing per step beyond what :meth:`CableModel.step` does; the log is
-written at the output rate, the cable shape at the shape rate, the host checks at the output
+**Two paths, the same numbers.** On a JSBSim host whose autopilot flies the compiled law, each
+frame is JSBSim's ``run()``, one compiled call (:mod:`cosim.coupling.frame_kernel`: the frame's
+read-out, the cable step, the force above, the autopilot's law for the next frame) and seven
+property writes; the Python objects are brought up to date at every output sample. Every other
+host, and ``frames="reference"``, steps the objects above through their methods, the readable
+path that ``tests/test_frame_kernel.py`` compares the compiled one with, frame by frame. The log
+is written at the output rate, the cable shape at the shape rate, the host checks at the output
 rate.
 """
 
