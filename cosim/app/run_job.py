@@ -91,6 +91,7 @@ from cosim.flight.towplane import Towplane
 from cosim.flight.trim import PRIMING_FRAMES
 from cosim.physics import equilibrium as eq
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
+from cosim.physics.equilibrium.orbit import SCAN_POINTS_LUMPED
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.limits import limits_from_scenario
 from cosim.planning.orbit_limits import orbit_limits
@@ -808,7 +809,11 @@ def flown_orbit_equilibrium(scenario: Scenario, log, metrics: dict, plan: OrbitP
 
     The orbit flown is the circle fitted to the tow point over the metrics' window, at the tow
     point's mean speed and altitude there (calm air only: in wind there is no such equilibrium).
-    Of that orbit's equilibria the one nearest the planned drogue radius is reported.
+    Of that orbit's equilibria the one nearest the planned drogue radius r_p is reported. An
+    equilibrium beyond 2 r_p is farther from r_p than any in [0, 2 r_p], so the orbit's scan
+    (:func:`cosim.physics.equilibrium.solve_orbit`) covers that range first, on the whole scan's
+    grid (the same brackets there), and the whole range only if it finds none: 10 scan points
+    instead of 800 for the default run (0.8 s of its report).
     """
     if not scenario.environment.wind.is_calm or not metrics.get("revolutions"):
         return {}
@@ -818,7 +823,15 @@ def flown_orbit_equilibrium(scenario: Scenario, log, metrics: dict, plan: OrbitP
     speed = float(np.mean(np.hypot(log.column("hitch_vx_m_s")[mask], log.column("hitch_vy_m_s")[mask])))
     altitude = float(np.mean(log.column("hitch_z_m")[mask]))
     radius = float(metrics["towplane_radius_m"])
-    solutions = eq.solve_orbit(calm_cable_model(scenario), speed, radius, altitude, kind="lumped")
+    model = calm_cable_model(scenario)
+    planned = plan.equilibrium.drogue_radius_m
+    spacing = (radius + model.cable.length_m) / SCAN_POINTS_LUMPED  # the whole scan's grid
+    near = min(SCAN_POINTS_LUMPED, math.ceil(2.0 * planned / spacing) + 1)
+    solutions = eq.solve_orbit(
+        model, speed, radius, altitude, kind="lumped", scan_points=near, max_drogue_radius_m=near * spacing
+    )
+    if not solutions and near < SCAN_POINTS_LUMPED:
+        solutions = eq.solve_orbit(model, speed, radius, altitude, kind="lumped")
     if not solutions:
         return {"radius_m": radius, "speed_m_s": speed, "altitude_m": altitude}
     nearest = min(solutions, key=lambda e: abs(e.drogue_radius_m - plan.equilibrium.drogue_radius_m))
