@@ -160,7 +160,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.write(to_json(result.payload) + "\n")
     elif result.text:
         sys.stdout.write(result.text + "\n")
+    if argv is None and args.command == "run":
+        _exit_now(result.exit_code)
     return result.exit_code
+
+
+def _exit_now(code: int) -> None:
+    """End the ``cosim run`` process without the interpreter's teardown.
+
+    Everything is written and closed by then (time series, summary, figures); the teardown would
+    only finalise the modules (numba's compiler, matplotlib, scipy, JSBSim), 0.6-0.8 s of a 4-5 s
+    warm run on the project's machine.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -1,6 +1,8 @@
 """Matplotlib figures: cable shapes, paths, time histories.
 
-Figures are written to files with the non-interactive Agg backend.
+Figures are written to files with the non-interactive Agg backend. matplotlib is imported when
+the first figure is drawn (:data:`plt`), not when a job module is imported: its 0.3-0.5 s belong
+to the report, and the set-up of ``cosim run`` before the flight does not wait for them.
 """
 
 from __future__ import annotations
@@ -10,13 +12,29 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from cosim.errors import InputError
 
-from cosim.errors import InputError  # noqa: E402
+
+class _Pyplot:
+    """``matplotlib.pyplot`` with the Agg backend, imported at the first attribute asked for."""
+
+    _module = None
+
+    def __getattr__(self, name: str) -> Any:
+        if _Pyplot._module is None:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot
+
+            _Pyplot._module = matplotlib.pyplot
+        return getattr(_Pyplot._module, name)
+
+
+#: ``matplotlib.pyplot`` (Agg), imported when first used.
+plt = _Pyplot()
 
 
 def save_figure(fig, path: Path, dpi: int = 110) -> Path:
