@@ -102,7 +102,8 @@ S_SWEEP_C = 5  # the Thomas sweep
 S_SWEEP_D = 6
 S_TENSION = 7  # the stage's tensions
 S_UNIT_RESPONSE = 8  # the tension system's solution for a unit right-hand side in row 1
-N_WORK_SCALARS = 9
+S_INVERSE_MASS = 9  # 1 / m_j, once per evaluation (the same quotient every loop below used to form)
+N_WORK_SCALARS = 10
 
 # Counters and flags of the model buffer (see buffer_views).
 C_RATE = 0  # the cable's fastest rate after the last step [1/s] (chooses the next sub-step count)
@@ -206,7 +207,8 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
     Solves the tridiagonal system from the twice-differentiated constraints
     |q_{j-1} - q_j|^2 = l^2, with Baumgarte stabilisation, in O(n) (Thomas algorithm).
     Fills `acc` (n, 3) and `tau` (n,); uses rows ``W_FORCE``, ``W_TANGENT`` of `work_v` and
-    ``S_LENGTH`` .. ``S_SWEEP_D`` of `work_s`. Returns (minimum raw tension [N], drag rate [1/s]).
+    ``S_LENGTH`` .. ``S_SWEEP_D`` and ``S_INVERSE_MASS`` of `work_s`. Returns (minimum raw tension
+    [N], drag rate [1/s]).
     A negative raw tension means a slack link; with ``par[P_ALLOW_SLACK]`` set, such links
     are re-solved with zero tension (active set) instead.
     """
@@ -221,6 +223,9 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
     drag_rate = node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen)
     l = par[P_LINK_LENGTH]
     w = par[P_BAUMGARTE_OMEGA]
+    inverse_mass = work_s[S_INVERSE_MASS]
+    for j in range(n):
+        inverse_mass[j] = 1.0 / masses[j]
     for j in range(n):
         # d_j = q_{j-1} - q_j and its rate
         ddx, ddy, ddz = link_vector(v, v0, j)
@@ -231,7 +236,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
         e = 0.5 * (dl * dl - l * l)
         edot = dx * ddx + dy * ddy + dz * ddz
         r = -(ddx * ddx + ddy * ddy + ddz * ddz) - 2.0 * w * edot - w * w * e
-        inv_m = 1.0 / masses[j]
+        inv_m = inverse_mass[j]
         # - d_j . a_j contribution from the external force on node j
         r += (dx * f[j, 0] + dy * f[j, 1] + dz * f[j, 2]) * inv_m
         if j == 0:
@@ -239,7 +244,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
             diag[j] = -dl * inv_m
             lower[j] = 0.0
         else:
-            inv_mp = 1.0 / masses[j - 1]
+            inv_mp = inverse_mass[j - 1]
             r -= (dx * f[j - 1, 0] + dy * f[j - 1, 1] + dz * f[j - 1, 2]) * inv_mp
             diag[j] = -dl * (inv_mp + inv_m)
             lower[j] = (dx * u[j - 1, 0] + dy * u[j - 1, 1] + dz * u[j - 1, 2]) * inv_mp
@@ -272,7 +277,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
             if tau[j] < 0.0:
                 tau[j] = 0.0
     for j in range(n):
-        inv_m = 1.0 / masses[j]
+        inv_m = inverse_mass[j]
         for k in range(3):
             below = tau[j + 1] * u[j + 1, k] if j < n - 1 else 0.0
             acc[j, k] = (f[j, k] + tau[j] * u[j, k] - below) * inv_m
@@ -445,8 +450,9 @@ def _start_from_end(q, v, a0, a_end, masses, par, work_v, work_s):
     if par[P_ALLOW_SLACK] > 0.0 and low < 0.0:
         return np.nan
     acc = work_v[W_ACCELERATION]
+    inverse_mass = work_s[S_INVERSE_MASS]  # the end state's evaluation left them
     for j in range(n):
-        inv_m = 1.0 / masses[j]
+        inv_m = inverse_mass[j]
         for k in range(3):
             below = tau[j + 1] * u[j + 1, k] if j < n - 1 else 0.0
             acc[j, k] = (f[j, k] + tau[j] * u[j, k] - below) * inv_m
