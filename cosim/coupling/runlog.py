@@ -193,9 +193,12 @@ class RunRecord:
 
     def write_rows(self, rows: np.ndarray) -> None:
         """Append finished rows (buffered; flushed at least every :data:`FLUSH_INTERVAL_S`)."""
-        for row in rows:
-            self._writer.writerow(_csv_cells(row))
+        # One write of the formatted rows, counted before it: a Ctrl-C is raised between bytecodes,
+        # so it cannot leave rows written but not counted (which the closing flush would write again).
+        end = self._writer.dialect.lineterminator
+        text = "".join(",".join(_csv_cells(row)) + end for row in rows)
         self.rows_written += len(rows)
+        self._series.write(text)
         if time.monotonic() - self._last_flush >= FLUSH_INTERVAL_S:
             self.flush()
 
