@@ -23,8 +23,13 @@ The Python objects (host and cable times, hitch state, the towplane's read-out, 
 are brought up to date at every output sample and at the end (:meth:`CompiledFrames.sync`).
 
 Everything the kernel works on lives in four float arrays owned by their objects (the towplane's
-frame buffer, the cable's and the autopilot's buffers) and the loop's (``L_*`` below); it
-allocates nothing.
+frame buffer, the cable's and the autopilot's buffers) and the loop's (``L_*`` below); the only
+array it makes is the law's rotation matrix for the tow force's side pull. It is called through
+its compiled entry point (:func:`_entry_point`: no dispatcher typing of its 24 arguments). In path
+mode the reference for the law's run ahead is written from Python before the call
+(:meth:`cosim.flight.autopilot.Autopilot.write_path_reference`). A host, towplane or cable whose
+per-frame methods are replaced on the object (a test's recorder) is stepped through its methods
+instead (:meth:`CompiledFrames.available`).
 
 **numba's disk cache.** numba keys a cached function on its own file only, but this kernel
 compiles in the cable kernels, the hitch kinematics and the autopilot's law from other modules.
