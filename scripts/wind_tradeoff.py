@@ -3,9 +3,10 @@
 For the paper's light wind (scenarios/wind_compensated_orbit.toml) scaled by 0.25, 0.5 and 1,
 the optimised wind orbit (cosim.planning.wind_orbit.optimise_wind_orbit, prescribed motion,
 periodic state) is computed against the bank limit (35-60 deg, climb rate 5 m/s) and against the
-climb-rate limit (2-10 m/s, bank 45 deg); airspeed 28-60 m/s, dV/dt 3 m/s^2, and the thrust
-between idle and full throttle, led by the engine's lags (cosim.app.wind_plan.engine_limits); no
-flying margins. Each sweep starts at 45 deg / 5 m/s from the plain ground-timed
+climb-rate limit (2-10 m/s, bank 45 deg); airspeed 28-60 m/s, dV/dt 3 m/s^2 and the thrust up to
+full throttle; no flying margins. (The engine's idle floor and its lags, which the wind orbits'
+flying limits add (cosim.app.wind_plan.engine_limits), are not in this trade-off: its excursions
+are what the bank and climb limits alone allow, a lower bound.) Each sweep starts at 45 deg / 5 m/s from the plain ground-timed
 orbit and continues outwards, each case warm-started from its neighbour. Every optimum is
 checked on a fine grid (1600 samples per period).
 
@@ -26,8 +27,9 @@ import time
 from pathlib import Path
 
 from cosim.app.scenario import load_scenario
-from cosim.app.wind_plan import engine_limits, nominal_start
+from cosim.app.wind_plan import nominal_start
 from cosim.app.wind_plots import plot_tradeoff
+from cosim.planning.limits import limits_from_scenario
 from cosim.planning.periodic_state import FourierOrbit, periodic_steady_state
 from cosim.planning.wind_orbit import circle_deviation, optimise_wind_orbit
 
@@ -89,7 +91,7 @@ def case(scenario, model, start_state, warm, sweep, scale, bank, climb, args, ca
     """One optimisation (or its saved result): the CSV row and the optimum's periodic state (next start)."""
     name = f"{sweep}_{scale:g}x_bank{bank:g}_climb{climb:g}_K{args.harmonics}.json"
     file = cases_dir / name
-    limits = engine_limits(scenario, 0.0, max_bank_rad=math.radians(bank), max_climb_rate_m_s=climb)
+    limits = limits_from_scenario(scenario, max_bank_rad=math.radians(bank), max_climb_rate_m_s=climb)
     if file.exists():  # a finished case: its row, and its path as the next warm start
         saved = json.loads(file.read_text())
         orbit = FourierOrbit.from_dict(saved["orbit"])
