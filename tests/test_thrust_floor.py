@@ -46,7 +46,7 @@ def test_thrust_command_fed_through_the_two_lags_gives_back_the_wanted_thrust():
     assert np.max(np.abs(out.y[0] - wanted(t))) < 5.0
     # the lead is not negligible: the command differs from the thrust by hundreds of newtons
     assert np.max(np.abs(command - wanted(t))) > 300.0
-    # without periodicity: the same 0.25 s differences inside, held at the ends
+    # without periodicity: the same 0.25 s differences inside (near the ends those 0.25 s inside)
     open_command = thrust_command(t, wanted(t), (t1, t2))
     inside = (t > 0.3) & (t < period - 0.3)
     assert np.max(np.abs(open_command[inside] - command[inside])) < 1e-6

@@ -628,7 +628,8 @@ def thrust_command(
     periodic : bool
         The samples are one period (the last sample is one step before the first again): the
         differences wrap around, over the whole number of samples nearest `step_s`. Otherwise
-        the thrust is interpolated at t +- `step_s` (held at the ends).
+        the thrust is interpolated at t +- `step_s`, and within `step_s` of either end the
+        derivatives are those of the point `step_s` inside.
     step_s : float
         Half-width of the central differences [s].
 
@@ -644,10 +645,15 @@ def thrust_command(
         k = max(1, int(round(step_s / h)))
         step = k * h
         ahead, behind = np.roll(thrust, -k), np.roll(thrust, k)
+        middle = thrust
     else:
-        step = float(step_s)
-        ahead, behind = np.interp(t + step, t, thrust), np.interp(t - step, t, thrust)
+        step = min(float(step_s), 0.5 * (t[-1] - t[0]))
+        if not step > 0.0:
+            return thrust.copy()
+        centre = np.clip(t, t[0] + step, t[-1] - step)
+        ahead, behind = np.interp(centre + step, t, thrust), np.interp(centre - step, t, thrust)
+        middle = np.interp(centre, t, thrust)
     first = (ahead - behind) / (2.0 * step)
-    second = (ahead - 2.0 * thrust + behind) / step**2
+    second = (ahead - 2.0 * middle + behind) / step**2
     return thrust + (t1 + t2) * first + t1 * t2 * second
 
