@@ -6,9 +6,9 @@ periodic state) is computed against the bank limit (35-60 deg, climb rate 5 m/s)
 climb-rate limit (2-10 m/s, bank 45 deg); airspeed 28-60 m/s, dV/dt 3 m/s^2 and the thrust up to
 full throttle; no flying margins. (The engine's idle floor and its lags, which the wind orbits'
 flying limits add (cosim.app.wind_plan.engine_limits), are not in this trade-off: its excursions
-are what the bank and climb limits alone allow, a lower bound.) Each sweep starts at 45 deg / 5 m/s from the plain ground-timed
-orbit and continues outwards, each case warm-started from its neighbour. Every optimum is
-checked on a fine grid (1600 samples per period).
+are what the bank and climb limits alone allow, a lower bound.) Each sweep starts at 45 deg / 5 m/s
+from the plain ground-timed orbit and continues outwards, each case warm-started from its
+neighbour. Every optimum is checked on a fine grid (1600 samples per period).
 
     python scripts/wind_tradeoff.py -o docs/wind      # about 1-2 h of CPU on this machine
 
