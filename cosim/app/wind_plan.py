@@ -259,32 +259,23 @@ def plain_plan(
 
 # --------------------------------------------------------------------------- the optimised orbit
 @dataclass(frozen=True)
-class ReducedThrust:
-    """A fraction of the towplane model's full-throttle thrust (the ``available_thrust`` of a Limits)."""
+class EngineThrust:
+    """A fraction of the towplane model's full-throttle thrust, over its idle thrust when `above_idle`.
+
+    The ``available_thrust`` (``EngineThrust(1 - margin)``) and ``min_thrust``
+    (``EngineThrust(margin, above_idle=True)``) of a :class:`~cosim.planning.limits.Limits`.
+    """
 
     fraction: float
+    above_idle: bool = False
 
     def __call__(
         self, airspeed_m_s: np.ndarray, altitude_m: np.ndarray, density_kg_m3: np.ndarray
     ) -> np.ndarray:
-        """Thrust available [N] at these airspeeds, altitudes and densities."""
-        return self.fraction * TowplaneModel().available_thrust_N(airspeed_m_s, altitude_m, density_kg_m3)
-
-
-@dataclass(frozen=True)
-class ThrustAboveIdle:
-    """Idle thrust plus a fraction of the full-throttle thrust (the ``min_thrust`` of a Limits)."""
-
-    fraction: float
-
-    def __call__(
-        self, airspeed_m_s: np.ndarray, altitude_m: np.ndarray, density_kg_m3: np.ndarray
-    ) -> np.ndarray:
-        """The least thrust [N] a path may ask for at these airspeeds, altitudes and densities."""
+        """The thrust [N] at these airspeeds, altitudes and densities."""
         model = TowplaneModel()
-        return model.idle_thrust_N + self.fraction * model.available_thrust_N(
-            airspeed_m_s, altitude_m, density_kg_m3
-        )
+        idle = model.idle_thrust_N if self.above_idle else 0.0
+        return idle + self.fraction * model.available_thrust_N(airspeed_m_s, altitude_m, density_kg_m3)
 
 
 def engine_limits(scenario: Scenario, thrust_margin: float = 0.0, **changes: Any) -> Limits:
@@ -296,8 +287,8 @@ def engine_limits(scenario: Scenario, thrust_margin: float = 0.0, **changes: Any
     """
     return limits_from_scenario(
         scenario,
-        available_thrust=ReducedThrust(1.0 - thrust_margin),
-        min_thrust=ThrustAboveIdle(thrust_margin),
+        available_thrust=EngineThrust(1.0 - thrust_margin),
+        min_thrust=EngineThrust(thrust_margin, above_idle=True),
         thrust_lags_s=TowplaneModel().thrust_time_constants_s,
         **changes,
     )

@@ -265,7 +265,10 @@ class Autopilot:
         knots = engine_map_knots(self.gains.thrust_map, _L.N_MAP_MAX)
         par[_L.P_MAP_COUNT] = len(knots)
         par[_L.P_MAP : _L.P_MAP + 2 * len(knots)] = np.ravel(knots) if knots else []
-        par[_L.P_MAP_THRUST0] = self._law.map_thrust(par, self._thr0) if len(knots) >= 2 else math.nan
+        if len(knots) >= 2:
+            par[_L.P_MAP_THRUST0] = self._law.engine_map(par, self._thr0, _L.GIVEN_THROTTLE)
+        else:
+            par[_L.P_MAP_THRUST0] = math.nan
 
     # ----- what the law reports (its outputs and state) -------------------------------------------
     @property

@@ -265,28 +265,26 @@ def reference_flight(
     return (turn, vax, vay, vaz, acx, acy, mu, lift, along, speed, thrust, gamma, alpha, roll, pitch)
 
 
-@_jit
-def map_throttle(par, thrust):
-    """The throttle for a thrust [N] through the engine's static map (piecewise linear, ends extended)."""
-    n = int(par[P_MAP_COUNT])
-    k = 0
-    while k < n - 2 and thrust > par[P_MAP + 2 * k + 3]:
-        k += 1
-    d0, t0 = par[P_MAP + 2 * k], par[P_MAP + 2 * k + 1]
-    d1, t1 = par[P_MAP + 2 * k + 2], par[P_MAP + 2 * k + 3]
-    return d0 + (thrust - t0) * (d1 - d0) / (t1 - t0)
+#: Which of an engine-map knot's two numbers :func:`engine_map` is given (the other is returned).
+GIVEN_THROTTLE = 0
+GIVEN_THRUST = 1
 
 
 @_jit
-def map_thrust(par, throttle):
-    """The thrust [N] of a throttle on the engine's static map (the inverse of :func:`map_throttle`)."""
+def engine_map(par, value, given):
+    """Throttle to thrust [N] (``given`` :data:`GIVEN_THROTTLE`) or back (:data:`GIVEN_THRUST`).
+
+    Piecewise linear through the engine's static map in the parameters, both increasing, the end
+    segments extended.
+    """
     n = int(par[P_MAP_COUNT])
+    other = 1 - given
     k = 0
-    while k < n - 2 and throttle > par[P_MAP + 2 * k + 2]:
+    while k < n - 2 and value > par[P_MAP + 2 * k + 2 + given]:
         k += 1
-    d0, t0 = par[P_MAP + 2 * k], par[P_MAP + 2 * k + 1]
-    d1, t1 = par[P_MAP + 2 * k + 2], par[P_MAP + 2 * k + 3]
-    return t0 + (throttle - d0) * (t1 - t0) / (d1 - d0)
+    x0, y0 = par[P_MAP + 2 * k + given], par[P_MAP + 2 * k + other]
+    x1, y1 = par[P_MAP + 2 * k + 2 + given], par[P_MAP + 2 * k + 2 + other]
+    return y0 + (value - x0) * (y1 - y0) / (x1 - x0)
 
 
 @_jit
@@ -360,9 +358,9 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     # the thrust wanted, in throttle: through the engine's static map when the design measured
     # it (far from linear: about 1300 N per unit of throttle near 0.4, 5700 N near 0.9), else
     # linearly with the design point's slope
-    engine_map = par[P_MAP_COUNT] >= 2.0
-    if engine_map:
-        thr_ff = map_throttle(par, par[P_MAP_THRUST0] + thrust)
+    has_map = par[P_MAP_COUNT] >= 2.0
+    if has_map:
+        thr_ff = engine_map(par, par[P_MAP_THRUST0] + thrust, GIVEN_THRUST)
     else:
         thr_ff = par[P_THROTTLE0] + thrust / g[G_THRUST_PER_THROTTLE]
 
@@ -449,8 +447,9 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     rud = clip(rud_raw, -1.0, 1.0)
     e_v = V - speed_cmd_c
     speed_fb = g[G_SPEED] * (e_v + g[G_SPEED_INTEGRAL] * st[S_I_SPEED])
-    if engine_map:  # the speed loop's feedback as thrust (its design slope), through the map too
-        thr_raw = map_throttle(par, par[P_MAP_THRUST0] + thrust - g[G_THRUST_PER_THROTTLE] * speed_fb)
+    if has_map:  # the speed loop's feedback as thrust (its design slope), through the map too
+        thrust_fb = thrust - g[G_THRUST_PER_THROTTLE] * speed_fb
+        thr_raw = engine_map(par, par[P_MAP_THRUST0] + thrust_fb, GIVEN_THRUST)
     else:
         thr_raw = thr_ff - speed_fb
     thr = clip(thr_raw, 0.0, 1.0)
@@ -505,7 +504,7 @@ def update(buf, time_s, mode):
 
 _LAW = (
     "buffer_views", "side_pull", "polar_drag", "wind_update", "orbit_reference", "reference_flight",
-    "control_law", "update", "map_thrust", "map_throttle",
+    "control_law", "update", "engine_map",
 )  # fmt: skip
 
 
