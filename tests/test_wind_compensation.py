@@ -81,24 +81,24 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
 
     plan, result = _fly("airspeed", "jsbsim", 6 if LONG else 4)
     drift = revolution_drift(result.log, plan.period_s)
-    # README (the 320 s `cosim run scenarios/wind_plain_orbit.toml`): drift 0.39 m in the first
-    # revolution and at most, 214.1 m of bobbing against 218.5 m predicted (-2.0 %), the drogue's
-    # mean 882 m downwind, 80 m crosswind, at 516 m, 45.8 deg of bank. Asserted within 2x of those
-    # figures (issue 13): drift below 0.78 m (issue 10 asks 1 m), the prediction within 4 %.
-    assert max(drift["drift_m"]) < 0.78, drift["drift_m"]
+    # README (the 320 s `cosim run scenarios/wind_plain_orbit.toml`): drift at most 0.56 m per
+    # revolution, 215.0 m of bobbing against 218.5 m predicted (-1.6 %), the drogue's mean 879 m
+    # downwind, 77 m crosswind, at 516 m, 45.6 deg of bank. Asserted within 2x of those figures
+    # (issue 13): drift below 1 m (issue 10's acceptance), the prediction within 4 %.
+    assert max(drift["drift_m"]) < 1.0, drift["drift_m"]
     assert drift["drogue_excursion_m"][-1] == pytest.approx(plan.state.drogue_excursion_m, rel=0.04)
     # the light wind carries the drogue far downwind and up (paper Figure 3)
     east, north, up = drift["drogue_mean_m"][-1]
     assert 441.0 < east < 1764.0 and 40.0 < north < 160.0
     assert 306.5 + 209.0 / 2 < up < 306.5 + 2 * 209.0  # 209 m above the calm equilibrium's 306.5 m
-    assert result.metrics()["max_bank_deg"] == pytest.approx(45.8, abs=0.5)
-    # the tow point against the periodic path it flies: README 4.1 m RMS, 7.0 m at most
+    assert result.metrics()["max_bank_deg"] == pytest.approx(45.6, abs=0.5)
+    # the tow point against the periodic path it flies: README 4.2 m RMS, 7.2 m at most
     from cosim.app.run_job import flown_plan
     from cosim.coupling.metrics import path_tracking
 
     tracking = path_tracking(result.log, flown_plan(load_scenario("wind_plain_orbit"), plan)).summary()
-    assert 4.1 / 2 < tracking["tow_point"]["rms_m"] < 2 * 4.1
-    assert tracking["tow_point"]["max_m"] < 2 * 7.0
+    assert 4.2 / 2 < tracking["tow_point"]["rms_m"] < 2 * 4.2
+    assert tracking["tow_point"]["max_m"] < 2 * 7.2
 
 
 @pytest.mark.physics
