@@ -560,7 +560,7 @@ def _jsbsim_host(
         max_bank_rad=tp_cfg.max_bank_rad,
         min_airspeed_m_s=tp_cfg.min_airspeed_m_s,
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
-        max_climb_rate_m_s=tp_cfg.max_climb_rate_m_s or math.inf,
+        max_climb_rate_m_s=tp_cfg.max_climb_rate_m_s,
         bank_protection_rad=tp_cfg.bank_protection_rad,
         gains=gains,
     )
