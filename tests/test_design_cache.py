@@ -15,6 +15,10 @@ import pytest
 
 from cosim.flight import autopilot_design, design_cache
 from cosim.flight.design_point import BASELINE
+from cosim.flight.design_verdict import DesignRejectedError, DesignVerdict
+
+#: The verdict of a design that may fly (the stand-in's).
+ACCEPTED = DesignVerdict(closed_loop_max_real_s=-0.07, open_loop_max_real_s=0.003)
 
 
 def _awkward_gains(seed: float) -> autopilot_design.Gains:
@@ -36,7 +40,7 @@ def counted_design(monkeypatch, tmp_path):
     def design(*args, margins=True, **kwargs):
         assert margins is False, "flying needs no margin analysis"
         calls.append(design_cache.design_arguments(*args, **kwargs))
-        return _awkward_gains(float(len(calls))), None
+        return _awkward_gains(float(len(calls))), ACCEPTED
 
     design.__signature__ = inspect.signature(autopilot_design.design)
     monkeypatch.setattr(autopilot_design, "design", design)
@@ -110,3 +114,68 @@ def test_run_fresh_design_flag_asks_the_cache_for_a_fresh_design(monkeypatch):
     assert cli.main(["run", "--quiet"]) == 0
     assert cli.main(["run", "--quiet", "--fresh-design"]) == 0
     assert seen == [False, True]
+
+
+def _entry(counted_design) -> design_cache.Path:
+    return design_cache.entry_path(counted_design[0])
+
+
+@pytest.mark.parametrize(
+    "corrupt",
+    [
+        lambda e: e["gains"].update(roll_rad=True),  # a boolean is not a gain
+        lambda e: e["gains"].update(roll_rad=float("nan")),  # written as NaN by json
+        lambda e: e["gains"].update(pitch="3.5"),
+        lambda e: e["gains"].pop("pitch"),
+        lambda e: e["gains"].update(thrust_map=[[0.5, None]]),
+        lambda e: e.pop("verdict"),
+        lambda e: e["verdict"].update(closed_loop_max_real_s=0.1),  # a stored unstable design
+        lambda e: e.update(format=2),
+    ],
+    ids=["boolean", "nan", "string", "missing", "map-null", "no-verdict", "unstable", "old-format"],
+)
+def test_an_invalid_entry_is_removed_and_designed_again(counted_design, corrupt, capsys):
+    import json
+
+    first = design_cache.design_gains_at(BASELINE)
+    path = _entry(counted_design)
+    entry = json.loads(path.read_text())
+    corrupt(entry)
+    path.write_text(json.dumps(entry))
+    again = design_cache.design_gains_at(BASELINE)
+    assert len(counted_design) == 2, "the invalid entry must not be flown"
+    assert "not valid" in capsys.readouterr().err
+    assert again.roll_rad == _awkward_gains(2.0).roll_rad and first.roll_rad == _awkward_gains(1.0).roll_rad
+    assert json.loads(path.read_text())["verdict"]["accepted"] is True  # replaced by the new design
+
+
+def test_a_truncated_entry_is_designed_again(counted_design):
+    design_cache.design_gains_at(BASELINE)
+    path = _entry(counted_design)
+    path.write_text(path.read_text()[:40])
+    design_cache.design_gains_at(BASELINE)
+    assert len(counted_design) == 2
+
+
+def test_a_refused_design_raises_and_is_not_cached(monkeypatch, tmp_path):
+    monkeypatch.setenv(design_cache.CACHE_DIRECTORY_ENV, str(tmp_path))
+    monkeypatch.delenv(design_cache.FRESH_DESIGN_ENV, raising=False)
+    refused = DesignVerdict(closed_loop_max_real_s=0.117, open_loop_max_real_s=2.156)
+
+    def design(*args, margins=True, **kwargs):
+        refused.require()  # as autopilot_design.design does
+
+    design.__signature__ = inspect.signature(autopilot_design.design)
+    monkeypatch.setattr(autopilot_design, "design", design)
+    with pytest.raises(DesignRejectedError, match=r"unstable.*\+0\.117.*\+2\.16 /s"):
+        design_cache.design_gains_at(BASELINE)
+    assert not list(tmp_path.rglob("*.json"))
+
+
+def test_the_verdict_refuses_an_unstable_or_unphysical_design():
+    assert ACCEPTED.accepted and ACCEPTED.message() == ""
+    unstable = DesignVerdict(closed_loop_max_real_s=0.0, open_loop_max_real_s=0.003)
+    unphysical = DesignVerdict(closed_loop_max_real_s=-0.1, open_loop_max_real_s=0.5)
+    assert not unstable.accepted and "closed loop is unstable" in unstable.message()
+    assert not unphysical.accepted and "faster than any physical mode" in unphysical.message()
+    assert DesignVerdict.from_dict(unphysical.to_dict()) == unphysical

@@ -37,6 +37,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from cosim.flight.design_point import BASELINE, DesignPoint, OperatingPoint, linearize_design_point
+from cosim.flight.design_verdict import DesignVerdict
 from cosim.flight.frames import local_to_body
 from cosim.flight.kinematics import (
     coordinated_attitude,
@@ -994,7 +995,7 @@ def design(
     dt_s: float = 1.0 / 120.0,
     *,
     margins: bool = True,
-) -> tuple[Gains, DesignReport | None]:
+) -> tuple[Gains, DesignReport | DesignVerdict]:
     """Trim, linearize, design and analyze at an operating point (a pure function; cached per process).
 
     Parameters
@@ -1015,7 +1016,14 @@ def design(
     Returns
     -------
     Gains
-    DesignReport or None
+    DesignReport or DesignVerdict
+        The margin report, or (`margins` False) only the stability verdict.
+
+    Raises
+    ------
+    cosim.flight.design_verdict.DesignRejectedError
+        When the closed loop is unstable on its own linear model or the open loop has a pole
+        that no physical mode explains: such gains are never returned (nor cached, nor flown).
     """
     point = OperatingPoint(
         radius_m, airspeed_m_s, altitude_m, tow_tension_N, tow_depression_rad, tow_inward_rad
@@ -1023,10 +1031,35 @@ def design(
     lin, design_point = linearize_design_point(model, point, dt_s)
     targets = DesignTargets()
     gains = design_gains(lin, design_point, dt_s=dt_s, targets=targets)
+    checked = verdict(lin, gains, design_point, dt_s=dt_s, delay_frames=targets.delay_frames)
+    checked.require()
     if not margins:
-        return gains, None
+        return gains, checked
     report = analyze(lin, gains, design_point, dt_s=dt_s, delay_frames=targets.delay_frames)
     return gains, report
+
+
+def verdict(
+    lin: LinearModel,
+    gains: Gains,
+    point: DesignPoint | None = None,
+    *,
+    dt_s: float = 1.0 / 120.0,
+    delay_frames: float = 1.5,
+) -> DesignVerdict:
+    """The stability check of `gains` on the linear model `lin` (:mod:`cosim.flight.design_verdict`).
+
+    The closed loop has every loop closed, in path mode (the along-track loop too), with the
+    control delay; the open loop is the design model's aircraft part.
+    """
+    ct = _ct()
+    plant = design_plant(lin, point)
+    rows = _signal_rows(plant)
+    closed = _closed(ct, plant, gains, rows, "path", dt_s, delay_frames, None)
+    return DesignVerdict(
+        closed_loop_max_real_s=float(np.linalg.eigvals(closed.A).real.max()),
+        open_loop_max_real_s=float(np.linalg.eigvals(plant.A[:9, :9]).real.max()),
+    )
 
 
 def design_at(

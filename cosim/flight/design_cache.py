@@ -21,11 +21,13 @@ designs afresh and replaces the entry. The margin analysis is not part of it: it
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import importlib.metadata
 import inspect
 import json
+import math
 import os
 import sys
 import tempfile
@@ -38,14 +40,15 @@ import numpy as np
 
 from cosim.flight import autopilot_design
 from cosim.flight.autopilot_design import Gains
+from cosim.flight.design_verdict import DesignRejectedError, DesignVerdict
 from cosim.flight.towplane import default_aircraft_dir
 
 #: Environment variable naming the cache directory.
 CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
-#: Bump when the layout of an entry changes.
-FORMAT_VERSION = 2
+#: Bump when the layout of an entry changes (3: the design's stability verdict kept with it).
+FORMAT_VERSION = 3
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
@@ -106,7 +109,14 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
     Gains
         Exactly the gains the design gives. A design that is not cached is announced on stderr
         with its duration; a cache that cannot be written is reported there and the gains are
-        returned all the same.
+        returned all the same. A cached entry is used only when it is whole (every gain a finite
+        number) and its stored verdict accepts it; any other entry is reported, removed and
+        designed afresh.
+
+    Raises
+    ------
+    cosim.flight.design_verdict.DesignRejectedError
+        When the design is refused (:mod:`cosim.flight.design_verdict`); it is not cached.
     """
     arguments = design_arguments(*args, **kwargs)
     path = entry_path(arguments)
@@ -118,8 +128,9 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
             return cached
     _note(f"autopilot design: {'fresh' if fresh else 'not cached'}, designing (python-control)...")
     start = time.perf_counter()
-    gains = autopilot_design.design(**arguments, margins=False)[0]
-    stored = _write(path, gains, arguments)
+    # Raises DesignRejectedError for a design that must not fly: nothing is then written.
+    gains, verdict = autopilot_design.design(**arguments, margins=False)
+    stored = _write(path, gains, verdict, arguments)
     where = f"cached in {path.parent}" if stored else "not cached"
     _note(f"autopilot design: done in {time.perf_counter() - start:.1f} s ({where})")
     return gains
@@ -151,24 +162,56 @@ def is_cached(*args: Any, **kwargs: Any) -> bool:
 
 # ------------------------------------------------------------------------------------ internals
 def _read(path: Path) -> Gains | None:
+    """The gains of a valid entry; None when absent; a corrupt or refused entry is removed."""
     try:
-        data = json.loads(path.read_text())
-        return Gains(**{name: _gain(name, value) for name, value in data["gains"].items()})
-    except (OSError, ValueError, KeyError, TypeError):
-        return None  # absent, unreadable or of another layout: design afresh
+        text = path.read_text()
+    except OSError:
+        return None  # absent or unreadable: design afresh
+    try:
+        data = json.loads(text)
+        if data.get("format") != FORMAT_VERSION:
+            raise ValueError(f"format {data.get('format')!r}, not {FORMAT_VERSION}")
+        DesignVerdict.from_dict(data["verdict"]).require()
+        stored = data["gains"]
+        if set(stored) != set(_GAIN_FIELDS):
+            raise ValueError("the gains' names differ from this version's")
+        return Gains(**{name: _gain(name, value) for name, value in stored.items()})
+    except (ValueError, KeyError, TypeError, AttributeError, DesignRejectedError) as exc:
+        _note(f"autopilot design: cached entry {path.name} is not valid ({_one_line(exc)}); removed")
+        try:
+            path.unlink()
+        except OSError:
+            pass
+        return None
+
+
+#: The names of the gains, in field order.
+_GAIN_FIELDS = tuple(f.name for f in dataclasses.fields(Gains))
 
 
 def _gain(name: str, value: Any) -> Any:
-    """A gain read back from JSON: a float, or the engine map's (throttle, thrust) pairs."""
+    """A gain read back from JSON: a finite float, or the engine map's (throttle, thrust) pairs."""
     if name == "thrust_map":
-        return tuple((float(a), float(b)) for a, b in value)
+        return tuple((_finite(name, a), _finite(name, b)) for a, b in value)
+    return _finite(name, value)
+
+
+def _finite(name: str, value: Any) -> float:
+    """A finite float from JSON (a boolean, string or null is not a number)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"gain {name} is {value!r}, not a finite number")
     return float(value)
 
 
-def _write(path: Path, gains: Gains, arguments: dict[str, Any]) -> bool:
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _write(path: Path, gains: Gains, verdict: DesignVerdict, arguments: dict[str, Any]) -> bool:
     entry = {
         "format": FORMAT_VERSION,
         "gains": asdict(gains),
+        "verdict": verdict.to_dict(),
         "arguments": {name: _plain(value) for name, value in arguments.items()},
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }

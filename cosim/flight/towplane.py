@@ -557,6 +557,6 @@ class Towplane:
         """
         self._stale()
         try:
-            return linearization.linearize(self.fdm)
+            return linearization.linearize(self)
         finally:
             self._stale()

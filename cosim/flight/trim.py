@@ -224,7 +224,7 @@ def initialize_orbit(
         count[0] += 1
         ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
         _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
-        d = _derivatives(aircraft.fdm)
+        d = body_derivatives(aircraft.fdm)
         d[6] -= psidot_target
         return d * scale
 
@@ -257,7 +257,7 @@ def initialize_orbit(
     x = sol.x
     ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
     psi, psidot = _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
-    res = _derivatives(aircraft.fdm)
+    res = body_derivatives(aircraft.fdm)
     res[6] -= psidot_target
     norm = float(np.linalg.norm(res * scale))
     saturated = bool(
@@ -511,7 +511,7 @@ def _place_on_orbit(
         # Starting the engine resets the throttle and mixture commands: apply them again.
         f["propulsion/set-running"] = -1
         aircraft.set_controls(controls)
-    aircraft.settle_frames += _settle_engine(f, aircraft.dt_s)
+    aircraft.settle_frames += settle_engine(f, aircraft.dt_s)
     # The settling ran with the airframe frozen in inertial space while the earth turned
     # beneath it: apply the IC again (the engine state is kept) and restart the clock.
     _run_ic(aircraft, orbit.wind, pos[2])
@@ -526,12 +526,13 @@ def _run_ic(aircraft: TrimmableAircraft, wind: WindField | None, altitude_m: flo
     aircraft.set_wind(wind, altitude_m)
 
 
-def _settle_engine(fdm: Any, dt_s: float) -> int:
+def settle_engine(fdm: Any, dt_s: float, *, rpm_tolerance: float = _SETTLE_RPM_TOL) -> int:
     """Bring the engine and propeller to their steady state at the current flight condition.
 
     The airframe integrators are frozen and JSBSim is run (with a longer step) until the
     engine speed stops changing; then the step `dt_s` is restored. ``FGPropulsion.get_steady_state``
     is not used: right after ``run_ic()`` the engine sees a zero time step and it does not converge.
+    `rpm_tolerance` is the change of engine speed per chunk of frames that ends the settling.
     Returns the number of frames run.
     """
     f = fdm
@@ -547,7 +548,7 @@ def _settle_engine(fdm: Any, dt_s: float) -> int:
             f.run()
         frames += _SETTLE_CHUNK
         new = f["propulsion/engine/engine-rpm"]
-        if abs(new - rpm) < _SETTLE_RPM_TOL:
+        if abs(new - rpm) < rpm_tolerance:
             break
         rpm = new
     f.set_dt(dt_s)
@@ -569,7 +570,7 @@ def _air_direction(ground_dir: np.ndarray, wind: np.ndarray, airspeed: float) ->
     return v_air / np.linalg.norm(v_air)
 
 
-def _derivatives(fdm: Any) -> np.ndarray:
+def body_derivatives(fdm: Any) -> np.ndarray:
     """Body accelerations and turn rate at the current state, without advancing time."""
     f = fdm
     # JSBSim's alpha-dot and beta-dot use the previous pass's body accelerations: iterate the
