@@ -9,16 +9,10 @@ import pytest
 
 from cosim.physics.atmosphere import WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.fourier_wind_plan import FourierCircle, circle_deviation, plain_orbit_deviation, wind_plan
 from cosim.planning.limits import Limits, flight_state
 from cosim.planning.paths import Circle
-from cosim.planning.planner import (
-    FourierCircle,
-    circle_deviation,
-    evaluate_path,
-    fastest_transition,
-    plain_orbit_deviation,
-    wind_plan,
-)
+from cosim.planning.planner import evaluate_path, fastest_transition
 from cosim.planning.replay import replay
 
 # The paper's drogue circle under the baseline towplane (DESIGN.md section 6): the 20-link
