@@ -1,0 +1,46 @@
+"""Quintic Hermite interpolation of sampled position, velocity and acceleration (prescribed top motion)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosim.physics.cable.kernels import quintic_basis_formula
+
+
+class HermiteTrajectory:
+    """Piecewise quintic Hermite interpolant through samples of position, velocity and acceleration.
+
+    Calling it with times (k,) returns (p, v, a), each (k, 3): the form
+    :meth:`cosim.physics.cable.CableModel.simulate` expects for prescribed top motion. Outside the
+    samples it holds the end interval's polynomial; with `period_s` the motion repeats instead
+    (time wraps modulo the period, and the last interval closes onto the first sample).
+    """
+
+    def __init__(
+        self, time_s: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray, period_s: float | None = None
+    ):
+        self.t = np.asarray(time_s, float)
+        self.data = np.stack([p, v, a], axis=1)  # (N, 3, 3)
+        self.period_s = period_s
+        if period_s is not None:
+            self.t = np.append(self.t, self.t[0] + period_s)
+            self.data = np.concatenate([self.data, self.data[:1]])
+        self.calls = 0
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at times `t` (quintic Hermite)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        if self.period_s is not None:
+            t = self.t[0] + np.mod(t - self.t[0], self.period_s)
+        self.calls += 1
+        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
+        t0 = self.t[k]
+        T = (self.t[k + 1] - t0)[:, None]
+        s = ((t - t0)[:, None]) / T
+        y0, y1 = self.data[k], self.data[k + 1]
+        b, db, ddb = quintic_basis_formula(s, T)
+        coef = (y0[:, 0], y0[:, 1], y0[:, 2], y1[:, 0], y1[:, 1], y1[:, 2])
+        p = sum(bi * ci for bi, ci in zip(b, coef, strict=True))
+        v = sum(bi * ci for bi, ci in zip(db, coef, strict=True))
+        a = sum(bi * ci for bi, ci in zip(ddb, coef, strict=True))
+        return p, v, a
