@@ -77,10 +77,10 @@ def test_design_margins_from_the_jsbsim_linearisation(designed):
     # Guidance must act faster than the orbit's own frequency V/R (0.196 rad/s), around which
     # the radial error of a constant-bank turn oscillates.
     assert report.loop("guidance").crossover_rad_s > 1.5 * AIRSPEED_M_S / RADIUS_M
-    assert all(math.isfinite(v) for name, v in vars(gains).items() if name != "thrust_map")
+    assert all(math.isfinite(v) for v in gains.scalars())
     # the engine's static map: thrust rising with throttle, from near idle to near full throttle,
     # through the trim's own (throttle, thrust) at the design point
-    throttle, thrust = np.array(gains.thrust_map).T
+    throttle, thrust = np.array(gains.aircraft.thrust_map).T
     assert len(throttle) >= 6 and np.all(np.diff(throttle) > 0) and np.all(np.diff(thrust) > 0)
     assert throttle[0] < 0.45 and throttle[-1] > 0.85
     assert thrust[0] < 300.0 and thrust[-1] > 1500.0

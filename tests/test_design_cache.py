@@ -15,15 +15,20 @@ import pytest
 
 from cosim.flight import autopilot_design, design_cache
 from cosim.flight.design_point import BASELINE
+from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 
 
-def _awkward_gains(seed: float) -> autopilot_design.Gains:
+def _awkward_gains(seed: float) -> AutopilotTuning:
     """Gains whose floats do not survive a short decimal form (1/3, 0.1 + 0.2, subnormals, ...)."""
     values = (1.0 / 3.0, 0.1 + 0.2, 5e-324, -math.pi, 1e300, 2.0**-40, seed)
-    names = [f.name for f in dataclasses.fields(autopilot_design.Gains) if f.name != "thrust_map"]
-    gains = {n: values[i % len(values)] * (1 + i) for i, n in enumerate(names)}
+    loop_names = [f.name for f in dataclasses.fields(LoopGains)]
+    model_names = [f.name for f in dataclasses.fields(AircraftModel) if f.name != "thrust_map"]
+    numbers = {n: values[i % len(values)] * (1 + i) for i, n in enumerate(loop_names + model_names)}
     engine_map = ((1.0 / 3.0, 0.1 + 0.2), (0.5 + 2.0**-40, 1e300 * seed))  # the engine's (throttle, thrust)
-    return autopilot_design.Gains(**gains, thrust_map=engine_map)
+    return AutopilotTuning(
+        LoopGains(**{n: numbers[n] for n in loop_names}),
+        AircraftModel(**{n: numbers[n] for n in model_names}, thrust_map=engine_map),
+    )
 
 
 @pytest.fixture
@@ -71,7 +76,7 @@ def test_fresh_design_by_argument_and_by_environment(counted_design, monkeypatch
     monkeypatch.delenv(design_cache.FRESH_DESIGN_ENV)
     replaced = design_cache.design_gains_at(BASELINE)
     assert len(counted_design) == 3
-    assert replaced.roll_rad == _awkward_gains(3.0).roll_rad  # the fresh design replaced the entry
+    assert replaced.gains.roll_rad == _awkward_gains(3.0).gains.roll_rad  # the fresh design replaced it
 
 
 def test_the_key_follows_the_aircraft_file_and_the_code(counted_design, monkeypatch, tmp_path):

@@ -47,9 +47,10 @@ Integrators stop integrating while their output (or, for the cross-track integra
 command) is saturated in the direction the error pushes (conditional integration), and they are
 clamped.
 
-The gains and the feed-forward's aircraft model come from :mod:`cosim.flight.autopilot_design`
-(python-control loop shaping on the JSBSim linearization at the operating point, the model from
-trims there: :mod:`cosim.flight.design_point`).
+The gains and the feed-forward's aircraft model (:class:`cosim.flight.gains.AutopilotTuning`) come
+from :mod:`cosim.flight.autopilot_design` (python-control loop shaping on the JSBSim linearization
+at the operating point, the model from trims there: :mod:`cosim.flight.design_point`), through the
+design cache; this module does not import the design.
 
 :meth:`Autopilot.update` reads the aircraft through ``towplane.guidance_inputs_into()`` (SI, ENU)
 and the reference; the law itself, with the wind estimate and the orbit reference, is
@@ -65,10 +66,10 @@ import math
 import numpy as np
 
 from cosim.flight import autopilot_law as _L
-from cosim.flight.autopilot_design import Gains, main
 from cosim.flight.controls import Controls, clip
 from cosim.flight.design_cache import design_gains as cached_design_gains
 from cosim.flight.frames import air_velocity_enu
+from cosim.flight.gains import AutopilotTuning
 from cosim.flight.kinematics import coordinated_attitude, point_mass_flight
 from cosim.flight.towplane import Towplane
 
@@ -105,9 +106,10 @@ class Autopilot:
         loop's overshoot past a clipped command (flown on the optimised wind orbit, the roll runs
         up to 1.9 deg past a command clipped at 44 deg when it ramps into the clip at 5 deg/s).
         0: the command goes up to the limit.
-    gains : Gains, optional
-        Default: :func:`cosim.flight.autopilot_design.design` at the baseline design point, through
-        the disk cache of :func:`cosim.flight.design_cache.design_gains`.
+    gains : AutopilotTuning, optional
+        The loop gains and the feed-forward's aircraft model. Default: the design at the baseline
+        design point (:func:`cosim.flight.autopilot_design.design`), through the disk cache of
+        :func:`cosim.flight.design_cache.design_gains`.
     trim_controls : Controls, optional
         Feed-forward controls; default ``towplane.controls`` at construction.
     trim_pitch_rad : float, optional
@@ -156,7 +158,7 @@ class Autopilot:
         *,
         max_climb_rate_m_s: float = math.inf,
         bank_protection_rad: float = 0.0,
-        gains: Gains | None = None,
+        gains: AutopilotTuning | None = None,
         trim_controls: Controls | None = None,
         trim_pitch_rad: float | None = None,
         max_pitch_offset_rad: float = math.radians(12.0),
@@ -188,7 +190,7 @@ class Autopilot:
         self._buffer = np.zeros(_L.BUFFER_SIZE)
         (self._g_buf, self._par, self._state, self._inputs, self._reference, self._wind, self._tow,
          self._out) = _L.COMPILED.buffer_views(self._buffer)  # fmt: skip
-        self._g_buf[:] = [getattr(self.gains, name) for name in _L.GAIN_NAMES]
+        self._g_buf[:] = self.gains.law_values(_L.GAIN_NAMES)
         c = trim_controls if trim_controls is not None else towplane.controls
         self._thr0, self._ele0 = float(c.throttle), float(c.elevator)
         self._ail0, self._rud0 = float(c.aileron), float(c.rudder)
@@ -234,7 +236,7 @@ class Autopilot:
         self._par[_L.P_DENSITY] = self._rho
         self._side0 = float(self._law.side_pull(self._par, self._tow, phi, theta, psi))
         #: Lift per radian of angle of attack at the trim's dynamic pressure [N/rad].
-        self._lift_per_rad = self.gains.lift_slope_m2_rad * 0.5 * self._rho * V * V
+        self._lift_per_rad = self.gains.aircraft.lift_slope_m2_rad * 0.5 * self._rho * V * V
         #: The thrust at the trim [N]: thrust minus drag, plus the polar's drag.
         self._thrust0 = along + float(self._law.polar_drag(self._g_buf, self._par, V, lift))
         out = self._out
@@ -262,7 +264,7 @@ class Autopilot:
         par[_L.P_LIFT_PER_RAD], par[_L.P_THRUST0] = self._lift_per_rad, self._thrust0
         par[_L.P_ROLL_BIAS], par[_L.P_PITCH_BIAS] = self._roll_bias, self._pitch_bias
         par[_L.P_SIDE0], par[_L.P_DENSITY] = self._side0, self._rho
-        knots = engine_map_knots(self.gains.thrust_map, _L.N_MAP_MAX)
+        knots = engine_map_knots(self.gains.aircraft.thrust_map, _L.N_MAP_MAX)
         par[_L.P_MAP_COUNT] = len(knots)
         par[_L.P_MAP : _L.P_MAP + 2 * len(knots)] = np.ravel(knots) if knots else []
         if len(knots) >= 2:
@@ -534,6 +536,3 @@ class Autopilot:
         throttle, elevator, aileron, rudder = self._out[: _L.O_RUDDER + 1].tolist()
         return Controls(throttle=throttle, elevator=elevator, aileron=aileron, rudder=rudder)
 
-
-if __name__ == "__main__":
-    main()

@@ -61,7 +61,8 @@ RATE_FILTER_S = 0.5
 #: rates and the throttle's lead over the thrust's lags.
 LEAD_STEP_S = 0.25
 
-#: The gains the law uses, in the buffer's order (fields of :class:`cosim.flight.autopilot_design.Gains`).
+#: The gains and aircraft data the law uses, in the buffer's order (fields of
+#: :class:`cosim.flight.gains.LoopGains` and :class:`cosim.flight.gains.AircraftModel`).
 GAIN_NAMES = (
     "roll_rad", "roll_rate_s", "roll_integral_rad_s",
     "sideslip", "yaw_rate_s", "sideslip_integral_rad_s",

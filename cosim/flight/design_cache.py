@@ -37,15 +37,15 @@ from typing import Any
 import numpy as np
 
 from cosim.flight import autopilot_design
-from cosim.flight.autopilot_design import Gains
+from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 from cosim.flight.towplane import default_aircraft_dir
 
 #: Environment variable naming the cache directory.
 CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
-#: Bump when the layout of an entry changes.
-FORMAT_VERSION = 2
+#: Bump when the layout of an entry changes (4: the loop gains and the aircraft model apart).
+FORMAT_VERSION = 4
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
@@ -91,7 +91,7 @@ def design_key(arguments: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
+def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> AutopilotTuning:
     """The gains of ``design(*args, **kwargs)``, from the disk cache when it holds them.
 
     Parameters
@@ -103,7 +103,7 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
 
     Returns
     -------
-    Gains
+    AutopilotTuning
         Exactly the gains the design gives. A design that is not cached is announced on stderr
         with its duration; a cache that cannot be written is reported there and the gains are
         returned all the same.
@@ -131,7 +131,7 @@ def design_gains_at(
     dt_s: float = 1.0 / 120.0,
     *,
     fresh: bool | None = None,
-) -> Gains:
+) -> AutopilotTuning:
     """:func:`design_gains` at an operating point (the arguments of `autopilot_design.design_at`)."""
     return design_gains(
         model, point.radius_m, point.airspeed_m_s, point.altitude_m, point.tow_tension_N,
@@ -150,25 +150,30 @@ def is_cached(*args: Any, **kwargs: Any) -> bool:
 
 
 # ------------------------------------------------------------------------------------ internals
-def _read(path: Path) -> Gains | None:
+def _read(path: Path) -> AutopilotTuning | None:
     try:
         data = json.loads(path.read_text())
-        return Gains(**{name: _gain(name, value) for name, value in data["gains"].items()})
+        if data["format"] != FORMAT_VERSION:
+            return None
+        gains = LoopGains(**{name: float(value) for name, value in data["gains"].items()})
+        aircraft = AircraftModel(**{name: _gain(name, value) for name, value in data["aircraft"].items()})
+        return AutopilotTuning(gains, aircraft)
     except (OSError, ValueError, KeyError, TypeError):
         return None  # absent, unreadable or of another layout: design afresh
 
 
 def _gain(name: str, value: Any) -> Any:
-    """A gain read back from JSON: a float, or the engine map's (throttle, thrust) pairs."""
+    """An aircraft-model value read back from JSON: a float, or the engine map's (throttle, thrust) pairs."""
     if name == "thrust_map":
         return tuple((float(a), float(b)) for a, b in value)
     return float(value)
 
 
-def _write(path: Path, gains: Gains, arguments: dict[str, Any]) -> bool:
+def _write(path: Path, tuning: AutopilotTuning, arguments: dict[str, Any]) -> bool:
     entry = {
         "format": FORMAT_VERSION,
-        "gains": asdict(gains),
+        "gains": asdict(tuning.gains),
+        "aircraft": asdict(tuning.aircraft),
         "arguments": {name: _plain(value) for name, value in arguments.items()},
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
