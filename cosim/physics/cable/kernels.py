@@ -36,6 +36,54 @@ import numpy as np
 
 from cosim.physics.atmosphere import WIND_TABLE_CODE, analytic_wind_formula, isa_density_scalar, wind_formula
 from cosim.physics.cable.forces import link_drag_coefficients, node_force
+from cosim.physics.cable.hermite_basis import quintic_basis_formula
+from cosim.physics.cable.kernel_indices import (
+    C_END_DRAG_RATE,
+    C_END_KEPT,
+    C_FULL_STARTS,
+    C_HAS_ACCELERATION,
+    C_RATE,
+    C_RK4_STEPS,
+    C_STEPS,
+    N_COUNTERS,
+    N_PARAMS,
+    N_WORK_SCALARS,
+    N_WORK_VECTORS,
+    P_ALLOW_SLACK,
+    P_BAUMGARTE_OMEGA,
+    P_CONSTANT_DENSITY,
+    P_DIAMETER,
+    P_DRAG_NORMAL,
+    P_DRAG_TANGENTIAL,
+    P_DROGUE_CDA,
+    P_GRAVITY,
+    P_LINK_LENGTH,
+    P_WIND_CODE,
+    P_WIND_EAST,
+    P_WIND_EXPONENT,
+    P_WIND_FLOOR,
+    P_WIND_NORTH,
+    P_WIND_REF_ALT,
+    S_DIAG,
+    S_INVERSE_MASS,
+    S_LENGTH,
+    S_LOWER,
+    S_RHS,
+    S_SWEEP_C,
+    S_SWEEP_D,
+    S_TENSION,
+    S_UNIT_RESPONSE,
+    S_UPPER,
+    W_ACCELERATION,
+    W_FORCE,
+    W_SAVED_Q,
+    W_SAVED_V,
+    W_STAGE_Q,
+    W_STAGE_V,
+    W_SUM_Q,
+    W_SUM_V,
+    W_TANGENT,
+)
 from cosim.physics.cable.stepping import fastest_rate_rad_s, substeps
 from cosim.physics.dual_source import compiled_and_reference
 
@@ -65,55 +113,6 @@ else:
 #: The cable's fastest rate (:func:`cosim.physics.cable.stepping.fastest_rate_rad_s`), for callers in Python.
 fastest_rate = _jit(fastest_rate_rad_s)
 
-P_LINK_LENGTH = 0
-P_DIAMETER = 1
-P_DRAG_NORMAL = 2
-P_DRAG_TANGENTIAL = 3
-P_DROGUE_CDA = 4
-P_GRAVITY = 5
-P_CONSTANT_DENSITY = 6
-P_BAUMGARTE_OMEGA = 7
-P_ALLOW_SLACK = 8
-P_WIND_CODE = 9
-P_WIND_EAST = 10
-P_WIND_NORTH = 11
-P_WIND_REF_ALT = 12
-P_WIND_EXPONENT = 13
-P_WIND_FLOOR = 14
-N_PARAMS = 15
-
-# Rows of the work arrays: vectors (n, 3) and scalars (n,) per node.
-W_FORCE = 0  # external force on each node
-W_TANGENT = 1  # unit link tangents
-W_STAGE_Q = 2  # RK4 stage state
-W_STAGE_V = 3
-W_ACCELERATION = 4  # the stage's accelerations
-W_SUM_Q = 5  # the RK4 weighted sums of the stage derivatives
-W_SUM_V = 6
-W_SAVED_Q = 7  # the end state of the last host step (to reuse its evaluation at the next start)
-W_SAVED_V = 8
-N_WORK_VECTORS = 9
-S_LENGTH = 0  # link lengths
-S_LOWER = 1  # the tridiagonal tension system
-S_DIAG = 2
-S_UPPER = 3
-S_RHS = 4
-S_SWEEP_C = 5  # the Thomas sweep
-S_SWEEP_D = 6
-S_TENSION = 7  # the stage's tensions
-S_UNIT_RESPONSE = 8  # the tension system's solution for a unit right-hand side in row 1
-S_INVERSE_MASS = 9  # 1 / m_j, once per evaluation (the same quotient every loop below used to form)
-N_WORK_SCALARS = 10
-
-# Counters and flags of the model buffer (see buffer_views).
-C_RATE = 0  # the cable's fastest rate after the last step [1/s] (chooses the next sub-step count)
-C_HAS_ACCELERATION = 1  # 1 when the tow point's acceleration at the current time is known
-C_STEPS = 2  # host steps taken
-C_RK4_STEPS = 3  # RK4 steps taken
-C_END_KEPT = 4  # 1 when the work arrays hold the end state's evaluation (kernels._keep_end)
-C_END_DRAG_RATE = 5  # its drag rate [1/s]
-C_FULL_STARTS = 6  # host steps whose start state was evaluated afresh (a cost counter)
-N_COUNTERS = 7
 
 
 @_jit_inline
@@ -457,43 +456,6 @@ def _start_from_end(q, v, a0, a_end, masses, par, work_v, work_s):
             below = tau[j + 1] * u[j + 1, k] if j < n - 1 else 0.0
             acc[j, k] = (f[j, k] + tau[j] * u[j, k] - below) * inv_m
     return low
-
-
-def quintic_basis_formula(s, T):
-    """Quintic Hermite basis on an interval of length T at fraction `s` (scalar or array).
-
-    Returns (b, db, ddb): the weights of (p0, v0, a0, p1, v1, a1) for the position, velocity and
-    acceleration. Plain arithmetic, so it serves numpy arrays and compiles under numba.
-    """
-    s2 = s * s
-    s3 = s2 * s
-    s4 = s3 * s
-    s5 = s4 * s
-    b = (
-        1 - 10 * s3 + 15 * s4 - 6 * s5,
-        (s - 6 * s3 + 8 * s4 - 3 * s5) * T,
-        (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * T * T,
-        10 * s3 - 15 * s4 + 6 * s5,
-        (-4 * s3 + 7 * s4 - 3 * s5) * T,
-        (0.5 * s3 - s4 + 0.5 * s5) * T * T,
-    )
-    db = (
-        (-30 * s2 + 60 * s3 - 30 * s4) / T,
-        1 - 18 * s2 + 32 * s3 - 15 * s4,
-        (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * T,
-        (30 * s2 - 60 * s3 + 30 * s4) / T,
-        -12 * s2 + 28 * s3 - 15 * s4,
-        (1.5 * s2 - 4 * s3 + 2.5 * s4) * T,
-    )
-    ddb = (
-        (-60 * s + 180 * s2 - 120 * s3) / T**2,
-        (-36 * s + 96 * s2 - 60 * s3) / T,
-        1 - 9 * s + 18 * s2 - 10 * s3,
-        (60 * s - 180 * s2 + 120 * s3) / T**2,
-        (-24 * s + 84 * s2 - 60 * s3) / T,
-        3 * s - 12 * s2 + 10 * s3,
-    )
-    return b, db, ddb
 
 
 quintic_basis = _jit_inline(quintic_basis_formula)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim.physics.cable.kernels import quintic_basis_formula
+from cosim.physics.cable.hermite_basis import quintic_basis_formula
 
 
 class HermiteTrajectory:
