@@ -535,4 +535,3 @@ class Autopilot:
         )  # fmt: skip
         throttle, elevator, aileron, rudder = self._out[: _L.O_RUDDER + 1].tolist()
         return Controls(throttle=throttle, elevator=elevator, aileron=aileron, rudder=rudder)
-
