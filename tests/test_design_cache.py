@@ -16,18 +16,23 @@ import pytest
 from cosim.flight import autopilot_design, design_cache
 from cosim.flight.design_point import BASELINE
 from cosim.flight.design_verdict import DesignRejectedError, DesignVerdict
+from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 
 #: The verdict of a design that may fly (the stand-in's).
 ACCEPTED = DesignVerdict(closed_loop_max_real_s=-0.07, open_loop_max_real_s=0.003)
 
 
-def _awkward_gains(seed: float) -> autopilot_design.Gains:
+def _awkward_gains(seed: float) -> AutopilotTuning:
     """Gains whose floats do not survive a short decimal form (1/3, 0.1 + 0.2, subnormals, ...)."""
     values = (1.0 / 3.0, 0.1 + 0.2, 5e-324, -math.pi, 1e300, 2.0**-40, seed)
-    names = [f.name for f in dataclasses.fields(autopilot_design.Gains) if f.name != "thrust_map"]
-    gains = {n: values[i % len(values)] * (1 + i) for i, n in enumerate(names)}
+    loop_names = [f.name for f in dataclasses.fields(LoopGains)]
+    model_names = [f.name for f in dataclasses.fields(AircraftModel) if f.name != "thrust_map"]
+    numbers = {n: values[i % len(values)] * (1 + i) for i, n in enumerate(loop_names + model_names)}
     engine_map = ((1.0 / 3.0, 0.1 + 0.2), (0.5 + 2.0**-40, 1e300 * seed))  # the engine's (throttle, thrust)
-    return autopilot_design.Gains(**gains, thrust_map=engine_map)
+    return AutopilotTuning(
+        LoopGains(**{n: numbers[n] for n in loop_names}),
+        AircraftModel(**{n: numbers[n] for n in model_names}, thrust_map=engine_map),
+    )
 
 
 @pytest.fixture
@@ -75,7 +80,7 @@ def test_fresh_design_by_argument_and_by_environment(counted_design, monkeypatch
     monkeypatch.delenv(design_cache.FRESH_DESIGN_ENV)
     replaced = design_cache.design_gains_at(BASELINE)
     assert len(counted_design) == 3
-    assert replaced.roll_rad == _awkward_gains(3.0).roll_rad  # the fresh design replaced the entry
+    assert replaced.gains.roll_rad == _awkward_gains(3.0).gains.roll_rad  # the fresh design replaced it
 
 
 def test_the_key_follows_the_aircraft_file_and_the_code(counted_design, monkeypatch, tmp_path):
@@ -127,12 +132,14 @@ def _entry(counted_design) -> design_cache.Path:
         lambda e: e["gains"].update(roll_rad=float("nan")),  # written as NaN by json
         lambda e: e["gains"].update(pitch="3.5"),
         lambda e: e["gains"].pop("pitch"),
-        lambda e: e["gains"].update(thrust_map=[[0.5, None]]),
+        lambda e: e["aircraft"].update(lift_slope_m2_rad=float("inf")),
+        lambda e: e["aircraft"].update(thrust_map=[[0.5, None]]),
         lambda e: e.pop("verdict"),
         lambda e: e["verdict"].update(closed_loop_max_real_s=0.1),  # a stored unstable design
         lambda e: e.update(format=2),
     ],
-    ids=["boolean", "nan", "string", "missing", "map-null", "no-verdict", "unstable", "old-format"],
+    ids=["boolean", "nan", "string", "missing", "aircraft-inf", "map-null", "no-verdict", "unstable",
+         "old-format"],  # fmt: skip
 )
 def test_an_invalid_entry_is_removed_and_designed_again(counted_design, corrupt, capsys):
     import json
@@ -145,7 +152,8 @@ def test_an_invalid_entry_is_removed_and_designed_again(counted_design, corrupt,
     again = design_cache.design_gains_at(BASELINE)
     assert len(counted_design) == 2, "the invalid entry must not be flown"
     assert "not valid" in capsys.readouterr().err
-    assert again.roll_rad == _awkward_gains(2.0).roll_rad and first.roll_rad == _awkward_gains(1.0).roll_rad
+    assert again.gains.roll_rad == _awkward_gains(2.0).gains.roll_rad
+    assert first.gains.roll_rad == _awkward_gains(1.0).gains.roll_rad
     assert json.loads(path.read_text())["verdict"]["accepted"] is True  # replaced by the new design
 
 

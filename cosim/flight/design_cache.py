@@ -39,16 +39,17 @@ from typing import Any
 import numpy as np
 
 from cosim.flight import autopilot_design
-from cosim.flight.autopilot_design import Gains
 from cosim.flight.design_verdict import DesignRejectedError, DesignVerdict
+from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 from cosim.flight.towplane import default_aircraft_dir
 
 #: Environment variable naming the cache directory.
 CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
-#: Bump when the layout of an entry changes (3: the design's stability verdict kept with it).
-FORMAT_VERSION = 3
+#: Bump when the layout of an entry changes (5: the loop gains and the aircraft model apart,
+#: and the design's stability verdict kept with them).
+FORMAT_VERSION = 5
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
@@ -94,7 +95,7 @@ def design_key(arguments: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
+def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> AutopilotTuning:
     """The gains of ``design(*args, **kwargs)``, from the disk cache when it holds them.
 
     Parameters
@@ -106,7 +107,7 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Gains:
 
     Returns
     -------
-    Gains
+    AutopilotTuning
         Exactly the gains the design gives. A design that is not cached is announced on stderr
         with its duration; a cache that cannot be written is reported there and the gains are
         returned all the same. A cached entry is used only when it is whole (every gain a finite
@@ -142,7 +143,7 @@ def design_gains_at(
     dt_s: float = 1.0 / 120.0,
     *,
     fresh: bool | None = None,
-) -> Gains:
+) -> AutopilotTuning:
     """:func:`design_gains` at an operating point (the arguments of `autopilot_design.design_at`)."""
     return design_gains(
         model, point.radius_m, point.airspeed_m_s, point.altitude_m, point.tow_tension_N,
@@ -161,8 +162,8 @@ def is_cached(*args: Any, **kwargs: Any) -> bool:
 
 
 # ------------------------------------------------------------------------------------ internals
-def _read(path: Path) -> Gains | None:
-    """The gains of a valid entry; None when absent; a corrupt or refused entry is removed."""
+def _read(path: Path) -> AutopilotTuning | None:
+    """The tuning of a valid entry; None when absent; a corrupt or refused entry is removed."""
     try:
         text = path.read_text()
     except OSError:
@@ -172,10 +173,9 @@ def _read(path: Path) -> Gains | None:
         if data.get("format") != FORMAT_VERSION:
             raise ValueError(f"format {data.get('format')!r}, not {FORMAT_VERSION}")
         DesignVerdict.from_dict(data["verdict"]).require()
-        stored = data["gains"]
-        if set(stored) != set(_GAIN_FIELDS):
-            raise ValueError("the gains' names differ from this version's")
-        return Gains(**{name: _gain(name, value) for name, value in stored.items()})
+        gains = LoopGains(**_values(data["gains"], LoopGains))
+        aircraft = AircraftModel(**_values(data["aircraft"], AircraftModel))
+        return AutopilotTuning(gains, aircraft)
     except (ValueError, KeyError, TypeError, AttributeError, DesignRejectedError) as exc:
         _note(f"autopilot design: cached entry {path.name} is not valid ({_one_line(exc)}); removed")
         try:
@@ -185,12 +185,16 @@ def _read(path: Path) -> Gains | None:
         return None
 
 
-#: The names of the gains, in field order.
-_GAIN_FIELDS = tuple(f.name for f in dataclasses.fields(Gains))
+def _values(stored: dict[str, Any], record: type) -> dict[str, Any]:
+    """A record's fields read back from JSON, every one present and a finite number."""
+    names = {f.name for f in dataclasses.fields(record)}
+    if set(stored) != names:
+        raise ValueError(f"the {record.__name__} fields differ from this version's")
+    return {name: _gain(name, value) for name, value in stored.items()}
 
 
 def _gain(name: str, value: Any) -> Any:
-    """A gain read back from JSON: a finite float, or the engine map's (throttle, thrust) pairs."""
+    """A value read back from JSON: a finite float, or the engine map's (throttle, thrust) pairs."""
     if name == "thrust_map":
         return tuple((_finite(name, a), _finite(name, b)) for a, b in value)
     return _finite(name, value)
@@ -207,10 +211,11 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _write(path: Path, gains: Gains, verdict: DesignVerdict, arguments: dict[str, Any]) -> bool:
+def _write(path: Path, tuning: AutopilotTuning, verdict: DesignVerdict, arguments: dict[str, Any]) -> bool:
     entry = {
         "format": FORMAT_VERSION,
-        "gains": asdict(gains),
+        "gains": asdict(tuning.gains),
+        "aircraft": asdict(tuning.aircraft),
         "verdict": verdict.to_dict(),
         "arguments": {name: _plain(value) for name, value in arguments.items()},
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

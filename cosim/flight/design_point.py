@@ -102,7 +102,7 @@ class DesignPoint:
         The same in body axes (x forward, y right, z down).
     thrust_per_throttle_N, thrust_per_airspeed_N_s_m, lift_slope_m2_rad, drag_area_m2,
     induced_drag_per_m2, rudder_per_side_N, aileron_per_side_N, bank_per_side_N : float
-        The feed-forward's aircraft model (see :class:`cosim.flight.autopilot_design.Gains`).
+        The feed-forward's aircraft model (see :class:`cosim.flight.gains.AircraftModel`).
     thrust_time_constants_s : tuple of float
         The thrust's response to the throttle, two real lags (engine and propeller speed:
         :func:`thrust_response`).
