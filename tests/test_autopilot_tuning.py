@@ -11,6 +11,7 @@ import pytest
 
 import cosim.flight.autopilot as autopilot_module
 from cosim.flight import autopilot_law, design_cache
+from cosim.flight.design_verdict import DesignVerdict
 from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 
 
@@ -42,10 +43,12 @@ def test_no_name_is_in_both_records():
 def test_an_entry_of_another_layout_is_not_read(tmp_path):
     tuning = _numbered_tuning()
     path = tmp_path / "entry.json"
-    assert design_cache._write(path, tuning, {})
+    accepted = DesignVerdict(closed_loop_max_real_s=-0.07, open_loop_max_real_s=0.003)
+    assert design_cache._write(path, tuning, accepted, {})
     assert design_cache._read(path) == tuning
     entry = json.loads(path.read_text())
-    flat = {"format": design_cache.FORMAT_VERSION - 1, "gains": entry["gains"] | entry["aircraft"]}
+    flat = {"format": design_cache.FORMAT_VERSION - 1, "gains": entry["gains"] | entry["aircraft"],
+            "verdict": entry["verdict"]}
     path.write_text(json.dumps(flat))  # the earlier layout: one record of gains and aircraft data
     assert design_cache._read(path) is None
     entry["format"] = design_cache.FORMAT_VERSION - 1
