@@ -21,7 +21,8 @@ import pytest
 
 from cosim.app.scenario import load_scenario
 from cosim.app.wind_plan import engine_limits
-from cosim.planning.limits import check_limits, limits_from_scenario
+from cosim.app.scenario import limits_from_scenario
+from cosim.planning.limits import check_limits
 from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.planner import MARGIN_SCALES
 from cosim.planning.wind_orbit import CircleGeometry, ground_timed_circle, optimise_wind_orbit

@@ -19,11 +19,12 @@ import os
 
 import numpy as np
 
-from cosim.app.path_commands import PLANNED_KINDS, CircleCommand
 from cosim.app.scenario import Scenario
+from cosim.coupling.plan_kinds import flies_flatness_plan
 from cosim.errors import InputError
 from cosim.physics.cable.stepping import link_cutoff_rad_s, substeps
 from cosim.planning.flatness import PADDING_S
+from cosim.planning.plan import MAX_REPLAY_LINK_STEPS
 
 #: Arrays of (padded samples, n + 1, 3) float64 that a plan holds at its peak (module docstring).
 PLAN_ARRAYS = 12
@@ -36,9 +37,6 @@ MAX_HOST_STEPS = 1_000_000_000
 MEMORY_FRACTION = 0.5
 #: Most samples of a plan (padding included): the inverse then takes some 20 s and its replay minutes.
 MAX_PLAN_SAMPLES = 1_000_000
-#: Most RK4 steps times links of a plan's replay: about 11 us each (the paper orbit's replay at
-#: plan_dt_s = 0.01 s: 3.8e5 link-steps in 4.2 s), so some four minutes.
-MAX_REPLAY_LINK_STEPS = 2.0e7
 #: Most RK4 steps times links of a run's cable: about 0.6 us each (12 us per step at 20 links,
 #: README), so some fifty minutes.
 MAX_RUN_LINK_STEPS = 5.0e9
@@ -58,9 +56,9 @@ def memory_budget_bytes() -> float:
 def plan_samples(scenario: Scenario) -> float:
     """Samples of the plan's grid: whole periods of a circle; a transition's window and its padding."""
     sim = scenario.simulation
-    command = scenario.path
-    if isinstance(command, CircleCommand):  # rounded up to whole periods, not padded
-        window = max(1, math.ceil(sim.duration_s / command.period_s - 1e-9)) * command.period_s
+    period = getattr(scenario.path, "drogue_period_s", None)
+    if period:  # a drogue circle's plan is rounded up to whole periods, not padded
+        window = max(1, math.ceil(sim.duration_s / period - 1e-9)) * period
     else:
         window = sim.duration_s + 2.0 * PADDING_S
     return window / sim.plan_dt_s
@@ -118,7 +116,7 @@ def check_resources(scenario: Scenario, command: str) -> None:
     sim = scenario.simulation
     budget = memory_budget_bytes()
     links = scenario.cable.links
-    if command == "plan" or (command == "run" and scenario.path.kind in PLANNED_KINDS):
+    if command == "plan" or (command == "run" and flies_flatness_plan(scenario.path.kind)):
         samples = plan_samples(scenario)
         if samples > MAX_PLAN_SAMPLES:
             where = scenario.origin("simulation.plan_dt_s", "simulation.duration_s", "path.period_s")

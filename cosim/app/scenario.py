@@ -31,9 +31,17 @@ from cosim.app.path_commands import (
     unused_keys_note,
 )
 from cosim.app.progress import log
+from cosim.coupling.settings import (
+    EnvironmentConfig,
+    FlightSetup,
+    SimulationConfig,
+    TowplaneConfig,
+    limits_of,
+)
 from cosim.errors import InputError
 from cosim.physics.atmosphere import WIND_MODELS, Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.limits import Limits, TowplaneModel
 
 #: The scenarios shipped with the project.
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
@@ -275,51 +283,6 @@ WIND_KEYS = tuple(SCHEMA["environment.wind"])
 
 # --------------------------------------------------------------------------- typed objects
 @dataclass(frozen=True)
-class EnvironmentConfig:
-    """Environment: the towplane altitude, the atmosphere and the wind."""
-
-    altitude_m: float
-    atmosphere: Atmosphere
-    wind: WindField
-
-
-@dataclass(frozen=True)
-class TowplaneConfig:
-    """The towplane, its nominal orbit and its limits (SI; angles in radians)."""
-
-    model: str
-    airspeed_m_s: float
-    orbit_radius_m: float
-    max_bank_rad: float
-    min_airspeed_m_s: float
-    max_airspeed_m_s: float
-    max_acceleration_m_s2: float
-    max_climb_rate_m_s: float
-    direction: int  # +1 counter-clockwise seen from above, -1 clockwise
-    #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
-    #: overshoot past a clipped command stays inside the limit).
-    bank_protection_rad: float = 0.0
-
-    @property
-    def orbit_rate_rad_s(self) -> float:
-        """Signed angular rate of the nominal orbit [rad/s]."""
-        return self.direction * self.airspeed_m_s / self.orbit_radius_m
-
-
-@dataclass(frozen=True)
-class SimulationConfig:
-    """Time settings of plan and run [s]."""
-
-    duration_s: float
-    dt_s: float
-    output_dt_s: float
-    shape_dt_s: float
-    plan_dt_s: float
-    settle_s: float
-    host: str = "auto"
-
-
-@dataclass(frozen=True)
 class Scenario:
     """A validated scenario.
 
@@ -354,26 +317,44 @@ class Scenario:
 
     def cable_model(self, **options: Any) -> CableModel:
         """A :class:`cosim.physics.cable.CableModel` for this scenario's cable, drogue and air."""
-        return CableModel(
-            self.cable, self.drogue, self.environment.atmosphere, self.environment.wind, **options
-        )
+        return self.setup.cable_model(**options)
+
+    @property
+    def setup(self) -> FlightSetup:
+        """The scenario as typed objects (:class:`~cosim.coupling.settings.FlightSetup`)."""
+        data = self.data
+        return FlightSetup(
+            self.environment, self.cable, self.drogue, self.towplane, self.simulation, source=self.source,
+            origin=self.origin, aircraft=point_mass_model(self.towplane.model),
+            fingerprint={k: data[k] for k in ("environment", "cable", "drogue") if k in data},
+        )  # fmt: skip
 
 
 def check_above_ground(scenario: Scenario, drogue_altitude_m: float, what: str = "the drogue") -> None:
-    """Refuse a computed drogue altitude at or below the ground (a cable longer than the drop to it).
+    """Refuse a computed drogue altitude at or below the ground (:meth:`FlightSetup.check_above_ground`)."""
+    scenario.setup.check_above_ground(drogue_altitude_m, what)
 
-    Raises
-    ------
-    ScenarioError
-        Naming ``cable.length_m`` and ``environment.altitude_m``.
+
+def point_mass_model(model: str) -> TowplaneModel:
+    """The point-mass description of the JSBSim model `model` (the limits' thrust, drag and C_L,max).
+
+    The project's one aircraft, ``towplane``, is what :class:`cosim.planning.limits.TowplaneModel`
+    describes by default.
     """
-    if not drogue_altitude_m > 0.0:
-        where = scenario.origin("cable.length_m", "environment.altitude_m", "path.altitude_m")
-        raise ScenarioError(
-            f"{where}: {what} would be {-drogue_altitude_m:.0f} m below the ground (cable.length_m = "
-            f"{scenario.cable.length_m:g} m under a towplane at environment.altitude_m = "
-            f"{scenario.environment.altitude_m:g} m)"
-        )
+    return POINT_MASS_MODELS.get(model, TowplaneModel())
+
+
+#: ``towplane.model`` -> its point-mass description (docs/towplane.md).
+POINT_MASS_MODELS: dict[str, TowplaneModel] = {"towplane": TowplaneModel()}
+
+
+def limits_from_scenario(scenario: Scenario, **changes: Any) -> Limits:
+    """The :class:`cosim.planning.limits.Limits` of the scenario's ``[towplane]`` table.
+
+    Keys the scenario does not carry (load factor, C_L,max, thrust) keep the towplane model's
+    defaults; `changes` replace any field.
+    """
+    return limits_of(scenario.towplane, **changes)
 
 
 def calm_cable_model(scenario: Scenario) -> CableModel:

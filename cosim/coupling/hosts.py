@@ -12,14 +12,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
 from cosim.coupling.status import RunStatus
 from cosim.physics.atmosphere import GRAVITY_M_S2, WindField
+from cosim.planning.ground_speed import ground_speed
 from cosim.planning.limits import coordinated_flight
+from cosim.planning.wind_orbit import CircleGeometry
 
 
 class Host(Protocol):
@@ -60,46 +61,8 @@ class Host(Protocol):
 
 
 # --------------------------------------------------------------------------- prescribed motion
-@dataclass(frozen=True)
-class OrbitGeometry:
-    """A (possibly shifted and tilted) circular towplane orbit.
-
-    Position at orbit phase theta::
-
-        x = cx + R cos(theta),  y = cy + R sin(theta),
-        z = z0 + A cos(theta - theta_A)
-
-    A tilt of amplitude A about the axis at phase theta_A + pi/2 tilts the orbit plane by
-    atan(A / R); the towplane is highest at phase theta_A.
-
-    Parameters
-    ----------
-    radius_m : float
-    altitude_m : float
-        Mean altitude z0 [m].
-    center_m : tuple of float
-        (cx, cy) [m].
-    tilt_amplitude_m : float
-        A [m].
-    tilt_phase_rad : float
-        theta_A [rad].
-    """
-
-    radius_m: float
-    altitude_m: float
-    center_m: tuple[float, float] = (0.0, 0.0)
-    tilt_amplitude_m: float = 0.0
-    tilt_phase_rad: float = 0.0
-
-    def point(self, theta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position and its first and second derivatives with respect to theta."""
-        c, s = math.cos(theta), math.sin(theta)
-        ct, st = math.cos(theta - self.tilt_phase_rad), math.sin(theta - self.tilt_phase_rad)
-        r, a = self.radius_m, self.tilt_amplitude_m
-        p = np.array([self.center_m[0] + r * c, self.center_m[1] + r * s, self.altitude_m + a * ct])
-        dp = np.array([-r * s, r * c, -a * st])
-        ddp = np.array([-r * c, -r * s, -a * ct])
-        return p, dp, ddp
+#: The (possibly shifted and tilted) circular towplane orbit: the planning layer's circle.
+OrbitGeometry = CircleGeometry
 
 
 class PrescribedHost:
@@ -186,10 +149,10 @@ class PrescribedHost:
         # |s t - w| = V with t the unit path tangent in the direction of motion.
         wx, wy = self._wind_top[0], self._wind_top[1]
         wt = self.direction * (wx * dx + wy * dy) / norm
-        disc = self.speed_m_s**2 - (wx * wx + wy * wy) + wt * wt
-        if disc <= 0:
+        speed = float(ground_speed(self.speed_m_s, wt, wx * wx + wy * wy))
+        if math.isnan(speed) or speed == wt:  # V^2 - |w|^2 + (w.t)^2 is not positive
             raise ValueError("the wind is faster than the airspeed: the orbit cannot be flown")
-        return self.direction * (wt + math.sqrt(disc)) / norm
+        return self.direction * speed / norm
 
     def _update_state(self) -> None:
         theta = self.theta

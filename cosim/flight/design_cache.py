@@ -36,12 +36,11 @@ from typing import Any
 
 import numpy as np
 
+from cosim.cache import CACHE_DIRECTORY_ENV, cache_directory  # noqa: F401  (the one folder rule)
 from cosim.flight import autopilot_design
 from cosim.flight.autopilot_design import Gains
 from cosim.flight.towplane import default_aircraft_dir
 
-#: Environment variable naming the cache directory.
-CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
 #: Bump when the layout of an entry changes.
@@ -51,15 +50,6 @@ _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
 _PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 _SOURCE_GLOBS = ("flight/*.py", "physics/atmosphere.py")
-
-
-def cache_directory() -> Path:
-    """The per-user cache directory of cosim (not created here)."""
-    explicit = os.environ.get(CACHE_DIRECTORY_ENV)
-    if explicit:
-        return Path(explicit).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "cosim"
 
 
 def fresh_requested() -> bool:

@@ -58,7 +58,7 @@ Limits
 ------
 :class:`Limits` holds one bound per quantity; its defaults come from the towplane model
 (:class:`TowplaneModel`, the project's ``aircraft/towplane`` tug) and the scenario's
-``[towplane]`` table (:func:`limits_from_scenario`). :func:`check_limits` returns a
+``[towplane]`` table (:func:`cosim.app.scenario.limits_from_scenario`). :func:`check_limits` returns a
 :class:`LimitsReport`: for each limit the margin over time (positive = inside the limit), the
 worst value and when it occurs, and the violations as time spans.
 """
@@ -196,23 +196,6 @@ class Limits:
     def with_bank_deg(self, bank_deg: float) -> Limits:
         """A copy with another bank limit given in degrees."""
         return replace(self, max_bank_rad=math.radians(bank_deg))
-
-
-def limits_from_scenario(scenario: Any, **changes: Any) -> Limits:
-    """The :class:`Limits` of a :class:`cosim.app.scenario.Scenario` (its ``[towplane]`` table).
-
-    Keys the scenario does not carry (load factor, C_L,max, thrust) keep the towplane model's
-    defaults; `changes` replace any field.
-    """
-    tp = scenario.towplane
-    limits = Limits(
-        max_bank_rad=tp.max_bank_rad,
-        min_airspeed_m_s=tp.min_airspeed_m_s,
-        max_airspeed_m_s=tp.max_airspeed_m_s,
-        max_longitudinal_acceleration_m_s2=tp.max_acceleration_m_s2,
-        max_climb_rate_m_s=tp.max_climb_rate_m_s,
-    )
-    return replace(limits, **changes)
 
 
 # --------------------------------------------------------------------------- flight state

@@ -17,16 +17,30 @@ import numpy as np
 
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.equilibrium import RelativeEquilibrium
+from cosim.planning.ground_speed import ground_speed
 from cosim.planning.limits import Limits, LimitsReport, check_limits
 
 #: Samples per revolution.
 ORBIT_SAMPLES = 720
 
 
+def tow_force(
+    tow_position_m: np.ndarray, first_node_m: np.ndarray, tension_N: float | np.ndarray
+) -> np.ndarray:
+    """The cable's pull on the towplane, -tau_1 t_1: the top link's tension along it, towards node 1.
+
+    Positions (3,) or (k, 3) [m] and tensions scalar or (k,) [N]; the result has the positions' shape.
+    """
+    down = np.asarray(first_node_m, float) - np.asarray(tow_position_m, float)
+    tension = np.asarray(tension_N, float)
+    if down.ndim > 1:
+        return tension.reshape(-1, 1) * down / np.linalg.norm(down, axis=-1, keepdims=True)
+    return tension * down / np.linalg.norm(down)
+
+
 def equilibrium_tow_force(equilibrium: RelativeEquilibrium) -> np.ndarray:
     """The force of the equilibrium cable on the tow point, -tau_1 t_1, in the solution's frame [N]."""
-    up = equilibrium.top_position_m - equilibrium.positions_m[0]
-    return -equilibrium.top_tension_N * up / np.linalg.norm(up)
+    return tow_force(equilibrium.top_position_m, equilibrium.positions_m[0], equilibrium.top_tension_N)
 
 
 def orbit_limits(
@@ -76,9 +90,9 @@ def orbit_limits(
     else:
         w = wind.velocity(heights)
         along = np.einsum("ij,ij->i", tangent, w)
+        ground = ground_speed(airspeed_m_s, along, np.einsum("ij,ij->i", w, w))
         with np.errstate(invalid="ignore"):
-            ground = along + np.sqrt(airspeed_m_s**2 - np.einsum("ij,ij->i", w, w) + along**2)
-        ground = np.where(ground > 0, ground, np.nan)
+            ground = np.where(ground > 0, ground, np.nan)
     rate = ground / radius_m  # |dtheta/dt|
     step = 2 * math.pi / ORBIT_SAMPLES
     time_s = np.concatenate([[0.0], np.cumsum(step / rate[:-1])])

@@ -53,7 +53,7 @@ import numpy as np
 from cosim.errors import InfeasibleError
 from cosim.physics.cable import CableModel
 from cosim.planning.flatness import FlatnessTrajectory, invert
-from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits
+from cosim.planning.limits import Limits, LimitsReport, TowplaneModel
 from cosim.planning.paths import (
     Circle,
     CircleTransition,
@@ -62,6 +62,7 @@ from cosim.planning.paths import (
     equilibrium_circle,
     make_blend,
 )
+from cosim.planning.plan import make_plan
 
 #: Towplane checks a plan must pass by default (names of :class:`cosim.planning.limits.LimitsReport` checks).
 DEFAULT_CHECKS: tuple[str, ...] = ("bank_deg", "airspeed_min_m_s", "airspeed_max_m_s")
@@ -161,20 +162,8 @@ def evaluate_path(
         The towplane checks that decide feasibility.
     aircraft : TowplaneModel, optional
     """
-    t = np.asarray(time_s, float)
-    trajectory = invert(path, model, t)
-    report = check_limits(
-        t,
-        trajectory.tow_position_m,
-        trajectory.tow_velocity_m_s,
-        trajectory.tow_acceleration_m_s2,
-        trajectory.force_on_towplane_N,
-        limits=limits,
-        wind=model.wind,
-        atmosphere=model.atmosphere,
-        aircraft=aircraft,
-        gravity=model.gravity,
-    )
+    plan = make_plan(path, model, limits, np.asarray(time_s, float), aircraft=aircraft, with_replay=False)
+    trajectory, report = plan.trajectory, plan.limits
     names = tuple(report.checks) if checks == "all" else tuple(checks)
     return PathEvaluation(path, trajectory, report, names)
 

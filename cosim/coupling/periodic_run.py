@@ -1,0 +1,180 @@
+"""A periodic towplane path in wind, started settled, as a run plan (plain and optimised orbits).
+
+The JSBSim towplane is trimmed on the path's first turn *through the air* and flies the path,
+whatever its timing, in the autopilot's path mode; the prescribed host moves the tow point along
+the path. The coupling uses the plain one-frame force lag (:attr:`PeriodicRun.force_lag`). The
+report says how settled the run is and compares the flown drogue with the prescribed-motion
+prediction.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+from cosim.coupling.hosts import TrajectoryHost
+from cosim.coupling.metrics import PathTracking, path_tracking, revolution_drift
+from cosim.coupling.path_run import PathPlan
+from cosim.coupling.run_plan import StartState, turn_from_curvature
+from cosim.coupling.runlog import RunLog
+from cosim.planning.engine_limits import engine_limits
+from cosim.planning.limits import LimitsReport, check_limits
+from cosim.planning.periodic_plan import PeriodicPlan
+from cosim.planning.planned_path import PlannedPath
+
+if TYPE_CHECKING:
+    from cosim.coupling.settings import FlightSetup
+    from cosim.flight.autopilot import Autopilot
+    from cosim.flight.trim import TowPointTrim
+
+__all__ = ["PeriodicRun"]
+
+
+@dataclass
+class PeriodicRun(PeriodicPlan):
+    """A :class:`cosim.planning.periodic_plan.PeriodicPlan` flown as a :class:`RunPlan`."""
+
+    #: In the settled wind states the extrapolated force 2 F_k - F_(k-1) makes the coupled loop
+    #: unstable (a three-frame oscillation of the top tension that grows to a slack cable within
+    #: 1-30 s); the plain one-frame lag is stable, and its error (F' dt, about 0.2 N) is negligible.
+    force_lag: ClassVar[str | None] = "ignore"
+
+    @classmethod
+    def of(cls, plan: PeriodicPlan) -> PeriodicRun:
+        """The run plan of a periodic plan (the same fields)."""
+        return cls(**{f.name: getattr(plan, f.name) for f in dataclasses.fields(PeriodicPlan)})
+
+    @property
+    def figures(self) -> tuple[str, ...]:
+        """The drogue's height against its position (Fig. 4), and the switch (Fig. 6) if switched."""
+        return ("drogue_height", "switch") if self.switch_s is not None else ("drogue_height",)
+
+    def path_plan(self, setup: FlightSetup) -> PathPlan:
+        """The path as the tow-point path the autopilot follows."""
+        return PathPlan(self.reference_path(setup), self.direction, self.source)
+
+    def start_state(self, setup: FlightSetup) -> StartState:
+        """The start of the path, its turn measured in the air.
+
+        The towplane is trimmed in a steady turn through the air (its airspeed the turn rate times
+        the radius) with its ground track along the tangent of that circle. So the circle's tangent
+        is the path's ground track, and its rate and radius are those of the tow point's
+        *air-relative* velocity v - w (in a wind that varies with height only, the ground and the
+        air-relative acceleration of a level path are the same). The trimmed ground velocity is
+        then the path's, whatever the wind's angle to the track, and the autopilot is designed at
+        the tow point's airspeed.
+        """
+        start = self.path_plan(setup).initial_state()
+        p, v, a = start.tow_position_m, start.tow_velocity_m_s, start.tow_acceleration_m_s2
+        wind = np.asarray(setup.environment.wind.velocity(float(p[2])), float)
+        rate, _, radius = turn_from_curvature(p, v - wind, a, self.direction)
+        track = np.array([v[0], v[1]]) / float(np.hypot(v[0], v[1]))
+        left = np.array([-track[1], track[0]])
+        center = p[:2] + math.copysign(radius, rate) * left
+        return replace(start, center_m=(float(center[0]), float(center[1])), turn_rate_rad_s=rate,
+                       wind_m_s=wind)  # fmt: skip
+
+    def reference_path(self, setup: FlightSetup) -> PlannedPath:
+        """The path over the set-up's duration (:meth:`PeriodicPlan.planned_path`)."""
+        sim = setup.simulation
+        return self.planned_path(sim.duration_s, sim.plan_dt_s)
+
+    def prescribed_host(self, setup: FlightSetup, start: StartState) -> TrajectoryHost:
+        """The tow point moved exactly along the path."""
+        return TrajectoryHost(self.motion, setup.simulation.dt_s, time_s=0.0, wind=setup.environment.wind)
+
+    def command_autopilot(
+        self, autopilot: Autopilot, setup: FlightSetup, start: StartState, trim: TowPointTrim
+    ) -> None:
+        """The path mode, whatever the path's timing."""
+        self.path_plan(setup).command_autopilot(autopilot, setup, start, trim)
+
+    def limits_report(self, setup: FlightSetup) -> LimitsReport:
+        """The limits along one period of the path flown from t = 0 (periodic tow force)."""
+        state = self.state
+        p, v, a = state.orbit(state.time_s)
+        model = setup.cable_model()
+        limits = engine_limits(setup.limits, aircraft=setup.aircraft)
+        return check_limits(
+            state.time_s, p, v, a, state.tow_force_N, limits=limits,
+            wind=model.wind, atmosphere=model.atmosphere, gravity=model.gravity, periodic=True,
+        )  # fmt: skip
+
+    @property
+    def what(self) -> str:
+        """The path in a few words (for the limits line)."""
+        return f"the towplane orbit ({self.geometry.radius_m:.1f} m at {self.airspeed_m_s:.1f} m/s)"
+
+    def tracking(self, log: RunLog, setup: FlightSetup) -> PathTracking:
+        """The tow point and the drogue against the path."""
+        return path_tracking(log, self.reference_path(setup))
+
+    def report(self, log: RunLog, metrics: Mapping[str, object], setup: FlightSetup) -> dict[str, object]:
+        """The wind-run facts of ``summary.json``: how settled the run is, and flown against predicted.
+
+        ``settled``: the drogue's mean position per revolution of the path's period from t = 0 (up
+        to the switch, if any) and its drift per revolution. ``flown_vs_prediction``: the drogue's
+        excursion over the metrics window (the last whole revolutions) against the periodic state
+        of the path flown there (prescribed motion). ``switch``: a Figure 6 run's excursion before
+        and after the optimised orbit is switched on.
+        """
+        settled = revolution_drift(log, self.period_s, end_s=self.switch_s)
+        vz = log.column("vz_m_s")
+        out: dict[str, object] = {
+            "path": {
+                "source": self.source,
+                "timing": self.timing,
+                "period_s": self.period_s,
+                "direction": "ccw" if self.direction > 0 else "cw",
+            },
+            "settled": {
+                "note": "the cable starts in the periodic steady state of the commanded path (prescribed "
+                "motion); the drift is the change of the drogue's mean position from one revolution to "
+                "the next, and the metrics are taken over the last whole revolutions (window_s)",
+                **settled,
+                "settled": bool(settled["drift_m"]) and max(settled["drift_m"]) < 1.0,
+            },
+            "prediction": self.prediction(),
+            "max_climb_rate_m_s": float(np.nanmax(np.abs(vz))) if len(vz) else math.nan,
+        }
+        flown = float(metrics.get("drogue_altitude_excursion_m", math.nan))
+        orbit = self.wind_orbit
+        predicted = orbit.excursion_m if orbit is not None else self.state.drogue_excursion_m
+        out["flown_vs_prediction"] = {
+            "drogue_excursion_flown_m": flown,
+            "drogue_excursion_predicted_m": predicted,
+            "relative_difference": flown / predicted - 1.0 if predicted else math.nan,
+        }
+        if orbit is not None:
+            facts = orbit.to_dict()
+            out["wind_orbit"] = {k: v for k, v in facts.items() if k not in ("orbit", "periodic_state")}
+        if self.switch_s is not None and orbit is not None:
+            before = settled["drogue_excursion_m"]
+            out["switch"] = {
+                "switch_s": self.switch_s,
+                "plain_excursion_flown_m": float(np.mean(before)) if before else math.nan,
+                "plain_excursion_predicted_m": orbit.start_excursion_m,
+                "optimised_excursion_flown_m": flown,
+                "optimised_excursion_predicted_m": predicted,
+                "reduction_flown": 1.0 - flown / float(np.mean(before)) if before else math.nan,
+                "reduction_predicted": orbit.reduction,
+            }
+        return out
+
+    def summary_text(self, payload: Mapping[str, object]) -> str:
+        """The path, the tow point against it, how settled, and flown against predicted."""
+        s, f = payload["settled"], payload["flown_vs_prediction"]
+        tow = payload["tracking"]["tow_point"]
+        return (
+            f"  towplane path       {payload['path']['source']}; host {payload['host']}\n"
+            f"  tow point vs plan   rms {tow['rms_m']:.2f} m, max {tow['max_m']:.2f} m\n"
+            f"  settled             the drogue's mean position drifts {s['first_drift_m']:.3f} m in the "
+            f"first revolution, at most {s['max_drift_m']:.3f} m per revolution\n"
+            f"  flown vs predicted  drogue excursion {f['drogue_excursion_flown_m']:.1f} m flown, "
+            f"{f['drogue_excursion_predicted_m']:.1f} m predicted (prescribed motion)"
+        )

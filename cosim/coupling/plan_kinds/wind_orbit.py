@@ -1,0 +1,47 @@
+"""``kind = "wind_orbit"``: the towplane path optimised for the wind (paper Figures 4-6).
+
+The optimised orbit (:func:`cosim.planning.wind_orbit_plan.wind_orbit_plan`, cached on disk),
+from the start or switched on part-way through the plain ground-timed orbit, started in its
+periodic state. ``cosim plan`` optimises it (``plan_method`` ``"wind_orbit"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from cosim.coupling.periodic_run import PeriodicRun
+from cosim.coupling.settings import FlightSetup
+from cosim.planning.commands import WindOrbitCommand
+from cosim.planning.engine_limits import wind_orbit_limits
+from cosim.planning.limits import Limits
+from cosim.planning.wind_orbit_plan import NominalOrbit, wind_orbit_plan
+
+__all__ = ["nominal_orbit", "optimiser_limits", "plan", "plan_method"]
+
+
+def nominal_orbit(setup: FlightSetup) -> NominalOrbit:
+    """The set-up's nominal orbit and cable, what the optimiser starts from."""
+    tp = setup.towplane
+    return NominalOrbit(
+        setup.cable_model, setup.calm_cable_model(), tp.airspeed_m_s, tp.orbit_radius_m,
+        setup.environment.altitude_m, tp.direction, setup.source, setup.fingerprint,
+    )  # fmt: skip
+
+
+def optimiser_limits(command: WindOrbitCommand, setup: FlightSetup) -> Limits:
+    """The towplane's limits less the command's margins, the thrust of the aircraft flown."""
+    return wind_orbit_limits(setup.limits, command, setup.aircraft)
+
+
+def plan_method(command: WindOrbitCommand, setup: FlightSetup) -> str:
+    """``cosim plan`` optimises the orbit."""
+    return "wind_orbit"
+
+
+def plan(
+    command: WindOrbitCommand, setup: FlightSetup, *, strict: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> PeriodicRun:  # fmt: skip
+    """The optimised orbit as a run plan (module docstring)."""
+    limits = optimiser_limits(command, setup)
+    return PeriodicRun.of(wind_orbit_plan(nominal_orbit(setup), command, limits, log=log))

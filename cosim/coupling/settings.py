@@ -1,0 +1,152 @@
+"""The typed set-up of a flight: environment, cable, drogue, towplane and time settings.
+
+A scenario file is read into these objects by :mod:`cosim.app.scenario`; everything below the app
+layer (planning a run, building the co-simulation) works on them alone, so that a library user
+can plan and fly without a scenario file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from cosim.errors import InputError
+from cosim.physics.atmosphere import Atmosphere, WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.limits import Limits, TowplaneModel
+
+__all__ = ["EnvironmentConfig", "FlightSetup", "SimulationConfig", "TowplaneConfig", "limits_of"]
+
+
+@dataclass(frozen=True)
+class EnvironmentConfig:
+    """Environment: the towplane altitude [m], the atmosphere and the wind."""
+
+    altitude_m: float
+    atmosphere: Atmosphere = field(default_factory=Atmosphere)
+    wind: WindField = field(default_factory=WindField)
+
+
+@dataclass(frozen=True)
+class TowplaneConfig:
+    """The towplane, its nominal orbit and its limits (SI; angles in radians)."""
+
+    model: str = "towplane"
+    airspeed_m_s: float = 35.0
+    orbit_radius_m: float = 178.25
+    max_bank_rad: float = 0.7853981633974483
+    min_airspeed_m_s: float = 28.0
+    max_airspeed_m_s: float = 60.0
+    max_acceleration_m_s2: float = 3.0
+    max_climb_rate_m_s: float = 5.0
+    direction: int = 1  # +1 counter-clockwise seen from above, -1 clockwise
+    #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
+    #: overshoot past a clipped command stays inside the limit).
+    bank_protection_rad: float = 0.0
+
+    @property
+    def orbit_rate_rad_s(self) -> float:
+        """Signed angular rate of the nominal orbit [rad/s]."""
+        return self.direction * self.airspeed_m_s / self.orbit_radius_m
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """Time settings of plan and run [s]."""
+
+    duration_s: float = 180.0
+    dt_s: float = 1.0 / 120.0
+    output_dt_s: float = 0.1
+    shape_dt_s: float = 2.0
+    plan_dt_s: float = 0.05
+    settle_s: float = 0.0
+    host: str = "auto"
+
+
+def limits_of(towplane: TowplaneConfig, **changes: Any) -> Limits:
+    """The :class:`cosim.planning.limits.Limits` of a towplane's settings.
+
+    Keys the settings do not carry (load factor, C_L,max, thrust) keep the towplane model's
+    defaults; `changes` replace any field.
+    """
+    values: dict[str, Any] = {
+        "max_bank_rad": towplane.max_bank_rad,
+        "min_airspeed_m_s": towplane.min_airspeed_m_s,
+        "max_airspeed_m_s": towplane.max_airspeed_m_s,
+        "max_longitudinal_acceleration_m_s2": towplane.max_acceleration_m_s2,
+        "max_climb_rate_m_s": towplane.max_climb_rate_m_s,
+    }
+    values.update(changes)
+    return Limits(**values)
+
+
+def _no_origin(*keys: str) -> str:
+    return "<setup>"
+
+
+@dataclass(frozen=True)
+class FlightSetup:
+    """Everything a run plan and a co-simulation are made from (no scenario object).
+
+    Attributes
+    ----------
+    environment : EnvironmentConfig
+    cable : CableParameters
+    drogue : DrogueParameters
+    towplane : TowplaneConfig
+    simulation : SimulationConfig
+    source : str
+        Where the set-up came from, for messages (a scenario file, or ``"<setup>"``).
+    origin : callable
+        ``origin(*keys) -> str``: where the named keys were set, for a message.
+    aircraft : TowplaneModel
+        The point-mass description of the towplane flown (thrust, drag, C_L,max).
+    fingerprint : dict
+        Plain data that identifies the cable, drogue and air (for disk caches); default built
+        from the typed objects.
+    """
+
+    environment: EnvironmentConfig
+    cable: CableParameters
+    drogue: DrogueParameters
+    towplane: TowplaneConfig = field(default_factory=TowplaneConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    source: str = "<setup>"
+    origin: Callable[..., str] = field(default=_no_origin, repr=False, compare=False)
+    aircraft: TowplaneModel = field(default_factory=TowplaneModel)
+    fingerprint: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
+
+    def cable_model(self, **options: Any) -> CableModel:
+        """A :class:`cosim.physics.cable.CableModel` of this cable, drogue and air (wind included)."""
+        env = self.environment
+        return CableModel(self.cable, self.drogue, env.atmosphere, env.wind, **options)
+
+    def calm_cable_model(self) -> CableModel:
+        """The same cable, drogue and atmosphere in calm air (for relative equilibria)."""
+        return CableModel(self.cable, self.drogue, self.environment.atmosphere)
+
+    @property
+    def limits(self) -> Limits:
+        """The towplane's limits (:func:`limits_of`)."""
+        return limits_of(self.towplane)
+
+    def where(self, *keys: str) -> str:
+        """Where `keys` were set (the first override among them, else the source)."""
+        return self.origin(*keys) if self.origin is not _no_origin else self.source
+
+    def check_above_ground(self, drogue_altitude_m: float, what: str = "the drogue") -> None:
+        """Refuse a computed drogue altitude at or below the ground (a cable longer than the drop to it).
+
+        Raises
+        ------
+        InputError
+            Naming ``cable.length_m`` and ``environment.altitude_m``.
+        """
+        if not drogue_altitude_m > 0.0:
+            where = self.where("cable.length_m", "environment.altitude_m", "path.altitude_m")
+            raise InputError(
+                f"{where}: {what} would be {-drogue_altitude_m:.0f} m below the ground (cable.length_m = "
+                f"{self.cable.length_m:g} m under a towplane at environment.altitude_m = "
+                f"{self.environment.altitude_m:g} m)"
+            )
