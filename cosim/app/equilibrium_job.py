@@ -38,15 +38,14 @@ from typing import Any
 import numpy as np
 
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
-from cosim.app.path_commands import CircleCommand, EquilibriumTransitionCommand, TransitionCommand
 from cosim.app.plots import plot_equilibrium
 from cosim.app.progress import log
-from cosim.app.scenario import MAX_LENGTH_M, MAX_SPEED_M_S, Scenario, check_above_ground
+from cosim.app.scenario import MAX_LENGTH_M, MAX_SPEED_M_S, Scenario, check_above_ground, limits_from_scenario
+from cosim.coupling.plan_kinds import kind_module
 from cosim.errors import InputError
 from cosim.physics import equilibrium as eq
 from cosim.physics.equilibrium.continuum import ContinuumProblem
 from cosim.physics.equilibrium.convergence import match_refined, refined_model, richardson
-from cosim.planning.limits import limits_from_scenario
 from cosim.planning.orbit_limits import orbit_limits
 from cosim.planning.paths import equilibrium_at_airspeed
 
@@ -163,28 +162,20 @@ def _answers(scenario: Scenario, model: str, drogue_radius_m: float | None) -> t
         request = {"kind": "drogue_radius", "drogue_radius_m": drogue_radius_m, "period_s": period}
         return request, [Answer(_from_drogue(scenario, model, drogue_radius_m, omega), "drogue circle",
                                 "towplane_radius_m")]  # fmt: skip
-    if isinstance(command, TransitionCommand):
-        answers = []
-        for end, radius, period in (("from", command.from_radius_m, command.from_period_s),
-                                    ("to", command.to_radius_m, command.to_period_s)):  # fmt: skip
-            omega = tp.direction * 2 * math.pi / period
-            answers.append(Answer(_from_drogue(scenario, model, radius, omega), end, "towplane_radius_m"))
-        request = {"kind": "transition_ends", "from_radius_m": command.from_radius_m,
-                   "from_period_s": command.from_period_s, "to_radius_m": command.to_radius_m,
-                   "to_period_s": command.to_period_s}  # fmt: skip
-        return request, answers
-    if isinstance(command, EquilibriumTransitionCommand):
-        if model != "lumped":
+    ends = getattr(kind_module(command.kind), "equilibrium_ends", None)
+    if ends is not None:  # a transition: the two end equilibria it goes between
+        request, pairs = ends(command, scenario.setup)
+        if any(period is None for _, _, period in pairs) and model != "lumped":
             raise InputError(
-                f"{scenario.source}: the ends of an equilibrium_transition are lumped equilibria; "
-                "use --model lumped"
+                f"{scenario.source}: the ends of an {command.kind} are lumped equilibria; use --model lumped"
             )
         answers = []
-        for end, radius in (("from", command.from_radius_m), ("to", command.to_radius_m)):
-            sol = _at_airspeed(scenario, scenario.cable_model(), radius)
+        for end, radius, period in pairs:
+            if period is None:  # the equilibrium of this drogue radius at the towplane's airspeed
+                sol = _at_airspeed(scenario, scenario.cable_model(), radius)
+            else:
+                sol = _from_drogue(scenario, model, radius, tp.direction * 2 * math.pi / period)
             answers.append(Answer(sol, end, "towplane_radius_m"))
-        request = {"kind": "equilibrium_transition_ends", "airspeed_m_s": tp.airspeed_m_s,
-                   "from_radius_m": command.from_radius_m, "to_radius_m": command.to_radius_m}  # fmt: skip
         return request, answers
     solutions = eq.solve_orbit(_model_arg(scenario, model), tp.airspeed_m_s, tp.orbit_radius_m, altitude,
                                kind=model, stability=_with_stability(scenario))  # fmt: skip
@@ -461,7 +452,8 @@ def _equilibrium_table(rows: list[dict[str, Any]], model: str) -> str:
 
 def _period_s(scenario: Scenario) -> float:
     """The period of ``--drogue-radius``: the drogue circle's, else the nominal towplane orbit's [s]."""
-    if isinstance(scenario.path, CircleCommand):
-        return scenario.path.period_s
+    period = getattr(scenario.path, "drogue_period_s", None)
+    if period:
+        return period
     tp = scenario.towplane
     return 2 * math.pi * tp.orbit_radius_m / tp.airspeed_m_s

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.errors import InputError
-from cosim.json_data import json_ready, to_json, write_json
+from cosim.physics.storage import json_ready, to_json, write_json
 
 __all__ = ["JobResult", "json_ready", "prepare_output", "safe_name", "to_json", "write_json"]
 

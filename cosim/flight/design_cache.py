@@ -36,10 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from cosim.cache import CACHE_DIRECTORY_ENV, cache_directory  # noqa: F401  (the one folder rule)
 from cosim.flight import autopilot_design
 from cosim.flight.autopilot_design import Gains
 from cosim.flight.towplane import default_aircraft_dir
+from cosim.physics.storage import CACHE_DIRECTORY_ENV, cache_directory  # noqa: F401  (the one folder rule)
 
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"

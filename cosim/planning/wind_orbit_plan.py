@@ -3,7 +3,7 @@
 The optimiser (:func:`cosim.planning.wind_orbit.optimise_wind_orbit`) starts from the ground-timed
 nominal orbit (:func:`nominal_start`) and takes minutes, so its result is cached on disk, keyed
 by everything it depends on (the cable, drogue, air, wind, limits and the command's optimiser
-keys): file ``wind_orbits/<key>.json`` in :func:`cosim.cache.cache_directory`. ``cosim plan``
+keys): file ``wind_orbits/<key>.json`` in :func:`cosim.physics.storage.cache_directory`. ``cosim plan``
 fills the cache and ``cosim run`` reuses it. :func:`wind_orbit_plan` makes the
 :class:`~cosim.planning.periodic_plan.PeriodicPlan` flown: the optimised orbit from the start,
 or switched on at ``start_s`` after the plain ground-timed orbit of the same period.
@@ -20,10 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.cache import cache_directory
-from cosim.json_data import json_ready, write_json
 from cosim.physics.cable import CableModel
 from cosim.physics.equilibrium import RelativeEquilibrium
+from cosim.physics.storage import cache_directory, json_ready, write_json
 from cosim.planning import paths
 from cosim.planning.commands import BLEND_NAMES, WindOrbitCommand, command_table
 from cosim.planning.limits import Limits

@@ -17,7 +17,7 @@ from cosim.planning import paths
 from cosim.planning.commands import BLEND_NAMES, EquilibriumTransitionCommand
 from cosim.planning.planner import fastest_transition
 
-__all__ = ["FLIES_FLATNESS_PLAN", "drogue_path", "plan", "planner_choice"]
+__all__ = ["FLIES_FLATNESS_PLAN", "drogue_path", "equilibrium_ends", "plan", "planner_choice"]
 
 #: ``cosim run`` flies the flatness plan of the command.
 FLIES_FLATNESS_PLAN = True
@@ -75,3 +75,14 @@ def plan(
     duration = None if choice is None else float(choice["flown_duration_s"])
     path = drogue_path(command, setup, duration_s=duration)
     return fly_plan(path, setup, command.kind, strict=strict, log=log, planner=choice)
+
+
+def equilibrium_ends(
+    command: EquilibriumTransitionCommand, setup: FlightSetup
+) -> tuple[dict[str, object], list[tuple[str, float, float | None]]]:
+    """``cosim equilibrium`` of the transition: its two ends at the towplane's airspeed (no period)."""
+    request: dict[str, object] = {
+        "kind": "equilibrium_transition_ends", "airspeed_m_s": setup.towplane.airspeed_m_s,
+        "from_radius_m": command.from_radius_m, "to_radius_m": command.to_radius_m,
+    }  # fmt: skip
+    return request, [("from", command.from_radius_m, None), ("to", command.to_radius_m, None)]

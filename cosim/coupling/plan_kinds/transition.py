@@ -17,7 +17,15 @@ from cosim.planning import paths
 from cosim.planning.commands import BLEND_NAMES, EquilibriumTransitionCommand, TransitionCommand
 from cosim.planning.plan import Plan, check_replay_cost, make_plan, plan_window
 
-__all__ = ["FLIES_FLATNESS_PLAN", "blend_of", "drogue_path", "fly_plan", "plan", "plan_of"]
+__all__ = [
+    "FLIES_FLATNESS_PLAN",
+    "blend_of",
+    "drogue_path",
+    "equilibrium_ends",
+    "fly_plan",
+    "plan",
+    "plan_of",
+]
 
 #: ``cosim run`` flies the flatness plan of the command.
 FLIES_FLATNESS_PLAN = True
@@ -83,3 +91,19 @@ def plan(
 ) -> PathPlan:  # fmt: skip
     """The flatness plan of the transition (module docstring)."""
     return fly_plan(drogue_path(command, setup), setup, command.kind, strict=strict, log=log)
+
+
+def equilibrium_ends(
+    command: TransitionCommand, setup: FlightSetup
+) -> tuple[dict[str, object], list[tuple[str, float, float | None]]]:
+    """``cosim equilibrium`` of a transition: the request and its two ends (name, drogue radius, period)."""
+    request: dict[str, object] = {
+        "kind": "transition_ends", "from_radius_m": command.from_radius_m,
+        "from_period_s": command.from_period_s, "to_radius_m": command.to_radius_m,
+        "to_period_s": command.to_period_s,
+    }  # fmt: skip
+    ends = [
+        ("from", command.from_radius_m, command.from_period_s),
+        ("to", command.to_radius_m, command.to_period_s),
+    ]
+    return request, ends

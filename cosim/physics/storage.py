@@ -1,8 +1,10 @@
-"""Strict JSON of the project's results: numpy values converted, NaN and infinity as ``null``.
+"""On-disk storage shared by every layer: the cache folder rule and strict JSON.
 
-JSON is strict (RFC 8259): a number that is missing, NaN or infinite is written as ``null``
-(:func:`json_ready`), so every file parses with any JSON reader. Used by the jobs' output and by
-the disk caches below the app layer.
+- The per-user cache folder of cosim, one rule for every disk cache (autopilot designs, wind
+  orbits): ``$COSIM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/cosim``, else ``~/.cache/cosim``
+  (:func:`cache_directory`); each cache keeps its files in its own sub-folder.
+- Strict JSON (RFC 8259): a number that is missing, NaN or infinite is written as ``null``
+  (:func:`json_ready`), so every file parses with any JSON reader.
 """
 
 from __future__ import annotations
@@ -15,7 +17,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["json_ready", "to_json", "write_json"]
+__all__ = ["CACHE_DIRECTORY_ENV", "cache_directory", "json_ready", "to_json", "write_json"]
+
+#: Environment variable naming the cache directory.
+CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
+
+
+def cache_directory() -> Path:
+    """The per-user cache directory of cosim (not created here)."""
+    explicit = os.environ.get(CACHE_DIRECTORY_ENV)
+    if explicit:
+        return Path(explicit).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "cosim"
 
 
 def json_ready(value: Any) -> Any:
