@@ -15,8 +15,7 @@ import argparse
 import math
 import time
 
-from cosim.app.scenario import load_scenario
-from cosim.app.scenario import limits_from_scenario
+from cosim.app.scenario import limits_from_scenario, load_scenario
 from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.periodic_state import ChainCoordinates, PeriodMap, periodic_steady_state
 from cosim.planning.wind_orbit import CircleGeometry, ground_timed_circle, optimise_wind_orbit

@@ -13,7 +13,7 @@ from cosim.planning.limits import Limits, flight_state
 from cosim.planning.paths import Circle
 from cosim.planning.planner import (
     FourierCircle,
-    circle_deviation,
+    circle_offsets,
     evaluate_path,
     fastest_transition,
     plain_orbit_deviation,
@@ -41,7 +41,7 @@ def test_fourier_circle_derivatives_match_finite_differences():
         np.testing.assert_allclose(path.derivative(t, order + 1), numeric, rtol=1e-6, atol=1e-6)
     # periodic over the circle's period
     np.testing.assert_allclose(path.position(t + 32.0), path.position(t), atol=1e-9)
-    radial, vertical = circle_deviation(CIRCLE, Circle(radius_m=12.0, altitude_m=300.0).position(t))
+    radial, vertical = circle_offsets(CIRCLE, Circle(radius_m=12.0, altitude_m=300.0).position(t))
     np.testing.assert_allclose(radial, 12.0 - 9.973, atol=1e-12)
     np.testing.assert_allclose(vertical, 300.0 - 306.36, atol=1e-12)
 
@@ -123,7 +123,7 @@ def test_constrained_wind_plan_beats_the_plain_orbit_under_the_bank_limit(record
     # drogue near the planned path (replay), so its circle error stays far below the plain orbit's
     rep = replay(traj, model(wind), dt_s=0.05)
     assert rep.status == "ok" and rep.error_max_m < 0.1
-    radial, vertical = circle_deviation(CIRCLE, rep.history.drogue_m)
+    radial, vertical = circle_offsets(CIRCLE, rep.history.drogue_m)
     assert np.max(np.hypot(radial, vertical)) < 0.1 * plain["deviation_max_m"]
 
 

@@ -19,9 +19,8 @@ import os
 import numpy as np
 import pytest
 
-from cosim.app.scenario import load_scenario
+from cosim.app.scenario import limits_from_scenario, load_scenario
 from cosim.app.wind_plan import engine_limits
-from cosim.app.scenario import limits_from_scenario
 from cosim.planning.limits import check_limits
 from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.planner import MARGIN_SCALES

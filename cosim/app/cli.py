@@ -24,13 +24,12 @@ from cosim.app.plan_job import plan_job
 from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario
 from cosim.app.sweep_job import sweep_job
-from cosim.errors import InputError
+from cosim.errors import EXIT_INTERRUPTED, InputError
 from cosim.flight.design_cache import FRESH_DESIGN_ENV
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's convention
 
 
 class _Parser(argparse.ArgumentParser):

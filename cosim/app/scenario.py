@@ -14,7 +14,7 @@ import math
 import re
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,10 +22,7 @@ import numpy as np
 
 from cosim.app.path_commands import (
     PATH_COMMANDS,
-    CircleCommand,
-    EquilibriumTransitionCommand,
     PathCommand,
-    TransitionCommand,
     command_table,
     path_command,
     unused_keys_note,
@@ -525,6 +522,8 @@ def scenario_from_dict(
         bank_protection_rad=math.radians(tp["bank_protection_deg"]),
     )
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
+    if "bank_protection_deg" not in data.get("towplane", {}) and hasattr(path, "bank_protection_rad"):
+        towplane = replace(towplane, bank_protection_rad=path.bank_protection_rad)  # the path's own
     sim = SimulationConfig(
         **{k: v if isinstance(v, str) else float(v) for k, v in full["simulation"].items()}
     )
@@ -537,6 +536,7 @@ def scenario_from_dict(
         log(note)
     nested = _nest(full)
     nested["path"] = command_table(path)
+    nested["towplane"]["bank_protection_deg"] = math.degrees(towplane.bank_protection_rad)
     return Scenario(
         str(full[""]["name"]),
         source,
@@ -580,12 +580,7 @@ def check_path(path: PathCommand, sim: SimulationConfig, origin: Callable[..., s
     least :data:`MIN_SAMPLES_PER_PERIOD` plan steps; a transition's blend must start inside the
     window ``[0, simulation.duration_s]``.
     """
-    circles = []
-    if isinstance(path, CircleCommand):
-        circles.append(("radius_m", "period_s", path.radius_m, path.period_s))
-    elif isinstance(path, TransitionCommand):
-        circles.append(("from_radius_m", "from_period_s", path.from_radius_m, path.from_period_s))
-        circles.append(("to_radius_m", "to_period_s", path.to_radius_m, path.to_period_s))
+    circles = path.drogue_circles() if hasattr(path, "drogue_circles") else []
     for radius_key, period_key, radius, period in circles:
         where = origin(f"path.{radius_key}", f"path.{period_key}")
         speed = 2 * math.pi * radius / period
@@ -601,17 +596,17 @@ def check_path(path: PathCommand, sim: SimulationConfig, origin: Callable[..., s
                 f"must span at least {MIN_SAMPLES_PER_PERIOD} plan steps "
                 f"(simulation.plan_dt_s = {sim.plan_dt_s:g} s)"
             )
-    if isinstance(path, TransitionCommand | EquilibriumTransitionCommand):
-        if path.start_s >= sim.duration_s:
+    if hasattr(path, "blend_window"):
+        start, end = path.blend_window()
+        if start >= sim.duration_s:
             raise ScenarioError(
                 f"{origin('path.start_s', 'simulation.duration_s')}: "
-                f"path.start_s = {path.start_s:g} s: the blend "
+                f"path.start_s = {start:g} s: the blend "
                 f"starts after the window ends (simulation.duration_s = {sim.duration_s:g} s)"
             )
-        fastest = isinstance(path, EquilibriumTransitionCommand) and path.fastest
-        if not fastest and path.start_s + path.duration_s > sim.duration_s:
+        if end is not None and end > sim.duration_s:
             log(
-                f"note: the blend ends at {path.start_s + path.duration_s:g} s, after the window "
+                f"note: the blend ends at {end:g} s, after the window "
                 f"(simulation.duration_s = {sim.duration_s:g} s): the plan covers only its start"
             )
 

@@ -111,6 +111,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.app.equilibrium_job import equilibrium_job
+from cosim.app.metrics_table import check_metric_names, metric_value
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.plan_job import plan_job
 from cosim.app.plots import plt, save_figure
@@ -118,7 +119,7 @@ from cosim.app.progress import Progress, log
 from cosim.app.run_job import run_job
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
 from cosim.coupling.status import RunStatus
-from cosim.errors import InputError
+from cosim.errors import EXIT_INTERRUPTED, InputError
 from cosim.physics.atmosphere import GRAVITY_M_S2
 
 MODES = ("equilibrium", "plan", "run")
@@ -137,7 +138,7 @@ STATUSES = tuple(CaseStatus)
 #: Statuses of a case that a rerun does not compute again.
 FINISHED = (CaseStatus.OK, CaseStatus.INFEASIBLE, CaseStatus.INVALID)
 
-#: Default summary columns per mode (looked up in the job payload, see :func:`find_metric`).
+#: Default summary columns per mode (rows of :data:`cosim.app.metrics_table.METRICS`).
 DEFAULT_METRICS: dict[str, tuple[str, ...]] = {
     "equilibrium": (
         "drogue_radius_m",
@@ -348,6 +349,7 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> Sweep:
     metrics = data.get("metrics", DEFAULT_METRICS[mode])
     if not isinstance(metrics, list | tuple) or not all(isinstance(m, str) for m in metrics):
         raise InputError(f"{file}: metrics must be a list of names")
+    check_metric_names(metrics, mode, file)
     clash = set(metrics) & ({"case_id", "status", "error", "elapsed_s", "cpu_s"} | set(parameters))
     if clash:
         raise InputError(f"{file}: metric name(s) {', '.join(sorted(clash))} clash with other columns")
@@ -432,7 +434,7 @@ def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) ->
     radius, else the smallest), with ``solutions`` the number found and ``bank_deg`` the
     towplane's coordinated-turn bank atan(V^2/(g R)). A ``plan.json`` payload's ``status``
     (``"feasible"``/``"infeasible"``) gives ``feasible``. Other names are looked up with
-    :func:`find_metric`.
+    their row of :data:`cosim.app.metrics_table.METRICS`.
     """
     source: Mapping[str, Any] = payload
     if mode == "equilibrium":
@@ -445,31 +447,7 @@ def case_metrics(mode: str, payload: Mapping[str, Any], names: Iterable[str]) ->
             source["bank_deg"] = math.degrees(math.atan(v**2 / (GRAVITY_M_S2 * r)))
     elif "feasible" not in payload and payload.get("status") in ("feasible", "infeasible"):
         source = {**payload, "feasible": payload["status"] == "feasible"}  # the plan.json form
-    return {name: find_metric(source, name) for name in names}
-
-
-def find_metric(payload: Any, name: str) -> Any:
-    """A scalar from a nested payload: a dotted path, else the first key `name`, breadth first.
-
-    Returns None when absent; lists and tables are not columns.
-    """
-    node = payload
-    for part in name.split("."):
-        if isinstance(node, Mapping) and part in node:
-            node = node[part]
-        else:
-            node = None
-            break
-    if node is None and "." not in name:
-        queue = [payload]
-        while queue:
-            current = queue.pop(0)
-            if isinstance(current, Mapping):
-                if name in current and not isinstance(current[name], Mapping | list):
-                    node = current[name]
-                    break
-                queue.extend(v for v in current.values() if isinstance(v, Mapping))
-    return node if isinstance(node, str | int | float | bool) or node is None else None
+    return {name: metric_value(source, name, mode) for name in names}
 
 
 # --------------------------------------------------------------------------- backends
@@ -881,7 +859,7 @@ def sweep_job(
         + ("; every case failed" if answered == 0 and rows else "")
         + f"\nresults: {out / 'results.csv'}"
     )
-    exit_code = 130 if interrupted else (1 if failed else 0)
+    exit_code = EXIT_INTERRUPTED if interrupted else (1 if failed else 0)
     return JobResult(payload, text, exit_code)
 
 

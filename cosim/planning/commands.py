@@ -84,6 +84,10 @@ class CircleCommand:
         """The period of the drogue command (a plan of it covers whole periods)."""
         return self.period_s
 
+    def drogue_circles(self) -> list[tuple[str, str, float, float]]:
+        """The drogue circles commanded: (radius key, period key, radius [m], period [s])."""
+        return [("radius_m", "period_s", self.radius_m, self.period_s)]
+
 
 @dataclass(frozen=True)
 class TransitionCommand:
@@ -118,6 +122,17 @@ class TransitionCommand:
     blend_order: int = 3
     center_m: tuple[float, float] = (0.0, 0.0)
 
+    def drogue_circles(self) -> list[tuple[str, str, float, float]]:
+        """The drogue circles commanded: (radius key, period key, radius [m], period [s])."""
+        return [
+            ("from_radius_m", "from_period_s", self.from_radius_m, self.from_period_s),
+            ("to_radius_m", "to_period_s", self.to_radius_m, self.to_period_s),
+        ]
+
+    def blend_window(self) -> tuple[float, float | None]:
+        """The blend's start and end [s] (the end None when the planner chooses the duration)."""
+        return self.start_s, self.start_s + self.duration_s
+
 
 @dataclass(frozen=True)
 class EquilibriumTransitionCommand:
@@ -150,6 +165,10 @@ class EquilibriumTransitionCommand:
     fastest: bool = False
     fastest_margin: float = 1.1
     center_m: tuple[float, float] = (0.0, 0.0)
+
+    def blend_window(self) -> tuple[float, float | None]:
+        """The blend's start and end [s] (the end None when the planner chooses the duration)."""
+        return self.start_s, None if self.fastest else self.start_s + self.duration_s
 
 
 @dataclass(frozen=True)
@@ -195,7 +214,8 @@ class WindOrbitCommand:
     bank_margin_rad, airspeed_margin_m_s, climb_margin_m_s, lift_margin : float
         The plan keeps this far inside the ``[towplane]`` bank limit, airspeed band and climb-rate
         limit (``bank_margin_deg`` in the file) and below the towplane's C_L,max, so that the
-        autopilot has room to correct.
+        autopilot has room to correct. The defaults are the set that flies (2 deg, 2 m/s,
+        0.5 m/s, 0.25 of C_L, 20 % of thrust: ``scenarios/wind_compensated_orbit.toml``).
     thrust_margin : float
         ... and needs at most this fraction less than the full-throttle thrust.
     start_s : float
@@ -219,16 +239,25 @@ class WindOrbitCommand:
     period_s: float | None = None
     vertical_weight: float = 1.0
     bank_margin_rad: float = math.radians(2.0)
-    airspeed_margin_m_s: float = 1.0
+    airspeed_margin_m_s: float = 2.0
     climb_margin_m_s: float = 0.5
-    lift_margin: float = 0.2
-    thrust_margin: float = 0.15
+    lift_margin: float = 0.25
+    thrust_margin: float = 0.2
     start_s: float = 0.0
     duration_s: float | None = None
     blend: str = "erf"
     samples_per_period: int = 160
     iterations: int = 100
     center_m: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def bank_protection_rad(self) -> float:
+        """The autopilot's bank protection this path flies with unless the towplane sets one: its bank margin.
+
+        With the margins above (the shipped ``wind_compensated_orbit`` set) the optimised orbit
+        flies; with less (1 m/s, 0.2 of C_L, 15 % of thrust, no bank protection) it stalls.
+        """
+        return self.bank_margin_rad
 
 
 PathCommand = (

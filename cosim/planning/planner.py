@@ -379,7 +379,7 @@ class FourierCircle(DroguePath):
         }
 
 
-def circle_deviation(circle: Circle, positions_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def circle_offsets(circle: Circle, positions_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Radial and vertical deviation (k,) of drogue positions (k, 3) from a circle [m]."""
     rel = positions_m[:, :2] - np.asarray(circle.center_m, float)
     return np.hypot(rel[:, 0], rel[:, 1]) - circle.radius_m, positions_m[:, 2] - circle.altitude_m
@@ -534,7 +534,7 @@ def wind_plan(
                 count += 1
                 path = FourierCircle(circle, _coefficients(x, harmonics))
                 ev = evaluate_path(path, stage_model, t, limits, checks=names, aircraft=aircraft)
-                radial, vertical = circle_deviation(circle, ev.trajectory.drogue_m)
+                radial, vertical = circle_offsets(circle, ev.trajectory.drogue_m)
                 objective = float(np.mean(radial**2 + vertical**2)) + regularisation * float(x @ x)
                 checked = [c for c in names if c in ev.report.checks]
                 margins = [ev.report.checks[c].margin / MARGIN_SCALES.get(c, 1.0) for c in checked]
@@ -600,7 +600,7 @@ def wind_plan(
             )
             break
     reached = done_scale
-    radial, vertical = circle_deviation(circle, evaluation.trajectory.drogue_m)
+    radial, vertical = circle_offsets(circle, evaluation.trajectory.drogue_m)
     deviation = np.hypot(radial, vertical)
     return WindPlan(
         path=evaluation.path,  # type: ignore[arg-type]
@@ -715,7 +715,7 @@ def plain_orbit_deviation(
     duration = settle_s + circle.period_s
     history = forward.simulate(orbit, duration, dt_s, output_every=every, stop_on_slack=False)
     last = history.time_s >= history.time_s[-1] - circle.period_s
-    radial, vertical = circle_deviation(circle, history.drogue_m[last])
+    radial, vertical = circle_offsets(circle, history.drogue_m[last])
     deviation = np.hypot(radial, vertical)
     return {
         "deviation_rms_m": float(np.sqrt(np.mean(deviation**2))),

@@ -1,0 +1,41 @@
+"""Sweep metrics come from a declared table: an unknown name is refused before any case runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cosim.app import cli
+from cosim.app.metrics_table import METRICS
+from cosim.app.sweep_job import DEFAULT_METRICS
+
+
+def test_an_unknown_metric_exits_2_naming_it_and_the_known_ones(tmp_path: Path, capsys):
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(
+        'scenario = "paper_orbit.toml"\nmode = "equilibrium"\nmetrics = ["no_such_metric"]\n'
+        '[grid]\n"towplane.airspeed_m_s" = [35.0]\n'
+    )
+    code = cli.main(["sweep", str(sweep), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1
+    assert "no_such_metric" in err[0] and "known:" in err[0] and "drogue_radius_m" in err[0]
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_every_default_metric_is_declared_with_a_unit():
+    for names in DEFAULT_METRICS.values():
+        for name in names:
+            assert name in METRICS, name
+            assert isinstance(METRICS[name].unit, str)
+
+
+def test_a_metric_is_read_from_its_declared_path():
+    from cosim.app.metrics_table import metric_value
+
+    payload = {"limits": {"feasible": False, "max_load_factor": 1.4}, "settled": {"first_drift_m": 0.2}}
+    assert metric_value(payload, "feasible", "run") is False
+    assert metric_value(payload, "max_load_factor", "run") == 1.4
+    assert metric_value(payload, "first_drift_m", "run") == 0.2
+    assert metric_value(payload, "settled.first_drift_m", "run") == 0.2  # an explicit payload path
+    assert metric_value(payload, "max_load_factor", "plan") is None
