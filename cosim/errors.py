@@ -25,17 +25,21 @@ class InfeasibleError(InputError):
 EXIT_INTERRUPTED = 130
 
 
-def refuse_or_warn(line: str, strict: bool, warn: Callable[[str], None] | None = None) -> None:
-    """Refuse an infeasible request under `strict`, else warn and go on.
+def refuse_or_warn(
+    line: str, strict: bool, log: Callable[[str], None] | None = None, *, going_on: str = ""
+) -> None:
+    """Refuse an infeasible request under `strict`, else warn and go on: the one rule and its one message.
 
     Parameters
     ----------
     line : str
-        One line saying what is infeasible and why.
+        One line saying what is infeasible and why (the error's message under `strict`).
     strict : bool
         Raise :class:`InfeasibleError` with `line` (exit code 2).
-    warn : callable, optional
-        ``warn(text)`` for the warning; default one line on stderr, ``"warning: <line>"``.
+    log : callable, optional
+        Where the warning goes (default one line on stderr): ``"warning: <line><going_on>"``.
+    going_on : str
+        What happens instead, appended to the warning (e.g. ``"; flying it anyway"``).
 
     Raises
     ------
@@ -44,8 +48,9 @@ def refuse_or_warn(line: str, strict: bool, warn: Callable[[str], None] | None =
     """
     if strict:
         raise InfeasibleError(line)
-    if warn is None:
-        sys.stderr.write(f"warning: {line}\n")
+    message = f"warning: {line}{going_on}"
+    if log is None:
+        sys.stderr.write(message + "\n")
         sys.stderr.flush()
     else:
-        warn(line)
+        log(message)

@@ -64,10 +64,6 @@ _ORBIT_KEYS = ("path.radius_m", "path.period_s") + tuple(
 )  # fmt: skip
 
 
-def _warn(line: str) -> None:
-    say(f"warning: {line}")
-
-
 def choose_plan(scenario: Scenario, *, strict: bool = False, plan_dir: Path | None = None) -> RunPlan:
     """The run plan of the scenario's path kind (:mod:`cosim.coupling.plan_kinds`), or of a plan folder."""
     if plan_dir is not None:
@@ -128,7 +124,7 @@ def orbit_limits_report(scenario: Scenario, plan: RunPlan, *, strict: bool = Fal
     report = plan.limits_report(scenario.setup)
     if report is not None and not report.feasible:
         line = f"{scenario.origin(*_ORBIT_KEYS)}: {limits_line(report, plan.what)}"
-        refuse_or_warn(line, strict, lambda text: _warn(f"{text}; flying it anyway"))
+        refuse_or_warn(line, strict, say, going_on="; flying it anyway")
     return report
 
 

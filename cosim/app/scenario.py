@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-import re
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
@@ -20,14 +19,36 @@ from typing import Any
 
 import numpy as np
 
-from cosim.app.path_commands import (
-    PATH_COMMANDS,
-    PathCommand,
-    command_table,
-    path_command,
-    unused_keys_note,
-)
 from cosim.app.progress import log
+from cosim.app.scenario_schema import (  # noqa: F401  (the schema, re-exported here)
+    _TABLE_TYPES,
+    DEG,
+    MAX_ALTITUDE_M,
+    MAX_LENGTH_M,
+    MAX_LINKS,
+    MAX_SPEED_M_S,
+    MAX_TIME_S,
+    MAX_WIND_M_S,
+    MIN_DT_S,
+    MIN_DURATION_S,
+    MIN_PLAN_DT_S,
+    MIN_SAMPLES_PER_PERIOD,
+    SCHEMA,
+    WIND_KEYS,
+    _number,
+    boolean,
+    finite,
+    in_range,
+    integer_at_least,
+    non_negative,
+    number_list,
+    one_of,
+    plain_name,
+    positive,
+    string,
+    up_to,
+    zero_up_to,
+)
 from cosim.coupling.settings import (
     EnvironmentConfig,
     FlightSetup,
@@ -36,8 +57,14 @@ from cosim.coupling.settings import (
     limits_of,
 )
 from cosim.errors import InputError
-from cosim.physics.atmosphere import WIND_MODELS, Atmosphere, WindField
+from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.commands import (
+    PathCommand,
+    command_table,
+    path_command,
+    unused_keys_note,
+)
 from cosim.planning.limits import Limits, TowplaneModel
 
 #: The scenarios shipped with the project.
@@ -50,232 +77,6 @@ AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"
 
 class ScenarioError(InputError):
     """A scenario that cannot be used: the message is one line naming the file and key."""
-
-
-# --------------------------------------------------------------------------- schema
-Check = Callable[[Any], str | None]
-
-
-def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def positive(value: Any) -> str | None:
-    """Check: a finite number > 0."""
-    return None if _number(value) and value > 0 else "must be a positive number"
-
-
-def non_negative(value: Any) -> str | None:
-    """Check: a finite number >= 0."""
-    return None if _number(value) and value >= 0 else "must be a non-negative number"
-
-
-def finite(value: Any) -> str | None:
-    """Check: a finite number."""
-    return None if _number(value) else "must be a number"
-
-
-def integer_at_least(lower: int, upper: int | None = None) -> Check:
-    """Check: an integer >= `lower` (and <= `upper` when given)."""
-
-    def check(value: Any) -> str | None:
-        ok = isinstance(value, int) and not isinstance(value, bool) and value >= lower
-        if upper is None:
-            return None if ok else f"must be an integer >= {lower}"
-        return None if ok and value <= upper else f"must be an integer from {lower} to {upper}"
-
-    check.integer = True  # the loader keeps integers for this check (it makes other numbers floats)
-    return check
-
-
-def in_range(lower: float, upper: float, unit_hint: str = "", *, closed: bool = False) -> Check:
-    """Check: a number in the open interval (lower, upper), or the closed one [lower, upper].
-
-    `unit_hint` explains a likely slip.
-    """
-
-    def check(value: Any) -> str | None:
-        if _number(value) and (lower <= value <= upper if closed else lower < value < upper):
-            return None
-        return f"must be between {lower:g} and {upper:g}{unit_hint}"
-
-    return check
-
-
-def up_to(upper: float, unit_hint: str = "") -> Check:
-    """Check: a number in (0, upper]."""
-
-    def check(value: Any) -> str | None:
-        if _number(value) and 0 < value <= upper:
-            return None
-        return f"must be a positive number up to {upper:g}{unit_hint}"
-
-    return check
-
-
-def zero_up_to(upper: float, unit_hint: str = "") -> Check:
-    """Check: a number in [0, upper]."""
-    return in_range(0.0, upper, unit_hint, closed=True)
-
-
-def plain_name(value: Any) -> str | None:
-    """Check: a plain name (letters, digits, ``_`` and ``-``; no path)."""
-    if isinstance(value, str) and re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", value):
-        return None
-    return "must be a plain name (letters, digits, '_' and '-'), not a path"
-
-
-def one_of(*choices: str) -> Check:
-    """Check: one of the given strings."""
-
-    def check(value: Any) -> str | None:
-        return None if value in choices else f"must be one of {', '.join(repr(c) for c in choices)}"
-
-    return check
-
-
-def number_list(min_length: int = 1, bound: float = math.inf, max_length: int = 10_000) -> Check:
-    """Check: a list of `min_length` to `max_length` finite numbers, each of magnitude <= `bound`."""
-
-    def check(value: Any) -> str | None:
-        if (
-            isinstance(value, list)
-            and min_length <= len(value) <= max_length
-            and all(_number(v) and abs(v) <= bound for v in value)
-        ):
-            return None
-        within = f" within +-{bound:g}" if math.isfinite(bound) else ""
-        return f"must be a list of {min_length} to {max_length} numbers{within}"
-
-    return check
-
-
-def string(value: Any) -> str | None:
-    """Check: a string."""
-    return None if isinstance(value, str) else "must be a string"
-
-
-def boolean(value: Any) -> str | None:
-    """Check: true or false."""
-    return None if isinstance(value, bool) else "must be true or false"
-
-
-DEG = " (degrees; a value below 2 looks like radians)"
-
-#: Bounds that keep every request computable (beyond them a number is a slip, or the model
-#: does not hold): lengths and radii [m], times [s], speeds [m/s], links.
-MAX_LENGTH_M = 1.0e5  # 100 km
-MAX_ALTITUDE_M = 11000.0  # the ISA troposphere of cosim.physics.atmosphere
-#: The force laws are those of incompressible flow: no speed, of the drogue or of the wind, may
-#: approach the speed of sound.
-MAX_SPEED_M_S = 340.0
-MAX_WIND_M_S = 100.0
-MAX_LINKS = 1000
-MAX_TIME_S = 1.0e7  # about 116 days
-MIN_DT_S = 1.0e-4
-MIN_PLAN_DT_S = 1.0e-3
-#: A drogue period is sampled by at least this many plan steps.
-MIN_SAMPLES_PER_PERIOD = 20
-#: A run or plan is at least this long [s].
-MIN_DURATION_S = 1.0
-
-_M = " (metres)"
-_S = " (seconds)"
-_WIND = " (m/s)"
-
-#: table -> key -> (check, default). A default of None means "optional, no default".
-SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
-    "": {"name": (string, "unnamed"), "description": (string, "")},
-    "environment": {
-        "altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), 2500.0),
-        "atmosphere": (one_of("isa", "constant"), "isa"),
-        "density_kg_m3": (in_range(0.0, 2.0), 0.957),
-    },
-    "environment.wind": {
-        "model": (one_of(*WIND_MODELS), "none"),
-        "east_m_s": (in_range(-MAX_WIND_M_S, MAX_WIND_M_S, _WIND, closed=True), 0.0),
-        "north_m_s": (in_range(-MAX_WIND_M_S, MAX_WIND_M_S, _WIND, closed=True), 0.0),
-        "reference_altitude_m": (up_to(MAX_ALTITUDE_M, _M), 2500.0),
-        "exponent": (in_range(-2.0, 2.0), 0.3),
-        "floor_altitude_m": (up_to(MAX_ALTITUDE_M, _M), 10.0),
-        "altitude_m": (number_list(1, MAX_LENGTH_M), None),
-        "table_east_m_s": (number_list(1, MAX_WIND_M_S), None),
-        "table_north_m_s": (number_list(1, MAX_WIND_M_S), None),
-        "scale": (zero_up_to(100.0), 1.0),
-    },
-    "cable": {
-        "length_m": (up_to(MAX_LENGTH_M, _M), 2250.0),
-        "links": (integer_at_least(1, MAX_LINKS), 20),
-        "linear_density_kg_m": (up_to(1000.0, " (kg/m)"), 0.0095),
-        "diameter_m": (in_range(0.0, 0.5, " (metres: is this in millimetres?)"), 0.0023),
-        "drag_normal": (zero_up_to(10.0), 1.2),
-        "drag_tangential": (zero_up_to(10.0), 0.01),
-    },
-    "drogue": {
-        "mass_kg": (zero_up_to(1.0e5, " (kg)"), 5.0),
-        "diameter_m": (in_range(0.0, 10.0, " (metres)"), 0.35),
-        "drag_coefficient": (zero_up_to(10.0), 1.0),
-    },
-    "towplane": {
-        "model": (plain_name, "towplane"),
-        "airspeed_m_s": (in_range(0.0, 150.0, " (m/s: is this in knots or km/h?)"), 35.0),
-        "orbit_radius_m": (up_to(MAX_LENGTH_M, _M), 178.25),
-        "max_bank_deg": (in_range(2.0, 90.0, DEG), 45.0),
-        "bank_protection_deg": (zero_up_to(10.0, " (degrees)"), 0.0),
-        "min_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 28.0),
-        "max_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 60.0),
-        "max_acceleration_m_s2": (up_to(100.0, " (m/s^2)"), 3.0),
-        "max_climb_rate_m_s": (up_to(100.0, _WIND), 5.0),
-        "direction": (one_of("ccw", "cw"), "ccw"),
-    },
-    # [path]: the checks of every kind's keys; each kind's keys and defaults are its command
-    # dataclass in cosim.app.path_commands, and a key of another kind is refused.
-    "path": {
-        "kind": (one_of(*PATH_COMMANDS), "circle"),
-        "radius_m": (zero_up_to(MAX_LENGTH_M, _M), None),
-        "period_s": (up_to(MAX_TIME_S, _S), None),
-        "altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), None),
-        "center_m": (number_list(2, MAX_LENGTH_M, 2), None),
-        "from_radius_m": (zero_up_to(MAX_LENGTH_M, _M), None),
-        "to_radius_m": (zero_up_to(MAX_LENGTH_M, _M), None),
-        "from_period_s": (up_to(MAX_TIME_S, _S), None),
-        "to_period_s": (up_to(MAX_TIME_S, _S), None),
-        "from_altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), None),
-        "to_altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), None),
-        "start_s": (zero_up_to(MAX_TIME_S, _S), None),
-        "duration_s": (up_to(MAX_TIME_S, _S), None),
-        "blend": (one_of("erf", "polynomial", "exp", "cosine"), None),
-        "blend_order": (integer_at_least(1, 20), None),
-        "fastest": (boolean, None),
-        "fastest_margin": (in_range(1.0, 10.0), None),
-        "tilt_amplitude_m": (zero_up_to(1000.0, _M), None),
-        "tilt_phase_deg": (in_range(-360.0, 360.0, closed=True), None),
-        "timing": (one_of("airspeed", "ground"), None),
-        "objective": (one_of("excursion", "circle"), None),
-        "method": (one_of("auto", "flatness", "forward_fit"), None),
-        "harmonics": (integer_at_least(1, 32), None),
-        "vertical_weight": (zero_up_to(1e3), None),
-        "bank_margin_deg": (zero_up_to(30.0, " (degrees)"), None),
-        "airspeed_margin_m_s": (zero_up_to(20.0), None),
-        "climb_margin_m_s": (zero_up_to(20.0), None),
-        "lift_margin": (in_range(0.0, 1.0, closed=True), None),
-        "thrust_margin": (in_range(0.0, 1.0, closed=True), None),
-        "samples_per_period": (integer_at_least(16, 4096), None),
-        "iterations": (integer_at_least(1, 10000), None),
-    },
-    "simulation": {
-        "duration_s": (in_range(MIN_DURATION_S, MAX_TIME_S, _S, closed=True), 180.0),
-        "dt_s": (in_range(MIN_DT_S, 0.1, _S, closed=True), 1.0 / 120.0),
-        "output_dt_s": (up_to(MAX_TIME_S, _S), 0.1),
-        "shape_dt_s": (up_to(1e12, _S), 2.0),
-        "plan_dt_s": (in_range(MIN_PLAN_DT_S, 10.0, _S, closed=True), 0.05),
-        "settle_s": (zero_up_to(MAX_TIME_S, _S), 0.0),
-        "host": (one_of("auto", "jsbsim", "prescribed"), "auto"),
-    },
-}
-
-_TABLE_TYPES = set(SCHEMA) - {""}
-WIND_KEYS = tuple(SCHEMA["environment.wind"])
 
 
 # --------------------------------------------------------------------------- typed objects
@@ -312,7 +113,7 @@ class Scenario:
                 return self.overrides[key]
         return self.source
 
-    def cable_model(self, **options: Any) -> CableModel:
+    def cable_model(self, **options: object) -> CableModel:
         """A :class:`cosim.physics.cable.CableModel` for this scenario's cable, drogue and air."""
         return self.setup.cable_model(**options)
 
@@ -345,7 +146,7 @@ def point_mass_model(model: str) -> TowplaneModel:
 POINT_MASS_MODELS: dict[str, TowplaneModel] = {"towplane": TowplaneModel()}
 
 
-def limits_from_scenario(scenario: Scenario, **changes: Any) -> Limits:
+def limits_from_scenario(scenario: Scenario, **changes: object) -> Limits:
     """The :class:`cosim.planning.limits.Limits` of the scenario's ``[towplane]`` table.
 
     Keys the scenario does not carry (load factor, C_L,max, thrust) keep the towplane model's
@@ -674,7 +475,7 @@ def _validated(data: Mapping[str, Any], origin: _Origins) -> dict[str, dict[str,
     return flat
 
 
-def _shown(value: Any) -> str:
+def _shown(value: object) -> str:
     """A value for a one-line message (long ones cut)."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

@@ -3,3 +3,21 @@
 At every host step the loop passes the tow point's state to :meth:`CableModel.step` and the cable's
 force back to the host (DESIGN.md section 4).
 """
+
+#: The sub-modules (imported on use: ``from cosim.coupling import *`` loads them all).
+__all__ = [
+    "build",
+    "compare",
+    "frame_kernel",
+    "hosts",
+    "loop",
+    "metrics",
+    "orbit_run",
+    "path_run",
+    "periodic_run",
+    "plan_kinds",
+    "run_plan",
+    "runlog",
+    "settings",
+    "status",
+]

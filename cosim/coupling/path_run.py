@@ -174,5 +174,6 @@ def read_plan_folder(setup: FlightSetup, directory: Path, *, strict: bool = Fals
         )
     if summary.get("status") == "infeasible":
         violated = ", ".join(summary.get("violated_limits", []))
-        refuse_or_warn(f"plan {directory} is reported infeasible (violated: {violated})", strict)
+        line = f"plan {directory} is reported infeasible (violated: {violated})"
+        refuse_or_warn(line, strict, going_on="; flying it anyway")
     return PathPlan(path, setup.towplane.direction, f"plan folder {directory}", summary=summary)

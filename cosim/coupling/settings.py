@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 from cosim.errors import InputError
 from cosim.physics.atmosphere import Atmosphere, WindField
@@ -64,13 +63,13 @@ class SimulationConfig:
     host: str = "auto"
 
 
-def limits_of(towplane: TowplaneConfig, **changes: Any) -> Limits:
+def limits_of(towplane: TowplaneConfig, **changes: object) -> Limits:
     """The :class:`cosim.planning.limits.Limits` of a towplane's settings.
 
     Keys the settings do not carry (load factor, C_L,max, thrust) keep the towplane model's
     defaults; `changes` replace any field.
     """
-    values: dict[str, Any] = {
+    values: dict[str, object] = {
         "max_bank_rad": towplane.max_bank_rad,
         "min_airspeed_m_s": towplane.min_airspeed_m_s,
         "max_airspeed_m_s": towplane.max_airspeed_m_s,
@@ -117,7 +116,7 @@ class FlightSetup:
     aircraft: TowplaneModel = field(default_factory=TowplaneModel)
     fingerprint: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
 
-    def cable_model(self, **options: Any) -> CableModel:
+    def cable_model(self, **options: object) -> CableModel:
         """A :class:`cosim.physics.cable.CableModel` of this cable, drogue and air (wind included)."""
         env = self.environment
         return CableModel(self.cable, self.drogue, env.atmosphere, env.wind, **options)

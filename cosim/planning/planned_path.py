@@ -10,9 +10,12 @@ not (``period_s``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from cosim.planning.flatness import FlatnessTrajectory
 
 _AXES = "xyz"
 
@@ -66,7 +69,7 @@ class PlannedPath:
         return len(self.initial_positions_m) - 1
 
     @classmethod
-    def from_trajectory(cls, trajectory: Any) -> PlannedPath:
+    def from_trajectory(cls, trajectory: FlatnessTrajectory) -> PlannedPath:
         """The plan of a :class:`cosim.planning.flatness.FlatnessTrajectory`.
 
         A periodic inverse covers whole periods on a uniform grid that omits the end point, so its

@@ -77,9 +77,7 @@ def fly_plan(
     plan = plan_of(path, setup, log=log)
     plan.planner = planner
     if not plan.feasible:
-        refuse_or_warn(
-            plan.infeasibility_line(), strict, log and (lambda line: log(f"warning: flying an {line}"))
-        )
+        refuse_or_warn(plan.infeasibility_line(), strict, log, going_on="; flying it anyway")
     assert plan.replay is not None
     source = f"flatness plan of the drogue {kind} (replay error {plan.replay.error_max_m:.2g} m)"
     return PathPlan(plan.trajectory.planned_path(), setup.towplane.direction, source, plan, plan.facts())
