@@ -24,14 +24,15 @@ import json
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from cosim.app.scenario import load_scenario
-from cosim.app.wind_plan import nominal_start
+from cosim.app.scenario import limits_from_scenario, load_scenario
 from cosim.app.wind_plots import plot_tradeoff
-from cosim.planning.limits import limits_from_scenario
+from cosim.coupling.plan_kinds.wind_orbit import nominal_orbit
 from cosim.planning.periodic_state import FourierOrbit, periodic_steady_state
 from cosim.planning.wind_orbit import circle_deviation, optimise_wind_orbit
+from cosim.planning.wind_orbit_plan import nominal_start
 
 COLUMNS = (
     "sweep", "wind_scale", "bank_limit_deg", "climb_limit_m_s", "plain_excursion_m", "excursion_m",
@@ -57,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     for scale in args.scales:
         scenario = load_scenario("wind_compensated_orbit", [f"environment.wind.scale={scale}"])
         model = scenario.cable_model()
-        _, start_state, _ = nominal_start(scenario, args.harmonics, 160)
+        command = replace(scenario.path, harmonics=args.harmonics, samples_per_period=160)
+        _, start_state, _ = nominal_start(nominal_orbit(scenario.setup), command)
         plain = {
             "plain_excursion_m": start_state.drogue_excursion_m,
             "plain_circle_deviation_rms_m": circle_deviation(start_state.drogue_m)["circle_deviation_rms_m"],

@@ -136,7 +136,7 @@ def plot_wind_switch(log: Any, path: Path, switch: dict[str, float], title: str 
         PNG file to write.
     switch : dict
         ``switch_s`` and the predicted (prescribed-motion) and flown excursions before and after
-        (:func:`cosim.app.wind_plan.periodic_report`).
+        (:meth:`cosim.coupling.periodic_run.PeriodicRun.report`).
     title : str
     """
     c = log.column

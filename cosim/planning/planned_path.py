@@ -10,12 +10,25 @@ not (``period_s``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from cosim.planning.flatness import FlatnessTrajectory
+
+class InverseRecord(Protocol):
+    """What :meth:`PlannedPath.from_trajectory` reads of an inverse (a ``FlatnessTrajectory``)."""
+
+    time_s: np.ndarray
+    dt_s: float
+    periodic: bool
+    tow_position_m: np.ndarray
+    tow_velocity_m_s: np.ndarray
+    tow_acceleration_m_s2: np.ndarray
+    force_on_towplane_N: np.ndarray
+    top_tension_N: np.ndarray
+    drogue_m: np.ndarray
+    positions_m: np.ndarray
+    velocities_m_s: np.ndarray
 
 _AXES = "xyz"
 
@@ -69,7 +82,7 @@ class PlannedPath:
         return len(self.initial_positions_m) - 1
 
     @classmethod
-    def from_trajectory(cls, trajectory: FlatnessTrajectory) -> PlannedPath:
+    def from_trajectory(cls, trajectory: InverseRecord) -> PlannedPath:
         """The plan of a :class:`cosim.planning.flatness.FlatnessTrajectory`.
 
         A periodic inverse covers whole periods on a uniform grid that omits the end point, so its
