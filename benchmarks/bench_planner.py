@@ -1,7 +1,7 @@
 """Cost of one constrained wind plan, and the bank-limit trade-off curve (issue 5).
 
 The baseline 20-link cable, the paper's 10 m / 32 s drogue circle, a uniform wind. For each
-bank limit, :func:`cosim.planning.planner.wind_plan` finds the drogue path nearest the circle whose
+bank limit, :func:`cosim.planning.wind_planner.wind_plan` finds the drogue path nearest the circle whose
 towplane path keeps the bank and airspeed limits; the plain orbit (the towplane flying its calm
 circle in the wind) is the reference. Prints markdown.
 
@@ -19,7 +19,7 @@ from cosim.physics.atmosphere import WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.planning.limits import Limits
 from cosim.planning.paths import Circle
-from cosim.planning.planner import bank_tradeoff, plain_orbit_deviation, wind_plan
+from cosim.planning.wind_planner import bank_tradeoff, plain_orbit_deviation, wind_plan
 
 
 def main() -> None:

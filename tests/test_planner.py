@@ -11,15 +11,9 @@ from cosim.physics.atmosphere import WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.planning.limits import Limits, flight_state
 from cosim.planning.paths import Circle
-from cosim.planning.planner import (
-    FourierCircle,
-    circle_offsets,
-    evaluate_path,
-    fastest_transition,
-    plain_orbit_deviation,
-    wind_plan,
-)
+from cosim.planning.planner import evaluate_path, fastest_transition
 from cosim.planning.replay import replay
+from cosim.planning.wind_planner import FourierCircle, circle_offsets, plain_orbit_deviation, wind_plan
 
 # The paper's drogue circle under the baseline towplane (DESIGN.md section 6): the 20-link
 # lumped equilibrium puts a 10 m, 32 s drogue circle at about 306 m above sea level.

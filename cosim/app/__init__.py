@@ -15,7 +15,11 @@ __all__ = [
     "run_job",
     "run_report",
     "scenario",
+    "scenario_schema",
+    "sweep_definition",
+    "sweep_files",
     "sweep_job",
+    "sweep_plots",
     "wind_plan",
     "wind_plots",
 ]

@@ -94,10 +94,6 @@ crossed out (red).
 
 from __future__ import annotations
 
-import csv
-import hashlib
-import itertools
-import json
 import math
 import os
 import signal
@@ -105,271 +101,38 @@ import threading
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass, field
-from enum import StrEnum
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from cosim.app.equilibrium_job import equilibrium_job
-from cosim.app.metrics_table import check_metric_names, metric_value
+from cosim.app.metrics_table import metric_value
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.plan_job import plan_job
-from cosim.app.plots import plt, save_figure
 from cosim.app.progress import Progress, log
 from cosim.app.run_job import run_job
-from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
+from cosim.app.scenario import load_scenario
+from cosim.app.sweep_definition import (  # noqa: F401
+    DEFAULT_METRICS,
+    MODES,
+    CaseSpec,
+    Sweep,
+    case_identifier,
+    load_sweep,
+    toml_value,
+)
+from cosim.app.sweep_files import STATUSES, CaseStatus, FolderLock, ResultsTable
+from cosim.app.sweep_plots import plot_sweep
 from cosim.coupling.status import RunStatus
 from cosim.errors import EXIT_INTERRUPTED, InputError
 from cosim.physics.atmosphere import GRAVITY_M_S2
 
-MODES = ("equilibrium", "plan", "run")
-
-
-class CaseStatus(StrEnum):
-    """The status of a sweep case (the ``status`` column of ``results.csv``)."""
-
-    OK = "ok"
-    INFEASIBLE = "infeasible"  # the job answered, and the answer is infeasible or the run stopped
-    INVALID = "invalid"  # the case's scenario is bad input
-    ERROR = "error"  # an internal failure
-
-
-STATUSES = tuple(CaseStatus)
-#: Statuses of a case that a rerun does not compute again.
-FINISHED = (CaseStatus.OK, CaseStatus.INFEASIBLE, CaseStatus.INVALID)
-
-#: Default summary columns per mode (rows of :data:`cosim.app.metrics_table.METRICS`).
-DEFAULT_METRICS: dict[str, tuple[str, ...]] = {
-    "equilibrium": (
-        "drogue_radius_m",
-        "towplane_radius_m",
-        "towplane_airspeed_m_s",
-        "bank_deg",
-        "period_s",
-        "drogue_altitude_m",
-        "top_tension_N",
-        "stable",
-        "solutions",
-    ),
-    "plan": (
-        "feasible",
-        "drogue_radius_m",
-        "drogue_altitude_excursion_m",
-        "towplane_radius_m",
-        "max_bank_deg",
-        "min_airspeed_m_s",
-        "max_airspeed_m_s",
-        "max_load_factor",
-        "max_tension_N",
-    ),
-    "run": (
-        "feasible",
-        "drogue_radius_m",
-        "drogue_altitude_excursion_m",
-        "drogue_mean_altitude_m",
-        "towplane_radius_m",
-        "max_bank_deg",
-        "min_airspeed_m_s",
-        "max_airspeed_m_s",
-        "max_tension_N",
-    ),
-}
-DEFAULT_PLOT_METRICS = ("drogue_radius_m", "drogue_altitude_excursion_m")
-_TOP_KEYS = {
-    "name", "description", "scenario", "mode", "orbit_at_bank_limit", "orbit_bank_fraction", "metrics",
-}  # fmt: skip
-_TABLES = {"fixed", "grid", "cases", "options", "plot"}
-_OPTIONS = {"equilibrium": {"model", "drogue_radius_m"}, "plan": {"strict"}, "run": {"strict"}}
-#: The check of each job option's value: (test, what it must be).
-_OPTION_CHECKS = {
-    "model": (lambda v: v in ("lumped", "continuum"), "'lumped' or 'continuum'"),
-    "drogue_radius_m": (
-        lambda v: isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0,
-        "a non-negative number of metres",
-    ),
-    "strict": (lambda v: isinstance(v, bool), "true or false"),
-}
 #: Statuses of a case that failed (``--retry-failed`` computes them again).
 FAILED = (CaseStatus.INVALID, CaseStatus.ERROR)
 #: How many times a case is started again after its worker died.
 WORKER_DEATH_RETRIES = 1
 #: Workers that may die before taking a case (then the sweep gives up: an internal failure).
 MAX_LOST_WORKERS = 10
-
-
-# --------------------------------------------------------------------------- sweep definition
-@dataclass(frozen=True)
-class CaseSpec:
-    """One case: what a worker needs to run it (picklable)."""
-
-    case_id: str
-    scenario: str
-    mode: str
-    overrides: tuple[str, ...]
-    params: dict[str, Any]
-    options: dict[str, Any]
-    orbit_bank_fraction: float | None
-    metrics: tuple[str, ...]
-    output: str
-
-
-@dataclass
-class Sweep:
-    """A parsed sweep file."""
-
-    name: str
-    source: Path
-    scenario: Path
-    mode: str
-    parameters: list[str]
-    cases: list[dict[str, Any]]
-    grid_keys: list[str] = field(default_factory=list)
-    fixed: dict[str, Any] = field(default_factory=dict)
-    options: dict[str, Any] = field(default_factory=dict)
-    orbit_bank_fraction: float | None = None
-    metrics: tuple[str, ...] = ()
-    plot: dict[str, Any] = field(default_factory=dict)
-    overrides: tuple[str, ...] = ()
-
-    def specs(self, output: Path) -> list[CaseSpec]:
-        """The case specifications, with stable ids, writing under `output`/cases (absolute paths)."""
-        specs = []
-        output = Path(output).resolve()
-        for params in self.cases:
-            values = {**self.fixed, **params}
-            overrides = self.overrides + tuple(f"{k}={toml_value(v)}" for k, v in values.items())
-            case_id = case_identifier(self.mode, self.options, overrides, self.orbit_bank_fraction)
-            specs.append(
-                CaseSpec(
-                    case_id=case_id,
-                    scenario=str(Path(self.scenario).resolve()),
-                    mode=self.mode,
-                    overrides=overrides,
-                    params=dict(params),
-                    options=dict(self.options),
-                    orbit_bank_fraction=self.orbit_bank_fraction,
-                    metrics=self.metrics,
-                    output=str(output / "cases" / case_id),
-                )
-            )
-        return specs
-
-
-def toml_value(value: Any) -> str:
-    """A TOML literal for an override value (what ``--set`` parses back)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    raise InputError(f"sweep value {value!r} is not a number, string, boolean or list")
-
-
-def case_identifier(
-    mode: str, options: Mapping[str, Any], overrides: Iterable[str], bank_fraction: float | None
-) -> str:
-    """A stable id of a case: a short hash of the mode, options, sorted overrides and orbit rule."""
-    record = {"mode": mode, "options": dict(sorted(options.items())), "set": sorted(overrides)}
-    if bank_fraction is not None:
-        record["bank"] = True if bank_fraction == 1.0 else bank_fraction
-    key = json.dumps(record, sort_keys=True)
-    return "c" + hashlib.sha1(key.encode()).hexdigest()[:12]
-
-
-def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> Sweep:
-    """Read and check a sweep file (format in the module docstring).
-
-    Parameters
-    ----------
-    path : path
-        The sweep file.
-    overrides : iterable of str
-        ``table.key=value`` overrides applied to every case (the CLI's ``--set``).
-
-    Raises
-    ------
-    InputError
-        One line naming the file and the problem.
-    """
-    file = Path(path)
-    if not file.exists():
-        raise InputError(f"{file}: no such sweep file")
-    if not file.is_file():
-        raise InputError(f"{file}: not a file")
-    data = read_toml(file)
-    unknown = set(data) - _TOP_KEYS - _TABLES
-    if unknown:
-        raise InputError(f"{file}: unknown key(s) {', '.join(sorted(unknown))} in the sweep file")
-    mode = data.get("mode", "equilibrium")
-    if mode not in MODES:
-        raise InputError(f"{file}: mode must be one of {', '.join(MODES)}, not {mode!r}")
-    if "scenario" not in data or not isinstance(data["scenario"], str):
-        raise InputError(f"{file}: 'scenario' (the base scenario file) is required")
-    base = file.parent / data["scenario"]
-    scenario = (base if base.exists() else resolve_scenario_path(data["scenario"])).resolve()
-    if not scenario.is_file():
-        raise InputError(f"{file}: scenario {data['scenario']!r} is not a file")
-    overrides = tuple(overrides)
-    load_scenario(scenario, overrides)  # the base scenario must be valid on its own
-
-    def table(name: str) -> dict[str, Any]:
-        value = data.get(name, {})
-        if not isinstance(value, dict):
-            raise InputError(f"{file}: [{name}] must be a table")
-        return value
-
-    fixed, grid, options, plot = table("fixed"), table("grid"), table("options"), table("plot")
-    for key, values in grid.items():
-        if not isinstance(values, list) or not values:
-            raise InputError(f"{file}: grid key '{key}' must be a non-empty list of values")
-    explicit = data.get("cases", [{}])
-    if not isinstance(explicit, list) or not all(isinstance(c, dict) for c in explicit):
-        raise InputError(f"{file}: [[cases]] must be an array of tables")
-    bad_options = set(options) - _OPTIONS[mode]
-    if bad_options:
-        raise InputError(f"{file}: unknown option(s) {', '.join(sorted(bad_options))} for mode '{mode}'")
-    for key, value in options.items():
-        test, what = _OPTION_CHECKS[key]
-        if not test(value):
-            raise InputError(f"{file}: option {key} must be {what}, not {value!r}")
-    for key in list(fixed) + list(grid) + [k for c in explicit for k in c]:
-        if "." not in key:
-            raise InputError(f"{file}: sweep key '{key}' must look like table.key")
-    grid_points = [dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
-    cases = [{**c, **g} for c in (explicit or [{}]) for g in grid_points]
-    parameters: list[str] = []
-    for case in cases:
-        parameters.extend(k for k in case if k not in parameters)
-    fraction = data.get("orbit_bank_fraction", 1.0 if data.get("orbit_at_bank_limit", False) else None)
-    if fraction is not None and not (isinstance(fraction, int | float) and 0 < fraction <= 1):
-        raise InputError(f"{file}: orbit_bank_fraction must be a number in (0, 1], not {fraction!r}")
-    metrics = data.get("metrics", DEFAULT_METRICS[mode])
-    if not isinstance(metrics, list | tuple) or not all(isinstance(m, str) for m in metrics):
-        raise InputError(f"{file}: metrics must be a list of names")
-    check_metric_names(metrics, mode, file)
-    clash = set(metrics) & ({"case_id", "status", "error", "elapsed_s", "cpu_s"} | set(parameters))
-    if clash:
-        raise InputError(f"{file}: metric name(s) {', '.join(sorted(clash))} clash with other columns")
-    if not isinstance(data.get("name", file.stem), str):
-        raise InputError(f"{file}: name must be a string")
-    return Sweep(
-        name=str(data.get("name", file.stem)),
-        source=file,
-        scenario=scenario,
-        mode=mode,
-        parameters=parameters,
-        cases=cases,
-        grid_keys=list(grid),
-        fixed=fixed,
-        options=options,
-        orbit_bank_fraction=None if fraction is None else float(fraction),
-        metrics=tuple(metrics),
-        plot=plot,
-        overrides=overrides,
-    )
 
 
 # --------------------------------------------------------------------------- one case (in a worker)
@@ -647,113 +410,6 @@ class DaskBackend:
         return f"Dask cluster at {self.address} ({workers} worker(s))"
 
 
-# --------------------------------------------------------------------------- the folder
-class FolderLock:
-    """``DIR/sweep.lock``, held (``flock``) while a sweep writes into ``DIR``.
-
-    Raises
-    ------
-    InputError
-        When another process holds it: one line with that sweep's pid.
-    """
-
-    def __init__(self, directory: Path) -> None:
-        import fcntl
-
-        self.path = Path(directory) / "sweep.lock"
-        self._handle = open(self.path, "a+")
-        try:
-            fcntl.flock(self._handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._handle.seek(0)
-            holder = self._handle.read().strip() or "unknown"
-            self._handle.close()
-            raise InputError(
-                f"-o {directory}: another sweep ({holder}) is writing into this folder; wait for it or "
-                "choose another folder"
-            ) from None
-        self._handle.seek(0)
-        self._handle.truncate()
-        self._handle.write(f"pid {os.getpid()}")
-        self._handle.flush()
-
-    def release(self) -> None:
-        """Unlock (the file stays; the lock is what counts)."""
-        if not self._handle.closed:
-            self._handle.close()
-
-
-# --------------------------------------------------------------------------- the results table
-class ResultsTable:
-    """``results.csv``: read what is there, append rows as cases finish (flushed each time).
-
-    Parameters
-    ----------
-    path : Path
-    columns : list of str
-    recompute : iterable of str
-        Statuses whose rows are removed on opening, since their cases are computed again (so that
-        no case ever has two rows).
-    """
-
-    def __init__(
-        self, path: Path, columns: list[str], recompute: Iterable[str] = (CaseStatus.ERROR,)
-    ) -> None:
-        self.path = path
-        self.columns = columns
-        self.rows: dict[str, dict[str, str]] = {}
-        if path.exists():
-            with open(path, newline="") as handle:
-                reader = csv.DictReader(handle)
-                if reader.fieldnames and list(reader.fieldnames) != columns:
-                    raise InputError(
-                        f"{path}: its columns differ from this sweep's; choose another output directory"
-                    )
-                for row in reader:
-                    if row.get("status") in STATUSES and None not in row.values():
-                        self.rows[row["case_id"]] = row  # later rows win
-        again = set(recompute)
-        self.rows = {cid: row for cid, row in self.rows.items() if row["status"] not in again}
-        self.rewrite(list(self.rows))  # drops a torn last line, duplicates and rows to recompute
-        self._handle = open(path, "a", newline="")
-        self._writer = csv.DictWriter(self._handle, columns, extrasaction="ignore")
-
-    def finished(self) -> set[str]:
-        """Ids of cases a rerun skips."""
-        return set(self.rows)
-
-    def append(self, row: Mapping[str, Any]) -> None:
-        """Write one row and flush it to disk."""
-        clean = {k: _cell(row.get(k)) for k in self.columns}
-        self._writer.writerow(clean)
-        self._handle.flush()
-        os.fsync(self._handle.fileno())
-        self.rows[str(row["case_id"])] = clean
-
-    def rewrite(self, order: list[str]) -> None:
-        """Write the file anew (atomically): the rows of `order` first, in that order, then the others."""
-        ids = [cid for cid in order if cid in self.rows] + sorted(set(self.rows) - set(order))
-        tmp = self.path.with_suffix(".csv.tmp")
-        with open(tmp, "w", newline="") as handle:
-            writer = csv.DictWriter(handle, self.columns, extrasaction="ignore")
-            writer.writeheader()
-            writer.writerows(self.rows[cid] for cid in ids)
-        tmp.replace(self.path)
-
-    def close(self) -> None:
-        """Close the file."""
-        if hasattr(self, "_handle"):
-            self._handle.close()
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
 # --------------------------------------------------------------------------- the job
 def sweep_job(
     sweep_file: str | Path,
@@ -830,7 +486,10 @@ def sweep_job(
         lock.release()
     wall = time.perf_counter() - start
     rows = [table.rows[i] for i in ids if i in table.rows]
-    plots = [] if interrupted else plot_sweep(sweep, rows, out)
+    plots = [] if interrupted else plot_sweep(
+        rows, out, name=sweep.name, parameters=sweep.parameters, grid_keys=sweep.grid_keys, plot=sweep.plot,
+        metrics=sweep.metrics,
+    )  # fmt: skip
     totals = dict.fromkeys(STATUSES, 0)
     for row in rows:
         totals[row["status"]] += 1
@@ -899,74 +558,3 @@ def _run_cases(
                 bar(finished / len(todo))
     finally:
         bar.close()
-
-
-# --------------------------------------------------------------------------- plots
-def plot_sweep(sweep: Sweep, rows: list[Mapping[str, str]], output: Path) -> list[Path]:
-    """Heat maps of the plot metrics over the two plot axes; returns the files written."""
-    axes = [sweep.plot.get("x"), sweep.plot.get("y")]
-    varying = [k for k in sweep.parameters if len({r.get(k) for r in rows}) > 1]
-    if axes[0] is None or axes[1] is None:
-        candidates = [k for k in sweep.grid_keys if k in varying] + [
-            k for k in varying if k not in sweep.grid_keys
-        ]
-        if len(candidates) < 2:
-            return []
-        axes = candidates[:2]
-    others = [k for k in varying if k not in axes]
-    if others:
-        log(f"sweep plots: {', '.join(others)} also vary; plotting their first value only")
-        first = {k: rows[0].get(k) for k in others}
-        rows = [r for r in rows if all(r.get(k) == v for k, v in first.items())]
-    names = [m for m in sweep.plot.get("metrics", DEFAULT_PLOT_METRICS) if m in sweep.metrics]
-    written = []
-    for metric in names:
-        target = output / f"sweep_{safe_name(metric)}.png"
-        if _heat_map(rows, axes[0], axes[1], metric, target, sweep.name):
-            written.append(target)
-    return written
-
-
-def _heat_map(rows, x_key: str, y_key: str, metric: str, target: Path, title: str) -> bool:
-    import numpy as np
-
-
-    def number(text: str | None) -> float:
-        try:
-            return float(text) if text not in (None, "") else math.nan
-        except ValueError:
-            return math.nan
-
-    xs = sorted({v for v in (number(r.get(x_key)) for r in rows) if math.isfinite(v)})
-    ys = sorted({v for v in (number(r.get(y_key)) for r in rows) if math.isfinite(v)})
-    if not xs or not ys:
-        return False
-    values = np.full((len(ys), len(xs)), np.nan)
-    status = np.full((len(ys), len(xs)), "", dtype=object)
-    for r in rows:
-        x, y = number(r.get(x_key)), number(r.get(y_key))
-        if x in xs and y in ys:
-            i, j = ys.index(y), xs.index(x)
-            values[i, j] = number(r.get(metric))
-            status[i, j] = r.get("status", "")
-    if not np.any(np.isfinite(values)) and not np.any(status != CaseStatus.OK):
-        return False
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
-    mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(values), shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=metric)
-    for i, y in enumerate(ys):
-        for j, x in enumerate(xs):
-            if np.isfinite(values[i, j]):
-                ax.text(x, y, f"{values[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
-            if status[i, j] == CaseStatus.INFEASIBLE:
-                ax.plot(x, y, "s", ms=22, mfc="none", mec="orange", mew=1.5)
-            elif status[i, j] in (CaseStatus.INVALID, CaseStatus.ERROR):
-                ax.plot(x, y, "x", ms=14, color="red", mew=2)
-    ax.plot([], [], "s", mfc="none", mec="orange", label="infeasible")
-    ax.plot([], [], "x", color="red", label="failed")
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.8)
-    ax.set_xlabel(x_key)
-    ax.set_ylabel(y_key)
-    ax.set_title(f"{title}: {metric}")
-    save_figure(fig, target)
-    return True

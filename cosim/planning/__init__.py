@@ -19,4 +19,5 @@ __all__ = [
     "replay",
     "wind_orbit",
     "wind_orbit_plan",
+    "wind_planner",
 ]
