@@ -150,7 +150,7 @@ class OrbitPlan:
             self.equilibrium, radius_m=geo.radius_m, airspeed_m_s=self.airspeed_m_s,
             altitude_m=geo.altitude_m, direction=self.direction, limits=setup.limits,
             tilt_amplitude_m=geo.tilt_amplitude_m, tilt_phase_rad=geo.tilt_phase_rad,
-            wind=setup.environment.wind, atmosphere=setup.environment.atmosphere,
+            wind=setup.environment.wind, atmosphere=setup.environment.atmosphere, aircraft=setup.aircraft,
         )  # fmt: skip
 
     @property

@@ -103,6 +103,7 @@ class PeriodicRun(PeriodicPlan):
         return check_limits(
             state.time_s, p, v, a, state.tow_force_N, limits=limits,
             wind=model.wind, atmosphere=model.atmosphere, gravity=model.gravity, periodic=True,
+            aircraft=setup.aircraft,
         )  # fmt: skip
 
     @property

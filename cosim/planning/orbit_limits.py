@@ -18,7 +18,7 @@ import numpy as np
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.planning.ground_speed import ground_speed
-from cosim.planning.limits import Limits, LimitsReport, check_limits
+from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits
 
 #: Samples per revolution.
 ORBIT_SAMPLES = 720
@@ -55,6 +55,7 @@ def orbit_limits(
     tilt_phase_rad: float = 0.0,
     wind: WindField | None = None,
     atmosphere: Atmosphere | None = None,
+    aircraft: TowplaneModel | None = None,
 ) -> LimitsReport:
     """Check one revolution of a constant orbit against the towplane's limits (module docstring).
 
@@ -73,6 +74,8 @@ def orbit_limits(
     wind : WindField, optional
         Steady wind (calm by default).
     atmosphere : Atmosphere, optional
+    aircraft : TowplaneModel, optional
+        The point-mass towplane (default the project's).
 
     Returns
     -------
@@ -113,5 +116,6 @@ def orbit_limits(
     force = np.stack([ca * force0[0] - sa * force0[1], sa * force0[0] + ca * force0[1],
                       np.full_like(ca, force0[2])], axis=1)  # fmt: skip
     return check_limits(
-        time_s, position, velocity, acceleration, force, limits=limits, wind=wind, atmosphere=atmosphere
+        time_s, position, velocity, acceleration, force, limits=limits, wind=wind, atmosphere=atmosphere,
+        aircraft=aircraft,
     )

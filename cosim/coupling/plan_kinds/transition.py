@@ -63,7 +63,8 @@ def plan_of(
     model = setup.cable_model()
     return make_plan(
         path, model, setup.limits, plan_window(path, sim.duration_s, sim.plan_dt_s),
-        towplane_altitude_m=setup.environment.altitude_m, replay_model=setup.cable_model(),
+        towplane_altitude_m=setup.environment.altitude_m, aircraft=setup.aircraft,
+        replay_model=setup.cable_model(),
         replay_dt_s=replay_dt_s, log=log,
         before_replay=lambda traj: check_replay_cost(traj, model, replay_dt_s, source=setup.source),
     )  # fmt: skip
