@@ -11,29 +11,61 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-import re
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cosim.app.path_commands import (
-    PATH_COMMANDS,
-    CircleCommand,
-    EquilibriumTransitionCommand,
+from cosim.app.progress import log
+from cosim.app.scenario_schema import (  # noqa: F401  (the schema, re-exported here)
+    _TABLE_TYPES,
+    DEG,
+    MAX_ALTITUDE_M,
+    MAX_LENGTH_M,
+    MAX_LINKS,
+    MAX_SPEED_M_S,
+    MAX_TIME_S,
+    MAX_WIND_M_S,
+    MIN_DT_S,
+    MIN_DURATION_S,
+    MIN_PLAN_DT_S,
+    MIN_SAMPLES_PER_PERIOD,
+    SCHEMA,
+    WIND_KEYS,
+    _number,
+    boolean,
+    finite,
+    in_range,
+    integer_at_least,
+    non_negative,
+    number_list,
+    one_of,
+    plain_name,
+    positive,
+    string,
+    up_to,
+    zero_up_to,
+)
+from cosim.coupling.settings import (
+    EnvironmentConfig,
+    FlightSetup,
+    SimulationConfig,
+    TowplaneConfig,
+    limits_of,
+)
+from cosim.errors import InputError
+from cosim.physics.atmosphere import Atmosphere, WindField
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.commands import (
     PathCommand,
-    TransitionCommand,
     command_table,
     path_command,
     unused_keys_note,
 )
-from cosim.app.progress import log
-from cosim.errors import InputError
-from cosim.physics.atmosphere import WIND_MODELS, Atmosphere, WindField
-from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.planning.limits import Limits, TowplaneModel
 
 #: The scenarios shipped with the project.
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
@@ -47,278 +79,7 @@ class ScenarioError(InputError):
     """A scenario that cannot be used: the message is one line naming the file and key."""
 
 
-# --------------------------------------------------------------------------- schema
-Check = Callable[[Any], str | None]
-
-
-def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def positive(value: Any) -> str | None:
-    """Check: a finite number > 0."""
-    return None if _number(value) and value > 0 else "must be a positive number"
-
-
-def non_negative(value: Any) -> str | None:
-    """Check: a finite number >= 0."""
-    return None if _number(value) and value >= 0 else "must be a non-negative number"
-
-
-def finite(value: Any) -> str | None:
-    """Check: a finite number."""
-    return None if _number(value) else "must be a number"
-
-
-def integer_at_least(lower: int, upper: int | None = None) -> Check:
-    """Check: an integer >= `lower` (and <= `upper` when given)."""
-
-    def check(value: Any) -> str | None:
-        ok = isinstance(value, int) and not isinstance(value, bool) and value >= lower
-        if upper is None:
-            return None if ok else f"must be an integer >= {lower}"
-        return None if ok and value <= upper else f"must be an integer from {lower} to {upper}"
-
-    check.integer = True  # the loader keeps integers for this check (it makes other numbers floats)
-    return check
-
-
-def in_range(lower: float, upper: float, unit_hint: str = "", *, closed: bool = False) -> Check:
-    """Check: a number in the open interval (lower, upper), or the closed one [lower, upper].
-
-    `unit_hint` explains a likely slip.
-    """
-
-    def check(value: Any) -> str | None:
-        if _number(value) and (lower <= value <= upper if closed else lower < value < upper):
-            return None
-        return f"must be between {lower:g} and {upper:g}{unit_hint}"
-
-    return check
-
-
-def up_to(upper: float, unit_hint: str = "") -> Check:
-    """Check: a number in (0, upper]."""
-
-    def check(value: Any) -> str | None:
-        if _number(value) and 0 < value <= upper:
-            return None
-        return f"must be a positive number up to {upper:g}{unit_hint}"
-
-    return check
-
-
-def zero_up_to(upper: float, unit_hint: str = "") -> Check:
-    """Check: a number in [0, upper]."""
-    return in_range(0.0, upper, unit_hint, closed=True)
-
-
-def plain_name(value: Any) -> str | None:
-    """Check: a plain name (letters, digits, ``_`` and ``-``; no path)."""
-    if isinstance(value, str) and re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", value):
-        return None
-    return "must be a plain name (letters, digits, '_' and '-'), not a path"
-
-
-def one_of(*choices: str) -> Check:
-    """Check: one of the given strings."""
-
-    def check(value: Any) -> str | None:
-        return None if value in choices else f"must be one of {', '.join(repr(c) for c in choices)}"
-
-    return check
-
-
-def number_list(min_length: int = 1, bound: float = math.inf, max_length: int = 10_000) -> Check:
-    """Check: a list of `min_length` to `max_length` finite numbers, each of magnitude <= `bound`."""
-
-    def check(value: Any) -> str | None:
-        if (
-            isinstance(value, list)
-            and min_length <= len(value) <= max_length
-            and all(_number(v) and abs(v) <= bound for v in value)
-        ):
-            return None
-        within = f" within +-{bound:g}" if math.isfinite(bound) else ""
-        return f"must be a list of {min_length} to {max_length} numbers{within}"
-
-    return check
-
-
-def string(value: Any) -> str | None:
-    """Check: a string."""
-    return None if isinstance(value, str) else "must be a string"
-
-
-def boolean(value: Any) -> str | None:
-    """Check: true or false."""
-    return None if isinstance(value, bool) else "must be true or false"
-
-
-DEG = " (degrees; a value below 2 looks like radians)"
-
-#: Bounds that keep every request computable (beyond them a number is a slip, or the model
-#: does not hold): lengths and radii [m], times [s], speeds [m/s], links.
-MAX_LENGTH_M = 1.0e5  # 100 km
-MAX_ALTITUDE_M = 11000.0  # the ISA troposphere of cosim.physics.atmosphere
-#: The force laws are those of incompressible flow: no speed, of the drogue or of the wind, may
-#: approach the speed of sound.
-MAX_SPEED_M_S = 340.0
-MAX_WIND_M_S = 100.0
-MAX_LINKS = 1000
-MAX_TIME_S = 1.0e7  # about 116 days
-MIN_DT_S = 1.0e-4
-MIN_PLAN_DT_S = 1.0e-3
-#: A drogue period is sampled by at least this many plan steps.
-MIN_SAMPLES_PER_PERIOD = 20
-#: A run or plan is at least this long [s].
-MIN_DURATION_S = 1.0
-
-_M = " (metres)"
-_S = " (seconds)"
-_WIND = " (m/s)"
-
-#: table -> key -> (check, default). A default of None means "optional, no default".
-SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
-    "": {"name": (string, "unnamed"), "description": (string, "")},
-    "environment": {
-        "altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), 2500.0),
-        "atmosphere": (one_of("isa", "constant"), "isa"),
-        "density_kg_m3": (in_range(0.0, 2.0), 0.957),
-    },
-    "environment.wind": {
-        "model": (one_of(*WIND_MODELS), "none"),
-        "east_m_s": (in_range(-MAX_WIND_M_S, MAX_WIND_M_S, _WIND, closed=True), 0.0),
-        "north_m_s": (in_range(-MAX_WIND_M_S, MAX_WIND_M_S, _WIND, closed=True), 0.0),
-        "reference_altitude_m": (up_to(MAX_ALTITUDE_M, _M), 2500.0),
-        "exponent": (in_range(-2.0, 2.0), 0.3),
-        "floor_altitude_m": (up_to(MAX_ALTITUDE_M, _M), 10.0),
-        "altitude_m": (number_list(1, MAX_LENGTH_M), None),
-        "table_east_m_s": (number_list(1, MAX_WIND_M_S), None),
-        "table_north_m_s": (number_list(1, MAX_WIND_M_S), None),
-        "scale": (zero_up_to(100.0), 1.0),
-    },
-    "cable": {
-        "length_m": (up_to(MAX_LENGTH_M, _M), 2250.0),
-        "links": (integer_at_least(1, MAX_LINKS), 20),
-        "linear_density_kg_m": (up_to(1000.0, " (kg/m)"), 0.0095),
-        "diameter_m": (in_range(0.0, 0.5, " (metres: is this in millimetres?)"), 0.0023),
-        "drag_normal": (zero_up_to(10.0), 1.2),
-        "drag_tangential": (zero_up_to(10.0), 0.01),
-    },
-    "drogue": {
-        "mass_kg": (zero_up_to(1.0e5, " (kg)"), 5.0),
-        "diameter_m": (in_range(0.0, 10.0, " (metres)"), 0.35),
-        "drag_coefficient": (zero_up_to(10.0), 1.0),
-    },
-    "towplane": {
-        "model": (plain_name, "towplane"),
-        "airspeed_m_s": (in_range(0.0, 150.0, " (m/s: is this in knots or km/h?)"), 35.0),
-        "orbit_radius_m": (up_to(MAX_LENGTH_M, _M), 178.25),
-        "max_bank_deg": (in_range(2.0, 90.0, DEG), 45.0),
-        "bank_protection_deg": (zero_up_to(10.0, " (degrees)"), 0.0),
-        "min_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 28.0),
-        "max_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 60.0),
-        "max_acceleration_m_s2": (up_to(100.0, " (m/s^2)"), 3.0),
-        "max_climb_rate_m_s": (up_to(100.0, _WIND), 5.0),
-        "direction": (one_of("ccw", "cw"), "ccw"),
-    },
-    # [path]: the checks of every kind's keys; each kind's keys and defaults are its command
-    # dataclass in cosim.app.path_commands, and a key of another kind is refused.
-    "path": {
-        "kind": (one_of(*PATH_COMMANDS), "circle"),
-        "radius_m": (zero_up_to(MAX_LENGTH_M, _M), None),
-        "period_s": (up_to(MAX_TIME_S, _S), None),
-        "altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), None),
-        "center_m": (number_list(2, MAX_LENGTH_M, 2), None),
-        "from_radius_m": (zero_up_to(MAX_LENGTH_M, _M), None),
-        "to_radius_m": (zero_up_to(MAX_LENGTH_M, _M), None),
-        "from_period_s": (up_to(MAX_TIME_S, _S), None),
-        "to_period_s": (up_to(MAX_TIME_S, _S), None),
-        "from_altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), None),
-        "to_altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above sea level)"), None),
-        "start_s": (zero_up_to(MAX_TIME_S, _S), None),
-        "duration_s": (up_to(MAX_TIME_S, _S), None),
-        "blend": (one_of("erf", "polynomial", "exp", "cosine"), None),
-        "blend_order": (integer_at_least(1, 20), None),
-        "fastest": (boolean, None),
-        "fastest_margin": (in_range(1.0, 10.0), None),
-        "tilt_amplitude_m": (zero_up_to(1000.0, _M), None),
-        "tilt_phase_deg": (in_range(-360.0, 360.0, closed=True), None),
-        "timing": (one_of("airspeed", "ground"), None),
-        "objective": (one_of("excursion", "circle"), None),
-        "method": (one_of("auto", "flatness", "forward_fit"), None),
-        "harmonics": (integer_at_least(1, 32), None),
-        "vertical_weight": (zero_up_to(1e3), None),
-        "bank_margin_deg": (zero_up_to(30.0, " (degrees)"), None),
-        "airspeed_margin_m_s": (zero_up_to(20.0), None),
-        "climb_margin_m_s": (zero_up_to(20.0), None),
-        "lift_margin": (in_range(0.0, 1.0, closed=True), None),
-        "thrust_margin": (in_range(0.0, 1.0, closed=True), None),
-        "samples_per_period": (integer_at_least(16, 4096), None),
-        "iterations": (integer_at_least(1, 10000), None),
-    },
-    "simulation": {
-        "duration_s": (in_range(MIN_DURATION_S, MAX_TIME_S, _S, closed=True), 180.0),
-        "dt_s": (in_range(MIN_DT_S, 0.1, _S, closed=True), 1.0 / 120.0),
-        "output_dt_s": (up_to(MAX_TIME_S, _S), 0.1),
-        "shape_dt_s": (up_to(1e12, _S), 2.0),
-        "plan_dt_s": (in_range(MIN_PLAN_DT_S, 10.0, _S, closed=True), 0.05),
-        "settle_s": (zero_up_to(MAX_TIME_S, _S), 0.0),
-        "host": (one_of("auto", "jsbsim", "prescribed"), "auto"),
-    },
-}
-
-_TABLE_TYPES = set(SCHEMA) - {""}
-WIND_KEYS = tuple(SCHEMA["environment.wind"])
-
-
 # --------------------------------------------------------------------------- typed objects
-@dataclass(frozen=True)
-class EnvironmentConfig:
-    """Environment: the towplane altitude, the atmosphere and the wind."""
-
-    altitude_m: float
-    atmosphere: Atmosphere
-    wind: WindField
-
-
-@dataclass(frozen=True)
-class TowplaneConfig:
-    """The towplane, its nominal orbit and its limits (SI; angles in radians)."""
-
-    model: str
-    airspeed_m_s: float
-    orbit_radius_m: float
-    max_bank_rad: float
-    min_airspeed_m_s: float
-    max_airspeed_m_s: float
-    max_acceleration_m_s2: float
-    max_climb_rate_m_s: float
-    direction: int  # +1 counter-clockwise seen from above, -1 clockwise
-    #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
-    #: overshoot past a clipped command stays inside the limit).
-    bank_protection_rad: float = 0.0
-
-    @property
-    def orbit_rate_rad_s(self) -> float:
-        """Signed angular rate of the nominal orbit [rad/s]."""
-        return self.direction * self.airspeed_m_s / self.orbit_radius_m
-
-
-@dataclass(frozen=True)
-class SimulationConfig:
-    """Time settings of plan and run [s]."""
-
-    duration_s: float
-    dt_s: float
-    output_dt_s: float
-    shape_dt_s: float
-    plan_dt_s: float
-    settle_s: float
-    host: str = "auto"
-
-
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario.
@@ -352,28 +113,46 @@ class Scenario:
                 return self.overrides[key]
         return self.source
 
-    def cable_model(self, **options: Any) -> CableModel:
+    def cable_model(self, **options: object) -> CableModel:
         """A :class:`cosim.physics.cable.CableModel` for this scenario's cable, drogue and air."""
-        return CableModel(
-            self.cable, self.drogue, self.environment.atmosphere, self.environment.wind, **options
-        )
+        return self.setup.cable_model(**options)
+
+    @property
+    def setup(self) -> FlightSetup:
+        """The scenario as typed objects (:class:`~cosim.coupling.settings.FlightSetup`)."""
+        data = self.data
+        return FlightSetup(
+            self.environment, self.cable, self.drogue, self.towplane, self.simulation, source=self.source,
+            origin=self.origin, aircraft=point_mass_model(self.towplane.model),
+            fingerprint={k: data[k] for k in ("environment", "cable", "drogue") if k in data},
+        )  # fmt: skip
 
 
 def check_above_ground(scenario: Scenario, drogue_altitude_m: float, what: str = "the drogue") -> None:
-    """Refuse a computed drogue altitude at or below the ground (a cable longer than the drop to it).
+    """Refuse a computed drogue altitude at or below the ground (:meth:`FlightSetup.check_above_ground`)."""
+    scenario.setup.check_above_ground(drogue_altitude_m, what)
 
-    Raises
-    ------
-    ScenarioError
-        Naming ``cable.length_m`` and ``environment.altitude_m``.
+
+def point_mass_model(model: str) -> TowplaneModel:
+    """The point-mass description of the JSBSim model `model` (the limits' thrust, drag and C_L,max).
+
+    The project's one aircraft, ``towplane``, is what :class:`cosim.planning.limits.TowplaneModel`
+    describes by default.
     """
-    if not drogue_altitude_m > 0.0:
-        where = scenario.origin("cable.length_m", "environment.altitude_m", "path.altitude_m")
-        raise ScenarioError(
-            f"{where}: {what} would be {-drogue_altitude_m:.0f} m below the ground (cable.length_m = "
-            f"{scenario.cable.length_m:g} m under a towplane at environment.altitude_m = "
-            f"{scenario.environment.altitude_m:g} m)"
-        )
+    return POINT_MASS_MODELS.get(model, TowplaneModel())
+
+
+#: ``towplane.model`` -> its point-mass description (docs/towplane.md).
+POINT_MASS_MODELS: dict[str, TowplaneModel] = {"towplane": TowplaneModel()}
+
+
+def limits_from_scenario(scenario: Scenario, **changes: object) -> Limits:
+    """The :class:`cosim.planning.limits.Limits` of the scenario's ``[towplane]`` table.
+
+    Keys the scenario does not carry (load factor, C_L,max, thrust) keep the towplane model's
+    defaults; `changes` replace any field.
+    """
+    return limits_of(scenario.towplane, **changes)
 
 
 def calm_cable_model(scenario: Scenario) -> CableModel:
@@ -544,6 +323,8 @@ def scenario_from_dict(
         bank_protection_rad=math.radians(tp["bank_protection_deg"]),
     )
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
+    if "bank_protection_deg" not in data.get("towplane", {}) and hasattr(path, "bank_protection_rad"):
+        towplane = replace(towplane, bank_protection_rad=path.bank_protection_rad)  # the path's own
     sim = SimulationConfig(
         **{k: v if isinstance(v, str) else float(v) for k, v in full["simulation"].items()}
     )
@@ -556,6 +337,7 @@ def scenario_from_dict(
         log(note)
     nested = _nest(full)
     nested["path"] = command_table(path)
+    nested["towplane"]["bank_protection_deg"] = math.degrees(towplane.bank_protection_rad)
     return Scenario(
         str(full[""]["name"]),
         source,
@@ -599,12 +381,7 @@ def check_path(path: PathCommand, sim: SimulationConfig, origin: Callable[..., s
     least :data:`MIN_SAMPLES_PER_PERIOD` plan steps; a transition's blend must start inside the
     window ``[0, simulation.duration_s]``.
     """
-    circles = []
-    if isinstance(path, CircleCommand):
-        circles.append(("radius_m", "period_s", path.radius_m, path.period_s))
-    elif isinstance(path, TransitionCommand):
-        circles.append(("from_radius_m", "from_period_s", path.from_radius_m, path.from_period_s))
-        circles.append(("to_radius_m", "to_period_s", path.to_radius_m, path.to_period_s))
+    circles = path.drogue_circles() if hasattr(path, "drogue_circles") else []
     for radius_key, period_key, radius, period in circles:
         where = origin(f"path.{radius_key}", f"path.{period_key}")
         speed = 2 * math.pi * radius / period
@@ -620,17 +397,17 @@ def check_path(path: PathCommand, sim: SimulationConfig, origin: Callable[..., s
                 f"must span at least {MIN_SAMPLES_PER_PERIOD} plan steps "
                 f"(simulation.plan_dt_s = {sim.plan_dt_s:g} s)"
             )
-    if isinstance(path, TransitionCommand | EquilibriumTransitionCommand):
-        if path.start_s >= sim.duration_s:
+    if hasattr(path, "blend_window"):
+        start, end = path.blend_window()
+        if start >= sim.duration_s:
             raise ScenarioError(
                 f"{origin('path.start_s', 'simulation.duration_s')}: "
-                f"path.start_s = {path.start_s:g} s: the blend "
+                f"path.start_s = {start:g} s: the blend "
                 f"starts after the window ends (simulation.duration_s = {sim.duration_s:g} s)"
             )
-        fastest = isinstance(path, EquilibriumTransitionCommand) and path.fastest
-        if not fastest and path.start_s + path.duration_s > sim.duration_s:
+        if end is not None and end > sim.duration_s:
             log(
-                f"note: the blend ends at {path.start_s + path.duration_s:g} s, after the window "
+                f"note: the blend ends at {end:g} s, after the window "
                 f"(simulation.duration_s = {sim.duration_s:g} s): the plan covers only its start"
             )
 
@@ -698,7 +475,7 @@ def _validated(data: Mapping[str, Any], origin: _Origins) -> dict[str, dict[str,
     return flat
 
 
-def _shown(value: Any) -> str:
+def _shown(value: object) -> str:
     """A value for a one-line message (long ones cut)."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

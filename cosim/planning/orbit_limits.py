@@ -17,16 +17,30 @@ import numpy as np
 
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.equilibrium import RelativeEquilibrium
-from cosim.planning.limits import Limits, LimitsReport, check_limits
+from cosim.planning.ground_speed import ground_speed
+from cosim.planning.limits import Limits, LimitsReport, TowplaneModel, check_limits
 
 #: Samples per revolution.
 ORBIT_SAMPLES = 720
 
 
+def tow_force(
+    tow_position_m: np.ndarray, first_node_m: np.ndarray, tension_N: float | np.ndarray
+) -> np.ndarray:
+    """The cable's pull on the towplane, -tau_1 t_1: the top link's tension along it, towards node 1.
+
+    Positions (3,) or (k, 3) [m] and tensions scalar or (k,) [N]; the result has the positions' shape.
+    """
+    down = np.asarray(first_node_m, float) - np.asarray(tow_position_m, float)
+    tension = np.asarray(tension_N, float)
+    if down.ndim > 1:
+        return tension.reshape(-1, 1) * down / np.linalg.norm(down, axis=-1, keepdims=True)
+    return tension * down / np.linalg.norm(down)
+
+
 def equilibrium_tow_force(equilibrium: RelativeEquilibrium) -> np.ndarray:
     """The force of the equilibrium cable on the tow point, -tau_1 t_1, in the solution's frame [N]."""
-    up = equilibrium.top_position_m - equilibrium.positions_m[0]
-    return -equilibrium.top_tension_N * up / np.linalg.norm(up)
+    return tow_force(equilibrium.top_position_m, equilibrium.positions_m[0], equilibrium.top_tension_N)
 
 
 def orbit_limits(
@@ -41,6 +55,7 @@ def orbit_limits(
     tilt_phase_rad: float = 0.0,
     wind: WindField | None = None,
     atmosphere: Atmosphere | None = None,
+    aircraft: TowplaneModel | None = None,
 ) -> LimitsReport:
     """Check one revolution of a constant orbit against the towplane's limits (module docstring).
 
@@ -59,6 +74,8 @@ def orbit_limits(
     wind : WindField, optional
         Steady wind (calm by default).
     atmosphere : Atmosphere, optional
+    aircraft : TowplaneModel, optional
+        The point-mass towplane (default the project's).
 
     Returns
     -------
@@ -76,9 +93,9 @@ def orbit_limits(
     else:
         w = wind.velocity(heights)
         along = np.einsum("ij,ij->i", tangent, w)
+        ground = ground_speed(airspeed_m_s, along, np.einsum("ij,ij->i", w, w))
         with np.errstate(invalid="ignore"):
-            ground = along + np.sqrt(airspeed_m_s**2 - np.einsum("ij,ij->i", w, w) + along**2)
-        ground = np.where(ground > 0, ground, np.nan)
+            ground = np.where(ground > 0, ground, np.nan)
     rate = ground / radius_m  # |dtheta/dt|
     step = 2 * math.pi / ORBIT_SAMPLES
     time_s = np.concatenate([[0.0], np.cumsum(step / rate[:-1])])
@@ -99,5 +116,6 @@ def orbit_limits(
     force = np.stack([ca * force0[0] - sa * force0[1], sa * force0[0] + ca * force0[1],
                       np.full_like(ca, force0[2])], axis=1)  # fmt: skip
     return check_limits(
-        time_s, position, velocity, acceleration, force, limits=limits, wind=wind, atmosphere=atmosphere
+        time_s, position, velocity, acceleration, force, limits=limits, wind=wind, atmosphere=atmosphere,
+        aircraft=aircraft,
     )
