@@ -26,6 +26,7 @@ from cosim.app.scenario import load_scenario
 from cosim.app.sweep_job import sweep_job
 from cosim.errors import EXIT_INTERRUPTED, InputError
 from cosim.flight.design_cache import FRESH_DESIGN_ENV
+from cosim.flight.design_verdict import DesignRejectedError
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -150,6 +151,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("\ncosim: interrupted\n")
         return EXIT_INTERRUPTED
+    except DesignRejectedError as exc:  # not the user's input, nor a bug to trace: the design's verdict
+        sys.stderr.write(f"cosim: {_one_line(exc)}\n")
+        return EXIT_INTERNAL
     except Exception as exc:  # internal failure: one line, traceback on request
         if os.environ.get("COSIM_DEBUG"):
             traceback.print_exc()

@@ -216,8 +216,6 @@ def run_job(
         result = RunResult(record, RunStatus.INTERRUPTED, interrupted_message(record),
                            time.perf_counter() - start, steps)  # fmt: skip
     except BaseException as exc:
-        record.close()
-        bar.close()
         message = f"internal error: {type(exc).__name__}: {exc}"
         write_json(directory / "summary.json", {**head, "status": "error", "message": message})
         raise

@@ -26,9 +26,10 @@ from cosim.coupling.runlog import RunLog
 from cosim.coupling.settings import FlightSetup
 from cosim.errors import InputError
 from cosim.flight.autopilot import Autopilot
-from cosim.flight.autopilot_design import Gains
 from cosim.flight.design_cache import design_gains_at
 from cosim.flight.design_point import BASELINE, OperatingPoint
+from cosim.flight.design_verdict import DesignRejectedError
+from cosim.flight.gains import AutopilotTuning
 from cosim.flight.towplane import Towplane
 from cosim.flight.trim import PRIMING_FRAMES
 from cosim.physics.cable import CableModel, CableParameters, straight_hanging_state
@@ -175,14 +176,18 @@ def jsbsim_host(
     return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
-def design_gains(point: OperatingPoint, model: str, dt_s: float, warn: Warn | None = None) -> Gains:
+def design_gains(point: OperatingPoint, model: str, dt_s: float, warn: Warn | None = None) -> AutopilotTuning:
     """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there.
 
     From the design cache when it holds them (:mod:`cosim.flight.design_cache`; ``COSIM_FRESH_DESIGN=1``
-    or ``cosim run --fresh-design`` designs afresh), without the margin analysis.
+    or ``cosim run --fresh-design`` designs afresh), without the margin analysis. A design refused
+    by its stability verdict (:class:`cosim.flight.design_verdict.DesignRejectedError`) is not
+    replaced by the baseline's: it stops the run.
     """
     try:
         return design_gains_at(point, model, dt_s)
+    except DesignRejectedError:
+        raise  # a design that must not fly stops the run (the baseline's would fly another orbit)
     except RuntimeError as exc:
         (warn or _stderr)(
             f"warning: autopilot design at the start's operating point failed ({exc}); "

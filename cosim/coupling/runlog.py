@@ -90,8 +90,8 @@ class RunLog:
             self.record.flush()
 
     def close(self) -> None:
-        """Write the rest and close the streamed files."""
-        if self.record is not None:
+        """Write the rest and close the streamed files (once: a failed run's clean-up may ask twice)."""
+        if self.record is not None and not self.record.closed:
             self.flush()
             self.record.close()
 
@@ -212,6 +212,11 @@ class RunRecord:
             self._series.flush()
             self._shapes.flush()
         self._last_flush = time.monotonic()
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` has run."""
+        return self._series.closed
 
     def close(self) -> None:
         """Flush and close both files."""
