@@ -220,7 +220,7 @@ def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
 
 
 def report() -> None:
-    """Print the figures the tests above assert (``python tests/test_lag_compensation.py``)."""
+    """Print the figures the tests above assert (``python tests/coupling/test_lag_compensation.py``)."""
     for mode in ("default", "ignore"):
         e = force_error(mode)
         print(

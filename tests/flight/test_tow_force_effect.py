@@ -284,7 +284,7 @@ def test_bank_follows_the_lateral_balance(no_tow, towed):
 
 
 def report() -> None:
-    """Print the figures the tests above assert (``python tests/test_tow_force_effect.py``)."""
+    """Print the figures the tests above assert (``python tests/flight/test_tow_force_effect.py``)."""
     azimuth, cable = cable_on_the_baseline_orbit()
     base = _trim(azimuth, np.zeros(3))
     for name, force in (("baseline cable", cable), ("1 kN at 45 deg", _heavy(azimuth))):

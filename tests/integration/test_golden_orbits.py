@@ -1,6 +1,6 @@
 """Regression of the co-simulated paper orbit: golden time series and the drogue radius.
 
-Golden files (tests/golden/) were produced by ``cosim.app.run_job.run_scenario`` and reviewed:
+Golden files (tests/integration/golden/) were produced by ``cosim.app.run_job.run_scenario`` and reviewed:
 ``paper_orbit_prescribed.csv`` is the paper scenario (drogue commanded on the 10 m, 32 s circle)
 with the tow point moved exactly on the equilibrium orbit, sampled at 1 s for 64 s. Review: the
 drogue stays on r = 10.000 m at 308.2 m altitude with a top tension of 232.0 N, which matches
@@ -19,7 +19,7 @@ of the bank at the trim's angle of attack), airspeed 35.37 m/s (the CG's: the hi
 equilibrium's 232.04 N; before the coupled start it began at 275 N), drogue at 9.998-10.013 m from
 the axis and 308.18-308.23 m high (the equilibrium's 10 m and 308.20 m). It settles to the
 equilibrium of the orbit flown to a millimetre (the test below).
-Regenerate both with ``python tests/golden/regenerate.py``, then review again.
+Regenerate both with ``python tests/integration/golden/regenerate.py``, then review again.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def test_paper_orbit_prescribed_matches_golden_column_by_column():
 #: versions (round-off amplified by the slow, well-damped closed loop over 64 s) and sit below the
 #: smallest physical change we know of, the one-frame force-lag compensation (off: 1.6 cm at the
 #: towplane, 2.5 mm in its altitude, 1.7-2.3 mm at the drogue, 0.024 N of tension, 0.005 deg of
-#: bank, 1 mm/s of airspeed; tests/test_lag_compensation.py); any change to the aircraft,
+#: bank, 1 mm/s of airspeed; tests/coupling/test_lag_compensation.py); any change to the aircraft,
 #: autopilot or cable model moves the run by centimetres to metres.
 CLOSED_LOOP_TOLERANCES = {
     "x_m": Tolerance(0.005),

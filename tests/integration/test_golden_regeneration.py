@@ -1,4 +1,4 @@
-"""tests/golden/regenerate.py writes goldens only from runs that completed, and says why it refuses."""
+"""tests/integration/golden/regenerate.py writes goldens only from completed runs and says why it refuses."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "cosim"
+PACKAGE = Path(__file__).resolve().parents[2] / "cosim"
 #: Layers from the top; a module may import only from its own layer or from those below it.
 LAYERS = (("app",), ("coupling",), ("planning", "flight"), ("physics",))
 #: Third-party packages that only the flight layer may import.

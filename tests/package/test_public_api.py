@@ -12,7 +12,7 @@ import pytest
 
 import cosim
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_every_public_name_resolves():

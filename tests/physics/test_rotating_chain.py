@@ -1,7 +1,7 @@
 """The orbit search against the closed-form rotating chain (no drag, with and without a tip mass).
 
 References, derived here from the Bessel-function solution of the heavy chain (as in
-tests/test_chain_analytic.py, independently of the package):
+tests/physics/test_chain_analytic.py, independently of the package):
 
 - Small-amplitude whirl. With the tension tau(s) = g (M + mu s), s measured up from the tip, the
   steady radius obeys mu omega^2 r + (tau r')' = 0, whose solution with the tip condition is

@@ -149,7 +149,7 @@ def test_paper_cosine_transition_is_band_limited_and_its_plan_converges(paper_co
 
 
 def report() -> None:
-    """Print the figures the tests above assert (``python tests/test_flatness_convergence.py``)."""
+    """Print the figures the tests above assert (``python tests/planning/test_flatness_convergence.py``)."""
     for name, blend, duration in (
         ("band-limited exp, 200 s", ExpBlend(), 200.0),
         ("fastest exp, 131.5 s", ExpBlend(), 131.5),

@@ -1,9 +1,9 @@
 """Regenerate the golden time series (run by hand, then REVIEW the numbers before committing).
 
-    python tests/golden/regenerate.py
+    python tests/integration/golden/regenerate.py
 
 Each golden file is a co-simulation of the paper scenario sampled at 1 s for 64 s. Review what
-tests/test_regression.py says about each one before accepting a change.
+tests/integration/test_golden_orbits.py says about each one before accepting a change.
 
 A run that did not complete (status other than ``completed``: slack cable, NaN, stall, ground,
 saturation) is refused: nothing is written, the reason is printed on stderr and the exit code is 1.
