@@ -1,7 +1,7 @@
 """A Dask sweep whose worker is lost: the case is started once more, then recorded as an error.
 
 The local backend's retry is tested by killing worker processes (tests/app/test_sweep.py,
-tests/app/test_bad_input.py); here the same rule is checked through the Dask backend, where a lost
+tests/app/test_faults.py); here the same rule is checked through the Dask backend, where a lost
 worker reaches the sweep as an exception from the case's future (KilledWorker). The cluster runs in
 this process, so the case function can be replaced by one that fails the way a lost worker does.
 """
