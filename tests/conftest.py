@@ -1,15 +1,84 @@
-"""Shared test settings: COSIM_LONG=1 selects the full form of long physics runs."""
+"""What every test shares: a private cache folder, the long-run switch, the JSBSim towplane.
+
+* **Caches.** The autopilot design cache (``cosim.flight.design_cache``) and the wind-orbit cache
+  (``cosim.app.wind_plan``) live in ``$COSIM_CACHE_DIR``, by default ``~/.cache/cosim``. The suite
+  points that variable at a temporary folder made for the session before any test runs (under
+  pytest-xdist: by the controller, so that the workers and every subprocess they start share
+  it), and removes the folder at the end. The user's cache is neither read nor written, and a
+  test never finds a cache that it did not fill itself or that another test happened to fill: a
+  test that needs a warm cache warms it (``tests/planning/test_wind_orbit.py``,
+  ``tests/flight/test_design_cache.py``).
+* **Long runs.** ``COSIM_LONG=1`` selects the full form of the long physics runs. It is read
+  here only: tests ask the session fixture ``long_run``, and a case that exists only in the long
+  form carries the marker ``long`` (skipped unless ``COSIM_LONG=1``).
+* **The towplane.** ``new_towplane(**kwargs)`` builds a fresh JSBSim towplane
+  (``cosim.flight.towplane.Towplane``), for tests and their module fixtures.
+
+Markers (``pyproject.toml``): ``slow`` for long physics validation runs (CI runs every form under
+a minute), ``jsbsim`` for tests of the JSBSim flight model, ``long`` for the long forms.
+"""
 
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from typing import Any
 
 import pytest
 
-LONG = os.environ.get("COSIM_LONG") == "1"
+#: The environment variable that switches on the long forms of the physics runs.
+LONG_ENV = "COSIM_LONG"
+#: The environment variable naming cosim's cache folder (read by the package).
+CACHE_ENV = "COSIM_CACHE_DIR"
+
+_LONG = os.environ.get(LONG_ENV) == "1"
+_CACHE_KEY = pytest.StashKey[str]()
 
 
-@pytest.fixture
+def pytest_configure(config: pytest.Config) -> None:
+    """Point cosim's caches at a folder of this session's own, before any test runs."""
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller's folder, inherited
+        if os.environ.get(CACHE_ENV):
+            return
+    folder = tempfile.mkdtemp(prefix="cosim-test-cache-")
+    os.environ[CACHE_ENV] = folder
+    config.stash[_CACHE_KEY] = folder
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    folder = config.stash.get(_CACHE_KEY, None)
+    if folder:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Skip the cases marked ``long`` unless ``COSIM_LONG=1``; mark ``jsbsim`` what flies a towplane."""
+    skip = pytest.mark.skip(reason=f"long form: {LONG_ENV}=1 runs it")
+    for item in items:
+        if not _LONG and item.get_closest_marker("long"):
+            item.add_marker(skip)
+        if "new_towplane" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("jsbsim"):
+            item.add_marker(pytest.mark.jsbsim)
+
+
+@pytest.fixture(scope="session")
 def long_run() -> bool:
-    """True when the full (long) form of physics runs is requested."""
-    return LONG
+    """True when the full (long) form of the physics runs is requested (``COSIM_LONG=1``)."""
+    return _LONG
+
+
+@pytest.fixture(scope="session")
+def new_towplane() -> Callable[..., Any]:
+    """A maker of fresh JSBSim towplanes: ``new_towplane()``, ``new_towplane(dt_s=1 / 120)``.
+
+    Each call builds its own JSBSim instance (a towplane's state is its test's own); the
+    arguments are those of :class:`cosim.flight.towplane.Towplane`.
+    """
+    from cosim.flight.towplane import Towplane
+
+    def make(*args: Any, **kwargs: Any) -> Towplane:
+        return Towplane(*args, **kwargs)
+
+    return make

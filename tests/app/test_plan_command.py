@@ -121,7 +121,7 @@ def test_orbit_kind_is_not_a_drogue_command(capsys):
     assert "path.kind" in capsys.readouterr().err
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_band_limited_figure8_transition_is_feasible_and_replays(tmp_path: Path, capsys):
     """The 20 m -> 10 m transition over 200 s (exp blend) is flyable and replays to 6e-6 m (README)."""
     assert main(["plan", "scenarios/fig8_band_limited_transition.toml", "-o", str(tmp_path), "--json"]) == 0

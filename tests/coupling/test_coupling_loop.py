@@ -56,7 +56,7 @@ def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(scenario, orbit_eq
     assert m["max_bank_deg"] == pytest.approx(math.degrees(math.atan(35.0**2 / (9.81 * 178.25))), abs=2.0)
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_perturbed_cable_settles_to_the_equilibrium_radius(scenario, orbit_equilibrium):
     # Start from another equilibrium's shape (the 10 m drogue circle, hung 2.4 m off) under the
     # nominal orbit: the drogue must converge to the radius equilibrium.py gives for that orbit.

@@ -4,16 +4,20 @@ Two fresh interpreters run the per-frame work of a coupled run (the cable's host
 initial state, the hitch kinematics, the compiled coupled frame). The first may compile; in the
 second, every numba dispatcher of the package must report cache hits only (``Dispatcher.stats``),
 and numba's cache files must be left as they were. A cost assertion, not a timing.
+
+Both interpreters keep numba's cache in a folder of the test's own (``NUMBA_CACHE_DIR``), not the
+package's ``__pycache__``: the other tests (other pytest-xdist workers, their subprocesses) write
+that one while they compile, which the comparison of the cache files would take for a recompile.
+The first interpreter therefore compiles every kernel (about half a minute).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
-
-import cosim
 
 _PROBE = r"""
 import json, sys
@@ -58,8 +62,7 @@ print(json.dumps(stats))
 """
 
 
-def _cache_files() -> dict[str, tuple[int, int]]:
-    root = Path(cosim.__file__).parent
+def _cache_files(root: Path) -> dict[str, tuple[int, int]]:
     return {
         str(p): (p.stat().st_size, p.stat().st_mtime_ns)
         for pattern in ("*.nbi", "*.nbc")
@@ -67,19 +70,22 @@ def _cache_files() -> dict[str, tuple[int, int]]:
     }
 
 
-def _probe() -> dict[str, list[int]]:
-    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, check=True)
+def _probe(cache: Path) -> dict[str, list[int]]:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, check=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_second_process_loads_every_kernel_from_the_cache():
-    _probe()  # may compile (a cold cache after an edit)
-    before = _cache_files()
-    stats = _probe()
+def test_second_process_loads_every_kernel_from_the_cache(tmp_path):
+    cache = tmp_path / "numba"
+    _probe(cache)  # compiles (a cold cache of its own)
+    before = _cache_files(cache)
+    assert before  # the first process wrote the cache here
+    stats = _probe(cache)
     assert "cosim.physics.cable.kernels.host_step" in stats
     assert "cosim.flight.hitch.hitch_kinematics" in stats
     assert "cosim.coupling.frame_kernel.coupled_frame" in stats
     compiled = {name: misses for name, (_, misses) in stats.items() if misses}
     assert not compiled, f"recompiled on a warm start: {compiled}"
     assert all(hits > 0 for hits, _ in stats.values())
-    assert _cache_files() == before
+    assert _cache_files(cache) == before

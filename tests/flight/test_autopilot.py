@@ -87,9 +87,9 @@ def test_design_margins_from_the_jsbsim_linearisation(designed):
     assert "guidance" in report.format()
 
 
-def test_holds_the_baseline_orbit_with_the_tow_load(designed):
+def test_holds_the_baseline_orbit_with_the_tow_load(designed, new_towplane):
     """The hitch trimmed on the orbit stays on it: the feed-forward reproduces the trim."""
-    tp = Towplane()
+    tp = new_towplane()
     force0 = baseline_tow_force(0.0)
     trim = tp.initialize_tow_point_orbit(RADIUS_M, AIRSPEED_M_S / RADIUS_M, ALTITUDE_M, 0.0, force0)
     assert trim.success
@@ -122,13 +122,13 @@ def test_holds_the_baseline_orbit_with_the_tow_load(designed):
     assert rate == pytest.approx(AIRSPEED_M_S / RADIUS_M, rel=0.01)
 
 
-def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed):
+def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed, new_towplane):
     """With a 25 deg limit the 35 deg orbit cannot be flown: the command stays clipped, the
     autopilot says so, and the towplane flies the coordinated turn of 25 deg, R = V^2/(g tan 25).
     (Orbit mode commands the steady bank at the limit itself; path mode keeps the roll loop's
     overshoot allowance inside it.)"""
     limit = math.radians(25.0)
-    tp = Towplane()
+    tp = new_towplane()
     force0 = baseline_tow_force(0.0)
     tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, force0)
     ap = Autopilot(tp, max_bank_rad=limit, min_airspeed_m_s=28.0, max_airspeed_m_s=60.0, gains=designed[0])
@@ -145,12 +145,12 @@ def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed):
     assert radius == pytest.approx(expected, rel=0.03)
 
 
-def test_recovers_from_cross_track_and_altitude_offsets(designed):
+def test_recovers_from_cross_track_and_altitude_offsets(designed, new_towplane):
     """Start 20 m outside the circle and 10 m high (the hitch trimmed there): the altitude is
     within 0.3 m after 30 s, the radius within 1.5 m after 40 s (measured 0.09 m and 0.7 m; the
     cross-track response undershoots by about 3 m at 15 s: the 10 m descent speeds the towplane up
     while it turns in), and they stay there."""
-    tp = Towplane()
+    tp = new_towplane()
     force0 = baseline_tow_force(0.0)
     rate = AIRSPEED_M_S / (RADIUS_M + 20.0)
     tp.initialize_tow_point_orbit(RADIUS_M + 20.0, rate, ALTITUDE_M + 10.0, 0.0, force0)
@@ -167,7 +167,7 @@ def test_recovers_from_cross_track_and_altitude_offsets(designed):
     assert np.max(np.abs(log["bank"])) < math.radians(45.0)
 
 
-def test_follows_a_planned_circle_given_as_arrays(designed):
+def test_follows_a_planned_circle_given_as_arrays(designed, new_towplane):
     """A circle of radius 178 m at 35 m/s, sampled at 20 Hz with its exact velocity and
     acceleration, flown with command_path: tracking error to the point of the plan at time t."""
     R, V = 178.0, AIRSPEED_M_S
@@ -178,7 +178,7 @@ def test_follows_a_planned_circle_given_as_arrays(designed):
     pos = np.column_stack([R * c, R * s, np.full_like(t, ALTITUDE_M)])
     vel = np.column_stack([-V * s, V * c, np.zeros_like(t)])
     acc = np.column_stack([-V * w * c, -V * w * s, np.zeros_like(t)])
-    tp = Towplane()
+    tp = new_towplane()
     force0 = baseline_tow_force(0.0)
     tp.initialize_tow_point_orbit(R, w, ALTITUDE_M, 0.0, force0)  # the hitch on the plan's first point
     ap = Autopilot(

@@ -73,7 +73,7 @@ def test_baseline_operating_point_is_the_default_scenarios_equilibrium():
 
 @pytest.mark.jsbsim
 @pytest.mark.parametrize("airspeed, radius", [(45.0, 240.0), (30.0, 190.0)])
-def test_feedforward_reproduces_the_trim_at_another_flight_condition(airspeed, radius):
+def test_feedforward_reproduces_the_trim_at_another_flight_condition(airspeed, radius, new_towplane):
     """Calibrated at the baseline trim, the feed-forward predicts JSBSim's own trim elsewhere.
 
     The towplane is re-trimmed with its hitch on another circle at another airspeed (same tow
@@ -85,9 +85,8 @@ def test_feedforward_reproduces_the_trim_at_another_flight_condition(airspeed, r
     pytest.importorskip("jsbsim")
     from cosim.flight.autopilot import Autopilot
     from cosim.flight.autopilot_design import design
-    from cosim.flight.towplane import Towplane
 
-    tp = Towplane()
+    tp = new_towplane()
     force = BASELINE.tow_force(0.0)
     tp.initialize_tow_point_orbit(BASELINE.radius_m, BASELINE.airspeed_m_s / BASELINE.radius_m,
                                   BASELINE.altitude_m, 0.0, force)  # fmt: skip
@@ -106,7 +105,7 @@ def test_feedforward_reproduces_the_trim_at_another_flight_condition(airspeed, r
 
 
 @pytest.mark.jsbsim
-def test_thrust_lags_identified_by_a_step_predict_the_thrust_of_an_oscillating_throttle():
+def test_thrust_lags_identified_by_a_step_predict_the_thrust_of_an_oscillating_throttle(new_towplane):
     """The engine's and propeller's lags behind the throttle (design_point.thrust_response, from a
     0.02 step) predict JSBSim's thrust under another input, a +-0.03 throttle oscillation at
     0.7 rad/s (the fastest transition's oscillations): amplitude within 10 %, phase within 10 deg
@@ -116,9 +115,8 @@ def test_thrust_lags_identified_by_a_step_predict_the_thrust_of_an_oscillating_t
 
     from cosim.flight.design_point import thrust_response
     from cosim.flight.frames import N_PER_LBF
-    from cosim.flight.towplane import Towplane
 
-    tp = Towplane("towplane", dt_s=1.0 / 120.0)
+    tp = new_towplane("towplane", dt_s=1.0 / 120.0)
     force = BASELINE.tow_force(0.0)
     tp.initialize_orbit(178.25, 35.0, 2500.0, 0.0, force)
     t1, t2 = thrust_response(tp)

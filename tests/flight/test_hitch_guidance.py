@@ -45,14 +45,14 @@ def body_to_enu(tp: Towplane) -> np.ndarray:
     return ned_to_enu @ body_to_ned
 
 
-def test_hitch_is_the_cg_plus_the_rotated_lever_arm_and_moves_with_omega_cross_r():
+def test_hitch_is_the_cg_plus_the_rotated_lever_arm_and_moves_with_omega_cross_r(new_towplane):
     """p_hitch = p_cg + R r_b and v_hitch = v_cg + R (omega x r_b), in a banked, rolling turn.
 
     Tolerances: 2 mm and 2 mm/s. The fixed ENU axes of the wrapper differ from the local level at
     the aircraft by the angle the 180 m from the origin subtend at the earth's centre (3e-5 rad),
     which on the 3.8 m lever arm is 0.1 mm.
     """
-    tp = Towplane()
+    tp = new_towplane()
     tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.7, baseline_tow_force(0.7))
     tp.set_controls(aileron=0.4, elevator=tp.controls.elevator - 0.15)  # roll and pitch rates
     checked = 0
@@ -73,13 +73,13 @@ def test_hitch_is_the_cg_plus_the_rotated_lever_arm_and_moves_with_omega_cross_r
     assert checked == 6
 
 
-def test_tow_point_trim_puts_the_hitch_on_the_orbit_turning_rigidly():
+def test_tow_point_trim_puts_the_hitch_on_the_orbit_turning_rigidly(new_towplane):
     """The tow-point trim: the hitch (not the CG) on the requested circle with omega z x r.
 
     The CG sits about 0.5 m inside the hitch's circle and 0.7 m above it; the hitch velocity is
     the rigid rotation of the orbit to 1e-4 m/s (the trim's residual accelerations are 1e-6).
     """
-    tp = Towplane()
+    tp = new_towplane()
     rate = AIRSPEED_M_S / RADIUS_M
     trim = tp.initialize_tow_point_orbit(RADIUS_M, rate, ALTITUDE_M, 0.4, baseline_tow_force(0.4))
     assert trim.success
@@ -93,11 +93,11 @@ def test_tow_point_trim_puts_the_hitch_on_the_orbit_turning_rigidly():
     assert trim.airspeed_m_s == pytest.approx(rate * trim.cg_radius_m, rel=1e-9)
 
 
-def test_guidance_errors_are_the_hitchs():
+def test_guidance_errors_are_the_hitchs(new_towplane):
     """Orbit mode: the cross-track error is the hitch's distance inside the commanded circle and
     the altitude error the hitch's height above the command, computed here from hitch_state();
     at the CG they would be off by the lever arm's 0.5 m radially and 0.7 m vertically."""
-    tp = Towplane()
+    tp = new_towplane()
     rate = AIRSPEED_M_S / RADIUS_M
     trim = tp.initialize_tow_point_orbit(RADIUS_M, rate, ALTITUDE_M, 0.0, baseline_tow_force(0.0))
     gains, _ = design()

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -226,16 +227,16 @@ def orbit_point():
     return cable_on_the_baseline_orbit()
 
 
-def _trim(azimuth: float, force_enu_N: np.ndarray) -> Trimmed:
-    towplane = Towplane()
+def _trim(new_towplane: Callable[[], Towplane], azimuth: float, force_enu_N: np.ndarray) -> Trimmed:
+    towplane = new_towplane()
     trim = towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, azimuth, force_enu_N)
     assert trim.success, trim
     return Trimmed.read(towplane)
 
 
 @pytest.fixture(scope="module")
-def no_tow(orbit_point) -> Trimmed:
-    return _trim(orbit_point[0], np.zeros(3))
+def no_tow(orbit_point, new_towplane) -> Trimmed:
+    return _trim(new_towplane, orbit_point[0], np.zeros(3))
 
 
 def _heavy(azimuth: float) -> np.ndarray:
@@ -244,10 +245,10 @@ def _heavy(azimuth: float) -> np.ndarray:
 
 
 @pytest.fixture(scope="module", params=["baseline cable", "1 kN at 45 deg"])
-def towed(request, orbit_point):
+def towed(request, orbit_point, new_towplane):
     azimuth, cable_force = orbit_point
     force = cable_force if request.param == "baseline cable" else _heavy(azimuth)
-    return force, _trim(azimuth, force)
+    return force, _trim(new_towplane, azimuth, force)
 
 
 # --------------------------------------------------------------------------------------- tests
@@ -286,9 +287,9 @@ def test_bank_follows_the_lateral_balance(no_tow, towed):
 def report() -> None:
     """Print the figures the tests above assert (``python tests/flight/test_tow_force_effect.py``)."""
     azimuth, cable = cable_on_the_baseline_orbit()
-    base = _trim(azimuth, np.zeros(3))
+    base = _trim(Towplane, azimuth, np.zeros(3))
     for name, force in (("baseline cable", cable), ("1 kN at 45 deg", _heavy(azimuth))):
-        t = _trim(azimuth, force)
+        t = _trim(Towplane, azimuth, force)
         e = balance(base, force, t.prop_moments_Nm - base.prop_moments_Nm)
         residual = np.max(np.abs(t.aircraft_force_enu_N - base.aircraft_force_enu_N + force))
         pitch, roll = e.pitch - base.pitch, e.roll - base.roll

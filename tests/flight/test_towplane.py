@@ -22,8 +22,8 @@ def heavy_tow_force(azimuth_rad: float) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def towplane() -> Towplane:
-    return Towplane()
+def towplane(new_towplane) -> Towplane:
+    return new_towplane()
 
 
 def test_density_at_2500_m_matches_isa(towplane):
@@ -34,8 +34,8 @@ def test_density_at_2500_m_matches_isa(towplane):
     assert towplane.air_density_kg_m3() == pytest.approx(0.957, abs=5e-4)
 
 
-def _twin_trimmed(azimuth: float = 0.3) -> tuple[Towplane, Towplane]:
-    a, b = Towplane(), Towplane()
+def _twin_trimmed(new_towplane, azimuth: float = 0.3) -> tuple[Towplane, Towplane]:
+    a, b = new_towplane(), new_towplane()
     for t in (a, b):
         trim = t.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, azimuth)
         assert trim.success
@@ -49,9 +49,9 @@ def _body_acc(t: Towplane) -> np.ndarray:
     )
 
 
-def test_tow_force_changes_acceleration_by_F_over_m():
+def test_tow_force_changes_acceleration_by_F_over_m(new_towplane):
     """Two runs from the same IC, one with a tow force: the accelerations differ by F/m."""
-    a, b = _twin_trimmed()
+    a, b = _twin_trimmed(new_towplane)
     force = np.array([300.0, -200.0, -400.0])  # ENU [N]
     b.set_tow_force(force)
     a.run()
@@ -72,9 +72,9 @@ def test_tow_force_changes_acceleration_by_F_over_m():
     np.testing.assert_allclose(slope, force / b.mass_kg, rtol=0.1, atol=0.03)
 
 
-def test_tow_force_acts_one_frame_late():
+def test_tow_force_acts_one_frame_late(new_towplane):
     """A force written before run() k moves the state first in run() k + 1 (TOW_FORCE_LAG_FRAMES)."""
-    a, b = _twin_trimmed()
+    a, b = _twin_trimmed(new_towplane)
     b.set_tow_force(np.array([0.0, 0.0, -1000.0]))
     frames_identical = 0
     for _ in range(3):
@@ -206,9 +206,9 @@ def test_linearization_in_si(towplane):
 
 
 @pytest.mark.jsbsim
-def test_guidance_inputs_are_the_state_in_the_autopilots_order():
+def test_guidance_inputs_are_the_state_in_the_autopilots_order(new_towplane):
     """The autopilot's cheap per-frame read gives exactly the fields of Towplane.state(), the hitch first."""
-    tp = Towplane()
+    tp = new_towplane()
     tp.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.3, tow_force_enu_N=baseline_tow_force(0.3))
     tp.run(30)
     st = tp.state()

@@ -63,7 +63,7 @@ def _fly(tmp_path: Path, capsys, scenario: str, overrides: list[str]) -> dict:
 
 
 @pytest.mark.jsbsim
-@pytest.mark.physics
+@pytest.mark.slow
 def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path, capsys, long_run):
     """JSBSim + autopilot flying the plan: the tow point and the drogue on their plan throughout.
 
@@ -88,7 +88,7 @@ def test_closed_loop_tow_point_tracks_the_band_limited_transition(tmp_path: Path
 
 
 @pytest.mark.jsbsim
-@pytest.mark.physics
+@pytest.mark.slow
 def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys):
     """cosim.planning.planner picks the fastest feasible duration; the plan is flown closed loop.
 

@@ -98,7 +98,7 @@ def test_paper_orbit_closed_loop_matches_golden_column_by_column():
 
 
 @pytest.mark.jsbsim
-@pytest.mark.physics
+@pytest.mark.slow
 def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown():
     from cosim.coupling.metrics import fit_circle, revolution_window
     from cosim.physics import equilibrium as eq

@@ -17,7 +17,6 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -25,7 +24,6 @@ import pytest
 from cosim.app.run_job import choose_plan, run_scenario
 from cosim.app.scenario import load_scenario
 
-LONG = os.environ.get("COSIM_LONG") == "1"
 MPH_M_S = 0.44704  # the international mile per hour
 FOOT_M = 0.3048
 LIGHT_WIND_SCENARIOS = (
@@ -50,7 +48,7 @@ def _fly(timing: str, host: str, revolutions: int):
     return plan, result
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.parametrize("timing", ["ground", "airspeed"])
 def test_plain_orbits_start_settled_in_prescribed_motion(timing):
     from cosim.coupling.metrics import revolution_drift
@@ -74,12 +72,12 @@ def test_plain_orbits_start_settled_in_prescribed_motion(timing):
         assert 200.0 < excursion[-1] < 235.0
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.jsbsim
-def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
+def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(long_run):
     from cosim.coupling.metrics import revolution_drift
 
-    plan, result = _fly("airspeed", "jsbsim", 6 if LONG else 4)
+    plan, result = _fly("airspeed", "jsbsim", 6 if long_run else 4)
     drift = revolution_drift(result.log, plan.period_s)
     # README (the 320 s `cosim run scenarios/wind_plain_orbit.toml`): drift at most 0.56 m per
     # revolution, 215.0 m of bobbing against 218.5 m predicted (-1.6 %), the drogue's mean 879 m
@@ -101,7 +99,7 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution():
     assert tracking["tow_point"]["max_m"] < 2 * 7.2
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.jsbsim
 def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
     """Issue 10's acceptance, flown: the shipped optimised orbit against the airspeed-held plain orbit.
@@ -126,7 +124,7 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
     assert abs(result.log.column("vz_m_s")).max() <= 5.0
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.jsbsim
 def test_ground_timed_plain_orbit_cannot_be_flown_within_the_limits_as_the_readme_says():
     """The paper's prescribed kinematics cannot be flown within the towplane's limits (README).

@@ -24,7 +24,7 @@ from cosim.coupling.metrics import fit_circle, revolution_window
 from cosim.coupling.runlog import read_table
 from cosim.physics import equilibrium as eq
 
-pytestmark = [pytest.mark.jsbsim, pytest.mark.physics]
+pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")

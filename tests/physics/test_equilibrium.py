@@ -105,7 +105,7 @@ def test_equilibrium_is_a_fixed_point_of_the_cable_dynamics(baseline_model, base
     assert baseline.top_tension_elevation_deg == pytest.approx(elevation, abs=1e-9)
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_equilibrium_holds_under_simulation(baseline_model, baseline):
     """Advanced by CableModel.simulate under the prescribed circle, the cable keeps its shape."""
     model = CableModel(baseline_model.cable, baseline_model.drogue)

@@ -67,7 +67,7 @@ def tow(cable: CableParameters, drogue: DrogueParameters, speed: float, duration
 CASES = [(15.0, 45.0, 160.0), (30.0, 89.0, 60.0), (40.0, 45.0, 60.0)]
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.parametrize("speed, start_deg, duration", CASES)
 def test_settles_to_critical_angle(speed, start_deg, duration):
     cable = CableParameters(length_m=500.0, links=25, drag_tangential=0.0)
@@ -83,7 +83,7 @@ def test_settles_to_critical_angle(speed, start_deg, duration):
     np.testing.assert_allclose(tensions, below * GRAVITY_M_S2 * math.sin(phi), rtol=1e-9)
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_long_cable_with_tiny_drogue_lower_links():
     """A 2.25 km cable with a 10 g body: the lower links settle at the critical angle."""
     speed = 30.0

@@ -87,14 +87,13 @@ def test_floor_flags_a_descent_steeper_than_drag_allows():
 
 
 @pytest.mark.jsbsim
-def test_planning_models_idle_thrust_and_lags_are_the_jsbsim_towplanes():
+def test_planning_models_idle_thrust_and_lags_are_the_jsbsim_towplanes(new_towplane):
     from cosim.flight.design_point import thrust_response
     from cosim.flight.frames import N_PER_LBF
-    from cosim.flight.towplane import Towplane
     from cosim.flight.trim import initialize_orbit
 
     model = TowplaneModel()
-    towplane = Towplane()
+    towplane = new_towplane()
     # on the wind orbit's circle (178.25 m at 2500 m) with the cable's 232 N pull (49.5 deg below
     # the horizontal, its horizontal part 46.5 deg inward of straight aft; the hitch east of the
     # centre flies north): at 30 m/s the model's lags, faster ones up to 40 m/s (the model is

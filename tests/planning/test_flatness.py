@@ -327,7 +327,7 @@ def test_radius_change_too_fast_is_reported_with_times():
 # ---------------------------------------------------------------------------------------- wind (report)
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.parametrize("scale", [0.1, 0.25, 1.0])
 def test_wind_forward_truth_report(equilibria, scale, capsys):
     """Report: recover the plain towplane orbit from the periodic drogue record in light wind.

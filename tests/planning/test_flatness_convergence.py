@@ -24,7 +24,6 @@ criteria have no absolute slack.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,10 +34,11 @@ from cosim.planning.flatness import FlatnessTrajectory, invert
 from cosim.planning.paths import CosineBlend, ExpBlend, equilibrium_transition
 from cosim.planning.replay import ReplayReport, replay
 
-pytestmark = pytest.mark.physics
+pytestmark = pytest.mark.slow
 
-LONG = os.environ.get("COSIM_LONG") == "1"
-STEPS = [0.16, 0.08, 0.04, 0.02] + ([0.01] if LONG else [])
+STEPS = [0.16, 0.08, 0.04, 0.02]
+#: The finer step of the long form (COSIM_LONG=1: the ``long_run`` fixture of tests/conftest.py).
+LONG_STEPS = [*STEPS, 0.01]
 #: Steady orbit before and after the blend in the compared window [s].
 MARGIN_S = 30.0
 #: Times at which the plans of every step are compared: every sample of the coarsest grid.
@@ -87,18 +87,18 @@ def _study(blend, duration_s: float, steps: list[float] = STEPS, **inverse_optio
 
 
 @pytest.fixture(scope="module")
-def band_limited() -> Study:
-    return _study(ExpBlend(), 200.0)
+def band_limited(long_run) -> Study:
+    return _study(ExpBlend(), 200.0, LONG_STEPS if long_run else STEPS)
 
 
 @pytest.fixture(scope="module")
-def fastest() -> Study:
-    return _study(ExpBlend(), 131.5)
+def fastest(long_run) -> Study:
+    return _study(ExpBlend(), 131.5, LONG_STEPS if long_run else STEPS)
 
 
 @pytest.fixture(scope="module")
-def paper_cosine() -> Study:
-    return _study(CosineBlend(), 100.0)
+def paper_cosine(long_run) -> Study:
+    return _study(CosineBlend(), 100.0, LONG_STEPS if long_run else STEPS)
 
 
 def test_band_limited_transition_plan_settles_as_the_step_halves(band_limited):

@@ -14,7 +14,6 @@ Short forms by default; COSIM_LONG=1 adds Delta t = T/640, 1x and longer settlin
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -29,8 +28,6 @@ from cosim.planning.periodic_fit import (
     PeriodicForwardModel,
     fit_periodic_towplane,
 )
-
-LONG = os.environ.get("COSIM_LONG") == "1"
 
 # the paper's light wind (1.52 / 5.01 / 8.0 m/s at 0 / 304.8 / 2500 m; scenarios/wind_plain_orbit.toml)
 LIGHT_WIND = load_scenario("wind_plain_orbit").environment.wind
@@ -151,14 +148,15 @@ def _wind_record(eq, scale: float, per_orbit: int, settle_s: float):
     return model, tow, t, d
 
 
-CASES = [(0.1, 320), (0.25, 320)]
-if LONG:
-    CASES += [(0.1, 640), (0.25, 640), (1.0, 320), (1.0, 640)]
+#: The short form's cases, then those of the long form only (COSIM_LONG=1, marker ``long``).
+CASES = [(0.1, 320), (0.25, 320)] + [
+    pytest.param(*case, marks=pytest.mark.long) for case in ((0.1, 640), (0.25, 640), (1.0, 320), (1.0, 640))
+]
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.parametrize(("scale", "per_orbit"), CASES)
-def test_wind_forward_truth_fit(e10, scale, per_orbit, capsys):
+def test_wind_forward_truth_fit(e10, scale, per_orbit, capsys, long_run):
     """Recover the flown towplane orbit from one settled period of the drogue in light wind.
 
     Goal (issue 3): <= 1 m median at 0.1x and 0.25x. Measured (900 s settling): T/320 6.5 cm and
@@ -167,7 +165,7 @@ def test_wind_forward_truth_fit(e10, scale, per_orbit, capsys):
     micrometres at the drogue, the drogue residual, times the ~85x leverage). Asserted: 0.3 m
     median (goal 1 m), 2 m max. 1x is a report only: the fit does not converge there.
     """
-    settle = 1800.0 if LONG else 900.0
+    settle = 1800.0 if long_run else 900.0
     model, tow, t, d = _wind_record(e10, scale, per_orbit, settle)
     fit = fit_periodic_towplane(t, d, model, period_s=e10.period_s, harmonics=4)
     err = np.linalg.norm(fit.tow_position_m - tow.position(t), axis=1)

@@ -14,7 +14,6 @@ flown); ``COSIM_LONG=1`` runs the shipped scenario's optimisation (4 harmonics) 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -26,11 +25,9 @@ from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.planner import MARGIN_SCALES
 from cosim.planning.wind_orbit import CircleGeometry, ground_timed_circle, optimise_wind_orbit
 
-LONG = os.environ.get("COSIM_LONG") == "1"
-
 
 @pytest.fixture(scope="module")
-def optimum():
+def optimum(long_run):
     """A short optimisation in the paper's light wind from the ground-timed plain orbit."""
     scenario = load_scenario("wind_compensated_orbit")
     calm = load_scenario("paper_orbit").cable_model()
@@ -45,13 +42,13 @@ def optimum():
         max_lift_coefficient=1.3,
     )
     result = optimise_wind_orbit(
-        scenario.cable_model(), start, limits, harmonics=4 if LONG else 2,
-        steps_per_period=160 if LONG else 80, maxiter=100 if LONG else 12, start_state=(q, v),
+        scenario.cable_model(), start, limits, harmonics=4 if long_run else 2,
+        steps_per_period=160 if long_run else 80, maxiter=100 if long_run else 12, start_state=(q, v),
     )  # fmt: skip
     return scenario, result
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
     scenario, result = optimum
     orbit, state = result.orbit, result.state
@@ -83,9 +80,9 @@ def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
         assert report.checks[name].worst_margin / MARGIN_SCALES[name] < 0.06
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.jsbsim
-def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum):
+def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum, long_run):
     from cosim.app.run_job import run_scenario
     from cosim.app.wind_plan import PeriodicPlan, steady_start
     from cosim.coupling.metrics import revolution_drift
@@ -102,7 +99,7 @@ def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum)
     geometry = CircleGeometry(178.5, 2500.0)
     plan = PeriodicPlan(state.orbit, state, result.orbit.period_s, 1, "optimised", 35.0, geometry,
                         "test: optimised wind orbit", wind_orbit=settled)  # fmt: skip
-    revolutions = 6 if LONG else 3
+    revolutions = 6 if long_run else 3
     flown, _ = run_scenario(scenario, plan=plan, duration_s=revolutions * result.orbit.period_s)
     assert flown.completed, flown.message
     drift = revolution_drift(flown.log, result.orbit.period_s)
@@ -114,7 +111,7 @@ def test_flown_optimised_orbit_matches_its_prescribed_motion_prediction(optimum)
     assert np.abs(flown.log.column("vz_m_s")).max() <= scenario.towplane.max_climb_rate_m_s
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_circle_objective_brings_the_drogue_nearer_a_horizontal_circle():
     """The other objective: the drogue's mean square distance from a free horizontal circle."""
     from cosim.planning.wind_orbit import circle_deviation
@@ -136,7 +133,7 @@ def test_circle_objective_brings_the_drogue_nearer_a_horizontal_circle():
     assert result.report.feasible, result.report.text()
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 def test_cosim_plan_of_a_wind_orbit_writes_its_files_and_reuses_its_cache(tmp_path, monkeypatch, capsys):
     """`cosim plan` optimises (a tiny problem here), writes the plan and fills the cache; a second plan
     reads the cache (no optimiser iterations, same path)."""
