@@ -146,7 +146,8 @@ def test_equilibrium_of_a_transition_gives_both_ends_and_plot_stays_in_output(tm
     assert code == 0
     ends = {s["label"]: s for s in payload["solutions"]}
     assert set(ends) == {"from", "to"}
-    # DESIGN.md section 3: at 35 m/s the 20 m drogue orbit has a period of about 46.7 s, the 10 m one 32.0 s
+    # docs/architecture.md section 7: at 35 m/s the 20 m drogue orbit has a period of about 46.7 s,
+    # the 10 m one 32.0 s
     assert ends["from"]["drogue_radius_m"] == pytest.approx(20.0)
     assert ends["from"]["period_s"] == pytest.approx(46.7, abs=0.1)
     assert ends["to"]["drogue_radius_m"] == pytest.approx(10.0)

@@ -37,7 +37,7 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     for key in PLAN_KEYS:
         assert key in payload
     assert payload == json.loads((out / "plan.json").read_text()) | {"files": payload["files"]}
-    # DESIGN.md section 3 asks for centimetres at the drogue; a circle replays far better
+    # docs/architecture.md section 5 asks for centimetres at the drogue; a circle replays far better
     assert payload["replay_error_max_m"] < 0.05
     header, towplane = read_csv(out / "towplane_path.csv")
     assert header[:10] == TOWPLANE_COLUMNS
@@ -56,7 +56,7 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     assert abs(abs(lo) - bank) < 2.0 and abs(hi - lo) < 1e-6
     assert (out / "plan.png").stat().st_size > 10_000
     # paper Figure 2: the inverse of the circle is the relative equilibrium of the independent
-    # recursion in cosim.physics.equilibrium (DESIGN.md section 7: to about 1e-6 relative)
+    # recursion in cosim.physics.equilibrium (docs/architecture.md section 9: to about 1e-6 relative)
     comparison = payload["equilibrium_comparison"]
     assert comparison["node_error_relative_to_length"] < 1e-6
     assert (
@@ -86,7 +86,7 @@ def test_figure7_perfect_circle_in_wind_is_reported_infeasible(tmp_path: Path, c
     payload = json.loads(capsys.readouterr().out)
     assert payload["status"] == "infeasible"
     assert "airspeed_max_m_s" in payload["violated_limits"] or "bank_deg" in payload["violated_limits"]
-    # DESIGN.md section 3: a perfect circle in light wind asks for airspeeds up to ~280 m/s
+    # docs/architecture.md section 7: a perfect circle in light wind asks for airspeeds up to ~280 m/s
     assert payload["airspeed_range_m_s"][1] > 100.0
     assert math.isfinite(payload["replay_error_max_m"])
     _, towplane = read_csv(out / "towplane_path.csv")

@@ -94,7 +94,7 @@ def test_failing_case_is_recorded_and_the_others_finish(one_worker):
     assert radius[("35.0", "33.0")] < radius[("30.0", "33.0")]
     assert radius[("35.0", "35.0")] < radius[("30.0", "35.0")]
     # 35 m/s at 35 deg is the paper's orbit (R_t = 178 m): drogue circle of about 10 m
-    # (DESIGN.md section 6; the 20-link lumped value, within 0.2 m).
+    # (docs/architecture.md section 7; the 20-link lumped value, within 0.2 m).
     assert radius[("35.0", "35.0")] == pytest.approx(10.0, abs=0.2)
     assert (out / "sweep_drogue_radius_m.png").exists()
 

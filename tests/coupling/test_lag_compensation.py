@@ -1,7 +1,7 @@
 """JSBSim's one-frame tow-force lag against the coupling loop's compensation, on the JSBSim host.
 
 JSBSim's ``run()`` first integrates with the derivatives of the previous call and then evaluates
-new ones at the new state, with the tow force written before that call (DESIGN.md section 8). In
+new ones at the new state, with the tow force written before that call (docs/architecture.md section 8). In
 the coupling loop, step k runs JSBSim from t_{k-1} to t_k and only then steps the cable to t_k,
 whose force F_k is written for ``run()`` k + 1. So the force in JSBSim's derivative at t_k is the
 one written after step k - 1: the cable's F_{k-1} if it is written as it is (a pure one-frame

@@ -28,7 +28,7 @@ def towplane(new_towplane) -> Towplane:
 
 def test_density_at_2500_m_matches_isa(towplane):
     towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M)
-    # 0.957 kg/m^3 (DESIGN.md section 6). JSBSim's table is in geopotential altitude and the ENU
+    # 0.957 kg/m^3 (docs/architecture.md section 7). JSBSim's table is in geopotential altitude and the ENU
     # height differs from the ellipsoidal height by centimetres: 0.1 % covers both.
     assert towplane.air_density_kg_m3() == pytest.approx(float(isa_density(ALTITUDE_M)), rel=1e-3)
     assert towplane.air_density_kg_m3() == pytest.approx(0.957, abs=5e-4)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-RADIUS_M = 178.25  # DESIGN.md section 6: 35 m/s, 32 s per revolution
+RADIUS_M = 178.25  # docs/architecture.md section 7: 35 m/s, 32 s per revolution
 AIRSPEED_M_S = 35.0
 ALTITUDE_M = 2500.0
 

@@ -27,7 +27,7 @@ def test_prescribed_flight_of_the_plan_reproduces_its_drogue():
     """The coupling loop moving the tow point exactly along the plan gives the plan's drogue.
 
     This is the replay check through the co-simulation loop (1/120 s steps, Hermite tow motion):
-    the drogue must stay within 5 cm of the plan (DESIGN.md section 3: centimetres at the drogue),
+    the drogue must stay within 5 cm of the plan (docs/architecture.md section 5: centimetres at the drogue),
     and the tracking metric must see the tow point exactly on its plan.
     """
     scenario = load_scenario("scenarios/fig8_band_limited_transition.toml", SHORT)
@@ -94,7 +94,7 @@ def test_planner_fastest_transition_is_planned_and_flown(tmp_path: Path, capsys)
 
     The plan must be feasible at 1.1x the fastest duration, and the flight must end on the 10 m
     equilibrium: drogue radius within 0.25 m of 10 m and the drogue's mean altitude within 5 m of
-    the equilibrium's 306.5 m (DESIGN.md section 3). Tracking, issue 9's tolerances: the tow point
+    the equilibrium's 306.5 m (docs/architecture.md section 7). Tracking, issue 9's tolerances: the tow point
     within 0.5 m RMS and 2 m at most of its plan over the whole flight, the drogue within 1 m of
     its planned path throughout. This plan dives 92 m, accelerates from 35 to 51 m/s and back to
     31 m/s, with 6-9 s oscillations of the tow point's planned acceleration (the cable's link modes

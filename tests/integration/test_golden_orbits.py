@@ -4,7 +4,7 @@ Golden files (tests/integration/golden/) were produced by ``cosim.app.run_job.ru
 ``paper_orbit_prescribed.csv`` is the paper scenario (drogue commanded on the 10 m, 32 s circle)
 with the tow point moved exactly on the equilibrium orbit, sampled at 1 s for 64 s. Review: the
 drogue stays on r = 10.000 m at 308.2 m altitude with a top tension of 232.0 N, which matches
-the independent numbers of DESIGN.md section 6 (R_d = 10.0 m, drogue about 306 m above sea level,
+the independent numbers of docs/architecture.md section 7 (R_d = 10.0 m, drogue about 306 m above sea level,
 top tension about 233 N) and the equilibrium recursion of cosim.physics.equilibrium to 1e-5 m.
 
 ``paper_orbit_jsbsim.csv`` is the same scenario flown closed loop and started in the coupled
@@ -60,7 +60,7 @@ def test_paper_orbit_prescribed_matches_golden_column_by_column():
     golden = read_table(GOLDEN / "paper_orbit_prescribed.csv")
     comparison = compare_tables(golden, result.log.table(), TOLERANCES)
     assert comparison.passed, comparison.report()
-    # The same run against published/independent numbers (DESIGN.md section 6), wider bands:
+    # The same run against published/independent numbers (docs/architecture.md section 7), wider bands:
     m = result.metrics()
     assert m["drogue_radius_m"] == pytest.approx(10.0, abs=0.01)
     assert m["max_tension_N"] == pytest.approx(233.0, abs=3.0)

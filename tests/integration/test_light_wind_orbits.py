@@ -7,7 +7,7 @@
   1 m per revolution flown in JSBSim (the issue's acceptance). The ground-timed circle keeps its
   angular rate (its airspeed swings by twice the wind at the towplane), the airspeed-held one
   keeps its airspeed (its period is longer than 2 pi R / V). Their drogue bobs about 230 m and
-  215 m (DESIGN.md section 3: about 231 m prescribed ground-timed, about 214 m JSBSim).
+  215 m (docs/architecture.md section 7: about 231 m prescribed ground-timed, about 214 m JSBSim).
 * The shipped optimised orbit (wind_compensated_orbit.toml; its optimisation takes about 1.5 min
   on a cold cache) flown in JSBSim cuts the plain orbit's excursion by at least 25 % within 45 deg
   of bank, 28-60 m/s and 5 m/s of climb, and agrees with its prescribed-motion prediction within

@@ -1,4 +1,4 @@
-"""The package's import graph: layers point one way and nothing imports in a circle (DESIGN.md section 4).
+"""The import graph: layers point one way and nothing imports in a circle (docs/architecture.md section 2).
 
 Every ``import`` statement counts, those inside functions included, so that a lazy import cannot
 hide a cycle. ``lint-imports`` (import-linter, run by ``.ci/run``) checks the same layer contract

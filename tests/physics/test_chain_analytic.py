@@ -79,7 +79,7 @@ def lumped_frequencies(links: int, tip_mass: float, count: int) -> np.ndarray:
 
 
 def test_bessel_reference_reproduces_design_periods():
-    # DESIGN.md section 3 quotes the baseline cable's pendulum periods (tip mass included) as
+    # docs/architecture.md section 7 quotes the baseline cable's pendulum periods (tip mass included) as
     # "about 85 s and 31.5 s": a check of the reference solution itself.
     w = bessel_frequencies(TIP, 2)
     periods = 2 * math.pi / w

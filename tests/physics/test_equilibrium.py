@@ -1,9 +1,9 @@
 """Relative equilibria: published numbers, the dynamics of cable.py, convergence, multiple roots.
 
 References used (never the solver's own output):
-- DESIGN.md section 6 (reconstructed from the paper): baseline 35 m/s, R_t = 178.25 m, 2500 m,
+- docs/architecture.md section 7 (reconstructed from the paper): baseline 35 m/s, R_t = 178.25 m, 2500 m,
   ISA, 20 links gives R_d ~ 10.0 m, drogue ~ 2190 m below the towplane, top tension ~ 233 N.
-- DESIGN.md section 3: at 35 m/s the 20 m drogue orbit has a period ~ 46.7 s, R_t ~ 260 m,
+- docs/architecture.md section 7: at 35 m/s the 20 m drogue orbit has a period ~ 46.7 s, R_t ~ 260 m,
   drogue ~ 351 m above sea level; the 10 m orbit 32.0 s, R_t ~ 178.5 m, drogue ~ 306.5 m.
 - The forward dynamics of cable.py (CableModel.accelerations, its own tridiagonal tension solve,
   and CableModel.simulate): an equilibrium must be a fixed point in the rotating frame.
@@ -45,7 +45,7 @@ def baseline(baseline_model):
 
 
 def test_baseline_reproduces_published_orbit(baseline):
-    # DESIGN.md section 6; tolerances are the rounding of the quoted figures
+    # docs/architecture.md section 7; tolerances are the rounding of the quoted figures
     assert baseline.drogue_radius_m == pytest.approx(10.0, abs=0.1)
     assert baseline.height_m == pytest.approx(2190.0, abs=10.0)
     assert baseline.drogue_altitude_m == pytest.approx(306.0, abs=2.0)
@@ -64,7 +64,7 @@ def test_baseline_reproduces_published_orbit(baseline):
 def test_design_transition_end_orbits(
     baseline_model, drogue_radius, period, towplane_radius, drogue_altitude
 ):
-    # DESIGN.md section 3: the rate at which the towplane flies 35 m/s with the drogue on the
+    # docs/architecture.md section 7: the rate at which the towplane flies 35 m/s with the drogue on the
     # given circle; tolerances are the rounding of the quoted figures.
     def airspeed_error(omega):
         return (
@@ -145,7 +145,7 @@ def test_lumped_converges_monotonically_to_continuum():
         model = CableModel(CableParameters(links=n), drogue)
         (eq[n],) = solve_orbit(model, SPEED, RADIUS, ALTITUDE, stability=False)
     radii = np.array([e.drogue_radius_m for e in eq.values()])
-    # R_d rises towards the continuum value (DESIGN.md section 6), monotonically
+    # R_d rises towards the continuum value (docs/architecture.md section 7), monotonically
     assert np.all(np.diff(radii) > 0), radii
     assert np.all(radii < continuum.drogue_radius_m)
     error = continuum.drogue_radius_m - radii

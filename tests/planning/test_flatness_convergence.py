@@ -2,7 +2,7 @@
 
 The paper's inverse got worse as its step shrank: noise up to the Nyquist frequency grew
 geometrically up the cable once pi/dt passed the links' cut-off omega_c = 2 sqrt(tau/(m l))
-(DESIGN.md section 3). The project's inverse differentiates whole histories spectrally and keeps
+(docs/architecture.md section 5). The project's inverse differentiates whole histories spectrally and keeps
 only content below 0.7 omega_c of each link, so its plan must settle as the step halves, and its
 figure of merit, the replay error (the plan's towplane path flown through the forward cable model,
 at the plan's own step), must not grow.

@@ -48,7 +48,7 @@ def test_coordinated_turn_bank_is_atan_v2_over_gR():
 
 
 def test_paper_orbit_bank_is_35_degrees():
-    # DESIGN.md section 6: 35 m/s on R_t = 178.25 m gives a 35.0 deg bank.
+    # docs/architecture.md section 7: 35 m/s on R_t = 178.25 m gives a 35.0 deg bank.
     t = np.linspace(0.0, 32.0, 321)
     p, v, a = circle(t, 178.25, 35.0)
     s = flight_state(t, p, v, a)
@@ -128,7 +128,7 @@ def test_tow_force_components():
 
 
 def test_baseline_orbit_with_cable_is_feasible():
-    # DESIGN.md section 6: top tension about 233 N; take it pointing down and inwards.
+    # docs/architecture.md section 7: top tension about 233 N; take it pointing down and inwards.
     t = np.linspace(0.0, 64.0, 641)
     p, v, a = circle(t, 178.25, 35.0)
     inward = -p[:, :2] / np.linalg.norm(p[:, :2], axis=1, keepdims=True)

@@ -213,7 +213,7 @@ def test_equilibrium_transition_end_states_match_design():
     # the defining property: both tow points fly at 35 m/s
     assert e0.towplane_airspeed_m_s == pytest.approx(35.0, rel=1e-9)
     assert e1.towplane_airspeed_m_s == pytest.approx(35.0, rel=1e-9)
-    # DESIGN.md section 3 figures (quoted to 3-4 digits there)
+    # docs/architecture.md section 7 figures (quoted to 3-4 digits there)
     assert e0.period_s == pytest.approx(46.7, abs=0.06)
     assert e0.drogue_altitude_m == pytest.approx(351.0, abs=1.0)
     assert e0.towplane_radius_m == pytest.approx(260.0, abs=1.0)

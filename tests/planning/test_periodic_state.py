@@ -63,7 +63,7 @@ def test_prescribed_run_from_the_periodic_state_stays_periodic(wind_scenario, pl
     drift, drogue = _drift_per_revolution(wind_scenario.cable_model(), orbit, state.positions_m,
                                           state.velocities_m_s, 5)  # fmt: skip
     assert np.all(drift < 0.1), drift
-    # the light wind carries the drogue far downwind and makes it bob (DESIGN.md section 3)
+    # the light wind carries the drogue far downwind and makes it bob (docs/architecture.md section 7)
     assert drogue[..., 0].mean() > 500.0
     assert 150.0 < np.ptp(drogue[..., 2]) < 300.0
     # the same prescribed run started from the calm equilibrium is far from settled

@@ -21,7 +21,7 @@ from cosim.planning.planner import (
 )
 from cosim.planning.replay import replay
 
-# The paper's drogue circle under the baseline towplane (DESIGN.md section 6): the 20-link
+# The paper's drogue circle under the baseline towplane (docs/architecture.md section 7): the 20-link
 # lumped equilibrium puts a 10 m, 32 s drogue circle at about 306 m above sea level.
 CIRCLE = Circle(radius_m=9.973, period_s=32.0, altitude_m=306.36)
 LIMITS = Limits(max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airspeed_m_s=60.0)
@@ -47,9 +47,9 @@ def test_fourier_circle_derivatives_match_finite_differences():
 
 
 def test_figure7_perfect_circle_in_light_wind_violates_bank_and_airspeed():
-    # Paper Figure 7 (DESIGN.md sections 3 and 6): light wind, 1.5 m/s at the ground to 8 m/s at
+    # Paper Figure 7 (docs/architecture.md section 7): light wind, 1.5 m/s at the ground to 8 m/s at
     # 2500 m; a perfect drogue circle asks the towplane for airspeeds far beyond any aircraft's
-    # (DESIGN.md quotes about 10 to 280 m/s).
+    # (section 7 quotes about 10 to 280 m/s).
     wind = WindField(
         "table", table_altitude_m=(0.0, 2500.0), table_east_m_s=(1.5, 8.0), table_north_m_s=(0.0, 0.0)
     )
@@ -116,7 +116,7 @@ def test_constrained_wind_plan_beats_the_plain_orbit_under_the_bank_limit(record
     record_property("wind_plan_deviation_rms_m", plan.deviation_rms_m)
     record_property("plain_orbit_deviation_rms_m", plain["deviation_rms_m"])
     assert plan.deviation_rms_m < 0.1 * plain["deviation_rms_m"]
-    # DESIGN.md section 3: a uniform 0.5 m/s wind gives about 18 m of bobbing on the plain
+    # docs/architecture.md section 7: a uniform 0.5 m/s wind gives about 18 m of bobbing on the plain
     # orbit; at 0.25 m/s the drogue is still metres off its circle
     assert plain["deviation_rms_m"] > 2.0
     # the plan is real: the forward cable model flown along the planned towplane path keeps the
