@@ -97,6 +97,18 @@ BAD_INPUTS = [
 ]  # fmt: skip
 
 
+@pytest.fixture(scope="module")
+def compiled_kernels(tmp_path_factory) -> None:
+    """numba's kernels compiled (or loaded from its cache) before the refusals are timed.
+
+    On a cold cache (a fresh clone) the first equilibrium search of a process compiles its
+    kernels, tens of seconds that are not the refusal's; without this, the bound below held only
+    when another test in the same process happened to have compiled them first.
+    """
+    assert cli.main(["equilibrium", "-o", str(tmp_path_factory.mktemp("warm"))]) == 0
+
+
+@pytest.mark.usefixtures("compiled_kernels")
 @pytest.mark.parametrize(("argv", "named"), [pytest.param(a, n, id=i) for i, a, n in BAD_INPUTS])
 def test_bad_input_is_refused_at_once_in_one_line(argv, named, tmp_path, monkeypatch, capsys):
     work = tmp_path / "work"

@@ -116,8 +116,8 @@ def test_strict_infeasible_plan_exits_2_with_one_line(tmp_path: Path, capsys):
     assert not any("Traceback" in line for line in err)
 
 
-def test_orbit_kind_is_not_a_drogue_command(capsys):
-    assert main(["plan", "--set", "path.kind=orbit"]) == 2
+def test_orbit_kind_is_not_a_drogue_command(tmp_path: Path, capsys):
+    assert main(["plan", "--set", "path.kind=orbit", "-o", str(tmp_path)]) == 2
     assert "path.kind" in capsys.readouterr().err
 
 

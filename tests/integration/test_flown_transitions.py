@@ -38,8 +38,8 @@ def test_prescribed_flight_of_the_plan_reproduces_its_drogue():
     assert tracking["tow_point"]["max_m"] < 1e-6
 
 
-def test_strict_run_of_an_infeasible_plan_exits_2(capsys):
-    code = main(["run", "scenarios/fig8_cosine_transition.toml", "--strict", "--quiet"])
+def test_strict_run_of_an_infeasible_plan_exits_2(tmp_path: Path, capsys):
+    code = main(["run", "scenarios/fig8_cosine_transition.toml", "--strict", "--quiet", "-o", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert err[-1].startswith("cosim: error: plan infeasible:")
