@@ -1,0 +1,148 @@
+"""Paper Figures 3-6 in the light wind: the profile, the plain orbits, settled runs, the optimised orbit.
+
+* The light-wind scenarios carry the paper's profile: "3.4 mph at ground, 11.2 mph at 1000 ft",
+  about 8 m/s at the towplane (converted here from the paper's units, not read from the code).
+* Both plain orbits start in their periodic state: the drogue's mean position drifts by less than
+  a few centimetres per revolution from the first revolution in prescribed motion, and less than
+  1 m per revolution flown in JSBSim (the issue's acceptance). The ground-timed circle keeps its
+  angular rate (its airspeed swings by twice the wind at the towplane), the airspeed-held one
+  keeps its airspeed (its period is longer than 2 pi R / V). Their drogue bobs about 230 m and
+  215 m (docs/architecture.md section 7: about 231 m prescribed ground-timed, about 214 m JSBSim).
+* The shipped optimised orbit (wind_compensated_orbit.toml; its optimisation takes about 1.5 min
+  on a cold cache) flown in JSBSim cuts the plain orbit's excursion by at least 25 % within 45 deg
+  of bank, 28-60 m/s and 5 m/s of climb, and agrees with its prescribed-motion prediction within
+  15 % (the issue's acceptance).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.app.run_job import choose_plan, run_scenario
+from cosim.app.scenario import load_scenario
+
+MPH_M_S = 0.44704  # the international mile per hour
+FOOT_M = 0.3048
+LIGHT_WIND_SCENARIOS = (
+    "wind_plain_orbit", "wind_compensated_orbit", "fig6_wind_switch", "fig7_wind_circle",
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", LIGHT_WIND_SCENARIOS)
+def test_light_wind_scenarios_use_the_papers_profile(name):
+    wind = load_scenario(name).environment.wind
+    assert wind.velocity(0.0)[0] == pytest.approx(3.4 * MPH_M_S, abs=0.3)
+    assert wind.velocity(1000 * FOOT_M)[0] == pytest.approx(11.2 * MPH_M_S, abs=0.3)
+    assert wind.velocity(2500.0)[0] == pytest.approx(8.0, abs=0.5)  # "8 m/s at the top of the cable"
+    assert wind.velocity(1000.0)[1] == 0.0  # blowing along +x
+
+
+def _fly(timing: str, host: str, revolutions: int):
+    scenario = load_scenario("wind_plain_orbit", [f"path.timing={timing}"])
+    plan = choose_plan(scenario)
+    result, _ = run_scenario(scenario, host=host, plan=plan, duration_s=revolutions * plan.period_s)
+    assert result.completed, result.message
+    return plan, result
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("timing", ["ground", "airspeed"])
+def test_plain_orbits_start_settled_in_prescribed_motion(timing):
+    from cosim.coupling.metrics import revolution_drift
+
+    plan, result = _fly(timing, "prescribed", 4)
+    drift = revolution_drift(result.log, plan.period_s)
+    assert max(drift["drift_m"]) < 0.05, drift["drift_m"]
+    excursion = drift["drogue_excursion_m"]
+    assert max(excursion) - min(excursion) < 0.05
+    assert excursion[-1] == pytest.approx(plan.state.drogue_excursion_m, rel=1e-3)
+    speed = result.log.column("airspeed_m_s")
+    wind_top = 8.0
+    radius = plan.geometry.radius_m
+    if timing == "ground":
+        assert plan.period_s == pytest.approx(2 * math.pi * radius / 35.0, rel=1e-9)
+        assert speed.max() - speed.min() == pytest.approx(2 * wind_top, abs=0.3)
+        assert 215.0 < excursion[-1] < 250.0
+    else:
+        assert speed.max() - speed.min() < 0.01
+        assert plan.period_s > 2 * math.pi * radius / 35.0 + 1.0
+        assert 200.0 < excursion[-1] < 235.0
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(long_run):
+    from cosim.coupling.metrics import revolution_drift
+
+    plan, result = _fly("airspeed", "jsbsim", 6 if long_run else 4)
+    drift = revolution_drift(result.log, plan.period_s)
+    # README (the 320 s `cosim run scenarios/wind_plain_orbit.toml`): drift at most 0.56 m per
+    # revolution, 215.0 m of bobbing against 218.5 m predicted (-1.6 %), the drogue's mean 879 m
+    # downwind, 77 m crosswind, at 516 m, 45.6 deg of bank. Asserted within 2x of those figures
+    # (issue 13): drift below 1 m (issue 10's acceptance), the prediction within 4 %.
+    assert max(drift["drift_m"]) < 1.0, drift["drift_m"]
+    assert drift["drogue_excursion_m"][-1] == pytest.approx(plan.state.drogue_excursion_m, rel=0.04)
+    # the light wind carries the drogue far downwind and up (paper Figure 3)
+    east, north, up = drift["drogue_mean_m"][-1]
+    assert 441.0 < east < 1764.0 and 40.0 < north < 160.0
+    assert 306.5 + 209.0 / 2 < up < 306.5 + 2 * 209.0  # 209 m above the calm equilibrium's 306.5 m
+    assert result.metrics()["max_bank_deg"] == pytest.approx(45.6, abs=0.5)
+    # the tow point against the periodic path it flies: README 4.2 m RMS, 7.2 m at most
+    from cosim.app.run_job import flown_plan
+    from cosim.coupling.metrics import path_tracking
+
+    tracking = path_tracking(result.log, flown_plan(load_scenario("wind_plain_orbit"), plan)).summary()
+    assert 4.2 / 2 < tracking["tow_point"]["rms_m"] < 2 * 4.2
+    assert tracking["tow_point"]["max_m"] < 2 * 7.2
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
+    """Issue 10's acceptance, flown: the shipped optimised orbit against the airspeed-held plain orbit.
+
+    Both flown closed loop in JSBSim from their periodic states (the optimisation runs on a cold
+    cache: about 1.5 min). The optimised orbit's drogue bobs at least 25 % less than the plain
+    orbit's, within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and within 15 % of its
+    prescribed-motion prediction.
+    """
+    scenario = load_scenario("wind_compensated_orbit")
+    plan = choose_plan(scenario)
+    result, _ = run_scenario(scenario, plan=plan)
+    assert result.completed, result.message
+    metrics = result.metrics()
+    _, plain = _fly("airspeed", "jsbsim", 6)
+    plain_excursion = plain.metrics()["drogue_altitude_excursion_m"]
+    flown = metrics["drogue_altitude_excursion_m"]
+    assert flown < 0.75 * plain_excursion
+    assert flown == pytest.approx(plan.wind_orbit.excursion_m, rel=0.15)
+    assert metrics["max_bank_deg"] <= 45.0
+    assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
+    assert abs(result.log.column("vz_m_s")).max() <= 5.0
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_ground_timed_plain_orbit_cannot_be_flown_within_the_limits_as_the_readme_says():
+    """The paper's prescribed kinematics cannot be flown within the towplane's limits (README).
+
+    The ground-timed circle asks for 27 m/s of airspeed downwind (below the 28 m/s limit), a lift
+    coefficient over C_L,max and more thrust than the engine gives. README reports the flown run
+    (`cosim run scenarios/wind_plain_orbit.toml --set path.timing=ground`): the airspeed falls to
+    27.5 m/s, the tow point runs 24 m RMS (45 m at most) from its path, and the autopilot saturates
+    from t = 42.0 s. Asserted over three revolutions: below the airspeed limit, and tens of metres
+    off the path (within 2x, issue 13).
+    """
+    scenario = load_scenario("wind_plain_orbit", ["path.timing=ground"])
+    plan = choose_plan(scenario)
+    result, _ = run_scenario(scenario, host="jsbsim", plan=plan, duration_s=3 * plan.period_s)
+    log = result.log
+    assert log.column("airspeed_m_s").min() < scenario.towplane.min_airspeed_m_s
+    t = log.column("t_s")
+    hitch = np.column_stack([log.column(f"hitch_{c}_m") for c in "xyz"])
+    planned, _, _ = plan.motion(t)
+    off = np.linalg.norm(hitch - planned, axis=1)
+    assert off.max() > 45.0 / 2
