@@ -6,7 +6,7 @@ JSBSim towplane coupled to the cable at every step.
 All quantities are SI, in one flat-earth ENU frame (x east, y north, z up) whose origin lies on
 the ground below the orbit centre.
 
-The package is in layers (DESIGN.md section 4): :mod:`cosim.physics` (atmosphere, cable,
+The package is in layers (docs/architecture.md section 2): :mod:`cosim.physics` (atmosphere, cable,
 equilibria), :mod:`cosim.planning` (paths, flatness inverse, limits, planner), :mod:`cosim.flight`
 (JSBSim towplane and autopilot), :mod:`cosim.coupling` (hosts, run plans, the coupling loop) and
 :mod:`cosim.app` (scenarios, jobs, CLI). The names below are the ones a Python user needs::

@@ -1,4 +1,4 @@
-"""Exceptions that the CLI maps to exit codes (DESIGN.md section 5).
+"""Exceptions that the CLI maps to exit codes (docs/architecture.md section 6).
 
 :class:`InputError` and its subclasses are the user's to fix (bad file, key, value, or an
 infeasible request under ``--strict``): exit code 2, one line, no traceback. Anything else

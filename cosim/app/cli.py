@@ -1,6 +1,6 @@
 """The ``cosim`` command line: ``equilibrium``, ``plan``, ``run``, ``animate`` and ``sweep``.
 
-Exit codes (DESIGN.md section 5): 0 success; 2 bad input (one line on stderr, no traceback);
+Exit codes (docs/architecture.md section 6): 0 success; 2 bad input (one line on stderr, no traceback);
 1 internal failure, a run that stopped early or a sweep with failed cases; 130 interrupted
 (Ctrl-C or SIGTERM: what was computed is kept). ``--json`` prints one strict JSON object on stdout; logs and
 progress go to stderr. Set ``COSIM_DEBUG=1`` to see the traceback of an internal failure.

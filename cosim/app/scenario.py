@@ -1,6 +1,6 @@
 """Scenario files: TOML schema, validation into typed parameter objects, and ``--set`` overrides.
 
-A scenario is a TOML file with the tables of DESIGN.md section 5, all SI, units in the key
+A scenario is a TOML file with the tables of docs/architecture.md section 6, all SI, units in the key
 names. Every key is checked: unknown keys, wrong types and impossible values raise
 :class:`ScenarioError` with one line naming the file and the key. The CLI turns that into
 exit code 2.

@@ -1,7 +1,7 @@
 """The coupling layer: hosts (JSBSim, prescribed motion, a planned trajectory), the loop, the run log.
 
 At every host step the loop passes the tow point's state to :meth:`CableModel.step` and the cable's
-force back to the host (DESIGN.md section 4).
+force back to the host (docs/architecture.md section 3).
 """
 
 #: The sub-modules (imported on use: ``from cosim.coupling import *`` loads them all).

@@ -9,7 +9,7 @@ Each host step of ``dt_s`` (1/120 s by default) does::
     host.observe_tow_force(F)            # (optional) the cable's force now, e.g. for a feed-forward
 
 **One-frame lag.** JSBSim applies a force written before ``run()`` number k only from step
-k + 1 (DESIGN.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
+k + 1 (docs/architecture.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
 the one-step linear extrapolation ``2 F(t_k) - F(t_{k-1})``, which is a second-order estimate
 of the force at the start of the frame in which JSBSim uses it; the residual force error is
 O(dt^2 F'') instead of O(dt F'). ``force_lag="ignore"`` writes ``F(t_k)`` as it is (a pure
@@ -27,7 +27,7 @@ frame is JSBSim's ``run()``, one compiled call (:mod:`cosim.coupling.frame_kerne
 read-out, the cable step, the force above, the autopilot's law for the next frame) and seven
 property writes; the Python objects are brought up to date at every output sample. Every other
 host, and ``frames="reference"``, steps the objects above through their methods, the readable
-path that ``tests/test_frame_kernel.py`` compares the compiled one with, frame by frame. The log
+path that ``tests/coupling/test_frame_kernel.py`` compares the compiled one with, frame by frame. The log
 is written at the output rate, the cable shape at the shape rate, the host checks at the output
 rate.
 """

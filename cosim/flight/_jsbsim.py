@@ -1,4 +1,4 @@
-"""The ``jsbsim`` package, imported with its console banner silenced (DESIGN.md section 8).
+"""The ``jsbsim`` package, imported with its console banner silenced (docs/architecture.md section 8).
 
 ``JSBSIM_DEBUG`` must be set before the first import of ``jsbsim``: every module of the flight
 layer takes ``jsbsim`` from here.

@@ -120,7 +120,7 @@ def design_plant(lin: LinearModel, point: DesignPoint | None = None) -> DesignPl
     )  # fmt: skip
 
 
-#: Radius of the linear model's orbit when no design point is given [m] (DESIGN.md section 6).
+#: Radius of the linear model's orbit when no design point is given [m] (docs/architecture.md section 7).
 DEFAULT_RADIUS_M = 178.25
 
 

@@ -1,6 +1,6 @@
 """Units and frames of the JSBSim boundary: ft/lbf/slug to SI, WGS84 geodetic/ECEF, ENU, NED, body.
 
-This is the one place where JSBSim's units and axes are converted (DESIGN.md section 2).
+This is the one place where JSBSim's units and axes are converted (docs/architecture.md section 4).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ JSBSim computes the derivatives at the end of ``run()`` and integrates with them
 ``run()``. A tow force written before ``run()`` number k therefore shows up in
 ``accelerations/*`` right after run k (exactly F/m, see the tests), but moves the state first
 during run k + 1: a lag of one frame (1/120 s) between the cable's force and its effect on the
-towplane (``TOW_FORCE_LAG_FRAMES``, measured in ``tests/test_towplane.py``). The coupling loop
+towplane (``TOW_FORCE_LAG_FRAMES``, measured in ``tests/flight/test_towplane.py``). The coupling loop
 must accept it or extrapolate the force by one frame.
 """
 

@@ -4,7 +4,7 @@
 ``scipy.optimize.least_squares`` (finite-difference step 1e-3: the aerodynamics are table
 look-ups), with the six body accelerations and the turn-rate error as residuals. JSBSim's own trim
 often fails in a steady turn with a tow force and does not write its result back to the initial
-conditions (DESIGN.md section 8).
+conditions (docs/architecture.md section 8).
 
 Each evaluation (:func:`_place_on_orbit`) writes a complete IC (attitude, body velocities, the
 body rates of the steady turn), runs ``run_ic()``, settles the engine with the airframe frozen

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba.extending import register_jitable
 
-#: The model's gravity (DESIGN.md section 2): the one value every weight and turn formula uses.
+#: The model's gravity (docs/architecture.md section 4): the one value every weight and turn formula uses.
 GRAVITY_M_S2 = 9.81
 
 # ISA troposphere constants (ICAO standard atmosphere).

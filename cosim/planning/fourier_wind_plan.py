@@ -4,7 +4,7 @@ A test and benchmark method beside the project's wind orbit (:mod:`cosim.plannin
 
 Wind (:func:`wind_plan`)
     In a known steady wind the drogue cannot fly a perfect circle with a real towplane
-    (DESIGN.md section 3). The drogue path is the desired circle plus a periodic correction, a
+    (docs/architecture.md section 5). The drogue path is the desired circle plus a periodic correction, a
     Fourier series in time over the circle's period::
 
         q(t) = circle(t) + a_0 + sum_{k=1..K} (a_k cos(k w t) + b_k sin(k w t)),   a_k, b_k in R^3

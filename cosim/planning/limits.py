@@ -110,7 +110,7 @@ class TowplaneModel:
         The thrust's two lags behind the throttle (t1, t2) [s]: JSBSim's towplane at 30 m/s and
         2500 m with the cable's pull (``cosim.flight.design_point.thrust_response``: 0.29 and
         2.19 s), where they are slowest in the band the wind orbits fly (0.35 / 1.68 s at 35 m/s,
-        0.41 / 1.35 s at 40 m/s); checked in ``tests/test_thrust_floor.py``.
+        0.41 / 1.35 s at 40 m/s); checked in ``tests/planning/test_engine_range.py``.
     """
 
     mass_kg: float = 750.0

@@ -1,7 +1,7 @@
 """Optimisation-based inverse for periodic records: fit the towplane orbit through the forward model.
 
 The flatness inverse (:mod:`cosim.planning.flatness`) runs the cable *up*, which amplifies content near
-the links' cut-off frequencies exponentially (DESIGN.md section 3). In wind, a drogue record
+the links' cut-off frequencies exponentially (docs/architecture.md section 5). In wind, a drogue record
 carries real content there, and that inverse loses the towplane orbit. The forward direction
 attenuates and is well conditioned, so this module fits the towplane orbit such that the
 *forward* model :class:`cosim.physics.cable.CableModel` reproduces the drogue record: periodic shooting
@@ -424,7 +424,7 @@ def fit_in_rising_wind(
     """:func:`fit_periodic_towplane` in the model's wind, reached by continuation from a weaker wind.
 
     In a strong wind the spectral inverse is too far from the answer for the fit to start from it
-    (DESIGN.md section 3). The fit is made first with the wind scaled by ``wind_scales[0]``, and
+    (docs/architecture.md section 5). The fit is made first with the wind scaled by ``wind_scales[0]``, and
     each later scale starts from the previous fit (orbit and cable state); the last should be 1.
     The intermediate fits take at most `stage_iterations` Jacobians (they need only be close),
     the last at most `max_iterations`; `options` go to :func:`fit_periodic_towplane`.

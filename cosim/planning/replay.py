@@ -4,7 +4,7 @@ The plan's tow-point trajectory (position, velocity, acceleration samples) is in
 quintic Hermite spline and prescribed as top motion to :meth:`cosim.physics.cable.CableModel.simulate`,
 starting from the plan's own initial cable state. The replay error is the distance between the
 simulated drogue and the plan's drogue path; it is the figure of merit of a plan
-(DESIGN.md section 3).
+(docs/architecture.md section 5).
 
 No correction of the plan is applied: the inverse alone replays to micrometres on circles and
 band-limited transitions (README), so iterating inverse and replay on the command was not needed.

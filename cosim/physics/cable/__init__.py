@@ -1,4 +1,4 @@
-"""The lumped-mass inextensible cable (DESIGN.md section 2).
+"""The lumped-mass inextensible cable (docs/architecture.md section 4).
 
 - :mod:`.parameters`: the line and the drogue;
 - :mod:`.forces`: the one force law (link drag, drogue drag, weight) and its tangent derivative;

@@ -1,4 +1,4 @@
-"""The cable's one force law (DESIGN.md section 2): link drag, drogue drag and weight, per node.
+"""The cable's one force law (docs/architecture.md section 4): link drag, drogue drag and weight, per node.
 
 Node j carries the drag of link j. With v the air-relative velocity of node j (inertial velocity
 minus the wind at its altitude) and u the unit tangent of link j (pointing up the cable), v is

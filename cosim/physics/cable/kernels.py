@@ -3,7 +3,7 @@
 The same source is used twice: :data:`REFERENCE` runs it as ordinary Python (slow, readable,
 debuggable) and :data:`COMPILED` runs it compiled by numba. Tests compare the two.
 
-Conventions (DESIGN.md section 2): node 0 is the tow point (prescribed), nodes 1..n are
+Conventions (docs/architecture.md section 4): node 0 is the tow point (prescribed), nodes 1..n are
 stored at rows 0..n-1. Link j joins node j-1 to node j; its unit tangent
 u_j = (q_{j-1} - q_j)/|q_{j-1} - q_j| points up the cable. Node j carries the mass and the drag
 of link j; node n also carries the drogue.

@@ -1,6 +1,6 @@
 """Lumped-mass towed cable: the model, its host-coupled stepping and the prescribed-motion driver.
 
-The cable is the paper's chain of n inextensible links (DESIGN.md section 2). Node 0 is the tow
+The cable is the paper's chain of n inextensible links (docs/architecture.md section 4). Node 0 is the tow
 point, whose motion the host prescribes; nodes 1..n hang below it, node n carries the drogue.
 This module never imports JSBSim: it is usable and testable on its own, and is coupled to a
 host (the towplane) through :meth:`CableModel.init` and :meth:`CableModel.step` in the manner of

@@ -2,7 +2,7 @@
 
 The explicit RK4 of :mod:`cosim.physics.cable.kernels` is stable while omega h stays below
 :data:`RK4_STABILITY_FRACTION`, with omega the cable's fastest rate: the largest link cut-off
-2 sqrt(tau/(m l)) (the chain's fastest transverse mode, DESIGN.md section 3), the drag rate or
+2 sqrt(tau/(m l)) (the chain's fastest transverse mode, docs/architecture.md section 5), the drag rate or
 twice the Baumgarte frequency. Like :mod:`.forces`, the functions are registered with numba:
 compiled into compiled callers, plain Python when called from Python.
 

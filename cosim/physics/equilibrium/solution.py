@@ -5,8 +5,8 @@ vertical axis through the orbit centre: every node moves on a horizontal circle,
 omega z x q and acceleration -omega^2 (x, y, 0). Such states exist only without wind (a wind
 breaks the rotational symmetry).
 
-Two models are solved, both from the drogue up, as in the flatness recursion of DESIGN.md
-section 3:
+Two models are solved, both from the drogue up, as in the flatness recursion of docs/architecture.md
+section 5:
 
 - **lumped**: exactly the model of :mod:`cosim.physics.cable` (the paper's lumping, the same force
   kernel). Node by node, T_j = m_j a_j + T_{j+1} - f_j(t_j) with t_j = T_j/|T_j|, a small

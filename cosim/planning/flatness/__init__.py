@@ -10,7 +10,7 @@ pointing up the cable), Newton's law at node j reads::
 where f_j is the node's weight, the drag of link j (which depends on t_j = T_j/|T_j|: a small
 fixed point, solved by Newton's method) and, at the drogue, the drogue's drag.
 
-The algorithm (DESIGN.md section 3) works on whole, padded time histories, one level at a time:
+The algorithm (docs/architecture.md section 5) works on whole, padded time histories, one level at a time:
 
 1. the drogue's position, velocity and acceleration come from the path (analytic derivatives);
 2. at level j the tension T_j is solved for all times at once;

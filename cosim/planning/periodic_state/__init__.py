@@ -3,7 +3,7 @@
 A towplane that repeats its path every T seconds (a circle flown at a constant angular rate, an
 airspeed-held circle in wind, an optimised wind orbit) drives the cable towards a periodic
 response: the state X0 whose forward run over one period returns to itself, X(T) = X0. Wind
-transients decay slowly (about 0.6 per revolution, DESIGN.md section 3), so a run started from
+transients decay slowly (about 0.6 per revolution, docs/architecture.md section 5), so a run started from
 the calm equilibrium is still drifting after twenty revolutions; a run started from X0 is
 periodic from its first revolution.
 

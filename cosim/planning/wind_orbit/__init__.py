@@ -2,7 +2,7 @@
 
 In a wind that varies with height, a towplane on a plain circle makes the drogue bob: the top of
 the cable sees its airspeed modulated once per orbit, and the tow-point-to-drogue distance
-changes around the orbit (paper section 4.2; DESIGN.md section 3). Moving the orbit's centre
+changes around the orbit (paper section 4.2; docs/architecture.md section 5). Moving the orbit's centre
 moves the drogue with it and changes nothing; what changes the bobbing is the orbit's shape and
 timing over a revolution.
 

@@ -41,9 +41,9 @@ RUN_POINT = dataclasses.replace(
 INPUTS = ("radius_m", "airspeed_m_s", "altitude_m", "tow_tension_N", "tow_depression_rad", "tow_inward_rad")
 
 
-def trimmed(point: OperatingPoint) -> Towplane:
+def trimmed(point: OperatingPoint, new_towplane) -> Towplane:
     """A towplane trimmed with its hitch on the point's orbit (as the design trims it)."""
-    tp = Towplane()
+    tp = new_towplane()
     tp.initialize_tow_point_orbit(
         point.radius_m, point.airspeed_m_s / point.radius_m, point.altitude_m, 0.0, point.tow_force(0.0, 1)
     )
@@ -51,8 +51,8 @@ def trimmed(point: OperatingPoint) -> Towplane:
 
 
 @pytest.fixture(scope="module")
-def baseline_model():
-    tp = trimmed(BASELINE)
+def baseline_model(new_towplane):
+    tp = trimmed(BASELINE, new_towplane)
     return tp, tp.linearize()
 
 
@@ -75,7 +75,7 @@ def test_kinematic_entries_match_their_closed_forms(baseline_model):
     assert lin.step_disagreement < 1e-3
 
 
-def test_the_linear_model_predicts_jsbsims_response_to_a_small_perturbation(baseline_model):
+def test_the_linear_model_predicts_jsbsims_response_to_a_small_perturbation(baseline_model, new_towplane):
     """JSBSim flown 0.4 s from the trim plus a small perturbation of one state (both signs: the odd
     part is linear to third order): every state's trajectory within 5 % of its peak of the linear
     prediction exp(A t) dx. (JSBSim's own linearization predicted a 0.079 m climb after a 0.01 rad
@@ -89,7 +89,7 @@ def test_the_linear_model_predicts_jsbsims_response_to_a_small_perturbation(base
         dx[i(name)] = size
         runs = []
         for sign in (1.0, -1.0):
-            tp = trimmed(BASELINE)
+            tp = trimmed(BASELINE, new_towplane)
             fdm = tp.fdm
             x0 = _state(fdm)
             _write_state(fdm, x0 + sign * dx)
@@ -137,7 +137,7 @@ def _design_args(point: OperatingPoint) -> tuple:
 
 
 def assert_continuous(
-    point: OperatingPoint, names: tuple[str, ...], relatives: tuple[float, ...], full: bool
+    point: OperatingPoint, names: tuple[str, ...], relatives: tuple[float, ...], full: bool, new_towplane
 ) -> None:
     """Each input in turn perturbed: the linear model (trim and linearization) moves by at most a
     few times the perturbation, the gains designed on it likewise, and every design is accepted.
@@ -152,7 +152,7 @@ def assert_continuous(
     for name in names:
         for relative in relatives:
             moved_point = _perturbed(point, name, relative)
-            lin = trimmed(moved_point).linearize()
+            lin = trimmed(moved_point, new_towplane).linearize()
             if full:
                 gains, verdict = autopilot_design.design(*_design_args(moved_point), margins=False)
             else:
@@ -168,22 +168,25 @@ def assert_continuous(
             assert change < (1e-3 if abs(relative) < 1e-5 else 0.05), (name, relative, change)
 
 
-def test_the_model_and_the_gains_are_continuous_at_the_baseline(long_run):
+def test_the_model_and_the_gains_are_continuous_at_the_baseline(long_run, new_towplane):
     """+-1e-6 and +-1e-3 relative in each input in turn (COSIM_LONG=1: every input, full designs)."""
     names = INPUTS if long_run else ("radius_m", "airspeed_m_s", "tow_tension_N", "tow_inward_rad")
-    assert_continuous(BASELINE, names, (1e-6, -1e-6, 1e-3, -1e-3), full=long_run)
+    assert_continuous(BASELINE, names, (1e-6, -1e-6, 1e-3, -1e-3), long_run, new_towplane)
 
 
-@pytest.mark.physics
+@pytest.mark.slow
 @pytest.mark.parametrize("airspeed_bank", [autopilot_design.TRANSITION_AIRSPEEDS_BANKS[0],
                                            autopilot_design.TRANSITION_AIRSPEEDS_BANKS[-1]])  # fmt: skip
-def test_the_model_and_the_gains_are_continuous_at_the_transitions_corners(airspeed_bank, long_run):
+def test_the_model_and_the_gains_are_continuous_at_the_transition_corners(
+    airspeed_bank, long_run, new_towplane
+):
     """The slowest and the fastest point of the transitions (their orbit from airspeed and bank)."""
     v, bank_deg = airspeed_bank
     radius = v * v / (9.81 * math.tan(math.radians(bank_deg)))
     point = dataclasses.replace(BASELINE, radius_m=radius, airspeed_m_s=v)
     names = INPUTS if long_run else ("airspeed_m_s", "tow_tension_N")
-    assert_continuous(point, names, (1e-6, -1e-6, 1e-3, -1e-3) if long_run else (1e-6, -1e-3), full=long_run)
+    relatives = (1e-6, -1e-6, 1e-3, -1e-3) if long_run else (1e-6, -1e-3)
+    assert_continuous(point, names, relatives, long_run, new_towplane)
 
 
 def test_the_rounded_baseline_and_the_runs_exact_point_give_the_same_stable_design():
