@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cosim.flight import linearization
 from cosim.flight.design_point import DesignPoint
 from cosim.flight.frames import local_to_body
 from cosim.flight.kinematics import (
@@ -28,26 +29,17 @@ from cosim.physics.atmosphere import GRAVITY_M_S2
 _G = GRAVITY_M_S2
 
 
-#: State order of the design model: aircraft states (lat, lon and heading dropped), then the
-#: guidance states (cross-track error outward [m], course error outward [rad], along-track
+#: State order of the design model: the linear model's aircraft states without the heading, then
+#: the guidance states (cross-track error outward [m], course error outward [rad], along-track
 #: error, positive behind the reference [m]).
-STATE_NAMES = (
-    "airspeed_m_s",
-    "alpha_rad",
-    "pitch_rad",
-    "q_rad_s",
-    "beta_rad",
-    "roll_rad",
-    "p_rad_s",
-    "r_rad_s",
-    "altitude_m",
+STATE_NAMES = tuple(name for name in linearization.STATE_NAMES if name != "heading_rad") + (
     "cross_m",
     "course_rad",
     "along_m",
 )
 
 
-INPUT_NAMES = ("throttle", "aileron", "elevator", "rudder")
+INPUT_NAMES = linearization.INPUT_NAMES
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.physics.atmosphere import WindField
+from cosim.planning.ground_speed import ground_speed
 from cosim.planning.periodic_state import (
     FourierOrbit,
 )
@@ -96,7 +97,7 @@ def airspeed_phase_rate(
     """The phase rate d theta / dt [rad/s] of an orbit flown at constant airspeed in a uniform wind.
 
     With the unit tangent t of the path in the direction of flight, the ground speed s along it
-    solves ``|s t - w| = V``: ``s = w.t + sqrt(V^2 - |w|^2 + (w.t)^2)``, and
+    (:func:`cosim.planning.ground_speed.ground_speed`) gives
     d theta / dt = direction s / |d position / d theta|.
 
     Raises
@@ -108,10 +109,10 @@ def airspeed_phase_rate(
     length = np.linalg.norm(tangent, axis=1)
     wind = np.asarray(wind_m_s, float)[:3]
     along = direction * (tangent @ wind) / length
-    disc = airspeed_m_s**2 - float(wind @ wind) + along * along
-    if np.any(disc <= 0):
+    speed = ground_speed(airspeed_m_s, along, float(wind @ wind))
+    if not np.all(speed - along > 0.0):  # the root is zero or not real (NaN)
         raise ValueError("the wind is faster than the airspeed: the orbit cannot be flown")
-    return direction * (along + np.sqrt(disc)) / length
+    return direction * speed / length
 
 
 def airspeed_held_circle(
