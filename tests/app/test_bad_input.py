@@ -16,20 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sweep_texts import PLAN_SWEEP
 
 from cosim.app import cli
 from cosim.app.output import json_ready, safe_name, to_json
 from cosim.app.progress import Progress
-
-PLAN_SWEEP = """
-name = "hardening"
-scenario = "paper_orbit.toml"
-mode = "plan"
-[fixed]
-"simulation.duration_s" = 32.0
-[grid]
-"path.radius_m" = [9.0, 10.0, 11.0]
-"""
 
 
 def _write(path: Path, text: str | bytes) -> Path:
