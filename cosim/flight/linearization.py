@@ -187,7 +187,6 @@ class _Evaluator:
 
     def __init__(self, aircraft: Any, trimmed: dict[str, float], x0: np.ndarray, u0: np.ndarray) -> None:
         self.aircraft, self.trimmed, self.x0, self.u0 = aircraft, trimmed, x0, u0
-        self.evaluations = 0
 
     def __call__(self, dx: np.ndarray, du: np.ndarray) -> np.ndarray:
         fdm = self.aircraft.fdm
@@ -204,7 +203,6 @@ class _Evaluator:
             fdm[name] = value
         if not fdm.run_ic():
             raise RuntimeError("JSBSim run_ic() failed in the linearization")
-        self.evaluations += 1
         return _state_derivatives(fdm)
 
 
