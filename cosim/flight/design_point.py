@@ -321,17 +321,34 @@ def _static_thrust_map(
 ) -> tuple[tuple[float, float], ...]:  # fmt: skip
     """(throttle, thrust) of steady trims on the design circle with the extra aft pulls of the map.
 
-    The hitch flies north at azimuth 0, so an aft pull is along -north. Sorted by throttle,
-    strictly increasing in both.
+    The hitch flies north at azimuth 0, so an aft pull is along -north. The trims go outward
+    from the pull nearest the cable's own, each started from its neighbour's controls; in each
+    direction the scan ends at the first trim that does not converge or ends with the throttle
+    at a stop (the engine cannot give a larger pull, or a smaller one, there). Sorted by
+    throttle, strictly increasing in both.
     """
-    pairs = []
-    for pull in _THRUST_MAP_PULLS_N:
+
+    def trim_at(pull: float, guess: Controls) -> tuple[Controls, tuple[float, float] | None]:
         result = tp.initialize_orbit(
             radius_m, airspeed_m_s, altitude_m, azimuth_rad, force + np.array([0.0, -pull, 0.0]),
-            initial_controls=controls,
+            initial_controls=guess, fallback_guesses=False,
         )  # fmt: skip
         if result.residual_norm <= _FEEDFORWARD_TRIM_TOLERANCE and 0.0 < result.throttle < 1.0:
-            pairs.append((float(result.throttle), float(tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF)))
+            thrust = float(tp.fdm["propulsion/engine/thrust-lbs"] * N_PER_LBF)
+            return result.controls, (float(result.throttle), thrust)
+        return guess, None
+
+    pulls = sorted(_THRUST_MAP_PULLS_N)
+    centre = min(range(len(pulls)), key=lambda k: abs(pulls[k]))
+    centre_controls, centre_pair = trim_at(pulls[centre], controls)
+    pairs = [centre_pair] if centre_pair else []
+    for branch in (pulls[centre + 1 :], pulls[:centre][::-1]):
+        guess = centre_controls
+        for pull in branch:
+            guess, pair = trim_at(pull, guess)
+            if pair is None:
+                break
+            pairs.append(pair)
     pairs.sort()
     increasing = [pairs[0]] if pairs else []
     for throttle, thrust in pairs[1:]:

@@ -269,19 +269,28 @@ def _dutch_roll(poles: np.ndarray) -> complex:
     return complex(c[np.argmin(np.abs(np.abs(c) - 2.0))])
 
 
+def yaw_closed_loop_matrix(model: ClosedLoopModel, tuning: AutopilotTuning, yaw_rate_s: float) -> np.ndarray:
+    """The state matrix of the orbit mode's closed loop with the yaw damper's gain `yaw_rate_s`."""
+    ct = control_module()
+    g_k = replace(tuning, gains=replace(tuning.gains, yaw_rate_s=float(yaw_rate_s)))
+    return np.asarray(ct.feedback(-closed_loop(model, g_k, "orbit", "yaw"), 1).A)
+
+
 def yaw_damper_gain(model: ClosedLoopModel, tuning: AutopilotTuning, zeta: float) -> float:
     """Smallest yaw-damper gain giving the Dutch roll damping ratio `zeta`.
 
-    A scan of the root locus; the gain of best damping if `zeta` is out of reach.
+    A scan of the root locus; the gain of best damping if `zeta` is out of reach. The damper's
+    gain is a static gain on a measured state (the yaw rate's deviation) with no feed-through
+    to it, so the closed loop's state matrix is affine in it: A(k) = A(0) + k (A(1) - A(0)).
+    Two interconnections give every gain of the scan.
     """
-    ct = control_module()
     # rudder = +k r_dev: L is from the rudder to -(yaw block output); scale a unit-gain loop.
     gains = np.linspace(0.0, 3.0, 301)
+    at_zero = yaw_closed_loop_matrix(model, tuning, 0.0)
+    per_gain = yaw_closed_loop_matrix(model, tuning, 1.0) - at_zero
     best_k, best_z = 0.0, -1.0
     for k in gains:
-        g_k = replace(tuning, gains=replace(tuning.gains, yaw_rate_s=float(k)))
-        cl = ct.feedback(-closed_loop(model, g_k, "orbit", "yaw"), 1)
-        p = _dutch_roll(np.linalg.eigvals(cl.A))
+        p = _dutch_roll(np.linalg.eigvals(at_zero + k * per_gain))
         z = -p.real / abs(p)
         if z >= zeta:
             return float(k)

@@ -152,6 +152,7 @@ def initialize_orbit(
     beta_rad: float = 0.0,
     tolerance: float = 1e-3,
     initial_controls: Controls | None = None,
+    fallback_guesses: bool = True,
 ) -> TrimResult:
     """Place the aircraft on a level circular orbit and trim it there with the tow force applied.
 
@@ -181,6 +182,10 @@ def initialize_orbit(
         Residual norm below which the trim counts as a success.
     initial_controls : Controls, optional
         Starting guess.
+    fallback_guesses : bool
+        If the trim from `initial_controls` does not converge, try again from a few throttle
+        settings (the default). False: `initial_controls` only (a scan whose neighbouring trim
+        is a good guess, and where a failure means the engine is at its end).
 
     Returns
     -------
@@ -235,7 +240,8 @@ def initialize_orbit(
         guesses = []
     # The piston engine's thrust is very non-linear in throttle (fine-pitch stop below
     # about 0.9): try a few throttle settings until one converges.
-    guesses += [np.array([alpha0, bank0, t, elevator0, 0.0, 0.0]) for t in (0.75, 0.9, 0.6, 0.97)]
+    if fallback_guesses or not guesses:
+        guesses += [np.array([alpha0, bank0, t, elevator0, 0.0, 0.0]) for t in (0.75, 0.9, 0.6, 0.97)]
     best = None
     for x0 in guesses:
         x0 = np.clip(x0, lower + 1e-6, upper - 1e-6)

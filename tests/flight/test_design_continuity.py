@@ -169,9 +169,14 @@ def assert_continuous(
 
 
 def test_the_model_and_the_gains_are_continuous_at_the_baseline(long_run, new_towplane):
-    """+-1e-6 and +-1e-3 relative in each input in turn (COSIM_LONG=1: every input, full designs)."""
-    names = INPUTS if long_run else ("radius_m", "airspeed_m_s", "tow_tension_N", "tow_inward_rad")
-    assert_continuous(BASELINE, names, (1e-6, -1e-6, 1e-3, -1e-3), long_run, new_towplane)
+    """+-1e-6 and +-1e-3 relative in each input in turn (COSIM_LONG=1: every input, full designs).
+
+    The short form: the orbit's two inputs (its radius and airspeed) and the tow tension, at
+    +1e-6 and -1e-3 (round-off and a small step; each evaluation is a trim, a linearization and
+    a design)."""
+    names = INPUTS if long_run else ("radius_m", "airspeed_m_s", "tow_tension_N")
+    relatives = (1e-6, -1e-6, 1e-3, -1e-3) if long_run else (1e-6, -1e-3)
+    assert_continuous(BASELINE, names, relatives, long_run, new_towplane)
 
 
 @pytest.mark.slow
@@ -184,17 +189,19 @@ def test_the_model_and_the_gains_are_continuous_at_the_transition_corners(
     v, bank_deg = airspeed_bank
     radius = v * v / (9.81 * math.tan(math.radians(bank_deg)))
     point = dataclasses.replace(BASELINE, radius_m=radius, airspeed_m_s=v)
-    names = INPUTS if long_run else ("airspeed_m_s", "tow_tension_N")
+    names = INPUTS if long_run else ("airspeed_m_s",)
     relatives = (1e-6, -1e-6, 1e-3, -1e-3) if long_run else (1e-6, -1e-3)
     assert_continuous(point, names, relatives, long_run, new_towplane)
 
 
 def test_the_rounded_baseline_and_the_runs_exact_point_give_the_same_stable_design():
-    """The issue's case: 1e-7 apart, once a pole at +2.16 /s and a diverging design."""
-    at_baseline, report = autopilot_design.design()
-    at_run, run_report = autopilot_design.design_at(RUN_POINT)
-    assert report.stable and run_report.stable
-    assert report.open_loop_poles.real.max() < 0.05 and run_report.open_loop_poles.real.max() < 0.05
+    """The issue's case: 1e-7 apart, once a pole at +2.16 /s and a diverging design.
+
+    (The verdicts carry the poles; the margin analysis, a report, is not needed here.)"""
+    at_baseline, verdict = autopilot_design.design(margins=False)
+    at_run, run_verdict = autopilot_design.design(*_design_args(RUN_POINT), margins=False)
+    assert verdict.stable and run_verdict.stable
+    assert verdict.open_loop_max_real_s < 0.05 and run_verdict.open_loop_max_real_s < 0.05
     a = np.array(autopilot_design.astuple_gains(at_baseline))
     b = np.array(autopilot_design.astuple_gains(at_run))
     np.testing.assert_allclose(b, a, rtol=1e-3, atol=1e-9)
