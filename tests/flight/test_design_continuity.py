@@ -205,3 +205,22 @@ def test_the_rounded_baseline_and_the_runs_exact_point_give_the_same_stable_desi
     a = np.array(autopilot_design.astuple_gains(at_baseline))
     b = np.array(autopilot_design.astuple_gains(at_run))
     np.testing.assert_allclose(b, a, rtol=1e-3, atol=1e-9)
+
+
+def test_the_yaw_dampers_scan_is_exact_because_the_closed_loop_is_affine_in_its_gain(baseline_model):
+    """The scan of :func:`cosim.flight.loop_algebra.yaw_damper_gain` takes A(k) = A(0) + k (A(1) - A(0))
+    from two interconnections; python-control's own interconnection at other gains agrees."""
+    from cosim.flight.design_plant import design_plant, signal_rows
+    from cosim.flight.loop_algebra import ClosedLoopModel, yaw_closed_loop_matrix
+    from cosim.flight.loop_shaping import DesignTargets, design_gains
+
+    _, lin = baseline_model
+    plant = design_plant(lin, None)
+    model = ClosedLoopModel(plant, signal_rows(plant), 1.0 / 120.0, DesignTargets().delay_frames)
+    tuning = design_gains(lin)
+    at_zero = yaw_closed_loop_matrix(model, tuning, 0.0)
+    per_gain = yaw_closed_loop_matrix(model, tuning, 1.0) - at_zero
+    assert np.abs(per_gain).max() > 1e-3  # the gain does move the loop
+    for k in (0.37, 2.2):
+        direct = yaw_closed_loop_matrix(model, tuning, k)
+        np.testing.assert_allclose(at_zero + k * per_gain, direct, rtol=0, atol=1e-9 * np.abs(direct).max())
