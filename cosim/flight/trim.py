@@ -371,7 +371,7 @@ def initialize_tow_point_orbit(
     tolerance_m : float
         Stop when the hitch is this close to the requested point.
     max_iterations : int
-        Trims at most.
+        Trims at most; the first trim that does not succeed ends the iteration (its result says so).
     beta_rad : float
         Side-slip held in the trim.
     prime_frames : int
@@ -414,8 +414,8 @@ def initialize_tow_point_orbit(
         cg, _ = aircraft.cg_state()
         hitch, hitch_v = aircraft.hitch_state()
         error = float(np.linalg.norm(hitch - target))
-        if error < tolerance_m or iteration == max_iterations:
-            break
+        if error < tolerance_m or iteration == max_iterations or not trim.success:
+            break  # (a CG that cannot be trimmed gives no offset to iterate on)
         # The hitch's offset from the CG in the CG's radial, tangential (direction of flight) and
         # vertical axes; put the CG where that offset lands on the target.
         d = hitch - cg
