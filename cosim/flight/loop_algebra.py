@@ -229,13 +229,53 @@ def closed_loop(
     The open loop's input is "open_in" (where its signal would enter), its first output the
     controller's signal for that loop, then `extra_out`.
     """
-    ct = control_module()
     rename = {LOOPS[open_loop]: "open_in"} if open_loop else {}
     blocks = plant_blocks(model, rename)
     blocks += controller_blocks(model, tuning, mode, rename)
     inplist = ["open_in"] if open_loop else []
     outlist = ([LOOPS[open_loop]] if open_loop else []) + list(extra_out)
-    return ct.interconnect(blocks, inplist=inplist, outlist=outlist, check_unused=False)
+    return connect_by_name(blocks, inplist, outlist)
+
+
+def connect_by_name(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str]):
+    """The linear interconnection of state-space `blocks`, each input fed by the output of its name.
+
+    What ``control.interconnect`` does for linear blocks connected by signal name, by matrix
+    algebra (python-control builds it through its nonlinear systems and linearizes them: about
+    0.2 s per call, against milliseconds here). A block input named like an external input of
+    `inputs` is fed by it; one named like no output and no external input is left at zero. With
+    every block's matrices stacked block-diagonally (states in the order of the blocks, as
+    python-control orders them) and the block inputs u = M y + N r of the block outputs
+    y = C x + D u and the external inputs r, u = (I - M D)^-1 (M C x + N r).
+
+    Returns
+    -------
+    control.StateSpace
+        From `inputs` to `outputs` (a list of block output names).
+    """
+    from scipy.linalg import block_diag
+
+    ct = control_module()
+    A = block_diag(*[np.asarray(b.A, dtype=float).reshape(b.nstates, b.nstates) for b in blocks])
+    B = block_diag(*[np.asarray(b.B, dtype=float).reshape(b.nstates, b.ninputs) for b in blocks])
+    C = block_diag(*[np.asarray(b.C, dtype=float).reshape(b.noutputs, b.nstates) for b in blocks])
+    D = block_diag(*[np.asarray(b.D, dtype=float).reshape(b.noutputs, b.ninputs) for b in blocks])
+    in_names = [name for b in blocks for name in b.input_labels]
+    out_names = [name for b in blocks for name in b.output_labels]
+    source = {name: k for k, name in enumerate(out_names)}
+    if len(source) != len(out_names):
+        raise ValueError("two blocks have an output of the same name")
+    M = np.zeros((len(in_names), len(out_names)))
+    N = np.zeros((len(in_names), len(inputs)))
+    for i, name in enumerate(in_names):
+        if name in source:
+            M[i, source[name]] = 1.0
+        elif name in inputs:
+            N[i, list(inputs).index(name)] = 1.0
+    K = np.linalg.solve(np.eye(len(in_names)) - M @ D, np.hstack([M @ C, N]))
+    KC, KN = K[:, : A.shape[0]], K[:, A.shape[0] :]
+    rows = [source[name] for name in outputs]
+    return ct.ss(A + B @ KC, B @ KN, (C + D @ KC)[rows], (D @ KN)[rows])
 
 
 def pi_gain(G: complex, w: float, wi: float) -> float:

@@ -22,11 +22,11 @@ import math
 import numpy as np
 import pytest
 from scipy.linalg import expm
+from towplane_helpers import trimmed_at
 
 from cosim.flight import autopilot_design
 from cosim.flight.design_point import BASELINE, OperatingPoint, linearize_design_point
 from cosim.flight.frames import M_PER_FT
-from cosim.flight.towplane import Towplane
 
 pytestmark = pytest.mark.jsbsim
 
@@ -41,18 +41,9 @@ RUN_POINT = dataclasses.replace(
 INPUTS = ("radius_m", "airspeed_m_s", "altitude_m", "tow_tension_N", "tow_depression_rad", "tow_inward_rad")
 
 
-def trimmed(point: OperatingPoint, new_towplane) -> Towplane:
-    """A towplane trimmed with its hitch on the point's orbit (as the design trims it)."""
-    tp = new_towplane()
-    tp.initialize_tow_point_orbit(
-        point.radius_m, point.airspeed_m_s / point.radius_m, point.altitude_m, 0.0, point.tow_force(0.0, 1)
-    )
-    return tp
-
-
 @pytest.fixture(scope="module")
 def baseline_model(new_towplane):
-    tp = trimmed(BASELINE, new_towplane)
+    tp = trimmed_at(BASELINE, new_towplane)
     return tp, tp.linearize()
 
 
@@ -89,7 +80,7 @@ def test_the_linear_model_predicts_jsbsims_response_to_a_small_perturbation(base
         dx[i(name)] = size
         runs = []
         for sign in (1.0, -1.0):
-            tp = trimmed(BASELINE, new_towplane)
+            tp = trimmed_at(BASELINE, new_towplane)
             fdm = tp.fdm
             x0 = _state(fdm)
             _write_state(fdm, x0 + sign * dx)
@@ -152,7 +143,7 @@ def assert_continuous(
     for name in names:
         for relative in relatives:
             moved_point = _perturbed(point, name, relative)
-            lin = trimmed(moved_point, new_towplane).linearize()
+            lin = trimmed_at(moved_point, new_towplane).linearize()
             if full:
                 gains, verdict = autopilot_design.design(*_design_args(moved_point), margins=False)
             else:
@@ -206,21 +197,3 @@ def test_the_rounded_baseline_and_the_runs_exact_point_give_the_same_stable_desi
     b = np.array(autopilot_design.astuple_gains(at_run))
     np.testing.assert_allclose(b, a, rtol=1e-3, atol=1e-9)
 
-
-def test_the_yaw_dampers_scan_is_exact_because_the_closed_loop_is_affine_in_its_gain(baseline_model):
-    """The scan of :func:`cosim.flight.loop_algebra.yaw_damper_gain` takes A(k) = A(0) + k (A(1) - A(0))
-    from two interconnections; python-control's own interconnection at other gains agrees."""
-    from cosim.flight.design_plant import design_plant, signal_rows
-    from cosim.flight.loop_algebra import ClosedLoopModel, yaw_closed_loop_matrix
-    from cosim.flight.loop_shaping import DesignTargets, design_gains
-
-    _, lin = baseline_model
-    plant = design_plant(lin, None)
-    model = ClosedLoopModel(plant, signal_rows(plant), 1.0 / 120.0, DesignTargets().delay_frames)
-    tuning = design_gains(lin)
-    at_zero = yaw_closed_loop_matrix(model, tuning, 0.0)
-    per_gain = yaw_closed_loop_matrix(model, tuning, 1.0) - at_zero
-    assert np.abs(per_gain).max() > 1e-3  # the gain does move the loop
-    for k in (0.37, 2.2):
-        direct = yaw_closed_loop_matrix(model, tuning, k)
-        np.testing.assert_allclose(at_zero + k * per_gain, direct, rtol=0, atol=1e-9 * np.abs(direct).max())

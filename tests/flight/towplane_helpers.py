@@ -41,3 +41,15 @@ def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
     b = (xy**2).sum(axis=1)
     cx, cy, c = np.linalg.lstsq(A, b, rcond=None)[0]
     return np.array([cx, cy]), math.sqrt(c + cx**2 + cy**2)
+
+
+def trimmed_at(point, new_towplane):
+    """A towplane trimmed with its hitch on an operating point's orbit, as the autopilot design trims it.
+
+    `point` is a :class:`cosim.flight.design_point.OperatingPoint`; `new_towplane` the fixture.
+    """
+    tp = new_towplane()
+    tp.initialize_tow_point_orbit(
+        point.radius_m, point.airspeed_m_s / point.radius_m, point.altitude_m, 0.0, point.tow_force(0.0, 1)
+    )
+    return tp
