@@ -49,6 +49,7 @@ from cosim.coupling.run_plan import RunPlan
 from cosim.coupling.runlog import RunLog, write_table
 from cosim.coupling.status import RunStatus
 from cosim.errors import EXIT_INTERRUPTED, refuse_or_warn
+from cosim.physics.storage import check_cache_directory
 from cosim.planning.limits import LimitsReport
 from cosim.planning.planned_path import PlannedPath
 
@@ -184,6 +185,7 @@ def run_job(
     host = host or scenario.simulation.host
     host_name = "jsbsim" if host == "auto" else host
     check_resources(scenario, "run")
+    check_cache_directory()  # the autopilot design and the wind orbits are kept there
     default = Path("runs") / safe_name(scenario.name)
     directory = prepare_output(Path(output) if output is not None else default)
     head: dict[str, object] = {"scenario": scenario.name, "source": scenario.source, "host": host_name}

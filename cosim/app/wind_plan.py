@@ -24,6 +24,7 @@ from cosim.coupling.plan_kinds import wind_orbit as wind_orbit_kind
 from cosim.coupling.runlog import write_table
 from cosim.errors import refuse_or_warn
 from cosim.physics.equilibrium import RelativeEquilibrium
+from cosim.physics.storage import check_cache_directory
 from cosim.planning import engine_limits as _engine
 from cosim.planning.commands import command_table
 from cosim.planning.limits import Limits, check_limits
@@ -68,6 +69,7 @@ def wind_orbit_plan_job(scenario: Scenario, *, output: Path | None = None, stric
     point-mass flight state), ``drogue_path.csv`` (the drogue in the periodic state),
     ``plan.json`` and ``wind_orbit.png``.
     """
+    check_cache_directory()  # before minutes of optimisation whose result it keeps
     directory = prepare_output(
         Path(output) if output is not None else Path("runs") / safe_name(scenario.name) / "plan"
     )

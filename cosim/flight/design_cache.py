@@ -22,9 +22,7 @@ designs afresh and replaces the entry. The margin analysis is not part of it: it
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
-import importlib.metadata
 import inspect
 import json
 import math
@@ -42,7 +40,12 @@ from cosim.flight import autopilot_design
 from cosim.flight.design_verdict import DesignRejectedError, DesignVerdict
 from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 from cosim.flight.towplane import default_aircraft_dir
-from cosim.physics.storage import CACHE_DIRECTORY_ENV, cache_directory  # noqa: F401  (the one folder rule)
+from cosim.physics.storage import (  # noqa: F401  (the one folder rule)
+    CACHE_DIRECTORY_ENV,
+    cache_directory,
+    package_versions,
+    source_digest,
+)
 
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
@@ -52,7 +55,6 @@ FORMAT_VERSION = 5
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
-_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 _SOURCE_GLOBS = ("flight/*.py", "physics/atmosphere.py")
 
 
@@ -79,7 +81,7 @@ def design_key(arguments: dict[str, Any]) -> str:
         "arguments": {name: _plain(value) for name, value in sorted(arguments.items())},
         "aircraft": _tree_digest(aircraft),
         "code": _code_digest(),
-        "versions": {name: _version(name) for name in _PACKAGES},
+        "versions": _versions(),
     }
     text = json.dumps(identity, sort_keys=True, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -245,21 +247,14 @@ def _tree_digest(directory: Path) -> str:
     return digest.hexdigest()
 
 
-@functools.lru_cache(maxsize=1)
 def _code_digest() -> str:
-    """Digest of the source files the gains depend on (once per process: its code does not change)."""
-    digest = hashlib.sha256()
-    for pattern in _SOURCE_GLOBS:
-        for path in sorted(_PACKAGE_ROOT.glob(pattern)):
-            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
+    """Digest of the source files the gains depend on (:func:`cosim.physics.storage.source_digest`)."""
+    return source_digest(_SOURCE_GLOBS)
 
 
-def _version(package: str) -> str:
-    try:
-        return importlib.metadata.version(package)
-    except importlib.metadata.PackageNotFoundError:
-        return "absent"
+def _versions() -> dict[str, str]:
+    """The versions of the packages the gains depend on (:func:`cosim.physics.storage.package_versions`)."""
+    return package_versions(_PACKAGES)
 
 
 def _note(message: str) -> None:

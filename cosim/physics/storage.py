@@ -4,20 +4,37 @@
   orbits): ``$COSIM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/cosim``, else ``~/.cache/cosim``
   (:func:`cache_directory`); each cache keeps its files in its own sub-folder.
 - Strict JSON (RFC 8259): a number that is missing, NaN or infinite is written as ``null``
-  (:func:`json_ready`), so every file parses with any JSON reader.
+  (:func:`json_ready`), so every file parses with any JSON reader; written atomically
+  (:func:`write_text_atomically`: a unique temporary file renamed into place).
+- What a cache entry depends on besides its inputs: the digest of the source files that compute
+  it (:func:`source_digest`) and the versions of the packages it runs on (:func:`package_versions`),
+  one rule for every cache.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import importlib.metadata
 import json
 import math
 import os
+import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["CACHE_DIRECTORY_ENV", "cache_directory", "json_ready", "to_json", "write_json"]
+from cosim.errors import InputError
+
+__all__ = [
+    "CACHE_DIRECTORY_ENV", "cache_directory", "check_cache_directory", "json_ready", "package_versions",
+    "source_digest", "to_json", "write_json", "write_text_atomically",
+]  # fmt: skip
+
+#: The package's root folder (source paths in :func:`source_digest` are relative to it).
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 
 #: Environment variable naming the cache directory.
 CACHE_DIRECTORY_ENV = "COSIM_CACHE_DIR"
@@ -30,6 +47,59 @@ def cache_directory() -> Path:
         return Path(explicit).expanduser()
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "cosim"
+
+
+def check_cache_directory() -> Path:
+    """The cache directory, checked to be a usable folder before any work (created if absent).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    cosim.errors.InputError
+        One line naming :data:`CACHE_DIRECTORY_ENV` and the folder: a file, a folder that cannot be
+        created or one that cannot be written.
+    """
+    folder = cache_directory()
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"{CACHE_DIRECTORY_ENV} {folder}: the cache folder exists and is not a directory")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".cosim-probe-"):
+            pass
+    except OSError as exc:
+        raise InputError(
+            f"{CACHE_DIRECTORY_ENV} {folder}: cannot write the cache folder: {exc.strerror or exc}"
+        ) from None
+    return folder
+
+
+@functools.cache
+def source_digest(patterns: tuple[str, ...]) -> str:
+    """SHA-256 of the package's source files matching `patterns` (globs relative to the package root).
+
+    Computed once per process and pattern set (the code does not change while it runs); a cache
+    keyed on it is invalidated by any edit of the code that computes its entries.
+    """
+    digest = hashlib.sha256()
+    for pattern in patterns:
+        for path in sorted(PACKAGE_ROOT.glob(pattern)):
+            relative = path.relative_to(PACKAGE_ROOT).as_posix()
+            digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def package_versions(names: Iterable[str]) -> dict[str, str]:
+    """The installed version of each package (``"absent"`` when not installed)."""
+    versions = {}
+    for name in names:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = "absent"
+    return versions
 
 
 def json_ready(value: Any) -> Any:
@@ -75,9 +145,24 @@ def write_json(path: Path, payload: dict[str, Any]) -> None:
     The file is written next to its final name and moved into place, so that a reader (or a run
     that is killed meanwhile) never sees half a file.
     """
+    write_text_atomically(Path(path), to_json(payload) + "\n")
+
+
+def write_text_atomically(path: Path, text: str) -> None:
+    """Write `text` to a unique temporary file next to `path` and rename it into place.
+
+    Two writers never share the temporary file, and a writer that is killed leaves at most a
+    hidden ``.*.tmp`` file, never half of `path`. A symbolic link at `path` is replaced by the
+    file, not followed.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = to_json(payload) + "\n"
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    handle = tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp",
+                                         delete=False)  # fmt: skip
+    try:
+        with handle:
+            handle.write(text)
+        os.replace(handle.name, path)
+    except BaseException:
+        Path(handle.name).unlink(missing_ok=True)
+        raise

@@ -2,18 +2,18 @@
 
 The optimiser (:func:`cosim.planning.wind_orbit.optimise_wind_orbit`) starts from the ground-timed
 nominal orbit (:func:`nominal_start`) and takes minutes, so its result is cached on disk, keyed
-by everything it depends on (the cable, drogue, air, wind, limits and the command's optimiser
-keys): file ``wind_orbits/<key>.json`` in :func:`cosim.physics.storage.cache_directory`. ``cosim plan``
-fills the cache and ``cosim run`` reuses it. :func:`wind_orbit_plan` makes the
-:class:`~cosim.planning.periodic_plan.PeriodicPlan` flown: the optimised orbit from the start,
-or switched on at ``start_s`` after the plain ground-timed orbit of the same period.
+by everything it depends on (the cable, drogue, air, wind, limits, the command's optimiser keys,
+the code and the package versions; :mod:`cosim.planning.wind_orbit_cache`, which checks every
+entry before it is used). ``cosim plan`` fills the cache and ``cosim run`` reuses it.
+:func:`wind_orbit_plan` makes the :class:`~cosim.planning.periodic_plan.PeriodicPlan` flown: the
+optimised orbit from the start, or switched on at ``start_s`` after the plain ground-timed orbit of
+the same period.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -22,7 +22,6 @@ import numpy as np
 
 from cosim.physics.cable import CableModel
 from cosim.physics.equilibrium import RelativeEquilibrium
-from cosim.physics.storage import cache_directory, json_ready, write_json
 from cosim.planning import paths
 from cosim.planning.commands import BLEND_NAMES, WindOrbitCommand, command_table
 from cosim.planning.limits import Limits
@@ -36,18 +35,17 @@ from cosim.planning.wind_orbit import (
     ground_timed_circle,
     optimise_wind_orbit,
 )
+from cosim.planning.wind_orbit_cache import CACHE_VERSION, cache_key, entry_path, read_entry, write_entry
 
 __all__ = [
     "CACHE_VERSION",
     "NominalOrbit",
     "cache_file",
+    "cache_inputs",
     "nominal_start",
     "optimised_orbit",
     "wind_orbit_plan",
 ]
-
-#: Bump when the optimiser changes what it returns for the same inputs (invalidates the cache).
-CACHE_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -87,20 +85,23 @@ class NominalOrbit:
         )  # fmt: skip
 
 
-def cache_file(nominal: NominalOrbit, command: WindOrbitCommand, limits: Limits, start: FourierOrbit) -> Path:
-    """The cache file of the optimised orbit for these inputs."""
+def cache_inputs(
+    nominal: NominalOrbit, command: WindOrbitCommand, limits: Limits, start: FourierOrbit
+) -> dict[str, object]:
+    """The inputs an optimum depends on, as plain data (part of its cache key)."""
     table = {k: v for k, v in command_table(command).items() if k not in ("start_s", "duration_s", "blend")}
-    key_data = {
-        "version": CACHE_VERSION,
+    return {
         **dict(nominal.fingerprint),
         "limits": {k: v for k, v in limits.__dict__.items() if k not in ("available_thrust", "min_thrust")},
         "thrust": [repr(limits.available_thrust), repr(limits.min_thrust)],
         "path": table,
         "start": np.round(start.coefficients_m, 9).tolist(),
     }
-    text = json.dumps(json_ready(key_data), sort_keys=True)
-    key = hashlib.sha256(text.encode()).hexdigest()[:20]
-    return cache_directory() / "wind_orbits" / f"{key}.json"
+
+
+def cache_file(nominal: NominalOrbit, command: WindOrbitCommand, limits: Limits, start: FourierOrbit) -> Path:
+    """The cache file of the optimised orbit for these inputs."""
+    return entry_path(cache_key(cache_inputs(nominal, command, limits, start)))
 
 
 def nominal_start(
@@ -151,11 +152,14 @@ def optimised_orbit(
     start, start_state, equilibrium = nominal_start(nominal, command, warn=log)
     model = nominal.make_model()
     options = {"objective": command.objective, "steps_per_period": command.samples_per_period}
-    file = cache_file(nominal, command, limits, start)
-    if use_cache and file.exists():
-        cached = json.loads(file.read_text())
+    key = cache_key(cache_inputs(nominal, command, limits, start))
+    file = entry_path(key)
+    cached = None
+    if use_cache:
+        cached = read_entry(file, key, links=model.links, harmonics=command.harmonics, report=log or _stderr)
+    if cached is not None:
         orbit = FourierOrbit.from_dict(cached["orbit"])
-        initial = (np.asarray(cached["positions_m"]), np.asarray(cached["velocities_m_s"]))
+        initial = (cached["positions_m"], cached["velocities_m_s"])
         names = ("success", "message", "iterations", "jacobians", "forward_runs", "wall_time_s", "history")
         facts = {k: cached[k] for k in names}
         say(f"wind orbit: optimised path read from the cache {file}")
@@ -183,8 +187,13 @@ def optimised_orbit(
         "wall_time_s": result.wall_time_s,
         "history": result.history,
     }
-    write_json(file, cached)
+    write_entry(file, key, cached, log or _stderr)
     return result, equilibrium
+
+
+def _stderr(line: str) -> None:
+    sys.stderr.write(line + "\n")
+    sys.stderr.flush()
 
 
 def wind_orbit_plan(

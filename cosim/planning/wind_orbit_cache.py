@@ -1,0 +1,174 @@
+"""The disk cache of optimised wind orbits: its key, its entries checked before use, atomic writes.
+
+An entry is ``wind_orbits/<key>.json`` in :func:`cosim.physics.storage.cache_directory`, keyed
+(:func:`cache_key`) by everything the optimum depends on:
+
+- the inputs: the cable, drogue and air (the nominal orbit's fingerprint), the limits, the
+  command's optimiser keys and the starting orbit;
+- the source of the code that computes it (every module of :mod:`cosim.planning` and
+  :mod:`cosim.physics`, :func:`cosim.physics.storage.source_digest`) and the versions of numpy,
+  scipy and numba, so that an edit of the optimiser or of the limits never reuses an old optimum;
+- :data:`CACHE_VERSION`, the layout of an entry.
+
+An entry is read back only when it is whole (:func:`read_entry`): an object of this layout,
+claiming the key it is stored under, every number finite and of its type, the cable state of
+the cable's shape. Anything else is reported in one line, removed and computed again. Entries
+are written to a temporary file and renamed into place (:func:`write_entry`), so that an
+interrupted job leaves no half entry.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.physics.storage import (
+    cache_directory,
+    json_ready,
+    package_versions,
+    source_digest,
+    to_json,
+    write_text_atomically,
+)
+
+__all__ = ["CACHE_VERSION", "SOURCE_GLOBS", "cache_key", "entry_path", "read_entry", "write_entry"]
+
+#: The layout of an entry (4: the key stored in the entry, the code digest in the key).
+CACHE_VERSION = 4
+#: Source files whose content enters the key (globs relative to the package root).
+SOURCE_GLOBS = ("physics/**/*.py", "planning/**/*.py")
+#: Packages whose versions enter the key.
+PACKAGES = ("numpy", "scipy", "numba")
+#: The optimiser's counters kept with an entry, and the test each must pass.
+_FACTS: dict[str, Callable[[Any], bool]] = {
+    "success": lambda v: isinstance(v, bool),
+    "message": lambda v: isinstance(v, str),
+    "iterations": lambda v: _is_count(v),
+    "jacobians": lambda v: _is_count(v),
+    "forward_runs": lambda v: _is_count(v),
+    "wall_time_s": lambda v: _is_number(v) and v >= 0.0,
+    "history": lambda v: isinstance(v, list) and all(isinstance(row, dict) for row in v),
+}
+
+
+def cache_key(inputs: Mapping[str, Any]) -> str:
+    """The key (hex SHA-256) of an optimum of these `inputs` (plain data), with the code and versions."""
+    identity = {
+        "format": CACHE_VERSION,
+        "inputs": json_ready(dict(inputs)),
+        "code": source_digest(SOURCE_GLOBS),
+        "versions": package_versions(PACKAGES),
+    }
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
+
+
+def entry_path(key: str) -> Path:
+    """Where the entry of `key` is (or would be) stored."""
+    return cache_directory() / "wind_orbits" / f"{key[:20]}.json"
+
+
+def read_entry(
+    path: Path, key: str, *, links: int, harmonics: int, report: Callable[[str], None]
+) -> dict[str, Any] | None:
+    """The entry stored at `path` when it is whole and claims `key`; None when absent or not valid.
+
+    Parameters
+    ----------
+    path : Path
+    key : str
+        The key the entry must claim (:func:`cache_key`).
+    links : int
+        The cable's links: the stored cable state is (links, 3) positions and velocities.
+    harmonics : int
+        The orbit's harmonics: its coefficients are (2 harmonics + 1, 3).
+    report : callable
+        Told, in one line, why an entry is not used; the entry is then removed.
+
+    Returns
+    -------
+    dict or None
+        ``orbit`` (a :meth:`FourierOrbit.to_dict` form), ``positions_m`` and ``velocities_m_s``
+        (arrays) and the optimiser's counters.
+    """
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError) as exc:
+        return _discard(path, f"cannot be read ({exc})", report)
+    try:
+        return _checked(json.loads(text), key, links, harmonics)
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:
+        return _discard(path, " ".join(str(exc).split()) or type(exc).__name__, report)
+
+
+def write_entry(path: Path, key: str, entry: Mapping[str, Any], report: Callable[[str], None]) -> bool:
+    """Store `entry` under `key` at `path` atomically; a cache that cannot be written is reported."""
+    try:
+        write_text_atomically(path, to_json({"format": CACHE_VERSION, "key": key, **entry}) + "\n")
+        return True
+    except OSError as exc:
+        report(f"wind orbit: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached")
+        return False
+
+
+# ------------------------------------------------------------------------------------ internals
+def _checked(data: Any, key: str, links: int, harmonics: int) -> dict[str, Any]:
+    if not isinstance(data, dict):
+        raise ValueError(f"not a JSON object but {type(data).__name__}")
+    if data.get("format") != CACHE_VERSION:
+        raise ValueError(f"format {data.get('format')!r}, not {CACHE_VERSION}")
+    if data.get("key") != key:
+        raise ValueError("it claims another key than the one it is stored under")
+    orbit = data["orbit"]
+    if not isinstance(orbit, dict):
+        raise ValueError("orbit is not an object")
+    for name in ("t0_s", "period_s"):
+        if not _is_number(orbit.get(name)):
+            raise ValueError(f"orbit.{name} is {orbit.get(name)!r}, not a finite number")
+    if not orbit["period_s"] > 0.0:
+        raise ValueError(f"orbit.period_s is {orbit['period_s']!r}, not positive")
+    if orbit.get("harmonics") != harmonics or not _is_count(orbit.get("harmonics")):
+        raise ValueError(f"orbit.harmonics is {orbit.get('harmonics')!r}, not {harmonics}")
+    entry = {"orbit": {**orbit, "coefficients_m": _array(orbit, "coefficients_m", (2 * harmonics + 1, 3))}}
+    for name in ("positions_m", "velocities_m_s"):
+        entry[name] = _array(data, name, (links, 3))
+    for name, test in _FACTS.items():
+        if not test(data[name]):
+            raise ValueError(f"{name} is {data[name]!r}, not of its type")
+        entry[name] = data[name]
+    return entry
+
+
+def _array(data: Mapping[str, Any], name: str, shape: tuple[int, int]) -> np.ndarray:
+    """`data[name]` as a float array of `shape`, every element a finite JSON number."""
+    rows = data[name]
+    if not (isinstance(rows, list) and len(rows) == shape[0]
+            and all(isinstance(r, list) and len(r) == shape[1] for r in rows)):  # fmt: skip
+        raise ValueError(f"{name} is not a {shape[0]} x {shape[1]} table")
+    if not all(_is_number(v) for r in rows for v in r):
+        raise ValueError(f"{name} holds a value that is not a finite number")
+    return np.asarray(rows, dtype=float)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _discard(path: Path, why: str, report: Callable[[str], None]) -> None:
+    report(f"wind orbit: cached entry {path.name} is not valid ({why}); removed, optimising again")
+    try:
+        path.unlink()
+    except OSError:
+        pass
+    return None
