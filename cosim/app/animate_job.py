@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.app.output import JobResult
+from cosim.app.output import JobResult, prepare_output
 from cosim.app.plots import animation_writer, draw_cable_animation
-from cosim.coupling.runlog import read_table
+from cosim.coupling.tables import read_checked_table
 from cosim.errors import InputError
 
 #: Output formats and the matplotlib writer each uses.
@@ -60,18 +60,18 @@ def read_run(directory: Path) -> RunTracks:
     path = directory / "cable_shapes.csv"
     if not path.is_file():
         raise InputError(f"animate: no cable_shapes.csv in {directory} (a folder written by `cosim run`)")
-    data = read_table(path)
-    if not all(k in data for k in ("t_s", "node", "x_m", "y_m", "z_m")) or len(data["t_s"]) == 0:
-        raise InputError(f"animate: {path} has no cable shapes (columns t_s, node, x_m, y_m, z_m)")
+    data = read_checked_table(path, required=("t_s", "node", "x_m", "y_m", "z_m"), label="animate")
     nodes = int(np.max(data["node"])) + 1
     count = len(data["t_s"]) // nodes
-    if count * nodes != len(data["t_s"]):
+    if count * nodes != len(data["t_s"]) or not np.array_equal(data["node"][:nodes], np.arange(nodes)):
         raise InputError(f"animate: {path} does not hold whole shapes of {nodes} nodes")
     xyz = np.column_stack([data["x_m"], data["y_m"], data["z_m"]]).reshape(count, nodes, 3)
     times = data["t_s"].reshape(count, nodes)[:, 0]
     series = directory / "timeseries.csv"
     if series.is_file():
-        ts = read_table(series)
+        columns = [f"{p}_{a}_m" for p in ("hitch", "drogue") for a in "xyz"]
+        used = ("t_s", *columns)
+        ts = read_checked_table(series, required=used, increasing="t_s", finite=used, label="animate")
         track_t = ts["t_s"]
         tow = np.column_stack([ts["hitch_x_m"], ts["hitch_y_m"], ts["hitch_z_m"]])
         drogue = np.column_stack([ts["drogue_x_m"], ts["drogue_y_m"], ts["drogue_z_m"]])
@@ -82,7 +82,7 @@ def read_run(directory: Path) -> RunTracks:
         file = directory / name
         if not file.is_file():
             return None
-        table = read_table(file)
+        table = read_checked_table(file, required=("x_m", "y_m", "z_m"), label="animate")
         return np.column_stack([table["x_m"], table["y_m"], table["z_m"]])
 
     return RunTracks(
@@ -124,6 +124,9 @@ def animate_job(
         raise InputError("animate: --fps must be positive and --every at least 1")
     run = read_run(directory)
     target = Path(output) if output is not None else Path(directory) / f"cable.{fmt}"
+    if target.is_dir():
+        raise InputError(f"animate: -o {target}: is a directory, not a file")
+    prepare_output(target.parent)  # a file that cannot be written is found before rendering
     writer = animation_writer(fmt, fps)
     frames = draw_cable_animation(run, target, writer, every=every, dpi=dpi, title=Path(directory).name)
     payload = {"output": str(target), "format": fmt, "frames": frames, "fps": fps}

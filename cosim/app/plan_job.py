@@ -31,6 +31,7 @@ from cosim.app.scenario import Scenario
 from cosim.app.wind_plan import perfect_circle_plan_job, wind_orbit_plan_job
 from cosim.coupling.plan_kinds import kind_module, plan_method
 from cosim.coupling.plan_kinds.transition import plan_of
+from cosim.coupling.plan_record import setup_record
 from cosim.coupling.runlog import write_table
 from cosim.errors import InputError, refuse_or_warn
 from cosim.planning import paths
@@ -117,6 +118,7 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "limits": lim["checks"],
         "inverse": traj.to_dict(),
         "replay": plan.replay.to_dict(),
+        "setup": setup_record(scenario.setup),
         "bank_model": "point-mass coordinated flight (cosim.planning.limits): "
         "lift = m a - m g - thrust - F_tow, thrust along the air velocity, "
         "bank = roll of the lift about the air velocity",

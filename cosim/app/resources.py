@@ -24,7 +24,7 @@ from cosim.coupling.plan_kinds import flies_flatness_plan
 from cosim.errors import InputError
 from cosim.physics.cable.stepping import link_cutoff_rad_s, substeps
 from cosim.planning.flatness import PADDING_S
-from cosim.planning.plan import MAX_REPLAY_LINK_STEPS
+from cosim.planning.plan import MAX_PLAN_SAMPLES, MAX_REPLAY_LINK_STEPS
 
 #: Arrays of (padded samples, n + 1, 3) float64 that a plan holds at its peak (module docstring).
 PLAN_ARRAYS = 12
@@ -35,8 +35,6 @@ SHAPE_OVERHEAD_BYTES = 200
 MAX_HOST_STEPS = 1_000_000_000
 #: Fraction of the machine's physical memory that one job may ask for.
 MEMORY_FRACTION = 0.5
-#: Most samples of a plan (padding included): the inverse then takes some 20 s and its replay minutes.
-MAX_PLAN_SAMPLES = 1_000_000
 #: Most RK4 steps times links of a run's cable: about 0.6 us each (12 us per step at 20 links,
 #: README), so some fifty minutes.
 MAX_RUN_LINK_STEPS = 5.0e9

@@ -15,11 +15,13 @@ from typing import TYPE_CHECKING
 
 from cosim.coupling.hosts import TrajectoryHost
 from cosim.coupling.metrics import PathTracking, path_tracking
+from cosim.coupling.plan_record import check_setup_record
 from cosim.coupling.run_plan import StartState, turn_from_curvature
-from cosim.coupling.runlog import RunLog, read_table
+from cosim.coupling.runlog import RunLog
+from cosim.coupling.tables import is_finite_number, read_checked_table
 from cosim.errors import InputError, refuse_or_warn
 from cosim.planning.flatness import HermiteTrajectory
-from cosim.planning.plan import Plan
+from cosim.planning.plan import MAX_PLAN_SAMPLES, Plan
 from cosim.planning.planned_path import PlannedPath
 
 if TYPE_CHECKING:
@@ -141,39 +143,72 @@ class PathPlan:
 
 
 def read_plan_folder(setup: FlightSetup, directory: Path, *, strict: bool = False) -> PathPlan:
-    """The plan a ``cosim plan`` wrote into `directory`, checked against the set-up's cable.
+    """The plan a ``cosim plan`` wrote into `directory`, checked against the set-up before it is trusted.
+
+    Checked, in this order, each before anything larger is read: the files are there; ``plan.json``
+    is a JSON object of bounded size that records the set-up the plan was made for, and that
+    set-up is this one (:func:`cosim.coupling.plan_record.check_setup_record`: cable, lumping,
+    drogue, towplane, air, wind, the plan's step); each table holds at most
+    :data:`cosim.planning.plan.MAX_PLAN_SAMPLES` rows (from its size, before it is read), only
+    finite numbers, and increasing times (:func:`cosim.coupling.tables.read_checked_table`).
 
     Raises
     ------
     InputError
-        A missing or unreadable file, a column missing, a cable with another number of links
-        than the set-up's, or (under `strict`) a plan reported infeasible.
+        One line naming the file or the key: a missing or unreadable file, a column missing, a
+        plan made for another set-up, a table too large, not finite or not increasing, or (under
+        `strict`) a plan reported infeasible.
     """
     directory = Path(directory)
+    where = f"--plan {directory}"
     for name in PLAN_FILES:
         if not (directory / name).is_file():
-            raise InputError(f"--plan {directory}: no {name} (a folder written by `cosim plan`)")
+            raise InputError(f"{where}: no {name} (a folder written by `cosim plan`)")
+    summary = _read_summary(directory / "plan.json", where)
+    check_setup_record(summary.get("setup"), setup, where)
+    period = None
+    inverse = summary.get("inverse", {})
+    if isinstance(inverse, dict) and inverse.get("periodic"):
+        ends = [inverse.get(k) for k in ("t_start_s", "t_end_s", "dt_s")]
+        if not all(is_finite_number(v) for v in ends):
+            raise InputError(f"{where}: plan.json: inverse t_start_s, t_end_s, dt_s must be finite numbers")
+        period = float(ends[1]) - float(ends[0]) + float(ends[2])
+    tables = {
+        name: read_checked_table(directory / f"{name}.csv", max_rows=MAX_PLAN_SAMPLES, label=where,
+                                 increasing="node" if name == "initial_cable" else "t_s")
+        for name in ("towplane_path", "drogue_path", "initial_cable")
+    }  # fmt: skip
     try:
-        summary = json.loads((directory / "plan.json").read_text())
-        inverse = summary.get("inverse", {})
-        period = None
-        if inverse.get("periodic"):
-            period = float(inverse["t_end_s"]) - float(inverse["t_start_s"]) + float(inverse["dt_s"])
-        tables = {name: read_table(directory / f"{name}.csv") for name in ("towplane_path", "drogue_path",
-                                                                             "initial_cable")}  # fmt: skip
         path = PlannedPath.from_tables(
             tables["towplane_path"], tables["drogue_path"], tables["initial_cable"], period
         )
     except KeyError as exc:
-        raise InputError(f"--plan {directory}: missing column or key {exc}") from None
-    except (ValueError, json.JSONDecodeError) as exc:
-        raise InputError(f"--plan {directory}: {exc}") from None
+        raise InputError(f"{where}: missing column or key {exc}") from None
+    except ValueError as exc:
+        raise InputError(f"{where}: {exc}") from None
     if path.links != setup.cable.links:
         raise InputError(
-            f"--plan {directory}: the plan's cable has {path.links} links, the set-up's {setup.cable.links}"
+            f"{where}: the plan's cable has {path.links} links, the set-up's {setup.cable.links}"
         )
     if summary.get("status") == "infeasible":
-        violated = ", ".join(summary.get("violated_limits", []))
+        violated = ", ".join(str(v) for v in summary.get("violated_limits", []))
         line = f"plan {directory} is reported infeasible (violated: {violated})"
         refuse_or_warn(line, strict, going_on="; flying it anyway")
     return PathPlan(path, setup.towplane.direction, f"plan folder {directory}", summary=summary)
+
+
+#: The largest ``plan.json`` read back [bytes] (a plan's own is some kilobytes).
+MAX_SUMMARY_BYTES = 16 * 1024 * 1024
+
+
+def _read_summary(file: Path, where: str) -> dict[str, object]:
+    """``plan.json``: a JSON object of at most :data:`MAX_SUMMARY_BYTES`."""
+    try:
+        if file.stat().st_size > MAX_SUMMARY_BYTES:
+            raise InputError(f"{where}: plan.json is larger than {MAX_SUMMARY_BYTES // 2**20} MiB")
+        summary = json.loads(file.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{where}: plan.json cannot be read: {' '.join(str(exc).split())}") from None
+    if not isinstance(summary, dict):
+        raise InputError(f"{where}: plan.json is not a JSON object but {type(summary).__name__}")
+    return summary

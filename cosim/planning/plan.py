@@ -25,12 +25,16 @@ from cosim.planning.paths import DroguePath
 from cosim.planning.replay import ReplayReport, replay
 
 __all__ = [
-    "MAX_REPLAY_LINK_STEPS", "Plan", "check_replay_cost", "make_plan", "plan_window", "replay_rk4_steps",
+    "MAX_PLAN_SAMPLES", "MAX_REPLAY_LINK_STEPS", "Plan", "check_replay_cost", "make_plan", "plan_window",
+    "replay_rk4_steps",
 ]  # fmt: skip
 
 #: Most RK4 steps times links of a plan's replay: about 11 us each (the paper orbit's replay at
 #: plan_dt_s = 0.01 s: 3.8e5 link-steps in 4.2 s), so some four minutes.
 MAX_REPLAY_LINK_STEPS = 2.0e7
+#: Most samples of a plan (padding included): the inverse then takes some 20 s and its replay
+#: minutes. A plan folder of more samples is refused before it is read.
+MAX_PLAN_SAMPLES = 1_000_000
 
 #: A plan window: (t0, t1, dt) [s], or the sample times themselves.
 Window = tuple[float, float, float] | Sequence[float] | np.ndarray
