@@ -118,6 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
     overrides(sweep, "in every case (before the sweep's own)")
     sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    sweep.add_argument(
+        "--force-workers", action="store_true", help="allow more --workers than the machine has cores"
+    )
     sweep.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
     sweep.add_argument(
         "--retry-failed", action="store_true", help="compute the cases that failed (invalid, error) again"
@@ -192,6 +195,7 @@ def _dispatch(args: argparse.Namespace) -> JobResult:
         return sweep_job(
             args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler,
             overrides=args.overrides, retry_failed=args.retry_failed, progress=not args.quiet,
+            force_workers=args.force_workers,
         )  # fmt: skip
     scenario = load_scenario(args.scenario, args.overrides)
     if args.command == "equilibrium":

@@ -23,7 +23,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from cosim.app.output import JobResult, prepare_output, safe_name, write_json
+from cosim.app.output import FolderLock, JobResult, prepare_output, safe_name, write_json
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
 from cosim.app.resources import check_resources
@@ -173,18 +173,19 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     the flatness inverse here, or one of the wind jobs of :mod:`cosim.app.wind_plan`.
     """
     method = plan_method(scenario.path.kind, scenario.path, scenario.setup)
-    if method == "wind_orbit":
-        return wind_orbit_plan_job(scenario, output=output, strict=strict)
-    if method == "forward_fit":
-        return perfect_circle_plan_job(scenario, drogue_path(scenario), output=output, strict=strict)
-    if method is None:
-        drogue_path(scenario)  # refuses a kind that is not a drogue command
-    check_resources(scenario, "plan")
+    circle = drogue_path(scenario) if method in (None, "forward_fit") else None  # refuses a towplane orbit
+    if method == "flatness":
+        check_resources(scenario, "plan")
     default = Path("runs") / safe_name(scenario.name) / "plan"
     directory = prepare_output(Path(output) if output is not None else default)
-    plan = make_plan(scenario)
-    summary = plan_summary(scenario, plan)
-    summary["files"] = write_plan_files(directory, plan, summary)
+    with FolderLock(directory, "plan"):
+        if method == "wind_orbit":
+            return wind_orbit_plan_job(scenario, output=directory, strict=strict)
+        if method == "forward_fit":
+            return perfect_circle_plan_job(scenario, circle, output=directory, strict=strict)
+        plan = make_plan(scenario)
+        summary = plan_summary(scenario, plan)
+        summary["files"] = write_plan_files(directory, plan, summary)
     log(f"plan: wrote {directory}")
     if not plan.feasible:
         refuse_or_warn(plan.infeasibility_line(), strict, log)

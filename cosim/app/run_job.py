@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from cosim.app.output import JobResult, prepare_output, safe_name, write_json
+from cosim.app.output import FolderLock, JobResult, prepare_output, safe_name, write_json
 from cosim.app.plots import RunFigureContext, plot_run
 from cosim.app.progress import Progress
 from cosim.app.progress import log as say
@@ -183,11 +183,31 @@ def run_job(
     """
     job_start = time.perf_counter()
     host = host or scenario.simulation.host
-    host_name = "jsbsim" if host == "auto" else host
     check_resources(scenario, "run")
     check_cache_directory()  # the autopilot design and the wind orbits are kept there
     default = Path("runs") / safe_name(scenario.name)
     directory = prepare_output(Path(output) if output is not None else default)
+    lock = FolderLock(directory, "run")  # one job per folder: a second run into it is refused
+    try:
+        return _run_into(directory, scenario, host, strict=strict, progress=progress, plots=plots,
+                         plan_dir=plan_dir, job_start=job_start)  # fmt: skip
+    finally:
+        lock.release()
+
+
+def _run_into(
+    directory: Path,
+    scenario: Scenario,
+    host: str,
+    *,
+    strict: bool,
+    progress: bool,
+    plots: bool,
+    plan_dir: Path | None,
+    job_start: float,
+) -> JobResult:
+    """:func:`run_job` in its checked and locked output folder."""
+    host_name = "jsbsim" if host == "auto" else host
     head: dict[str, object] = {"scenario": scenario.name, "source": scenario.source, "host": host_name}
     try:
         plan = choose_plan(scenario, strict=strict, plan_dir=plan_dir)

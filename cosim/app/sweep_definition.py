@@ -19,10 +19,16 @@ from cosim.app.metrics_table import check_metric_names
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
 from cosim.errors import InputError
 
-__all__ = ["DEFAULT_METRICS", "MODES", "CaseSpec", "Sweep", "case_identifier", "load_sweep", "toml_value"]
+__all__ = [
+    "DEFAULT_METRICS", "MAX_CASES", "MODES", "CaseSpec", "Sweep", "case_identifier", "load_sweep",
+    "toml_value",
+]  # fmt: skip
 
 
 MODES = ("equilibrium", "plan", "run")
+#: Most cases of one sweep (counted before any is built: each is a folder and a row, and even an
+#: equilibrium case takes about a second).
+MAX_CASES = 100_000
 
 
 #: Default summary columns per mode (rows of :data:`cosim.app.metrics_table.METRICS`).
@@ -110,6 +116,19 @@ class Sweep:
     metrics: tuple[str, ...] = ()
     plot: dict[str, Any] = field(default_factory=dict)
     overrides: tuple[str, ...] = ()
+
+    def digest(self) -> str:
+        """A digest of the definition: the cases, the metrics, and the base scenario's file and content.
+
+        A sweep's folder keeps it; another sweep (another digest) is refused there.
+        """
+        record = {
+            "scenario": str(self.scenario),
+            "scenario_text": hashlib.sha256(Path(self.scenario).read_bytes()).hexdigest(),
+            "cases": sorted(s.case_id for s in self.specs(Path("."))),
+            "metrics": list(self.metrics),
+        }
+        return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
 
     def specs(self, output: Path) -> list[CaseSpec]:
         """The case specifications, with stable ids, writing under `output`/cases (absolute paths)."""
@@ -218,6 +237,13 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> Sweep:
     for key in list(fixed) + list(grid) + [k for c in explicit for k in c]:
         if "." not in key:
             raise InputError(f"{file}: sweep key '{key}' must look like table.key")
+    count = max(1, len(explicit)) * math.prod(len(values) for values in grid.values())
+    if count > MAX_CASES:
+        sizes = " x ".join(f"{key} ({len(values)})" for key, values in grid.items())
+        raise InputError(
+            f"{file}: the sweep has {count:.3g} cases ({max(1, len(explicit))} [[cases]] x [grid] {sizes}), "
+            f"more than {MAX_CASES:.0e}; split it"
+        )
     grid_points = [dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
     cases = [{**c, **g} for c in (explicit or [{}]) for g in grid_points]
     parameters: list[str] = []

@@ -1,16 +1,22 @@
-"""What a sweep keeps in its folder: the case statuses, the folder's lock and ``results.csv``."""
+"""What a sweep keeps in its folder: the case statuses, the sweep it belongs to and ``results.csv``.
+
+The folder's lock is every job's (:class:`cosim.app.output.FolderLock`).
+"""
 
 from __future__ import annotations
 
 import csv
+import json
 import os
 from collections.abc import Iterable, Mapping
 from enum import StrEnum
 from pathlib import Path
 
+from cosim.app.output import FolderLock, write_json
+from cosim.app.sweep_definition import Sweep
 from cosim.errors import InputError
 
-__all__ = ["FINISHED", "STATUSES", "CaseStatus", "FolderLock", "ResultsTable"]
+__all__ = ["FINISHED", "OWNER_FILE", "STATUSES", "CaseStatus", "FolderLock", "ResultsTable", "claim_folder"]
 
 
 class CaseStatus(StrEnum):
@@ -27,40 +33,45 @@ STATUSES = tuple(CaseStatus)
 FINISHED = (CaseStatus.OK, CaseStatus.INFEASIBLE, CaseStatus.INVALID)
 
 
-# --------------------------------------------------------------------------- the folder
-class FolderLock:
-    """``DIR/sweep.lock``, held (``flock``) while a sweep writes into ``DIR``.
+# --------------------------------------------------------------------------- the sweep it belongs to
+#: The file of a sweep's folder that names the sweep it belongs to (its definition's digest).
+OWNER_FILE = "sweep.json"
+
+
+def claim_folder(out: Path, sweep: Sweep) -> None:
+    """Make `out` the folder of `sweep`, or refuse it when it holds another sweep's results.
+
+    The folder keeps the digest of the definition of the sweep that made it (:data:`OWNER_FILE`,
+    :meth:`Sweep.digest`); a folder with another digest, or with a ``results.csv`` and no digest,
+    belongs to another sweep, and no option (``--retry-failed`` included) writes into it.
 
     Raises
     ------
     InputError
-        When another process holds it: one line with that sweep's pid.
+        One line naming the folder and the sweep it belongs to.
     """
-
-    def __init__(self, directory: Path) -> None:
-        import fcntl
-
-        self.path = Path(directory) / "sweep.lock"
-        self._handle = open(self.path, "a+")
+    digest = sweep.digest()
+    owner_file = out / OWNER_FILE
+    if owner_file.exists():
         try:
-            fcntl.flock(self._handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._handle.seek(0)
-            holder = self._handle.read().strip() or "unknown"
-            self._handle.close()
+            owner = json.loads(owner_file.read_text())
+        except (OSError, UnicodeDecodeError, ValueError):
+            owner = None
+        if not isinstance(owner, dict) or not isinstance(owner.get("definition"), str):
+            raise InputError(f"-o {out}: {owner_file.name} is not a sweep's record; choose another folder")
+        if owner["definition"] != digest:
             raise InputError(
-                f"-o {directory}: another sweep ({holder}) is writing into this folder; wait for it or "
-                "choose another folder"
-            ) from None
-        self._handle.seek(0)
-        self._handle.truncate()
-        self._handle.write(f"pid {os.getpid()}")
-        self._handle.flush()
+                f"-o {out}: the folder holds the results of another sweep ({owner.get('sweep')!r} from "
+                f"{owner.get('source')}); a folder belongs to one sweep: choose another folder"
+            )
+        return
+    if (out / "results.csv").exists():
+        raise InputError(
+            f"-o {out}: the folder holds a results.csv of a sweep whose definition is not recorded; "
+            "choose another folder"
+        )
+    write_json(owner_file, {"definition": digest, "sweep": sweep.name, "source": str(sweep.source)})
 
-    def release(self) -> None:
-        """Unlock (the file stays; the lock is what counts)."""
-        if not self._handle.closed:
-            self._handle.close()
 
 
 # --------------------------------------------------------------------------- the results table

@@ -61,9 +61,10 @@ small pool), or, with ``--scheduler ADDRESS``, on an existing Dask distributed c
 - **Workers die with the sweep**: a local worker exits as soon as its parent is gone (Linux
   ``PR_SET_PDEATHSIG``, and a watch on the parent's pid elsewhere), so killing the sweep leaves
   no worker running. Ctrl-C stops the sweep (exit code 130) with every finished row kept.
-- **One sweep per folder**: ``DIR/sweep.lock`` is locked (``flock``) while a sweep writes into
-  ``DIR``; a second sweep into the same folder is refused (exit code 2). The lock goes with the
-  process, however it ends.
+- **One sweep per folder**: ``DIR/cosim.lock`` is locked (``flock``, :class:`cosim.app.output.
+  FolderLock`, the lock every job takes) while a sweep writes into ``DIR``; a second sweep (or a
+  run) into the same folder is refused (exit code 2). The lock goes with the process, however it
+  ends.
 
 Output
 ------
@@ -121,11 +122,12 @@ from cosim.app.sweep_definition import (  # noqa: F401
     load_sweep,
     toml_value,
 )
-from cosim.app.sweep_files import STATUSES, CaseStatus, FolderLock, ResultsTable
+from cosim.app.sweep_files import STATUSES, CaseStatus, FolderLock, ResultsTable, claim_folder
 from cosim.app.sweep_plots import plot_sweep
 from cosim.coupling.status import RunStatus
 from cosim.errors import EXIT_INTERRUPTED, InputError
 from cosim.physics.atmosphere import GRAVITY_M_S2
+from cosim.physics.storage import check_cache_directory
 
 #: Statuses of a case that failed (``--retry-failed`` computes them again).
 FAILED = (CaseStatus.INVALID, CaseStatus.ERROR)
@@ -292,7 +294,7 @@ class LocalBackend:
     def __init__(self, workers: int | None = None) -> None:
         import multiprocessing
 
-        self.workers = workers or os.cpu_count() or 1
+        self.workers = workers or cores()
         self._context = multiprocessing.get_context("spawn")
         self._pool = [_Worker(self._context) for _ in range(self.workers)]
         self._queue: deque[CaseSpec] = deque()
@@ -410,6 +412,27 @@ class DaskBackend:
         return f"Dask cluster at {self.address} ({workers} worker(s))"
 
 
+# --------------------------------------------------------------------------- the folder and the workers
+def cores() -> int:
+    """The processors this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def check_workers(workers: int | None, force: bool = False) -> None:
+    """Refuse fewer than one local worker, or more than :func:`cores` unless `force`."""
+    if workers is None:
+        return
+    if workers < 1:
+        raise InputError(f"--workers must be at least 1, not {workers}")
+    if workers > cores() and not force:
+        raise InputError(
+            f"--workers {workers}: more than this machine's {cores()} cores (--force-workers to ask for it)"
+        )
+
+
 # --------------------------------------------------------------------------- the job
 def sweep_job(
     sweep_file: str | Path,
@@ -420,6 +443,7 @@ def sweep_job(
     progress: bool = True,
     overrides: Iterable[str] = (),
     retry_failed: bool = False,
+    force_workers: bool = False,
 ) -> JobResult:
     """Run a sweep (see the module docstring) and return the CLI's :class:`JobResult`.
 
@@ -439,6 +463,8 @@ def sweep_job(
         ``table.key=value`` applied to every case, before the sweep's own keys.
     retry_failed : bool
         Compute the ``invalid`` cases again too (``error`` cases always are).
+    force_workers : bool
+        Allow more local `workers` than the machine has cores.
 
     Returns
     -------
@@ -446,15 +472,24 @@ def sweep_job(
         Exit code 0, 1 when a case errors or no case has an answer, 130 when interrupted.
     """
     sweep = load_sweep(sweep_file, overrides)
-    if workers is not None and workers < 1:
-        raise InputError(f"--workers must be at least 1, not {workers}")
-    out = prepare_output(Path(output) if output is not None else Path(f"sweep-{safe_name(sweep.name)}"))
+    check_workers(workers, force_workers)
+    if sweep.mode in ("plan", "run"):
+        check_cache_directory()  # the cases' autopilot designs and wind orbits are kept there
+    case_folder = Path("cases") / case_identifier(sweep.mode, {}, (), None)  # every case id is as long
+    out = prepare_output(
+        Path(output) if output is not None else Path(f"sweep-{safe_name(sweep.name)}"), below=str(case_folder)
+    )
     specs = sweep.specs(out)
     ids = [s.case_id for s in specs]
     if len(set(ids)) != len(ids):
         raise InputError(f"{sweep.source}: some cases are identical (same overrides)")
     columns = ["case_id", *sweep.parameters, "status", "error", "elapsed_s", "cpu_s", *sweep.metrics]
-    lock = FolderLock(out)
+    lock = FolderLock(out, "sweep")
+    try:
+        claim_folder(out, sweep)
+    except InputError:
+        lock.release()
+        raise
     table = None
     backend = None
     interrupted = False
@@ -466,7 +501,8 @@ def sweep_job(
         done = table.finished() & set(ids)
         todo = [s for s in specs if s.case_id not in done]
         if todo:
-            backend = DaskBackend(scheduler) if scheduler else LocalBackend(workers)
+            local = min(workers or cores(), len(todo))  # no idle worker
+            backend = DaskBackend(scheduler) if scheduler else LocalBackend(local)
             log(
                 f"sweep {sweep.name}: {len(specs)} case(s), {len(done)} already finished, "
                 f"{len(todo)} to run on {backend.describe()}"
