@@ -325,6 +325,14 @@ def scenario_from_dict(
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
     if "bank_protection_deg" not in data.get("towplane", {}) and hasattr(path, "bank_protection_rad"):
         towplane = replace(towplane, bank_protection_rad=path.bank_protection_rad)  # the path's own
+    if not towplane.bank_protection_rad < towplane.max_bank_rad:  # the autopilot clips inside the limit
+        own = "bank_protection_deg" in data.get("towplane", {}) or not hasattr(path, "bank_protection_rad")
+        key = "towplane.bank_protection_deg" if own else "path.bank_margin_deg"
+        raise ScenarioError(
+            f"{origin(key, 'towplane.max_bank_deg')}: {key} = {math.degrees(towplane.bank_protection_rad):g} "
+            f"deg leaves no bank inside towplane.max_bank_deg = {math.degrees(towplane.max_bank_rad):g} deg "
+            "(the autopilot clips its bank command that far inside the limit)"
+        )
     sim = SimulationConfig(
         **{k: v if isinstance(v, str) else float(v) for k, v in full["simulation"].items()}
     )

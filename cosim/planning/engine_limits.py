@@ -3,19 +3,20 @@
 :class:`EngineThrust` is a fraction of the towplane model's full-throttle thrust (over its idle
 thrust at the low end); :func:`engine_limits` keeps a margin inside both ends of the engine's
 range and leads the thrust by the engine's lags; :func:`wind_orbit_limits` is what the wind-orbit
-optimiser is held to (the towplane's limits less the path's margins).
+optimiser is held to (the towplane's limits less the path's margins); :func:`emptied_limits`
+names the limits that margins have narrowed to nothing.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from cosim.planning.commands import WindOrbitCommand
 from cosim.planning.limits import Limits, TowplaneModel
 
-__all__ = ["EngineThrust", "engine_limits", "wind_orbit_limits"]
+__all__ = ["EngineThrust", "emptied_limits", "engine_limits", "wind_orbit_limits"]
 
 
 @dataclass(frozen=True)
@@ -96,3 +97,37 @@ def wind_orbit_limits(
         max_airspeed_m_s=base.max_airspeed_m_s - command.airspeed_margin_m_s,
         max_climb_rate_m_s=base.max_climb_rate_m_s - command.climb_margin_m_s,
     )
+
+
+def emptied_limits(limits: Limits, altitude_m: float, density_kg_m3: float) -> list[str]:
+    """The fields of `limits` that bound nothing any more (margins that exceed or invert a limit).
+
+    Every field: a ``max_*`` bound must be positive, and above its ``min_*`` counterpart when it
+    has one (the airspeed band after its margins); a ``min_*`` bound must not be negative. The
+    thrust band (``min_thrust`` up to ``available_thrust``) must be open at some airspeed of the
+    airspeed band, at `altitude_m` and `density_kg_m3`.
+
+    Returns
+    -------
+    list of str
+        The names of the fields, in the order of :class:`~cosim.planning.limits.Limits`.
+    """
+    values = {f.name: getattr(limits, f.name) for f in fields(limits)}
+    empty = []
+    for name, value in values.items():
+        if not isinstance(value, int | float) or value is None:
+            continue
+        if name.startswith("max_"):
+            low = values.get("min_" + name[4:])
+            if not value > 0.0 or (isinstance(low, int | float) and not value > low):
+                empty.append(name)
+        elif name.startswith("min_") and not value >= 0.0:
+            empty.append(name)
+    top, bottom = limits.available_thrust, limits.min_thrust
+    low, high = limits.min_airspeed_m_s, limits.max_airspeed_m_s
+    if top is not None and bottom is not None and low is not None and high is not None and high > low:
+        speeds = np.linspace(low, high, 17)
+        z, rho = np.full_like(speeds, altitude_m), np.full_like(speeds, density_kg_m3)
+        if not np.any(np.asarray(top(speeds, z, rho)) > np.asarray(bottom(speeds, z, rho))):
+            empty.append("min_thrust")
+    return empty

@@ -11,8 +11,9 @@ from collections.abc import Callable
 
 from cosim.coupling.periodic_run import PeriodicRun
 from cosim.coupling.settings import FlightSetup
+from cosim.errors import InputError
 from cosim.planning.commands import WindOrbitCommand
-from cosim.planning.engine_limits import wind_orbit_limits
+from cosim.planning.engine_limits import emptied_limits, wind_orbit_limits
 from cosim.planning.limits import Limits
 from cosim.planning.wind_orbit_plan import NominalOrbit, wind_orbit_plan
 
@@ -28,9 +29,37 @@ def nominal_orbit(setup: FlightSetup) -> NominalOrbit:
     )  # fmt: skip
 
 
+_BAND = ("path.airspeed_margin_m_s", "towplane.min_airspeed_m_s", "towplane.max_airspeed_m_s")
+#: Each limit the path's margins narrow: (the margin's key, the keys of the limit it narrows).
+MARGIN_KEYS = {
+    "max_bank_rad": ("path.bank_margin_deg", "towplane.max_bank_deg"),
+    "min_airspeed_m_s": _BAND,
+    "max_airspeed_m_s": _BAND,
+    "max_climb_rate_m_s": ("path.climb_margin_m_s", "towplane.max_climb_rate_m_s"),
+    "max_lift_coefficient": ("path.lift_margin", "towplane.model"),
+    "min_thrust": ("path.thrust_margin", "towplane.model"),
+}
+
+
 def optimiser_limits(command: WindOrbitCommand, setup: FlightSetup) -> Limits:
-    """The towplane's limits less the command's margins, the thrust of the aircraft flown."""
-    return wind_orbit_limits(setup.limits, command, setup.aircraft)
+    """The towplane's limits less the command's margins, the thrust of the aircraft flown.
+
+    Raises
+    ------
+    InputError
+        When a margin exceeds or inverts the limit it narrows (:func:`~cosim.planning.engine_limits.
+        emptied_limits`), naming the margin's key and the limit's.
+    """
+    limits = wind_orbit_limits(setup.limits, command, setup.aircraft)
+    altitude = setup.environment.altitude_m
+    empty = emptied_limits(limits, altitude, float(setup.environment.atmosphere.density(altitude)))
+    if empty:
+        keys = list(dict.fromkeys(k for name in empty for k in MARGIN_KEYS.get(name, (f"towplane.{name}",))))
+        raise InputError(
+            f"{setup.where(*keys)}: the path's margins leave nothing of the limits they narrow "
+            f"({', '.join(empty)} after margins; keys {', '.join(keys)})"
+        )
+    return limits
 
 
 def plan_method(command: WindOrbitCommand, setup: FlightSetup) -> str:
