@@ -158,7 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"cosim: {_one_line(exc)}\n")
         return EXIT_INTERNAL
     except Exception as exc:  # internal failure: one line, traceback on request
-        if os.environ.get("COSIM_DEBUG"):
+        if os.environ.get("COSIM_DEBUG", "").strip().lower() not in ("", "0", "no", "false", "off"):
             traceback.print_exc()
         sys.stderr.write(f"cosim: internal error: {type(exc).__name__}: {_one_line(exc)}\n")
         return EXIT_INTERNAL

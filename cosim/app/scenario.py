@@ -422,7 +422,11 @@ def check_path(path: PathCommand, sim: SimulationConfig, origin: Callable[..., s
 
 def _check_aircraft(model: str, where: str) -> None:
     """``towplane.model`` must name a model folder ``aircraft/<model>/<model>.xml`` of the project."""
-    if not (AIRCRAFT_DIR / model / f"{model}.xml").is_file():
+    try:
+        found = (AIRCRAFT_DIR / model / f"{model}.xml").is_file()
+    except OSError:  # a name the file system refuses (too long, say) names no model
+        found = False
+    if not found:
         known = sorted(p.name for p in AIRCRAFT_DIR.iterdir() if (p / f"{p.name}.xml").is_file())
         raise ScenarioError(
             f"{where}: towplane.model {model!r} is not a model in {AIRCRAFT_DIR} (known: {', '.join(known)})"

@@ -109,10 +109,10 @@ def zero_up_to(upper: float, unit_hint: str = "") -> Check:
 
 
 def plain_name(value: object) -> str | None:
-    """Check: a plain name (letters, digits, ``_`` and ``-``; no path)."""
-    if isinstance(value, str) and re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", value):
+    """Check: a plain name (letters, digits, ``_`` and ``-``; no path) of at most 64 characters."""
+    if isinstance(value, str) and re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", value):
         return None
-    return "must be a plain name (letters, digits, '_' and '-'), not a path"
+    return "must be a plain name (letters, digits, '_' and '-') of at most 64 characters, not a path"
 
 
 def one_of(*choices: str) -> Check:
