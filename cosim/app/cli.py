@@ -153,6 +153,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         sys.stderr.write("\ncosim: interrupted\n")
+        if argv is None:  # what was computed is written: end now, not after the teardown
+            _exit_now(EXIT_INTERRUPTED)
         return EXIT_INTERRUPTED
     except DesignRejectedError as exc:  # not the user's input, nor a bug to trace: the design's verdict
         sys.stderr.write(f"cosim: {_one_line(exc)}\n")

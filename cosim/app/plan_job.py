@@ -174,8 +174,7 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     """
     method = plan_method(scenario.path.kind, scenario.path, scenario.setup)
     circle = drogue_path(scenario) if method in (None, "forward_fit") else None  # refuses a towplane orbit
-    if method == "flatness":
-        check_resources(scenario, "plan")
+    check_resources(scenario, "plan")
     default = Path("runs") / safe_name(scenario.name) / "plan"
     directory = prepare_output(Path(output) if output is not None else default)
     with FolderLock(directory, "plan"):

@@ -20,7 +20,7 @@ import os
 import numpy as np
 
 from cosim.app.scenario import Scenario
-from cosim.coupling.plan_kinds import flies_flatness_plan
+from cosim.coupling.plan_kinds import flies_flatness_plan, plan_method
 from cosim.errors import InputError
 from cosim.physics.cable.stepping import link_cutoff_rad_s, substeps
 from cosim.planning.flatness import PADDING_S
@@ -38,6 +38,10 @@ MEMORY_FRACTION = 0.5
 #: Most RK4 steps times links of a run's cable: about 0.6 us each (12 us per step at 20 links,
 #: README), so some fifty minutes.
 MAX_RUN_LINK_STEPS = 5.0e9
+#: Most RK4 steps times links of a wind-orbit optimisation's Jacobians (:func:`optimiser_link_steps`).
+#: Measured with the limit checks around them, about 6 us each (the shipped wind orbit: 12 SLSQP
+#: iterations in 23 s), so some fifty minutes; the shipped scenario's estimate is 3.5e7.
+MAX_OPTIMISER_LINK_STEPS = 5.0e8
 
 _GIB = 1024.0**3
 
@@ -88,6 +92,25 @@ def hanging_rate_rad_s(scenario: Scenario) -> float:
     return float(np.max(link_cutoff_rad_s(tension, masses, model.link_length_m)))
 
 
+def optimiser_link_steps(scenario: Scenario) -> float:
+    """RK4 steps times links that a wind-orbit optimisation may take (0 for a path that optimises nothing).
+
+    Each SLSQP iteration costs at least one Jacobian: a batch of one-period forward runs, one per
+    Fourier coefficient (3 (2K + 1)) and per state coordinate (4n + 1 with the drogue's), each of
+    ``samples_per_period`` steps and their stable sub-steps, over n links.
+    """
+    command = scenario.path
+    if not all(hasattr(command, k) for k in ("harmonics", "samples_per_period", "iterations")):
+        return 0.0
+    tp = scenario.towplane
+    period = getattr(command, "period_s", None) or 2.0 * math.pi * tp.orbit_radius_m / tp.airspeed_m_s
+    links = scenario.cable.links
+    dt = period / command.samples_per_period
+    runs = 3 * (2 * command.harmonics + 1) + 4 * links + 1
+    steps = command.samples_per_period * substeps(dt, hanging_rate_rad_s(scenario))
+    return float(command.iterations) * runs * steps * links
+
+
 def _stiffness_line(scenario: Scenario, steps: float, what: str, limit: float) -> str:
     where = scenario.origin("cable.length_m", "cable.links", "drogue.mass_kg", "cable.linear_density_kg_m")
     return (
@@ -114,7 +137,12 @@ def check_resources(scenario: Scenario, command: str) -> None:
     sim = scenario.simulation
     budget = memory_budget_bytes()
     links = scenario.cable.links
-    if command == "plan" or (command == "run" and flies_flatness_plan(scenario.path.kind)):
+    kind = scenario.path.kind
+    if command == "plan":
+        flatness = plan_method(kind, scenario.path, scenario.setup) == "flatness"
+    else:
+        flatness = command == "run" and flies_flatness_plan(kind)
+    if flatness:
         samples = plan_samples(scenario)
         if samples > MAX_PLAN_SAMPLES:
             where = scenario.origin("simulation.plan_dt_s", "simulation.duration_s", "path.period_s")
@@ -134,6 +162,17 @@ def check_resources(scenario: Scenario, command: str) -> None:
         replay = samples * substeps(sim.plan_dt_s, hanging_rate_rad_s(scenario))
         if replay * links > MAX_REPLAY_LINK_STEPS:
             raise InputError(_stiffness_line(scenario, replay, "replaying the plan", MAX_REPLAY_LINK_STEPS))
+    if command in ("plan", "run"):
+        cost = optimiser_link_steps(scenario)
+        if cost > MAX_OPTIMISER_LINK_STEPS:
+            keys = ("path.harmonics", "path.samples_per_period", "path.iterations", "cable.links")
+            p = scenario.path
+            raise InputError(
+                f"{scenario.origin(*keys)}: the wind-orbit optimisation of path.harmonics = {p.harmonics}, "
+                f"path.samples_per_period = {p.samples_per_period} and path.iterations = {p.iterations} "
+                f"(cable.links = {scenario.cable.links}) may take {cost:.3g} RK4 link-steps, more than "
+                f"{MAX_OPTIMISER_LINK_STEPS:.0e} (hours of work)"
+            )
     if command == "run":
         steps = sim.duration_s / sim.dt_s
         if steps > MAX_HOST_STEPS:

@@ -12,6 +12,10 @@ from cosim.physics.cable import CableModel, substeps
 from cosim.physics.cable import kernels as K
 from cosim.physics.cable.stepping import fastest_rate_rad_s
 
+#: Most output steps times links of one compiled call of :meth:`PeriodicForwardModel.run_batch` (each some
+#: microseconds with its RK4 sub-steps: a call of at most a few tenths of a second).
+CHUNK_LINK_STEPS = 100_000
+
 
 def _build_propagator():
     rk4 = K.COMPILED.rk4
@@ -155,11 +159,17 @@ class PeriodicForwardModel:
         B, n = q0s.shape[:2]
         drogues, forces = np.empty((B, self.steps, 3)), np.empty((B, self.steps, 3))
         qT, vT, min_tau = np.empty((B, n, 3)), np.empty((B, n, 3)), np.empty(B)
-        total = _PROPAGATE_BATCH(
-            np.ascontiguousarray(q0s, dtype=float), np.ascontiguousarray(v0s, dtype=float),
-            np.ascontiguousarray(coefs, dtype=float), self.omega_rad_s, self.steps, self.dt_s,
-            *self._args, self._rate0, drogues, forces, qT, vT, min_tau,
-        )  # fmt: skip
-        self.runs += B
-        self.rk4_steps += int(total)
+        q0s, v0s = np.ascontiguousarray(q0s, dtype=float), np.ascontiguousarray(v0s, dtype=float)
+        coefs = np.ascontiguousarray(coefs, dtype=float)
+        # in chunks of a bounded cost, so that Ctrl-C (raised between compiled calls) stops a long
+        # batch within a fraction of a second
+        chunk = max(1, int(CHUNK_LINK_STEPS // (self.steps * n)))
+        for a in range(0, B, chunk):
+            b = min(B, a + chunk)
+            total = _PROPAGATE_BATCH(
+                q0s[a:b], v0s[a:b], coefs[a:b], self.omega_rad_s, self.steps, self.dt_s, *self._args,
+                self._rate0, drogues[a:b], forces[a:b], qT[a:b], vT[a:b], min_tau[a:b],
+            )  # fmt: skip
+            self.runs += b - a
+            self.rk4_steps += int(total)
         return ForwardRun(drogues, forces, qT, vT, min_tau)
