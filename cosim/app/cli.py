@@ -129,9 +129,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: How many SIGINT / SIGTERM this process has received.
+_SIGNALS = {"received": 0}
+
+
 def _terminate(signum, frame) -> None:  # noqa: ARG001 - signal handler API
-    """SIGTERM ends a job as Ctrl-C does: what was computed is written, status ``interrupted``."""
-    raise KeyboardInterrupt
+    """The first SIGTERM or Ctrl-C ends a job: what was computed is written, status ``interrupted``.
+
+    Any later one arrives during that clean-up and is ignored (said once on stderr), so that a
+    second signal cannot lose ``summary.json``; SIGKILL still ends the process at once.
+    """
+    _SIGNALS["received"] += 1
+    if _SIGNALS["received"] == 1:
+        raise KeyboardInterrupt
+    if _SIGNALS["received"] == 2:
+        sys.stderr.write("\ncosim: interrupted; writing what was computed (SIGKILL stops at once)\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -139,6 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     if argv is None:  # the command itself (not a call from Python): SIGTERM interrupts like Ctrl-C
         signal.signal(signal.SIGTERM, _terminate)
+        signal.signal(signal.SIGINT, _terminate)
     try:
         parser = build_parser()
         if not args_list:

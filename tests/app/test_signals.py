@@ -1,0 +1,65 @@
+"""Signals at any moment (issue 24, item 4): a second signal during the first one's clean-up still
+leaves ``summary.json``; a long wind-orbit optimisation stops within a second of Ctrl-C.
+
+Each test starts the ``cosim`` command in a subprocess (signals are the command's, not a Python
+caller's) and signals it once it is at work.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def _cosim(*args: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "cosim.app.cli", *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs,
+    )  # fmt: skip
+
+
+def _wait_for(condition, process: subprocess.Popen, timeout_s: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert process.poll() is None, process.stderr.read()
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)
+
+
+def test_a_second_sigterm_during_the_clean_up_still_leaves_the_summary(tmp_path):
+    out = tmp_path / "out"
+    run = _cosim("run", "--set", "simulation.host=prescribed", "--set", "simulation.duration_s=3000",
+                 "--quiet", "-o", str(out))  # fmt: skip
+    series = out / "timeseries.csv"
+    _wait_for(lambda: series.exists() and series.stat().st_size > 20_000, run)
+    run.send_signal(signal.SIGTERM)
+    time.sleep(0.3)  # the first one's clean-up (metrics, figures, summary) takes longer than this
+    run.send_signal(signal.SIGTERM)
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    header, *rows = series.read_text().splitlines()
+    assert rows and all(row.count(",") == header.count(",") for row in rows)  # every row whole
+
+
+def test_a_long_optimisation_stops_within_a_second_of_ctrl_c(tmp_path):
+    plan = _cosim("plan", "wind_compensated_orbit", "-o", str(tmp_path / "out"),
+                  env={**os.environ, "COSIM_CACHE_DIR": str(tmp_path / "cache")})  # fmt: skip
+    for line in plan.stderr:
+        if "optimising" in line:
+            break
+    time.sleep(2.0)  # well inside the optimiser's Jacobian batches
+    assert plan.poll() is None
+    start = time.monotonic()
+    plan.send_signal(signal.SIGINT)
+    _, err = plan.communicate(timeout=60)
+    elapsed = time.monotonic() - start
+    assert plan.returncode == 130, err
+    assert elapsed < 1.0, f"stopped {elapsed:.2f} s after Ctrl-C"
+    assert not list(Path(tmp_path / "cache").rglob("*.json"))  # no half-made optimum cached
