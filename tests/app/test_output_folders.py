@@ -14,29 +14,12 @@ import time
 from pathlib import Path
 
 import pytest
-from sweep_texts import PLAN_SWEEP
+from refusals import EQ_SWEEP, refused, write_file
 
 from cosim.app import cli
 from cosim.app.output import FolderLock
 
 PRESCRIBED = ["--set", "simulation.host=prescribed", "--quiet"]
-#: A one-case equilibrium sweep (the cheapest job a sweep can run).
-EQ_SWEEP = (
-    'name = "one"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n[grid]\n"path.period_s" = [32.0]\n'
-)
-
-
-def _refused(args: list[str], capsys) -> str:
-    """Run the CLI; assert exit 2 with one line and no traceback, within 30 s; return the line."""
-    start = time.monotonic()
-    code = cli.main(args)
-    elapsed = time.monotonic() - start
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1 and lines[0].startswith("cosim: error: ") and "Traceback" not in err, err
-    assert elapsed < 30.0
-    return lines[0]
 
 
 def _tree(folder: Path) -> dict[str, bytes]:
@@ -44,12 +27,12 @@ def _tree(folder: Path) -> dict[str, bytes]:
 
 
 # --------------------------------------------------------------------------- one job per folder
-def test_a_run_into_a_folder_another_job_writes_is_refused(tmp_path, capsys):
+def test_a_run_into_a_folder_another_job_writes_isrefused(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
     lock = FolderLock(out, "run")
     try:
-        line = _refused(["run", "-o", str(out), *PRESCRIBED], capsys)
+        line = refused(["run", "-o", str(out), *PRESCRIBED], capsys)
     finally:
         lock.release()
     assert "another run" in line and f"pid {os.getpid()}" in line
@@ -68,7 +51,7 @@ def test_two_concurrent_runs_into_one_folder_the_second_is_refused_the_first_unt
         while not ((out / "timeseries.csv").exists() and len((out / "timeseries.csv").read_text()) > 2000):
             assert first.poll() is None and time.monotonic() < deadline, first.stderr.read()
             time.sleep(0.1)
-        line = _refused(["run", "-o", str(out), *PRESCRIBED, "--set", "simulation.duration_s=5"], capsys)
+        line = refused(["run", "-o", str(out), *PRESCRIBED, "--set", "simulation.duration_s=5"], capsys)
         assert f"another run (pid {first.pid})" in line
         assert not (out / "summary.json").exists()  # the second wrote nothing of its own
     finally:
@@ -94,16 +77,11 @@ def test_a_link_inside_the_output_folder_is_refused_and_its_target_untouched(
     link.symlink_to(victim)
     args = {
         "run": ["run", *PRESCRIBED], "plan": ["plan"], "equilibrium": ["equilibrium"],
-        "sweep": ["sweep", str(_write(tmp_path / "s.toml", EQ_SWEEP)), "--quiet"],
+        "sweep": ["sweep", str(write_file(tmp_path / "s.toml", EQ_SWEEP)), "--quiet"],
     }[command]  # fmt: skip
-    line = _refused([*args, "-o", str(out)], capsys)
+    line = refused([*args, "-o", str(out)], capsys)
     assert str(link) in line and "symbolic link" in line
     assert victim.read_text() == "precious\n" and link.is_symlink()
-
-
-def _write(path: Path, text: str) -> Path:
-    path.write_text(text)
-    return path
 
 
 # --------------------------------------------------------------------------- path lengths
@@ -119,21 +97,21 @@ def _deep(root: Path, length: int) -> Path:
 def test_an_output_path_too_long_for_its_files_is_refused_before_any_work(tmp_path, capsys, command):
     out = _deep(tmp_path, 4096 - 40)  # the folder fits; its files (up to 80 characters) do not
     args = ["run", *PRESCRIBED] if command == "run" else [command]
-    line = _refused([*args, "-o", str(out)], capsys)
+    line = refused([*args, "-o", str(out)], capsys)
     assert "too long" in line
     assert not any(tmp_path.iterdir())  # not even the folder was made
 
 
 def test_a_sweep_whose_case_files_would_not_fit_is_refused_before_any_case(tmp_path, capsys):
-    sweep = _write(tmp_path / "s.toml", EQ_SWEEP)
+    sweep = write_file(tmp_path / "s.toml", EQ_SWEEP)
     out = _deep(tmp_path / "o", 4096 - 90)  # the sweep's own files fit, cases/<id>/<file> does not
-    line = _refused(["sweep", str(sweep), "-o", str(out), "--quiet"], capsys)
+    line = refused(["sweep", str(sweep), "-o", str(out), "--quiet"], capsys)
     assert "too long" in line and "cases" in line
     assert not (tmp_path / "o").exists()
 
 
-def test_a_name_longer_than_the_file_system_takes_is_refused(tmp_path, capsys):
-    line = _refused(["equilibrium", "-o", str(tmp_path / ("n" * 300))], capsys)
+def test_a_name_longer_than_the_file_system_takes_isrefused(tmp_path, capsys):
+    line = refused(["equilibrium", "-o", str(tmp_path / ("n" * 300))], capsys)
     assert "longer than" in line
 
 
@@ -145,46 +123,26 @@ def test_a_cache_folder_that_is_a_file_is_found_before_any_work(tmp_path, monkey
     blocker = tmp_path / "cache"
     blocker.write_text("")
     monkeypatch.setenv("COSIM_CACHE_DIR", str(blocker))
-    line = _refused([*args, "-o", str(tmp_path / "out")], capsys)
+    line = refused([*args, "-o", str(tmp_path / "out")], capsys)
     assert "COSIM_CACHE_DIR" in line and str(blocker) in line
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").glob("*.csv"))
 
 
 # --------------------------------------------------------------------------- one sweep per folder
 def test_a_folder_belongs_to_the_sweep_that_made_it(tmp_path, capsys):
-    mine = _write(tmp_path / "mine.toml", EQ_SWEEP)
-    other = _write(tmp_path / "other.toml", EQ_SWEEP.replace("[32.0]", "[30.0]"))
+    mine = write_file(tmp_path / "mine.toml", EQ_SWEEP)
+    other = write_file(tmp_path / "other.toml", EQ_SWEEP.replace("[32.0]", "[30.0]"))
     out = tmp_path / "out"
     assert cli.main(["sweep", str(mine), "-o", str(out), "--quiet", "--workers", "1"]) == 0
     capsys.readouterr()
     before = _tree(out)
     for extra in ([], ["--retry-failed"]):
-        line = _refused(["sweep", str(other), "-o", str(out), "--quiet", *extra], capsys)
+        line = refused(["sweep", str(other), "-o", str(out), "--quiet", *extra], capsys)
         assert "another sweep" in line and "mine.toml" in line
     assert _tree(out) == before
     # its own sweep goes on (nothing to compute), and a folder whose results are not claimed is refused
     assert cli.main(["sweep", str(mine), "-o", str(out), "--quiet"]) == 0
     capsys.readouterr()
     (out / "sweep.json").unlink()
-    line = _refused(["sweep", str(mine), "-o", str(out), "--quiet"], capsys)
+    line = refused(["sweep", str(mine), "-o", str(out), "--quiet"], capsys)
     assert "results.csv" in line
-
-
-# --------------------------------------------------------------------------- costs bounded
-def test_a_sweep_of_a_million_cases_is_refused_before_one_is_built(tmp_path, capsys):
-    grid = "".join(f'"cable.drag_normal{k}" = [1.0, 1.1, 1.2, 1.3]\n' for k in range(10))
-    sweep = _write(tmp_path / "big.toml", PLAN_SWEEP.replace('"path.radius_m" = [9.0, 10.0, 11.0]\n', grid))
-    start = time.monotonic()
-    line = _refused(["sweep", str(sweep), "-o", str(tmp_path / "out"), "--quiet"], capsys)
-    assert time.monotonic() - start < 1.0 + 2.0  # the base scenario's check included
-    assert "1.05e+06 cases" in line or "cases" in line
-
-
-def test_more_workers_than_cores_are_refused_unless_forced(tmp_path, capsys):
-    sweep = _write(tmp_path / "s.toml", EQ_SWEEP)
-    args = ["sweep", str(sweep), "-o", str(tmp_path / "out"), "--workers", "10000"]
-    line = _refused([*args, "--quiet"], capsys)
-    assert "--workers 10000" in line and "cores" in line
-    code = cli.main([*args, "--force-workers"])
-    assert code == 0
-    assert "on 1 local worker process(es)" in capsys.readouterr().err  # no more workers than cases
