@@ -174,6 +174,18 @@ def buffer_views(buf):
 
 
 @_jit
+def throttle_lead(early, thrust, late, h, lag_sum_s, lag_product_s2):
+    """The thrust command that leads the engine's two lags: T + (t1 + t2) T' + t1 t2 T'' [N].
+
+    `early`, `thrust` and `late` are the thrust wanted at t - h, t and t + h (central differences;
+    :func:`cosim.planning.limits.thrust_command` is the same law on a sampled thrust history).
+    """
+    rate = (late - early) / (2.0 * h)
+    curvature = (late - 2.0 * thrust + early) / (h * h)
+    return thrust + lag_sum_s * rate + lag_product_s2 * curvature
+
+
+@_jit
 def side_pull(par, tow, roll, pitch, heading):
     """The tow force along the body's y axis [N] (its yawing and rolling moments need trim)."""
     m = local_to_body(roll, pitch, heading)  # NED to body; the tow force is ENU
@@ -347,9 +359,7 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
         h = LEAD_STEP_S
         st[S_BANK_RATE_FF] = (late[13] - early[13]) / (2.0 * h)
         st[S_PITCH_RATE_FF] = (late[14] - early[14]) / (2.0 * h)
-        rate = (late[10] - early[10]) / (2.0 * h)
-        curvature = (late[10] - 2.0 * thrust + early[10]) / (h * h)
-        thrust += g[G_THRUST_LAG] * rate + g[G_THRUST_LAG_PRODUCT] * curvature
+        thrust = throttle_lead(early[10], thrust, late[10], h, g[G_THRUST_LAG], g[G_THRUST_LAG_PRODUCT])
     # the tow force's side pull at the hitch needs rudder, whose side force needs more bank
     lift0, airspeed0 = par[P_LIFT0], par[P_AIRSPEED0]
     side = side_pull(par, tow, phi, theta, psi) - par[P_SIDE0]

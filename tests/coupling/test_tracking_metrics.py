@@ -122,6 +122,26 @@ def test_a_drogue_blown_along_an_arc_is_a_poor_fit_without_a_radius():
     assert math.isnan(m["drogue_radius_m"])
 
 
+def _ellipse(a: float, b: float):
+    """A drogue tracing an ellipse of semi-axes a (east) and b (north) once per revolution."""
+    w = OMEGA
+    return lambda t: np.column_stack([a * np.cos(w * t), b * np.sin(w * t), np.full_like(t, Z_DROGUE)])
+
+
+def test_an_ellipse_traced_once_per_revolution_is_a_poor_fit_not_a_settled_circle():
+    """A 12 x 3 m ellipse repeats exactly every revolution (no drift, no spread), so only the
+    fit's residual tells it from a circle: a circle fitted to it has some 8 m of radius and a
+    residual of metres."""
+    m = run_metrics(_orbit_log(_ellipse(12.0, 3.0)))
+    report = m["drogue_circle"]
+    assert report["status"] == "poor_fit" and "no circle" in report["reason"]
+    assert report["fit_rms_m"] > 0.05 * 8.0 and math.isnan(m["drogue_radius_m"])
+    # a nearly round one (10.2 x 9.8 m: 1.4 % of residual) is a settled circle of 10 m
+    m = run_metrics(_orbit_log(_ellipse(10.2, 9.8)))
+    assert m["drogue_circle"]["status"] == "settled"
+    assert m["drogue_radius_m"] == pytest.approx(10.0, abs=0.05)
+
+
 def test_planned_path_tables_round_trip_exactly():
     path = planned_circle(periodic=True)
     tables = path.tables()
