@@ -103,7 +103,7 @@ def prepare_output(directory: Path | str, option: str = "-o", *, below: str = ""
             pass
     except OSError as exc:
         raise InputError(f"{option} {path}: cannot write there: {exc.strerror or exc}") from None
-    link = _first_link(path)
+    link = _first_link(path, depth=len(Path(below).parts) if below else 0)
     if link is not None:
         raise InputError(
             f"{option} {path}: {link} is a symbolic link (to {os.readlink(link)}); a job does not write "
@@ -141,13 +141,18 @@ def _exists(path: Path) -> bool:
         return False
 
 
-def _first_link(path: Path) -> Path | None:
-    """The first symbolic link inside `path` (links are not followed into), or None."""
+def _first_link(path: Path, depth: int) -> Path | None:
+    """The first symbolic link in `path` or its sub-folders down to `depth` levels, or None.
+
+    Those are the folders a job writes into (a sweep's ``cases/<id>``: 2); links are not followed.
+    """
     for root, folders, files in os.walk(path):
         for name in sorted(folders + files):
             entry = Path(root) / name
             if entry.is_symlink():
                 return entry
+        if len(Path(root).relative_to(path).parts) >= depth:
+            folders[:] = []  # deeper folders are not the job's
     return None
 
 

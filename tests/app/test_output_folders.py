@@ -63,8 +63,10 @@ def test_two_concurrent_runs_into_one_folder_the_second_is_refused_the_first_unt
 
 
 # --------------------------------------------------------------------------- links
-@pytest.mark.parametrize("command", ["run", "plan", "equilibrium", "sweep"])
-@pytest.mark.parametrize("where", ["top", "nested"])
+@pytest.mark.parametrize(
+    ("command", "where"),
+    [("run", "top"), ("plan", "top"), ("equilibrium", "top"), ("sweep", "top"), ("sweep", "nested")],
+)
 def test_a_link_inside_the_output_folder_is_refused_and_its_target_untouched(
     tmp_path, capsys, command, where
 ):
@@ -82,6 +84,17 @@ def test_a_link_inside_the_output_folder_is_refused_and_its_target_untouched(
     line = refused([*args, "-o", str(out)], capsys)
     assert str(link) in line and "symbolic link" in line
     assert victim.read_text() == "precious\n" and link.is_symlink()
+
+
+def test_a_link_below_the_folders_a_run_writes_is_left_alone(tmp_path, capsys):
+    """A run writes into its folder only: a link in a sub-folder is not written through, not refused."""
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious\n")
+    (tmp_path / "out" / "old").mkdir(parents=True)
+    (tmp_path / "out" / "old" / "summary.json").symlink_to(victim)
+    args = ["run", *PRESCRIBED, "--set", "simulation.duration_s=2", "-o", str(tmp_path / "out")]
+    assert cli.main(args) == 0
+    assert victim.read_text() == "precious\n"
 
 
 # --------------------------------------------------------------------------- path lengths
