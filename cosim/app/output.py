@@ -122,14 +122,15 @@ def _check_path_length(path: Path, option: str, below: str) -> None:
     except (OSError, ValueError, AttributeError):
         path_max, name_max = _PATH_MAX, _NAME_MAX
     parts = [*absolute.parts[1:], *Path(below).parts] if below else list(absolute.parts[1:])
+    shown = str(path) if len(str(path)) <= 80 else f"...{str(path)[-60:]}"
     long_name = next((p for p in parts if len(os.fsencode(p)) > name_max), None)
     if long_name is not None:
-        raise InputError(f"{option} {path}: the name {long_name[:40]}... is longer than {name_max} bytes")
+        raise InputError(f"{option} {shown}: the name {long_name[:40]}... is longer than {name_max} bytes")
     deepest = absolute / below / ("x" * MAX_FILE_NAME) if below else absolute / ("x" * MAX_FILE_NAME)
     if len(os.fsencode(deepest)) >= path_max:
         where = f" with its {below} folders" if below else ""
         raise InputError(
-            f"{option} {path}: the path is too long for the files written there{where} "
+            f"{option} {shown}: the path is too long for the files written there{where} "
             f"({len(os.fsencode(deepest))} bytes, the file system takes {path_max - 1})"
         )
 

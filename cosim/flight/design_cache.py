@@ -50,8 +50,8 @@ from cosim.physics.storage import (  # noqa: F401  (the one folder rule)
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
 #: Bump when the layout of an entry changes (5: the loop gains and the aircraft model apart,
-#: and the design's stability verdict kept with them).
-FORMAT_VERSION = 5
+#: and the design's stability verdict kept with them; 6: the key the entry claims).
+FORMAT_VERSION = 6
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
@@ -103,8 +103,8 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Autopi
         Exactly the gains the design gives. A design that is not cached is announced on stderr
         with its duration; a cache that cannot be written is reported there and the gains are
         returned all the same. A cached entry is used only when it is whole (every gain a finite
-        number) and its stored verdict accepts it; any other entry is reported, removed and
-        designed afresh.
+        number), claims the key it is stored under and its stored verdict accepts it; any other
+        entry is reported, removed and designed afresh.
 
     Raises
     ------
@@ -164,6 +164,8 @@ def _read(path: Path) -> AutopilotTuning | None:
         data = json.loads(text)
         if data.get("format") != FORMAT_VERSION:
             raise ValueError(f"format {data.get('format')!r}, not {FORMAT_VERSION}")
+        if data.get("key") != path.stem:
+            raise ValueError("it claims another key than the one it is stored under")
         DesignVerdict.from_dict(data["verdict"]).require()
         gains = LoopGains(**_values(data["gains"], LoopGains))
         aircraft = AircraftModel(**_values(data["aircraft"], AircraftModel))
@@ -206,6 +208,7 @@ def _one_line(exc: BaseException) -> str:
 def _write(path: Path, tuning: AutopilotTuning, verdict: DesignVerdict, arguments: dict[str, Any]) -> bool:
     entry = {
         "format": FORMAT_VERSION,
+        "key": path.stem,
         "gains": asdict(tuning.gains),
         "aircraft": asdict(tuning.aircraft),
         "verdict": verdict.to_dict(),

@@ -51,3 +51,34 @@ def test_the_code_digest_covers_the_design_and_the_atmosphere():
                    "physics/atmosphere.py"):  # fmt: skip
         assert storage.PACKAGE_ROOT / module in covered
     assert set(design_cache._versions()) == {"jsbsim", "control", "numpy", "scipy"}
+
+
+def test_an_entry_stored_under_another_key_is_not_used(monkeypatch, tmp_path, capsys):
+    """An entry is used only under the key it claims: one copied to another design's name is redesigned."""
+    import dataclasses
+    import inspect
+
+    from test_design_cache import ACCEPTED, _awkward_gains
+
+    from cosim.flight import autopilot_design
+    from cosim.flight.design_point import BASELINE
+
+    monkeypatch.setenv(design_cache.CACHE_DIRECTORY_ENV, str(tmp_path))
+    monkeypatch.delenv(design_cache.FRESH_DESIGN_ENV, raising=False)
+    calls = []
+
+    def design(*args, margins=True, **kwargs):
+        calls.append(1)
+        return _awkward_gains(float(len(calls))), ACCEPTED
+
+    design.__signature__ = inspect.signature(autopilot_design.design)
+    monkeypatch.setattr(autopilot_design, "design", design)
+    design_cache.design_gains_at(BASELINE)
+    other = dataclasses.replace(BASELINE, airspeed_m_s=BASELINE.airspeed_m_s + 1.0)
+    source = next(tmp_path.rglob("*.json"))
+    target = design_cache.entry_path(design_cache.design_arguments(
+        "towplane", other.radius_m, other.airspeed_m_s, other.altitude_m, other.tow_tension_N,
+        other.tow_depression_rad, other.tow_inward_rad, 1.0 / 120.0))  # fmt: skip
+    target.write_text(source.read_text())  # another design's gains under this design's name
+    design_cache.design_gains_at(other)
+    assert len(calls) == 2 and "claims another key" in capsys.readouterr().err
