@@ -23,6 +23,8 @@ from typing import TextIO
 
 import numpy as np
 
+from cosim.physics.storage import atomic_open, open_for_streaming
+
 #: The streamed files are flushed at least this often [s of wall time].
 FLUSH_INTERVAL_S = 0.5
 #: Format of one ``cable_shapes.csv`` row.
@@ -182,8 +184,8 @@ class RunRecord:
         self.paths = (Path(timeseries_path), Path(shapes_path))
         for path in self.paths:
             path.parent.mkdir(parents=True, exist_ok=True)
-        self._series = open(self.paths[0], "w", newline="")
-        self._shapes = open(self.paths[1], "w", newline="")
+        self._series = open_for_streaming(self.paths[0], newline="")
+        self._shapes = open_for_streaming(self.paths[1], newline="")
         self._writer = csv.writer(self._series)
         self._writer.writerow(TIMESERIES_COLUMNS)
         self._shapes.write(SHAPE_HEADER + "\n")
@@ -231,7 +233,7 @@ def write_table(path: Path, table: Mapping[str, np.ndarray]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     names = list(table)
     data = np.column_stack([np.asarray(table[k], float) for k in names]) if names else np.zeros((0, 0))
-    with open(path, "w", newline="") as handle:
+    with atomic_open(path, newline="") as handle:  # whole or not at all; a link is replaced
         writer = csv.writer(handle)
         writer.writerow(names)
         for row in data:

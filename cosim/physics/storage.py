@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.metadata
@@ -20,17 +21,18 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
 from cosim.errors import InputError
 
 __all__ = [
-    "CACHE_DIRECTORY_ENV", "cache_directory", "check_cache_directory", "json_ready", "package_versions",
-    "source_digest", "to_json", "write_json", "write_text_atomically",
+    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "json_ready",
+    "open_for_streaming", "package_versions", "source_digest", "to_json", "write_json",
+    "write_text_atomically",
 ]  # fmt: skip
 
 #: The package's root folder (source paths in :func:`source_digest` are relative to it).
@@ -149,7 +151,14 @@ def write_json(path: Path, payload: dict[str, Any]) -> None:
 
 
 def write_text_atomically(path: Path, text: str) -> None:
-    """Write `text` to a unique temporary file next to `path` and rename it into place.
+    """Write `text` to a temporary file next to `path` and rename it into place (:func:`atomic_open`)."""
+    with atomic_open(path) as handle:
+        handle.write(text)
+
+
+@contextlib.contextmanager
+def atomic_open(path: Path, newline: str | None = None) -> Iterator[IO[str]]:
+    """A text file to write that appears at `path` only when whole (temporary file and rename).
 
     Two writers never share the temporary file, and a writer that is killed leaves at most a
     hidden ``.*.tmp`` file, never half of `path`. A symbolic link at `path` is replaced by the
@@ -158,11 +167,19 @@ def write_text_atomically(path: Path, text: str) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle = tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp",
-                                         delete=False)  # fmt: skip
+                                         delete=False, newline=newline)  # fmt: skip
     try:
         with handle:
-            handle.write(text)
+            yield handle
         os.replace(handle.name, path)
     except BaseException:
         Path(handle.name).unlink(missing_ok=True)
         raise
+
+
+def open_for_streaming(path: Path, newline: str | None = None) -> IO[str]:
+    """`path` opened to be written as a job goes (emptied); a symbolic link there is replaced."""
+    path = Path(path)
+    if path.is_symlink():
+        path.unlink()
+    return open(path, "w", newline=newline)
