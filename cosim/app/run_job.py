@@ -185,12 +185,14 @@ def run_job(
     host = host or scenario.simulation.host
     check_resources(scenario, "run")
     check_cache_directory()  # the autopilot design and the wind orbits are kept there
+    # a plan folder is read and checked against the run before anything is written
+    folder_plan = None if plan_dir is None else choose_plan(scenario, strict=strict, plan_dir=plan_dir)
     default = Path("runs") / safe_name(scenario.name)
     directory = prepare_output(Path(output) if output is not None else default)
     lock = FolderLock(directory, "run")  # one job per folder: a second run into it is refused
     try:
         return _run_into(directory, scenario, host, strict=strict, progress=progress, plots=plots,
-                         plan_dir=plan_dir, job_start=job_start)  # fmt: skip
+                         plan=folder_plan, job_start=job_start)  # fmt: skip
     finally:
         lock.release()
 
@@ -203,14 +205,14 @@ def _run_into(
     strict: bool,
     progress: bool,
     plots: bool,
-    plan_dir: Path | None,
+    plan: RunPlan | None,
     job_start: float,
 ) -> JobResult:
-    """:func:`run_job` in its checked and locked output folder."""
+    """:func:`run_job` in its checked and locked output folder (`plan`: a plan folder's, already read)."""
     host_name = "jsbsim" if host == "auto" else host
     head: dict[str, object] = {"scenario": scenario.name, "source": scenario.source, "host": host_name}
     try:
-        plan = choose_plan(scenario, strict=strict, plan_dir=plan_dir)
+        plan = plan or choose_plan(scenario, strict=strict)
         limits = orbit_limits_report(scenario, plan, strict=strict)
     except KeyboardInterrupt:
         payload = {**head, "status": RunStatus.INTERRUPTED, "message": "interrupted while planning"}

@@ -196,9 +196,7 @@ def test_a_plan_folder_that_does_not_fit_the_run_is_refused_before_any_work(
     assert code == 2, err
     assert len(lines) == 1 and named in lines[0] and "Traceback" not in err, err
     assert elapsed < 30.0
-    written = [p for p in sorted(tmp_path.rglob("*")) if p not in before]
-    kept = {tmp_path / "out", tmp_path / "out" / "cosim.lock"}  # the folder and its lock: nothing flown
-    assert all(p.name.startswith(".") or p in kept for p in written), written
+    assert sorted(tmp_path.rglob("*")) == before  # nothing written, not even the output folder
 
 
 def test_animate_refuses_broken_run_files_and_an_unwritable_output_before_rendering(
