@@ -51,7 +51,8 @@ checked before any case runs: a bad one is refused (exit code 2).
 Execution
 ---------
 Cases run in worker processes, one per core by default (:class:`LocalBackend`, this module's own
-small pool), or, with ``--scheduler ADDRESS``, on an existing Dask distributed cluster
+small pool; never more than the cases to run, and ``--workers`` beyond the cores only with
+``--force-workers``), or, with ``--scheduler ADDRESS``, on an existing Dask distributed cluster
 (:class:`DaskBackend`). Both have the same ``submit`` / ``results`` interface and run the same
 :func:`run_case`; every path sent to a worker is absolute.
 
@@ -64,7 +65,10 @@ small pool), or, with ``--scheduler ADDRESS``, on an existing Dask distributed c
 - **One sweep per folder**: ``DIR/cosim.lock`` is locked (``flock``, :class:`cosim.app.output.
   FolderLock`, the lock every job takes) while a sweep writes into ``DIR``; a second sweep (or a
   run) into the same folder is refused (exit code 2). The lock goes with the process, however it
-  ends.
+  ends. The folder keeps the digest of the sweep's definition (``sweep.json``,
+  :func:`cosim.app.sweep_files.claim_folder`): another sweep is refused there, ``--retry-failed``
+  or not. A sweep of more than :data:`cosim.app.sweep_definition.MAX_CASES` cases is refused
+  before its cases are built.
 
 Output
 ------
