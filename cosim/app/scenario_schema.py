@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from cosim.physics.atmosphere import WIND_MODELS
+from cosim.physics.storage import is_finite_number
 from cosim.planning.commands import PATH_COMMANDS
 
 __all__ = [
@@ -46,8 +47,7 @@ __all__ = [
 Check = Callable[[Any], str | None]
 
 
-def _number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+_number = is_finite_number
 
 
 def positive(value: object) -> str | None:

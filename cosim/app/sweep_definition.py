@@ -18,6 +18,7 @@ from typing import Any
 from cosim.app.metrics_table import check_metric_names
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
 from cosim.errors import InputError
+from cosim.physics.storage import is_finite_number
 
 __all__ = [
     "DEFAULT_METRICS", "MAX_CASES", "MODES", "CaseSpec", "Sweep", "case_identifier", "load_sweep",
@@ -76,7 +77,7 @@ _OPTIONS = {"equilibrium": {"model", "drogue_radius_m"}, "plan": {"strict"}, "ru
 _OPTION_CHECKS = {
     "model": (lambda v: v in ("lumped", "continuum"), "'lumped' or 'continuum'"),
     "drogue_radius_m": (
-        lambda v: isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0,
+        lambda v: is_finite_number(v) and v >= 0,
         "a non-negative number of metres",
     ),
     "strict": (lambda v: isinstance(v, bool), "true or false"),

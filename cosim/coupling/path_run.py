@@ -18,8 +18,9 @@ from cosim.coupling.metrics import PathTracking, path_tracking
 from cosim.coupling.plan_record import check_setup_record
 from cosim.coupling.run_plan import StartState, turn_from_curvature
 from cosim.coupling.runlog import RunLog
-from cosim.coupling.tables import is_finite_number, read_checked_table
+from cosim.coupling.tables import read_checked_table
 from cosim.errors import InputError, refuse_or_warn
+from cosim.physics.storage import is_finite_number
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.plan import MAX_PLAN_SAMPLES, Plan
 from cosim.planning.planned_path import PlannedPath

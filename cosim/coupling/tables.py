@@ -11,7 +11,6 @@ k * :data:`MAX_BYTES_PER_VALUE` bytes, so a file larger than that many rows is r
 from __future__ import annotations
 
 import csv
-import math
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -19,7 +18,7 @@ import numpy as np
 
 from cosim.errors import InputError
 
-__all__ = ["MAX_BYTES_PER_VALUE", "is_finite_number", "read_checked_table"]
+__all__ = ["MAX_BYTES_PER_VALUE", "read_checked_table"]
 
 #: The most bytes one number and its separator take in a table (repr of a float: at most 24).
 MAX_BYTES_PER_VALUE = 32
@@ -108,8 +107,3 @@ def _rows(reader: Iterable[list[str]], width: int, max_rows: int | None, where: 
         if max_rows is not None and len(rows) > max_rows:
             raise InputError(f"{where}: more than {max_rows:.0e} rows")
     return rows
-
-
-def is_finite_number(value: object) -> bool:
-    """True for a finite int or float that is not a boolean (a JSON number that can be flown)."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)

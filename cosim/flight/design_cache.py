@@ -25,7 +25,6 @@ import dataclasses
 import hashlib
 import inspect
 import json
-import math
 import os
 import sys
 import tempfile
@@ -43,6 +42,7 @@ from cosim.flight.towplane import default_aircraft_dir
 from cosim.physics.storage import (  # noqa: F401  (the one folder rule)
     CACHE_DIRECTORY_ENV,
     cache_directory,
+    is_finite_number,
     package_versions,
     source_digest,
 )
@@ -196,7 +196,7 @@ def _gain(name: str, value: Any) -> Any:
 
 def _finite(name: str, value: Any) -> float:
     """A finite float from JSON (a boolean, string or null is not a number)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise ValueError(f"gain {name} is {value!r}, not a finite number")
     return float(value)
 

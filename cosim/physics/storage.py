@@ -30,8 +30,8 @@ import numpy as np
 from cosim.errors import InputError
 
 __all__ = [
-    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "json_ready",
-    "open_for_streaming", "package_versions", "source_digest", "to_json", "write_json",
+    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "is_finite_number",
+    "json_ready", "open_for_streaming", "package_versions", "source_digest", "to_json", "write_json",
     "write_text_atomically",
 ]  # fmt: skip
 
@@ -102,6 +102,11 @@ def package_versions(names: Iterable[str]) -> dict[str, str]:
         except importlib.metadata.PackageNotFoundError:
             versions[name] = "absent"
     return versions
+
+
+def is_finite_number(value: object) -> bool:
+    """True for a finite int or float that is not a boolean: a number read from a file that can be trusted."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def json_ready(value: Any) -> Any:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ import numpy as np
 
 from cosim.physics.storage import (
     cache_directory,
+    is_finite_number,
     json_ready,
     package_versions,
     source_digest,
@@ -52,7 +52,7 @@ _FACTS: dict[str, Callable[[Any], bool]] = {
     "iterations": lambda v: _is_count(v),
     "jacobians": lambda v: _is_count(v),
     "forward_runs": lambda v: _is_count(v),
-    "wall_time_s": lambda v: _is_number(v) and v >= 0.0,
+    "wall_time_s": lambda v: is_finite_number(v) and v >= 0.0,
     "history": lambda v: isinstance(v, list) and all(isinstance(row, dict) for row in v),
 }
 
@@ -130,7 +130,7 @@ def _checked(data: Any, key: str, links: int, harmonics: int) -> dict[str, Any]:
     if not isinstance(orbit, dict):
         raise ValueError("orbit is not an object")
     for name in ("t0_s", "period_s"):
-        if not _is_number(orbit.get(name)):
+        if not is_finite_number(orbit.get(name)):
             raise ValueError(f"orbit.{name} is {orbit.get(name)!r}, not a finite number")
     if not orbit["period_s"] > 0.0:
         raise ValueError(f"orbit.period_s is {orbit['period_s']!r}, not positive")
@@ -152,13 +152,9 @@ def _array(data: Mapping[str, Any], name: str, shape: tuple[int, int]) -> np.nda
     if not (isinstance(rows, list) and len(rows) == shape[0]
             and all(isinstance(r, list) and len(r) == shape[1] for r in rows)):  # fmt: skip
         raise ValueError(f"{name} is not a {shape[0]} x {shape[1]} table")
-    if not all(_is_number(v) for r in rows for v in r):
+    if not all(is_finite_number(v) for r in rows for v in r):
         raise ValueError(f"{name} holds a value that is not a finite number")
     return np.asarray(rows, dtype=float)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _is_count(value: Any) -> bool:
