@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 from refusals import EQ_SWEEP, refused, write_file
+from sweep_texts import PLAN_SWEEP
 
 from cosim.app import cli
 from cosim.app.output import FolderLock
@@ -129,13 +130,15 @@ def test_a_name_longer_than_the_file_system_takes_isrefused(tmp_path, capsys):
 
 
 # --------------------------------------------------------------------------- the cache folder
-@pytest.mark.parametrize(
-    "args", [["run", *PRESCRIBED], ["plan", "wind_compensated_orbit"]], ids=["run", "wind-orbit-plan"]
-)
-def test_a_cache_folder_that_is_a_file_is_found_before_any_work(tmp_path, monkeypatch, capsys, args):
+@pytest.mark.parametrize("command", ["run", "wind-orbit-plan", "plan-sweep"])
+def test_a_cache_folder_that_is_a_file_is_found_before_any_work(tmp_path, monkeypatch, capsys, command):
     blocker = tmp_path / "cache"
     blocker.write_text("")
     monkeypatch.setenv("COSIM_CACHE_DIR", str(blocker))
+    args = {
+        "run": ["run", *PRESCRIBED], "wind-orbit-plan": ["plan", "wind_compensated_orbit"],
+        "plan-sweep": ["sweep", str(write_file(tmp_path / "s.toml", PLAN_SWEEP)), "--quiet"],
+    }[command]  # fmt: skip
     line = refused([*args, "-o", str(tmp_path / "out")], capsys)
     assert "COSIM_CACHE_DIR" in line and str(blocker) in line
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").glob("*.csv"))
