@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -236,4 +235,3 @@ def test_the_limits_and_command_enter_the_inputs():
         key(start=FourierOrbit(0.0, 32.0, 2 * np.ones((3, 3)))),
     ]
     assert len(set(variants)) == len(variants)
-    assert isinstance(Path(wind_orbit_plan.cache_file(nominal, command, Limits(), start)), Path)
