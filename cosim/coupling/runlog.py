@@ -23,6 +23,7 @@ from typing import TextIO
 
 import numpy as np
 
+from cosim.coupling.tables import read_checked_table
 from cosim.physics.storage import atomic_open, open_for_streaming
 
 #: The streamed files are flushed at least this often [s of wall time].
@@ -242,12 +243,7 @@ def write_table(path: Path, table: Mapping[str, np.ndarray]) -> Path:
 
 
 def read_table(path: Path) -> dict[str, np.ndarray]:
-    """Read a CSV written by :func:`write_table` (or any numeric CSV with a header row)."""
-    with open(path, newline="") as handle:
-        reader = csv.reader(handle)
-        names = next(reader)
-        rows = [[float(v) for v in row] for row in reader if row]
-    data = np.array(rows, float).reshape(len(rows), len(names))
-    return {name: data[:, i] for i, name in enumerate(names)}
+    """Read a CSV written by :func:`write_table` (checked, NaN kept: :mod:`cosim.coupling.tables`)."""
+    return read_checked_table(path, finite=())
 
 
