@@ -118,6 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
     overrides(sweep, "in every case (before the sweep's own)")
     sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    sweep.add_argument(
+        "--force-workers", action="store_true", help="allow more --workers than the machine has cores"
+    )
     sweep.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
     sweep.add_argument(
         "--retry-failed", action="store_true", help="compute the cases that failed (invalid, error) again"
@@ -126,9 +129,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: How many SIGINT / SIGTERM this process has received.
+_SIGNALS = {"received": 0}
+
+
 def _terminate(signum, frame) -> None:  # noqa: ARG001 - signal handler API
-    """SIGTERM ends a job as Ctrl-C does: what was computed is written, status ``interrupted``."""
-    raise KeyboardInterrupt
+    """The first SIGTERM or Ctrl-C ends a job: what was computed is written, status ``interrupted``.
+
+    Any later one arrives during that clean-up and is ignored (said once on stderr), so that a
+    second signal cannot lose ``summary.json``; SIGKILL still ends the process at once.
+    """
+    _SIGNALS["received"] += 1
+    if _SIGNALS["received"] == 1:
+        raise KeyboardInterrupt
+    if _SIGNALS["received"] == 2:
+        sys.stderr.write("\ncosim: interrupted; writing what was computed (SIGKILL stops at once)\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -136,6 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     if argv is None:  # the command itself (not a call from Python): SIGTERM interrupts like Ctrl-C
         signal.signal(signal.SIGTERM, _terminate)
+        signal.signal(signal.SIGINT, _terminate)
     try:
         parser = build_parser()
         if not args_list:
@@ -150,12 +166,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         sys.stderr.write("\ncosim: interrupted\n")
+        if argv is None:  # what was computed is written: end now, not after the teardown
+            _exit_now(EXIT_INTERRUPTED)
         return EXIT_INTERRUPTED
     except DesignRejectedError as exc:  # not the user's input, nor a bug to trace: the design's verdict
         sys.stderr.write(f"cosim: {_one_line(exc)}\n")
         return EXIT_INTERNAL
     except Exception as exc:  # internal failure: one line, traceback on request
-        if os.environ.get("COSIM_DEBUG"):
+        if os.environ.get("COSIM_DEBUG", "").strip().lower() not in ("", "0", "no", "false", "off"):
             traceback.print_exc()
         sys.stderr.write(f"cosim: internal error: {type(exc).__name__}: {_one_line(exc)}\n")
         return EXIT_INTERNAL
@@ -192,6 +210,7 @@ def _dispatch(args: argparse.Namespace) -> JobResult:
         return sweep_job(
             args.sweep_file, output=args.output, workers=args.workers, scheduler=args.scheduler,
             overrides=args.overrides, retry_failed=args.retry_failed, progress=not args.quiet,
+            force_workers=args.force_workers,
         )  # fmt: skip
     scenario = load_scenario(args.scenario, args.overrides)
     if args.command == "equilibrium":

@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from cosim.app.output import JobResult, prepare_output, safe_name, write_json
+from cosim.app.output import FolderLock, JobResult, prepare_output, safe_name, write_json
 from cosim.app.plots import RunFigureContext, plot_run
 from cosim.app.progress import Progress
 from cosim.app.progress import log as say
@@ -49,6 +49,7 @@ from cosim.coupling.run_plan import RunPlan
 from cosim.coupling.runlog import RunLog, write_table
 from cosim.coupling.status import RunStatus
 from cosim.errors import EXIT_INTERRUPTED, refuse_or_warn
+from cosim.physics.storage import check_cache_directory
 from cosim.planning.limits import LimitsReport
 from cosim.planning.planned_path import PlannedPath
 
@@ -182,13 +183,36 @@ def run_job(
     """
     job_start = time.perf_counter()
     host = host or scenario.simulation.host
-    host_name = "jsbsim" if host == "auto" else host
     check_resources(scenario, "run")
+    check_cache_directory()  # the autopilot design and the wind orbits are kept there
+    # a plan folder is read and checked against the run before anything is written
+    folder_plan = None if plan_dir is None else choose_plan(scenario, strict=strict, plan_dir=plan_dir)
     default = Path("runs") / safe_name(scenario.name)
     directory = prepare_output(Path(output) if output is not None else default)
+    lock = FolderLock(directory, "run")  # one job per folder: a second run into it is refused
+    try:
+        return _run_into(directory, scenario, host, strict=strict, progress=progress, plots=plots,
+                         plan=folder_plan, job_start=job_start)  # fmt: skip
+    finally:
+        lock.release()
+
+
+def _run_into(
+    directory: Path,
+    scenario: Scenario,
+    host: str,
+    *,
+    strict: bool,
+    progress: bool,
+    plots: bool,
+    plan: RunPlan | None,
+    job_start: float,
+) -> JobResult:
+    """:func:`run_job` in its checked and locked output folder (`plan`: a plan folder's, already read)."""
+    host_name = "jsbsim" if host == "auto" else host
     head: dict[str, object] = {"scenario": scenario.name, "source": scenario.source, "host": host_name}
     try:
-        plan = choose_plan(scenario, strict=strict, plan_dir=plan_dir)
+        plan = plan or choose_plan(scenario, strict=strict)
         limits = orbit_limits_report(scenario, plan, strict=strict)
     except KeyboardInterrupt:
         payload = {**head, "status": RunStatus.INTERRUPTED, "message": "interrupted while planning"}

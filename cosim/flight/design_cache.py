@@ -22,12 +22,9 @@ designs afresh and replaces the entry. The margin analysis is not part of it: it
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
-import importlib.metadata
 import inspect
 import json
-import math
 import os
 import sys
 import tempfile
@@ -42,17 +39,22 @@ from cosim.flight import autopilot_design
 from cosim.flight.design_verdict import DesignRejectedError, DesignVerdict
 from cosim.flight.gains import AircraftModel, AutopilotTuning, LoopGains
 from cosim.flight.towplane import default_aircraft_dir
-from cosim.physics.storage import CACHE_DIRECTORY_ENV, cache_directory  # noqa: F401  (the one folder rule)
+from cosim.physics.storage import (  # noqa: F401  (the one folder rule)
+    CACHE_DIRECTORY_ENV,
+    cache_directory,
+    is_finite_number,
+    package_versions,
+    source_digest,
+)
 
 #: Environment variable that, set to 1 (or yes, true), makes every design fresh.
 FRESH_DESIGN_ENV = "COSIM_FRESH_DESIGN"
 #: Bump when the layout of an entry changes (5: the loop gains and the aircraft model apart,
-#: and the design's stability verdict kept with them).
-FORMAT_VERSION = 5
+#: and the design's stability verdict kept with them; 6: the key the entry claims).
+FORMAT_VERSION = 6
 #: Packages whose versions enter the key.
 _PACKAGES = ("jsbsim", "control", "numpy", "scipy")
 #: Source files whose content enters the key: the flight layer and the atmosphere.
-_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 _SOURCE_GLOBS = ("flight/*.py", "physics/atmosphere.py")
 
 
@@ -79,7 +81,7 @@ def design_key(arguments: dict[str, Any]) -> str:
         "arguments": {name: _plain(value) for name, value in sorted(arguments.items())},
         "aircraft": _tree_digest(aircraft),
         "code": _code_digest(),
-        "versions": {name: _version(name) for name in _PACKAGES},
+        "versions": _versions(),
     }
     text = json.dumps(identity, sort_keys=True, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -101,8 +103,8 @@ def design_gains(*args: Any, fresh: bool | None = None, **kwargs: Any) -> Autopi
         Exactly the gains the design gives. A design that is not cached is announced on stderr
         with its duration; a cache that cannot be written is reported there and the gains are
         returned all the same. A cached entry is used only when it is whole (every gain a finite
-        number) and its stored verdict accepts it; any other entry is reported, removed and
-        designed afresh.
+        number), claims the key it is stored under and its stored verdict accepts it; any other
+        entry is reported, removed and designed afresh.
 
     Raises
     ------
@@ -162,6 +164,8 @@ def _read(path: Path) -> AutopilotTuning | None:
         data = json.loads(text)
         if data.get("format") != FORMAT_VERSION:
             raise ValueError(f"format {data.get('format')!r}, not {FORMAT_VERSION}")
+        if data.get("key") != path.stem:
+            raise ValueError("it claims another key than the one it is stored under")
         DesignVerdict.from_dict(data["verdict"]).require()
         gains = LoopGains(**_values(data["gains"], LoopGains))
         aircraft = AircraftModel(**_values(data["aircraft"], AircraftModel))
@@ -192,7 +196,7 @@ def _gain(name: str, value: Any) -> Any:
 
 def _finite(name: str, value: Any) -> float:
     """A finite float from JSON (a boolean, string or null is not a number)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise ValueError(f"gain {name} is {value!r}, not a finite number")
     return float(value)
 
@@ -204,6 +208,7 @@ def _one_line(exc: BaseException) -> str:
 def _write(path: Path, tuning: AutopilotTuning, verdict: DesignVerdict, arguments: dict[str, Any]) -> bool:
     entry = {
         "format": FORMAT_VERSION,
+        "key": path.stem,
         "gains": asdict(tuning.gains),
         "aircraft": asdict(tuning.aircraft),
         "verdict": verdict.to_dict(),
@@ -245,21 +250,14 @@ def _tree_digest(directory: Path) -> str:
     return digest.hexdigest()
 
 
-@functools.lru_cache(maxsize=1)
 def _code_digest() -> str:
-    """Digest of the source files the gains depend on (once per process: its code does not change)."""
-    digest = hashlib.sha256()
-    for pattern in _SOURCE_GLOBS:
-        for path in sorted(_PACKAGE_ROOT.glob(pattern)):
-            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
+    """Digest of the source files the gains depend on (:func:`cosim.physics.storage.source_digest`)."""
+    return source_digest(_SOURCE_GLOBS)
 
 
-def _version(package: str) -> str:
-    try:
-        return importlib.metadata.version(package)
-    except importlib.metadata.PackageNotFoundError:
-        return "absent"
+def _versions() -> dict[str, str]:
+    """The versions of the packages the gains depend on (:func:`cosim.physics.storage.package_versions`)."""
+    return package_versions(_PACKAGES)
 
 
 def _note(message: str) -> None:
