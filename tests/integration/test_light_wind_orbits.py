@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from cosim.app.run_job import choose_plan, run_scenario
@@ -126,6 +127,30 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
     assert metrics["max_bank_deg"] <= 45.0
     assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
     assert abs(result.log.column("vz_m_s")).max() <= 5.0
+
+
+@pytest.mark.slow
+def test_the_shipped_wind_orbit_s_thrust_command_stays_above_idle_with_the_shipped_limits():
+    """The shipped optimum (scenarios/wind_compensated_orbit.toml, its own margins) asks the engine
+    for a thrust command (the thrust led by the engine's two lags) that stays above the idle floor
+    plus the thrust margin everywhere on the fine grid, recomputed here from the aircraft model:
+    idle + margin x full-throttle thrust at each airspeed (issue 24, item 10). It runs after the
+    flown test above, in the same worker, and reads the optimum from the cache that test filled."""
+    from cosim.app.wind_plan import optimised_orbit
+    from cosim.planning.limits import thrust_command
+
+    scenario = load_scenario("wind_compensated_orbit")
+    result, _ = optimised_orbit(scenario)
+    state = result.report.state
+    aircraft = scenario.setup.aircraft
+    command = thrust_command(state.time_s, state.thrust_required_N, aircraft.thrust_time_constants_s,
+                             periodic=True)  # fmt: skip
+    margin = scenario.path.thrust_margin
+    full = aircraft.available_thrust_N(state.airspeed_m_s, state.altitude_m, state.density_kg_m3)
+    floor = aircraft.idle_thrust_N + margin * full
+    assert margin > 0 and np.all(floor > aircraft.idle_thrust_N)
+    assert np.min(command - floor) >= -0.01 * np.max(full), "the thrust command dips below idle + margin"
+    assert np.max(command) <= (1 - margin) * np.max(full) * 1.01
 
 
 @pytest.mark.slow

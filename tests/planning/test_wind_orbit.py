@@ -158,27 +158,3 @@ def test_cosim_plan_of_a_wind_orbit_writes_its_files_and_reuses_its_cache(tmp_pa
     assert "read from the cache" in captured.err
     assert second["orbit"] == first["orbit"]
     assert second["excursion_m"] == pytest.approx(first["excursion_m"], rel=1e-6)
-
-
-@pytest.mark.slow
-def test_the_shipped_wind_orbit_s_thrust_command_stays_above_idle_with_the_shipped_limits():
-    """The shipped optimum (scenarios/wind_compensated_orbit.toml, its own margins) asks the engine
-    for a thrust command (the thrust led by the engine's two lags) that stays above the idle floor
-    plus the thrust margin everywhere on the fine grid, recomputed here from the aircraft model:
-    idle + margin x full-throttle thrust at each airspeed (issue 24, item 10). It shares the
-    session's cache with the flown test of tests/integration/test_light_wind_orbits.py."""
-    from cosim.app.wind_plan import optimised_orbit
-    from cosim.planning.limits import thrust_command
-
-    scenario = load_scenario("wind_compensated_orbit")
-    result, _ = optimised_orbit(scenario)
-    state = result.report.state
-    aircraft = scenario.setup.aircraft
-    command = thrust_command(state.time_s, state.thrust_required_N, aircraft.thrust_time_constants_s,
-                             periodic=True)  # fmt: skip
-    margin = scenario.path.thrust_margin
-    full = aircraft.available_thrust_N(state.airspeed_m_s, state.altitude_m, state.density_kg_m3)
-    floor = aircraft.idle_thrust_N + margin * full
-    assert margin > 0 and np.all(floor > aircraft.idle_thrust_N)
-    assert np.min(command - floor) >= -0.01 * np.max(full), "the thrust command dips below idle + margin"
-    assert np.max(command) <= (1 - margin) * np.max(full) * 1.01
