@@ -1,4 +1,7 @@
-"""Paper Figures 3-6 in the light wind: the profile, the plain orbits, settled runs, the optimised orbit.
+"""Paper Figures 3-6 in the light wind: the profile, the plain orbits in prescribed motion, one flown.
+
+(The airspeed-held plain orbit and the optimised orbit flown in JSBSim:
+``tests/integration/test_flown_wind_orbits.py``.)
 
 * The light-wind scenarios carry the paper's profile: "3.4 mph at ground, 11.2 mph at 1000 ft",
   about 8 m/s at the towplane (converted here from the paper's units, not read from the code).
@@ -18,8 +21,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
+from light_wind import fly_plain_orbit
 
 from cosim.app.run_job import choose_plan, run_scenario
 from cosim.app.scenario import load_scenario
@@ -41,20 +44,12 @@ def test_light_wind_scenarios_use_the_papers_profile(name):
     assert wind.velocity(1000.0)[1] == 0.0  # blowing along +x
 
 
-def _fly(timing: str, host: str, revolutions: int):
-    scenario = load_scenario("wind_plain_orbit", [f"path.timing={timing}"])
-    plan = choose_plan(scenario)
-    result, _ = run_scenario(scenario, host=host, plan=plan, duration_s=revolutions * plan.period_s)
-    assert result.completed, result.message
-    return plan, result
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("timing", ["ground", "airspeed"])
 def test_plain_orbits_start_settled_in_prescribed_motion(timing):
     from cosim.coupling.metrics import revolution_drift
 
-    plan, result = _fly(timing, "prescribed", 4)
+    plan, result = fly_plain_orbit(timing, "prescribed", 4)
     drift = revolution_drift(result.log, plan.period_s)
     assert max(drift["drift_m"]) < 0.05, drift["drift_m"]
     excursion = drift["drogue_excursion_m"]
@@ -71,86 +66,6 @@ def test_plain_orbits_start_settled_in_prescribed_motion(timing):
         assert speed.max() - speed.min() < 0.01
         assert plan.period_s > 2 * math.pi * radius / 35.0 + 1.0
         assert 200.0 < excursion[-1] < 235.0
-
-
-@pytest.mark.slow
-@pytest.mark.jsbsim
-def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(long_run):
-    from cosim.coupling.metrics import revolution_drift
-
-    plan, result = _fly("airspeed", "jsbsim", 6 if long_run else 4)
-    drift = revolution_drift(result.log, plan.period_s)
-    # README (the 320 s `cosim run scenarios/wind_plain_orbit.toml`): drift at most 0.56 m per
-    # revolution, 215.0 m of bobbing against 218.5 m predicted (-1.6 %), the drogue's mean 879 m
-    # downwind, 77 m crosswind, at 516 m, 45.6 deg of bank. Asserted within 2x of those figures
-    # (issue 13): drift below 1 m (issue 10's acceptance; checked last, below), the prediction
-    # within 4 %.
-    assert drift["drogue_excursion_m"][-1] == pytest.approx(plan.state.drogue_excursion_m, rel=0.04)
-    # the light wind carries the drogue far downwind and up (paper Figure 3)
-    east, north, up = drift["drogue_mean_m"][-1]
-    assert 441.0 < east < 1764.0 and 40.0 < north < 160.0
-    assert 306.5 + 209.0 / 2 < up < 306.5 + 2 * 209.0  # 209 m above the calm equilibrium's 306.5 m
-    assert result.metrics()["max_bank_deg"] == pytest.approx(45.6, abs=0.5)
-    # the tow point against the periodic path it flies: README 4.2 m RMS, 7.2 m at most
-    from cosim.app.run_job import flown_plan
-    from cosim.coupling.metrics import path_tracking
-
-    tracking = path_tracking(result.log, flown_plan(load_scenario("wind_plain_orbit"), plan)).summary()
-    assert 4.2 / 2 < tracking["tow_point"]["rms_m"] < 2 * 4.2
-    assert tracking["tow_point"]["max_m"] < 2 * 7.2
-    if max(drift["drift_m"]) >= 1.0:
-        # Known regression (issue 18's checked linearization changed the gains, k_phi 5.57 -> 15.7):
-        # the first revolution's drift rose from 0.56 m to 1.6 m (the second 0.6 m). Reported, open.
-        pytest.xfail(f"drift per revolution {drift['drift_m']} m: issue 10's 1 m bound not met (issue 18)")
-
-
-@pytest.mark.slow
-@pytest.mark.jsbsim
-def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter():
-    """Issue 10's acceptance, flown: the shipped optimised orbit against the airspeed-held plain orbit.
-
-    Both flown closed loop in JSBSim from their periodic states (the optimisation runs on a cold
-    cache: about 1.5 min). The optimised orbit's drogue bobs at least 25 % less than the plain
-    orbit's, within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and within 15 % of its
-    prescribed-motion prediction.
-    """
-    scenario = load_scenario("wind_compensated_orbit")
-    plan = choose_plan(scenario)
-    result, _ = run_scenario(scenario, plan=plan)
-    assert result.completed, result.message
-    metrics = result.metrics()
-    _, plain = _fly("airspeed", "jsbsim", 6)
-    plain_excursion = plain.metrics()["drogue_altitude_excursion_m"]
-    flown = metrics["drogue_altitude_excursion_m"]
-    assert flown < 0.75 * plain_excursion
-    assert flown == pytest.approx(plan.wind_orbit.excursion_m, rel=0.15)
-    assert metrics["max_bank_deg"] <= 45.0
-    assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
-    assert abs(result.log.column("vz_m_s")).max() <= 5.0
-
-
-@pytest.mark.slow
-def test_the_shipped_wind_orbit_s_thrust_command_stays_above_idle_with_the_shipped_limits():
-    """The shipped optimum (scenarios/wind_compensated_orbit.toml, its own margins) asks the engine
-    for a thrust command (the thrust led by the engine's two lags) that stays above the idle floor
-    plus the thrust margin everywhere on the fine grid, recomputed here from the aircraft model:
-    idle + margin x full-throttle thrust at each airspeed (issue 24, item 10). It runs after the
-    flown test above, in the same worker, and reads the optimum from the cache that test filled."""
-    from cosim.app.wind_plan import optimised_orbit
-    from cosim.planning.limits import thrust_command
-
-    scenario = load_scenario("wind_compensated_orbit")
-    result, _ = optimised_orbit(scenario)
-    state = result.report.state
-    aircraft = scenario.setup.aircraft
-    command = thrust_command(state.time_s, state.thrust_required_N, aircraft.thrust_time_constants_s,
-                             periodic=True)  # fmt: skip
-    margin = scenario.path.thrust_margin
-    full = aircraft.available_thrust_N(state.airspeed_m_s, state.altitude_m, state.density_kg_m3)
-    floor = aircraft.idle_thrust_N + margin * full
-    assert margin > 0 and np.all(floor > aircraft.idle_thrust_N)
-    assert np.min(command - floor) >= -0.01 * np.max(full), "the thrust command dips below idle + margin"
-    assert np.max(command) <= (1 - margin) * np.max(full) * 1.01
 
 
 @pytest.mark.slow
