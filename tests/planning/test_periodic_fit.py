@@ -148,9 +148,11 @@ def _wind_record(eq, scale: float, per_orbit: int, settle_s: float):
     return model, tow, t, d
 
 
-#: The short form's cases, then those of the long form only (COSIM_LONG=1, marker ``long``).
-CASES = [(0.1, 320), (0.25, 320)] + [
-    pytest.param(*case, marks=pytest.mark.long) for case in ((0.1, 640), (0.25, 640), (1.0, 320), (1.0, 640))
+#: The short form's case (the stronger wind of the goal), then those of the long form only
+#: (COSIM_LONG=1, marker ``long``).
+CASES = [(0.25, 320)] + [
+    pytest.param(*case, marks=pytest.mark.long)
+    for case in ((0.1, 320), (0.1, 640), (0.25, 640), (1.0, 320), (1.0, 640))
 ]
 
 
