@@ -328,12 +328,15 @@ def test_radius_change_too_fast_is_reported_with_times():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scale", [0.1, 0.25, 1.0])
+@pytest.mark.parametrize(
+    "scale", [0.1, pytest.param(0.25, marks=pytest.mark.long), pytest.param(1.0, marks=pytest.mark.long)]
+)
 def test_wind_forward_truth_report(equilibria, scale, capsys):
     """Report: recover the plain towplane orbit from the periodic drogue record in light wind.
 
     Goal (not a gate): <= 1 m median at 0.1x and 0.25x. Asserted only: no NaN, and a bound
-    well above what we measure, so that regressions are seen.
+    well above what we measure, so that regressions are seen. CI runs 0.1x (the one with a bound);
+    0.25x and 1x, reports only, are in the long form (the gate is tests/planning/test_periodic_fit.py).
     """
     _, _, e10 = equilibria
     model = _model(wind=LIGHT_WIND.scaled(scale))
