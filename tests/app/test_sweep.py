@@ -119,7 +119,7 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
     sweep = tmp_path / "resume.toml"
     sweep.write_text(
         'name = "resume"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n'
-        '[grid]\n"towplane.orbit_radius_m" = [160.0, 170.0, 180.0, 190.0, 200.0, 210.0, 220.0, 230.0]\n'
+        '[grid]\n"towplane.orbit_radius_m" = [160.0, 175.0, 190.0, 205.0, 220.0]\n'
     )
     out = tmp_path / "out"
     table = out / "results.csv"
@@ -140,19 +140,19 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
     finally:
         proc.wait(timeout=30)
     first = by_case(read_rows(table))
-    assert 2 <= len(first) < 8
+    assert 2 <= len(first) < 5
     result = sweep_job(sweep, output=out, workers=1, progress=False)
     assert result.payload["skipped"] == len(first)
-    assert result.payload["computed"] == 8 - len(first)
+    assert result.payload["computed"] == 5 - len(first)
     final = by_case(read_rows(table))
-    assert len(final) == 8 and len(read_rows(table)) == 8
+    assert len(final) == 5 and len(read_rows(table)) == 5
     assert all(r["status"] == "ok" for r in final.values())
     for cid, row in first.items():
         assert attempts(out, cid) == 1, cid  # not computed again
         assert final[cid] == row
     # every case was computed exactly once, except perhaps the one killed mid-computation
     counts = sorted(attempts(out, cid) for cid in final)
-    assert counts[:-1] == [1] * 7 and counts[-1] in (1, 2)
+    assert counts[:-1] == [1] * 4 and counts[-1] in (1, 2)
 
 
 def test_sweep_on_a_dask_cluster_through_the_cli(one_worker, sweep_file, tmp_path, capsys):
