@@ -22,13 +22,12 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from cosim.errors import InputError
-from cosim.physics.storage import json_ready, to_json, write_json
+from cosim.physics.storage import json_ready, make_writable_directory, to_json, write_json
 
 __all__ = [
     "MAX_FILE_NAME", "FolderLock", "JobResult", "json_ready", "prepare_output", "safe_name", "to_json",
@@ -95,14 +94,7 @@ def prepare_output(directory: Path | str, option: str = "-o", *, below: str = ""
     """
     path = Path(directory)
     _check_path_length(path, option, below)
-    if path.exists() and not path.is_dir():
-        raise InputError(f"{option} {path}: exists and is not a directory")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".cosim-probe-"):
-            pass
-    except OSError as exc:
-        raise InputError(f"{option} {path}: cannot write there: {exc.strerror or exc}") from None
+    make_writable_directory(path, option)
     link = _first_link(path, depth=len(Path(below).parts) if below else 0)
     if link is not None:
         raise InputError(

@@ -65,17 +65,35 @@ def check_cache_directory() -> Path:
         created or one that cannot be written.
     """
     folder = cache_directory()
+    make_writable_directory(folder, CACHE_DIRECTORY_ENV, "the cache folder")
+    return folder
+
+
+def make_writable_directory(folder: Path, name: str, what: str = "the folder") -> None:
+    """Create `folder` if needed and prove that a file can be written in it.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+    name : str
+        What the user gave the folder as (an option or an environment variable), for the message.
+    what : str
+        What the folder is, for the message.
+
+    Raises
+    ------
+    cosim.errors.InputError
+        One line naming `name` and the folder: it exists and is not a directory, or it cannot be
+        created or written.
+    """
     if folder.exists() and not folder.is_dir():
-        raise InputError(f"{CACHE_DIRECTORY_ENV} {folder}: the cache folder exists and is not a directory")
+        raise InputError(f"{name} {folder}: {what} exists and is not a directory")
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".cosim-probe-"):
             pass
     except OSError as exc:
-        raise InputError(
-            f"{CACHE_DIRECTORY_ENV} {folder}: cannot write the cache folder: {exc.strerror or exc}"
-        ) from None
-    return folder
+        raise InputError(f"{name} {folder}: cannot write {what}: {exc.strerror or exc}") from None
 
 
 @functools.cache
