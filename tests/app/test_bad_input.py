@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import io
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from refusals import refused
 from sweep_texts import PLAN_SWEEP
 
 from cosim.app import cli
@@ -109,17 +109,9 @@ def test_bad_input_is_refused_at_once_in_one_line(argv, named, tmp_path, monkeyp
     if "-o" not in args and args[0] != "equilibrium":
         args += ["-o", str(tmp_path / "out")]
     before = sorted(tmp_path.rglob("*"))
-    start = time.monotonic()
-    code = cli.main(args)
-    elapsed = time.monotonic() - start
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1, err
-    assert named in lines[0] and lines[0].startswith("cosim: error: ")
-    assert lines[0].count("cosim:") == 1  # not doubled
-    assert "Traceback" not in err
-    assert elapsed < 30.0
+    line = refused(args, capsys)  # exit 2, one line, no traceback, within 30 s
+    assert named in line
+    assert line.count("cosim:") == 1  # not doubled
     after = sorted(p for p in tmp_path.rglob("*") if not str(p).startswith(str(tmp_path / "out")))
     assert after == [p for p in before if not str(p).startswith(str(tmp_path / "out"))] or after == before
     assert not any(work.iterdir())  # nothing written in the current folder
