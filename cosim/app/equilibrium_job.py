@@ -16,8 +16,9 @@ Every answer carries:
 - ``drogue_phase_deg``: the drogue's angle about the axis from the tow point, positive ahead in
   the direction of rotation, in (-180, 180]; ``drogue_side`` is ``same`` or ``opposite`` (beyond
   90 degrees the drogue circles on the far side of the axis);
-- ``discretisation``: the answer at n against 2n links with the first-order Richardson estimate
-  of its error (:mod:`cosim.physics.equilibrium.convergence`); for the continuum, the change when
+- ``discretisation``: the answer at n against 2n links with the Richardson estimate of its error
+  at the lumping's own order (first for ``paper``, second for ``split``:
+  :mod:`cosim.physics.equilibrium.convergence`); for the continuum, the change when
   the ODE tolerance is loosened 100 times. Above :data:`ERROR_WARNING` of the answer a warning
   says so: the inverse question (a towplane orbit for a drogue circle) is ill-conditioned, since a
   metre of drogue radius is some 85 m of towplane radius;
@@ -44,6 +45,7 @@ from cosim.app.scenario import MAX_LENGTH_M, MAX_SPEED_M_S, Scenario, check_abov
 from cosim.coupling.plan_kinds import kind_module
 from cosim.errors import InputError
 from cosim.physics import equilibrium as eq
+from cosim.physics.cable.lumping import CONVERGENCE_ORDER
 from cosim.physics.equilibrium.continuum import ContinuumProblem
 from cosim.physics.equilibrium.convergence import match_refined, refined_model, richardson
 from cosim.planning.orbit_limits import orbit_limits
@@ -55,6 +57,7 @@ ERROR_WARNING = 0.01
 CONTINUUM_RTOL_FACTOR = 100.0
 #: Eigenvalues are computed up to this many links (their cost grows as n^3: some seconds here).
 STABILITY_MAX_LINKS = 300
+_ORDER_NAMES = {1: "first-order", 2: "second-order"}
 
 
 @dataclass
@@ -308,8 +311,10 @@ def _estimate_discretisation(scenario: Scenario, model: str, answer: Answer, req
                 f"the {n}-link discretisation"
             )
             return
-        extrapolated, error = richardson(value, fine)
-        answer.refined = {"method": "n against 2n links, first-order Richardson", "quantity": quantity,
+        order = CONVERGENCE_ORDER[scenario.cable.lumping]
+        extrapolated, error = richardson(value, fine, order=order)
+        method = f"n against 2n links, {_ORDER_NAMES[order]} Richardson"
+        answer.refined = {"method": method, "quantity": quantity, "lumping": scenario.cable.lumping,
                           "links": n, "refined_links": 2 * n, "refined_value": fine,
                           "extrapolated_value": extrapolated, "error_estimate": error,
                           "relative_error_estimate": error / abs(value) if value else None}  # fmt: skip

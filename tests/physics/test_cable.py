@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.physics.atmosphere import Atmosphere
+from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
 
 BASE_CABLE = CableParameters()
@@ -16,8 +16,9 @@ BASE_DROGUE = DrogueParameters()
 G = 9.81
 
 
-def drag_free(links: int = 20) -> CableModel:
-    cable = dataclasses.replace(BASE_CABLE, links=links, drag_normal=0.0, drag_tangential=0.0)
+def drag_free(links: int = 20, lumping: str = "paper") -> CableModel:
+    no_drag = dict(drag_normal=0.0, drag_tangential=0.0)
+    cable = dataclasses.replace(BASE_CABLE, links=links, lumping=lumping, **no_drag)
     drogue = dataclasses.replace(BASE_DROGUE, drag_coefficient=0.0)
     return CableModel(cable, drogue, Atmosphere("constant", 1.0))
 
@@ -29,18 +30,25 @@ def tilted_chain(top: np.ndarray, cable: CableParameters, angle_rad: float) -> n
     return top + s[:, None] * direction
 
 
-def test_hanging_tension_is_weight_below():
-    """At rest, link j carries the weight of everything below it (statics)."""
-    model = CableModel(BASE_CABLE, BASE_DROGUE)
+@pytest.mark.parametrize("lumping, lower_share", [("paper", 1.0), ("split", 0.5)])
+def test_hanging_tension_is_weight_below(lumping, lower_share):
+    """At rest, link j carries the weight of everything below it; the towplane the whole cable's.
+
+    With the split lumping node j holds half of link j and half of link j + 1, so link j carries
+    n - j links and a half below it; the other half of link 1 hangs on the tow point.
+    """
+    cable = dataclasses.replace(BASE_CABLE, lumping=lumping)
+    model = CableModel(cable, BASE_DROGUE)
     top = np.array([0.0, 0.0, 2500.0])
-    q, v = straight_hanging_state(top, BASE_CABLE)
+    q, v = straight_hanging_state(top, cable)
     _, tau = model.accelerations(top, np.zeros(3), np.zeros(3), q, v)
-    mu_l = BASE_CABLE.linear_density_kg_m * BASE_CABLE.link_length_m
-    links_below = np.arange(BASE_CABLE.links, 0, -1)  # link j carries nodes j..n
+    mu_l = cable.linear_density_kg_m * cable.link_length_m
+    links_below = np.arange(cable.links, 0, -1) - (1.0 - lower_share)  # link j carries nodes j..n
     expected = G * (mu_l * links_below + BASE_DROGUE.mass_kg)
     np.testing.assert_allclose(tau, expected, rtol=1e-12)
     step = model.init(top, np.zeros(3), q, v)
-    np.testing.assert_allclose(step.force_on_towplane_N, [0.0, 0.0, -expected[0]], rtol=1e-12)
+    whole = G * (cable.linear_density_kg_m * cable.length_m + BASE_DROGUE.mass_kg)
+    np.testing.assert_allclose(step.force_on_towplane_N, [0.0, 0.0, -whole], rtol=1e-12, atol=1e-9)
 
 
 def _dense_kkt(model: CableModel, top_p, top_v, top_a, q, v, omega_b):
@@ -68,11 +76,13 @@ def _dense_kkt(model: CableModel, top_p, top_v, top_a, q, v, omega_b):
     return sol[: 3 * n].reshape(n, 3), sol[3 * n :]
 
 
+@pytest.mark.parametrize("lumping", ["paper", "split"])
 @pytest.mark.parametrize("kernel", ["compiled", "reference"])
-def test_tridiagonal_solve_matches_dense_lagrange_system(kernel):
+def test_tridiagonal_solve_matches_dense_lagrange_system(kernel, lumping):
     """The O(n) tension solve equals a dense KKT solve of the same constrained dynamics."""
     rng = np.random.default_rng(1)
-    model = CableModel(BASE_CABLE, BASE_DROGUE, kernel=kernel, baumgarte_omega=3.0)
+    cable = dataclasses.replace(BASE_CABLE, lumping=lumping)
+    model = CableModel(cable, BASE_DROGUE, kernel=kernel, baumgarte_omega=3.0)
     top = np.array([10.0, -5.0, 2500.0])
     q = tilted_chain(top, BASE_CABLE, 0.3) + rng.normal(0, 0.5, (BASE_CABLE.links, 3))
     v = rng.normal(0, 5.0, (BASE_CABLE.links, 3))
@@ -84,23 +94,27 @@ def test_tridiagonal_solve_matches_dense_lagrange_system(kernel):
     np.testing.assert_allclose(acc, acc_ref, rtol=1e-9, atol=1e-9)
 
 
-def test_compiled_kernel_matches_reference_over_a_run():
-    """numba kernel and the plain-Python reference give the same trajectory."""
+@pytest.mark.parametrize("lumping", ["paper", "split"])
+def test_compiled_kernel_matches_reference_over_a_run(lumping):
+    """numba kernel and the plain-Python reference give the same trajectory and tow force."""
     runs = []
     for kernel in ("compiled", "reference"):
-        model = CableModel(dataclasses.replace(BASE_CABLE, links=6), BASE_DROGUE, kernel=kernel)
+        cable = dataclasses.replace(BASE_CABLE, links=6, lumping=lumping)
+        model = CableModel(cable, BASE_DROGUE, wind=WindField("uniform", east_m_s=5.0), kernel=kernel)
         top = np.array([0.0, 0.0, 2500.0])
         q = tilted_chain(top, model.cable, 0.2)
         model.init(top, np.zeros(3), q, np.zeros((6, 3)))
         for k in range(40):
             t = (k + 1) / 120
             model.step(k / 120, 1 / 120, top + [35 * t, 0, 0], np.array([35.0, 0, 0]))
-        runs.append((model.positions_m.copy(), model.tensions_N.copy()))
+        runs.append((model.positions_m.copy(), model.tensions_N.copy(), model.tow_force_N.copy()))
     np.testing.assert_allclose(runs[0][0], runs[1][0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(runs[0][1], runs[1][1], rtol=1e-9)
+    np.testing.assert_allclose(runs[0][2], runs[1][2], rtol=1e-9)
 
 
-def test_energy_conserved_and_drift_bounded_over_1000_s():
+@pytest.mark.parametrize("lumping", ["paper", "split"])
+def test_energy_conserved_and_drift_bounded_over_1000_s(lumping):
     """Drag off, top fixed: a swinging chain keeps its energy; constraints stay satisfied.
 
     Tolerances: RK4 at the JSBSim step (1/120 s) on pendulum modes of 0.07-2 rad/s has a
@@ -108,7 +122,7 @@ def test_energy_conserved_and_drift_bounded_over_1000_s():
     The swing has about 5.4 kJ of energy relative to hanging straight; we ask for 1e-6 of that
     (measured: about 1e-7 J).
     """
-    model = drag_free()
+    model = drag_free(lumping=lumping)
     top = np.array([0.0, 0.0, 2500.0])
     q = tilted_chain(top, model.cable, math.radians(10.0))
     model.init(top, np.zeros(3), q, np.zeros_like(q))

@@ -61,14 +61,14 @@ def bessel_frequencies(tip_mass: float, count: int) -> np.ndarray:
     return np.array(roots[:count])
 
 
-def hanging_model(links: int, tip_mass: float) -> CableModel:
-    cable = CableParameters(length_m=LENGTH, links=links, linear_density_kg_m=MU, **NO_DRAG)
+def hanging_model(links: int, tip_mass: float, lumping: str = "paper") -> CableModel:
+    cable = CableParameters(length_m=LENGTH, links=links, linear_density_kg_m=MU, lumping=lumping, **NO_DRAG)
     return CableModel(cable, DrogueParameters(mass_kg=tip_mass, drag_coefficient=0.0))
 
 
-def lumped_frequencies(links: int, tip_mass: float, count: int) -> np.ndarray:
+def lumped_frequencies(links: int, tip_mass: float, count: int, lumping: str = "paper") -> np.ndarray:
     """Natural frequencies of the linearised lumped chain hanging from a fixed top."""
-    model = hanging_model(links, tip_mass)
+    model = hanging_model(links, tip_mass, lumping)
     eq = lumped_from_drogue(model, 0.0, 0.0, TOP_Z)  # omega = 0: a chain hanging at rest
     lam = lumped_stability(model, eq)
     assert np.max(np.abs(lam.real)) < 1e-8 * np.max(np.abs(lam))  # conservative: no growth or decay
@@ -87,19 +87,28 @@ def test_bessel_reference_reproduces_design_periods():
     assert periods[1] == pytest.approx(31.5, abs=0.1)
 
 
+@pytest.mark.parametrize(
+    "lumping, counts, order, bound",
+    [
+        ("paper", (10, 20, 50, 100), 1, [3e-3, 5e-3, 1e-2]),  # at n = 100
+        ("split", (10, 20, 40), 2, [3e-4, 3e-3, 1e-2]),  # at n = 40 (measured 1.8e-4, 2.4e-3, 9.7e-3)
+    ],
+)
 @pytest.mark.parametrize("tip_mass", [0.0, TIP])
-def test_hanging_chain_frequencies_converge_to_bessel(tip_mass):
+def test_hanging_chain_frequencies_converge_to_bessel(tip_mass, lumping, counts, order, bound):
+    """The paper's lumping converges at first order in 1/n, the split one at second."""
     exact = bessel_frequencies(tip_mass, 3)
     errors = []
-    for n in (10, 20, 50, 100):
-        errors.append(np.abs(lumped_frequencies(n, tip_mass, 3) / exact - 1))
+    for n in counts:
+        errors.append(np.abs(lumped_frequencies(n, tip_mass, 3, lumping) / exact - 1))
     errors = np.array(errors)
-    # monotone convergence, mode by mode, and close at n = 100
+    # monotone convergence, mode by mode, and close at the finest n
     assert np.all(np.diff(errors, axis=0) < 0), errors
-    assert np.all(errors[-1] < [3e-3, 5e-3, 1e-2]), errors[-1]
-    # first-order convergence of the lumping: halving the link length about halves the error
-    ratio = errors[2] / errors[3]
-    assert np.all((ratio > 1.6) & (ratio < 2.6)), ratio
+    assert np.all(errors[-1] < bound), errors[-1]
+    # the order: refining the links by r divides the error by about r^order
+    expected = (counts[-1] / counts[-2]) ** order
+    ratio = errors[-2] / errors[-1]
+    assert np.all((ratio > 0.8 * expected) & (ratio < 1.3 * expected)), ratio
 
 
 def test_hanging_chain_without_tip_mass_matches_bessel_zeros_formula():

@@ -17,6 +17,7 @@ from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.physics.equilibrium import lumped_from_drogue
 from cosim.planning.flatness import (
     HermiteTrajectory,
+    below_link_drag,
     closed_form_coefficients,
     closed_form_inverse,
     invert,
@@ -39,8 +40,8 @@ LIGHT_WIND = WindField(
 )  # ~1.5 m/s at the ground (10 m floor), 8 m/s at the towplane: the paper's "light" wind
 
 
-def _model(links=20, **kw):
-    return CableModel(CableParameters(links=links), DrogueParameters(), **kw)
+def _model(links=20, lumping="paper", **kw):
+    return CableModel(CableParameters(links=links, lumping=lumping), DrogueParameters(), **kw)
 
 
 @pytest.fixture(scope="module")
@@ -53,9 +54,10 @@ def baseline():
 # ---------------------------------------------------------------------------------------- forces
 
 
-def test_vectorised_forces_equal_the_cable_model():
+@pytest.mark.parametrize("lumping", ["paper", "split"])
+def test_vectorised_forces_equal_the_cable_model(lumping):
     wind = LIGHT_WIND
-    model = _model(links=6, wind=wind)
+    model = _model(links=6, lumping=lumping, wind=wind)
     rng = np.random.default_rng(3)
     top = np.array([170.0, 30.0, 2500.0])
     q = top + np.cumsum(
@@ -71,15 +73,26 @@ def test_vectorised_forces_equal_the_cable_model():
     f_ref, u_ref = model.external_forces(top, q, v)
     for j in range(1, 7):
         f = node_external_forces(model, j, q[j - 1 : j], v[j - 1 : j], u_ref[j - 1 : j])
+        if j < 6:  # the node's part of the link below (split lumping)
+            z = q[j - 1 : j, 2]
+            rho, vrel = model.atmosphere.density(z), v[j - 1 : j] - wind.velocity(z)
+            f += below_link_drag(model, rho, vrel, u_ref[j : j + 1])
         np.testing.assert_allclose(f[0], f_ref[j - 1], rtol=1e-12, atol=1e-12)
 
 
 # ---------------------------------------------------------------------------------------- equilibria
 
 
+@pytest.fixture(scope="module", params=["paper", "split"])
+def circle_case(request):
+    model = _model(lumping=request.param)
+    return model, lumped_from_drogue(model, 10.0, OMEGA, 2500.0)
+
+
 @pytest.mark.parametrize("grid", ["periodic", "padded"])
-def test_circle_inverse_is_the_lumped_equilibrium(baseline, grid):
-    model, eq = baseline
+def test_circle_inverse_is_the_lumped_equilibrium(circle_case, grid):
+    """Either lumping: the inverse of a circle is the same lumping's equilibrium, node by node."""
+    model, eq = circle_case
     path = Circle(10.0, 32.0, eq.drogue_altitude_m)
     dt = 0.1
     t = (0.0, 64.0 - dt, dt) if grid == "periodic" else (3.0, 40.0, dt)
@@ -96,8 +109,10 @@ def test_circle_inverse_is_the_lumped_equilibrium(baseline, grid):
     np.testing.assert_allclose(radius, eq.towplane_radius_m, rtol=1e-6)
     np.testing.assert_allclose(tr.tow_position_m[:, 2], 2500.0, rtol=1e-6)
     assert tr.feasibility.feasible
-    # towplane force = -T_1: its magnitude is the top tension
-    np.testing.assert_allclose(np.linalg.norm(tr.force_on_towplane_N, axis=1), eq.top_tension_N, rtol=1e-6)
+    # the force on the towplane (-T_1, and with the split lumping the half of link 1 at the tow
+    # point): the equilibrium's, turning with the cable
+    scale = eq.top_tension_N
+    assert np.max(np.abs(tr.force_on_towplane_N - eq.tow_force_at(tr.time_s))) <= 1e-6 * scale
 
 
 # ---------------------------------------------------------------------------------------- closed form

@@ -1,13 +1,16 @@
 """The cable's one force law (docs/architecture.md section 4): link drag, drogue drag and weight, per node.
 
-Node j carries the drag of link j. With v the air-relative velocity of node j (inertial velocity
-minus the wind at its altitude) and u the unit tangent of link j (pointing up the cable), v is
-split into v_t = (v . u) u and v_n = v - v_t, and the link's drag, lumped over its length l, is::
+Node j carries its share of the drag of link j (all of it with the paper's lumping; half with
+the split one, and half of link j + 1's as well: :mod:`cosim.physics.cable.lumping`). With v the
+air-relative velocity of node j (inertial velocity minus the wind at its altitude) and u the unit
+tangent of the link (pointing up the cable), v is split into v_t = (v . u) u and v_n = v - v_t,
+and the link's drag, lumped over its length l, is::
 
     D = -c_n |v_n| v_n - c_t |v_t| v_t,     c_n = rho d C_n l / 2,   c_t = rho pi d C_t l / 2,
 
 the normal drag -1/2 rho d C_n |v_n| v_n and the tangential drag -1/2 rho pi d C_t |v_t| v_t per
-unit length. The drogue (node n) adds -1/2 rho C_D A |v| v, and every node its weight -m g z.
+unit length (a share s of a link's drag: s times these c). The drogue (node n) adds
+-1/2 rho C_D A |v| v, and every node its weight -m g z.
 
 Every function here is scalar, in plain ``math`` arithmetic, and registered with numba
 (:func:`numba.extending.register_jitable`): compiled code that calls it (the cable kernels, the
@@ -203,3 +206,51 @@ def node_force(
         fy += ey
         fz += ez
     return fx, fy, fz
+
+
+@register_jitable
+def tow_point_load(
+    c_n: float,
+    c_t: float,
+    mass_kg: float,
+    gravity: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    ux: float,
+    uy: float,
+    uz: float,
+    ax: float,
+    ay: float,
+    az: float,
+) -> tuple[float, float, float]:
+    """What the tow point carries of link 1 besides its tension: that part's drag, weight and inertia.
+
+    With the ``split`` lumping (:mod:`cosim.physics.cable.lumping`) half of link 1 sits at the tow
+    point; the towplane carries it, so the force on the towplane is -tau_1 t_1 plus this:
+    D - m g z - m a, with D the drag of that part (:func:`link_drag`, the tow point's air-relative
+    velocity and t_1) and a the tow point's acceleration. Zero for the ``paper`` lumping (m = 0,
+    c = 0).
+
+    Parameters
+    ----------
+    c_n, c_t : float
+        Drag coefficients of the part at the tow point (its share of :func:`link_drag_coefficients`).
+    mass_kg : float
+        Its mass [kg].
+    gravity : float
+        [m/s^2].
+    vx, vy, vz : float
+        Air-relative velocity of the tow point [m/s].
+    ux, uy, uz : float
+        Unit tangent of link 1.
+    ax, ay, az : float
+        Acceleration of the tow point [m/s^2].
+
+    Returns
+    -------
+    tuple of float
+        The force (x, y, z) [N].
+    """
+    fx, fy, fz = link_drag(c_n, c_t, vx, vy, vz, ux, uy, uz)
+    return fx - mass_kg * ax, fy - mass_kg * ay, fz - mass_kg * (az + gravity)

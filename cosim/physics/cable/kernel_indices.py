@@ -23,7 +23,9 @@ P_WIND_NORTH = 11
 P_WIND_REF_ALT = 12
 P_WIND_EXPONENT = 13
 P_WIND_FLOOR = 14
-N_PARAMS = 15
+P_LOWER_SHARE = 15  # the share of each link's mass and drag on its lower node (1 paper, 1/2 split)
+P_LINK_MASS = 16  # mu l, the mass of one link
+N_PARAMS = 17
 
 # Rows of the work arrays: vectors (n, 3) and scalars (n,) per node.
 W_FORCE = 0  # external force on each node

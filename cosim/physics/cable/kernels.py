@@ -5,8 +5,9 @@ debuggable) and :data:`COMPILED` runs it compiled by numba. Tests compare the tw
 
 Conventions (docs/architecture.md section 4): node 0 is the tow point (prescribed), nodes 1..n are
 stored at rows 0..n-1. Link j joins node j-1 to node j; its unit tangent
-u_j = (q_{j-1} - q_j)/|q_{j-1} - q_j| points up the cable. Node j carries the mass and the drag
-of link j; node n also carries the drogue.
+u_j = (q_{j-1} - q_j)/|q_{j-1} - q_j| points up the cable. Node j carries its share of the mass
+and the drag of link j and of link j + 1 (:mod:`cosim.physics.cable.lumping`, ``par[P_LOWER_SHARE]``);
+node n also carries the drogue, the towplane the rest of link 1 (:func:`tow_point_force`).
 
 Packed scalar parameters ``par`` (indices given by the ``P_*`` constants) keep the call
 signatures short. The host-rate entry point :func:`host_step` goes further: everything the model
@@ -34,8 +35,7 @@ import math
 
 import numpy as np
 
-from cosim.physics.atmosphere import WIND_TABLE_CODE, analytic_wind_formula, isa_density_scalar, wind_formula
-from cosim.physics.cable.forces import link_drag_coefficients, node_force
+from cosim.physics.cable.forces import link_drag, link_drag_coefficients, node_force
 from cosim.physics.cable.hermite_basis import quintic_basis_formula
 from cosim.physics.cable.kernel_indices import (
     C_END_DRAG_RATE,
@@ -51,19 +51,13 @@ from cosim.physics.cable.kernel_indices import (
     N_WORK_VECTORS,
     P_ALLOW_SLACK,
     P_BAUMGARTE_OMEGA,
-    P_CONSTANT_DENSITY,
     P_DIAMETER,
     P_DRAG_NORMAL,
     P_DRAG_TANGENTIAL,
     P_DROGUE_CDA,
     P_GRAVITY,
     P_LINK_LENGTH,
-    P_WIND_CODE,
-    P_WIND_EAST,
-    P_WIND_EXPONENT,
-    P_WIND_FLOOR,
-    P_WIND_NORTH,
-    P_WIND_REF_ALT,
+    P_LOWER_SHARE,
     S_DIAG,
     S_INVERSE_MASS,
     S_LENGTH,
@@ -85,6 +79,7 @@ from cosim.physics.cable.kernel_indices import (
     W_TANGENT,
 )
 from cosim.physics.cable.stepping import fastest_rate_rad_s, substeps
+from cosim.physics.cable.tow_point import air_at_formula, tow_force_formula, tow_point_force_formula
 from cosim.physics.dual_source import compiled_and_reference
 
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
@@ -126,22 +121,27 @@ def link_vector(x, top, j):
     return x[j - 1, 0] - x[j, 0], x[j - 1, 1] - x[j, 1], x[j - 1, 2] - x[j, 2]
 
 
+#: Density and air-relative velocity at a point (:func:`cosim.physics.cable.tow_point.air_at_formula`).
+air_at = _jit_inline(air_at_formula)
+
+
 @_jit
 def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     """External force on each node (weight, cable drag, drogue drag) and link geometry.
 
-    The force law is :func:`cosim.physics.cable.forces.node_force`. Fills `f` (n, 3), `u` (n, 3)
-    unit tangents and `dlen` (n,) link lengths. Returns the largest drag rate
+    The force law is :func:`cosim.physics.cable.forces.node_force`, with the lumping's share s
+    (``par[P_LOWER_SHARE]``, :mod:`cosim.physics.cable.lumping`): node j carries s of link j's drag
+    (its tangent) and 1 - s of link j + 1's (that link's tangent), both with node j's air-relative
+    velocity. Fills `f` (n, 3), `u` (n, 3) unit tangents and `dlen` (n,) link lengths, from the
+    drogue up (a node's link below is known before it). Returns the largest drag rate
     rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size control).
     """
     n = q.shape[0]
     l = par[P_LINK_LENGTH]
-    code = int(par[P_WIND_CODE])
-    constant_density = par[P_CONSTANT_DENSITY]
-    east, north = par[P_WIND_EAST], par[P_WIND_NORTH]
-    reference_altitude, exponent, floor = par[P_WIND_REF_ALT], par[P_WIND_EXPONENT], par[P_WIND_FLOOR]
+    share = par[P_LOWER_SHARE]
+    rest = 1.0 - share
     drag_rate = 0.0
-    for j in range(n):
+    for j in range(n - 1, -1, -1):
         dx, dy, dz = link_vector(q, q0, j)
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         dlen[j] = length
@@ -151,19 +151,19 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
         u[j, 0] = ux
         u[j, 1] = uy
         u[j, 2] = uz
-        z = q[j, 2]
-        rho = constant_density if constant_density > 0.0 else isa_density_scalar(z)
-        if code == WIND_TABLE_CODE:
-            we, wn = wind_formula(z, code, 0.0, 0.0, 1.0, 0.0, 0.0, tz, te, tn)
-        else:
-            we, wn = analytic_wind_formula(z, code, east, north, reference_altitude, exponent, floor)
-        rx = v[j, 0] - we
-        ry = v[j, 1] - wn
-        rz = v[j, 2]
+        rho, rx, ry, rz = air_at(q[j, 2], v[j, 0], v[j, 1], v[j, 2], par, tz, te, tn)
         c_n, c_t = link_drag_coefficients(rho, par[P_DIAMETER], par[P_DRAG_NORMAL], par[P_DRAG_TANGENTIAL], l)
         drogue_area = par[P_DROGUE_CDA] if j == n - 1 else 0.0
         weight = masses[j] * par[P_GRAVITY]
-        f[j, 0], f[j, 1], f[j, 2] = node_force(c_n, c_t, rho, drogue_area, weight, rx, ry, rz, ux, uy, uz)
+        fx, fy, fz = node_force(share * c_n, share * c_t, rho, drogue_area, weight, rx, ry, rz, ux, uy, uz)
+        if rest > 0.0 and j < n - 1:
+            bx, by, bz = link_drag(rest * c_n, rest * c_t, rx, ry, rz, u[j + 1, 0], u[j + 1, 1], u[j + 1, 2])
+            fx += bx
+            fy += by
+            fz += bz
+        f[j, 0] = fx
+        f[j, 1] = fy
+        f[j, 2] = fz
         speed = math.sqrt(rx * rx + ry * ry + rz * rz)
         rate = 2.0 * c_n * speed / masses[j]
         if rate > drag_rate:
@@ -183,8 +183,9 @@ def single_node_force(qi, vi, dx, dy, dz, mass, par, tz, te, tn, scratch, out):
     """:func:`node_forces` for one node alone, into `out` (3,).
 
     The node is at `qi` (3,) with velocity `vi` (3,), the node above it at qi + (dx, dy, dz); it is
-    the last node, so it carries the drogue of `par` (set its C_D A to 0 for none). `scratch` is
-    :func:`single_node_scratch`'s.
+    the last node, so it carries the drogue of `par` (set its C_D A to 0 for none) and, of the
+    links' drag, only its share of the link above (with the split lumping, the other half of the
+    link below is the caller's). `scratch` is :func:`single_node_scratch`'s.
     """
     qq, vv, q0, m, f, uu, dl = scratch
     for k in range(3):
@@ -499,7 +500,7 @@ def host_step(buf, tow_p, tow_v, tow_a, T):
     (whose end acceleration is then kept as the tow point's). The step is split into the fewest
     RK4 sub-steps that keep it stable at the rate the previous step left
     (:func:`cosim.physics.cable.stepping.substeps`). Updates the buffer's state, tensions,
-    force on the tow point (-tau_1 u_1 at the end), tow-point samples and counters; returns the
+    force on the towplane (:func:`tow_point_force` at the end), tow-point samples and counters; returns the
     minimum raw tension over the step [N] (negative: a link went slack).
     """
     if tow_p.shape[0] != 3 or tow_v.shape[0] != 3 or (tow_a is not None and tow_a.shape[0] != 3):
@@ -564,7 +565,7 @@ def host_step(buf, tow_p, tow_v, tow_a, T):
     counters[C_RATE] = fastest_rate_rad_s(tau_out, masses, par[P_LINK_LENGTH], rate, par[P_BAUMGARTE_OMEGA])
     counters[C_STEPS] += 1.0
     counters[C_RK4_STEPS] += sub
-    tow_force(top1[0], q[0], tau_out[0], force)
+    tow_point_force(top1[0], top1[1], top1[2], q[0], tau_out[0], par, tz, te, tn, force)
     for row in range(3):
         for k in range(3):
             top0[row, k] = top1[row, k]
@@ -646,20 +647,17 @@ def state_is_finite(buf):
     return True
 
 
-@_jit_inline
-def tow_force(top, first, tension, out):
-    """The cable's force on the tow point, F_tow = -tau_1 u_1, into `out` (3,).
+tow_point_force = _jit_inline(tow_point_force_formula)
 
-    `top` is the tow point, `first` node 1 and `tension` tau_1; u_1 points from node 1 to the
-    tow point.
-    """
-    dx = top[0] - first[0]
-    dy = top[1] - first[1]
-    dz = top[2] - first[2]
-    scale = -tension / math.sqrt(dx * dx + dy * dy + dz * dz)
-    out[0] = scale * dx
-    out[1] = scale * dy
-    out[2] = scale * dz
+
+@_jit
+def tow_point_forces(top_p, top_v, top_a, first, tension, par, tz, te, tn, out):
+    """:func:`tow_point_force` over a history: rows (k, 3) of the tow point and node 1, `tension` (k,)."""
+    for i in range(top_p.shape[0]):
+        tow_point_force(top_p[i], top_v[i], top_a[i], first[i], tension[i], par, tz, te, tn, out[i])
+
+
+tow_force = _jit_inline(tow_force_formula)
 
 
 _KERNELS = (
@@ -673,6 +671,8 @@ _KERNELS = (
     "host_step",
     "buffer_views",
     "tow_force",
+    "tow_point_force",
+    "tow_point_forces",
     "state_is_finite",
     "fastest_rate",
 )

@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.physics.atmosphere import GRAVITY_M_S2, Atmosphere, WindField
+from cosim.physics.cable import kernel_indices as KI
 from cosim.physics.cable import kernels as K
+from cosim.physics.cable.lumping import CONVERGENCE_ORDER, node_masses_kg
 from cosim.physics.cable.parameters import CableParameters, DrogueParameters
 from cosim.physics.cable.stepping import stable_step_s, substeps
 
@@ -36,7 +38,8 @@ class CableStep:
     Attributes
     ----------
     force_on_towplane_N : numpy.ndarray
-        F_tow = -tau_1 t_1 in ENU [N], at the end of the step.
+        F_tow = -tau_1 t_1 in ENU [N], at the end of the step, with the part of link 1 that the
+        tow point carries (split lumping: :meth:`CableModel.force_on_towplane`).
     tensions_N : numpy.ndarray
         Link tensions tau_1..tau_n [N] at the end of the step.
     slack : bool
@@ -67,7 +70,7 @@ class CableHistory:
 
 
 class CableModel:
-    """The lumped-mass inextensible cable with the paper's lumping.
+    """The lumped-mass inextensible cable, lumped as its `cable.lumping` says.
 
     Parameters
     ----------
@@ -93,8 +96,10 @@ class CableModel:
 
     Notes
     -----
-    Node j (1..n) carries the mass mu*l of link j, and node n also the drogue mass. The drag
-    of link j is evaluated with node j's air-relative velocity and the tangent of link j.
+    With the share s of `cable.lumping` (:mod:`cosim.physics.cable.lumping`; 1 paper, 1/2 split),
+    node j (1..n) carries s of link j's mass and drag and 1 - s of link j + 1's, node n also the
+    drogue, and the towplane 1 - s of link 1 (in the force on it). Each share's drag is evaluated
+    with its node's air-relative velocity and its link's tangent.
     """
 
     def __init__(
@@ -140,19 +145,20 @@ class CableModel:
             self._work_s,
             _,
         ) = K.REFERENCE.buffer_views(self._buffer)
-        self.masses_kg[:] = cable.linear_density_kg_m * cable.link_length_m
-        self.masses_kg[-1] += drogue.mass_kg
+        self.masses_kg[:] = node_masses_kg(cable.link_mass_kg, n, drogue.mass_kg, cable.lumping)
         self.masses_kg.flags.writeable = False
-        par[K.P_LINK_LENGTH] = cable.link_length_m
-        par[K.P_DIAMETER] = cable.diameter_m
-        par[K.P_DRAG_NORMAL] = cable.drag_normal
-        par[K.P_DRAG_TANGENTIAL] = cable.drag_tangential
-        par[K.P_DROGUE_CDA] = drogue.drag_area_m2
-        par[K.P_GRAVITY] = self.gravity
-        par[K.P_CONSTANT_DENSITY] = self.atmosphere.constant_density
-        par[K.P_BAUMGARTE_OMEGA] = baumgarte_omega
-        par[K.P_ALLOW_SLACK] = 1.0 if slack == "allow" else 0.0
-        par[K.P_WIND_CODE : K.P_WIND_FLOOR + 1] = (code, east, north, zref, expo, floor)
+        par[KI.P_LINK_LENGTH] = cable.link_length_m
+        par[KI.P_DIAMETER] = cable.diameter_m
+        par[KI.P_DRAG_NORMAL] = cable.drag_normal
+        par[KI.P_DRAG_TANGENTIAL] = cable.drag_tangential
+        par[KI.P_DROGUE_CDA] = drogue.drag_area_m2
+        par[KI.P_GRAVITY] = self.gravity
+        par[KI.P_CONSTANT_DENSITY] = self.atmosphere.constant_density
+        par[KI.P_BAUMGARTE_OMEGA] = baumgarte_omega
+        par[KI.P_ALLOW_SLACK] = 1.0 if slack == "allow" else 0.0
+        par[KI.P_LOWER_SHARE] = cable.lower_share
+        par[KI.P_LINK_MASS] = cable.link_mass_kg
+        par[KI.P_WIND_CODE : KI.P_WIND_FLOOR + 1] = (code, east, north, zref, expo, floor)
         self._par = par
         for view, values in zip(table, (tz, te, tn), strict=True):
             view[:] = values
@@ -172,6 +178,48 @@ class CableModel:
     def link_length_m(self) -> float:
         """Link length l = L/n [m]."""
         return self.cable.link_length_m
+
+    @property
+    def lumping(self) -> str:
+        """The cable's lumping, ``"split"`` or ``"paper"``."""
+        return self.cable.lumping
+
+    @property
+    def convergence_order(self) -> int:
+        """The order in 1/n at which this lumping converges to the continuum (2 split, 1 paper)."""
+        return CONVERGENCE_ORDER[self.cable.lumping]
+
+    def force_on_towplane(
+        self,
+        tow_position: np.ndarray,
+        tow_velocity: np.ndarray,
+        tow_acceleration: np.ndarray,
+        first_node: np.ndarray,
+        top_tension_N: np.ndarray | float,
+    ) -> np.ndarray:
+        """The force on the towplane: -tau_1 t_1 and the part of link 1 that the tow point carries.
+
+        The formula of the kernels (:func:`cosim.physics.cable.kernels.tow_point_force`).
+
+        Parameters
+        ----------
+        tow_position, tow_velocity, tow_acceleration, first_node : array_like, shape (3,) or (k, 3)
+            The tow point's motion and node 1's position [m, m/s, m/s^2].
+        top_tension_N : float or array_like, shape (k,)
+            tau_1 [N].
+
+        Returns
+        -------
+        numpy.ndarray
+            The force [N], shape (3,) or (k, 3) like the positions.
+        """
+        p = np.asarray(tow_position, float)
+        rows = [np.ascontiguousarray(np.broadcast_to(x, np.atleast_2d(p).shape), dtype=float)
+                for x in (tow_position, tow_velocity, tow_acceleration, first_node)]  # fmt: skip
+        tension = np.ascontiguousarray(np.broadcast_to(np.asarray(top_tension_N, float), rows[0].shape[:1]))
+        out = np.empty_like(rows[0])
+        self._k.tow_point_forces(*rows, tension, self._par, *self._table, out)
+        return out if p.ndim > 1 else out[0]
 
     @property
     def kernel_parameters(self) -> np.ndarray:
@@ -549,7 +597,7 @@ class CableModel:
     def _update_rate_limit(self, tau: np.ndarray, drag_rate: float = 0.0) -> None:
         self._counters[K.C_RATE] = float(
             self._k.fastest_rate(
-                tau, self.masses_kg, self.link_length_m, drag_rate, self._par[K.P_BAUMGARTE_OMEGA]
+                tau, self.masses_kg, self.link_length_m, drag_rate, self._par[KI.P_BAUMGARTE_OMEGA]
             )
         )
 
@@ -564,7 +612,9 @@ class CableModel:
             self.status = "slack"
 
     def _result(self, slack: bool) -> CableStep:
-        self._k.tow_force(self._top_start[0], self.positions_m[0], self.tensions_N[0], self.tow_force_N)
+        top = self._top_start
+        first, tension, out = self.positions_m[0], self.tensions_N[0], self.tow_force_N
+        self._k.tow_point_force(top[0], top[1], top[2], first, tension, self._par, *self._table, out)
         return CableStep(self.tow_force_N.copy(), self.tensions_N.copy(), slack)
 
 

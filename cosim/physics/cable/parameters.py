@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from cosim.physics.cable.lumping import LOWER_SHARE, check_lumping
+
 
 @dataclass(frozen=True)
 class CableParameters:
@@ -24,6 +26,9 @@ class CableParameters:
         Normal drag coefficient C_n.
     drag_tangential : float
         Tangential (skin-friction) drag coefficient C_t.
+    lumping : {"split", "paper"}
+        How each link's mass and drag are lumped onto the nodes (:mod:`cosim.physics.cable.lumping`):
+        half at each end (second order in 1/n), or all at the lower node as in the paper (first order).
     """
 
     length_m: float = 2250.0
@@ -32,6 +37,7 @@ class CableParameters:
     diameter_m: float = 0.0023
     drag_normal: float = 1.2
     drag_tangential: float = 0.01
+    lumping: str = "paper"
 
     def __post_init__(self) -> None:
         _require_positive("cable.length_m", self.length_m)
@@ -41,11 +47,22 @@ class CableParameters:
         _require_non_negative("cable.diameter_m", self.diameter_m)
         _require_non_negative("cable.drag_normal", self.drag_normal)
         _require_non_negative("cable.drag_tangential", self.drag_tangential)
+        check_lumping(self.lumping)
 
     @property
     def link_length_m(self) -> float:
         """Length of one link, L/n [m]."""
         return self.length_m / self.links
+
+    @property
+    def link_mass_kg(self) -> float:
+        """Mass of one link, mu L/n [kg]."""
+        return self.linear_density_kg_m * self.link_length_m
+
+    @property
+    def lower_share(self) -> float:
+        """The share of each link's mass and drag carried by its lower node (1 paper, 1/2 split)."""
+        return LOWER_SHARE[self.lumping]
 
 
 @dataclass(frozen=True)

@@ -77,10 +77,10 @@ class ContinuumProblem:
             diameter_m=cable.diameter_m,
             drag_normal=cable.drag_normal,
             drag_tangential=cable.drag_tangential,
+            lumping="paper",  # the whole unit link's drag and mass on its one node: the per-length law
         )
-        bare = CableParameters(
-            length_m=1.0, links=1, linear_density_kg_m=cable.linear_density_kg_m, diameter_m=0.0
-        )
+        mu = cable.linear_density_kg_m
+        bare = CableParameters(length_m=1.0, links=1, linear_density_kg_m=mu, diameter_m=0.0, lumping="paper")
         no_drogue = DrogueParameters(mass_kg=0.0, diameter_m=0.0, drag_coefficient=0.0)
         self.per_length = CableModel(unit, no_drogue, atmosphere, gravity=gravity)
         # the unit link's packed kernel parameters (see LumpedProblem), for the compiled RHS

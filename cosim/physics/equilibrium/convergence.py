@@ -1,9 +1,10 @@
 """How far a lumped equilibrium is from the continuum: n against 2n links, and Richardson's estimate.
 
-The lumped equilibrium converges to the continuum at first order in 1/n (the paper's lumping puts
-each link's mass and drag at its lower node). With the answer q_n at n links and q_2n at 2n, the
-first-order Richardson extrapolation is q_inf = 2 q_2n - q_n, and the error of q_n is estimated as
-|q_n - q_inf| = 2 |q_2n - q_n| (:func:`richardson`).
+The lumped equilibrium converges to the continuum at order p in 1/n: first with the paper's
+lumping (each link's mass and drag at its lower node), second with the split one (half at each
+end; :mod:`cosim.physics.cable.lumping`). With the answer q_n at n links and q_2n at 2n, the
+Richardson extrapolation is q_inf = (2^p q_2n - q_n) / (2^p - 1) and the error of q_n is
+estimated as |q_n - q_inf| (:func:`richardson`): 2 |q_2n - q_n| at first order, 4/3 of it at second.
 """
 
 from __future__ import annotations

@@ -12,7 +12,9 @@ from cosim.physics.cable import kernels as K
 from cosim.physics.equilibrium.solution import (
     RelativeEquilibrium,
     equilibrium_from_arrays,
+    rigid_acceleration,
     rigid_mass_acceleration_xy,
+    rigid_velocity,
     rigid_velocity_xy,
     solve_drogue_altitude,
 )
@@ -155,10 +157,13 @@ def _solve_node(u, b, node, fu):
 
 
 @_njit
-def _chain_up(qn, omega, l, masses, par_link, par_end, tz, te, tn, q_out, t_out, top_out):
+def _chain_up(qn, omega, l, masses, par_link, par_end, par_below, tz, te, tn, q_out, t_out, top_out):
     """Relative equilibrium from the drogue position `qn` up to the tow point.
 
-    Fills `q_out` (n, 3) node positions, `t_out` (n, 3) tension vectors T_j = tau_j t_j and
+    `par_below` are the parameters of a node's part of the link below it (the kernels' share set
+    to 1 - s, no drogue; share 0 with the paper's lumping, where there is none): known before
+    the node's own link is solved, it is moved to the right-hand side. Fills `q_out` (n, 3) node
+    positions, `t_out` (n, 3) tension vectors T_j = tau_j t_j and
     `top_out` (3,). Returns the largest relative residual of the node force balances, or
     infinity when a tension vanishes (no equilibrium).
     """
@@ -169,6 +174,7 @@ def _chain_up(qn, omega, l, masses, par_link, par_end, tz, te, tn, q_out, t_out,
     u = np.empty(3)
     fu = np.empty(3)
     scratch = _single_node_scratch()
+    below_share = par_below[K.P_LOWER_SHARE]
     u[0] = 0.0
     u[1] = 0.0
     u[2] = 1.0
@@ -184,6 +190,10 @@ def _chain_up(qn, omega, l, masses, par_link, par_end, tz, te, tn, q_out, t_out,
         if i < n - 1:
             for k in range(3):
                 b[k] += t_out[i + 1, k]
+            if below_share > 0.0:  # u still holds the link below's direction
+                _node_force(u, (qi, vi, l, 0.0, par_below, tz, te, tn, scratch), fu)
+                for k in range(3):
+                    b[k] -= fu[k]
         # start from the direction of the link below (u still holds it)
         node = (qi, vi, l, masses[i], par, tz, te, tn, scratch)
         tau, res = _solve_node(u, b, node, fu)
@@ -212,6 +222,8 @@ class LumpedProblem:
         self.par_end = np.array(model.kernel_parameters)
         self.par_link = np.array(model.kernel_parameters)
         self.par_link[K.P_DROGUE_CDA] = 0.0
+        self.par_below = np.array(self.par_link)
+        self.par_below[K.P_LOWER_SHARE] = 1.0 - self.par_link[K.P_LOWER_SHARE]
         self.table = model.wind_table
         n = model.links
         self.q = np.empty((n, 3))
@@ -225,7 +237,7 @@ class LumpedProblem:
         qn = np.array([drogue_radius_m, 0.0, drogue_altitude_m])
         m = self.model
         return _chain_up(
-            qn, float(omega), m.link_length_m, m.masses_kg, self.par_link, self.par_end,
+            qn, float(omega), m.link_length_m, m.masses_kg, self.par_link, self.par_end, self.par_below,
             *self.table, self.q, self.t, self.top,
         )  # fmt: skip
 
@@ -289,6 +301,11 @@ def lumped_solution(
     if not math.isfinite(z_d):
         return None
     res = problem.chain(r_d, z_d, omega)
-    return equilibrium_from_arrays("lumped", omega, problem.q, problem.t, problem.top, res)
+    top = problem.top
+    tension = np.linalg.norm(problem.t[0])
+    force = problem.model.force_on_towplane(
+        top, rigid_velocity(omega, top), rigid_acceleration(omega, top), problem.q[0], tension
+    )
+    return equilibrium_from_arrays("lumped", omega, problem.q, problem.t, top, res, top_tension=-force)
 
 

@@ -64,7 +64,8 @@ class RelativeEquilibrium:
         Towplane altitude minus drogue altitude [m].
     top_tension_N : float
         Tension at the tow point, the magnitude of the force on the towplane [N] (lumped: the
-        top link's tension tau_1).
+        top link's tension tau_1, with the split lumping and the part of link 1 that the tow
+        point carries).
     top_tension_elevation_deg : float
         Angle of the cable at the tow point below the horizontal [deg].
     tensions_N : numpy.ndarray, shape (n,)
@@ -82,6 +83,8 @@ class RelativeEquilibrium:
         the tangent space of the length constraints.
     phase_lead_rad : float
         Angle by which the tow point leads the drogue about +z [rad].
+    tow_force_N : numpy.ndarray, shape (3,)
+        The force of the cable on the towplane in the solution's frame [N] (:meth:`tow_force_at`).
     residual : float
         Largest relative force residual of the recursion (lumped) or the ODE's relative
         tolerance (continuum).
@@ -104,6 +107,7 @@ class RelativeEquilibrium:
     eigenvalues: np.ndarray | None = field(default=None, repr=False)
     phase_lead_rad: float = 0.0
     residual: float = 0.0
+    tow_force_N: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def period_s(self) -> float:
@@ -136,6 +140,13 @@ class RelativeEquilibrium:
         top_p = rot @ self.top_position_m
         q = self.positions_m @ rot.T
         return top_p, rigid_velocity(w, top_p), rigid_acceleration(w, top_p), q, rigid_velocity(w, q)
+
+    def tow_force_at(self, time_s: float | np.ndarray, phase_rad: float = 0.0) -> np.ndarray:
+        """The force on the towplane at `time_s` (a scalar: (3,); (k,): (k, 3)), turning with the cable."""
+        angle = self.omega_rad_s * np.asarray(time_s, float) + phase_rad
+        c, s = np.cos(angle), np.sin(angle)
+        f = self.tow_force_N
+        return np.stack([c * f[0] - s * f[1], s * f[0] + c * f[1], np.full_like(c, f[2])], axis=-1)
 
     def top_motion(self, phase_rad: float = 0.0):
         """The tow point's circle as a callable ``t -> (p, v, a)`` for :meth:`CableModel.simulate`."""
@@ -248,7 +259,10 @@ def equilibrium_from_arrays(
     residual: float,
     top_tension: np.ndarray | None = None,
 ) -> RelativeEquilibrium:
-    """Assemble a solution; `top_tension` is the tension vector at the tow point (default T_1)."""
+    """Assemble a solution; `top_tension` is the tension vector at the tow point (default T_1).
+
+    The force on the towplane is -`top_tension`.
+    """
     tau = np.linalg.norm(tension_vectors, axis=1)
     top_t = tension_vectors[0] if top_tension is None else np.asarray(top_tension)
     top_tau = float(np.linalg.norm(top_t))
@@ -272,6 +286,7 @@ def equilibrium_from_arrays(
         top_position_m=np.array(top),
         phase_lead_rad=(lead + math.pi) % (2 * math.pi) - math.pi,
         residual=float(residual),
+        tow_force_N=-np.array(top_t, float),
     )
 
 

@@ -47,7 +47,7 @@ from cosim.planning.flatness.defaults import (
     NEWTON_TOLERANCE,
     PADDING_S,
 )
-from cosim.planning.flatness.forces import node_external_forces
+from cosim.planning.flatness.forces import below_link_drag, node_external_forces
 from cosim.planning.flatness.hermite import HermiteTrajectory
 from cosim.planning.flatness.inverse import invert
 from cosim.planning.flatness.lowpass import cutoff_frequencies
@@ -69,5 +69,6 @@ __all__ = [
     "closed_form_inverse",
     "cutoff_frequencies",
     "invert",
+    "below_link_drag",
     "node_external_forces",
 ]

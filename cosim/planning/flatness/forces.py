@@ -29,9 +29,13 @@ def _air(model: CableModel, z: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, n
     return model.atmosphere.density(z), v - model.wind.velocity(z)
 
 
-def _drag_coefficients(model: CableModel, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _drag_coefficients(
+    model: CableModel, rho: np.ndarray, share: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The drag coefficients of `share` of one link at densities `rho`."""
     c = model.cable
-    return link_drag_coefficients(rho, c.diameter_m, c.drag_normal, c.drag_tangential, c.link_length_m)
+    c_n, c_t = link_drag_coefficients(rho, c.diameter_m, c.drag_normal, c.drag_tangential, c.link_length_m)
+    return share * c_n, share * c_t
 
 
 def _node_loads(model: CableModel, node: int) -> tuple[float, float]:
@@ -47,6 +51,14 @@ def _node_forces_loop(cn, ct, rho, drogue_area, weight, vrel, u, out):
             cn[k], ct[k], rho[k], drogue_area, weight,
             vrel[k, 0], vrel[k, 1], vrel[k, 2], u[k, 0], u[k, 1], u[k, 2],
         )  # fmt: skip
+
+
+@_jit
+def _link_drag_loop(cn, ct, vrel, u, out):
+    for k in range(u.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = link_drag(
+            cn[k], ct[k], vrel[k, 0], vrel[k, 1], vrel[k, 2], u[k, 0], u[k, 1], u[k, 2]
+        )
 
 
 @_jit
@@ -111,13 +123,33 @@ def _tension_loop(cn, ct, vrel, rhs, guess, tol, out):
     return worst
 
 
+def below_link_drag(
+    model: CableModel, rho: np.ndarray, vrel: np.ndarray, tangents_below: np.ndarray
+) -> np.ndarray:
+    """A node's part 1 - s of the drag of the link below it, over a history (k, 3) (paper lumping: zero).
+
+    `rho` (k,) and `vrel` (k, 3) are the node's density and air-relative velocity, `tangents_below`
+    (k, 3) the tangent of the link below (:mod:`cosim.physics.cable.lumping`).
+    """
+    rest = 1.0 - model.cable.lower_share
+    out = np.zeros_like(vrel)
+    if rest > 0.0:
+        cn, ct = _drag_coefficients(model, rho, rest)
+        _link_drag_loop(
+            np.ascontiguousarray(cn), np.ascontiguousarray(ct), np.ascontiguousarray(vrel),
+            np.ascontiguousarray(tangents_below), out,
+        )  # fmt: skip
+    return out
+
+
 def node_external_forces(
     model: CableModel, node: int, positions_m: np.ndarray, velocities_m_s: np.ndarray, tangents: np.ndarray
 ) -> np.ndarray:
-    """External force on node `node` (weight, drag of its link, drogue drag) over a history.
+    """External force on node `node` (weight, its share of its link's drag, drogue drag) over a history.
 
     The vectorised (over time) counterpart of :meth:`cosim.physics.cable.CableModel.external_forces`,
-    with the tangent of link `node` given instead of computed from the node above.
+    with the tangent of link `node` given instead of computed from the node above; with the split
+    lumping the node's part of the link below is :func:`below_link_drag`, not in this.
 
     Parameters
     ----------
@@ -135,7 +167,7 @@ def node_external_forces(
     """
     q = np.atleast_2d(np.asarray(positions_m, float))
     rho, vrel = _air(model, q[:, 2], np.atleast_2d(np.asarray(velocities_m_s, float)))
-    cn, ct = _drag_coefficients(model, rho)
+    cn, ct = _drag_coefficients(model, rho, model.cable.lower_share)
     u = np.atleast_2d(np.asarray(tangents, float))
     out = np.empty_like(vrel)
     _node_forces_loop(

@@ -13,7 +13,14 @@ from cosim.planning.flatness.defaults import (
     DIVERGENCE_LIMIT_M,
     NEWTON_TOLERANCE,
 )
-from cosim.planning.flatness.forces import _air, _drag_coefficients, _drogue_drag, _node_loads, _solve_tension
+from cosim.planning.flatness.forces import (
+    _air,
+    _drag_coefficients,
+    _drogue_drag,
+    _node_loads,
+    _solve_tension,
+    below_link_drag,
+)
 from cosim.planning.flatness.grid import _inverse_grid, _InverseGrid
 from cosim.planning.flatness.lowpass import _LowPass
 from cosim.planning.flatness.results import CableViolation, FeasibilityReport, FlatnessTrajectory
@@ -96,15 +103,21 @@ def _level_tension(
     """Tension force T_j (N, 3) of link j from node j's motion and the tension T_{j+1} below.
 
     Newton's method at every time, from the tangent `guess_u` (N, 3); counts its iterations.
+    Node j's force depends on the link being solved through its share s of that link's drag (a
+    fixed point), and with the split lumping also on the link below (1 - s of its drag, with
+    t_{j+1} known: on the right-hand side).
     """
     rho, vrel = _air(model, chain.q[:, j, 2], chain.v[:, j])
     drogue_area, weight = _node_loads(model, j)
-    # T_j = m_j a_j + T_{j+1} - f_j(t_j), with f_j = D(t_j) - m_j g z (+ the drogue's drag)
+    # T_j = m_j a_j + T_{j+1} - f_j(t_j), f_j = s D(t_j) + (1 - s) D(t_{j+1}) - m_j g z (+ drogue drag)
     rhs = model.masses_kg[j - 1] * chain.a[:, j] + T_below
     rhs[:, 2] += weight
     if drogue_area > 0.0:
         rhs -= _drogue_drag(model, rho, vrel)
-    T, its = _solve_tension(*_drag_coefficients(model, rho), vrel, rhs, guess_u, tolerance)
+    if j < model.links:
+        rhs -= below_link_drag(model, rho, vrel, chain.tang[:, j])
+    share = model.cable.lower_share
+    T, its = _solve_tension(*_drag_coefficients(model, rho, share), vrel, rhs, guess_u, tolerance)
     chain.newton_iterations += its
     return T
 
@@ -202,7 +215,10 @@ def _trajectory(
         bad = tw[:, j - 1] < min_tension_N
         if np.any(bad):
             chain.violations.append(CableViolation("slack", j, t_out[bad], float(tw[:, j - 1].min()), dt))
-    force = -(chain.tau[:, 0:1] * chain.tang[:, 0])
+    # -tau_1 t_1 and the part of link 1 at the tow point (split lumping): node 1 one unit below along t_1
+    top = chain.q[:, 0]
+    first = top - chain.tang[:, 0]
+    force = model.force_on_towplane(top, chain.v[:, 0], chain.a[:, 0], first, chain.tau[:, 0])
     req_dev = float(np.max(np.linalg.norm(chain.q[window, n] - chain.request[window], axis=1)))
     report = FeasibilityReport(
         violations=chain.violations,
