@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from cosim.physics.atmosphere import WIND_MODELS
+from cosim.physics.cable.lumping import LUMPINGS
 from cosim.planning.commands import PATH_COMMANDS
 
 __all__ = [
@@ -200,6 +201,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "diameter_m": (in_range(0.0, 0.5, " (metres: is this in millimetres?)"), 0.0023),
         "drag_normal": (zero_up_to(10.0), 1.2),
         "drag_tangential": (zero_up_to(10.0), 0.01),
+        "lumping": (one_of(*LUMPINGS), "paper"),
     },
     "drogue": {
         "mass_kg": (zero_up_to(1.0e5, " (kg)"), 5.0),

@@ -27,7 +27,6 @@ from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.planning import engine_limits as _engine
 from cosim.planning.commands import command_table
 from cosim.planning.limits import Limits, check_limits
-from cosim.planning.orbit_limits import tow_force
 from cosim.planning.paths import Circle
 from cosim.planning.periodic_fit import fit_in_rising_wind
 from cosim.planning.periodic_plan import steady_start
@@ -171,8 +170,9 @@ def perfect_circle_plan_job(
     error = np.linalg.norm(history.drogue_m - circle.position(history.time_s), axis=1)
     last = history.time_s >= history.time_s[-1] - period - 1e-9
     tr, hp = history.time_s[last], history.top_position_m[last]
-    force = tow_force(hp, history.positions_m[last, 0], history.tensions_N[last, 0])
     p, v, a = orbit(tr)
+    first, tension = history.positions_m[last, 0], history.tensions_N[last, 0]
+    force = replay_model.force_on_towplane(hp, v, a, first, tension)
     limits = limits_from_scenario(scenario)
     report = check_limits(
         tr, p, v, a, force, limits=limits, wind=model.wind, atmosphere=model.atmosphere, gravity=model.gravity

@@ -24,7 +24,7 @@ from cosim.physics import equilibrium as eq
 from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.physics.equilibrium.orbit import SCAN_POINTS_LUMPED
 from cosim.planning.limits import LimitsReport
-from cosim.planning.orbit_limits import orbit_limits, tow_force
+from cosim.planning.orbit_limits import orbit_limits
 from cosim.planning.periodic_plan import plain_plan
 from cosim.planning.planned_path import PlannedPath
 from cosim.planning.wind_orbit import CircleGeometry
@@ -78,7 +78,7 @@ class OrbitPlan:
             tow_acceleration_m_s2=top_a,
             positions_m=q + shift,
             velocities_m_s=v,
-            tow_force_N=tow_force(top_p, q[0], self.equilibrium.top_tension_N),
+            tow_force_N=self.equilibrium.tow_force_at(0.0),
             center_m=(float(center[0]), float(center[1])),
             turn_rate_rad_s=float(self.equilibrium.omega_rad_s),
         )
@@ -104,7 +104,7 @@ class OrbitPlan:
         shift = np.array([center[0], center[1], 0.0])
         rows = [sol.inertial_state(float(ti)) for ti in t]
         p = np.array([r[0] for r in rows]) + shift
-        f = np.array([tow_force(r[0], r[3][0], sol.top_tension_N) for r in rows])
+        f = sol.tow_force_at(t)
         q0, v0 = rows[0][3] + shift, rows[0][4]
         return PlannedPath(
             time_s=t,

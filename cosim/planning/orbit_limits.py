@@ -39,8 +39,12 @@ def tow_force(
 
 
 def equilibrium_tow_force(equilibrium: RelativeEquilibrium) -> np.ndarray:
-    """The force of the equilibrium cable on the tow point, -tau_1 t_1, in the solution's frame [N]."""
-    return tow_force(equilibrium.top_position_m, equilibrium.positions_m[0], equilibrium.top_tension_N)
+    """The force of the equilibrium cable on the towplane in the solution's frame [N].
+
+    -tau_1 t_1, and with the split lumping the half of link 1 that the tow point carries
+    (:attr:`cosim.physics.equilibrium.RelativeEquilibrium.tow_force_N`).
+    """
+    return np.array(equilibrium.tow_force_N, float)
 
 
 def orbit_limits(

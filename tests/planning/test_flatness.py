@@ -235,15 +235,15 @@ def test_causal_differences_diverge_as_dt_shrinks(baseline):
 # ---------------------------------------------------------------------------------------- transitions
 
 
-@pytest.fixture(scope="module")
-def equilibria():
-    model = _model()
+@pytest.fixture(scope="module", params=["paper", "split"])
+def equilibria(request):
+    model = _model(lumping=request.param)
     e20 = equilibrium_at_airspeed(model, 20.0, 35.0, 2500.0)
     e10 = equilibrium_at_airspeed(model, 10.0, 35.0, 2500.0)
     return model, e20, e10
 
 
-def test_transition_plan_replays_to_5_cm(equilibria):
+def test_transition_plan_replays_within_1_cm(equilibria):
     model, _, _ = equilibria
     duration = 200.0
     path = equilibrium_transition(model, 35.0, 20.0, 10.0, 100.0, duration, ErfBlend())
@@ -256,7 +256,7 @@ def test_transition_plan_replays_to_5_cm(equilibria):
     assert np.linalg.norm(tr.tow_position_m[-1, :2]) == pytest.approx(e1.towplane_radius_m, rel=1e-5)
     rep = replay(tr, model)
     assert rep.status == "ok"
-    assert rep.error_max_m <= 0.05
+    assert rep.error_max_m <= 0.01  # measured 1.4e-5 m (paper) and 1.5e-5 m (split)
 
 
 def test_forward_truth_transition_is_recovered(equilibria):

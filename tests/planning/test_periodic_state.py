@@ -27,15 +27,15 @@ from cosim.planning.wind_orbit import (
 )
 
 
-@pytest.fixture(scope="module")
-def wind_scenario():
-    return load_scenario("wind_plain_orbit")
+@pytest.fixture(scope="module", params=["paper", "split"])
+def wind_scenario(request):
+    return load_scenario("wind_plain_orbit", [f"cable.lumping={request.param}"])
 
 
 @pytest.fixture(scope="module")
 def plain(wind_scenario):
-    """The ground-timed plain orbit and the calm equilibrium of its drogue circle."""
-    calm = load_scenario("paper_orbit").cable_model()
+    """The ground-timed plain orbit and the calm equilibrium of its drogue circle (the same lumping)."""
+    calm = load_scenario("paper_orbit", [f"cable.lumping={wind_scenario.cable.lumping}"]).cable_model()
     eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
     top_p, _, _, q, v = eq.inertial_state(0.0)
     geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))

@@ -33,9 +33,9 @@ def test_hermite_interpolant_is_exact_for_quintics():
     np.testing.assert_allclose(a, poly(x, 2), atol=1e-8)
 
 
-@pytest.fixture(scope="module")
-def plan():
-    model = CableModel(CableParameters(), DrogueParameters())
+@pytest.fixture(scope="module", params=["paper", "split"])
+def plan(request):
+    model = CableModel(CableParameters(lumping=request.param), DrogueParameters())
     eq = lumped_from_drogue(model, 10.0, 2 * math.pi / 32.0, 2500.0)
     traj = invert(Circle(10.0, 32.0, eq.drogue_altitude_m), model, 0.1 * np.arange(640))
     return model, traj

@@ -16,7 +16,7 @@ from cosim.physics.cable.stepping import fastest_rate_rad_s
 def _build_propagator():
     rk4 = K.COMPILED.rk4
     accelerations = K.COMPILED.accelerations
-    tow_force = K.COMPILED.tow_force
+    tow_point_force = K.COMPILED.tow_point_force
 
     @numba.njit(cache=True)
     def top_at(coef, w, s, out_p, out_v, out_a, stage):
@@ -56,11 +56,11 @@ def _build_propagator():
         tp = np.empty((3, 3))
         tv = np.empty((3, 3))
         ta = np.empty((3, 3))
-        top = np.empty(3)
+        top = np.empty((3, 3))  # the tow point's position, velocity and acceleration now
         top_at(coef, w, 0.0, tp, tv, ta, 0)
         accelerations(q, v, tp[0], tv[0], ta[0], masses, par, tz, te, tn, acc, tau, work_v, work_s)
         for k in range(3):
-            top[k] = tp[0, k]
+            top[0, k], top[1, k], top[2, k] = tp[0, k], tv[0, k], ta[0, k]
         rate = rate0
         l = par[K.P_LINK_LENGTH]
         baumgarte = par[K.P_BAUMGARTE_OMEGA]
@@ -69,7 +69,7 @@ def _build_propagator():
         for step in range(steps):
             for k in range(3):
                 drogue[step, k] = q[n - 1, k]
-            tow_force(top, q[0], tau[0], force[step])
+            tow_point_force(top[0], top[1], top[2], q[0], tau[0], par, tz, te, tn, force[step])
             sub = substeps(dt, rate)
             h = dt / sub
             for i in range(sub):
@@ -83,7 +83,7 @@ def _build_propagator():
                     min_tau = m
                 rate = fastest_rate_rad_s(tau, masses, l, drag_rate, baumgarte)
             for k in range(3):
-                top[k] = tp[2, k]
+                top[0, k], top[1, k], top[2, k] = tp[2, k], tv[2, k], ta[2, k]
         for j in range(n):
             for k in range(3):
                 qT[j, k] = q[j, k]
