@@ -39,9 +39,15 @@ def _prescribed(sol, dt=1 / 120, shift=0.0, **kw):
     return host, q + shift, v
 
 
-def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(scenario, orbit_equilibrium):
+@pytest.mark.parametrize("lumping", ["paper", "split"])
+def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(lumping):
     # The forward cable integrator under an exactly circular tow point must keep the drogue on
-    # the circle that the (independent) equilibrium recursion predicts.
+    # the circle that the (independent) equilibrium recursion predicts, and the force the loop
+    # gives the towplane is the equilibrium's (split: with the half of link 1 at the tow point).
+    scenario = load_scenario(None, [f"cable.lumping={lumping}"])
+    tp = scenario.towplane
+    (orbit_equilibrium,) = eq.solve_orbit(scenario.cable_model(), tp.airspeed_m_s, tp.orbit_radius_m, 2500.0,
+                                          stability=False)  # fmt: skip
     host, q, v = _prescribed(orbit_equilibrium)
     co = CoSimulation(host, scenario.cable_model())
     co.initialize(q, v)
@@ -52,6 +58,8 @@ def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(scenario, orbit_eq
     assert m["drogue_center_m"] == pytest.approx([0.0, 0.0], abs=1e-5)
     assert m["drogue_altitude_excursion_m"] < 1e-5
     assert m["max_tension_N"] == pytest.approx(orbit_equilibrium.top_tension_N, rel=1e-6)
+    force = orbit_equilibrium.tow_force_at(co.cable.time_s)
+    assert co.cable.tow_force_N == pytest.approx(force, abs=1e-6 * np.linalg.norm(force))
     # Bank of a 750 kg point mass on that circle with the tow force: near tan(phi) = v^2/(gR).
     assert m["max_bank_deg"] == pytest.approx(math.degrees(math.atan(35.0**2 / (9.81 * 178.25))), abs=2.0)
 

@@ -306,6 +306,8 @@ def lumped_solution(
     force = problem.model.force_on_towplane(
         top, rigid_velocity(omega, top), rigid_acceleration(omega, top), problem.q[0], tension
     )
-    return equilibrium_from_arrays("lumped", omega, problem.q, problem.t, top, res, top_tension=-force)
+    sol = equilibrium_from_arrays("lumped", omega, problem.q, problem.t, top, res)
+    sol.tow_force_N = force
+    return sol
 
 

@@ -63,9 +63,9 @@ class RelativeEquilibrium:
     height_m : float
         Towplane altitude minus drogue altitude [m].
     top_tension_N : float
-        Tension at the tow point, the magnitude of the force on the towplane [N] (lumped: the
-        top link's tension tau_1, with the split lumping and the part of link 1 that the tow
-        point carries).
+        Tension at the tow point [N] (lumped: the top link's tension tau_1). With the paper's
+        lumping and in the continuum it is the magnitude of the force on the towplane; with the
+        split one that force also carries half of link 1 (:attr:`tow_force_N`).
     top_tension_elevation_deg : float
         Angle of the cable at the tow point below the horizontal [deg].
     tensions_N : numpy.ndarray, shape (n,)
@@ -261,7 +261,8 @@ def equilibrium_from_arrays(
 ) -> RelativeEquilibrium:
     """Assemble a solution; `top_tension` is the tension vector at the tow point (default T_1).
 
-    The force on the towplane is -`top_tension`.
+    The force on the towplane is set to -`top_tension` (the lumped split solution adds its share
+    of link 1 afterwards).
     """
     tau = np.linalg.norm(tension_vectors, axis=1)
     top_t = tension_vectors[0] if top_tension is None else np.asarray(top_tension)
