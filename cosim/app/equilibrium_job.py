@@ -38,10 +38,18 @@ from typing import Any
 
 import numpy as np
 
+from cosim.app.discretisation import describe
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.plots import plot_equilibrium
 from cosim.app.progress import log
-from cosim.app.scenario import MAX_LENGTH_M, MAX_SPEED_M_S, Scenario, check_above_ground, limits_from_scenario
+from cosim.app.scenario import (
+    MAX_LENGTH_M,
+    MAX_SPEED_M_S,
+    Scenario,
+    check_above_ground,
+    limits_from_scenario,
+    reported_discretisation,
+)
 from cosim.coupling.plan_kinds import kind_module
 from cosim.errors import InputError
 from cosim.physics import equilibrium as eq
@@ -112,6 +120,7 @@ def equilibrium_job(
     if output is not None or plot:
         default = Path("runs") / safe_name(scenario.name) / "equilibrium"
         directory = prepare_output(Path(output) if output is not None else default)
+    discretisation = reported_discretisation(scenario).payload() if model == "lumped" else None
     request, answers = _answers(scenario, model, drogue_radius_m)
     answers = _above_ground(scenario, answers)
     for answer in answers:
@@ -125,6 +134,8 @@ def equilibrium_job(
         "scenario": scenario.name,
         "model": model,
         "links": scenario.cable.links if model == "lumped" else None,
+        "lumping": scenario.cable.lumping if model == "lumped" else None,
+        "cable_discretisation": discretisation,
         "towplane_altitude_m": scenario.environment.altitude_m,
         "request": request,
         "solutions": rows,
@@ -143,7 +154,10 @@ def equilibrium_job(
         plot_equilibrium([a.solution for a in answers], target,
                          title=f"{scenario.name}: relative equilibria ({model})")  # fmt: skip
         log(f"wrote {target}")
-    return JobResult(payload, _equilibrium_table(rows, model))
+    text = _equilibrium_table(rows, model)
+    if discretisation is not None:
+        text += f"\ncable: {describe(discretisation)}"
+    return JobResult(payload, text)
 
 
 # --------------------------------------------------------------------------- the questions

@@ -23,11 +23,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from cosim.app.discretisation import describe
 from cosim.app.output import JobResult, prepare_output, safe_name, write_json
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
 from cosim.app.resources import check_resources
-from cosim.app.scenario import Scenario
+from cosim.app.scenario import Scenario, reported_discretisation
 from cosim.app.wind_plan import perfect_circle_plan_job, wind_orbit_plan_job
 from cosim.coupling.plan_kinds import kind_module, plan_method
 from cosim.coupling.plan_kinds.transition import plan_of
@@ -171,17 +172,24 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     the flatness inverse here, or one of the wind jobs of :mod:`cosim.app.wind_plan`.
     """
     method = plan_method(scenario.path.kind, scenario.path, scenario.setup)
-    if method == "wind_orbit":
-        return wind_orbit_plan_job(scenario, output=output, strict=strict)
-    if method == "forward_fit":
-        return perfect_circle_plan_job(scenario, drogue_path(scenario), output=output, strict=strict)
+    if method in ("wind_orbit", "forward_fit"):
+        discretisation = reported_discretisation(scenario).payload()
+        if method == "wind_orbit":
+            result = wind_orbit_plan_job(scenario, output=output, strict=strict)
+        else:
+            result = perfect_circle_plan_job(scenario, drogue_path(scenario), output=output, strict=strict)
+        result.payload["cable_discretisation"] = discretisation
+        result.text += f"\n  cable                   {describe(discretisation)}"
+        return result
     if method is None:
         drogue_path(scenario)  # refuses a kind that is not a drogue command
     check_resources(scenario, "plan")
     default = Path("runs") / safe_name(scenario.name) / "plan"
     directory = prepare_output(Path(output) if output is not None else default)
+    discretisation = reported_discretisation(scenario)
     plan = make_plan(scenario)
     summary = plan_summary(scenario, plan)
+    summary["cable_discretisation"] = discretisation.payload()
     summary["files"] = write_plan_files(directory, plan, summary)
     log(f"plan: wrote {directory}")
     if not plan.feasible:
@@ -208,4 +216,6 @@ def plan_text(summary: dict[str, Any]) -> str:
         lines.append(
             f"  cable: {v['kind']} on link {v['link']}, worst {v['worst']:.4g}, spans {v['spans_s'][:3]}"
         )
+    if "cable_discretisation" in summary:
+        lines.append(f"  cable                   {describe(summary['cable_discretisation'])}")
     return "\n".join(lines)

@@ -103,6 +103,8 @@ def _stiffness_line(scenario: Scenario, steps: float, what: str, limit: float) -
 def check_resources(scenario: Scenario, command: str) -> None:
     """Refuse a job whose memory or step count is beyond this machine (module docstring).
 
+    When ``cable.links = "auto"`` chose n, the refusal names ``cable.tolerance``, which asked for it.
+
     Parameters
     ----------
     scenario : Scenario
@@ -113,6 +115,19 @@ def check_resources(scenario: Scenario, command: str) -> None:
     InputError
         One line with the estimate, the limit and the keys that set the size.
     """
+    try:
+        _check_resources(scenario, command)
+    except InputError as exc:
+        chosen = scenario.discretisation
+        if chosen is None or chosen.setting != "auto":
+            raise
+        raise InputError(
+            f"{scenario.origin('cable.tolerance', 'cable.links')}: cable.tolerance = {chosen.tolerance:g} "
+            f'asks for {chosen.links} links (cable.links = "auto"), beyond this job\'s bounds: {exc}'
+        ) from None
+
+
+def _check_resources(scenario: Scenario, command: str) -> None:
     sim = scenario.simulation
     budget = memory_budget_bytes()
     links = scenario.cable.links

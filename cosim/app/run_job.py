@@ -37,7 +37,7 @@ from cosim.app.progress import Progress
 from cosim.app.progress import log as say
 from cosim.app.resources import check_resources
 from cosim.app.run_report import SUMMARY_KEYS, interrupted_message, limits_line, limits_payload, summary_text
-from cosim.app.scenario import Scenario
+from cosim.app.scenario import Scenario, reported_discretisation
 from cosim.app.wind_plots import plot_drogue_height, plot_wind_switch
 from cosim.coupling.build import build_simulation as build_from_setup
 from cosim.coupling.build import fly
@@ -184,6 +184,7 @@ def run_job(
     host = host or scenario.simulation.host
     host_name = "jsbsim" if host == "auto" else host
     check_resources(scenario, "run")
+    discretisation = reported_discretisation(scenario)
     default = Path("runs") / safe_name(scenario.name)
     directory = prepare_output(Path(output) if output is not None else default)
     head: dict[str, object] = {"scenario": scenario.name, "source": scenario.source, "host": host_name}
@@ -232,6 +233,7 @@ def run_job(
     payload: dict[str, object] = {"scenario": scenario.name, "source": scenario.source}
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = host_name
+    payload["cable_discretisation"] = discretisation.payload()
     payload.update(plan.report(result.log, metrics, setup))
     tracking = plan.tracking(result.log, setup)
     payload["tracking"] = tracking.summary()

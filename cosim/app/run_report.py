@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.app.discretisation import describe
 from cosim.coupling.runlog import RunLog
 from cosim.planning.limits import LimitsReport
 
@@ -103,6 +104,8 @@ def summary_text(p: Mapping[str, object], towplane: str, directory: Path) -> str
         f"  top tension         {p['initial_tension_N']:.1f} N at the start, "
         f"{p['max_tension_N']:.1f} N at most",
         f"  realtime factor     {p['realtime_factor']:.0f} x",
-        f"  output              {directory}",
     ]
+    if "cable_discretisation" in p:
+        lines.append(f"  cable               {describe(p['cable_discretisation'])}")
+    lines.append(f"  output              {directory}")
     return "\n".join(lines)

@@ -19,6 +19,13 @@ from typing import Any
 
 import numpy as np
 
+from cosim.app.discretisation import (
+    AUTO_START_LINKS,
+    Discretisation,
+    NominalOrbit,
+    converged_links,
+    estimate_discretisation,
+)
 from cosim.app.progress import log
 from cosim.app.scenario_schema import (  # noqa: F401  (the schema, re-exported here)
     _TABLE_TYPES,
@@ -105,6 +112,7 @@ class Scenario:
     simulation: SimulationConfig
     data: dict = field(repr=False)
     overrides: dict[str, str] = field(default_factory=dict, repr=False)
+    discretisation: Discretisation | None = field(default=None, repr=False)
 
     def origin(self, *keys: str) -> str:
         """Where `keys` were set, for a message: the first ``--set`` override among them, else the file."""
@@ -300,8 +308,13 @@ def scenario_from_dict(
     wind = _wind_field(wind_table, origin)
     _check_wind_speed(wind, float(env["altitude_m"]), origin)
     atmosphere = Atmosphere(env["atmosphere"], env["density_kg_m3"])
+    cable_table = dict(full["cable"])
+    tolerance = float(cable_table.pop("tolerance"))
+    auto = cable_table["links"] == "auto"
+    if auto:
+        cable_table["links"] = AUTO_START_LINKS
     try:
-        cable = CableParameters(**full["cable"])
+        cable = CableParameters(**cable_table)
         drogue = DrogueParameters(**full["drogue"])
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
@@ -338,6 +351,12 @@ def scenario_from_dict(
     nested = _nest(full)
     nested["path"] = command_table(path)
     nested["towplane"]["bank_protection_deg"] = math.degrees(towplane.bank_protection_rad)
+    discretisation = None
+    if auto:  # n for the tolerance, before any work (cosim.app.discretisation)
+        orbit = nominal_orbit(towplane, float(env["altitude_m"]), path)
+        discretisation = converged_links(cable, drogue, atmosphere, orbit, tolerance, MAX_LINKS, origin)
+        cable = replace(cable, links=discretisation.links)
+        nested["cable"]["links"] = discretisation.links
     return Scenario(
         str(full[""]["name"]),
         source,
@@ -349,7 +368,33 @@ def scenario_from_dict(
         sim,
         nested,
         dict(origin.overridden),
+        discretisation,
     )
+
+
+def nominal_orbit(towplane: TowplaneConfig, altitude_m: float, path: PathCommand) -> NominalOrbit:
+    """The nominal ``[towplane]`` orbit, whose drogue radius measures the cable's discretisation."""
+    guess = getattr(path, "radius_m", None)
+    return NominalOrbit(towplane.airspeed_m_s, towplane.orbit_radius_m, altitude_m, guess)
+
+
+def cable_discretisation(scenario: Scenario) -> Discretisation:
+    """The scenario's n, lumping and error estimate (chosen at load with ``links = "auto"``)."""
+    if scenario.discretisation is not None:
+        return scenario.discretisation
+    orbit = nominal_orbit(scenario.towplane, scenario.environment.altitude_m, scenario.path)
+    tolerance = float(scenario.data["cable"]["tolerance"])
+    return estimate_discretisation(scenario.cable, scenario.drogue, scenario.environment.atmosphere, orbit,
+                                   tolerance)  # fmt: skip
+
+
+def reported_discretisation(scenario: Scenario) -> Discretisation:
+    """:func:`cable_discretisation`, with its one-line warning on stderr when it exceeds the tolerance."""
+    found = cable_discretisation(scenario)
+    warning = found.warning()
+    if warning:
+        log(f"warning: {warning}")
+    return found
 
 
 def _check_times(sim: SimulationConfig, origin: _Origins) -> None:

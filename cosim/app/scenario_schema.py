@@ -79,6 +79,20 @@ def integer_at_least(lower: int, upper: int | None = None) -> Check:
     return check
 
 
+def links_or_auto(upper: int) -> Check:
+    """Check: an integer from 1 to `upper`, or ``"auto"`` (n chosen for ``cable.tolerance``)."""
+    integer = integer_at_least(1, upper)
+
+    def check(value: object) -> str | None:
+        if value == "auto":
+            return None
+        problem = integer(value)
+        return None if problem is None else f'{problem}, or "auto"'
+
+    check.integer = True
+    return check
+
+
 def in_range(lower: float, upper: float, unit_hint: str = "", *, closed: bool = False) -> Check:
     """Check: a number in the open interval (lower, upper), or the closed one [lower, upper].
 
@@ -196,12 +210,13 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
     },
     "cable": {
         "length_m": (up_to(MAX_LENGTH_M, _M), 2250.0),
-        "links": (integer_at_least(1, MAX_LINKS), 20),
+        "links": (links_or_auto(MAX_LINKS), 20),
         "linear_density_kg_m": (up_to(1000.0, " (kg/m)"), 0.0095),
         "diameter_m": (in_range(0.0, 0.5, " (metres: is this in millimetres?)"), 0.0023),
         "drag_normal": (zero_up_to(10.0), 1.2),
         "drag_tangential": (zero_up_to(10.0), 0.01),
         "lumping": (one_of(*LUMPINGS), "paper"),
+        "tolerance": (in_range(0.0, 1.0, " (relative: 0.01 is 1 %)"), 0.01),
     },
     "drogue": {
         "mass_kg": (zero_up_to(1.0e5, " (kg)"), 5.0),

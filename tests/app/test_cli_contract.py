@@ -29,6 +29,10 @@ BAD_OVERRIDES = [
     (["--set", "bogus.key=1"], "bogus"),
     (["--set", "towplane.min_airspeed_m_s=70"], "min_airspeed_m_s"),
     (["--set", "simulation.dt_s=5"], "simulation.dt_s"),
+    (["--set", "cable.links=auto", "--set", "cable.lumping=exact"], "cable.lumping"),
+    (["--set", "cable.tolerance=0"], "cable.tolerance"),
+    # a tolerance that would need more links than the model takes (1000): refused before any work
+    (["--set", "cable.links=auto", "--set", "cable.tolerance=1e-6"], "cable.tolerance"),
 ]
 
 

@@ -36,6 +36,8 @@ def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     payload = json.loads(capsys.readouterr().out)
     for key in PLAN_KEYS:
         assert key in payload
+    # the cable's n, lumping and discretisation estimate (issue 21)
+    assert {"links", "lumping", "relative_error_estimate"} <= set(payload["cable_discretisation"])
     assert payload == json.loads((out / "plan.json").read_text()) | {"files": payload["files"]}
     # docs/architecture.md section 5 asks for centimetres at the drogue; a circle replays far better
     assert payload["replay_error_max_m"] < 0.05
