@@ -27,7 +27,7 @@ def main() -> None:
     args = parser.parse_args()
     scenario = load_scenario("wind_plain_orbit")
     model = scenario.cable_model()
-    eq = equilibrium_at_airspeed(load_scenario("paper_orbit").cable_model(), 10.0, 35.0, 2500.0)
+    eq = equilibrium_at_airspeed(load_scenario("paper_circle").cable_model(), 10.0, 35.0, 2500.0)
     top_p, _, _, q, v = eq.inertial_state(0.0)
     start = ground_timed_circle(CircleGeometry(eq.towplane_radius_m, float(top_p[2])), eq.period_s,
                                 phase_rad=math.atan2(top_p[1], top_p[0]))  # fmt: skip

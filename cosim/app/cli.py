@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
             "scenario",
             nargs="?",
             default=None,
-            help="scenario TOML file (default: scenarios/paper_orbit.toml)",
+            help="scenario TOML file (default: scenarios/paper_orbit.toml, the paper's towplane orbit)",
         )
         overrides(p, "")
 

@@ -76,7 +76,7 @@ from cosim.planning.limits import Limits, TowplaneModel
 
 #: The scenarios shipped with the project.
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
-#: The default scenario: the paper's drogue circle (10 m, 32 s) under the baseline towplane.
+#: The default scenario: the paper's towplane orbit (35 m/s, 32 s) and its converged drogue circle.
 DEFAULT_SCENARIO = SCENARIO_DIR / "paper_orbit.toml"
 #: The project's JSBSim models: ``towplane.model`` names a folder ``<model>/<model>.xml`` here.
 AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"

@@ -215,7 +215,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "diameter_m": (in_range(0.0, 0.5, " (metres: is this in millimetres?)"), 0.0023),
         "drag_normal": (zero_up_to(10.0), 1.2),
         "drag_tangential": (zero_up_to(10.0), 0.01),
-        "lumping": (one_of(*LUMPINGS), "paper"),
+        "lumping": (one_of(*LUMPINGS), "split"),
         "tolerance": (in_range(0.0, 1.0, " (relative: 0.01 is 1 %)"), 0.01),
     },
     "drogue": {

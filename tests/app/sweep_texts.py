@@ -3,7 +3,7 @@
 #: A three-case plan sweep of the default scenario (drogue radius 9, 10, 11 m).
 PLAN_SWEEP = """
 name = "hardening"
-scenario = "paper_orbit.toml"
+scenario = "paper_circle.toml"
 mode = "plan"
 [fixed]
 "simulation.duration_s" = 32.0

@@ -81,7 +81,7 @@ BAD_INPUTS = [
     ("sweep-bad-option", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP.replace('mode = "plan"', (
         'mode = "equilibrium"\n[options]\nmodel = "magic"')))], "option model"),
     ("sweep-scenario-is-a-folder", lambda t: ["sweep", _sweep_file(
-        t, PLAN_SWEEP.replace('"paper_orbit.toml"', f'"{t}"'))], "not a file"),
+        t, PLAN_SWEEP.replace('"paper_circle.toml"', f'"{t}"'))], "not a file"),
     ("sweep-bad-set", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP), "--set", "cable.links=0"],
      "cable.links"),
     ("unknown-option", lambda t: ["plan", "--frobnicate"], "unrecognized arguments"),
@@ -96,7 +96,7 @@ def compiled_kernels(tmp_path_factory) -> None:
     kernels, tens of seconds that are not the refusal's; without this, the bound below held only
     when another test in the same process happened to have compiled them first.
     """
-    assert cli.main(["equilibrium", "-o", str(tmp_path_factory.mktemp("warm"))]) == 0
+    assert cli.main(["equilibrium", "paper_circle", "-o", str(tmp_path_factory.mktemp("warm"))]) == 0
 
 
 @pytest.mark.usefixtures("compiled_kernels")
@@ -126,7 +126,7 @@ def test_bad_input_is_refused_at_once_in_one_line(argv, named, tmp_path, monkeyp
 
 
 def test_set_errors_name_the_override_and_file_errors_the_file(tmp_path, capsys):
-    assert cli.main(["equilibrium", "--set", "cable.links=0"]) == 2
+    assert cli.main(["equilibrium", "paper_circle", "--set", "cable.links=0"]) == 2
     assert capsys.readouterr().err.startswith("cosim: error: --set cable.links=0: cable.links")
     bad = _write(tmp_path / "bad.toml", "[cable]\nlinks = 0\n")
     assert cli.main(["equilibrium", str(bad)]) == 2
@@ -158,13 +158,13 @@ def test_equilibrium_of_a_transition_gives_both_ends_and_plot_stays_in_output(tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["eq"]
     assert (out / "equilibrium.png").exists() and (out / "equilibrium.json").exists()
     # --plot without -o goes into runs/<name>/equilibrium, not the current folder
-    assert cli.main(["equilibrium", "--plot"]) == 0
+    assert cli.main(["equilibrium", "paper_circle", "--plot"]) == 0
     capsys.readouterr()
-    assert (tmp_path / "runs" / "paper-orbit" / "equilibrium" / "equilibrium.png").exists()
+    assert (tmp_path / "runs" / "paper-circle" / "equilibrium" / "equilibrium.png").exists()
 
 
 def test_equilibrium_json_has_eigenvalues_phase_error_estimate_and_limits(capsys):
-    assert cli.main(["equilibrium", "--drogue-radius", "60", "--json"]) == 0
+    assert cli.main(["equilibrium", "paper_circle", "--drogue-radius", "60", "--json"]) == 0
     captured = capsys.readouterr()
     payload = json.loads(captured.out)
     [row] = payload["solutions"]
@@ -184,14 +184,15 @@ def test_equilibrium_json_has_eigenvalues_phase_error_estimate_and_limits(capsys
 
 
 def test_continuum_without_a_drogue(capsys):
-    code = cli.main(["equilibrium", "--model", "continuum", "--drogue-radius", "10", "--json",
+    code = cli.main(["equilibrium", "paper_circle", "--model", "continuum", "--drogue-radius", "10", "--json",
                      "--set", "drogue.mass_kg=0", "--set", "drogue.drag_coefficient=0"])  # fmt: skip
     payload = json.loads(capsys.readouterr().out)
     assert code == 0 and len(payload["solutions"]) == 1
 
 
 def test_orbit_beyond_limits_is_flown_with_a_warning_and_named_in_the_summary(tmp_path, capsys):
-    code = cli.main(["run", "--set", "path.radius_m=60", "--set", "simulation.host=prescribed",
+    code = cli.main(["run", "paper_circle",
+                     "--set", "path.radius_m=60", "--set", "simulation.host=prescribed",
                      "--set", "simulation.duration_s=10", "-o", str(tmp_path), "--quiet",
                      "--json"])  # fmt: skip
     captured = capsys.readouterr()
@@ -214,7 +215,8 @@ def test_json_ready_and_safe_names():
 
 def test_scenario_name_with_a_path_stays_in_runs(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    code = cli.main(["run", "--set", 'name="../../escape"', "--set", "simulation.host=prescribed",
+    code = cli.main(["run", "paper_circle",
+                     "--set", 'name="../../escape"', "--set", "simulation.host=prescribed",
                      "--set", "simulation.duration_s=2", "--quiet"])  # fmt: skip
     capsys.readouterr()
     assert code == 0

@@ -12,7 +12,8 @@ def test_a_refused_design_stops_the_run_with_one_line(monkeypatch, tmp_path, cap
         DesignVerdict(closed_loop_max_real_s=0.117, open_loop_max_real_s=2.156).require()
 
     monkeypatch.setattr(build, "design_gains_at", refuse)
-    code = cli.main(["run", "-o", str(tmp_path / "out"), "--quiet", "--set", "simulation.duration_s=2"])
+    code = cli.main(["run", "paper_circle",
+                     "-o", str(tmp_path / "out"), "--quiet", "--set", "simulation.duration_s=2"])
     err = capsys.readouterr().err
     assert code == 1
     lines = [line for line in err.splitlines() if line.startswith("cosim:")]

@@ -59,7 +59,7 @@ def test_auto_links_drogue_radius_10_towplane_orbit_within_3_percent_of_the_cont
 
 def test_equilibrium_reports_n_lumping_estimate_and_warns_in_one_line(capsys):
     """The paper's 20 links: reported as such, and one warning line: the estimate exceeds the tolerance."""
-    assert main(["equilibrium", "--json"]) == 0
+    assert main(["equilibrium", "paper_circle", "--json"]) == 0
     captured = capsys.readouterr()
     payload = json.loads(captured.out)
     report = payload["cable_discretisation"]
@@ -71,12 +71,12 @@ def test_equilibrium_reports_n_lumping_estimate_and_warns_in_one_line(capsys):
     # the estimate is the paper lumping's first-order Richardson from 20 and 40 links
     r20, r40 = report["drogue_radius_m"], report["refined_drogue_radius_m"]
     assert report["extrapolated_drogue_radius_m"] == pytest.approx(2 * r40 - r20, rel=1e-12)
-    assert main(["equilibrium"]) == 0
+    assert main(["equilibrium", "paper_circle"]) == 0
     assert "20 links (fixed), paper lumping" in capsys.readouterr().out
 
 
 def test_a_tolerance_beyond_the_run_bounds_is_refused_naming_it(capsys):
-    code = main(["run", "--set", "cable.links=auto", "--set", "cable.lumping=split",
+    code = main(["run", "paper_circle", "--set", "cable.links=auto", "--set", "cable.lumping=split",
                  "--set", "simulation.duration_s=4e6"])  # fmt: skip
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1

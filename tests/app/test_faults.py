@@ -56,7 +56,7 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 def test_sweep_rows_sorted_paths_absolute_failures_exit_1_and_retry(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    body = ('name = "eq"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n'
+    body = ('name = "eq"\nscenario = "paper_circle.toml"\nmode = "equilibrium"\n'
             '[options]\ndrogue_radius_m = 10.0\n'
             '[grid]\n"path.period_s" = [34.0, 30.0, 32.0]\n"cable.length_m" = [2250.0, -1.0]\n')  # fmt: skip
     sweep = _write(tmp_path / "eq.toml", body)

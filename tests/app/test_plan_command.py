@@ -32,7 +32,7 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
 
 def test_default_plan_writes_the_contract_and_replays(tmp_path: Path, capsys):
     out = tmp_path / "plan"
-    assert main(["plan", "--set", "simulation.duration_s=64", "-o", str(out), "--json"]) == 0
+    assert main(["plan", "paper_circle", "--set", "simulation.duration_s=64", "-o", str(out), "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     for key in PLAN_KEYS:
         assert key in payload
@@ -119,7 +119,7 @@ def test_strict_infeasible_plan_exits_2_with_one_line(tmp_path: Path, capsys):
 
 
 def test_orbit_kind_is_not_a_drogue_command(tmp_path: Path, capsys):
-    assert main(["plan", "--set", "path.kind=orbit", "-o", str(tmp_path)]) == 2
+    assert main(["plan", "paper_circle", "--set", "path.kind=orbit", "-o", str(tmp_path)]) == 2
     assert "path.kind" in capsys.readouterr().err
 
 

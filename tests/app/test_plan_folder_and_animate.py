@@ -19,7 +19,8 @@ PRESCRIBED = ["--set", "simulation.host=prescribed"]
 def plan_dir(tmp_path_factory) -> Path:
     """The default scenario's plan (the 10 m / 32 s drogue circle, two periods: periodic)."""
     directory = tmp_path_factory.mktemp("plan")
-    assert main(["plan", "--set", "simulation.duration_s=64", "-o", str(directory), "--json"]) == 0
+    assert main(["plan", "paper_circle",
+                 "--set", "simulation.duration_s=64", "-o", str(directory), "--json"]) == 0
     return directory
 
 
@@ -28,7 +29,8 @@ def test_run_flies_a_plan_folder_and_writes_the_plan_it_flew(plan_dir: Path, tmp
     the periodic plan: the tow point is on its plan, the drogue within 1 cm of the planned drogue
     (the plan replays to micrometres; 1 cm allows for the coupling's 1/120 s Hermite tow motion)."""
     capsys.readouterr()
-    code = main(["run", "--plan", str(plan_dir), *PRESCRIBED, "--set", "simulation.duration_s=96",
+    code = main(["run", "paper_circle",
+                 "--plan", str(plan_dir), *PRESCRIBED, "--set", "simulation.duration_s=96",
                  "-o", str(tmp_path), "--json", "--quiet"])  # fmt: skip
     payload = json.loads(capsys.readouterr().out)
     assert code == 0, payload.get("message")
@@ -43,14 +45,15 @@ def test_run_flies_a_plan_folder_and_writes_the_plan_it_flew(plan_dir: Path, tmp
 
 
 def test_run_plan_rejects_a_folder_without_a_plan(tmp_path: Path, capsys):
-    code = main(["run", "--plan", str(tmp_path), *PRESCRIBED, "--quiet"])
+    code = main(["run", "paper_circle", "--plan", str(tmp_path), *PRESCRIBED, "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert len(err) == 1 and "towplane_path.csv" in err[0] and "Traceback" not in err[0]
 
 
 def test_run_plan_rejects_a_plan_for_another_cable(plan_dir: Path, tmp_path: Path, capsys):
-    code = main(["run", "--plan", str(plan_dir), *PRESCRIBED, "--set", "cable.links=10", "--quiet"])
+    code = main(["run", "paper_circle",
+                 "--plan", str(plan_dir), *PRESCRIBED, "--set", "cable.links=10", "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert "20 links" in err[-1] and "10" in err[-1]
@@ -64,7 +67,7 @@ def test_run_plan_names_a_missing_column(plan_dir: Path, tmp_path: Path, capsys)
     from cosim.coupling.runlog import write_table
 
     write_table(broken / "drogue_path.csv", table)
-    code = main(["run", "--plan", str(broken), *PRESCRIBED, "--quiet"])
+    code = main(["run", "paper_circle", "--plan", str(broken), *PRESCRIBED, "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert "z_m" in err[-1]
@@ -73,7 +76,8 @@ def test_run_plan_names_a_missing_column(plan_dir: Path, tmp_path: Path, capsys)
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
     directory = tmp_path_factory.mktemp("run")
-    code = main(["run", *PRESCRIBED, "--set", "simulation.duration_s=20", "-o", str(directory), "--quiet"])
+    code = main(["run", "paper_circle",
+                 *PRESCRIBED, "--set", "simulation.duration_s=20", "-o", str(directory), "--quiet"])
     assert code == 0
     return directory
 

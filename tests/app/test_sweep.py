@@ -23,7 +23,7 @@ METRICS = ("drogue_radius_m", "towplane_radius_m", "top_tension_N", "bank_deg")
 
 SWEEP = """
 name = "test"
-scenario = "paper_orbit.toml"
+scenario = "paper_circle.toml"
 mode = "equilibrium"
 orbit_at_bank_limit = true
 [grid]
@@ -118,7 +118,7 @@ def test_same_results_with_two_workers(one_worker, sweep_file, tmp_path):
 def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
     sweep = tmp_path / "resume.toml"
     sweep.write_text(
-        'name = "resume"\nscenario = "paper_orbit.toml"\nmode = "equilibrium"\n'
+        'name = "resume"\nscenario = "paper_circle.toml"\nmode = "equilibrium"\n'
         '[grid]\n"towplane.orbit_radius_m" = [160.0, 170.0, 180.0, 190.0, 200.0, 210.0, 220.0, 230.0]\n'
     )
     out = tmp_path / "out"
@@ -181,10 +181,10 @@ def test_sweep_on_a_dask_cluster_through_the_cli(one_worker, sweep_file, tmp_pat
 
 def test_bad_sweep_files_are_input_errors(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
-    bad.write_text('scenario = "paper_orbit.toml"\nmode = "fly"\n')
+    bad.write_text('scenario = "paper_circle.toml"\nmode = "fly"\n')
     assert cli.main(["sweep", str(bad)]) == 2
     assert "mode must be one of" in capsys.readouterr().err
-    bad.write_text('scenario = "paper_orbit.toml"\n[grid]\n"towplane.airspeed_m_s" = 35.0\n')
+    bad.write_text('scenario = "paper_circle.toml"\n[grid]\n"towplane.airspeed_m_s" = 35.0\n')
     assert cli.main(["sweep", str(bad)]) == 2
     assert "non-empty list" in capsys.readouterr().err
     assert cli.main(["sweep", str(tmp_path / "missing.toml")]) == 2
@@ -194,7 +194,7 @@ def test_orbit_bank_fraction_and_plan_feasibility_column(tmp_path):
     from cosim.app.sweep_job import case_metrics
     from cosim.errors import InputError
 
-    base = 'scenario = "paper_orbit.toml"\nmode = "run"\n[grid]\n"towplane.max_bank_deg" = [30.0]\n'
+    base = 'scenario = "paper_circle.toml"\nmode = "run"\n[grid]\n"towplane.max_bank_deg" = [30.0]\n'
     path = tmp_path / "s.toml"
     path.write_text('orbit_bank_fraction = 0.8\n' + base)
     spec = load_sweep(path).specs(tmp_path)[0]

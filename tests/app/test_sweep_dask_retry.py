@@ -20,7 +20,7 @@ from cosim.app import cli, sweep_job
 
 SWEEP = """
 name = "dask-retry"
-scenario = "paper_orbit.toml"
+scenario = "paper_circle.toml"
 mode = "equilibrium"
 [grid]
 "towplane.airspeed_m_s" = [33.0, 35.0, 37.0]

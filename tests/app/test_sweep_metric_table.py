@@ -12,7 +12,7 @@ from cosim.app.sweep_job import DEFAULT_METRICS
 def test_an_unknown_metric_exits_2_naming_it_and_the_known_ones(tmp_path: Path, capsys):
     sweep = tmp_path / "sweep.toml"
     sweep.write_text(
-        'scenario = "paper_orbit.toml"\nmode = "equilibrium"\nmetrics = ["no_such_metric"]\n'
+        'scenario = "paper_circle.toml"\nmode = "equilibrium"\nmetrics = ["no_such_metric"]\n'
         '[grid]\n"towplane.airspeed_m_s" = [35.0]\n'
     )
     code = cli.main(["sweep", str(sweep), "-o", str(tmp_path / "out")])

@@ -19,7 +19,7 @@ from cosim.physics.cable import CableModel, CableParameters, DrogueParameters, s
 
 @pytest.fixture(scope="module")
 def scenario():
-    return load_scenario(None)
+    return load_scenario("paper_circle")
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_exact_circle_holds_the_equilibrium_of_equilibrium_py(lumping):
     # The forward cable integrator under an exactly circular tow point must keep the drogue on
     # the circle that the (independent) equilibrium recursion predicts, and the force the loop
     # gives the towplane is the equilibrium's (split: with the half of link 1 at the tow point).
-    scenario = load_scenario(None, [f"cable.lumping={lumping}"])
+    scenario = load_scenario("paper_circle", [f"cable.lumping={lumping}"])
     tp = scenario.towplane
     (orbit_equilibrium,) = eq.solve_orbit(scenario.cable_model(), tp.airspeed_m_s, tp.orbit_radius_m, 2500.0,
                                           stability=False)  # fmt: skip
@@ -167,7 +167,7 @@ def test_determinism_same_scenario_identical_output(scenario):
     from cosim.app.run_job import run_scenario
 
     over = ["simulation.duration_s=40"]
-    s = load_scenario(None, over)
+    s = load_scenario("paper_circle", over)
     r1, _ = run_scenario(s, host="prescribed")
     r2, _ = run_scenario(s, host="prescribed")
     np.testing.assert_array_equal(r1.log.data, r2.log.data)
@@ -175,7 +175,7 @@ def test_determinism_same_scenario_identical_output(scenario):
 
 
 def test_run_job_writes_everything(tmp_path):
-    s = load_scenario(None, ["simulation.duration_s=70"])
+    s = load_scenario("paper_circle", ["simulation.duration_s=70"])
     result = run_job(s, output=tmp_path, progress=False, host="prescribed")
     assert result.exit_code == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -197,7 +197,7 @@ def test_run_whose_equilibrium_is_below_the_ground_is_refused_before_flying(tmp_
     # (issue 11: refused as bad input, exit code 2, before anything is written).
     from cosim.errors import InputError
 
-    s = load_scenario(None, ["environment.altitude_m=1500", "simulation.duration_s=20"])
+    s = load_scenario("paper_circle", ["environment.altitude_m=1500", "simulation.duration_s=20"])
     with pytest.raises(InputError, match="below the ground"):
         run_job(s, output=tmp_path, progress=False, host="prescribed", plots=False)
     assert not (tmp_path / "timeseries.csv").exists() and not (tmp_path / "summary.json").exists()

@@ -62,7 +62,7 @@ def _jsbsim_tow_force_enu(fdm) -> np.ndarray:
 def _paper_orbit(mode: str, duration_s: float, output_dt_s: float = 1.0):
     """The paper scenario on the JSBSim host; ``mode="default"`` is what ``cosim run`` does."""
     scenario = load_scenario(
-        None, [f"simulation.duration_s={duration_s:g}", f"simulation.output_dt_s={output_dt_s:g}"]
+        "paper_circle", [f"simulation.duration_s={duration_s:g}", f"simulation.output_dt_s={output_dt_s:g}"]
     )
     options = {} if mode == "default" else {"force_lag": mode}
     return build_simulation(scenario, host="jsbsim", **options)

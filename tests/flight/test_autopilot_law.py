@@ -51,7 +51,7 @@ def test_compiled_law_equals_reference_frame_by_frame(scenario):
 
 
 def test_a_flight_on_the_reference_law_flies_the_same_controls():
-    scenario = load_scenario(None, ["simulation.duration_s=2"])
+    scenario = load_scenario("paper_circle", ["simulation.duration_s=2"])
     controls = []
     for law in ("compiled", "reference"):
         co, _ = build_simulation(scenario, choose_plan(scenario), host="jsbsim")

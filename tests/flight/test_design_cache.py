@@ -116,8 +116,8 @@ def test_run_fresh_design_flag_asks_the_cache_for_a_fresh_design(monkeypatch):
         return JobResult({})
 
     monkeypatch.setattr(cli, "run_job", fake_run_job)
-    assert cli.main(["run", "--quiet"]) == 0
-    assert cli.main(["run", "--quiet", "--fresh-design"]) == 0
+    assert cli.main(["run", "paper_circle", "--quiet"]) == 0
+    assert cli.main(["run", "paper_circle", "--quiet", "--fresh-design"]) == 0
     assert seen == [False, True]
 
 

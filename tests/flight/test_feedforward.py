@@ -54,7 +54,7 @@ def test_baseline_operating_point_is_the_default_scenarios_equilibrium():
     independent solver), tow force -tau_1 t_1 at its top; to the 4-5 digits they are written with."""
     from cosim.app.scenario import calm_cable_model, load_scenario
 
-    s = load_scenario(None)
+    s = load_scenario("paper_circle")
     sol = eq.lumped_from_drogue(calm_cable_model(s), 10.0, 2 * math.pi / 32.0, 2500.0)
     top_p, top_v, _, q, _ = sol.inertial_state(0.0)
     force = sol.top_tension_N * (q[0] - top_p) / np.linalg.norm(q[0] - top_p)

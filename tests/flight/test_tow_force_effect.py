@@ -214,7 +214,7 @@ def balance(base: Trimmed, force_enu_N: np.ndarray, prop_moment_change_Nm: np.nd
 # --------------------------------------------------------------------------------------- fixtures
 def cable_on_the_baseline_orbit() -> tuple[float, np.ndarray]:
     """Azimuth of the tow point and the force of the baseline cable's equilibrium on it (ENU)."""
-    scenario = load_scenario(None)
+    scenario = load_scenario("paper_circle")
     solutions = eq.solve_orbit(scenario.cable_model(), AIRSPEED_M_S, RADIUS_M, ALTITUDE_M)
     [sol] = [s for s in solutions if s.stable]
     top, _, _, q, _ = sol.inertial_state(0.0)

@@ -55,7 +55,7 @@ TOLERANCES = {
 
 
 def test_paper_orbit_prescribed_matches_golden_column_by_column():
-    s = load_scenario(None, ["simulation.duration_s=64", "simulation.output_dt_s=1.0"])
+    s = load_scenario("paper_circle", ["simulation.duration_s=64", "simulation.output_dt_s=1.0"])
     result, _ = run_scenario(s, host="prescribed")
     golden = read_table(GOLDEN / "paper_orbit_prescribed.csv")
     comparison = compare_tables(golden, result.log.table(), TOLERANCES)
@@ -89,7 +89,7 @@ CLOSED_LOOP_TOLERANCES = {
 
 @pytest.mark.jsbsim
 def test_paper_orbit_closed_loop_matches_golden_column_by_column():
-    s = load_scenario(None, ["simulation.duration_s=64", "simulation.output_dt_s=1.0"])
+    s = load_scenario("paper_circle", ["simulation.duration_s=64", "simulation.output_dt_s=1.0"])
     result, _ = run_scenario(s, host="jsbsim")
     assert result.status == "completed", result.message
     golden = read_table(GOLDEN / "paper_orbit_jsbsim.csv")
@@ -103,7 +103,7 @@ def test_closed_loop_orbit_settles_drogue_to_the_equilibrium_of_the_orbit_flown(
     from cosim.coupling.metrics import fit_circle, revolution_window
     from cosim.physics import equilibrium as eq
 
-    s = load_scenario(None, ["simulation.duration_s=288"])
+    s = load_scenario("paper_circle", ["simulation.duration_s=288"])
     result, plan = run_scenario(s, host="jsbsim")
     assert result.status == "completed", result.message
     log = result.log

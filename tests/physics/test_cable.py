@@ -11,7 +11,7 @@ import pytest
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters, straight_hanging_state
 
-BASE_CABLE = CableParameters()
+BASE_CABLE = CableParameters(lumping="paper")
 BASE_DROGUE = DrogueParameters()
 G = 9.81
 

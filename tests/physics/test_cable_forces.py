@@ -52,9 +52,11 @@ def test_drogue_drag_and_weight_by_hand():
     np.testing.assert_allclose(total, link + expected - [0.0, 0.0, 5.0 * 9.81], rtol=1e-14)
 
 
-def test_cable_model_applies_the_law_with_air_relative_velocity():
-    # one 10 m link, constant density, the drogue moving at v under the tow point straight above
-    cable = CableParameters(length_m=10.0, links=1, linear_density_kg_m=0.1, **LINE)
+@pytest.mark.parametrize("lumping, share", [("paper", 1.0), ("split", 0.5)])
+def test_cable_model_applies_the_law_with_air_relative_velocity(lumping, share):
+    # one 10 m link, constant density, the drogue moving at v under the tow point straight above;
+    # the node carries the share of the link that its lumping gives it (the rest is the tow point's)
+    cable = CableParameters(length_m=10.0, links=1, linear_density_kg_m=0.1, lumping=lumping, **LINE)
     drogue = DrogueParameters(mass_kg=2.0, diameter_m=0.2, drag_coefficient=0.8)
     model = CableModel(cable, drogue, Atmosphere("constant", RHO))
     v = np.array([[3.0, 0.0, 4.0]])
@@ -62,8 +64,8 @@ def test_cable_model_applies_the_law_with_air_relative_velocity():
     np.testing.assert_allclose(u, [[0.0, 0.0, 1.0]])
     link = [-0.5 * RHO * 0.01 * 1.2 * 3.0 * 3.0 * 10.0, 0.0, -0.5 * RHO * math.pi * 0.01 * 0.01 * 16.0 * 10.0]
     sphere = -0.5 * RHO * 0.8 * math.pi * 0.2**2 / 4.0 * 5.0 * v[0]
-    weight = [0.0, 0.0, -(0.1 * 10.0 + 2.0) * 9.81]
-    np.testing.assert_allclose(f[0], np.array(link) + sphere + weight, rtol=1e-13)
+    weight = [0.0, 0.0, -(share * 0.1 * 10.0 + 2.0) * 9.81]
+    np.testing.assert_allclose(f[0], share * np.array(link) + sphere + weight, rtol=1e-13)
 
 
 @pytest.mark.parametrize("seed", range(4))

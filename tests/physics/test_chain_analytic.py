@@ -131,7 +131,7 @@ DROGUE_RADIUS = 0.01  # small amplitude: the nonlinear correction is O((R/L)^2)
 @pytest.mark.parametrize("omega", [0.03, 0.1, 0.15, 0.3])
 def test_rotating_chain_radius_ratio(omega):
     exact = float(bessel_shape(omega, TIP, 0.0) / bessel_shape(omega, TIP, LENGTH))
-    cable = CableParameters(length_m=LENGTH, linear_density_kg_m=MU, **NO_DRAG)
+    cable = CableParameters(length_m=LENGTH, linear_density_kg_m=MU, lumping="paper", **NO_DRAG)
     drogue = DrogueParameters(mass_kg=TIP, drag_coefficient=0.0)
     cont = continuum_from_drogue(cable, drogue, None, DROGUE_RADIUS, omega, TOP_Z)
     assert DROGUE_RADIUS / _signed_top_radius(cont) == pytest.approx(exact, rel=1e-6)
@@ -147,7 +147,7 @@ def test_rotating_chain_radius_ratio(omega):
 def test_rotating_chain_critical_speeds(k, bracket):
     """The rate at which the top radius vanishes for a finite drogue radius (resonance)."""
     exact = bessel_frequencies(TIP, 2)[k]
-    cable = CableParameters(length_m=LENGTH, linear_density_kg_m=MU, **NO_DRAG)
+    cable = CableParameters(length_m=LENGTH, linear_density_kg_m=MU, lumping="paper", **NO_DRAG)
     drogue = DrogueParameters(mass_kg=TIP, drag_coefficient=0.0)
 
     def top_continuum(w):

@@ -34,7 +34,7 @@ ALTITUDE = 2500.0
 
 @pytest.fixture(scope="module")
 def baseline_model() -> CableModel:
-    return CableModel(CableParameters(), DrogueParameters())
+    return CableModel(CableParameters(lumping="paper"), DrogueParameters())
 
 
 @pytest.fixture(scope="module")
@@ -137,12 +137,12 @@ def test_wind_is_rejected():
 
 def test_lumped_converges_monotonically_to_continuum():
     """Fixed towplane orbit (35 m/s, 178.25 m): the drogue radius as n grows."""
-    cable, drogue = CableParameters(), DrogueParameters()
+    cable, drogue = CableParameters(lumping="paper"), DrogueParameters()
     (continuum,) = solve_orbit((cable, drogue), SPEED, RADIUS, ALTITUDE, kind="continuum")
     assert continuum.stable is None
     eq = {}
     for n in (5, 10, 20, 50, 100):
-        model = CableModel(CableParameters(links=n), drogue)
+        model = CableModel(CableParameters(links=n, lumping="paper"), drogue)
         (eq[n],) = solve_orbit(model, SPEED, RADIUS, ALTITUDE, stability=False)
     radii = np.array([e.drogue_radius_m for e in eq.values()])
     # R_d rises towards the continuum value (docs/architecture.md section 7), monotonically
@@ -164,7 +164,7 @@ def test_lumped_converges_monotonically_to_continuum():
 # Multiple equilibria (the fold of Russell and Anderson): without normal cable drag (drogue drag
 # and skin friction kept) R_t(r_d) rises to a maximum near r_d = 140 m and falls to a minimum
 # near 180 m at omega = 0.25 rad/s, so a towplane circle of 170 m (42.5 m/s) holds three drogues.
-FOLD_CABLE = CableParameters(drag_normal=0.0)
+FOLD_CABLE = CableParameters(drag_normal=0.0, lumping="paper")
 FOLD_RADIUS = 170.0
 FOLD_OMEGA = 0.25
 

@@ -65,8 +65,8 @@ def critical_speeds(tip_mass: float, count: int) -> np.ndarray:
 
 
 def cable(links: int) -> CableParameters:
-    return CableParameters(length_m=LENGTH, links=links, linear_density_kg_m=MU, drag_normal=0.0,
-                           drag_tangential=0.0)  # fmt: skip
+    return CableParameters(length_m=LENGTH, links=links, linear_density_kg_m=MU, lumping="paper",
+                           drag_normal=0.0, drag_tangential=0.0)  # fmt: skip
 
 
 def axis_crossings(eq) -> int:

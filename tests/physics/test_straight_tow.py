@@ -70,7 +70,7 @@ CASES = [(15.0, 45.0, 160.0), (30.0, 89.0, 60.0), (40.0, 45.0, 60.0)]
 @pytest.mark.slow
 @pytest.mark.parametrize("speed, start_deg, duration", CASES)
 def test_settles_to_critical_angle(speed, start_deg, duration):
-    cable = CableParameters(length_m=500.0, links=25, drag_tangential=0.0)
+    cable = CableParameters(length_m=500.0, links=25, drag_tangential=0.0, lumping="paper")
     no_body = DrogueParameters(mass_kg=0.0, diameter_m=0.0, drag_coefficient=0.0)
     phi = critical_angle(cable, speed)
     angles, tensions, model = tow(cable, no_body, speed, 2 * duration, start_deg)
@@ -87,7 +87,7 @@ def test_settles_to_critical_angle(speed, start_deg, duration):
 def test_long_cable_with_tiny_drogue_lower_links():
     """A 2.25 km cable with a 10 g body: the lower links settle at the critical angle."""
     speed = 30.0
-    cable = CableParameters(length_m=2250.0, links=40, drag_tangential=0.0)
+    cable = CableParameters(length_m=2250.0, links=40, drag_tangential=0.0, lumping="paper")
     tiny = DrogueParameters(mass_kg=0.01, diameter_m=0.01, drag_coefficient=0.0)
     phi = critical_angle(cable, speed)
     angles, _, _ = tow(cable, tiny, speed, 500.0, 89.0)

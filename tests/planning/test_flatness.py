@@ -132,7 +132,7 @@ def test_closed_form_coefficients_by_hand():
 
 def _dragless(links, drogue_mass=5.0):
     return CableModel(
-        CableParameters(links=links, drag_normal=0.0, drag_tangential=0.0),
+        CableParameters(links=links, drag_normal=0.0, drag_tangential=0.0, lumping="paper"),
         DrogueParameters(mass_kg=drogue_mass, drag_coefficient=0.0),
         Atmosphere("constant", 1.0),
     )

@@ -73,7 +73,7 @@ class Study:
 
 
 def _study(blend, duration_s: float, steps: list[float] = STEPS, **inverse_options) -> Study:
-    model = CableModel(CableParameters(links=20), DrogueParameters())
+    model = CableModel(CableParameters(links=20, lumping="paper"), DrogueParameters())
     margin = MARGIN_S + 0.5 * (-(2 * MARGIN_S + duration_s) % COMMON_DT)  # window: whole coarse steps
     path = equilibrium_transition(model, 35.0, 20.0, 10.0, margin, duration_s, blend)
     window = 2 * margin + duration_s

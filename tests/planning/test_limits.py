@@ -235,7 +235,7 @@ def test_limit_check_minimum_and_nan():
 def test_limits_from_scenario_uses_the_towplane_table():
     from cosim.app.scenario import limits_from_scenario, load_scenario
 
-    scenario = load_scenario(None, ["towplane.max_bank_deg=30", "towplane.min_airspeed_m_s=31"])
+    scenario = load_scenario("paper_circle", ["towplane.max_bank_deg=30", "towplane.min_airspeed_m_s=31"])
     limits = limits_from_scenario(scenario)
     assert limits.max_bank_rad == pytest.approx(math.radians(30.0))
     assert limits.min_airspeed_m_s == 31.0

@@ -207,7 +207,7 @@ def test_periodic_sampled_path_is_exact_for_band_limited_data():
 
 
 def test_equilibrium_transition_end_states_match_design():
-    model = CableModel(CableParameters(), DrogueParameters())
+    model = CableModel(CableParameters(lumping="paper"), DrogueParameters())
     path = equilibrium_transition(model, 35.0, 20.0, 10.0, 100.0, 200.0)
     e0, e1 = path.start_equilibrium, path.end_equilibrium
     # the defining property: both tow points fly at 35 m/s
@@ -224,7 +224,7 @@ def test_equilibrium_transition_end_states_match_design():
 
 
 def test_equilibrium_at_airspeed_reports_impossible_requests():
-    model = CableModel(CableParameters(), DrogueParameters())
+    model = CableModel(CableParameters(lumping="paper"), DrogueParameters())
     with pytest.raises(ValueError):
         equilibrium_at_airspeed(model, 10.0, 1000.0, 2500.0, omega_bracket_rad_s=(0.05, 0.3))
 

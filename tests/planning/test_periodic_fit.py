@@ -34,7 +34,7 @@ LIGHT_WIND = load_scenario("wind_plain_orbit").environment.wind
 
 
 def _model(wind=None):
-    return CableModel(CableParameters(), DrogueParameters(), wind=wind)
+    return CableModel(CableParameters(lumping="paper"), DrogueParameters(), wind=wind)
 
 
 @pytest.fixture(scope="module")

@@ -35,7 +35,7 @@ def wind_scenario(request):
 @pytest.fixture(scope="module")
 def plain(wind_scenario):
     """The ground-timed plain orbit and the calm equilibrium of its drogue circle (the same lumping)."""
-    calm = load_scenario("paper_orbit", [f"cable.lumping={wind_scenario.cable.lumping}"]).cable_model()
+    calm = load_scenario("paper_circle", [f"cable.lumping={wind_scenario.cable.lumping}"]).cable_model()
     eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
     top_p, _, _, q, v = eq.inertial_state(0.0)
     geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))

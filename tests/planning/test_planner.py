@@ -22,7 +22,7 @@ LIMITS = Limits(max_bank_rad=math.radians(45.0), min_airspeed_m_s=28.0, max_airs
 
 
 def model(wind: WindField | None = None) -> CableModel:
-    return CableModel(CableParameters(), DrogueParameters(), wind=wind)
+    return CableModel(CableParameters(lumping="paper"), DrogueParameters(), wind=wind)
 
 
 def test_fourier_circle_derivatives_match_finite_differences():

@@ -30,7 +30,7 @@ from cosim.planning.wind_orbit import CircleGeometry, ground_timed_circle, optim
 def optimum(long_run):
     """A short optimisation in the paper's light wind from the ground-timed plain orbit."""
     scenario = load_scenario("wind_compensated_orbit")
-    calm = load_scenario("paper_orbit").cable_model()
+    calm = load_scenario("paper_circle").cable_model()
     eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
     top_p, _, _, q, v = eq.inertial_state(0.0)
     geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))
@@ -117,7 +117,7 @@ def test_circle_objective_brings_the_drogue_nearer_a_horizontal_circle():
     from cosim.planning.wind_orbit import circle_deviation
 
     scenario = load_scenario("wind_compensated_orbit", ["environment.wind.scale=0.5"])
-    calm = load_scenario("paper_orbit").cable_model()
+    calm = load_scenario("paper_circle").cable_model()
     eq = equilibrium_at_airspeed(calm, 10.0, 35.0, 2500.0)
     top_p, _, _, q, v = eq.inertial_state(0.0)
     start = ground_timed_circle(CircleGeometry(eq.towplane_radius_m, float(top_p[2])), eq.period_s,

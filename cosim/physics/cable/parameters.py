@@ -37,7 +37,7 @@ class CableParameters:
     diameter_m: float = 0.0023
     drag_normal: float = 1.2
     drag_tangential: float = 0.01
-    lumping: str = "paper"
+    lumping: str = "split"
 
     def __post_init__(self) -> None:
         _require_positive("cable.length_m", self.length_m)

@@ -29,7 +29,7 @@ def main() -> int:
     """Run both goldens; write them only if both completed. Returns the exit code."""
     tables = {}
     for host in HOSTS:
-        scenario = load_scenario(None, OVERRIDES)
+        scenario = load_scenario("paper_circle", OVERRIDES)
         result, _ = run_scenario(scenario, host=host)
         if result.status != RunStatus.COMPLETED:
             print(
