@@ -24,7 +24,7 @@ from cosim.errors import InputError
 from cosim.physics.atmosphere import Atmosphere
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.physics.cable.lumping import CONVERGENCE_ORDER
-from cosim.physics.equilibrium import nearest_orbit_solution
+from cosim.physics.equilibrium import nearest_orbit_solution, solve_orbit
 from cosim.physics.equilibrium.convergence import richardson
 
 #: The first n that ``cable.links = "auto"`` tries.
@@ -141,6 +141,9 @@ class _Ladder:
             o = self.orbit
             sol = nearest_orbit_solution(model, o.airspeed_m_s, o.radius_m, o.altitude_m, self.guess,
                                          same_side_as=self.side)  # fmt: skip
+            if sol is None and self.side is None:  # no root near the guess: every root, the nearest one
+                roots = solve_orbit(model, o.airspeed_m_s, o.radius_m, o.altitude_m, stability=False)
+                sol = min(roots, key=lambda r: abs(r.drogue_radius_m - self.guess), default=None)
             self.radii[links] = None if sol is None else float(sol.drogue_radius_m)
             if sol is not None:
                 self.guess, self.side = float(sol.drogue_radius_m), float(sol.phase_lead_rad)

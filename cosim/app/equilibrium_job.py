@@ -120,9 +120,9 @@ def equilibrium_job(
     if output is not None or plot:
         default = Path("runs") / safe_name(scenario.name) / "equilibrium"
         directory = prepare_output(Path(output) if output is not None else default)
-    discretisation = reported_discretisation(scenario).payload() if model == "lumped" else None
     request, answers = _answers(scenario, model, drogue_radius_m)
     answers = _above_ground(scenario, answers)
+    discretisation = reported_discretisation(scenario).payload() if model == "lumped" else None
     for answer in answers:
         _estimate_discretisation(scenario, model, answer, request)
         _check_towplane(scenario, answer)

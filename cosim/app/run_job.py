@@ -184,7 +184,6 @@ def run_job(
     host = host or scenario.simulation.host
     host_name = "jsbsim" if host == "auto" else host
     check_resources(scenario, "run")
-    discretisation = reported_discretisation(scenario)
     default = Path("runs") / safe_name(scenario.name)
     directory = prepare_output(Path(output) if output is not None else default)
     head: dict[str, object] = {"scenario": scenario.name, "source": scenario.source, "host": host_name}
@@ -195,6 +194,7 @@ def run_job(
         payload = {**head, "status": RunStatus.INTERRUPTED, "message": "interrupted while planning"}
         write_json(directory / "summary.json", payload)
         return JobResult(payload, f"cosim run {scenario.name}: interrupted while planning", EXIT_INTERRUPTED)
+    discretisation = reported_discretisation(scenario)
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
     if progress:
         say(f"cosim run {scenario.name}: {plan.source}; setting up (trim, autopilot design, cable state)")

@@ -106,6 +106,8 @@ def test_bad_input_is_refused_at_once_in_one_line(argv, named, tmp_path, monkeyp
     work.mkdir()
     monkeypatch.chdir(work)
     args = argv(tmp_path)
+    if args[0] in ("plan", "run", "equilibrium") and (len(args) == 1 or args[1].startswith("-")):
+        args.insert(1, "paper_circle")  # the paper's 20-link case the bounds were set on, not the default
     if "-o" not in args and args[0] != "equilibrium":
         args += ["-o", str(tmp_path / "out")]
     before = sorted(tmp_path.rglob("*"))

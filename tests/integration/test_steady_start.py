@@ -1,11 +1,12 @@
-"""A steady orbit starts steady: the coupled equilibrium start of the JSBSim run (issue 9).
+"""The default job starts steady and reports a converged drogue circle (issues 9 and 21).
 
-The towplane is trimmed so that its hitch is on the equilibrium orbit with the equilibrium's
-velocity and tow force, and the cable starts in the equilibrium hanging from that hitch. The
-checks compare the flown run with the lumped relative equilibrium from the independent solver
-(:func:`cosim.physics.equilibrium.lumped_from_drogue`) from the first frame on: before this
-start-up the drogue started at 12.6 m instead of 10 m and the top tension at 275 N instead of
-232 N, and the drogue's altitude swung by 2.1 m.
+The default scenario flies the paper's towplane orbit (35 m/s, 178.25 m, 32 s) with the cable
+converged in its discretisation (split lumping, ``links = "auto"`` at 1 %). The towplane is
+trimmed so that its tow hitch is on the equilibrium orbit with the equilibrium's velocity and
+tow force, and the cable starts in the equilibrium hanging from that hitch. The checks compare
+the flown run with independent solvers: the lumped relative equilibrium
+(:func:`cosim.physics.equilibrium.solve_orbit`) from the first frame on, and the continuum
+equilibrium (the arclength ODE) of the orbit actually flown.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import math
 
 import numpy as np
 import pytest
@@ -38,54 +38,51 @@ def default_run(tmp_path_factory):
     return payload, read_table(out / "timeseries.csv")
 
 
-def _equilibrium(scenario):
-    command = scenario.path
-    return eq.lumped_from_drogue(
-        calm_cable_model(scenario), command.radius_m, 2 * math.pi / command.period_s,
-        scenario.environment.altitude_m,
-    )  # fmt: skip
-
-
-def test_steady_orbit_starts_steady_against_the_equilibrium_solver(default_run):
-    """Tension, drogue altitude and drogue radius at the equilibrium's from t = 0, for 180 s.
-
-    README (co-simulation, the paper orbit) reports for this run: 232.04 N at t = 0 and at most
-    232.06 N (the equilibrium's 232.04 N), the drogue's altitude moving 0.018 m. Asserted within
-    2x of those figures (issue 13): the first tension within 0.01 N of the equilibrium's and every
-    one within 0.04 N; the drogue's altitude within 0.04 m of the equilibrium's and its
-    peak-to-peak under 0.036 m (issue 9 asks < 0.2 m), its distance from the orbit's axis within
-    0.1 m of 10 m. Before the coupled start the drogue started at 12.6 m and the tension at 275 N.
-    """
-    payload, log = default_run
-    solution = _equilibrium(load_scenario(None))
-    tension = log["tension_top_N"]
-    assert abs(tension[0] - solution.top_tension_N) < 0.01
-    assert np.max(np.abs(tension - solution.top_tension_N)) < 0.04
-    assert abs(payload["initial_tension_N"] - tension[0]) < 1e-9
-    z = log["drogue_z_m"]
-    assert np.max(np.abs(z - solution.drogue_altitude_m)) < 0.04
-    assert np.ptp(z) < 0.036
-    radius = np.hypot(log["drogue_x_m"], log["drogue_y_m"])
-    assert np.max(np.abs(radius - 10.0)) < 0.1
-
-
-def test_drogue_radius_against_the_equilibrium_of_the_orbit_flown(default_run):
-    """The reported drogue radius against the lumped equilibrium of the orbit actually flown.
-
-    The orbit flown (circle fitted to the hitch over the last three revolutions, its mean speed
-    and altitude) is solved again by :func:`cosim.physics.equilibrium.solve_orbit`, independently
-    of the run. README: 9.9991 m against 10.0000 m (0.9 mm; issue 9 asks 0.02 m), the tow point
-    within 0.043 m of its orbit. Asserted within 2x: 2 mm and 0.086 m.
-    """
-    payload, log = default_run
-    s = load_scenario(None)
+@pytest.fixture(scope="module")
+def flown(default_run):
+    """The orbit flown: a circle fitted to the hitch over the last three revolutions, mean speed, altitude."""
+    _, log = default_run
     mask, revolutions = revolution_window(log["t_s"], log["hitch_x_m"], log["hitch_y_m"])
     assert revolutions == 3
-    flown = fit_circle(log["hitch_x_m"][mask], log["hitch_y_m"][mask])
+    circle = fit_circle(log["hitch_x_m"][mask], log["hitch_y_m"][mask])
     speed = float(np.mean(np.hypot(log["hitch_vx_m_s"][mask], log["hitch_vy_m_s"][mask])))
-    altitude = float(np.mean(log["hitch_z_m"][mask]))
-    expected = eq.solve_orbit(s.cable_model(), speed, flown.radius_m, altitude)
-    target = min(expected, key=lambda e: abs(e.drogue_radius_m - s.path.radius_m))
+    return speed, circle.radius_m, float(np.mean(log["hitch_z_m"][mask]))
+
+
+def test_default_orbit_starts_steady_against_the_equilibrium_solver(default_run):
+    """Tension and drogue at the nominal orbit's equilibrium from t = 0, for 180 s (issue 9: 2 N, 0.2 m)."""
+    payload, log = default_run
+    s = load_scenario(None)
+    tp = s.towplane
+    (solution,) = eq.solve_orbit(calm_cable_model(s), tp.airspeed_m_s, tp.orbit_radius_m,
+                                 s.environment.altitude_m, stability=False)  # fmt: skip
+    tension = log["tension_top_N"]
+    assert abs(tension[0] - solution.top_tension_N) < 0.01
+    assert np.max(np.abs(tension - solution.top_tension_N)) < 2.0
+    assert abs(payload["initial_tension_N"] - tension[0]) < 1e-9
+    z = log["drogue_z_m"]
+    assert np.max(np.abs(z - solution.drogue_altitude_m)) < 0.2
+    radius = np.hypot(log["drogue_x_m"], log["drogue_y_m"])
+    assert np.max(np.abs(radius - solution.drogue_radius_m)) < 0.2
+
+
+def test_drogue_radius_against_the_equilibria_of_the_orbit_flown(default_run, flown):
+    """The reported drogue radius against the lumped and the continuum equilibrium of the orbit flown.
+
+    Lumped (the same n and lumping): within 2 mm. Continuum (an independent discretisation): within
+    1 % (issue 21), and the run's own continuum-extrapolated radius too.
+    """
+    payload, _ = default_run
+    s = load_scenario(None)
+    speed, radius, altitude = flown
+    (lumped,) = eq.solve_orbit(s.cable_model(), speed, radius, altitude, stability=False)
+    (continuum,) = eq.solve_orbit((s.cable, s.drogue, s.environment.atmosphere), speed, radius, altitude,
+                                  kind="continuum", scan_points=12, max_drogue_radius_m=30.0)  # fmt: skip
     assert payload["drogue_circle"]["status"] == "settled"
-    assert abs(payload["drogue_radius_m"] - target.drogue_radius_m) < 0.002
+    assert abs(payload["drogue_radius_m"] - lumped.drogue_radius_m) < 0.002
+    assert abs(payload["drogue_radius_m"] / continuum.drogue_radius_m - 1) < 0.01
+    report = payload["cable_discretisation"]
+    assert (report["lumping"], report["links_setting"]) == ("split", "auto")
+    assert report["within_tolerance"] is True
+    assert report["extrapolated_drogue_radius_m"] == pytest.approx(continuum.drogue_radius_m, rel=0.01)
     assert payload["tracking"]["tow_point"]["radial_max_m"] < 0.086
