@@ -10,7 +10,7 @@ link's mass and drag at its lower node; ``split``: half at each end), against th
 3. the inverse question: the towplane orbit for the paper's 10 m drogue circle at 32 s (ISA),
    and the airspeed it asks for.
 
-    python scripts/lumping_convergence.py          # about a minute of CPU
+    python scripts/lumping_convergence.py          # about 15 s of CPU
 
 Prints Markdown tables (the README's, under "The cable's discretisation").
 """

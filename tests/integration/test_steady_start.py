@@ -50,7 +50,13 @@ def flown(default_run):
 
 
 def test_default_orbit_starts_steady_against_the_equilibrium_solver(default_run):
-    """Tension and drogue at the nominal orbit's equilibrium from t = 0, for 180 s (issue 9: 2 N, 0.2 m)."""
+    """Tension and drogue at the nominal orbit's equilibrium from t = 0, for 180 s.
+
+    README (co-simulation, the default job): 248.570 N at t = 0 against the equilibrium's 248.569 N,
+    within 0.020 N of it over the run; the drogue's altitude within 0.024 m of the equilibrium's
+    (0.037 m peak to peak) and its radius within 0.034 m. Asserted within 2x of those (issue 9
+    asks 2 N and 0.2 m).
+    """
     payload, log = default_run
     s = load_scenario(None)
     tp = s.towplane
@@ -58,19 +64,22 @@ def test_default_orbit_starts_steady_against_the_equilibrium_solver(default_run)
                                  s.environment.altitude_m, stability=False)  # fmt: skip
     tension = log["tension_top_N"]
     assert abs(tension[0] - solution.top_tension_N) < 0.01
-    assert np.max(np.abs(tension - solution.top_tension_N)) < 2.0
+    assert np.max(np.abs(tension - solution.top_tension_N)) < 0.04
     assert abs(payload["initial_tension_N"] - tension[0]) < 1e-9
     z = log["drogue_z_m"]
-    assert np.max(np.abs(z - solution.drogue_altitude_m)) < 0.2
+    assert np.max(np.abs(z - solution.drogue_altitude_m)) < 0.05
+    assert np.ptp(z) < 0.075
     radius = np.hypot(log["drogue_x_m"], log["drogue_y_m"])
-    assert np.max(np.abs(radius - solution.drogue_radius_m)) < 0.2
+    assert np.max(np.abs(radius - solution.drogue_radius_m)) < 0.07
 
 
 def test_drogue_radius_against_the_equilibria_of_the_orbit_flown(default_run, flown):
     """The reported drogue radius against the lumped and the continuum equilibrium of the orbit flown.
 
-    Lumped (the same n and lumping): within 2 mm. Continuum (an independent discretisation): within
-    1 % (issue 21), and the run's own continuum-extrapolated radius too.
+    Lumped (the same n and lumping): within 2 mm (measured 0.9 mm). Continuum (an independent
+    discretisation): within 1 % (issue 21; measured 11.308 m against 11.338 m, -0.27 %), and the
+    run's own continuum-extrapolated radius too (11.3381 m). The tow point within 0.086 m of its
+    orbit (measured 0.041 m).
     """
     payload, _ = default_run
     s = load_scenario(None)

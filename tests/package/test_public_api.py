@@ -38,7 +38,7 @@ def test_readme_python_example_runs(capsys):
     block = re.search(r"### From Python.*?```python\n(.*?)```", text, re.S).group(1)
     exec(compile(block, "README.md", "exec"), {})
     lines = capsys.readouterr().out.splitlines()
-    # The 20-link lumped equilibrium of the paper orbit (README table: 9.973 m, 232.9 N).
+    # The paper's 20-link lumped equilibrium of the paper orbit (README table: 9.973 m, 232.9 N).
     drogue, tension = (float(x) for x in re.findall(r"([\d.]+) (?:m|N)", lines[0]))
     assert drogue == pytest.approx(9.973, abs=5e-3)
     assert tension == pytest.approx(232.9, abs=0.5)

@@ -8,9 +8,10 @@ breaks the rotational symmetry).
 Two models are solved, both from the drogue up, as in the flatness recursion of docs/architecture.md
 section 5:
 
-- **lumped**: exactly the model of :mod:`cosim.physics.cable` (the paper's lumping, the same force
+- **lumped**: exactly the model of :mod:`cosim.physics.cable` (its lumping, the same force
   kernel). Node by node, T_j = m_j a_j + T_{j+1} - f_j(t_j) with t_j = T_j/|T_j|, a small
-  fixed point in the drag direction solved by Newton's method, then q_{j-1} = q_j + l t_j.
+  fixed point in the drag direction solved by Newton's method, then q_{j-1} = q_j + l t_j (with
+  the split lumping f_j also holds half of link j + 1's drag, known from the level below).
 - **continuum** (Skop and Choo): the arclength ODE of the inextensible string,
   dr/ds = T/|T| and dT/ds = mu a - f', integrated with :func:`scipy.integrate.solve_ivp` from
   the drogue (s = 0) up to the tow point (s = L), with the same force laws per unit length and
