@@ -1,4 +1,8 @@
-"""Cost of one cable step at the JSBSim rate (1/120 s) for n = 20, 50, 100, 200 links.
+"""Cost of one cable step at the JSBSim rate (1/120 s): the paper's 20 links, and the split lumping at
+20, 40, 80 (the default job's n for its 1 % tolerance), 100 and 200 links.
+
+Each cable starts in the relative equilibrium of the paper's towplane orbit (35 m/s, 178.25 m) and
+follows its tow point on that circle.
 
 Run:  python benchmarks/bench_cable.py
 Prints a markdown table: microseconds per host step (compiled kernel), RK4 sub-steps per host
@@ -17,14 +21,14 @@ import numpy as np
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 
 
-def time_steps(links: int, steps: int = 6000, repeats: int = 5) -> tuple[float, float]:
+def time_steps(links: int, lumping: str = "split", steps: int = 6000, repeats: int = 5) -> tuple[float, ...]:
     """Best-of-`repeats` microseconds per host step on the baseline orbit, and sub-steps per step."""
-    cable = dataclasses.replace(CableParameters(), links=links)
+    cable = dataclasses.replace(CableParameters(), links=links, lumping=lumping)
     model = CableModel(cable, DrogueParameters())
-    from cosim.physics.equilibrium import lumped_from_drogue
+    from cosim.physics.equilibrium import nearest_orbit_solution
 
-    omega = 2 * math.pi / 32.0
-    eq = lumped_from_drogue(model, 10.0, omega, 2500.0)
+    eq = nearest_orbit_solution(model, 35.0, 178.25, 2500.0, 11.0)
+    omega = eq.omega_rad_s
     top_p, top_v, top_a, q, v = eq.inertial_state(0.0)
     model.init(top_p, top_v, q, v, tow_acceleration=top_a)
     dt = 1 / 120
@@ -47,11 +51,12 @@ def time_steps(links: int, steps: int = 6000, repeats: int = 5) -> tuple[float, 
 
 def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
-    print("| links | us / host step | RK4 sub-steps | ns / link / step |")
-    print("|---:|---:|---:|---:|")
-    for links in (20, 50, 100, 200):
-        us, sub = time_steps(links)
-        print(f"| {links} | {us:.1f} | {sub:.2f} | {1000 * us / links:.0f} |")
+    print("| lumping | links | us / host step | RK4 sub-steps | ns / link / step |")
+    print("|---|---:|---:|---:|---:|")
+    for lumping, links in (("paper", 20), ("split", 20), ("split", 40), ("split", 80), ("split", 100),
+                           ("split", 200)):  # fmt: skip
+        us, sub = time_steps(links, lumping)
+        print(f"| {lumping} | {links} | {us:.1f} | {sub:.2f} | {1000 * us / links:.0f} |")
 
 
 if __name__ == "__main__":
