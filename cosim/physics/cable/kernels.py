@@ -79,7 +79,12 @@ from cosim.physics.cable.kernel_indices import (
     W_TANGENT,
 )
 from cosim.physics.cable.stepping import fastest_rate_rad_s, substeps
-from cosim.physics.cable.tow_point import air_at_formula, tow_force_formula, tow_point_force_formula
+from cosim.physics.cable.tow_point import (
+    air_formula,
+    air_parameters,
+    tow_force_formula,
+    tow_point_force_formula,
+)
 from cosim.physics.dual_source import compiled_and_reference
 
 # This file is executed twice: once as ``cosim.physics.cable.kernels`` with every kernel compiled by numba
@@ -121,8 +126,8 @@ def link_vector(x, top, j):
     return x[j - 1, 0] - x[j, 0], x[j - 1, 1] - x[j, 1], x[j - 1, 2] - x[j, 2]
 
 
-#: Density and air-relative velocity at a point (:func:`cosim.physics.cable.tow_point.air_at_formula`).
-air_at = _jit_inline(air_at_formula)
+#: Density and air-relative velocity at a point (:func:`cosim.physics.cable.tow_point.air_formula`).
+air = _jit_inline(air_formula)
 
 
 @_jit
@@ -132,26 +137,27 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     The force law is :func:`cosim.physics.cable.forces.node_force`, with the lumping's share s
     (``par[P_LOWER_SHARE]``, :mod:`cosim.physics.cable.lumping`): node j carries s of link j's drag
     (its tangent) and 1 - s of link j + 1's (that link's tangent), both with node j's air-relative
-    velocity. Fills `f` (n, 3), `u` (n, 3) unit tangents and `dlen` (n,) link lengths, from the
-    drogue up (a node's link below is known before it). Returns the largest drag rate
-    rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size control).
+    velocity. Fills `u` (n, 3) unit tangents and `dlen` (n,) link lengths first, then `f` (n, 3).
+    Returns the largest drag rate rho*Cn*d*l*|v_rel|/m over the nodes [1/s] (for step-size
+    control).
     """
     n = q.shape[0]
     l = par[P_LINK_LENGTH]
     share = par[P_LOWER_SHARE]
     rest = 1.0 - share
+    code, constant_density, east, north, reference_altitude, exponent, floor = air_parameters(par)
     drag_rate = 0.0
-    for j in range(n - 1, -1, -1):
+    for j in range(n):
         dx, dy, dz = link_vector(q, q0, j)
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         dlen[j] = length
-        ux = dx / length
-        uy = dy / length
-        uz = dz / length
-        u[j, 0] = ux
-        u[j, 1] = uy
-        u[j, 2] = uz
-        rho, rx, ry, rz = air_at(q[j, 2], v[j, 0], v[j, 1], v[j, 2], par, tz, te, tn)
+        u[j, 0] = dx / length
+        u[j, 1] = dy / length
+        u[j, 2] = dz / length
+    for j in range(n):
+        ux, uy, uz = u[j, 0], u[j, 1], u[j, 2]
+        rho, rx, ry, rz = air(q[j, 2], v[j, 0], v[j, 1], v[j, 2], code, constant_density, east, north,
+                              reference_altitude, exponent, floor, tz, te, tn)  # fmt: skip
         c_n, c_t = link_drag_coefficients(rho, par[P_DIAMETER], par[P_DRAG_NORMAL], par[P_DRAG_TANGENTIAL], l)
         drogue_area = par[P_DROGUE_CDA] if j == n - 1 else 0.0
         weight = masses[j] * par[P_GRAVITY]

@@ -32,21 +32,35 @@ from cosim.physics.cable.kernel_indices import (
 
 
 @register_jitable
-def air_at_formula(z, vx, vy, vz, par, tz, te, tn):
+def air_formula(
+    z, vx, vy, vz, code, constant_density, east, north, reference_altitude, exponent, floor, tz, te, tn
+):
     """Density and air-relative velocity at altitude `z` of a point moving at (vx, vy, vz).
 
-    Returns (rho [kg/m^3], the air-relative velocity's three components [m/s]).
+    The air's parameters as the kernels unpack them from ``par`` (:func:`air_at_formula`), once
+    per loop. Returns (rho [kg/m^3], the air-relative velocity's three components [m/s]).
     """
-    code = int(par[P_WIND_CODE])
-    constant_density = par[P_CONSTANT_DENSITY]
     rho = constant_density if constant_density > 0.0 else isa_density_scalar(z)
     if code == WIND_TABLE_CODE:
         we, wn = wind_formula(z, code, 0.0, 0.0, 1.0, 0.0, 0.0, tz, te, tn)
     else:
-        east, north = par[P_WIND_EAST], par[P_WIND_NORTH]
-        reference_altitude, exponent, floor = par[P_WIND_REF_ALT], par[P_WIND_EXPONENT], par[P_WIND_FLOOR]
         we, wn = analytic_wind_formula(z, code, east, north, reference_altitude, exponent, floor)
     return rho, vx - we, vy - wn, vz
+
+
+@register_jitable
+def air_parameters(par):
+    """The air's parameters of :func:`air_formula` from the packed ``par``."""
+    return (int(par[P_WIND_CODE]), par[P_CONSTANT_DENSITY], par[P_WIND_EAST], par[P_WIND_NORTH],
+            par[P_WIND_REF_ALT], par[P_WIND_EXPONENT], par[P_WIND_FLOOR])  # fmt: skip
+
+
+@register_jitable
+def air_at_formula(z, vx, vy, vz, par, tz, te, tn):
+    """:func:`air_formula` with the air's parameters read from ``par``."""
+    code, constant_density, east, north, reference_altitude, exponent, floor = air_parameters(par)
+    return air_formula(z, vx, vy, vz, code, constant_density, east, north, reference_altitude, exponent,
+                       floor, tz, te, tn)  # fmt: skip
 
 
 @register_jitable
