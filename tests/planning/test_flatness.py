@@ -235,12 +235,22 @@ def test_causal_differences_diverge_as_dt_shrinks(baseline):
 # ---------------------------------------------------------------------------------------- transitions
 
 
-@pytest.fixture(scope="module", params=["paper", "split"])
-def equilibria(request):
-    model = _model(lumping=request.param)
+def _equilibria(lumping: str):
+    model = _model(lumping=lumping)
     e20 = equilibrium_at_airspeed(model, 20.0, 35.0, 2500.0)
     e10 = equilibrium_at_airspeed(model, 10.0, 35.0, 2500.0)
     return model, e20, e10
+
+
+@pytest.fixture(scope="module", params=["paper", "split"])
+def equilibria(request):
+    return _equilibria(request.param)
+
+
+@pytest.fixture(scope="module")
+def paper_equilibria():
+    """The paper lumping's (the wind reports below were measured with it)."""
+    return _equilibria("paper")
 
 
 def test_transition_plan_replays_within_1_cm(equilibria):
@@ -344,13 +354,13 @@ def test_radius_change_too_fast_is_reported_with_times():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scale", [0.1, 0.25, 1.0])
-def test_wind_forward_truth_report(equilibria, scale, capsys):
+def test_wind_forward_truth_report(paper_equilibria, scale, capsys):
     """Report: recover the plain towplane orbit from the periodic drogue record in light wind.
 
     Goal (not a gate): <= 1 m median at 0.1x and 0.25x. Asserted only: no NaN, and a bound
     well above what we measure, so that regressions are seen.
     """
-    _, _, e10 = equilibria
+    _, _, e10 = paper_equilibria
     model = _model(wind=LIGHT_WIND.scaled(scale))
     period, per_orbit = e10.period_s, 640
     dt = period / per_orbit
