@@ -88,3 +88,18 @@ def test_richardson_order_follows_the_lumping(auto):
     r_n, r_2n = found.drogue_radius_m, found.refined_drogue_radius_m
     assert found.extrapolated_drogue_radius_m == pytest.approx((4 * r_2n - r_n) / 3, rel=1e-12)
     assert math.isfinite(found.relative_error_estimate)
+
+
+def test_run_and_plan_print_n_lumping_and_estimate_and_warn_in_one_line(tmp_path, capsys):
+    """The printed reports of `cosim run` and `cosim plan` state the cable's discretisation."""
+    code = main(["run", "paper_circle", "--set", "simulation.host=prescribed",
+                 "--set", "simulation.duration_s=10", "-o", str(tmp_path / "run"), "--quiet"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0
+    assert "20 links (fixed), paper lumping" in captured.out and "continuum-extrapolated" in captured.out
+    assert sum("exceeds cable.tolerance" in line for line in captured.err.splitlines()) == 1
+    code = main(["plan", "paper_circle", "--set", "simulation.duration_s=32", "-o", str(tmp_path / "plan")])
+    captured = capsys.readouterr()
+    assert code == 0
+    assert "20 links (fixed), paper lumping" in captured.out
+    assert sum("exceeds cable.tolerance" in line for line in captured.err.splitlines()) == 1
