@@ -37,7 +37,7 @@ from cosim.app.progress import Progress
 from cosim.app.progress import log as say
 from cosim.app.resources import check_resources
 from cosim.app.run_report import SUMMARY_KEYS, interrupted_message, limits_line, limits_payload, summary_text
-from cosim.app.scenario import Scenario
+from cosim.app.scenario import Scenario, reported_discretisation
 from cosim.app.wind_plots import plot_drogue_height, plot_wind_switch
 from cosim.coupling.build import build_simulation as build_from_setup
 from cosim.coupling.build import fly
@@ -218,6 +218,7 @@ def _run_into(
         payload = {**head, "status": RunStatus.INTERRUPTED, "message": "interrupted while planning"}
         write_json(directory / "summary.json", payload)
         return JobResult(payload, f"cosim run {scenario.name}: interrupted while planning", EXIT_INTERRUPTED)
+    discretisation = reported_discretisation(scenario)
     bar = Progress(f"cosim run {scenario.name}", enabled=progress)
     if progress:
         say(f"cosim run {scenario.name}: {plan.source}; setting up (trim, autopilot design, cable state)")
@@ -256,6 +257,7 @@ def _run_into(
     payload: dict[str, object] = {"scenario": scenario.name, "source": scenario.source}
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = host_name
+    payload["cable_discretisation"] = discretisation.payload()
     payload.update(plan.report(result.log, metrics, setup))
     tracking = plan.tracking(result.log, setup)
     payload["tracking"] = tracking.summary()

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from cosim.physics.atmosphere import WIND_MODELS
+from cosim.physics.cable.lumping import LUMPINGS
 from cosim.physics.storage import is_finite_number
 from cosim.planning.commands import PATH_COMMANDS
 
@@ -75,6 +76,20 @@ def integer_at_least(lower: int, upper: int | None = None) -> Check:
         return None if ok and value <= upper else f"must be an integer from {lower} to {upper}"
 
     check.integer = True  # the loader keeps integers for this check (it makes other numbers floats)
+    return check
+
+
+def links_or_auto(upper: int) -> Check:
+    """Check: an integer from 1 to `upper`, or ``"auto"`` (n chosen for ``cable.tolerance``)."""
+    integer = integer_at_least(1, upper)
+
+    def check(value: object) -> str | None:
+        if value == "auto":
+            return None
+        problem = integer(value)
+        return None if problem is None else f'{problem}, or "auto"'
+
+    check.integer = True
     return check
 
 
@@ -195,11 +210,13 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
     },
     "cable": {
         "length_m": (up_to(MAX_LENGTH_M, _M), 2250.0),
-        "links": (integer_at_least(1, MAX_LINKS), 20),
+        "links": (links_or_auto(MAX_LINKS), 20),
         "linear_density_kg_m": (up_to(1000.0, " (kg/m)"), 0.0095),
         "diameter_m": (in_range(0.0, 0.5, " (metres: is this in millimetres?)"), 0.0023),
         "drag_normal": (zero_up_to(10.0), 1.2),
         "drag_tangential": (zero_up_to(10.0), 0.01),
+        "lumping": (one_of(*LUMPINGS), "split"),
+        "tolerance": (in_range(0.0, 1.0, " (relative: 0.01 is 1 %)"), 0.01),
     },
     "drogue": {
         "mass_kg": (zero_up_to(1.0e5, " (kg)"), 5.0),

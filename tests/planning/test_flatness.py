@@ -17,6 +17,7 @@ from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.physics.equilibrium import lumped_from_drogue
 from cosim.planning.flatness import (
     HermiteTrajectory,
+    below_link_drag,
     closed_form_coefficients,
     closed_form_inverse,
     invert,
@@ -39,8 +40,8 @@ LIGHT_WIND = WindField(
 )  # ~1.5 m/s at the ground (10 m floor), 8 m/s at the towplane: the paper's "light" wind
 
 
-def _model(links=20, **kw):
-    return CableModel(CableParameters(links=links), DrogueParameters(), **kw)
+def _model(links=20, lumping="paper", **kw):
+    return CableModel(CableParameters(links=links, lumping=lumping), DrogueParameters(), **kw)
 
 
 @pytest.fixture(scope="module")
@@ -53,9 +54,10 @@ def baseline():
 # ---------------------------------------------------------------------------------------- forces
 
 
-def test_vectorised_forces_equal_the_cable_model():
+@pytest.mark.parametrize("lumping", ["paper", "split"])
+def test_vectorised_forces_equal_the_cable_model(lumping):
     wind = LIGHT_WIND
-    model = _model(links=6, wind=wind)
+    model = _model(links=6, lumping=lumping, wind=wind)
     rng = np.random.default_rng(3)
     top = np.array([170.0, 30.0, 2500.0])
     q = top + np.cumsum(
@@ -71,15 +73,26 @@ def test_vectorised_forces_equal_the_cable_model():
     f_ref, u_ref = model.external_forces(top, q, v)
     for j in range(1, 7):
         f = node_external_forces(model, j, q[j - 1 : j], v[j - 1 : j], u_ref[j - 1 : j])
+        if j < 6:  # the node's part of the link below (split lumping)
+            z = q[j - 1 : j, 2]
+            rho, vrel = model.atmosphere.density(z), v[j - 1 : j] - wind.velocity(z)
+            f += below_link_drag(model, rho, vrel, u_ref[j : j + 1])
         np.testing.assert_allclose(f[0], f_ref[j - 1], rtol=1e-12, atol=1e-12)
 
 
 # ---------------------------------------------------------------------------------------- equilibria
 
 
+@pytest.fixture(scope="module", params=["paper", "split"])
+def circle_case(request):
+    model = _model(lumping=request.param)
+    return model, lumped_from_drogue(model, 10.0, OMEGA, 2500.0)
+
+
 @pytest.mark.parametrize("grid", ["periodic", "padded"])
-def test_circle_inverse_is_the_lumped_equilibrium(baseline, grid):
-    model, eq = baseline
+def test_circle_inverse_is_the_lumped_equilibrium(circle_case, grid):
+    """Either lumping: the inverse of a circle is the same lumping's equilibrium, node by node."""
+    model, eq = circle_case
     path = Circle(10.0, 32.0, eq.drogue_altitude_m)
     dt = 0.1
     t = (0.0, 64.0 - dt, dt) if grid == "periodic" else (3.0, 40.0, dt)
@@ -96,8 +109,10 @@ def test_circle_inverse_is_the_lumped_equilibrium(baseline, grid):
     np.testing.assert_allclose(radius, eq.towplane_radius_m, rtol=1e-6)
     np.testing.assert_allclose(tr.tow_position_m[:, 2], 2500.0, rtol=1e-6)
     assert tr.feasibility.feasible
-    # towplane force = -T_1: its magnitude is the top tension
-    np.testing.assert_allclose(np.linalg.norm(tr.force_on_towplane_N, axis=1), eq.top_tension_N, rtol=1e-6)
+    # the force on the towplane (-T_1, and with the split lumping the half of link 1 at the tow
+    # point): the equilibrium's, turning with the cable
+    scale = eq.top_tension_N
+    assert np.max(np.abs(tr.force_on_towplane_N - eq.tow_force_at(tr.time_s))) <= 1e-6 * scale
 
 
 # ---------------------------------------------------------------------------------------- closed form
@@ -117,7 +132,7 @@ def test_closed_form_coefficients_by_hand():
 
 def _dragless(links, drogue_mass=5.0):
     return CableModel(
-        CableParameters(links=links, drag_normal=0.0, drag_tangential=0.0),
+        CableParameters(links=links, drag_normal=0.0, drag_tangential=0.0, lumping="paper"),
         DrogueParameters(mass_kg=drogue_mass, drag_coefficient=0.0),
         Atmosphere("constant", 1.0),
     )
@@ -220,15 +235,25 @@ def test_causal_differences_diverge_as_dt_shrinks(baseline):
 # ---------------------------------------------------------------------------------------- transitions
 
 
-@pytest.fixture(scope="module")
-def equilibria():
-    model = _model()
+def _equilibria(lumping: str):
+    model = _model(lumping=lumping)
     e20 = equilibrium_at_airspeed(model, 20.0, 35.0, 2500.0)
     e10 = equilibrium_at_airspeed(model, 10.0, 35.0, 2500.0)
     return model, e20, e10
 
 
-def test_transition_plan_replays_to_5_cm(equilibria):
+@pytest.fixture(scope="module", params=["paper", "split"])
+def equilibria(request):
+    return _equilibria(request.param)
+
+
+@pytest.fixture(scope="module")
+def paper_equilibria():
+    """The paper lumping's (the wind reports below were measured with it)."""
+    return _equilibria("paper")
+
+
+def test_transition_plan_replays_within_1_cm(equilibria):
     model, _, _ = equilibria
     duration = 200.0
     path = equilibrium_transition(model, 35.0, 20.0, 10.0, 100.0, duration, ErfBlend())
@@ -241,7 +266,7 @@ def test_transition_plan_replays_to_5_cm(equilibria):
     assert np.linalg.norm(tr.tow_position_m[-1, :2]) == pytest.approx(e1.towplane_radius_m, rel=1e-5)
     rep = replay(tr, model)
     assert rep.status == "ok"
-    assert rep.error_max_m <= 0.05
+    assert rep.error_max_m <= 0.01  # measured 1.4e-5 m (paper) and 1.5e-5 m (split)
 
 
 def test_forward_truth_transition_is_recovered(equilibria):
@@ -331,14 +356,14 @@ def test_radius_change_too_fast_is_reported_with_times():
 @pytest.mark.parametrize(
     "scale", [0.1, pytest.param(0.25, marks=pytest.mark.long), pytest.param(1.0, marks=pytest.mark.long)]
 )
-def test_wind_forward_truth_report(equilibria, scale, capsys):
+def test_wind_forward_truth_report(paper_equilibria, scale, capsys):
     """Report: recover the plain towplane orbit from the periodic drogue record in light wind.
 
     Goal (not a gate): <= 1 m median at 0.1x and 0.25x. Asserted only: no NaN, and a bound
     well above what we measure, so that regressions are seen. CI runs 0.1x (the one with a bound);
     0.25x and 1x, reports only, are in the long form (the gate is tests/planning/test_periodic_fit.py).
     """
-    _, _, e10 = equilibria
+    _, _, e10 = paper_equilibria
     model = _model(wind=LIGHT_WIND.scaled(scale))
     period, per_orbit = e10.period_s, 640
     dt = period / per_orbit

@@ -8,9 +8,10 @@ breaks the rotational symmetry).
 Two models are solved, both from the drogue up, as in the flatness recursion of docs/architecture.md
 section 5:
 
-- **lumped**: exactly the model of :mod:`cosim.physics.cable` (the paper's lumping, the same force
+- **lumped**: exactly the model of :mod:`cosim.physics.cable` (its lumping, the same force
   kernel). Node by node, T_j = m_j a_j + T_{j+1} - f_j(t_j) with t_j = T_j/|T_j|, a small
-  fixed point in the drag direction solved by Newton's method, then q_{j-1} = q_j + l t_j.
+  fixed point in the drag direction solved by Newton's method, then q_{j-1} = q_j + l t_j (with
+  the split lumping f_j also holds half of link j + 1's drag, known from the level below).
 - **continuum** (Skop and Choo): the arclength ODE of the inextensible string,
   dr/ds = T/|T| and dT/ds = mu a - f', integrated with :func:`scipy.integrate.solve_ivp` from
   the drogue (s = 0) up to the tow point (s = L), with the same force laws per unit length and
@@ -63,8 +64,9 @@ class RelativeEquilibrium:
     height_m : float
         Towplane altitude minus drogue altitude [m].
     top_tension_N : float
-        Tension at the tow point, the magnitude of the force on the towplane [N] (lumped: the
-        top link's tension tau_1).
+        Tension at the tow point [N] (lumped: the top link's tension tau_1). With the paper's
+        lumping and in the continuum it is the magnitude of the force on the towplane; with the
+        split one that force also carries half of link 1 (:attr:`tow_force_N`).
     top_tension_elevation_deg : float
         Angle of the cable at the tow point below the horizontal [deg].
     tensions_N : numpy.ndarray, shape (n,)
@@ -82,6 +84,8 @@ class RelativeEquilibrium:
         the tangent space of the length constraints.
     phase_lead_rad : float
         Angle by which the tow point leads the drogue about +z [rad].
+    tow_force_N : numpy.ndarray, shape (3,)
+        The force of the cable on the towplane in the solution's frame [N] (:meth:`tow_force_at`).
     residual : float
         Largest relative force residual of the recursion (lumped) or the ODE's relative
         tolerance (continuum).
@@ -104,6 +108,7 @@ class RelativeEquilibrium:
     eigenvalues: np.ndarray | None = field(default=None, repr=False)
     phase_lead_rad: float = 0.0
     residual: float = 0.0
+    tow_force_N: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def period_s(self) -> float:
@@ -136,6 +141,13 @@ class RelativeEquilibrium:
         top_p = rot @ self.top_position_m
         q = self.positions_m @ rot.T
         return top_p, rigid_velocity(w, top_p), rigid_acceleration(w, top_p), q, rigid_velocity(w, q)
+
+    def tow_force_at(self, time_s: float | np.ndarray, phase_rad: float = 0.0) -> np.ndarray:
+        """The force on the towplane at `time_s` (a scalar: (3,); (k,): (k, 3)), turning with the cable."""
+        angle = self.omega_rad_s * np.asarray(time_s, float) + phase_rad
+        c, s = np.cos(angle), np.sin(angle)
+        f = self.tow_force_N
+        return np.stack([c * f[0] - s * f[1], s * f[0] + c * f[1], np.full_like(c, f[2])], axis=-1)
 
     def top_motion(self, phase_rad: float = 0.0):
         """The tow point's circle as a callable ``t -> (p, v, a)`` for :meth:`CableModel.simulate`."""
@@ -248,7 +260,11 @@ def equilibrium_from_arrays(
     residual: float,
     top_tension: np.ndarray | None = None,
 ) -> RelativeEquilibrium:
-    """Assemble a solution; `top_tension` is the tension vector at the tow point (default T_1)."""
+    """Assemble a solution; `top_tension` is the tension vector at the tow point (default T_1).
+
+    The force on the towplane is set to -`top_tension` (the lumped split solution adds its share
+    of link 1 afterwards).
+    """
     tau = np.linalg.norm(tension_vectors, axis=1)
     top_t = tension_vectors[0] if top_tension is None else np.asarray(top_tension)
     top_tau = float(np.linalg.norm(top_t))
@@ -272,6 +288,7 @@ def equilibrium_from_arrays(
         top_position_m=np.array(top),
         phase_lead_rad=(lead + math.pi) % (2 * math.pi) - math.pi,
         residual=float(residual),
+        tow_force_N=-np.array(top_t, float),
     )
 
 
