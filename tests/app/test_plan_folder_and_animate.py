@@ -189,7 +189,7 @@ def test_a_plan_folder_that_does_not_fit_the_run_is_refused_before_any_work(
     if spoil is not None:
         spoil(folder)
     before = sorted(tmp_path.rglob("*"))
-    args = ["run", "--plan", str(folder), *PRESCRIBED, "-o", str(tmp_path / "out"), "--quiet"]
+    args = ["run", "paper_circle", "--plan", str(folder), *PRESCRIBED, "-o", str(tmp_path / "out"), "--quiet"]
     for item in sets:
         args += ["--set", item]
     start = time.monotonic()
