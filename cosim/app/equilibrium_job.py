@@ -31,6 +31,7 @@ the request is refused (exit code 2).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from cosim.app.discretisation import describe
-from cosim.app.output import JobResult, prepare_output, safe_name, write_json
+from cosim.app.output import FolderLock, JobResult, prepare_output, safe_name, write_json
 from cosim.app.plots import plot_equilibrium
 from cosim.app.progress import log
 from cosim.app.scenario import (
@@ -120,44 +121,45 @@ def equilibrium_job(
     if output is not None or plot:
         default = Path("runs") / safe_name(scenario.name) / "equilibrium"
         directory = prepare_output(Path(output) if output is not None else default)
-    request, answers = _answers(scenario, model, drogue_radius_m)
-    answers = _above_ground(scenario, answers)
-    discretisation = reported_discretisation(scenario).payload() if model == "lumped" else None
-    for answer in answers:
-        _estimate_discretisation(scenario, model, answer, request)
-        _check_towplane(scenario, answer)
-    warnings = [w for a in answers for w in a.warnings]
-    for line in warnings:
-        log(f"warning: {line}")
-    rows = [_solution_row(a) for a in answers]
-    payload = {
-        "scenario": scenario.name,
-        "model": model,
-        "links": scenario.cable.links if model == "lumped" else None,
-        "lumping": scenario.cable.lumping if model == "lumped" else None,
-        "cable_discretisation": discretisation,
-        "towplane_altitude_m": scenario.environment.altitude_m,
-        "request": request,
-        "solutions": rows,
-        "warnings": warnings,
-    }
-    if not rows:
-        payload["note"] = f"no relative equilibrium ({model} model) matches this request"
-    elif model == "lumped" and not _with_stability(scenario):
-        payload["note"] = (f"eigenvalues not computed above {STABILITY_MAX_LINKS} links (their cost grows as "
-                           "n^3); stable is null")  # fmt: skip
-        log(f"note: {payload['note']}")
-    if directory is not None:
-        write_json(directory / "equilibrium.json", payload)
-    if plot:
-        target = directory / "equilibrium.png"
-        plot_equilibrium([a.solution for a in answers], target,
-                         title=f"{scenario.name}: relative equilibria ({model})")  # fmt: skip
-        log(f"wrote {target}")
-    text = _equilibrium_table(rows, model)
-    if discretisation is not None:
-        text += f"\ncable: {describe(discretisation)}"
-    return JobResult(payload, text)
+    with FolderLock(directory, "equilibrium") if directory is not None else contextlib.nullcontext():
+        request, answers = _answers(scenario, model, drogue_radius_m)
+        answers = _above_ground(scenario, answers)
+        discretisation = reported_discretisation(scenario).payload() if model == "lumped" else None
+        for answer in answers:
+            _estimate_discretisation(scenario, model, answer, request)
+            _check_towplane(scenario, answer)
+        warnings = [w for a in answers for w in a.warnings]
+        for line in warnings:
+            log(f"warning: {line}")
+        rows = [_solution_row(a) for a in answers]
+        payload = {
+            "scenario": scenario.name,
+            "model": model,
+            "links": scenario.cable.links if model == "lumped" else None,
+            "lumping": scenario.cable.lumping if model == "lumped" else None,
+            "cable_discretisation": discretisation,
+            "towplane_altitude_m": scenario.environment.altitude_m,
+            "request": request,
+            "solutions": rows,
+            "warnings": warnings,
+        }
+        if not rows:
+            payload["note"] = f"no relative equilibrium ({model} model) matches this request"
+        elif model == "lumped" and not _with_stability(scenario):
+            payload["note"] = (f"eigenvalues not computed above {STABILITY_MAX_LINKS} links "
+                               "(their cost grows as n^3); stable is null")  # fmt: skip
+            log(f"note: {payload['note']}")
+        if directory is not None:
+            write_json(directory / "equilibrium.json", payload)
+        if plot:
+            target = directory / "equilibrium.png"
+            plot_equilibrium([a.solution for a in answers], target,
+                             title=f"{scenario.name}: relative equilibria ({model})")  # fmt: skip
+            log(f"wrote {target}")
+        text = _equilibrium_table(rows, model)
+        if discretisation is not None:
+            text += f"\ncable: {describe(discretisation)}"
+        return JobResult(payload, text)
 
 
 # --------------------------------------------------------------------------- the questions

@@ -162,3 +162,15 @@ def test_a_folder_belongs_to_the_sweep_that_made_it(tmp_path, capsys):
     (out / "sweep.json").unlink()
     line = refused(["sweep", str(mine), "-o", str(out), "--quiet"], capsys)
     assert "results.csv" in line
+
+
+def test_an_equilibrium_into_a_folder_another_job_writes_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    lock = FolderLock(out, "run")
+    try:
+        line = refused(["equilibrium", "-o", str(out)], capsys)
+    finally:
+        lock.release()
+    assert "another run" in line and f"pid {os.getpid()}" in line
+    assert sorted(p.name for p in out.iterdir()) == ["cosim.lock"]  # nothing else written
