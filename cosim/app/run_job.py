@@ -36,7 +36,14 @@ from cosim.app.plots import RunFigureContext, plot_run
 from cosim.app.progress import Progress
 from cosim.app.progress import log as say
 from cosim.app.resources import check_resources
-from cosim.app.run_report import SUMMARY_KEYS, interrupted_message, limits_line, limits_payload, summary_text
+from cosim.app.run_report import (
+    SUMMARY_KEYS,
+    flown_limits,
+    interrupted_message,
+    limits_line,
+    limits_payload,
+    summary_text,
+)
 from cosim.app.scenario import Scenario
 from cosim.app.wind_plots import plot_drogue_height, plot_wind_switch
 from cosim.coupling.build import build_simulation as build_from_setup
@@ -261,6 +268,7 @@ def _run_into(
     payload["tracking"] = tracking.summary()
     if limits is not None:
         payload["limits"] = limits_payload(limits)
+    payload["flown_limits"] = flown_limits(metrics, scenario.towplane)
     if plots and len(result.log) >= 2:
         tp = scenario.towplane
         context = RunFigureContext(

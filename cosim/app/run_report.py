@@ -14,9 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from cosim.coupling.runlog import RunLog
+from cosim.coupling.settings import TowplaneConfig
 from cosim.planning.limits import LimitsReport
 
-__all__ = ["SUMMARY_KEYS", "interrupted_message", "limits_line", "limits_payload", "summary_text"]
+__all__ = [
+    "SUMMARY_KEYS", "flown_limits", "interrupted_message", "limits_line", "limits_payload", "summary_text",
+]  # fmt: skip
 
 #: Metrics copied into the payload and summary.json, in this order.
 SUMMARY_KEYS = (
@@ -73,6 +76,23 @@ def limits_payload(report: LimitsReport) -> dict[str, object]:
         "checks": {name: {k: c[k] for k in ("limit", "worst_value", "worst_time_s", "worst_margin", "ok")}
                    for name, c in d["checks"].items()},
     }  # fmt: skip
+
+
+def flown_limits(metrics: Mapping[str, object], towplane: TowplaneConfig) -> dict[str, object]:
+    """The flight's own bank and airspeed extremes against the towplane's limits (``flown_limits``)."""
+    bank = float(metrics.get("max_bank_deg", math.nan))
+    low = float(metrics.get("min_airspeed_m_s", math.nan))
+    high = float(metrics.get("max_airspeed_m_s", math.nan))
+    bank_limit = math.degrees(towplane.max_bank_rad)
+    return {
+        "max_bank_deg": bank,
+        "max_bank_limit_deg": bank_limit,
+        "airspeed_range_m_s": [low, high],
+        "airspeed_band_m_s": [towplane.min_airspeed_m_s, towplane.max_airspeed_m_s],
+        "within": bool(
+            bank <= bank_limit and towplane.min_airspeed_m_s <= low and high <= towplane.max_airspeed_m_s
+        ),
+    }
 
 
 def summary_text(p: Mapping[str, object], towplane: str, directory: Path) -> str:

@@ -321,8 +321,10 @@ def scenario_from_dict(
         max_climb_rate_m_s=float(tp["max_climb_rate_m_s"]),
         direction=1 if tp["direction"] == "ccw" else -1,
         bank_protection_rad=math.radians(tp["bank_protection_deg"]),
+        orbit=tp["orbit"],
     )
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
+    _check_orbit_rule(towplane.orbit, path, origin)
     if "bank_protection_deg" not in data.get("towplane", {}) and hasattr(path, "bank_protection_rad"):
         towplane = replace(towplane, bank_protection_rad=path.bank_protection_rad)  # the path's own
     if not towplane.bank_protection_rad < towplane.max_bank_rad:  # the autopilot clips inside the limit
@@ -358,6 +360,23 @@ def scenario_from_dict(
         nested,
         dict(origin.overridden),
     )
+
+
+def _check_orbit_rule(rule: str, path: PathCommand, origin: _Origins) -> None:
+    """``towplane.orbit = "tightest"`` needs a plain orbit (``path.kind = "orbit"``, level, airspeed held)."""
+    if rule != "tightest":
+        return
+    where = origin("towplane.orbit", "path.kind", "path.timing", "path.tilt_amplitude_m")
+    if path.kind != "orbit":
+        raise ScenarioError(
+            f"{where}: towplane.orbit = 'tightest' chooses the towplane's plain orbit: it needs "
+            f"path.kind = 'orbit', not {path.kind!r}"
+        )
+    if path.timing != "airspeed" or path.tilt_amplitude_m != 0.0:
+        raise ScenarioError(
+            f"{where}: towplane.orbit = 'tightest' chooses a level airspeed-held orbit: it needs "
+            "path.timing = 'airspeed' and no path.tilt_amplitude_m"
+        )
 
 
 def _check_times(sim: SimulationConfig, origin: _Origins) -> None:

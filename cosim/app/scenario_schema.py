@@ -217,6 +217,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "max_acceleration_m_s2": (up_to(100.0, " (m/s^2)"), 3.0),
         "max_climb_rate_m_s": (up_to(100.0, _WIND), 5.0),
         "direction": (one_of("ccw", "cw"), "ccw"),
+        "orbit": (one_of("nominal", "tightest"), "nominal"),
     },
     # [path]: the checks of every kind's keys; each kind's keys and defaults are its command
     # dataclass in cosim.planning.commands, and a key of another kind is refused.

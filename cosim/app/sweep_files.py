@@ -23,14 +23,15 @@ class CaseStatus(StrEnum):
     """The status of a sweep case (the ``status`` column of ``results.csv``)."""
 
     OK = "ok"
-    INFEASIBLE = "infeasible"  # the job answered, and the answer is infeasible or the run stopped
+    INFEASIBLE = "infeasible"  # the job answered, and the answer is infeasible
     INVALID = "invalid"  # the case's scenario is bad input
+    STOPPED = "stopped"  # a run that stopped early (slack, stall, saturation): a failed flight
     ERROR = "error"  # an internal failure
 
 
 STATUSES = tuple(CaseStatus)
 #: Statuses of a case that a rerun does not compute again.
-FINISHED = (CaseStatus.OK, CaseStatus.INFEASIBLE, CaseStatus.INVALID)
+FINISHED = (CaseStatus.OK, CaseStatus.INFEASIBLE, CaseStatus.INVALID, CaseStatus.STOPPED)
 
 
 # --------------------------------------------------------------------------- the sweep it belongs to

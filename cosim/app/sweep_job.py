@@ -75,11 +75,11 @@ Output
 ``DIR/results.csv``: one row per case: ``case_id``, one column per swept key, ``status``,
 ``error``, ``elapsed_s`` (wall) and ``cpu_s`` (the worker's CPU time), then the summary
 metrics. A row is appended and flushed as soon as its case finishes. Status is ``ok``,
-``infeasible`` (the job ran but the request is not achievable: an infeasible plan, or no
-relative equilibrium), ``invalid`` (bad input, e.g. a negative cable length; ``error`` says
-why) or ``error`` (an internal failure). A ``run`` that
-stops early (slack cable, stall, autopilot saturation) is ``infeasible``, with the stop reason
-in ``error``. A failing case never stops the others.
+``infeasible`` (the request is not achievable: an infeasible plan, no relative equilibrium, or
+no orbit within the limits, refused before flying with the limit that forbids it in ``error``),
+``invalid`` (bad input, e.g. a negative cable length; ``error`` says why), ``stopped`` (a ``run``
+that stopped early: slack cable, stall, autopilot saturation; the stop reason in ``error``) or
+``error`` (an internal failure). A failing case never stops the others.
 
 The case id is a hash of the mode, the job options and the case's overrides, so a rerun into
 the same directory recognises finished cases and skips them; only ``error`` cases are run
@@ -90,7 +90,8 @@ job's own files, ``case.json`` (the row and the full payload) and ``attempts.log
 time the case was started, with the worker's pid).
 
 Exit code: 0 when every case has an answer (``ok``, ``infeasible``, or some ``invalid``); 1 when
-any case is ``error``, or when no case has an answer; 130 when interrupted.
+any case is ``error`` or ``stopped`` (it failed for a reason other than infeasibility), or when no
+case has an answer; 130 when interrupted.
 
 Plots: ``DIR/sweep_<metric>.png`` (the metric's name made safe for a file name) heat maps of
 each plot metric over the two plot axes, with infeasible cases boxed (orange) and failed ones
@@ -129,12 +130,12 @@ from cosim.app.sweep_definition import (  # noqa: F401
 from cosim.app.sweep_files import STATUSES, CaseStatus, FolderLock, ResultsTable, claim_folder
 from cosim.app.sweep_plots import plot_sweep
 from cosim.coupling.status import RunStatus
-from cosim.errors import EXIT_INTERRUPTED, InputError
+from cosim.errors import EXIT_INTERRUPTED, InfeasibleError, InputError
 from cosim.physics.atmosphere import GRAVITY_M_S2
 from cosim.physics.storage import check_cache_directory
 
 #: Statuses of a case that failed (``--retry-failed`` computes them again).
-FAILED = (CaseStatus.INVALID, CaseStatus.ERROR)
+FAILED = (CaseStatus.INVALID, CaseStatus.STOPPED, CaseStatus.ERROR)
 #: How many times a case is started again after its worker died.
 WORKER_DEATH_RETRIES = 1
 #: Workers that may die before taking a case (then the sweep gives up: an internal failure).
@@ -171,12 +172,14 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
         status = CaseStatus.INFEASIBLE if infeasible or result.exit_code == 2 else CaseStatus.OK
         error = ""
         stopped = spec.mode == "run" and payload.get("status") not in (None, RunStatus.COMPLETED)
-        if stopped:  # the co-simulation ran and stopped early: the towplane could not fly it
-            status = CaseStatus.INFEASIBLE
+        if stopped:  # the co-simulation ran and stopped early: a failure of the flight, not an answer
+            status = CaseStatus.STOPPED
             error = f"stopped: {payload.get('status')}: {payload.get('message', '')}"
         elif result.exit_code not in (0, 2):
             status = CaseStatus.ERROR
         row.update(status=status, error=error, **metrics)
+    except InfeasibleError as exc:  # refused before flying: no orbit or plan within the limits
+        row.update(status=CaseStatus.INFEASIBLE, error=str(exc))
     except InputError as exc:
         row.update(status=CaseStatus.INVALID, error=str(exc))
     except Exception as exc:  # a case's internal failure is data, not the sweep's end
@@ -534,7 +537,8 @@ def sweep_job(
     for row in rows:
         totals[row["status"]] += 1
     answered = totals[CaseStatus.OK] + totals[CaseStatus.INFEASIBLE]
-    failed = totals[CaseStatus.ERROR] > 0 or (len(rows) == len(specs) and answered == 0)
+    broken = totals[CaseStatus.ERROR] + totals[CaseStatus.STOPPED]  # failed, not for infeasibility
+    failed = broken > 0 or (len(rows) == len(specs) and answered == 0)
     payload = {
         "sweep": sweep.name,
         "mode": sweep.mode,

@@ -100,7 +100,7 @@ def _heat_map(
                 ax.text(x, y, f"{values[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
             if status[i, j] == CaseStatus.INFEASIBLE:
                 ax.plot(x, y, "s", ms=22, mfc="none", mec="orange", mew=1.5)
-            elif status[i, j] in (CaseStatus.INVALID, CaseStatus.ERROR):
+            elif status[i, j] in (CaseStatus.INVALID, CaseStatus.STOPPED, CaseStatus.ERROR):
                 ax.plot(x, y, "x", ms=14, color="red", mew=2)
     ax.plot([], [], "s", mfc="none", mec="orange", label="infeasible")
     ax.plot([], [], "x", color="red", label="failed")

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.coupling.runlog import RunLog
+from cosim.physics.atmosphere import WindField
 from cosim.planning.circle_fit import CircleFit, fit_circle
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.planned_path import PlannedPath
@@ -45,6 +46,7 @@ __all__ = [
     "PathTracking",
     "fit_circle",
     "judge_circle",
+    "mean_offsets",
     "orbit_tracking",
     "path_tracking",
     "revolution_drift",
@@ -442,3 +444,18 @@ def revolution_drift(
         "first_drift_m": drift[0] if drift else nan,
         "max_drift_m": max(drift) if drift else nan,
     }
+
+
+def mean_offsets(mean_m, center_m: tuple[float, float], wind: WindField) -> dict[str, float]:
+    """A drogue's mean position as offsets from its orbit's centre along and across the wind.
+
+    ``downwind_m`` is along the wind at the point's altitude (east in calm air), ``crosswind_m``
+    across it, positive to the left of the downwind direction (90 deg anticlockwise from it seen
+    from above), ``altitude_m`` the mean altitude.
+    """
+    x, y, z = (float(c) for c in mean_m)
+    w = np.asarray(wind.velocity(z), float) if math.isfinite(z) else np.zeros(3)
+    speed = float(np.hypot(w[0], w[1]))
+    ex, ey = (w[0] / speed, w[1] / speed) if speed > 0 else (1.0, 0.0)
+    dx, dy = x - center_m[0], y - center_m[1]
+    return {"downwind_m": dx * ex + dy * ey, "crosswind_m": -dx * ey + dy * ex, "altitude_m": z}

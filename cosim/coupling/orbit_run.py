@@ -23,7 +23,7 @@ from cosim.coupling.runlog import RunLog
 from cosim.physics import equilibrium as eq
 from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.physics.equilibrium.orbit import SCAN_POINTS_LUMPED
-from cosim.planning.limits import LimitsReport
+from cosim.planning.limits import Limits, LimitsReport
 from cosim.planning.orbit_limits import orbit_limits, tow_force
 from cosim.planning.periodic_plan import plain_plan
 from cosim.planning.planned_path import PlannedPath
@@ -65,6 +65,8 @@ class OrbitPlan:
     source: str
     force_lag: str | None = None
     figures: tuple[str, ...] = ()
+    #: How the orbit's radius was chosen (``[towplane] orbit = "tightest"``), for the summary.
+    choice: dict[str, object] | None = None
 
     def initial_state(self) -> StartState:
         """The equilibrium at t = 0, centre applied, lifted to a tilted orbit's altitude there."""
@@ -143,12 +145,12 @@ class OrbitPlan:
             tilt_phase_rad=geo.tilt_phase_rad,
         )
 
-    def limits_report(self, setup: FlightSetup) -> LimitsReport:
-        """One revolution against the limits (:func:`~cosim.planning.orbit_limits.orbit_limits`)."""
+    def limits_report(self, setup: FlightSetup, limits: Limits | None = None) -> LimitsReport:
+        """One revolution against `limits` (default: the set-up's limits), by :func:`orbit_limits`."""
         geo = self.geometry
         return orbit_limits(
             self.equilibrium, radius_m=geo.radius_m, airspeed_m_s=self.airspeed_m_s,
-            altitude_m=geo.altitude_m, direction=self.direction, limits=setup.limits,
+            altitude_m=geo.altitude_m, direction=self.direction, limits=limits or setup.limits,
             tilt_amplitude_m=geo.tilt_amplitude_m, tilt_phase_rad=geo.tilt_phase_rad,
             wind=setup.environment.wind, atmosphere=setup.environment.atmosphere, aircraft=setup.aircraft,
         )  # fmt: skip
@@ -177,7 +179,10 @@ class OrbitPlan:
             "equilibrium_top_tension_N": sol.top_tension_N,
         }
         orbit["flown"] = flown_orbit_equilibrium(setup, log, metrics, self)
-        return {"orbit": orbit}
+        out: dict[str, object] = {"orbit": orbit}
+        if self.choice is not None:
+            out["orbit_choice"] = self.choice
+        return out
 
     def summary_text(self, payload: Mapping[str, object]) -> str:
         """The orbit, the tow point against it and the equilibrium of the orbit flown."""

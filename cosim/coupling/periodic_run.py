@@ -18,12 +18,12 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from cosim.coupling.hosts import TrajectoryHost
-from cosim.coupling.metrics import PathTracking, path_tracking, revolution_drift
+from cosim.coupling.metrics import PathTracking, mean_offsets, path_tracking, revolution_drift
 from cosim.coupling.path_run import PathPlan
 from cosim.coupling.run_plan import StartState, turn_from_curvature
 from cosim.coupling.runlog import RunLog
 from cosim.planning.engine_limits import engine_limits
-from cosim.planning.limits import LimitsReport, check_limits
+from cosim.planning.limits import Limits, LimitsReport, check_limits
 from cosim.planning.periodic_plan import PeriodicPlan
 from cosim.planning.planned_path import PlannedPath
 
@@ -43,6 +43,8 @@ class PeriodicRun(PeriodicPlan):
     #: unstable (a three-frame oscillation of the top tension that grows to a slack cable within
     #: 1-30 s); the plain one-frame lag is stable, and its error (F' dt, about 0.2 N) is negligible.
     force_lag: ClassVar[str | None] = "ignore"
+    #: How the orbit's radius was chosen (``[towplane] orbit = "tightest"``), for the summary.
+    choice: dict[str, object] | None = None
 
     @classmethod
     def of(cls, plan: PeriodicPlan) -> PeriodicRun:
@@ -94,12 +96,15 @@ class PeriodicRun(PeriodicPlan):
         """The path mode, whatever the path's timing."""
         self.path_plan(setup).command_autopilot(autopilot, setup, start, trim)
 
-    def limits_report(self, setup: FlightSetup) -> LimitsReport:
-        """The limits along one period of the path flown from t = 0 (periodic tow force)."""
+    def limits_report(self, setup: FlightSetup, limits: Limits | None = None) -> LimitsReport:
+        """The limits along one period of the path flown from t = 0 (periodic tow force).
+
+        `limits` default: the set-up's, with the engine's whole range (:func:`engine_limits`).
+        """
         state = self.state
         p, v, a = state.orbit(state.time_s)
         model = setup.cable_model()
-        limits = engine_limits(setup.limits, aircraft=setup.aircraft)
+        limits = limits or engine_limits(setup.limits, aircraft=setup.aircraft)
         return check_limits(
             state.time_s, p, v, a, state.tow_force_N, limits=limits,
             wind=model.wind, atmosphere=model.atmosphere, gravity=model.gravity, periodic=True,
@@ -141,6 +146,10 @@ class PeriodicRun(PeriodicPlan):
                 "settled": bool(settled["drift_m"]) and max(settled["drift_m"]) < 1.0,
             },
             "prediction": self.prediction(),
+            "drogue_mean_position": mean_offsets(
+                settled["drogue_mean_m"][-1] if settled["drogue_mean_m"] else [math.nan] * 3,
+                self.geometry.center_m, setup.environment.wind,
+            ),
             "max_climb_rate_m_s": float(np.nanmax(np.abs(vz))) if len(vz) else math.nan,
         }
         flown = float(metrics.get("drogue_altitude_excursion_m", math.nan))
@@ -151,6 +160,8 @@ class PeriodicRun(PeriodicPlan):
             "drogue_excursion_predicted_m": predicted,
             "relative_difference": flown / predicted - 1.0 if predicted else math.nan,
         }
+        if self.choice is not None:
+            out["orbit_choice"] = self.choice
         if orbit is not None:
             facts = orbit.to_dict()
             out["wind_orbit"] = {k: v for k, v in facts.items() if k not in ("orbit", "periodic_state")}

@@ -43,6 +43,9 @@ class TowplaneConfig:
     #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
     #: overshoot past a clipped command stays inside the limit).
     bank_protection_rad: float = 0.0
+    #: How the orbit's radius is chosen: ``"nominal"`` (``orbit_radius_m``) or ``"tightest"`` (the
+    #: tightest plain orbit within the limits in the wind, :mod:`cosim.planning.tightest_orbit`).
+    orbit: str = "nominal"
 
     @property
     def orbit_rate_rad_s(self) -> float:
