@@ -209,3 +209,27 @@ def test_orbit_bank_fraction_and_plan_feasibility_column(tmp_path):
     payload = {"status": "infeasible", "inverse": {"feasible": True}, "max_bank_deg": 61.0}
     metrics = case_metrics("plan", payload, ["feasible", "max_bank_deg"])
     assert metrics == {"feasible": False, "max_bank_deg": 61.0}
+
+
+def test_a_refused_orbit_is_infeasible_and_a_stopped_flight_is_a_failure(tmp_path, monkeypatch):
+    """An orbit refused before flying (no orbit within the limits) is an answer; a stopped flight is not."""
+    from cosim.app import sweep_job as job
+    from cosim.app.output import JobResult
+    from cosim.app.scenario import resolve_scenario_path
+    from cosim.app.sweep_definition import CaseSpec
+    from cosim.errors import InfeasibleError
+
+    spec = CaseSpec("c1", str(resolve_scenario_path("wind_plain_orbit")), "run", (), {}, {}, None,
+                    ("feasible",), str(tmp_path / "c1"))  # fmt: skip
+
+    def refused(*args, **kwargs):
+        raise InfeasibleError("s.toml: no orbit within the limits at 29 m/s: airspeed_min_m_s is exceeded")
+
+    monkeypatch.setattr(job, "_run_job", refused)
+    row = job.run_case(spec)
+    assert row["status"] == "infeasible" and "airspeed_min_m_s" in row["error"]
+    stalled = JobResult({"status": "stalled", "message": "angle of attack 16.7 deg"}, "", 1)
+    monkeypatch.setattr(job, "_run_job", lambda *args, **kwargs: stalled)
+    row = job.run_case(spec)
+    assert row["status"] == "stopped" and "16.7" in row["error"]
+    assert "stopped" in job.FAILED  # --retry-failed flies it again; the sweep exits 1
