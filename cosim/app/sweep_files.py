@@ -142,5 +142,5 @@ def _cell(value: object) -> str:
     if value is None:
         return ""
     if isinstance(value, float):
-        return repr(value)
+        return repr(float(value))  # a numpy float's own repr is "np.float64(...)"
     return str(value)

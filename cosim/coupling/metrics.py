@@ -458,4 +458,4 @@ def mean_offsets(mean_m, center_m: tuple[float, float], wind: WindField) -> dict
     speed = float(np.hypot(w[0], w[1]))
     ex, ey = (w[0] / speed, w[1] / speed) if speed > 0 else (1.0, 0.0)
     dx, dy = x - center_m[0], y - center_m[1]
-    return {"downwind_m": dx * ex + dy * ey, "crosswind_m": -dx * ey + dy * ex, "altitude_m": z}
+    return {"downwind_m": float(dx * ex + dy * ey), "crosswind_m": float(-dx * ey + dy * ex), "altitude_m": z}
