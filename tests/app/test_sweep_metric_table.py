@@ -39,3 +39,15 @@ def test_a_metric_is_read_from_its_declared_path():
     assert metric_value(payload, "first_drift_m", "run") == 0.2
     assert metric_value(payload, "settled.first_drift_m", "run") == 0.2  # an explicit payload path
     assert metric_value(payload, "max_load_factor", "plan") is None
+
+
+def test_the_wind_map_flies_the_tightest_orbit_and_its_metrics_are_declared():
+    from cosim.app.sweep_definition import load_sweep
+
+    sweep = load_sweep(Path(__file__).parents[2] / "scenarios" / "sweep_bank_airspeed_run.toml")
+    assert len(sweep.cases) == 24 and sweep.orbit_bank_fraction is None
+    assert all('towplane.orbit="tightest"' in spec.overrides for spec in sweep.specs(Path("x")))
+    for name in sweep.metrics:
+        assert name in METRICS and "run" in METRICS[name].paths, name
+    units = {name: METRICS[name].unit for name in sweep.metrics}
+    assert units["drogue_downwind_m"] == "m" and units["planned_max_bank_deg"] == "deg"
