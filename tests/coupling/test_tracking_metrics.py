@@ -152,3 +152,16 @@ def test_planned_path_tables_round_trip_exactly():
     for name in names:
         assert np.array_equal(getattr(back, name), getattr(path, name)), name
     assert back.links == 20 and back.period_s == path.period_s
+
+
+def test_mean_offsets_are_along_and_across_the_wind_at_the_drogues_altitude():
+    from cosim.coupling.metrics import mean_offsets
+    from cosim.physics.atmosphere import WindField
+
+    north = WindField("uniform", north_m_s=5.0)  # blowing towards +y: left of downwind is west (-x)
+    offsets = mean_offsets([10.0 + 3.0, 100.0 - 4.0, 500.0], (3.0, -4.0), north)
+    assert offsets["downwind_m"] == pytest.approx(100.0)
+    assert offsets["crosswind_m"] == pytest.approx(-10.0)
+    assert offsets["altitude_m"] == 500.0
+    calm = mean_offsets([10.0, 100.0, 500.0], (0.0, 0.0), WindField())  # calm: east is "downwind"
+    assert (calm["downwind_m"], calm["crosswind_m"]) == pytest.approx((10.0, 100.0))
