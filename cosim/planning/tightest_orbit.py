@@ -70,7 +70,9 @@ SEARCH_TOLERANCE = 0.02
 PREDICTOR_TOLERANCE = 0.002
 #: The widest orbit tried, as a multiple of the calm-air radius at the bank limit after margins.
 MAX_RADIUS_FACTOR = 20.0
-#: Exact checks at most (the predictor is within a few per cent of the answer).
+#: Exact checks at most on the way down from a feasible prediction (the predictor is within a few
+#: per cent of the answer; beyond, the answer is feasible but may not be the tightest, and
+#: ``tighter_infeasible_radius_m`` is NaN). On the way up the checks go on to the widest orbit.
 MAX_EXACT_CHECKS = 12
 
 
@@ -268,15 +270,10 @@ def tightest_radius(
             if not check(radius / step, True).feasible:
                 break
             radius /= step
-    else:
-        for _ in range(MAX_EXACT_CHECKS - 1):
-            radius = min(radius * step, widest)
-            if check(radius, True).feasible:
-                break
+    else:  # monotone: the first feasible step is the answer, and none up to the widest means none at all
+        while not check(radius := min(radius * step, widest), True).feasible:
             if radius >= widest:
                 return infeasible()
-        else:
-            return infeasible()
     chosen = next(c for c in checks if c.exact and c.radius_m == radius)
     tighter = [c for c in checks if c.exact and not c.feasible and c.radius_m < radius]
     binding = _forbidding(max(tighter, key=lambda c: c.radius_m).report) if tighter else None
