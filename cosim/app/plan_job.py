@@ -28,7 +28,7 @@ from cosim.app.output import FolderLock, JobResult, prepare_output, safe_name, w
 from cosim.app.plots import plot_plan, plot_shape_comparison
 from cosim.app.progress import log
 from cosim.app.resources import check_resources
-from cosim.app.scenario import Scenario, reported_discretisation
+from cosim.app.scenario import Scenario, cable_discretisation, warn_discretisation
 from cosim.app.wind_plan import perfect_circle_plan_job, wind_orbit_plan_job
 from cosim.coupling.plan_kinds import kind_module, plan_method
 from cosim.coupling.plan_kinds.transition import plan_of
@@ -178,7 +178,8 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     check_resources(scenario, "plan")
     default = Path("runs") / safe_name(scenario.name) / "plan"
     directory = prepare_output(Path(output) if output is not None else default)
-    discretisation = reported_discretisation(scenario).payload()
+    found = cable_discretisation(scenario)  # its warning after the job's refusals (one line each)
+    discretisation = found.payload()
     with FolderLock(directory, "plan"):
         if method in ("wind_orbit", "forward_fit"):
             if method == "wind_orbit":
@@ -187,6 +188,7 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
                 result = perfect_circle_plan_job(scenario, circle, output=directory, strict=strict)
             result.payload["cable_discretisation"] = discretisation
             result.text += f"\n  cable                   {describe(discretisation)}"
+            warn_discretisation(found)
             return result
         plan = make_plan(scenario)
         summary = plan_summary(scenario, plan)
@@ -195,6 +197,7 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     log(f"plan: wrote {directory}")
     if not plan.feasible:
         refuse_or_warn(plan.infeasibility_line(), strict, log)
+    warn_discretisation(found)
     return JobResult(summary, plan_text(summary))
 
 

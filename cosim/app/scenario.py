@@ -401,10 +401,15 @@ def cable_discretisation(scenario: Scenario) -> Discretisation:
 def reported_discretisation(scenario: Scenario) -> Discretisation:
     """:func:`cable_discretisation`, with its one-line warning on stderr when it exceeds the tolerance."""
     found = cable_discretisation(scenario)
+    warn_discretisation(found)
+    return found
+
+
+def warn_discretisation(found: Discretisation) -> None:
+    """The one-line warning on stderr of a discretisation whose estimate exceeds its tolerance."""
     warning = found.warning()
     if warning:
         log(f"warning: {warning}")
-    return found
 
 
 def _check_orbit_rule(rule: str, path: PathCommand, origin: _Origins) -> None:

@@ -79,7 +79,7 @@ def test_a_link_inside_the_output_folder_is_refused_and_its_target_untouched(
     link = folder / ("summary.json" if command != "plan" else "plan.json")
     link.symlink_to(victim)
     args = {
-        "run": ["run", *PRESCRIBED], "plan": ["plan"], "equilibrium": ["equilibrium"],
+        "run": ["run", *PRESCRIBED], "plan": ["plan", "paper_circle"], "equilibrium": ["equilibrium"],
         "sweep": ["sweep", str(write_file(tmp_path / "s.toml", EQ_SWEEP)), "--quiet"],
     }[command]  # fmt: skip
     line = refused([*args, "-o", str(out)], capsys)
@@ -110,7 +110,7 @@ def _deep(root: Path, length: int) -> Path:
 @pytest.mark.parametrize("command", ["run", "plan", "equilibrium"])
 def test_an_output_path_too_long_for_its_files_is_refused_before_any_work(tmp_path, capsys, command):
     out = _deep(tmp_path, 4096 - 40)  # the folder fits; its files (up to 80 characters) do not
-    args = ["run", *PRESCRIBED] if command == "run" else [command]
+    args = {"run": ["run", *PRESCRIBED], "plan": ["plan", "paper_circle"]}.get(command, [command])
     line = refused([*args, "-o", str(out)], capsys)
     assert "too long" in line
     assert not any(tmp_path.iterdir())  # not even the folder was made
