@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
-__all__ = ["EXIT_INTERRUPTED", "InfeasibleError", "InputError", "refuse_or_warn"]
+__all__ = ["EXIT_INTERRUPTED", "InfeasibleError", "InputError", "refuse_or_warn", "stderr_line"]
 
 
 class InputError(ValueError):
@@ -48,9 +48,10 @@ def refuse_or_warn(
     """
     if strict:
         raise InfeasibleError(line)
-    message = f"warning: {line}{going_on}"
-    if log is None:
-        sys.stderr.write(message + "\n")
-        sys.stderr.flush()
-    else:
-        log(message)
+    (log or stderr_line)(f"warning: {line}{going_on}")
+
+
+def stderr_line(message: str) -> None:
+    """Write `message` as one line on stderr, flushed (the default log of the layers below the app)."""
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()

@@ -14,7 +14,6 @@ A steady orbit is steady from t = 0.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 
 import numpy as np
@@ -24,7 +23,7 @@ from cosim.coupling.loop import CoSimulation, RunResult
 from cosim.coupling.run_plan import RunPlan, StartState
 from cosim.coupling.runlog import RunLog
 from cosim.coupling.settings import FlightSetup
-from cosim.errors import InputError
+from cosim.errors import InputError, stderr_line
 from cosim.flight.autopilot import Autopilot
 from cosim.flight.design_cache import design_gains_at
 from cosim.flight.design_point import BASELINE, OperatingPoint
@@ -42,10 +41,6 @@ HOSTS = ("auto", "jsbsim", "prescribed")
 Stage = Callable[[str], None]
 Warn = Callable[[str], None]
 
-
-def _stderr(message: str) -> None:
-    sys.stderr.write(message + "\n")
-    sys.stderr.flush()
 
 
 def build_simulation(
@@ -146,7 +141,7 @@ def jsbsim_host(
     it its command (:meth:`RunPlan.command_autopilot`).
     """
     stage = stage or (lambda name: None)
-    warn = warn or _stderr
+    warn = warn or stderr_line
     tp_cfg = setup.towplane
     wind = setup.environment.wind
     stage("towplane trim")
@@ -189,7 +184,7 @@ def design_gains(point: OperatingPoint, model: str, dt_s: float, warn: Warn | No
     except DesignRejectedError:
         raise  # a design that must not fly stops the run (the baseline's would fly another orbit)
     except RuntimeError as exc:
-        (warn or _stderr)(
+        (warn or stderr_line)(
             f"warning: autopilot design at the start's operating point failed ({exc}); "
             "using the baseline design"
         )

@@ -15,14 +15,13 @@ calm equilibrium of the nominal orbit, as a calm run starts from its equilibrium
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from cosim.errors import InputError
+from cosim.errors import InputError, stderr_line
 from cosim.physics import equilibrium as eq
 from cosim.physics.atmosphere import WindField
 from cosim.physics.cable import CableModel
@@ -48,9 +47,6 @@ SETTLE_SAMPLES_PER_PERIOD = 640
 #: ``motion(t) -> (position, velocity, acceleration)`` of the tow point, each (k, 3).
 TowMotion = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
-
-def _stderr(message: str) -> None:
-    sys.stderr.write(message + "\n")
 
 
 def nominal_equilibrium(
@@ -228,7 +224,7 @@ def settled_state(
     """
     state = periodic_steady_state(model, orbit, steps_per_period=steps_per_period, initial=initial)
     if not state.converged:
-        (warn or _stderr)(
+        (warn or stderr_line)(
             f"warning: the periodic state did not converge (periodicity {state.periodicity_error_m:.2g} m); "
             "the run starts from the best state found"
         )

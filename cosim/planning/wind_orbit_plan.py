@@ -13,13 +13,13 @@ the same period.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from cosim.errors import stderr_line
 from cosim.physics.cable import CableModel
 from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.planning import paths
@@ -156,7 +156,8 @@ def optimised_orbit(
     file = entry_path(key)
     cached = None
     if use_cache:
-        cached = read_entry(file, key, links=model.links, harmonics=command.harmonics, report=log or _stderr)
+        report = log or stderr_line
+        cached = read_entry(file, key, links=model.links, harmonics=command.harmonics, report=report)
     if cached is not None:
         orbit = FourierOrbit.from_dict(cached["orbit"])
         initial = (cached["positions_m"], cached["velocities_m_s"])
@@ -187,13 +188,9 @@ def optimised_orbit(
         "wall_time_s": result.wall_time_s,
         "history": result.history,
     }
-    write_entry(file, key, cached, log or _stderr)
+    write_entry(file, key, cached, log or stderr_line)
     return result, equilibrium
 
-
-def _stderr(line: str) -> None:
-    sys.stderr.write(line + "\n")
-    sys.stderr.flush()
 
 
 def wind_orbit_plan(
