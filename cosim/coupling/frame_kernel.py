@@ -96,7 +96,7 @@ def coupled_frame(values, towplane, cable, autopilot, loop):
     reads, kin, _ = frame_views(towplane)
     dt = loop[L_DT]
     loop[L_HOST_TIME] += dt
-    min_tension = kernels.host_step(cable, kin[2], kin[3], None, dt)
+    min_tension = kernels.host_step(cable, kin[2], kin[3], np.full(3, np.nan), dt)  # acceleration not known
     loop[L_CABLE_TIME] += dt
     loop[L_MIN_TENSION] = min_tension
     force = kernels.buffer_views(cable)[7]

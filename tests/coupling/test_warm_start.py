@@ -1,23 +1,21 @@
 """A warm start compiles no numba kernel: a second process loads every kernel from numba's disk cache.
 
 Two fresh interpreters run the per-frame work of a coupled run (the cable's host step, its
-initial state, the hitch kinematics, the compiled coupled frame). The first may compile; in the
-second, every numba dispatcher of the package must report cache hits only (``Dispatcher.stats``),
-and numba's cache files must be left as they were. A cost assertion, not a timing.
+initial state, the hitch kinematics, the compiled coupled frame). The first may compile what is
+not cached yet; in the second, every numba dispatcher of the package must report cache hits only
+(``Dispatcher.stats``: a miss is a kernel compiled in that process). A cost assertion, not a timing.
 
-Both interpreters keep numba's cache in a folder of the test's own (``NUMBA_CACHE_DIR``), not the
-package's ``__pycache__``: the other tests (other pytest-xdist workers, their subprocesses) write
-that one while they compile, which the comparison of the cache files would take for a recompile.
-The first interpreter therefore compiles every kernel (about half a minute).
+Both use numba's cache where the suite's other processes keep it (the package's ``__pycache__``,
+or ``NUMBA_CACHE_DIR`` when set), so the first interpreter usually finds every kernel compiled by
+the tests before it and costs seconds, not the half-minute of a cold compile of its own. The cache
+files are not compared before and after: other pytest-xdist workers may write them meanwhile.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
-from pathlib import Path
 
 _PROBE = r"""
 import json, sys
@@ -62,30 +60,17 @@ print(json.dumps(stats))
 """
 
 
-def _cache_files(root: Path) -> dict[str, tuple[int, int]]:
-    return {
-        str(p): (p.stat().st_size, p.stat().st_mtime_ns)
-        for pattern in ("*.nbi", "*.nbc")
-        for p in root.rglob(pattern)
-    }
-
-
-def _probe(cache: Path) -> dict[str, list[int]]:
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
-    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, check=True, env=env)
+def _probe() -> dict[str, list[int]]:
+    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_second_process_loads_every_kernel_from_the_cache(tmp_path):
-    cache = tmp_path / "numba"
-    _probe(cache)  # compiles (a cold cache of its own)
-    before = _cache_files(cache)
-    assert before  # the first process wrote the cache here
-    stats = _probe(cache)
+def test_second_process_loads_every_kernel_from_the_cache():
+    _probe()  # compiles what no earlier process has cached
+    stats = _probe()
     assert "cosim.physics.cable.kernels.host_step" in stats
     assert "cosim.flight.hitch.hitch_kinematics" in stats
     assert "cosim.coupling.frame_kernel.coupled_frame" in stats
     compiled = {name: misses for name, (_, misses) in stats.items() if misses}
     assert not compiled, f"recompiled on a warm start: {compiled}"
     assert all(hits > 0 for hits, _ in stats.values())
-    assert _cache_files(cache) == before

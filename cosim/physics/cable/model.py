@@ -21,6 +21,10 @@ from cosim.physics.cable.lumping import CONVERGENCE_ORDER, node_masses_kg
 from cosim.physics.cable.parameters import CableParameters, DrogueParameters
 from cosim.physics.cable.stepping import stable_step_s, substeps
 
+#: The host step's "acceleration not known" (NaN; :func:`cosim.physics.cable.kernels.host_step`).
+#: Writable like the callers' arrays: a read-only array is another numba type, another compile.
+_UNKNOWN_ACCELERATION = np.full(3, np.nan)
+
 
 @dataclass(frozen=True)
 class SlackEvent:
@@ -135,7 +139,7 @@ class CableModel:
             self.velocities_m_s,
             self._top_start,
             self._top_end,
-            self.masses_kg,
+            self._masses,
             par,
             self.tensions_N,
             self.tow_force_N,
@@ -145,7 +149,10 @@ class CableModel:
             self._work_s,
             _,
         ) = K.REFERENCE.buffer_views(self._buffer)
-        self.masses_kg[:] = node_masses_kg(cable.link_mass_kg, n, drogue.mass_kg, cable.lumping)
+        self._masses[:] = node_masses_kg(cable.link_mass_kg, n, drogue.mass_kg, cable.lumping)
+        # Public and read-only; the kernels get the buffer's own (writable) view, so that every call
+        # has one array type and numba compiles each kernel once (a read-only array is another type).
+        self.masses_kg = self._masses.view()
         self.masses_kg.flags.writeable = False
         par[KI.P_LINK_LENGTH] = cable.link_length_m
         par[KI.P_DIAMETER] = cable.diameter_m
@@ -286,7 +293,7 @@ class CableModel:
             _vec(top_position, (3,)),
             _vec(top_velocity, (3,)),
             _vec(top_acceleration, (3,)),
-            self.masses_kg,
+            self._masses,
             self._par,
             *self._table,
             acc,
@@ -313,7 +320,7 @@ class CableModel:
             _vec(positions, (n, 3)),
             _vec(velocities, (n, 3)),
             _vec(top_position, (3,)),
-            self.masses_kg,
+            self._masses,
             self._par,
             *self._table,
             f,
@@ -439,6 +446,8 @@ class CableModel:
             raise ValueError(f"step starts at t={time_s} but the cable is at t={self.time_s}")
         if not dt_s > 0:
             raise ValueError("dt_s must be positive")
+        if tow_acceleration is None:
+            tow_acceleration = _UNKNOWN_ACCELERATION
         min_tau = self._host_step(self._buffer, tow_position, tow_velocity, tow_acceleration, dt_s)
         self.time_s += dt_s
         if min_tau < 0.0:
@@ -578,7 +587,7 @@ class CableModel:
             top[1],
             top[2],
             h,
-            self.masses_kg,
+            self._masses,
             self._par,
             *self._table,
             tau,
@@ -597,7 +606,7 @@ class CableModel:
     def _update_rate_limit(self, tau: np.ndarray, drag_rate: float = 0.0) -> None:
         self._counters[K.C_RATE] = float(
             self._k.fastest_rate(
-                tau, self.masses_kg, self.link_length_m, drag_rate, self._par[KI.P_BAUMGARTE_OMEGA]
+                tau, self._masses, self.link_length_m, drag_rate, self._par[KI.P_BAUMGARTE_OMEGA]
             )
         )
 

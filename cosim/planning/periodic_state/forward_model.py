@@ -147,7 +147,9 @@ class PeriodicForwardModel:
         self.runs = 0
         self.rk4_steps = 0
         m = model
-        self._args = (m.masses_kg, m.kernel_parameters, *m.wind_table)
+        # writable copies: a read-only array is another numba type, and the kernels compiled for the
+        # cable model's own (writable) arrays serve these calls too
+        self._args = (np.array(m.masses_kg), np.array(m.kernel_parameters), *m.wind_table)
         self._rate0 = 2.0 * m.kernel_parameters[K.P_BAUMGARTE_OMEGA]
 
     def run(self, q0: np.ndarray, v0: np.ndarray, coef: np.ndarray) -> ForwardRun:
