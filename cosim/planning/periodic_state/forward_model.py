@@ -67,7 +67,8 @@ class PeriodicForwardModel:
         chunk = max(1, int(CHUNK_LINK_STEPS // (self.steps * n)))
         for a in range(0, B, chunk):
             b = min(B, a + chunk)
-            total = _PROPAGATOR.propagate_batch(
+            kernel = _PROPAGATOR.propagate_batch if b - a == 1 else _PROPAGATOR.propagate_batch_parallel
+            total = kernel(
                 q0s[a:b], v0s[a:b], coefs[a:b], self.omega_rad_s, self.steps, self.dt_s, *self._args,
                 self._rate0, drogues[a:b], forces[a:b], qT[a:b], vT[a:b], min_tau[a:b],
             )  # fmt: skip

@@ -10,7 +10,9 @@ afresh (about 20 s) by every process that ran the optimiser.
 
 :func:`propagate` follows :meth:`cosim.physics.cable.CableModel.simulate`: the same RK4 kernel,
 stage times and sub-step rule, with the tow point's exact position, velocity and acceleration
-from the Fourier series.
+from the Fourier series. :func:`propagate_batch_parallel` shares a batch's runs among numba's
+threads (``NUMBA_NUM_THREADS``, by default one per core; a batch of independent
+finite-difference columns, each run exactly as alone).
 """
 
 from __future__ import annotations
@@ -29,12 +31,18 @@ if globals().get("_REFERENCE_MODE"):
     def _jit(func):
         return func
 
+    _jit_parallel = _jit
+    prange = range
+
 else:
     import numba
 
     from cosim.physics.cable.kernels import COMPILED as _CABLE
 
     _jit = numba.njit(cache=True)
+    # the runs of a batch (finite-difference columns) are independent: one per thread
+    _jit_parallel = numba.njit(cache=True, parallel=True)
+    prange = numba.prange
 
 rk4 = _CABLE.rk4
 accelerations = _CABLE.accelerations
@@ -132,8 +140,24 @@ def propagate_batch(
     return total
 
 
+@_jit_parallel
+def propagate_batch_parallel(
+    q0s, v0s, coefs, w, steps, dt, masses, par, tz, te, tn, rate0, drogues, forces, qTs, vTs, min_taus
+):
+    """:func:`propagate_batch` with the runs shared among numba's threads (the same numbers)."""
+    total = 0
+    for b in prange(q0s.shape[0]):
+        m, c = propagate(
+            q0s[b], v0s[b], coefs[b], w, steps, dt, masses, par, tz, te, tn, rate0,
+            drogues[b], forces[b], qTs[b], vTs[b],
+        )  # fmt: skip
+        min_taus[b] = m
+        total += c
+    return total
+
+
 # COMPILED: the kernels compiled by numba; REFERENCE: the same source as plain Python over the
 # cable's reference kernels.
 COMPILED, REFERENCE = compiled_and_reference(
-    globals(), "cosim.planning.periodic_state._propagator_reference", ("top_at", "propagate", "propagate_batch")
+    globals(), "cosim.planning.periodic_state._propagator_reference", ("top_at", "propagate", "propagate_batch", "propagate_batch_parallel")
 )

@@ -163,7 +163,7 @@ def optimise_wind_orbit(
     first = pmap.jacobian(coef0, reference["y"], coefficients=False)
     reference["inverse"] = np.linalg.inv(first.state_y)
     reference["state"] = (reference["inverse"], first.drogue_y, first.force_y)
-    reference["sensitivity"] = np.zeros((first.state_y.shape[0], coef0.size))  # dy/dc, once known
+    reference["sensitivity"] = np.zeros((first.state_y.shape[0], index.size))  # dy/dc (free c), once known
     count["jacobians"] += 1
     cache: dict[bytes, _Point] = {}
 
@@ -173,7 +173,7 @@ def optimise_wind_orbit(
             return cache[key]
         c = coef0.copy()
         c[index] = x[: index.size]
-        y_guess = reference["y"] + reference["sensitivity"] @ (c - reference["c"])
+        y_guess = reference["y"] + reference["sensitivity"] @ (c - reference["c"])[index]
         try:
             gap, y, run, _ = pmap.periodic(
                 c, y_guess, reference["inverse"], tolerance_m=periodic_tolerance_m, max_iterations=12
@@ -202,7 +202,7 @@ def optimise_wind_orbit(
         if pt.drogue_jacobian is not None or not pt.finite:
             return pt
         fresh = count["since_state"] + 1 >= state_jacobian_every
-        jac = pmap.jacobian(pt.c, pt.y, state=fresh)
+        jac = pmap.jacobian(pt.c, pt.y, coefficients=index, state=fresh)  # the free coefficients' columns
         count["jacobians"] += 1
         if fresh:  # the state blocks: kept for the next iterations (they change slowly with the path)
             reference.update(state=(np.linalg.inv(jac.state_y), jac.drogue_y, jac.force_y))
@@ -212,8 +212,8 @@ def optimise_wind_orbit(
         inverse, drogue_y, force_y = reference["state"]
         sensitivity = -inverse @ jac.state_c
         reference.update(c=pt.c.copy(), y=pt.y.copy(), inverse=inverse, sensitivity=sensitivity)
-        drogue_j = (jac.drogue_c + drogue_y @ sensitivity)[:, index]
-        force_j = (jac.force_c + force_y @ sensitivity)[:, index]
+        drogue_j = jac.drogue_c + drogue_y @ sensitivity
+        force_j = jac.force_c + force_y @ sensitivity
         columns = []
         for i, k in enumerate(index):
             c = pt.c.copy()
