@@ -1,4 +1,6 @@
-"""Cold-cache ``cosim plan scenarios/wind_compensated_orbit.toml``: wall and CPU time, one-period runs, the optimum.
+"""Cold-cache ``cosim plan`` of the optimised wind orbit: wall and CPU time, one-period runs, the optimum.
+
+The scenario is ``scenarios/wind_compensated_orbit.toml`` unless ``--scenario`` names another.
 
 Each repeat runs the command in a fresh interpreter with an empty ``COSIM_CACHE_DIR`` (the wind
 orbit is optimised afresh; numba's compiled kernels stay cached next to their sources, so run it
@@ -30,8 +32,8 @@ def one_plan(scenario: str, overrides: list[str]) -> dict:
     """One cold-cache ``cosim plan`` in a fresh interpreter: its JSON answer and its cost."""
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         env = {**os.environ, "COSIM_CACHE_DIR": cache, "PYTHONPATH": str(ROOT)}
-        command = [sys.executable, "-c", "import sys; from cosim.app.cli import main; sys.exit(main(sys.argv[1:]))",
-                   "plan", scenario, "-o", str(Path(out) / "plan"), "--json"]  # fmt: skip
+        entry = "import sys; from cosim.app.cli import main; sys.exit(main(sys.argv[1:]))"
+        command = [sys.executable, "-c", entry, "plan", scenario, "-o", str(Path(out) / "plan"), "--json"]
         for item in overrides:
             command += ["--set", item]
         load = os.getloadavg()[0]
@@ -52,6 +54,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scenario", default="scenarios/wind_compensated_orbit.toml")
     parser.add_argument("--set", dest="overrides", action="append", default=[])
+    parser.add_argument("--json-out", help="write the last repeat's JSON answer here")
     args = parser.parse_args()
     print("| repeat | wall [s] | CPU [s] | load before | SLSQP iterations | Jacobians | one-period runs "
           "| excursion [m] | active limits |")  # fmt: skip
@@ -62,9 +65,12 @@ def main() -> None:
         a = r["answer"]
         walls.append(r["wall_s"])
         print(
-            f"| {k + 1} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['load']:.2f} | {a['iterations']} | {a['jacobians']} "
-            f"| {a['forward_runs']} | {a['excursion_m']:.2f} | {', '.join(a['active_limits'])} |"
+            f"| {k + 1} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['load']:.2f} | {a['iterations']} "
+            f"| {a['jacobians']} | {a['forward_runs']} | {a['excursion_m']:.2f} "
+            f"| {', '.join(a['active_limits'])} |"
         )
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(r["answer"], indent=1))
     print(f"\nmedian wall time {statistics.median(walls):.1f} s over {len(walls)} cold-cache plans")
 
 

@@ -15,6 +15,7 @@ from cosim.planning.limits import Limits, TowplaneModel, check_limits
 from cosim.planning.periodic_state import (
     ChainCoordinates,
     FourierOrbit,
+    PeriodicSensitivity,
     PeriodicState,
     PeriodMap,
     periodic_steady_state,
@@ -69,7 +70,7 @@ def optimise_wind_orbit(
     active_tolerance: float = 0.05,
     periodic_tolerance_m: float = 1e-7,
     variable_scale_m: float = 10.0,
-    state_jacobian_every: int = 3,
+    state_jacobian_every: int | None = 10,
     log: Callable[[str], None] | None = None,
 ) -> WindOrbit:
     """The periodic towplane path of period ``start.period_s`` that keeps the drogue most level.
@@ -109,9 +110,11 @@ def optimise_wind_orbit(
         Tolerance of the periodic state at each evaluated orbit (chain coordinates) [m].
     variable_scale_m : float
         SLSQP's unit step in a first-harmonic coefficient (harmonic k: this over k) [m].
-    state_jacobian_every : int
-        The state columns of the Jacobian (4n of the nc + 4n runs) are recomputed every this
-        many gradients and kept in between (1: always fresh, exact reduced gradients).
+    state_jacobian_every : int, optional
+        The state Jacobian (4n + 1 runs) is formed afresh every this many gradients; by default
+        only at the start and where the periodic solve stalls. Each gradient is one run per free
+        coefficient along its periodic direction, corrected by the kept state Jacobian
+        (:class:`~cosim.planning.periodic_state.PeriodicSensitivity`).
     log : callable, optional
         Progress lines (one per SLSQP iteration).
 
@@ -148,7 +151,7 @@ def optimise_wind_orbit(
     t = start.t0_s + dt * np.arange(steps)
     B, dB, ddB = orbit0.basis(t)
     names = tuple(_check_names(limits))
-    count = {"jacobians": 0, "since_state": 0}
+    count = {"since_state": 0}
 
     def margins_of(c: np.ndarray, force: np.ndarray) -> np.ndarray:
         C = c.reshape(shape)
@@ -159,12 +162,9 @@ def optimise_wind_orbit(
         return limit_margins(report, names) - safety
 
     y0 = pmap.coordinates(coef0, start_state.positions_m, start_state.velocities_m_s)
+    sens = PeriodicSensitivity(pmap, index)
     reference = {"c": coef0.copy(), "y": y0}
-    first = pmap.jacobian(coef0, reference["y"], coefficients=False)
-    reference["inverse"] = np.linalg.inv(first.state_y)
-    reference["state"] = (reference["inverse"], first.drogue_y, first.force_y)
-    reference["sensitivity"] = np.zeros((first.state_y.shape[0], index.size))  # dy/dc (free c), once known
-    count["jacobians"] += 1
+    sens.refresh_state(coef0, y0)
     cache: dict[bytes, _Point] = {}
 
     def point(x: np.ndarray) -> _Point:
@@ -173,17 +173,16 @@ def optimise_wind_orbit(
             return cache[key]
         c = coef0.copy()
         c[index] = x[: index.size]
-        y_guess = reference["y"] + reference["sensitivity"] @ (c - reference["c"])[index]
+        y_guess = reference["y"] + sens.sensitivity @ (c - reference["c"])[index]
         try:
             gap, y, run, _ = pmap.periodic(
-                c, y_guess, reference["inverse"], tolerance_m=periodic_tolerance_m, max_iterations=12
+                c, y_guess, sens.inverse, tolerance_m=periodic_tolerance_m, max_iterations=12
             )
             if gap > 1e3 * periodic_tolerance_m:  # the chord stalled: a fresh state Jacobian here
-                fresh = pmap.jacobian(c, y, coefficients=False)
-                count["jacobians"] += 1
                 gap, y, run, _ = pmap.periodic(
-                    c, y, np.linalg.inv(fresh.state_y), tolerance_m=periodic_tolerance_m, max_iterations=12
+                    c, y, sens.refresh_state(c, y), tolerance_m=periodic_tolerance_m, max_iterations=12
                 )
+                count["since_state"] = 0
             finite = bool(np.all(np.isfinite(run.drogue_m)) and gap < 1e-3)
         except (FloatingPointError, np.linalg.LinAlgError):
             finite, run, y = False, None, y_guess
@@ -201,19 +200,14 @@ def optimise_wind_orbit(
         pt = point(x)
         if pt.drogue_jacobian is not None or not pt.finite:
             return pt
-        fresh = count["since_state"] + 1 >= state_jacobian_every
-        jac = pmap.jacobian(pt.c, pt.y, coefficients=index, state=fresh)  # the free coefficients' columns
-        count["jacobians"] += 1
-        if fresh:  # the state blocks: kept for the next iterations (they change slowly with the path)
-            reference.update(state=(np.linalg.inv(jac.state_y), jac.drogue_y, jac.force_y))
+        count["since_state"] += 1
+        if state_jacobian_every is not None and count["since_state"] >= state_jacobian_every:
+            sens.refresh_state(pt.c, pt.y)  # the state blocks, kept between (they change slowly)
             count["since_state"] = 0
-        else:
-            count["since_state"] += 1
-        inverse, drogue_y, force_y = reference["state"]
-        sensitivity = -inverse @ jac.state_c
-        reference.update(c=pt.c.copy(), y=pt.y.copy(), inverse=inverse, sensitivity=sensitivity)
-        drogue_j = jac.drogue_c + drogue_y @ sensitivity
-        force_j = jac.force_c + force_y @ sensitivity
+        jac = sens.at(pt.c, pt.y)  # one run per free coefficient, along its periodic direction
+        count["gradients"] = count.get("gradients", 0) + 1
+        reference.update(c=pt.c.copy(), y=pt.y.copy())
+        drogue_j, force_j = jac.drogue, jac.force
         columns = []
         for i, k in enumerate(index):
             c = pt.c.copy()
@@ -315,7 +309,8 @@ def optimise_wind_orbit(
             best.update(value=fun(z), z=z.copy())
         say(
             f"wind orbit: iteration {len(history)}: drogue excursion {value:.2f} m, circle deviation "
-            f"{deviation:.2f} m rms, worst limit margin {worst:+.3f} ({count['jacobians']} Jacobians)"
+            f"{deviation:.2f} m rms, worst limit margin {worst:+.3f} ({sens.state_jacobians} state "
+            f"Jacobians, {pmap.forward.runs} one-period runs)"
         )
 
     z0 = np.concatenate([coef0[index], extra0])
@@ -345,7 +340,8 @@ def optimise_wind_orbit(
         steps_per_period=steps, fine_steps_per_period=fine_steps_per_period, aircraft=aircraft,
         active_tolerance=active_tolerance, periodic_tolerance_m=periodic_tolerance_m,
         success=bool(result.success), message=message, iterations=int(result.nit),
-        jacobians=count["jacobians"], forward_runs=pmap.forward.runs + start_state.forward_runs,
+        jacobians=sens.state_jacobians + count.get("gradients", 0),
+        forward_runs=pmap.forward.runs + start_state.forward_runs,
         wall_time_s=time.perf_counter() - begin, history=history,
     )  # fmt: skip
 
