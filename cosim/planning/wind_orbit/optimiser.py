@@ -64,7 +64,7 @@ def optimise_wind_orbit(
     aircraft: TowplaneModel | None = None,
     start_state: PeriodicState | tuple[np.ndarray, np.ndarray] | None = None,
     maxiter: int = 80,
-    ftol: float = 1e-6,
+    ftol: float = 1e-7,
     safety: float = 0.01,
     fine_steps_per_period: int = 1600,
     active_tolerance: float = 0.05,
@@ -98,7 +98,8 @@ def optimise_wind_orbit(
     start_state : PeriodicState or (positions, velocities), optional
         The periodic state of `start` (or a cable state to spin up from) if known.
     maxiter, ftol : int, float
-        SLSQP's iteration limit and its tolerance on the scaled objective.
+        SLSQP's iteration limit and its tolerance on the scaled objective (1e-7: the optimum's
+        valley is flat, the last 0.05 m of excursion decide whether the climb rate binds).
     safety : float
         Each scaled margin must exceed this (0.05 deg of bank with the default scales), so that the
         fine-grid check between the optimiser's samples holds.
@@ -111,10 +112,10 @@ def optimise_wind_orbit(
     variable_scale_m : float
         SLSQP's unit step in a first-harmonic coefficient (harmonic k: this over k) [m].
     state_jacobian_every : int, optional
-        The state Jacobian (4n + 1 runs) is formed afresh every this many gradients; by default
-        only at the start and where the periodic solve stalls. Each gradient is one run per free
-        coefficient along its periodic direction, corrected by the kept state Jacobian
-        (:class:`~cosim.planning.periodic_state.PeriodicSensitivity`).
+        The state Jacobian (4n + 1 runs) is formed afresh every this many gradients (None: only
+        at the start and where the periodic solve stalls, as it is in any case). Each gradient is
+        one run per free coefficient along its periodic direction, corrected by the kept state
+        Jacobian (:class:`~cosim.planning.periodic_state.PeriodicSensitivity`).
     log : callable, optional
         Progress lines (one per SLSQP iteration).
 
