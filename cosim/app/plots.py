@@ -37,9 +37,19 @@ class _Pyplot:
 plt = _Pyplot()
 
 
+def lay_out(fig) -> None:
+    """Tight layout, once: the figure's artists placed, and no layout engine left on `fig`.
+
+    ``tight_layout`` leaves a placeholder layout engine, for which every ``savefig`` (every frame
+    of an animation) draws the whole figure once more, text layout included, before it renders.
+    """
+    fig.tight_layout()
+    fig.set_layout_engine(None)
+
+
 def save_figure(fig, path: Path, dpi: int = 110) -> Path:
     """Lay out `fig`, write it as PNG to `path` (creating its folder), close it; returns the path."""
-    fig.tight_layout()
+    lay_out(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
@@ -504,7 +514,7 @@ def draw_cable_animation(run, path: Path, writer, *, every: int = 1, dpi: int = 
         stamp.set_text(f"{title}  t = {t:.1f} s" if title else f"t = {t:.1f} s")
         return cable_side, cable_top, tow_side, drogue_side, tow_top, drogue_top, drogue_zoom, drogue_dot
 
-    fig.tight_layout()
+    lay_out(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     movie = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
