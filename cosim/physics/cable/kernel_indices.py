@@ -25,7 +25,11 @@ P_WIND_EXPONENT = 13
 P_WIND_FLOOR = 14
 P_LOWER_SHARE = 15  # the share of each link's mass and drag on its lower node (1 paper, 1/2 split)
 P_LINK_MASS = 16  # mu l, the mass of one link
-N_PARAMS = 17
+P_GUST = 17  # 1 when the gusts of W_GUST and P_TOW_GUST_* are added to the wind (a turbulent flight)
+P_TOW_GUST_X = 18  # the gust at the tow point (ENU) [m/s]
+P_TOW_GUST_Y = 19
+P_TOW_GUST_Z = 20
+N_PARAMS = 21
 
 # Rows of the work arrays: vectors (n, 3) and scalars (n,) per node.
 W_FORCE = 0  # external force on each node
@@ -37,7 +41,8 @@ W_SUM_Q = 5  # the RK4 weighted sums of the stage derivatives
 W_SUM_V = 6
 W_SAVED_Q = 7  # the end state of the last host step (to reuse its evaluation at the next start)
 W_SAVED_V = 8
-N_WORK_VECTORS = 9
+W_GUST = 9  # an input, not work: the gust at each node, read only when par[P_GUST] is set
+N_WORK_VECTORS = 10
 S_LENGTH = 0  # link lengths
 S_LOWER = 1  # the tridiagonal tension system
 S_DIAG = 2

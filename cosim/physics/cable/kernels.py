@@ -56,6 +56,7 @@ from cosim.physics.cable.kernel_indices import (
     P_DRAG_TANGENTIAL,
     P_DROGUE_CDA,
     P_GRAVITY,
+    P_GUST,
     P_LINK_LENGTH,
     P_LOWER_SHARE,
     S_DIAG,
@@ -70,6 +71,7 @@ from cosim.physics.cable.kernel_indices import (
     S_UPPER,
     W_ACCELERATION,
     W_FORCE,
+    W_GUST,
     W_SAVED_Q,
     W_SAVED_V,
     W_STAGE_Q,
@@ -131,8 +133,11 @@ air = _jit_inline(air_formula)
 
 
 @_jit
-def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
+def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen, gust):
     """External force on each node (weight, cable drag, drogue drag) and link geometry.
+
+    The air at node j moves with the wind at its altitude plus, when ``par[P_GUST]`` is set, the
+    gust ``gust[j]`` (n, 3) (turbulence sampled at the node; untouched otherwise).
 
     The force law is :func:`cosim.physics.cable.forces.node_force`, with the lumping's share s
     (``par[P_LOWER_SHARE]``, :mod:`cosim.physics.cable.lumping`): node j carries s of link j's drag
@@ -146,6 +151,7 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
     share = par[P_LOWER_SHARE]
     rest = 1.0 - share
     code, constant_density, east, north, reference_altitude, exponent, floor = air_parameters(par)
+    gusty = par[P_GUST] > 0.0
     drag_rate = 0.0
     for j in range(n):
         dx, dy, dz = link_vector(q, q0, j)
@@ -158,6 +164,10 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
         ux, uy, uz = u[j, 0], u[j, 1], u[j, 2]
         rho, rx, ry, rz = air(q[j, 2], v[j, 0], v[j, 1], v[j, 2], code, constant_density, east, north,
                               reference_altitude, exponent, floor, tz, te, tn)  # fmt: skip
+        if gusty:
+            rx -= gust[j, 0]
+            ry -= gust[j, 1]
+            rz -= gust[j, 2]
         c_n, c_t = link_drag_coefficients(rho, par[P_DIAMETER], par[P_DRAG_NORMAL], par[P_DRAG_TANGENTIAL], l)
         drogue_area = par[P_DROGUE_CDA] if j == n - 1 else 0.0
         weight = masses[j] * par[P_GRAVITY]
@@ -181,7 +191,8 @@ def node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen):
 def single_node_scratch():
     """Work arrays of :func:`single_node_force`: allocate once, reuse for every call."""
     one_row = (np.empty((1, 3)), np.empty((1, 3)))
-    return one_row + (np.empty(3), np.empty(1), np.empty((1, 3)), np.empty((1, 3)), np.empty(1))
+    geometry = (np.empty(3), np.empty(1), np.empty((1, 3)), np.empty((1, 3)), np.empty(1))
+    return one_row + geometry + (np.zeros((1, 3)),)
 
 
 @_jit
@@ -191,9 +202,9 @@ def single_node_force(qi, vi, dx, dy, dz, mass, par, tz, te, tn, scratch, out):
     The node is at `qi` (3,) with velocity `vi` (3,), the node above it at qi + (dx, dy, dz); it is
     the last node, so it carries the drogue of `par` (set its C_D A to 0 for none) and, of the
     links' drag, only its share of the link above (with the split lumping, the other half of the
-    link below is the caller's). `scratch` is :func:`single_node_scratch`'s.
+    link below is the caller's). `scratch` is :func:`single_node_scratch`'s (its gust is zero).
     """
-    qq, vv, q0, m, f, uu, dl = scratch
+    qq, vv, q0, m, f, uu, dl, gust = scratch
     for k in range(3):
         qq[0, k] = qi[k]
         vv[0, k] = vi[k]
@@ -201,7 +212,7 @@ def single_node_force(qi, vi, dx, dy, dz, mass, par, tz, te, tn, scratch, out):
     q0[1] = qi[1] + dy
     q0[2] = qi[2] + dz
     m[0] = mass
-    node_forces(qq, vv, q0, m, par, tz, te, tn, f, uu, dl)
+    node_forces(qq, vv, q0, m, par, tz, te, tn, f, uu, dl, gust)
     for k in range(3):
         out[k] = f[0, k]
 
@@ -226,7 +237,7 @@ def accelerations(q, v, q0, v0, a0, masses, par, tz, te, tn, acc, tau, work_v, w
     diag = work_s[S_DIAG]
     upper = work_s[S_UPPER]
     rhs = work_s[S_RHS]
-    drag_rate = node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen)
+    drag_rate = node_forces(q, v, q0, masses, par, tz, te, tn, f, u, dlen, work_v[W_GUST])
     l = par[P_LINK_LENGTH]
     w = par[P_BAUMGARTE_OMEGA]
     inverse_mass = work_s[S_INVERSE_MASS]

@@ -280,6 +280,8 @@ class CableModel:
         n = self.links
         acc = np.empty((n, 3))
         tau = np.empty(n)
+        work_v, work_s = _work_arrays(n)
+        work_v[KI.W_GUST] = self._work_v[KI.W_GUST]
         self._k.accelerations(
             _vec(positions, (n, 3)),
             _vec(velocities, (n, 3)),
@@ -291,7 +293,8 @@ class CableModel:
             *self._table,
             acc,
             tau,
-            *_work_arrays(n),
+            work_v,
+            work_s,
         )
         return acc, tau
 
@@ -319,8 +322,51 @@ class CableModel:
             f,
             u,
             np.empty(n),
+            self._work_v[KI.W_GUST],
         )
         return f, u
+
+    def set_gust(self, tow_point_m_s: np.ndarray | None, nodes_m_s: np.ndarray | None = None) -> None:
+        """The gust (turbulence) the air carries at the tow point (3,) and at nodes 1..n (n, 3) [m/s].
+
+        Added to the wind at each point's altitude in every force evaluation until the next call
+        (a host holds it over its step); ``None`` for both returns to the steady wind alone, with
+        exactly the arithmetic of a model that never had a gust.
+        """
+        if tow_point_m_s is None and nodes_m_s is None:
+            self._par[KI.P_GUST] = 0.0
+            return
+        top = np.zeros(3) if tow_point_m_s is None else _vec(tow_point_m_s, (3,))
+        self.set_tow_point_gust(float(top[0]), float(top[1]), float(top[2]))
+        self.set_node_gusts(np.zeros((self.links, 3)) if nodes_m_s is None else nodes_m_s)
+
+    def set_tow_point_gust(self, x: float, y: float, z: float) -> None:
+        """The gust at the tow point [m/s] (ENU), for the part of link 1 the tow point carries.
+
+        No allocation (a host sets it every frame); it switches the gusts on (:meth:`set_gust`).
+        """
+        par = self._par
+        par[KI.P_GUST] = 1.0
+        par[KI.P_TOW_GUST_X] = x
+        par[KI.P_TOW_GUST_Y] = y
+        par[KI.P_TOW_GUST_Z] = z
+
+    def set_node_gusts(self, nodes_m_s: np.ndarray) -> None:
+        """The gust at nodes 1..n (n, 3) [m/s]; switches the gusts on (:meth:`set_gust`).
+
+        The next host step evaluates its start afresh (the evaluation kept from the previous
+        step's end had the old gusts).
+        """
+        self._par[KI.P_GUST] = 1.0
+        self._work_v[KI.W_GUST] = _vec(nodes_m_s, (self.links, 3))
+        self._counters[K.C_END_KEPT] = 0.0
+
+    @property
+    def node_gusts_m_s(self) -> np.ndarray:
+        """The gust at nodes 1..n (n, 3) [m/s] the force law adds when gusts are on (read-only view)."""
+        view = self._work_v[KI.W_GUST].view()
+        view.flags.writeable = False
+        return view
 
     def energy_J(self, positions: np.ndarray | None = None, velocities: np.ndarray | None = None) -> float:
         """Kinetic plus gravitational potential energy of the lumped masses [J]."""

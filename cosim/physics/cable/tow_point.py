@@ -19,9 +19,13 @@ from cosim.physics.cable.kernel_indices import (
     P_DRAG_NORMAL,
     P_DRAG_TANGENTIAL,
     P_GRAVITY,
+    P_GUST,
     P_LINK_LENGTH,
     P_LINK_MASS,
     P_LOWER_SHARE,
+    P_TOW_GUST_X,
+    P_TOW_GUST_Y,
+    P_TOW_GUST_Z,
     P_WIND_CODE,
     P_WIND_EAST,
     P_WIND_EXPONENT,
@@ -86,7 +90,8 @@ def tow_point_force_formula(top_p, top_v, top_a, first, tension, par, tz, te, tn
     `top_p`, `top_v`, `top_a` (3,) are the tow point's position, velocity and acceleration,
     `first` node 1 and `tension` tau_1. With the split lumping the towplane carries 1 - s of
     link 1 (:func:`cosim.physics.cable.forces.tow_point_load`: its drag at the tow point's
-    air-relative velocity, its weight and inertia); with the paper's, nothing.
+    air-relative velocity, its weight and inertia); with the paper's, nothing. The air at the tow
+    point is the wind there plus, when ``par[P_GUST]`` is set, the gust ``par[P_TOW_GUST_*]``.
     """
     tow_force_formula(top_p, first, tension, out)
     rest = 1.0 - par[P_LOWER_SHARE]
@@ -97,6 +102,10 @@ def tow_point_force_formula(top_p, top_v, top_a, first, tension, par, tz, te, tn
         dz = top_p[2] - first[2]
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         rho, rx, ry, rz = air_at_formula(top_p[2], top_v[0], top_v[1], top_v[2], par, tz, te, tn)
+        if par[P_GUST] > 0.0:
+            rx -= par[P_TOW_GUST_X]
+            ry -= par[P_TOW_GUST_Y]
+            rz -= par[P_TOW_GUST_Z]
         c_n, c_t = link_drag_coefficients(rho, par[P_DIAMETER], par[P_DRAG_NORMAL], par[P_DRAG_TANGENTIAL], l)
         fx, fy, fz = tow_point_load(
             rest * c_n, rest * c_t, rest * par[P_LINK_MASS], par[P_GRAVITY], rx, ry, rz,
