@@ -8,14 +8,16 @@ frozen in the air and carried at the convection velocity c (the mean wind at the
 reference altitude). The wavenumbers fill log-spaced shells in |k|, from far below the
 energy-containing range (k L = 0.02) to a smallest wavelength (:data:`MIN_WAVELENGTH_M`),
 :data:`SHELLS_PER_DECADE` to a decade. In each shell the directions k_n / |k_n| are a Fibonacci
-lattice of :data:`DIRECTIONS_PER_SHELL` points on the sphere under a random rotation, |k_n| is
-log-uniform within the shell, and each direction carries two modes whose polarisations e_n are
+lattice of :data:`DIRECTIONS_PER_SHELL` points on the sphere (more in the energy-containing
+shells) under a random rotation, |k_n| is stratified log-uniform within the shell (one mode to
+each of equal slices), and each direction carries two modes whose polarisations e_n are
 orthogonal unit vectors normal to k_n (at a random angle about it): each mode, and so the field,
 is divergence-free, and a direction's two modes together put the same energy into every
 component normal to it. The phases phi_n are uniform. Each shell carries the energy of the
 model's spectrum E(k) over it (:func:`cosim.physics.turbulence.spectra.energy_spectrum`), shared
-equally by its modes: C_n^2 = 4 E_shell / (modes per shell), so that the field's mean square is
-twice the integral of E, 3 sigma^2, and each component's is sigma^2.
+by its modes in proportion to k E(k) at each (the spectrum's density in log k): the C_n^2 of a
+shell sum to 4 E_shell, so that the field's mean square is twice the integral of E, 3 sigma^2,
+and each component's is sigma^2.
 
 Unlike a periodic FFT box, the field needs no grid and no interpolation, does not repeat, and
 reaches the kilometre scales of the MIL length scales (L = 762 m: most of the variance sits at
@@ -58,7 +60,11 @@ __all__ = [
 MIN_WAVELENGTH_M = 8.0
 #: Shells per decade of |k|, and directions per shell (two modes each: two polarisations).
 SHELLS_PER_DECADE = 6
-DIRECTIONS_PER_SHELL = 8
+DIRECTIONS_PER_SHELL = 12
+#: The energy-containing shells (k L below :data:`ENERGETIC_KL`) have more directions: they hold
+#: most of the variance and set the correlation over kilometres, where few modes show as scatter.
+ENERGETIC_DIRECTIONS_PER_SHELL = 16
+ENERGETIC_KL = 5.0
 #: The shells start at k L = this (the spectrum's share below it is below 1e-9).
 LOWEST_KL = 0.02
 
@@ -156,19 +162,25 @@ def _mode_set(model: str, sigma: float, length: float, k_max: float, rng: np.ran
     total = 1.5 * sigma * sigma
     energy = np.array([quad(lambda k: float(energy_spectrum(model, k, length, sigma)), a, b, limit=200)[0]
                        for a, b in zip(edges[:-1], edges[1:], strict=True)])  # fmt: skip
-    axes = np.repeat(_fibonacci_sphere(DIRECTIONS_PER_SHELL), 2, axis=0)  # two polarisations each
-    count = axes.shape[0]
     kv, av, ph = [], [], []
     for s in range(shells):
+        energetic = edges[s] * length < ENERGETIC_KL
+        per_shell = ENERGETIC_DIRECTIONS_PER_SHELL if energetic else DIRECTIONS_PER_SHELL
+        axes = np.repeat(_fibonacci_sphere(per_shell), 2, axis=0)  # two polarisations each
+        count = axes.shape[0]
         directions = axes @ _random_rotation(rng).T
         lo, hi = math.log(edges[s]), math.log(edges[s + 1])
-        magnitude = np.exp(rng.uniform(lo, hi, count))
+        # stratified in log |k|: one mode in each of `count` equal slices of the shell, at random
+        slices = (rng.permutation(count) + rng.uniform(size=count)) / count
+        magnitude = np.exp(lo + (hi - lo) * slices)
         e1, e2 = _unit_normals(directions)
-        psi = np.repeat(rng.uniform(0.0, np.pi, count // 2), 2) + np.tile([0.0, 0.5 * np.pi], count // 2)
+        psi = np.repeat(rng.uniform(0.0, np.pi, per_shell), 2) + np.tile([0.0, 0.5 * np.pi], per_shell)
         polar = np.cos(psi)[:, None] * e1 + np.sin(psi)[:, None] * e2
-        amplitude = math.sqrt(4.0 * energy[s] / count)
+        # each mode weighted by the spectrum's density in log |k| where it sits, the shell's total kept
+        density = magnitude * energy_spectrum(model, magnitude, length, sigma)
+        amplitude = np.sqrt(4.0 * energy[s] * density / density.sum())
         kv.append(directions * magnitude[:, None])
-        av.append(amplitude * polar)
+        av.append(amplitude[:, None] * polar)
         ph.append(rng.uniform(0.0, 2.0 * np.pi, count))
     resolved = float(energy.sum() / total) if total > 0 else 1.0
     return np.vstack(kv), np.vstack(av), np.concatenate(ph), resolved
