@@ -65,7 +65,7 @@ def drogue_path(scenario: Scenario, *, duration_s: float | None = None) -> paths
             f"{scenario.source}: path.kind '{command.kind}' is a towplane orbit, not a drogue command; "
             "`cosim plan` needs kind 'circle', 'transition' or 'equilibrium_transition'"
         )
-    return build(command, scenario.setup, duration_s=duration_s)
+    return build(command, scenario.setup.for_planning(), duration_s=duration_s)
 
 
 # --------------------------------------------------------------------------- the plan
@@ -76,7 +76,7 @@ def make_plan(scenario: Scenario, *, replay_dt_s: float | None = None) -> Plan:
     planner chooses the duration where the kind asks it to (``planner_choice``), and the kind's own
     check (``plan_check``: paper Figure 2 for a calm-air circle) is added.
     """
-    setup = scenario.setup
+    setup = scenario.setup.for_planning()
     module = kind_module(scenario.path.kind)
     choose = getattr(module, "planner_choice", None)
     planner = None if choose is None else choose(scenario.path, setup, log=log)
@@ -119,7 +119,7 @@ def plan_summary(scenario: Scenario, plan: Plan) -> dict[str, Any]:
         "limits": lim["checks"],
         "inverse": traj.to_dict(),
         "replay": plan.replay.to_dict(),
-        "setup": setup_record(scenario.setup),
+        "setup": setup_record(scenario.setup.for_planning()),
         "bank_model": "point-mass coordinated flight (cosim.planning.limits): "
         "lift = m a - m g - thrust - F_tow, thrust along the air velocity, "
         "bank = roll of the lift about the air velocity",

@@ -120,7 +120,7 @@ def run_scenario(
 
 def flown_plan(scenario: Scenario, plan: RunPlan) -> PlannedPath:
     """The path a run is measured against (:meth:`RunPlan.reference_path`)."""
-    return plan.reference_path(scenario.setup)
+    return plan.reference_path(scenario.setup.for_planning())
 
 
 def orbit_limits_report(scenario: Scenario, plan: RunPlan, *, strict: bool = False) -> LimitsReport | None:
@@ -129,7 +129,7 @@ def orbit_limits_report(scenario: Scenario, plan: RunPlan, *, strict: bool = Fal
     Under `strict` a path beyond a limit is refused (:class:`InfeasibleError`, exit code 2);
     otherwise a warning names the limits exceeded and the run flies it.
     """
-    report = plan.limits_report(scenario.setup)
+    report = plan.limits_report(scenario.setup.for_planning())
     if report is not None and not report.feasible:
         line = f"{scenario.origin(*_ORBIT_KEYS)}: {limits_line(report, plan.what)}"
         refuse_or_warn(line, strict, say, going_on="; flying it anyway")
@@ -255,7 +255,7 @@ def _run_into(
         record.close()
         bar.close()
     flown_at = time.perf_counter()
-    setup = scenario.setup
+    setup = scenario.setup.for_planning()
     metrics = result.metrics(settle_s=sim.settle_s)
     planned = plan.reference_path(setup)
     files = {name: str(directory / f"{name}.csv") for name in ("timeseries", "cable_shapes")}

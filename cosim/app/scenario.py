@@ -66,6 +66,7 @@ from cosim.coupling.settings import (
 from cosim.errors import InputError
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.turbulence import TurbulenceSpec
 from cosim.planning.commands import (
     PathCommand,
     command_table,
@@ -128,12 +129,27 @@ class Scenario:
     @property
     def setup(self) -> FlightSetup:
         """The scenario as typed objects (:class:`~cosim.coupling.settings.FlightSetup`)."""
-        data = self.data
         return FlightSetup(
             self.environment, self.cable, self.drogue, self.towplane, self.simulation, source=self.source,
             origin=self.origin, aircraft=point_mass_model(self.towplane.model),
-            fingerprint={k: data[k] for k in ("environment", "cable", "drogue") if k in data},
+            fingerprint=self.planning_fingerprint(),
         )  # fmt: skip
+
+    def planning_fingerprint(self) -> dict[str, object]:
+        """The cable, drogue and the air as the planner believes it (for the planners' disk caches).
+
+        ``environment`` with the forecast as its ``wind`` and without the turbulence: a plan
+        depends on neither the true wind nor the gusts.
+        """
+        data = self.data
+        out = {k: data[k] for k in ("environment", "cable", "drogue") if k in data}
+        environment = dict(out.get("environment", {}))
+        environment.pop("turbulence", None)
+        forecast = data.get("planning", {}).get("wind")
+        if forecast:
+            environment["wind"] = {**environment.get("wind", {}), **forecast}
+        out["environment"] = environment
+        return out
 
 
 def check_above_ground(scenario: Scenario, drogue_altitude_m: float, what: str = "the drogue") -> None:
@@ -307,6 +323,11 @@ def scenario_from_dict(
     wind_table = full["environment.wind"]
     wind = _wind_field(wind_table, origin)
     _check_wind_speed(wind, float(env["altitude_m"]), origin)
+    forecast = None
+    if full["planning.wind"]:  # the planner's wind: its keys, the others [environment.wind]'s
+        forecast = _wind_field({**wind_table, **full["planning.wind"]}, origin, "planning.wind")
+        _check_wind_speed(forecast, float(env["altitude_m"]), origin, "planning.wind")
+    turbulence = _turbulence(full["environment.turbulence"], origin)
     atmosphere = Atmosphere(env["atmosphere"], env["density_kg_m3"])
     cable_table = dict(full["cable"])
     tolerance = float(cable_table.pop("tolerance"))
@@ -370,7 +391,7 @@ def scenario_from_dict(
     return Scenario(
         str(full[""]["name"]),
         source,
-        EnvironmentConfig(float(env["altitude_m"]), atmosphere, wind),
+        EnvironmentConfig(float(env["altitude_m"]), atmosphere, wind, turbulence, forecast),
         cable,
         drogue,
         towplane,
@@ -502,7 +523,9 @@ def _check_aircraft(model: str, where: str) -> None:
         )
 
 
-def _check_wind_speed(wind: WindField, altitude_m: float, origin: _Origins) -> None:
+def _check_wind_speed(
+    wind: WindField, altitude_m: float, origin: _Origins, name: str = "environment.wind"
+) -> None:
     """The wind, from the ground to the towplane's altitude, must stay below :data:`MAX_WIND_M_S`."""
     if wind.is_calm:
         return
@@ -513,7 +536,7 @@ def _check_wind_speed(wind: WindField, altitude_m: float, origin: _Origins) -> N
     if bad.size:
         speed, z = float(speeds[bad[0]]), float(heights[bad[0]])
         raise ScenarioError(
-            f"{origin(*(f'environment.wind.{k}' for k in WIND_KEYS))}: environment.wind reaches "
+            f"{origin(*(f'{name}.{k}' for k in WIND_KEYS))}: {name} reaches "
             f"{speed:.3g} m/s at {z:.0f} m; the model takes winds up to {MAX_WIND_M_S:g} m/s"
         )
 
@@ -562,7 +585,19 @@ def _shown(value: object) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _wind_field(table: Mapping[str, Any], origin: _Origins) -> WindField:
+def _turbulence(table: Mapping[str, Any], origin: _Origins) -> TurbulenceSpec:
+    """The ``[environment.turbulence]`` table as a :class:`TurbulenceSpec` (its values are checked)."""
+    try:
+        return TurbulenceSpec(
+            table["model"], table["severity"], table.get("sigma_m_s"), table.get("length_scale_m"),
+            int(table["seed"]), table.get("reference_altitude_m"),
+        )  # fmt: skip
+    except ValueError as exc:
+        keys = (f"environment.turbulence.{k}" for k in SCHEMA["environment.turbulence"])
+        raise ScenarioError(f"{origin(*keys)}: environment.turbulence: {exc}") from None
+
+
+def _wind_field(table: Mapping[str, Any], origin: _Origins, name: str = "environment.wind") -> WindField:
     model = table["model"]
     scale = table.get("scale", 1.0)
     try:
@@ -570,8 +605,7 @@ def _wind_field(table: Mapping[str, Any], origin: _Origins) -> WindField:
             missing = [k for k in ("altitude_m", "table_east_m_s", "table_north_m_s") if k not in table]
             if missing:
                 raise ScenarioError(
-                    f"{origin('environment.wind.model')}: environment.wind model 'table' "
-                    f"needs {', '.join(missing)}"
+                    f"{origin(f'{name}.model')}: {name} model 'table' needs {', '.join(missing)}"
                 )
             wind = WindField(
                 "table",
@@ -589,9 +623,7 @@ def _wind_field(table: Mapping[str, Any], origin: _Origins) -> WindField:
                 floor_altitude_m=table["floor_altitude_m"],
             )
     except ValueError as exc:
-        raise ScenarioError(
-            f"{origin(*(f'environment.wind.{k}' for k in WIND_KEYS))}: environment.wind: {exc}"
-        ) from None
+        raise ScenarioError(f"{origin(*(f'{name}.{k}' for k in WIND_KEYS))}: {name}: {exc}") from None
     return wind.scaled(scale) if scale != 1.0 else wind
 
 

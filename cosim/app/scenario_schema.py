@@ -15,6 +15,7 @@ from typing import Any
 from cosim.physics.atmosphere import WIND_MODELS
 from cosim.physics.cable.lumping import LUMPINGS
 from cosim.physics.storage import is_finite_number
+from cosim.physics.turbulence import SEVERITIES, TURBULENCE_MODELS
 from cosim.planning.commands import PATH_COMMANDS
 
 __all__ = [
@@ -208,6 +209,16 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "table_north_m_s": (number_list(1, MAX_WIND_M_S), None),
         "scale": (zero_up_to(100.0), 1.0),
     },
+    # [environment.turbulence]: one frozen field (cosim.physics.turbulence) met by the towplane and
+    # the cable; MIL-F-8785C / MIL-HDBK-1797 intensity and scales unless sigma_m_s / length_scale_m.
+    "environment.turbulence": {
+        "model": (one_of(*TURBULENCE_MODELS), "none"),
+        "severity": (one_of(*SEVERITIES), "moderate"),
+        "sigma_m_s": (non_negative, None),
+        "length_scale_m": (up_to(MAX_LENGTH_M, _M), None),
+        "seed": (integer_at_least(0, 2**63 - 1), 0),
+        "reference_altitude_m": (in_range(0.0, MAX_ALTITUDE_M, " (metres above the ground)"), None),
+    },
     "cable": {
         "length_m": (up_to(MAX_LENGTH_M, _M), 2250.0),
         "links": (links_or_auto(MAX_LINKS), 20),
@@ -282,7 +293,11 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
     },
 }
 
-_TABLE_TYPES = set(SCHEMA) - {""}
 WIND_KEYS = tuple(SCHEMA["environment.wind"])
+# [planning.wind]: the wind the planner believes, with the keys of [environment.wind]; a key not
+# given is [environment.wind]'s (no table at all: the planner believes the wind itself).
+SCHEMA["planning"] = {}
+SCHEMA["planning.wind"] = {key: (check, None) for key, (check, _) in SCHEMA["environment.wind"].items()}
+_TABLE_TYPES = set(SCHEMA) - {""}
 
 

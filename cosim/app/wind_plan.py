@@ -52,7 +52,7 @@ def engine_limits(scenario: Scenario, thrust_margin: float = 0.0, **changes: flo
 
 def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[WindOrbit, RelativeEquilibrium]:
     """The optimised wind orbit of a ``wind_orbit`` scenario (cached) and the nominal equilibrium."""
-    setup = scenario.setup
+    setup = scenario.setup.for_planning()
     command = scenario.path
     limits = wind_orbit_kind.optimiser_limits(command, setup)
     return _optimised_orbit(

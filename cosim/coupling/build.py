@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cosim.coupling.gusts import GustSampler
 from cosim.coupling.hosts import Host, JSBSimHost
 from cosim.coupling.loop import CoSimulation, RunResult
 from cosim.coupling.run_plan import RunPlan, StartState
@@ -81,21 +82,24 @@ def build_simulation(
         force_lag = plan.force_lag
     stage("cable kernels")
     warm_up_kernels(setup)
-    start = plan.start_state(setup)
+    planned = setup.for_planning()  # what the plan was made for (the forecast, no turbulence)
+    start = plan.start_state(planned)
     q, v = start.positions_m, start.velocities_m_s
-    cable = setup.cable_model()
+    cable = setup.cable_model()  # the flight's air: the wind and, below, the turbulence
+    field = setup.environment.turbulence_field()
+    air = None if field is None else GustSampler(field, cable, setup.simulation.dt_s)
     the_host: Host
     if host == "prescribed":
         the_host = plan.prescribed_host(setup, start)
     else:
-        jsbsim = jsbsim_host(plan, setup, start, stage, warn)
+        jsbsim = jsbsim_host(plan, setup, start, stage, warn, air=air)
         hitch, _, _ = jsbsim.hitch_state()
         q = q + (hitch - start.tow_position_m)  # the trimmed hitch's residual miss (well below a mm)
         the_host = jsbsim
     stage("cable state")
     sim = setup.simulation
     co = CoSimulation(
-        the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag
+        the_host, cable, output_dt_s=sim.output_dt_s, shape_dt_s=sim.shape_dt_s, force_lag=force_lag, air=air
     )
     co.initialize(q, v, tow_acceleration=start.tow_acceleration_m_s2)
     return co
@@ -132,13 +136,20 @@ def warm_up_kernels(setup: FlightSetup) -> None:
 
 
 def jsbsim_host(
-    plan: RunPlan, setup: FlightSetup, start: StartState, stage: Stage | None = None, warn: Warn | None = None
+    plan: RunPlan,
+    setup: FlightSetup,
+    start: StartState,
+    stage: Stage | None = None,
+    warn: Warn | None = None,
+    *,
+    air: GustSampler | None = None,
 ) -> JSBSimHost:
     """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
     The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
-    the start's tow force; the autopilot is designed at that operating point and the plan gives
-    it its command (:meth:`RunPlan.command_autopilot`).
+    the start's tow force, in the flight's steady wind (``setup.environment.wind``; the gusts of
+    `air` start with the run); the autopilot is designed at that operating point and the plan
+    gives it its command (:meth:`RunPlan.command_autopilot`, with the planner's set-up).
     """
     stage = stage or (lambda name: None)
     warn = warn or stderr_line
@@ -167,8 +178,8 @@ def jsbsim_host(
         bank_protection_rad=tp_cfg.bank_protection_rad,
         gains=gains,
     )
-    plan.command_autopilot(autopilot, setup, start, trim)
-    return JSBSimHost(towplane, autopilot, wind=wind, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
+    plan.command_autopilot(autopilot, setup.for_planning(), start, trim)
+    return JSBSimHost(towplane, autopilot, wind=wind, air=air, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
 def design_gains(point: OperatingPoint, model: str, dt_s: float, warn: Warn | None = None) -> AutopilotTuning:

@@ -51,6 +51,7 @@ from cosim.flight import autopilot_law
 from cosim.flight.controls import clip
 from cosim.flight.hitch import (
     FRAME_HITCH_ALTITUDE,
+    FRAME_HITCH_POSITION,
     N_READS,
     frame_views,
     guidance_values,
@@ -154,10 +155,14 @@ class CompiledFrames:
         The loop's force array (the cable's force now), kept up to date by :meth:`sync`.
     compensate : bool
         Write the extrapolated force ``2 F_k - F_(k-1)`` (else ``F_k``).
+    air : cosim.coupling.gusts.GustSampler, optional
+        Turbulence, sampled before each frame at the hitch (for JSBSim's wind and the cable's
+        top) and along the cable, as the reference path does.
     """
 
-    def __init__(self, host, cable, force: np.ndarray, *, compensate: bool) -> None:
+    def __init__(self, host, cable, force: np.ndarray, *, compensate: bool, air=None) -> None:
         self.host, self.cable, self.force = host, cable, force
+        self.air = air
         self.compensate = bool(compensate)
         self.cable_buffer = cable.host_step_buffer
         self.towplane = host.towplane
@@ -215,6 +220,9 @@ class CompiledFrames:
                 raise TypeError("the compiled frame's buffers must be contiguous float64 vectors")
         update, set_controls = host._update, towplane.set_control_values
         wind, set_wind = host.wind, towplane.set_wind
+        air = self.air
+        gust = None if air is None else air.tow_gust_m_s
+        hitch = frame_buffer[FRAME_HITCH_POSITION]
         write_reference = host.autopilot.write_path_reference if mode == autopilot_law.MODE_PATH else None
         sync = self.sync
         pending = True
@@ -227,7 +235,10 @@ class CompiledFrames:
             if pending:  # the law for this frame first, as the reference path computes it
                 self.controls = update(host.time_s)
                 set_controls(*self.controls)
-            if wind is not None:
+            if air is not None:  # the gusts at the frame's start (the reference path's order)
+                air.update(hitch, loop[L_HOST_TIME])
+                set_wind(wind, float(frame_buffer[FRAME_HITCH_ALTITUDE]), gust)
+            elif wind is not None:
                 set_wind(wind, float(frame_buffer[FRAME_HITCH_ALTITUDE]))
             if write_reference is not None and frames % output_every and frames < steps:
                 write_reference(loop[L_HOST_TIME] + loop[L_DT])  # for the law's run ahead: the next frame's

@@ -16,6 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
+from cosim.coupling.gusts import GustSampler
 from cosim.coupling.status import RunStatus
 from cosim.physics.atmosphere import GRAVITY_M_S2, WindField
 from cosim.planning.ground_speed import ground_speed
@@ -362,6 +363,10 @@ class JSBSimHost:
         guides the towplane's hitch, the tow point (``towplane.guidance_inputs()``).
     wind : WindField, optional
         Set at the towplane's altitude before every step.
+    air : GustSampler, optional
+        The turbulence (:mod:`cosim.coupling.gusts`): the coupling loop samples it at the hitch
+        before every step; its gust there (:attr:`GustSampler.tow_gust_m_s`) is added to the wind
+        JSBSim is given.
     stall_alpha_rad : float
         Angle of attack at C_L,max of the project's towplane (0.29 rad, aircraft XML): at or
         above it the run stops with status ``"stall"``.
@@ -380,6 +385,7 @@ class JSBSimHost:
         autopilot,
         *,
         wind: WindField | None = None,
+        air: GustSampler | None = None,
         stall_alpha_rad: float = 0.29,
         min_airspeed_m_s: float = 0.0,
         saturation_limit_s: float = 10.0,
@@ -388,6 +394,8 @@ class JSBSimHost:
         self.autopilot = autopilot
         self.dt_s = float(towplane.dt_s)
         self.wind = wind if (wind is not None and not wind.is_calm) else None
+        self.air = air
+        self.gust_m_s = None if air is None else air.tow_gust_m_s
         self.stall_alpha_rad = float(stall_alpha_rad)
         self.min_airspeed_m_s = float(min_airspeed_m_s)
         self.saturation_limit_s = float(saturation_limit_s)
@@ -403,7 +411,9 @@ class JSBSimHost:
         """Autopilot -> controls -> wind at the towplane -> one JSBSim frame."""
         tp = self.towplane
         tp.set_control_values(*self._update(self.time_s))
-        if self.wind is not None:
+        if self.gust_m_s is not None:
+            tp.set_wind(self.wind, float(self._p[2]), self.gust_m_s)
+        elif self.wind is not None:
             tp.set_wind(self.wind, float(self._p[2]))
         tp.run()
         self.time_s += self.dt_s

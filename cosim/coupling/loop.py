@@ -22,6 +22,10 @@ force), ``"ground"`` (the towplane or the drogue below the ground), ``"stall"`` 
 ``"saturation"`` (reported by the host: see :meth:`Host.check`). Otherwise ``"completed"``.
 Everything logged until the stop is kept, and the stopping sample is always logged.
 
+**Turbulence.** With an ``air`` (:class:`cosim.coupling.gusts.GustSampler`), each step first
+samples the frozen turbulence field at the tow point (the gust the host adds to JSBSim's wind and
+the cable's top meets) and, at its own rate, along the cable.
+
 **Two paths, the same numbers.** On a JSBSim host whose autopilot flies the compiled law, each
 frame is JSBSim's ``run()``, one compiled call (:mod:`cosim.coupling.frame_kernel`: the frame's
 read-out, the cable step, the force above, the autopilot's law for the next frame) and seven
@@ -42,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.coupling.frame_kernel import NON_FINITE, SLACK, CompiledFrames
+from cosim.coupling.gusts import GustSampler
 from cosim.coupling.hosts import Host
 from cosim.coupling.metrics import run_metrics
 from cosim.coupling.runlog import COLUMN_INDEX, TOWPLANE_SLICE, RunLog
@@ -108,6 +113,9 @@ class CoSimulation:
         Cable-shape sample interval [s].
     force_lag : {"compensate", "ignore"}
         How to treat a host's one-frame force lag (module docstring).
+    air : GustSampler, optional
+        Turbulence (:mod:`cosim.coupling.gusts`), sampled before every host step at the tow point
+        (for the host, when it takes it, and the cable) and along the cable.
     frames : {"compiled", "reference"}
         ``"compiled"``: a JSBSim host whose autopilot flies the compiled law is stepped by one
         compiled call per frame (:mod:`cosim.coupling.frame_kernel`); ``"reference"``: every host
@@ -123,6 +131,7 @@ class CoSimulation:
         shape_dt_s: float = 2.0,
         force_lag: str = "compensate",
         frames: str = "compiled",
+        air: GustSampler | None = None,
     ) -> None:
         if force_lag not in ("compensate", "ignore"):
             raise ValueError(f"force_lag must be 'compensate' or 'ignore', not {force_lag!r}")
@@ -135,6 +144,7 @@ class CoSimulation:
             raise ValueError(f"frames must be 'compiled' or 'reference', not {frames!r}")
         self.force_lag = force_lag
         self.frames = frames
+        self.air = air
         self._compiled: CompiledFrames | None = None
         self._force = np.zeros(3)
         self._force_prev = np.zeros(3)
@@ -242,7 +252,9 @@ class CoSimulation:
         if self.frames != "compiled" or not CompiledFrames.available(self.host, self.cable):
             return None
         if self._compiled is None or self._compiled.compensate != compensate:
-            self._compiled = CompiledFrames(self.host, self.cable, self._force, compensate=compensate)
+            self._compiled = CompiledFrames(
+                self.host, self.cable, self._force, compensate=compensate, air=self.air
+            )
         return self._compiled
 
     def _reference_frames(self, compensate: bool) -> Callable[[], int]:
@@ -252,8 +264,11 @@ class CoSimulation:
         force, command = self._force, self._command
         cable_force = cable.tow_force_N  # overwritten by every cable step
         previous = force.tolist()  # the force of the previous frame, as floats (cheaper at 120 Hz)
+        air = self.air
 
         def frame() -> int:
+            if air is not None:  # the gusts at the step's start: tow point (host and cable) and nodes
+                air.update(host.hitch_state()[0], host.time_s)
             host.advance()
             p, v, a = host.hitch_state()
             slack = cable.advance(cable.time_s, dt, p, v, a)

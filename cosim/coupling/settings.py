@@ -8,11 +8,12 @@ can plan and fly without a scenario file.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from cosim.errors import InputError
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.turbulence import TurbulenceField, TurbulenceSpec
 from cosim.planning.limits import Limits, TowplaneModel
 
 __all__ = ["EnvironmentConfig", "FlightSetup", "SimulationConfig", "TowplaneConfig", "limits_of"]
@@ -20,11 +21,48 @@ __all__ = ["EnvironmentConfig", "FlightSetup", "SimulationConfig", "TowplaneConf
 
 @dataclass(frozen=True)
 class EnvironmentConfig:
-    """Environment: the towplane altitude [m], the atmosphere and the wind."""
+    """Environment: the towplane altitude [m], the atmosphere, the wind, the turbulence, the forecast.
+
+    Attributes
+    ----------
+    altitude_m : float
+    atmosphere : Atmosphere
+    wind : WindField
+        The steady wind the flight meets (``[environment.wind]``).
+    turbulence : TurbulenceSpec
+        The turbulence the flight meets on top of it (``[environment.turbulence]``; off by default).
+    forecast : WindField or None
+        The wind the planner believes (``[planning.wind]``); None: the wind itself.
+    """
 
     altitude_m: float
     atmosphere: Atmosphere = field(default_factory=Atmosphere)
     wind: WindField = field(default_factory=WindField)
+    turbulence: TurbulenceSpec = field(default_factory=TurbulenceSpec)
+    forecast: WindField | None = None
+
+    @property
+    def planning_wind(self) -> WindField:
+        """The wind every plan is made with: the forecast, else the wind."""
+        return self.wind if self.forecast is None else self.forecast
+
+    def for_planning(self) -> EnvironmentConfig:
+        """The air as the planner believes it: the forecast as the wind, no turbulence."""
+        if self.forecast is None and not self.turbulence.enabled:
+            return self
+        return replace(self, wind=self.planning_wind, turbulence=TurbulenceSpec(), forecast=None)
+
+    def turbulence_field(self) -> TurbulenceField | None:
+        """The frozen turbulence field of the flight (None when off), carried by the wind.
+
+        The field convects with the steady wind at its reference altitude (the towplane's unless
+        ``reference_altitude_m`` says otherwise), and has that altitude's MIL scales.
+        """
+        spec = self.turbulence
+        if not spec.enabled:
+            return None
+        height = self.altitude_m if spec.reference_altitude_m is None else spec.reference_altitude_m
+        return TurbulenceField.from_spec(spec, self.altitude_m, self.wind.velocity(height))
 
 
 @dataclass(frozen=True)
@@ -118,6 +156,11 @@ class FlightSetup:
     origin: Callable[..., str] = field(default=_no_origin, repr=False, compare=False)
     aircraft: TowplaneModel = field(default_factory=TowplaneModel)
     fingerprint: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
+
+    def for_planning(self) -> FlightSetup:
+        """The set-up as the planner sees it (:meth:`EnvironmentConfig.for_planning`): plans use it."""
+        environment = self.environment.for_planning()
+        return self if environment is self.environment else replace(self, environment=environment)
 
     def cable_model(self, **options: object) -> CableModel:
         """A :class:`cosim.physics.cable.CableModel` of this cable, drogue and air (wind included)."""

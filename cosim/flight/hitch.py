@@ -67,6 +67,8 @@ FRAME_GEOMETRY = slice(N_READS + 12, N_READS + 27)
 FRAME_BUFFER_SIZE = N_READS + 27
 #: Where the hitch's altitude (ENU z [m]) stands in the frame buffer.
 FRAME_HITCH_ALTITUDE = N_READS + 8
+#: Where the hitch's position (ENU [m]) stands in the frame buffer.
+FRAME_HITCH_POSITION = slice(N_READS + 6, N_READS + 9)
 
 
 @numba.njit(cache=True)

@@ -479,14 +479,19 @@ class Towplane:
         throttle, elevator, aileron, rudder = self._control_values
         return Controls(throttle=throttle, elevator=elevator, aileron=aileron, rudder=rudder)
 
-    def set_wind(self, wind: WindField | None, altitude_m: float | None = None) -> np.ndarray:
+    def set_wind(
+        self, wind: WindField | None, altitude_m: float | None = None, gust_m_s: np.ndarray | None = None
+    ) -> np.ndarray:
         """Set JSBSim's wind to the field's value at the towplane's altitude; returns it (ENU m/s).
 
-        Call it every step: the field varies with altitude. ``None`` means calm air.
+        Call it every step: the field varies with altitude. ``None`` means calm air. `gust_m_s`
+        (ENU, (3,)) is turbulence added on top (JSBSim's own turbulence model stays off).
         """
         if altitude_m is None:
             altitude_m = float(self.cg_state()[0][2])
         w = np.zeros(3) if wind is None else np.asarray(wind.velocity(altitude_m), dtype=float)
+        if gust_m_s is not None:
+            w = w + gust_m_s
         ned = enu_to_ned(w) / M_PER_FT
         self._set("atmosphere/wind-north-fps", float(ned[0]))
         self._set("atmosphere/wind-east-fps", float(ned[1]))

@@ -1,4 +1,4 @@
-"""The gust inputs of the cable kernels: the same air as a wind, compiled and reference agreeing, off exactly off."""
+"""The cable kernels' gust inputs: the same air as a wind, compiled and reference agree, off is off."""
 
 from __future__ import annotations
 

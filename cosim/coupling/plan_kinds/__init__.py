@@ -95,8 +95,11 @@ def make_run_plan(
     strict: bool = False,
     log: Callable[[str], None] | None = None,
 ) -> RunPlan:
-    """The run plan of a command of `kind` (its module's ``plan``)."""
-    return kind_module(kind).plan(command, setup, strict=strict, log=log)
+    """The run plan of a command of `kind` (its module's ``plan``), made for the planner's air.
+
+    Every plan is made with :meth:`FlightSetup.for_planning` (the forecast wind, no turbulence).
+    """
+    return kind_module(kind).plan(command, setup.for_planning(), strict=strict, log=log)
 
 
 def plan_method(kind: str, command: object, setup: FlightSetup) -> str | None:
@@ -104,7 +107,7 @@ def plan_method(kind: str, command: object, setup: FlightSetup) -> str | None:
     module = kind_module(kind)
     method = getattr(module, "plan_method", None)
     if method is not None:
-        return method(command, setup)
+        return method(command, setup.for_planning())
     return "flatness" if hasattr(module, "drogue_path") else None
 
 
