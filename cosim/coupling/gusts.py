@@ -39,6 +39,9 @@ class GustSampler:
         The host step [s].
     node_interval_s : float
         How often the nodes are sampled [s] (rounded to whole host steps).
+    node_min_wavelength_m : float, optional
+        The shortest wavelength the nodes are given [m]; default two links (0: every mode, as
+        the tow point).
 
     Attributes
     ----------
@@ -49,12 +52,18 @@ class GustSampler:
     """
 
     def __init__(
-        self, field: TurbulenceField, cable: CableModel, dt_s: float, node_interval_s: float = NODE_INTERVAL_S
+        self,
+        field: TurbulenceField,
+        cable: CableModel,
+        dt_s: float,
+        node_interval_s: float = NODE_INTERVAL_S,
+        node_min_wavelength_m: float | None = None,
     ) -> None:
         self.field = field
         self.cable = cable
         self.node_every = max(1, int(round(node_interval_s / dt_s)))
-        self.node_mode_count = field.modes_longer_than(2.0 * cable.link_length_m)
+        shortest = 2.0 * cable.link_length_m if node_min_wavelength_m is None else node_min_wavelength_m
+        self.node_mode_count = field.mode_count if shortest <= 0.0 else field.modes_longer_than(shortest)
         self.tow_gust_m_s = np.zeros(3)
         self._point = np.zeros((1, 3))
         self._out = np.zeros((1, 3))
