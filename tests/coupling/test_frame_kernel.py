@@ -6,8 +6,9 @@ compiled path must reproduce: the same scenario flown both ways gives the same l
 autopilot state and towplane read-out, to round-off (the kernel calls the same compiled functions
 in the same order: in practice bit for bit). Three scenarios cover the three ways a frame differs:
 the default orbit (orbit mode, the force extrapolated), a planned transition (path mode: the
-reference written from Python before the law runs ahead) and a wind orbit (JSBSim's wind set every
-frame, the force not extrapolated). Then cost assertions: the compiled path calls none of the
+reference written from Python before the law runs ahead), a wind orbit (JSBSim's wind set every
+frame, the force not extrapolated) and the wind orbit in turbulence (the gusts sampled before every
+frame, the nodes' every twelfth). Then cost assertions: the compiled path calls none of the
 per-frame Python methods, one kernel call per frame; and the kernel's numba cache is dropped when a
 source it compiles in changes.
 """
@@ -35,7 +36,8 @@ RTOL = 1e-12
 
 
 def _simulation(name: str | None, frames: str):
-    scenario = load_scenario(name)
+    name, *overrides = name if isinstance(name, tuple) else (name,)
+    scenario = load_scenario(name, overrides)
     co, _ = build_simulation(scenario, choose_plan(scenario), host="jsbsim")
     co.frames = frames
     co.output_every = 2  # the law runs ahead in every other frame, the checks in the others
@@ -59,8 +61,13 @@ def _flown(name: str | None, frames: str, duration_s: float) -> dict[str, object
     }
 
 
+TURBULENT = ("wind_plain_orbit", "environment.turbulence.model=von_karman", "environment.turbulence.seed=2")
+
+
 @pytest.mark.parametrize(
-    "name", [None, "fig8_band_limited_transition", "wind_plain_orbit"], ids=["orbit", "path", "wind"]
+    "name",
+    [None, "fig8_band_limited_transition", "wind_plain_orbit", TURBULENT],
+    ids=["orbit", "path", "wind", "turbulence"],
 )
 def test_compiled_frames_fly_as_the_python_objects(name):
     reference = _flown(name, "reference", 1.5)
