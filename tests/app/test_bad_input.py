@@ -89,6 +89,28 @@ BAD_INPUTS = [
     ("sweep-bad-set", lambda t: ["sweep", _sweep_file(t, PLAN_SWEEP), "--set", "cable.links=0"],
      "cable.links"),
     ("unknown-option", lambda t: ["plan", "--frobnicate"], "unrecognized arguments"),
+    # issue 22: [environment.turbulence] and [planning.wind]
+    ("unknown-turbulence-model", lambda t: ["run", "--set", "environment.turbulence.model=karman"],
+     "environment.turbulence.model"),
+    ("unknown-turbulence-severity", lambda t: ["run", "--set", "environment.turbulence.model=dryden",
+                                               "--set", "environment.turbulence.severity=extreme"],
+     "environment.turbulence.severity"),
+    ("non-integer-seed", lambda t: ["run", "--set", "environment.turbulence.seed=1.5"],
+     "environment.turbulence.seed"),
+    ("text-seed", lambda t: ["run", "--set", "environment.turbulence.seed=abc"],
+     "environment.turbulence.seed"),
+    ("negative-seed", lambda t: ["run", "--set", "environment.turbulence.seed=-3"],
+     "environment.turbulence.seed"),
+    ("negative-sigma", lambda t: ["run", "--set", "environment.turbulence.sigma_m_s=-1"],
+     "environment.turbulence.sigma_m_s"),
+    ("negative-length-scale", lambda t: ["run", "--set", "environment.turbulence.length_scale_m=-5"],
+     "environment.turbulence.length_scale_m"),
+    ("unknown-turbulence-key", lambda t: ["run", "--set", "environment.turbulence.intensity=2"],
+     "environment.turbulence.intensity"),
+    ("unknown-forecast-model", lambda t: ["plan", "--set", "planning.wind.model=breeze"],
+     "planning.wind.model"),
+    ("hypersonic-forecast", lambda t: ["run", "--set", "planning.wind.model=uniform",
+                                       "--set", "planning.wind.east_m_s=1e200"], "planning.wind.east_m_s"),
 ]  # fmt: skip
 
 
