@@ -265,6 +265,7 @@ def _run_into(
     payload.update({k: metrics[k] for k in SUMMARY_KEYS if k in metrics})
     payload["host"] = host_name
     payload["cable_discretisation"] = discretisation.payload()
+    payload["air"] = scenario.setup.environment.air_report()  # the turbulence flown, the forecast
     payload.update(plan.report(result.log, metrics, setup))
     tracking = plan.tracking(result.log, setup)
     payload["tracking"] = tracking.summary()

@@ -52,6 +52,23 @@ class EnvironmentConfig:
             return self
         return replace(self, wind=self.planning_wind, turbulence=TurbulenceSpec(), forecast=None)
 
+    def air_report(self) -> dict[str, object]:
+        """What the flight's air and the planner's were, for a run's summary (plain data)."""
+        field = self.turbulence_field()
+        turbulence: dict[str, object] | None = None
+        if field is not None:
+            spec, scales = self.turbulence, field.scales
+            turbulence = {
+                "model": spec.model, "severity": spec.severity, "seed": spec.seed,
+                "sigma_horizontal_m_s": scales.sigma_horizontal_m_s,
+                "sigma_vertical_m_s": scales.sigma_vertical_m_s,
+                "length_horizontal_m": scales.length_horizontal_m,
+                "length_vertical_m": scales.length_vertical_m,
+                "convection_m_s": field.convection_m_s.tolist(), "modes": field.mode_count,
+                "resolved_variance_fraction": field.resolved_fraction, "gust_rotation_rates": "none",
+            }  # fmt: skip
+        return {"turbulence": turbulence, "planned_with_forecast": self.forecast is not None}
+
     def turbulence_field(self) -> TurbulenceField | None:
         """The frozen turbulence field of the flight (None when off), carried by the wind.
 
