@@ -55,12 +55,12 @@ def test_nodes_get_the_long_modes_at_their_rate() -> None:
 
 @pytest.mark.jsbsim
 def test_jsbsim_and_the_cable_top_meet_the_same_air() -> None:
-    scenario = load_scenario("wind_plain_orbit", [*TURBULENT, "simulation.duration_s=2"])
+    scenario = load_scenario("paper_orbit", [*TURBULENT, "simulation.duration_s=2"])  # as test_frame_kernel
     setup = scenario.setup
     plan = make_run_plan("orbit", scenario.path, setup)
     co = build_simulation(plan, setup, host="jsbsim")
     assert co.air is not None and co.host.air is co.air
-    co.run(0.5)
+    co.run(0.5)  # calm steady air: JSBSim's wind is the gust alone
     hitch, t = co.host.hitch_state()[0].copy(), co.host.time_s
     co.run(1.0 / 120.0)  # one frame: sampled at its start, at the hitch
     expected_gust = co.air.field.velocity(hitch, t)
