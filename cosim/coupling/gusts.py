@@ -10,8 +10,10 @@ until the next node sample.
 
 **Costs.** The tow point sums every mode of the field (a few hundred cosines, tens of µs a
 frame). A node stands for a whole link, so the nodes sum only the modes longer than two links
-(the others average out over a link), and are sampled at 10 Hz: over 0.1 s a node moves through
-the air a few metres, a small fraction of the shortest wavelength it is given. Between node
+(the others average out over a link), and are sampled at 5 Hz: over 0.2 s a node moves through
+the air at most about 8 m (the top of the cable at the towplane's airspeed), against a shortest
+wavelength of two links (225 m at 20 links): a phase change of at most 0.2 rad of the shortest
+mode, and far less where the energy is (kilometre wavelengths). Between node
 samples the kernels' own cost is unchanged (a held array read in the force law).
 """
 
@@ -25,7 +27,7 @@ from cosim.physics.turbulence import TurbulenceField
 __all__ = ["NODE_INTERVAL_S", "GustSampler"]
 
 #: How often the nodes' gusts are sampled [s].
-NODE_INTERVAL_S = 0.1
+NODE_INTERVAL_S = 0.2
 
 
 class GustSampler:

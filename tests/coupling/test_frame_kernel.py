@@ -8,7 +8,7 @@ in the same order: in practice bit for bit). Three scenarios cover the three way
 the default orbit (orbit mode, the force extrapolated), a planned transition (path mode: the
 reference written from Python before the law runs ahead), a wind orbit (JSBSim's wind set every
 frame, the force not extrapolated) and the wind orbit in turbulence (the gusts sampled before every
-frame, the nodes' every twelfth). Then cost assertions: the compiled path calls none of the
+frame, the nodes' every 24th). Then cost assertions: the compiled path calls none of the
 per-frame Python methods, one kernel call per frame; and the kernel's numba cache is dropped when a
 source it compiles in changes.
 """

@@ -44,7 +44,7 @@ def test_nodes_get_the_long_modes_at_their_rate() -> None:
     model.init(top, np.zeros(3), *straight_hanging_state(top, cable))
     field = TurbulenceField("dryden", TurbulenceScales(2.0, 2.0, 533.4, 533.4), 1)
     air = GustSampler(field, model, 1.0 / 120.0)
-    assert air.node_every == 12 and 0 < air.node_mode_count < field.mode_count
+    assert air.node_every == 24 and 0 < air.node_mode_count < field.mode_count
     air.update(top, 0.0)
     first = model.node_gusts_m_s.copy()
     expected = field.velocity(model.positions_m, 0.0, count=air.node_mode_count)
