@@ -40,8 +40,7 @@ MEMORY_FRACTION = 0.5
 MAX_RUN_LINK_STEPS = 5.0e9
 #: Most RK4 steps times links of a wind-orbit optimisation's Jacobians (:func:`optimiser_link_steps`).
 #: Measured with the limit checks around them, about 6 us each (the shipped wind orbit: 12 SLSQP
-#: iterations in 23 s before issue 23), so some fifty minutes; the shipped scenario's estimate is
-#: 1.2e7 (100 iterations at most).
+#: iterations in 23 s), so some fifty minutes; the shipped scenario's estimate is 3.5e7.
 MAX_OPTIMISER_LINK_STEPS = 5.0e8
 
 _GIB = 1024.0**3
@@ -96,11 +95,9 @@ def hanging_rate_rad_s(scenario: Scenario) -> float:
 def optimiser_link_steps(scenario: Scenario) -> float:
     """RK4 steps times links that a wind-orbit optimisation may take (0 for a path that optimises nothing).
 
-    Each SLSQP iteration costs a gradient: a batch of one-period forward runs, one per free Fourier
-    coefficient (3 (2K + 1) - 4) and the base run, a tenth of a state Jacobian (4n + 1 runs every
-    10 gradients) and a few chord-Newton runs of its evaluated points (4 counted), each of
-    ``samples_per_period`` steps and their stable sub-steps, over n links
-    (:class:`cosim.planning.periodic_state.PeriodicSensitivity`).
+    Each SLSQP iteration costs at least one Jacobian: a batch of one-period forward runs, one per
+    Fourier coefficient (3 (2K + 1)) and per state coordinate (4n + 1 with the drogue's), each of
+    ``samples_per_period`` steps and their stable sub-steps, over n links.
     """
     command = scenario.path
     if not all(hasattr(command, k) for k in ("harmonics", "samples_per_period", "iterations")):
@@ -109,7 +106,7 @@ def optimiser_link_steps(scenario: Scenario) -> float:
     period = getattr(command, "period_s", None) or 2.0 * math.pi * tp.orbit_radius_m / tp.airspeed_m_s
     links = scenario.cable.links
     dt = period / command.samples_per_period
-    runs = 3 * (2 * command.harmonics + 1) - 3 + (4 * links + 1) / 10 + 4
+    runs = 3 * (2 * command.harmonics + 1) + 4 * links + 1
     steps = command.samples_per_period * substeps(dt, hanging_rate_rad_s(scenario))
     return float(command.iterations) * runs * steps * links
 

@@ -49,27 +49,6 @@ def optimum(long_run):
 
 
 @pytest.mark.slow
-def test_optimiser_costs_one_run_per_free_coefficient_per_gradient(optimum):
-    """Cost assertion (counted, not timed): a gradient is one run per free coefficient and one base run,
-    a state Jacobian (4n + 1 runs) is formed at the start and every 10 gradients, and an evaluated
-    point costs a few chord-Newton runs. The old columns (every coefficient and, every third
-    gradient, the 4n state columns) cost about twice as much per gradient (0.58 of the old total
-    in this short optimisation, whose two state Jacobians are half of it; 0.55 for the shipped
-    scenario)."""
-    scenario, result = optimum
-    links = scenario.cable_model().links
-    harmonics = result.orbit.harmonics
-    free = 3 * (2 * harmonics + 1) - 4
-    spent = result.forward_runs - result.start_state.forward_runs
-    gradients = result.iterations + 1
-    state_jacobians = 1 + gradients // 10
-    evaluations = 2 * gradients  # SLSQP's line search: about one extra point per iteration
-    assert spent <= state_jacobians * (4 * links + 1) + gradients * (free + 1) + evaluations * 4 + 3
-    old = (4 * links + 1) + gradients * (3 * (2 * harmonics + 1) + 1 + (4 * links) / 3)
-    assert spent < 0.7 * old, (spent, old)
-
-
-@pytest.mark.slow
 def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
     scenario, result = optimum
     orbit, state = result.orbit, result.state

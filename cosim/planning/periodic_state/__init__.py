@@ -30,10 +30,8 @@ The periodic state
 Modules: :mod:`~cosim.planning.periodic_state.fourier_orbit`,
 :mod:`~cosim.planning.periodic_state.forward_model`,
 :mod:`~cosim.planning.periodic_state.chain_coordinates`,
-:mod:`~cosim.planning.periodic_state.period_map`,
-:mod:`~cosim.planning.periodic_state.sensitivity` (the reduced Jacobians at one run per
-coefficient) and :mod:`~cosim.planning.periodic_state.steady_state`; the compiled kernels are in
-:mod:`~cosim.planning.periodic_state.propagator`.
+:mod:`~cosim.planning.periodic_state.period_map` and
+:mod:`~cosim.planning.periodic_state.steady_state`.
 """
 
 from __future__ import annotations
@@ -42,7 +40,6 @@ from cosim.planning.periodic_state.chain_coordinates import ChainCoordinates
 from cosim.planning.periodic_state.forward_model import ForwardRun, PeriodicForwardModel
 from cosim.planning.periodic_state.fourier_orbit import FourierOrbit, fourier_basis
 from cosim.planning.periodic_state.period_map import FD_STEP_M, MapJacobian, PeriodMap, PeriodRun
-from cosim.planning.periodic_state.sensitivity import PeriodicSensitivity, ReducedJacobian
 from cosim.planning.periodic_state.steady_state import PeriodicState, periodic_steady_state
 
 __all__ = [
@@ -54,9 +51,7 @@ __all__ = [
     "PeriodMap",
     "PeriodRun",
     "PeriodicForwardModel",
-    "PeriodicSensitivity",
     "PeriodicState",
-    "ReducedJacobian",
     "fourier_basis",
     "periodic_steady_state",
 ]

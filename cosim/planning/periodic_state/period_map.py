@@ -137,32 +137,22 @@ class PeriodMap:
         return PeriodRun(out.drogue_m, out.tow_force_N, end, q, v, out.min_tension_N)
 
     def jacobian(
-        self,
-        c: np.ndarray,
-        y: np.ndarray,
-        *,
-        coefficients: bool | np.ndarray = True,
-        state: bool = True,
+        self, c: np.ndarray, y: np.ndarray, *, coefficients: bool = True, state: bool = True
     ) -> MapJacobian:
         """Forward-difference Jacobians at (c, y), all columns in one compiled batch.
 
         ``coefficients=False`` leaves out the coefficient columns (the ``*_c`` blocks are empty),
-        which is all :func:`periodic_steady_state` needs; an index array keeps only those
-        coefficients' columns, in its order (an optimiser's free coefficients); ``state=False``
-        leaves out the state columns (``*_y`` blocks empty: a caller that keeps an earlier state
-        Jacobian).
+        which is all :func:`periodic_steady_state` needs; ``state=False`` leaves out the state
+        columns (``*_y`` blocks empty: a caller that keeps an earlier state Jacobian).
         """
         X = np.concatenate([c, y])
-        if coefficients is True:
-            coefficient_cols = np.arange(c.size)
-        elif coefficients is False:
-            coefficient_cols = np.zeros(0, int)
-        else:
-            coefficient_cols = np.asarray(coefficients, int)
         cols = np.concatenate(
-            [coefficient_cols, np.arange(c.size, X.size) if state else np.zeros(0, int)]
+            [
+                np.arange(c.size) if coefficients else np.zeros(0, int),
+                np.arange(c.size, X.size) if state else [],
+            ]
         ).astype(int)
-        nc = coefficient_cols.size
+        nc = c.size if coefficients else 0
         Xs = np.repeat(X[None, :], cols.size + 1, axis=0)
         Xs[np.arange(1, cols.size + 1), cols] += FD_STEP_M
         runs = self.run(Xs[:, : c.size], Xs[:, c.size :])

@@ -142,9 +142,7 @@ def periodic_steady_state(
         orbit's mean circle, or the periodic state of a nearby path). Default: hanging straight
         down from the tow point, moving with it.
     spinup_periods : int
-        Periods flown from the initial state before the Newton solve. With none, the initial
-        state is checked first, and one that already repeats within `tolerance_m` is kept (no
-        Jacobian).
+        Periods flown from the initial state before the Newton solve.
     tolerance_m : float
         Largest change of a chain coordinate over one period [m] (velocities scaled by T/2pi).
     max_jacobians : int
@@ -180,10 +178,7 @@ def periodic_steady_state(
     c = coef.ravel()
     y = pmap.coordinates(c, q, v)
     jacobians, gap, run = 0, math.inf, None
-    if spinup_periods <= 0:  # a state given as periodic (a cached or optimised one): one run checks it
-        run = pmap.run(c[None, :], y[None, :])
-        gap = float(np.max(np.abs(run.end_coordinates[0] - y)))
-    for _ in range(max_jacobians if not gap < tolerance_m else 0):
+    for _ in range(max_jacobians):
         jac = pmap.jacobian(c, y, coefficients=False)
         jacobians += 1
         gap, y, run, _ = pmap.periodic(

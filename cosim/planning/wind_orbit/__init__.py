@@ -21,10 +21,7 @@ The optimised orbit (:func:`optimise_wind_orbit`)
     model: the objective is evaluated on the *periodic steady state* of the cable under the path
     (:mod:`cosim.planning.periodic_state`), and its gradient is the reduced Jacobian
     ``D_c - D_x (P_x - I)^-1 P_c`` of the drogue with respect to the coefficients, the periodic
-    state eliminated, at one forward run per free coefficient
-    (:class:`~cosim.planning.periodic_state.PeriodicSensitivity`: each coefficient's run follows
-    the periodic state's own change, S = dy/dc kept from the last point, and the residual is
-    corrected by a state Jacobian formed at the start and every 10 gradients). Objectives:
+    state eliminated. Objectives:
 
     - ``"excursion"``: the drogue's peak-to-peak altitude over the period, minimised in epigraph
       form (bounds u >= z_k >= l at every sample, minimise u - l: smooth for SLSQP);

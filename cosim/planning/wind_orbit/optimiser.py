@@ -15,7 +15,6 @@ from cosim.planning.limits import Limits, TowplaneModel, check_limits
 from cosim.planning.periodic_state import (
     ChainCoordinates,
     FourierOrbit,
-    PeriodicSensitivity,
     PeriodicState,
     PeriodMap,
     periodic_steady_state,
@@ -64,13 +63,13 @@ def optimise_wind_orbit(
     aircraft: TowplaneModel | None = None,
     start_state: PeriodicState | tuple[np.ndarray, np.ndarray] | None = None,
     maxiter: int = 80,
-    ftol: float = 1e-7,
+    ftol: float = 1e-6,
     safety: float = 0.01,
     fine_steps_per_period: int = 1600,
     active_tolerance: float = 0.05,
     periodic_tolerance_m: float = 1e-7,
     variable_scale_m: float = 10.0,
-    state_jacobian_every: int | None = 10,
+    state_jacobian_every: int = 3,
     log: Callable[[str], None] | None = None,
 ) -> WindOrbit:
     """The periodic towplane path of period ``start.period_s`` that keeps the drogue most level.
@@ -98,8 +97,7 @@ def optimise_wind_orbit(
     start_state : PeriodicState or (positions, velocities), optional
         The periodic state of `start` (or a cable state to spin up from) if known.
     maxiter, ftol : int, float
-        SLSQP's iteration limit and its tolerance on the scaled objective (1e-7: the optimum's
-        valley is flat, the last 0.05 m of excursion decide whether the climb rate binds).
+        SLSQP's iteration limit and its tolerance on the scaled objective.
     safety : float
         Each scaled margin must exceed this (0.05 deg of bank with the default scales), so that the
         fine-grid check between the optimiser's samples holds.
@@ -111,11 +109,9 @@ def optimise_wind_orbit(
         Tolerance of the periodic state at each evaluated orbit (chain coordinates) [m].
     variable_scale_m : float
         SLSQP's unit step in a first-harmonic coefficient (harmonic k: this over k) [m].
-    state_jacobian_every : int, optional
-        The state Jacobian (4n + 1 runs) is formed afresh every this many gradients (None: only
-        at the start and where the periodic solve stalls, as it is in any case). Each gradient is
-        one run per free coefficient along its periodic direction, corrected by the kept state
-        Jacobian (:class:`~cosim.planning.periodic_state.PeriodicSensitivity`).
+    state_jacobian_every : int
+        The state columns of the Jacobian (4n of the nc + 4n runs) are recomputed every this
+        many gradients and kept in between (1: always fresh, exact reduced gradients).
     log : callable, optional
         Progress lines (one per SLSQP iteration).
 
@@ -152,7 +148,7 @@ def optimise_wind_orbit(
     t = start.t0_s + dt * np.arange(steps)
     B, dB, ddB = orbit0.basis(t)
     names = tuple(_check_names(limits))
-    count = {"since_state": 0}
+    count = {"jacobians": 0, "since_state": 0}
 
     def margins_of(c: np.ndarray, force: np.ndarray) -> np.ndarray:
         C = c.reshape(shape)
@@ -163,9 +159,12 @@ def optimise_wind_orbit(
         return limit_margins(report, names) - safety
 
     y0 = pmap.coordinates(coef0, start_state.positions_m, start_state.velocities_m_s)
-    sens = PeriodicSensitivity(pmap, index)
     reference = {"c": coef0.copy(), "y": y0}
-    sens.refresh_state(coef0, y0)
+    first = pmap.jacobian(coef0, reference["y"], coefficients=False)
+    reference["inverse"] = np.linalg.inv(first.state_y)
+    reference["state"] = (reference["inverse"], first.drogue_y, first.force_y)
+    reference["sensitivity"] = np.zeros((first.state_y.shape[0], coef0.size))  # dy/dc, once known
+    count["jacobians"] += 1
     cache: dict[bytes, _Point] = {}
 
     def point(x: np.ndarray) -> _Point:
@@ -174,16 +173,17 @@ def optimise_wind_orbit(
             return cache[key]
         c = coef0.copy()
         c[index] = x[: index.size]
-        y_guess = reference["y"] + sens.sensitivity @ (c - reference["c"])[index]
+        y_guess = reference["y"] + reference["sensitivity"] @ (c - reference["c"])
         try:
             gap, y, run, _ = pmap.periodic(
-                c, y_guess, sens.inverse, tolerance_m=periodic_tolerance_m, max_iterations=12
+                c, y_guess, reference["inverse"], tolerance_m=periodic_tolerance_m, max_iterations=12
             )
             if gap > 1e3 * periodic_tolerance_m:  # the chord stalled: a fresh state Jacobian here
+                fresh = pmap.jacobian(c, y, coefficients=False)
+                count["jacobians"] += 1
                 gap, y, run, _ = pmap.periodic(
-                    c, y, sens.refresh_state(c, y), tolerance_m=periodic_tolerance_m, max_iterations=12
+                    c, y, np.linalg.inv(fresh.state_y), tolerance_m=periodic_tolerance_m, max_iterations=12
                 )
-                count["since_state"] = 0
             finite = bool(np.all(np.isfinite(run.drogue_m)) and gap < 1e-3)
         except (FloatingPointError, np.linalg.LinAlgError):
             finite, run, y = False, None, y_guess
@@ -201,14 +201,19 @@ def optimise_wind_orbit(
         pt = point(x)
         if pt.drogue_jacobian is not None or not pt.finite:
             return pt
-        count["since_state"] += 1
-        if state_jacobian_every is not None and count["since_state"] >= state_jacobian_every:
-            sens.refresh_state(pt.c, pt.y)  # the state blocks, kept between (they change slowly)
+        fresh = count["since_state"] + 1 >= state_jacobian_every
+        jac = pmap.jacobian(pt.c, pt.y, state=fresh)
+        count["jacobians"] += 1
+        if fresh:  # the state blocks: kept for the next iterations (they change slowly with the path)
+            reference.update(state=(np.linalg.inv(jac.state_y), jac.drogue_y, jac.force_y))
             count["since_state"] = 0
-        jac = sens.at(pt.c, pt.y)  # one run per free coefficient, along its periodic direction
-        count["gradients"] = count.get("gradients", 0) + 1
-        reference.update(c=pt.c.copy(), y=pt.y.copy())
-        drogue_j, force_j = jac.drogue, jac.force
+        else:
+            count["since_state"] += 1
+        inverse, drogue_y, force_y = reference["state"]
+        sensitivity = -inverse @ jac.state_c
+        reference.update(c=pt.c.copy(), y=pt.y.copy(), inverse=inverse, sensitivity=sensitivity)
+        drogue_j = (jac.drogue_c + drogue_y @ sensitivity)[:, index]
+        force_j = (jac.force_c + force_y @ sensitivity)[:, index]
         columns = []
         for i, k in enumerate(index):
             c = pt.c.copy()
@@ -310,8 +315,7 @@ def optimise_wind_orbit(
             best.update(value=fun(z), z=z.copy())
         say(
             f"wind orbit: iteration {len(history)}: drogue excursion {value:.2f} m, circle deviation "
-            f"{deviation:.2f} m rms, worst limit margin {worst:+.3f} ({sens.state_jacobians} state "
-            f"Jacobians, {pmap.forward.runs} one-period runs)"
+            f"{deviation:.2f} m rms, worst limit margin {worst:+.3f} ({count['jacobians']} Jacobians)"
         )
 
     z0 = np.concatenate([coef0[index], extra0])
@@ -341,8 +345,7 @@ def optimise_wind_orbit(
         steps_per_period=steps, fine_steps_per_period=fine_steps_per_period, aircraft=aircraft,
         active_tolerance=active_tolerance, periodic_tolerance_m=periodic_tolerance_m,
         success=bool(result.success), message=message, iterations=int(result.nit),
-        jacobians=sens.state_jacobians + count.get("gradients", 0),
-        forward_runs=pmap.forward.runs + start_state.forward_runs,
+        jacobians=count["jacobians"], forward_runs=pmap.forward.runs + start_state.forward_runs,
         wall_time_s=time.perf_counter() - begin, history=history,
     )  # fmt: skip
 
