@@ -253,16 +253,9 @@ def _die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _worker_main(connection, parent_pid: int, threads: int) -> None:
-    """A local worker: run the cases it is sent until it is sent None.
-
-    `threads` is its share of the cores for numba's parallel kernels (the batched one-period runs
-    of the wind-orbit optimiser), so that the workers together do not oversubscribe the machine.
-    """
+def _worker_main(connection, parent_pid: int) -> None:
+    """A local worker: run the cases it is sent until it is sent None."""
     _die_with_parent(parent_pid)
-    import numba
-
-    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     while True:
         try:
@@ -277,10 +270,10 @@ def _worker_main(connection, parent_pid: int, threads: int) -> None:
 class _Worker:
     """One local worker process and its pipe."""
 
-    def __init__(self, context, threads: int = 1) -> None:
+    def __init__(self, context) -> None:
         parent, child = context.Pipe()
         self.connection = parent
-        self.process = context.Process(target=_worker_main, args=(child, os.getpid(), threads), daemon=True)
+        self.process = context.Process(target=_worker_main, args=(child, os.getpid()), daemon=True)
         self.process.start()
         child.close()
         self.spec: CaseSpec | None = None
@@ -310,8 +303,7 @@ class LocalBackend:
 
         self.workers = workers or cores()
         self._context = multiprocessing.get_context("spawn")
-        self._threads = max(1, cores() // self.workers)
-        self._pool = [_Worker(self._context, self._threads) for _ in range(self.workers)]
+        self._pool = [_Worker(self._context) for _ in range(self.workers)]
         self._queue: deque[CaseSpec] = deque()
         self._lost = 0
 
@@ -326,7 +318,7 @@ class LocalBackend:
                 continue
             if not worker.process.is_alive():  # an idle worker died (killed between cases): replace it
                 worker.stop()
-                worker = self._pool[k] = _Worker(self._context, self._threads)
+                worker = self._pool[k] = _Worker(self._context)
             spec = self._queue.popleft()
             try:
                 worker.connection.send(spec)
@@ -334,7 +326,7 @@ class LocalBackend:
             except OSError:  # it died just now: the case waits for the next worker
                 self._queue.appendleft(spec)
                 worker.stop()
-                self._pool[k] = _Worker(self._context, self._threads)
+                self._pool[k] = _Worker(self._context)
                 self._lost += 1
                 if self._lost > MAX_LOST_WORKERS:
                     raise RuntimeError("the sweep's worker processes die before they take a case") from None
@@ -369,7 +361,7 @@ class LocalBackend:
                     code = worker.process.exitcode
                     worker.spec = None
                     worker.connection.close()
-                    self._pool[self._pool.index(worker)] = _Worker(self._context, self._threads)
+                    self._pool[self._pool.index(worker)] = _Worker(self._context)
                     self._dispatch()
                     yield Outcome(spec, None, f"worker process {worker.process.pid} died (exit code {code})")
 
