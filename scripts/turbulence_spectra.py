@@ -27,6 +27,7 @@ from scipy.signal import periodogram  # noqa: E402
 
 from cosim.physics.turbulence import TurbulenceField, TurbulenceSpec  # noqa: E402
 from cosim.physics.turbulence.spectra import (  # noqa: E402
+    band_mean_spectra,
     longitudinal_correlation,
     longitudinal_spectrum,
     transverse_correlation,
@@ -84,9 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         for i, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
             k, along, across = coarse if i < 3 else fine
             band = (k >= a) & (k < b)
-            grid = np.linspace(a, b, 400)
-            ml = np.trapezoid(longitudinal_spectrum(model, grid, length, sigma), grid) / (b - a)
-            mt = np.trapezoid(transverse_spectrum(model, grid, length, sigma), grid) / (b - a)
+            ml, mt = band_mean_spectra(model, a, b, length, sigma)
             centre = np.sqrt(a * b)
             ax.loglog(centre * length, along[band].mean(), "o", color="C0", mfc="none")
             ax.loglog(centre * length, across[band].mean(), "s", color="C1", mfc="none")

@@ -60,11 +60,13 @@ from cosim.flight.hitch import (
 )
 from cosim.physics.cable import kernels
 
-# The loop's buffer: times, settings, counters, the force (cable's now, previous frame's, written).
+# The loop's buffer: times, settings, counters, the force (cable's now, previous frame's, written),
+# and the tow point's acceleration for the cable's host step: NaN, not known (set once).
 (
     L_HOST_TIME, L_CABLE_TIME, L_DT, L_COMPENSATE, L_OBSERVE, L_MODE, L_FRAME, L_STEPS, L_OUTPUT_EVERY,
-    L_MIN_TENSION, L_FORCE, _, _, L_PREVIOUS, _, _, L_COMMAND, _, _, LOOP_BUFFER_SIZE,
-) = range(20)  # fmt: skip
+    L_MIN_TENSION, L_FORCE, _, _, L_PREVIOUS, _, _, L_COMMAND, _, _, L_TOW_ACCELERATION, _, _,
+    LOOP_BUFFER_SIZE,
+) = range(23)  # fmt: skip
 
 #: Bits of :func:`coupled_frame`'s code.
 SLACK = 1
@@ -97,7 +99,8 @@ def coupled_frame(values, towplane, cable, autopilot, loop):
     reads, kin, _ = frame_views(towplane)
     dt = loop[L_DT]
     loop[L_HOST_TIME] += dt
-    min_tension = kernels.host_step(cable, kin[2], kin[3], np.full(3, np.nan), dt)  # acceleration not known
+    unknown_acceleration = loop[L_TOW_ACCELERATION : L_TOW_ACCELERATION + 3]  # NaN
+    min_tension = kernels.host_step(cable, kin[2], kin[3], unknown_acceleration, dt)
     loop[L_CABLE_TIME] += dt
     loop[L_MIN_TENSION] = min_tension
     force = kernels.buffer_views(cable)[7]
@@ -169,6 +172,7 @@ class CompiledFrames:
         self.loop = np.zeros(LOOP_BUFFER_SIZE)
         loop = self.loop
         loop[L_DT] = host.dt_s
+        loop[L_TOW_ACCELERATION : L_TOW_ACCELERATION + 3] = np.nan
         loop[L_COMPENSATE] = 1.0 if compensate else 0.0
         loop[L_OBSERVE] = 1.0 if getattr(host.autopilot, "set_tow_force", None) is not None else 0.0
         self.controls: tuple[float, ...] = ()

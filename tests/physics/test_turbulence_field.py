@@ -16,10 +16,9 @@ from scipy.signal import periodogram
 
 from cosim.physics.turbulence import TurbulenceField, TurbulenceScales, TurbulenceSpec, mil_scales
 from cosim.physics.turbulence.spectra import (
+    band_mean_spectra,
     longitudinal_correlation,
-    longitudinal_spectrum,
     transverse_correlation,
-    transverse_spectrum,
 )
 
 L_VK = 762.0  # 2500 ft, the von Karman scale above 2000 ft
@@ -94,9 +93,7 @@ def test_spectra_within_fifteen_percent_per_third_decade(model: str, length: flo
     for i, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
         k, along, across = coarse if i < 3 else fine
         band = (k >= a) & (k < b)
-        kk = np.linspace(a, b, 400)
-        model_l = np.trapezoid(longitudinal_spectrum(model, kk, length, SIGMA), kk) / (b - a)
-        model_t = np.trapezoid(transverse_spectrum(model, kk, length, SIGMA), kk) / (b - a)
+        model_l, model_t = band_mean_spectra(model, a, b, length, SIGMA)
         assert along[band].mean() / model_l == pytest.approx(1.0, abs=0.15), (i, "longitudinal")
         assert across[band].mean() / model_t == pytest.approx(1.0, abs=0.15), (i, "transverse")
 

@@ -512,14 +512,13 @@ def host_step(buf, tow_p, tow_v, tow_a, T):
     """Advance the cable of the model buffer `buf` over one host step of length T.
 
     `tow_p`, `tow_v` (3,) are the tow point at the end of the step, `tow_a` (3,) its
-    acceleration, NaN where it is not known (one argument type for every caller: numba compiles
-    the kernel once, not once for an array and once for None). The tow point follows a quintic
-    Hermite interpolant over the step when its acceleration is known at both ends, else a cubic
-    one through the positions and velocities (whose end acceleration is then kept as the tow
-    point's). The step is split into the fewest RK4 sub-steps that keep it stable at the rate the
-    previous step left (:func:`cosim.physics.cable.stepping.substeps`). Updates the buffer's
-    state, tensions, force on the towplane (:func:`tow_point_force` at the end), tow-point samples
-    and counters; returns the minimum raw tension over the step [N] (negative: a link went slack).
+    acceleration, NaN if not known (an array, never None: one type, one compile). The tow point
+    follows a quintic Hermite interpolant over the step when its acceleration is known at both
+    ends, else a cubic one through the positions and velocities (whose end acceleration is then
+    kept as the tow point's). The step is split into the fewest RK4 sub-steps that keep it stable
+    at the rate the previous step left (:func:`cosim.physics.cable.stepping.substeps`). Updates the
+    buffer's state, tensions, force on the towplane (:func:`tow_point_force` at the end), tow-point
+    samples and counters; returns the minimum raw tension over the step [N] (negative: slack).
     """
     if tow_p.shape[0] != 3 or tow_v.shape[0] != 3 or tow_a.shape[0] != 3:
         raise ValueError("the tow point's position, velocity and acceleration must have shape (3,)")

@@ -34,6 +34,7 @@ from scipy.special import beta, gamma, kv
 
 __all__ = [
     "VON_KARMAN_A",
+    "band_mean_spectra",
     "energy_spectrum",
     "longitudinal_correlation",
     "longitudinal_spectrum",
@@ -72,6 +73,21 @@ def transverse_spectrum(model: str, k, length_m: float, sigma_m_s: float = 1.0) 
         return scale * (1.0 + 3.0 * x2) / (1.0 + x2) ** 2
     x2 = (VON_KARMAN_A * length_m * k) ** 2
     return scale * (1.0 + 8.0 / 3.0 * x2) / (1.0 + x2) ** (11.0 / 6.0)
+
+
+def band_mean_spectra(
+    model: str, k_low: float, k_high: float, length_m: float, sigma_m_s: float = 1.0
+) -> tuple[float, float]:
+    """The longitudinal and transverse 1-D spectra averaged over the band [k_low, k_high] [rad/m].
+
+    What a band average of a sampled spectrum estimates (trapezoidal rule on 400 points).
+    """
+    k = np.linspace(k_low, k_high, 400)
+    width = k_high - k_low
+    return (
+        float(np.trapezoid(longitudinal_spectrum(model, k, length_m, sigma_m_s), k) / width),
+        float(np.trapezoid(transverse_spectrum(model, k, length_m, sigma_m_s), k) / width),
+    )
 
 
 def energy_spectrum(model: str, k, length_m: float, sigma_m_s: float = 1.0) -> np.ndarray:
