@@ -39,7 +39,6 @@ So the cache of this module is dropped whenever any source of :mod:`cosim.flight
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -59,6 +58,7 @@ from cosim.flight.hitch import (
     tow_force_components_lbf,
 )
 from cosim.physics.cable import kernels
+from cosim.physics.kernel_cache import drop_stale_cache, sources_digest
 
 # The loop's buffer: times, settings, counters, the force (cable's now, previous frame's, written),
 # and the tow point's acceleration for the cable's host step: NaN, not known (set once).
@@ -300,31 +300,12 @@ def _sources_digest() -> str:
     files = [Path(__file__).resolve()]
     for part in ("flight", "physics"):
         files += sorted((package / part).rglob("*.py"))
-    digest = hashlib.sha256()
-    for path in files:
-        digest.update(str(path.relative_to(package)).encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
+    return sources_digest(files, package)
 
 
 def _drop_stale_cache() -> None:
     """Drop :func:`coupled_frame`'s numba cache if a source it compiles in changed since it was cached."""
-    cache = getattr(coupled_frame, "_cache", None)
-    path = getattr(cache, "_cache_path", None)
-    if path is None:
-        return
-    stamp = Path(path) / "frame_kernel.sources.sha256"
-    digest = _sources_digest()
-    try:
-        if stamp.read_text() == digest:
-            return
-    except OSError:
-        pass
-    cache.flush()
-    try:
-        stamp.write_text(digest)
-    except OSError:
-        pass
+    drop_stale_cache(coupled_frame, "frame_kernel.sources.sha256", _sources_digest())
 
 
 _drop_stale_cache()

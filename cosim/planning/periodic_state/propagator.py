@@ -6,7 +6,9 @@ plain Python over the cable's reference kernels (:data:`REFERENCE`, for the test
 are module-level functions calling module-level compiled kernels, so numba's on-disk cache is
 found again by the next process: a kernel built inside a function (a closure over compiled
 kernels) is keyed on the pickled closure, which changes from process to process, and was compiled
-afresh (about 20 s) by every process that ran the optimiser.
+afresh (about 20 s) by every process that ran the optimiser. The caches are dropped when a source
+of :mod:`cosim.physics` (the cable kernels compiled in) or this file changes
+(:func:`cosim.physics.kernel_cache.drop_stale_cache`).
 
 :func:`propagate` follows :meth:`cosim.physics.cable.CableModel.simulate`: the same RK4 kernel,
 stage times and sub-step rule, with the tow point's exact position, velocity and acceleration
@@ -131,6 +133,21 @@ def propagate_batch(
         total += c
     return total
 
+
+def _drop_stale_caches() -> None:
+    """Drop the kernels' numba caches when a source they compile in (cosim.physics, this file) changed."""
+    from pathlib import Path
+
+    from cosim.physics.kernel_cache import drop_stale_cache, sources_digest
+
+    package = Path(__file__).resolve().parents[2]
+    digest = sources_digest([Path(__file__).resolve(), *sorted((package / "physics").rglob("*.py"))], package)
+    for kernel in (propagate, propagate_batch):
+        drop_stale_cache(kernel, f"propagator.{kernel.__name__}.sources.sha256", digest)
+
+
+if not globals().get("_REFERENCE_MODE"):
+    _drop_stale_caches()
 
 # COMPILED: the kernels compiled by numba; REFERENCE: the same source as plain Python over the
 # cable's reference kernels.
