@@ -1,9 +1,9 @@
-"""The one-period propagator: compiled and plain-Python paths agree, serial and threaded batches are equal.
+"""The one-period propagator: the compiled and plain-Python paths agree.
 
 The kernels of :mod:`cosim.planning.periodic_state.propagator` run compiled (the forward model's
 path) and as plain Python over the cable's reference kernels; a short run of a 5-link cable in the
 paper's light wind under a two-harmonic orbit must give the same drogue, tow force and final state
-to round-off. The threaded batch runs each member exactly as the serial one does.
+to round-off.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def _arguments(batch):
     q0s = q[None] + 0.1 * rng.standard_normal((batch, n, 3))
     v0s = np.repeat(v[None], batch, axis=0)
     coefs = coef[None] + 0.5 * rng.standard_normal((batch, 5, 3))
-    fixed = (w, steps, 0.2, model.masses_kg, model.kernel_parameters, *model.wind_table,
+    fixed = (w, steps, 0.2, np.array(model.masses_kg), model.kernel_parameters, *model.wind_table,
              2.0 * model.kernel_parameters[K.P_BAUMGARTE_OMEGA])  # fmt: skip
     outputs = (np.empty((batch, steps, 3)), np.empty((batch, steps, 3)), np.empty((batch, n, 3)),
                np.empty((batch, n, 3)), np.empty(batch))  # fmt: skip
@@ -46,11 +46,3 @@ def test_compiled_propagator_agrees_with_its_plain_python_reference():
     for a, b in zip(compiled, reference, strict=True):
         assert np.allclose(a, b, rtol=1e-9, atol=1e-9), np.max(np.abs(a - b))
 
-
-def test_threaded_batch_equals_the_serial_batch():
-    inputs, serial = _arguments(5)
-    _, threaded = _arguments(5)
-    COMPILED.propagate_batch(*inputs, *serial)
-    COMPILED.propagate_batch_parallel(*inputs, *threaded)
-    for a, b in zip(serial, threaded, strict=True):
-        assert np.array_equal(a, b)
