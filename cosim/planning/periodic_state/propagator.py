@@ -21,7 +21,12 @@ import math
 
 import numpy as np
 
-from cosim.physics.cable.kernel_indices import N_WORK_SCALARS, N_WORK_VECTORS, P_BAUMGARTE_OMEGA, P_LINK_LENGTH
+from cosim.physics.cable.kernel_indices import (
+    N_WORK_SCALARS,
+    N_WORK_VECTORS,
+    P_BAUMGARTE_OMEGA,
+    P_LINK_LENGTH,
+)
 from cosim.physics.cable.stepping import fastest_rate_rad_s, substeps
 from cosim.physics.dual_source import compiled_and_reference
 
@@ -152,5 +157,7 @@ if not globals().get("_REFERENCE_MODE"):
 # COMPILED: the kernels compiled by numba; REFERENCE: the same source as plain Python over the
 # cable's reference kernels.
 COMPILED, REFERENCE = compiled_and_reference(
-    globals(), "cosim.planning.periodic_state._propagator_reference", ("top_at", "propagate", "propagate_batch")
+    globals(),
+    "cosim.planning.periodic_state._propagator_reference",
+    ("top_at", "propagate", "propagate_batch"),
 )
