@@ -45,10 +45,11 @@ from cosim.app.run_report import (
     summary_text,
 )
 from cosim.app.scenario import Scenario, reported_discretisation
-from cosim.app.wind_plots import plot_drogue_height, plot_wind_switch
+from cosim.app.wind_plots import plot_drogue_height, plot_drogue_target, plot_wind_switch
 from cosim.coupling.build import build_simulation as build_from_setup
 from cosim.coupling.build import fly
 from cosim.coupling.loop import CoSimulation, RunResult
+from cosim.coupling.metrics import target_report
 from cosim.coupling.orbit_run import OrbitPlan
 from cosim.coupling.path_run import PathPlan
 from cosim.coupling.plan_kinds import make_run_plan
@@ -144,6 +145,9 @@ PLAN_FIGURES: dict[str, Callable[[RunLog, dict, Path, str], Path]] = {
     ),
     "switch": lambda record, payload, directory, title: plot_wind_switch(
         record, directory / "switch.png", payload["switch"], title
+    ),
+    "drogue_target": lambda record, payload, directory, title: plot_drogue_target(
+        record, directory / "drogue_target.png", payload["drogue_target"], title
     ),
 }  # fmt: skip
 
@@ -267,6 +271,9 @@ def _run_into(
     payload["cable_discretisation"] = discretisation.payload()
     payload["air"] = scenario.setup.environment.air_report()  # the turbulence flown, the forecast
     payload.update(plan.report(result.log, metrics, setup))
+    placement = getattr(plan, "target", None)  # [drogue] target_m: predicted and flown means
+    if placement is not None:
+        payload["drogue_target"] = target_report(result.log, placement)
     tracking = plan.tracking(result.log, setup)
     payload["tracking"] = tracking.summary()
     if limits is not None:
@@ -283,7 +290,7 @@ def _run_into(
         )
         for name, path in plot_run(result.log, directory, title=scenario.name, context=context).items():
             files[name] = str(path)
-        for name in plan.figures:
+        for name in plan.figures + (("drogue_target",) if placement is not None else ()):
             files[name] = str(PLAN_FIGURES[name](result.log, payload, directory, scenario.name))
     payload["files"] = files
     done = time.perf_counter()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from cosim.planning.limits import LimitsReport
 
 __all__ = [
     "SUMMARY_KEYS", "flown_limits", "interrupted_message", "limits_line", "limits_payload", "summary_text",
+    "target_line",
 ]  # fmt: skip
 
 #: Metrics copied into the payload and summary.json, in this order.
@@ -96,6 +98,16 @@ def flown_limits(metrics: Mapping[str, object], towplane: TowplaneConfig) -> dic
     }
 
 
+def target_line(t: Mapping[str, Any]) -> str:
+    """The drogue against ``[drogue] target_m``: the target, the predicted and the flown mean."""
+    (x, y), (px, py), (fx, fy) = t["target_m"], t["predicted_mean_m"][:2], t["flown_mean_m"][:2]
+    return (
+        f"  drogue target       ({x:g}, {y:g}) m: predicted mean ({px:.2f}, {py:.2f}) m, "
+        f"{t['predicted_to_target_m']:.3f} m off; flown (last revolution) ({fx:.2f}, {fy:.2f}) m, "
+        f"{t['flown_to_target_m']:.2f} m off (at most {t['flown_to_target_max_m']:.2f} m after the first)"
+    )
+
+
 def summary_text(p: Mapping[str, object], towplane: str, directory: Path) -> str:
     """The run's text summary: the status, the plan's lines `towplane`, the drogue and the towplane."""
     circle = p.get("drogue_circle", {})
@@ -125,6 +137,8 @@ def summary_text(p: Mapping[str, object], towplane: str, directory: Path) -> str
         f"{p['max_tension_N']:.1f} N at most",
         f"  realtime factor     {p['realtime_factor']:.0f} x",
     ]
+    if "drogue_target" in p:
+        lines.append(target_line(p["drogue_target"]))
     if "cable_discretisation" in p:
         lines.append(f"  cable               {describe(p['cable_discretisation'])}")
     lines.append(f"  output              {directory}")

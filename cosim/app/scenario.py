@@ -56,6 +56,7 @@ from cosim.app.scenario_schema import (  # noqa: F401  (the schema, re-exported 
     up_to,
     zero_up_to,
 )
+from cosim.coupling.plan_kinds import target_problem
 from cosim.coupling.settings import (
     EnvironmentConfig,
     FlightSetup,
@@ -114,6 +115,8 @@ class Scenario:
     data: dict = field(repr=False)
     overrides: dict[str, str] = field(default_factory=dict, repr=False)
     discretisation: Discretisation | None = field(default=None, repr=False)
+    #: ``[drogue] target_m`` (None: no target).
+    drogue_target_m: tuple[float, float] | None = None
 
     def origin(self, *keys: str) -> str:
         """Where `keys` were set, for a message: the first ``--set`` override among them, else the file."""
@@ -132,7 +135,7 @@ class Scenario:
         return FlightSetup(
             self.environment, self.cable, self.drogue, self.towplane, self.simulation, source=self.source,
             origin=self.origin, aircraft=point_mass_model(self.towplane.model),
-            fingerprint=self.planning_fingerprint(),
+            fingerprint=self.planning_fingerprint(), drogue_target_m=self.drogue_target_m,
         )  # fmt: skip
 
     def planning_fingerprint(self) -> dict[str, object]:
@@ -143,6 +146,8 @@ class Scenario:
         """
         data = self.data
         out = {k: data[k] for k in ("environment", "cable", "drogue") if k in data}
+        if "target_m" in out.get("drogue", {}):  # a plan is made about its own centre, then moved
+            out["drogue"] = {k: v for k, v in out["drogue"].items() if k != "target_m"}
         environment = dict(out.get("environment", {}))
         environment.pop("turbulence", None)
         forecast = data.get("planning", {}).get("wind")
@@ -336,7 +341,7 @@ def scenario_from_dict(
         cable_table["links"] = AUTO_START_LINKS
     try:
         cable = CableParameters(**cable_table)
-        drogue = DrogueParameters(**full["drogue"])
+        drogue = DrogueParameters(**{k: v for k, v in full["drogue"].items() if k != "target_m"})
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
     tp = full["towplane"]
@@ -359,6 +364,7 @@ def scenario_from_dict(
     )
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
     _check_orbit_rule(towplane.orbit, path, origin)
+    target = _drogue_target(full["drogue"].get("target_m"), path, data, origin)
     if "bank_protection_deg" not in data.get("towplane", {}) and hasattr(path, "bank_protection_rad"):
         towplane = replace(towplane, bank_protection_rad=path.bank_protection_rad)  # the path's own
     if not towplane.bank_protection_rad < towplane.max_bank_rad:  # the autopilot clips inside the limit
@@ -400,7 +406,22 @@ def scenario_from_dict(
         nested,
         dict(origin.overridden),
         discretisation,
+        target,
     )
+
+
+def _drogue_target(value: list | None, path: PathCommand, data: Mapping[str, Any], origin: _Origins
+                   ) -> tuple[float, float] | None:  # fmt: skip
+    """``[drogue] target_m`` as (x, y), refused for a kind that cannot place it or with ``path.center_m``."""
+    if value is None:
+        return None
+    problem = target_problem(path.kind, path)
+    if problem is None and "center_m" in data.get("path", {}):
+        problem = "path.center_m is set too: the target places the path, give one of the two"
+    if problem is not None:
+        where = origin("drogue.target_m", "path.kind", "path.center_m")
+        raise ScenarioError(f"{where}: drogue.target_m: {problem}")
+    return (float(value[0]), float(value[1]))
 
 
 def nominal_orbit(towplane: TowplaneConfig, altitude_m: float, path: PathCommand) -> NominalOrbit:

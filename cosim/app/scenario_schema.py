@@ -17,6 +17,7 @@ from cosim.physics.cable.lumping import LUMPINGS
 from cosim.physics.storage import is_finite_number
 from cosim.physics.turbulence import SEVERITIES, TURBULENCE_MODELS
 from cosim.planning.commands import PATH_COMMANDS
+from cosim.planning.drogue_target import MAX_TARGET_M
 
 __all__ = [
     "DEG",
@@ -233,6 +234,8 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "mass_kg": (zero_up_to(1.0e5, " (kg)"), 5.0),
         "diameter_m": (in_range(0.0, 10.0, " (metres)"), 0.35),
         "drag_coefficient": (zero_up_to(10.0), 1.0),
+        # the ground point under the drogue's revolution mean (cosim.planning.drogue_target)
+        "target_m": (number_list(2, MAX_TARGET_M, 2), None),
     },
     "towplane": {
         "model": (plain_name, "towplane"),

@@ -1,4 +1,4 @@
-"""Figures of the wind runs and plans: the paper's Figures 4, 6 and 7, the wind-orbit plan, the trade-off."""
+"""Figures of the wind runs and plans: Figures 4, 6, 7, the wind orbit, the trade-off, the drogue target."""
 
 from __future__ import annotations
 
@@ -160,6 +160,51 @@ def plot_wind_switch(log: Any, path: Path, switch: dict[str, float], title: str 
     for ax in (drogue, tow):
         ax.grid(True, alpha=0.3)
     fig.suptitle(title or "paper Figure 6: the drogue's height, optimised orbit switched on part-way")
+    return save_figure(fig, path)
+
+
+def plot_drogue_target(log: Any, path: Path, target: dict[str, Any], title: str = "") -> Path:
+    """Top view of a run with ``[drogue] target_m``: the tracks, the revolution means and the target.
+
+    Parameters
+    ----------
+    log : cosim.coupling.runlog.RunLog
+    path : Path
+        PNG file to write.
+    target : dict
+        :func:`cosim.coupling.metrics.target_report` (``summary.json`` -> ``drogue_target``).
+    title : str
+    """
+    c = log.column
+    goal = np.asarray(target["target_m"], float)
+    predicted = np.asarray(target["predicted_mean_m"][:2], float)
+    means = np.asarray(target["flown_means_m"], float).reshape(-1, 3)[:, :2]
+    fig, (whole, near, miss) = plt.subplots(1, 3, figsize=(16, 5.5))
+    for ax in (whole, near):
+        ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, color="0.55", label="towplane (tow point)")
+        ax.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, color="C0", label="drogue")
+        ax.plot(*means.T, "o", ms=4, color="C1", label="drogue mean, each revolution")
+        ax.plot(*predicted, "x", ms=10, mew=2, color="C3", label="predicted mean (prescribed motion)")
+        ax.plot(*goal, "+", ms=16, mew=2, color="k", label="target")
+        ax.set_aspect("equal", adjustable="datalim" if ax is whole else "box")
+        ax.set_xlabel("east [m]")
+        ax.grid(True, alpha=0.3)
+    whole.set_ylabel("north [m]")
+    whole.set_title("top view")
+    whole.legend(fontsize=8)
+    span = max(5.0, 1.2 * float(np.max(np.hypot(*(means - goal).T), initial=0.0)))
+    near.set_xlim(goal[0] - span, goal[0] + span)
+    near.set_ylim(goal[1] - span, goal[1] + span)
+    near.set_title("near the target")
+    distances = target["flown_to_target_per_revolution_m"]
+    miss.plot(np.arange(1, len(distances) + 1), distances, "o-", color="C1")
+    miss.set_xlabel("revolution")
+    miss.set_ylabel("drogue mean's distance from the target [m]")
+    miss.set_title(
+        f"predicted {target['predicted_to_target_m']:.3f} m; flown, last {target['flown_to_target_m']:.2f} m"
+    )
+    miss.grid(True, alpha=0.3)
+    fig.suptitle(title or "the drogue over its target")
     return save_figure(fig, path)
 
 

@@ -12,6 +12,7 @@
   and the drogue's from the equilibrium's circle.
 - :func:`revolution_drift`: how settled a periodic run is (the drogue's mean position per
   revolution and its change).
+- :func:`target_report`: those revolution means against ``[drogue] target_m`` and the prediction.
 
 The circle fit itself is :func:`cosim.planning.circle_fit.fit_circle` (re-exported here).
 """
@@ -26,6 +27,7 @@ import numpy as np
 from cosim.coupling.runlog import RunLog
 from cosim.physics.atmosphere import WindField
 from cosim.planning.circle_fit import CircleFit, fit_circle
+from cosim.planning.drogue_target import TargetPlacement
 from cosim.planning.flatness import HermiteTrajectory
 from cosim.planning.planned_path import PlannedPath
 
@@ -459,3 +461,26 @@ def mean_offsets(mean_m, center_m: tuple[float, float], wind: WindField) -> dict
     ex, ey = (w[0] / speed, w[1] / speed) if speed > 0 else (1.0, 0.0)
     dx, dy = x - center_m[0], y - center_m[1]
     return {"downwind_m": float(dx * ex + dy * ey), "crosswind_m": float(-dx * ey + dy * ex), "altitude_m": z}
+
+
+def target_report(log: RunLog, placement: TargetPlacement) -> dict[str, object]:
+    """The drogue against its ``[drogue] target_m``: predicted and flown revolution means, distances.
+
+    The flown means are those of :func:`revolution_drift` over the plan's period from t = 0 (the
+    run starts in the path's periodic state or equilibrium). ``flown_to_target_m`` is the last
+    whole revolution's horizontal distance from the target and ``flown_to_target_max_m`` the
+    largest after the first revolution (the settled ones; NaN with fewer than two).
+    """
+    target = np.asarray(placement.target_m, float)
+    means = revolution_drift(log, placement.period_s)["drogue_mean_m"]
+    distances = [float(np.hypot(*(np.asarray(m[:2]) - target))) for m in means]
+    nan = float("nan")
+    last = means[-1] if means else [nan, nan, nan]
+    return {
+        **placement.to_dict(),
+        "flown_means_m": means,
+        "flown_to_target_per_revolution_m": distances,
+        "flown_mean_m": [float(x) for x in last],
+        "flown_to_target_m": distances[-1] if distances else nan,
+        "flown_to_target_max_m": max(distances[1:]) if len(distances) > 1 else nan,
+    }

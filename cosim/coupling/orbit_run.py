@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -23,6 +23,7 @@ from cosim.coupling.runlog import RunLog
 from cosim.physics import equilibrium as eq
 from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.physics.equilibrium.orbit import SCAN_POINTS_LUMPED
+from cosim.planning.drogue_target import TargetPlacement
 from cosim.planning.limits import Limits, LimitsReport
 from cosim.planning.orbit_limits import orbit_limits
 from cosim.planning.periodic_plan import plain_plan
@@ -67,6 +68,23 @@ class OrbitPlan:
     figures: tuple[str, ...] = ()
     #: How the orbit's radius was chosen (``[towplane] orbit = "tightest"``), for the summary.
     choice: dict[str, object] | None = None
+    #: Where the orbit was placed for ``[drogue] target_m`` (None: no target).
+    target: TargetPlacement | None = None
+
+    def on_target(self, target_m: tuple[float, float], setup: FlightSetup) -> OrbitPlan:
+        """The orbit centred on `target_m` (calm air: the drogue's circle is concentric with it).
+
+        The predicted mean is that of the equilibrium's drogue over one revolution of the moved
+        orbit (:meth:`planned_path`).
+        """
+        before = self.planned_path().drogue_m.mean(axis=0)
+        center = (float(target_m[0]), float(target_m[1]))
+        shift = (center[0] - self.geometry.center_m[0], center[1] - self.geometry.center_m[1])
+        placed = replace(self, geometry=replace(self.geometry, center_m=center))
+        how = f"calm air: the orbit centred on the target ({center[0]:g}, {center[1]:g}) m"
+        facts = TargetPlacement(center, placed.planned_path().drogue_m.mean(axis=0), before, shift,
+                                abs(self.equilibrium.period_s), how)  # fmt: skip
+        return replace(placed, source=f"{self.source}; {how}", target=facts)
 
     def initial_state(self) -> StartState:
         """The equilibrium at t = 0, centre applied, lifted to a tilted orbit's altitude there."""

@@ -22,6 +22,7 @@ from cosim.coupling.metrics import PathTracking, mean_offsets, path_tracking, re
 from cosim.coupling.path_run import PathPlan
 from cosim.coupling.run_plan import StartState, turn_from_curvature
 from cosim.coupling.runlog import RunLog
+from cosim.planning.drogue_target import TargetPlacement, place_on_target
 from cosim.planning.engine_limits import engine_limits
 from cosim.planning.limits import Limits, LimitsReport, check_limits
 from cosim.planning.periodic_plan import PeriodicPlan
@@ -45,11 +46,21 @@ class PeriodicRun(PeriodicPlan):
     force_lag: ClassVar[str | None] = "ignore"
     #: How the orbit's radius was chosen (``[towplane] orbit = "tightest"``), for the summary.
     choice: dict[str, object] | None = None
+    #: Where the path was placed for ``[drogue] target_m`` (None: no target).
+    target: TargetPlacement | None = None
 
     @classmethod
     def of(cls, plan: PeriodicPlan) -> PeriodicRun:
         """The run plan of a periodic plan (the same fields)."""
         return cls(**{f.name: getattr(plan, f.name) for f in dataclasses.fields(PeriodicPlan)})
+
+    def on_target(self, target_m: tuple[float, float], setup: FlightSetup) -> PeriodicRun:
+        """The path moved so that the drogue's predicted revolution mean is over `target_m`.
+
+        :func:`cosim.planning.drogue_target.place_on_target`, in the set-up's (the planner's) wind.
+        """
+        placed, facts = place_on_target(self, target_m, setup.cable_model)
+        return replace(placed, target=facts)
 
     @property
     def figures(self) -> tuple[str, ...]:

@@ -162,6 +162,9 @@ class FlightSetup:
     fingerprint : dict
         Plain data that identifies the cable, drogue and air (for disk caches); default built
         from the typed objects.
+    drogue_target_m : tuple of float or None
+        ``[drogue] target_m``: the ground point (x, y) [m] the drogue's revolution mean is put
+        over (:mod:`cosim.planning.drogue_target`); None: the path's own centre.
     """
 
     environment: EnvironmentConfig
@@ -173,6 +176,7 @@ class FlightSetup:
     origin: Callable[..., str] = field(default=_no_origin, repr=False, compare=False)
     aircraft: TowplaneModel = field(default_factory=TowplaneModel)
     fingerprint: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
+    drogue_target_m: tuple[float, float] | None = None
 
     def for_planning(self) -> FlightSetup:
         """The set-up as the planner sees it (:meth:`EnvironmentConfig.for_planning`): plans use it."""

@@ -16,7 +16,10 @@ and, optionally,
     How ``cosim plan`` plans it: ``"flatness"`` (the default when `drogue_path` exists),
     ``"forward_fit"`` or ``"wind_orbit"``;
 ``FLIES_FLATNESS_PLAN : bool``
-    True when ``cosim run`` flies the flatness plan of the command (its resources are the plan's).
+    True when ``cosim run`` flies the flatness plan of the command (its resources are the plan's);
+``target_problem(command) -> str | None``
+    Why the command cannot hold the drogue over ``[drogue] target_m`` (None: it can; its run plan
+    then has ``on_target(target_m, setup)``). A kind without it refuses a target.
 
 A new path kind is one module and one line: ``register("figure_eight", my_module)`` (or an entry
 in :data:`PLAN_KINDS`).
@@ -41,6 +44,7 @@ __all__ = [
     "make_run_plan",
     "plan_method",
     "register",
+    "target_problem",
 ]
 
 
@@ -97,9 +101,41 @@ def make_run_plan(
 ) -> RunPlan:
     """The run plan of a command of `kind` (its module's ``plan``), made for the planner's air.
 
-    Every plan is made with :meth:`FlightSetup.for_planning` (the forecast wind, no turbulence).
+    Every plan is made with :meth:`FlightSetup.for_planning` (the forecast wind, no turbulence);
+    with ``setup.drogue_target_m`` it is then placed over the target (the plan's ``on_target``).
+
+    Raises
+    ------
+    InputError
+        For a target that the kind cannot place (:func:`target_problem`).
     """
-    return kind_module(kind).plan(command, setup.for_planning(), strict=strict, log=log)
+    planning = setup.for_planning()
+    plan = kind_module(kind).plan(command, planning, strict=strict, log=log)
+    target = setup.drogue_target_m
+    if target is None:
+        return plan
+    problem = target_problem(kind, command)
+    if problem is None and not hasattr(plan, "on_target"):
+        problem = f"the {kind} plan flown here ({type(plan).__name__}) cannot be moved over a target"
+    if problem is not None:
+        raise InputError(f"{setup.where('drogue.target_m', 'path.kind')}: drogue.target_m: {problem}")
+    placed = plan.on_target(target, planning)
+    if log is not None:
+        log(f"drogue target: {placed.target.how}")
+    return placed
+
+
+def target_problem(kind: str, command: object) -> str | None:
+    """Why a command of `kind` cannot hold the drogue over a target (None: it can; module docstring)."""
+    check = getattr(kind_module(kind), "target_problem", None)
+    if check is None:
+        able = ", ".join(sorted(k for k in PLAN_KINDS if k != kind and _places_targets(k)))
+        return f"path.kind = {kind!r} cannot place the drogue over a target (those that can: {able})"
+    return check(command)
+
+
+def _places_targets(kind: str) -> bool:
+    return hasattr(kind_module(kind), "target_problem")
 
 
 def plan_method(kind: str, command: object, setup: FlightSetup) -> str | None:

@@ -24,6 +24,7 @@ from cosim.planning.plan import Plan
 
 __all__ = [
     "drogue_circle", "drogue_path", "equilibrium_drogue_altitude", "plan", "plan_check", "plan_method",
+    "target_problem",
 ]  # fmt: skip
 
 
@@ -61,6 +62,11 @@ def plan_method(command: CircleCommand, setup: FlightSetup) -> str:
     if command.method == "auto":
         return "flatness" if setup.environment.wind.is_calm else "forward_fit"
     return command.method
+
+
+def target_problem(command: CircleCommand) -> None:
+    """A drogue circle can be held over a target (its orbit is moved: :meth:`OrbitPlan.on_target`)."""
+    return None
 
 
 def plan(

@@ -28,7 +28,7 @@ from cosim.planning.orbit_limits import orbit_limits
 from cosim.planning.periodic_plan import nominal_equilibrium
 from cosim.planning.tightest_orbit import TightestOrbit, calm_radius, flying_limits, tightest_radius
 
-__all__ = ["nominal", "plan", "tightest"]
+__all__ = ["nominal", "plan", "target_problem", "tightest"]
 
 
 def nominal(setup: FlightSetup) -> tuple[RelativeEquilibrium, str]:
@@ -74,6 +74,11 @@ def tightest(
         return None, answer
     chosen = dataclasses.replace(plans[answer.radius_m], choice=answer.to_dict())
     return chosen, answer
+
+
+def target_problem(command: OrbitCommand) -> None:
+    """A plain orbit can be moved over a target, tilted or not, nominal or tightest."""
+    return None
 
 
 def plan(

@@ -17,7 +17,7 @@ from cosim.planning.engine_limits import emptied_limits, wind_orbit_limits
 from cosim.planning.limits import Limits
 from cosim.planning.wind_orbit_plan import NominalOrbit, wind_orbit_plan
 
-__all__ = ["nominal_orbit", "optimiser_limits", "plan", "plan_method"]
+__all__ = ["nominal_orbit", "optimiser_limits", "plan", "plan_method", "target_problem"]
 
 
 def nominal_orbit(setup: FlightSetup) -> NominalOrbit:
@@ -65,6 +65,18 @@ def optimiser_limits(command: WindOrbitCommand, setup: FlightSetup) -> Limits:
 def plan_method(command: WindOrbitCommand, setup: FlightSetup) -> str:
     """``cosim plan`` optimises the orbit."""
     return "wind_orbit"
+
+
+def target_problem(command: WindOrbitCommand) -> str | None:
+    """The optimised orbit flown from the start moves over a target; one switched on part-way does not.
+
+    A switched run flies two periodic states (the plain orbit's, then the optimum's), and one
+    shift cannot put both drogue means on the target.
+    """
+    if command.start_s > 0.0:
+        return (f"path.kind = 'wind_orbit' switched on part-way (path.start_s = {command.start_s:g} s) "
+                "cannot be placed over a target; set path.start_s = 0")  # fmt: skip
+    return None
 
 
 def plan(

@@ -62,6 +62,12 @@ class FourierOrbit:
             coef[2 * k - 1], coef[2 * k] = a * c + b * s, b * c - a * s
         return FourierOrbit(self.t0_s, self.period_s, coef)
 
+    def shifted(self, offset_m: np.ndarray) -> FourierOrbit:
+        """The same path moved by `offset_m` (3,): ``shifted(d)(t) = self(t) + d``."""
+        coef = self.coefficients_m.copy()
+        coef[0] += np.asarray(offset_m, float)
+        return FourierOrbit(self.t0_s, self.period_s, coef)
+
     def to_dict(self) -> dict:
         """JSON-ready form (``from_dict`` reads it back)."""
         return {

@@ -65,6 +65,11 @@ class PeriodicState:
         """Peak-to-peak drogue altitude over the period [m]."""
         return float(np.ptp(self.drogue_m[:, 2]))
 
+    @property
+    def drogue_mean_m(self) -> np.ndarray:
+        """The drogue's mean position over the period (its revolution mean), shape (3,) [m]."""
+        return self.drogue_m.mean(axis=0)
+
     def advanced(self, model: CableModel, samples: int) -> PeriodicState:
         """The same periodic motion seen from `samples` record steps later, at the same time origin.
 
@@ -98,7 +103,7 @@ class PeriodicState:
 
     def to_dict(self) -> dict:
         """Scalar facts (JSON-ready)."""
-        mean = self.drogue_m.mean(axis=0)
+        mean = self.drogue_mean_m
         return {
             "period_s": self.orbit.period_s,
             "harmonics": self.orbit.harmonics,
