@@ -115,6 +115,15 @@ METRICS: dict[str, Metric] = {
                 run="flown_vs_prediction.drogue_excursion_predicted_m"),
         _metric("excursion_vs_prediction", "", "flown excursion over predicted, less 1",
                 run="flown_vs_prediction.relative_difference"),
+        _metric("target_predicted_to_target_m", "m",
+                "drogue's predicted revolution mean from its [drogue] target_m (horizontal)",
+                run="drogue_target.predicted_to_target_m"),
+        _metric("target_flown_to_target_m", "m",
+                "drogue's flown mean over the last revolution from its target (horizontal)",
+                run="drogue_target.flown_to_target_m"),
+        _metric("target_flown_to_target_max_m", "m",
+                "drogue's flown revolution means from its target, largest after the first revolution",
+                run="drogue_target.flown_to_target_max_m"),
     )
 }  # fmt: skip
 
