@@ -176,6 +176,8 @@ def plan_job(scenario: Scenario, *, output: Path | None = None, strict: bool = F
     method = plan_method(scenario.path.kind, scenario.path, scenario.setup)
     circle = drogue_path(scenario) if method in (None, "forward_fit") else None  # refuses a towplane orbit
     check_resources(scenario, "plan")
+    if scenario.drogue_target_m is not None:  # the target moves the path flown, not the plan's
+        log("plan: note: drogue.target_m is placed by cosim run; this plan is about the path's own centre")
     default = Path("runs") / safe_name(scenario.name) / "plan"
     directory = prepare_output(Path(output) if output is not None else default)
     found = cable_discretisation(scenario)  # its warning after the job's refusals (one line each)

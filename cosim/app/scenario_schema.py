@@ -152,7 +152,8 @@ def number_list(min_length: int = 1, bound: float = math.inf, max_length: int = 
         ):
             return None
         within = f" within +-{bound:g}" if math.isfinite(bound) else ""
-        return f"must be a list of {min_length} to {max_length} numbers{within}"
+        count = f"{min_length}" if min_length == max_length else f"{min_length} to {max_length}"
+        return f"must be a list of {count} numbers{within}"
 
     return check
 

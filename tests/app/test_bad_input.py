@@ -111,6 +111,21 @@ BAD_INPUTS = [
      "planning.wind.model"),
     ("hypersonic-forecast", lambda t: ["run", "--set", "planning.wind.model=uniform",
                                        "--set", "planning.wind.east_m_s=1e200"], "planning.wind.east_m_s"),
+    # issue 22 item 3: [drogue] target_m (two finite numbers within 10 km; a kind that can place it)
+    ("target-one-number", lambda t: ["run", "--set", "drogue.target_m=[50.0]"], "drogue.target_m"),
+    ("target-three-numbers", lambda t: ["run", "--set", "drogue.target_m=[1.0, 2.0, 3.0]"],
+     "drogue.target_m"),
+    ("target-not-a-list", lambda t: ["run", "--set", "drogue.target_m=50"], "drogue.target_m"),
+    ("target-text", lambda t: ["run", "--set", 'drogue.target_m=["a", "b"]'], "drogue.target_m"),
+    ("target-nan", lambda t: ["run", "--set", "drogue.target_m=[nan, 0.0]"], "drogue.target_m"),
+    ("target-infinite", lambda t: ["run", "--set", "drogue.target_m=[0.0, inf]"], "drogue.target_m"),
+    ("target-beyond-10-km", lambda t: ["run", "--set", "drogue.target_m=[2e4, 0.0]"], "drogue.target_m"),
+    ("target-of-a-transition", lambda t: ["run", "fig8_cosine_transition",
+                                          "--set", "drogue.target_m=[5.0, 0.0]"], "drogue.target_m"),
+    ("target-of-a-switched-wind-orbit", lambda t: ["run", "fig6_wind_switch",
+                                                   "--set", "drogue.target_m=[5.0, 0.0]"], "drogue.target_m"),
+    ("target-and-path-center", lambda t: ["run", "--set", "drogue.target_m=[5.0, 0.0]",
+                                          "--set", "path.center_m=[1.0, 1.0]"], "drogue.target_m"),
 ]  # fmt: skip
 
 

@@ -53,7 +53,8 @@ def test_the_moved_path_holds_the_drogue_over_the_target_by_an_independent_perio
 
 
 def _run(args: list[str], tmp_path, capsys) -> dict:
-    code = cli.main(["run", *args, "--set", "simulation.host=prescribed", "-o", str(tmp_path / "out"), "--json"])
+    args = ["run", *args, "--set", "simulation.host=prescribed", "-o", str(tmp_path / "out"), "--json"]
+    code = cli.main(args)
     out = capsys.readouterr().out
     assert code == 0, out
     return json.loads(out)
@@ -75,8 +76,8 @@ def test_flown_revolution_means_on_the_target_in_wind(tmp_path, capsys):
 
 
 def test_calm_drogue_circle_is_centred_on_the_target(tmp_path, capsys):
-    payload = _run(["paper_circle", "--set", "drogue.target_m=[-120.0, 75.0]", "--set", "simulation.duration_s=70"],
-                   tmp_path, capsys)  # fmt: skip
+    target = ["--set", "drogue.target_m=[-120.0, 75.0]"]
+    payload = _run(["paper_circle", *target, "--set", "simulation.duration_s=70"], tmp_path, capsys)
     # the circle fitted to the flown drogue, and its revolution means, are centred on the target
     assert payload["drogue_center_m"] == pytest.approx([-120.0, 75.0], abs=0.05)
     assert payload["drogue_target"]["flown_to_target_m"] < 0.05
