@@ -179,26 +179,28 @@ def plot_drogue_target(log: Any, path: Path, target: dict[str, Any], title: str 
     goal = np.asarray(target["target_m"], float)
     predicted = np.asarray(target["predicted_mean_m"][:2], float)
     means = np.asarray(target["flown_means_m"], float).reshape(-1, 3)[:, :2]
-    fig, (whole, near, miss) = plt.subplots(1, 3, figsize=(16, 5.5))
-    for ax in (whole, near):
-        ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, color="0.55", label="towplane (tow point)")
+    fig, (whole, track, near, miss) = plt.subplots(1, 4, figsize=(21, 5.5))
+    for ax in (whole, track, near):
+        if ax is whole:
+            ax.plot(c("hitch_x_m"), c("hitch_y_m"), lw=0.8, color="0.55", label="towplane (tow point)")
         ax.plot(c("drogue_x_m"), c("drogue_y_m"), lw=0.8, color="C0", label="drogue")
         ax.plot(*means.T, "o", ms=4, color="C1", label="drogue mean, each revolution")
         ax.plot(*predicted, "x", ms=10, mew=2, color="C3", label="predicted mean (prescribed motion)")
         ax.plot(*goal, "+", ms=16, mew=2, color="k", label="target")
-        ax.set_aspect("equal", adjustable="datalim" if ax is whole else "box")
+        ax.set_aspect("equal", adjustable="box" if ax is near else "datalim")
         ax.set_xlabel("east [m]")
         ax.grid(True, alpha=0.3)
     whole.set_ylabel("north [m]")
     whole.set_title("top view")
     whole.legend(fontsize=8)
-    track = np.stack([c("drogue_x_m"), c("drogue_y_m")], axis=1)
-    span = max(5.0, 1.1 * float(np.max(np.hypot(*(np.vstack([means, track]) - goal).T), initial=0.0)))
+    track.set_title("the drogue's track")
+    span = max(3.0, 1.5 * float(np.max(np.hypot(*(means - goal).T), initial=0.0)))
     near.set_xlim(goal[0] - span, goal[0] + span)
     near.set_ylim(goal[1] - span, goal[1] + span)
-    near.set_title("near the target")
+    near.set_title("the revolution means near the target")
     distances = target["flown_to_target_per_revolution_m"]
     miss.plot(np.arange(1, len(distances) + 1), distances, "o-", color="C1")
+    miss.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
     miss.set_xlabel("revolution")
     miss.set_ylabel("drogue mean's distance from the target [m]")
     miss.set_title(
