@@ -42,7 +42,9 @@ class PeriodicRun(PeriodicPlan):
 
     #: In the settled wind states the extrapolated force 2 F_k - F_(k-1) makes the coupled loop
     #: unstable (a three-frame oscillation of the top tension that grows to a slack cable within
-    #: 1-30 s); the plain one-frame lag is stable, and its error (F' dt, about 0.2 N) is negligible.
+    #: 1-30 s): it extrapolates the tow force's added-mass part too (docs/architecture.md section 4,
+    #: scripts/force_lag_added_mass.py). The plain one-frame lag is stable, and its error (F' dt,
+    #: about 0.2 N) is negligible.
     force_lag: ClassVar[str | None] = "ignore"
     #: How the orbit's radius was chosen (``[towplane] orbit = "tightest"``), for the summary.
     choice: dict[str, object] | None = None
