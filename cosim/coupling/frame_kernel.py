@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from cosim.flight import autopilot_law
 from cosim.flight.controls import clip
@@ -57,21 +58,73 @@ from cosim.flight.hitch import (
     read_frame,
     tow_force_components_lbf,
 )
-from cosim.physics.cable import kernels
+from cosim.physics.cable import added_mass, kernels
 from cosim.physics.kernel_cache import drop_stale_cache, sources_digest
 
 # The loop's buffer: times, settings, counters, the force (cable's now, previous frame's, written),
-# and the tow point's acceleration for the cable's host step: NaN, not known (set once).
+# the tow point's acceleration for the cable's host step (NaN, not known: set once), the tow
+# point's acceleration the previous frame's force was computed with and its smoothed change per
+# frame, the smoothing's gain, and the added mass (3 x 3): compensated_force.
 (
     L_HOST_TIME, L_CABLE_TIME, L_DT, L_COMPENSATE, L_OBSERVE, L_MODE, L_FRAME, L_STEPS, L_OUTPUT_EVERY,
     L_MIN_TENSION, L_FORCE, _, _, L_PREVIOUS, _, _, L_COMMAND, _, _, L_TOW_ACCELERATION, _, _,
+    L_PREVIOUS_ACCELERATION, _, _, L_ACCELERATION_INCREMENT, _, _, L_SMOOTHING_GAIN, L_ADDED_MASS, *_,
     LOOP_BUFFER_SIZE,
-) = range(23)  # fmt: skip
+) = range(39)  # fmt: skip
 
 #: Bits of :func:`coupled_frame`'s code.
 SLACK = 1
 NON_FINITE = 2
 LAW_PENDING = 4
+
+
+#: The time constant of the smoothed change of the tow point's acceleration [s], through which the
+#: added-mass part of the tow force is extrapolated (:func:`compensated_force`): long against a frame
+#: (8.3 ms), where the added-mass coupling is unstable, and short against the flight's motions (the
+#: autopilot's fastest loop, about 8 rad/s, and slower).
+ADDED_MASS_SMOOTHING_S = 0.1
+
+
+@register_jitable
+def compensated_force(
+    force, previous_force, acceleration, previous_acceleration, increment, added_mass_kg, gain, first
+):
+    """The tow force to write across JSBSim's one-frame lag (updates `increment`).
+
+    The force is ``F = S - M_a a``: a part ``S`` that does not answer the tow point's acceleration,
+    and the added mass ``M_a`` (:mod:`cosim.physics.cable.added_mass`) times it. ``S`` is
+    extrapolated by one frame, ``2 S_k - S_(k-1)``, and the acceleration by its smoothed change per
+    frame ``s`` (a first-order lag of the change ``a_k - a_(k-1)``, time constant
+    :data:`ADDED_MASS_SMOOTHING_S`, `gain` = dt / (that + dt); started at the run's first change,
+    `first`)::
+
+        2 S_k - S_(k-1) - M_a (a_k + s_k) = 2 F_k - F_(k-1) + M_a (a_k - a_(k-1) - s_k)
+
+    With the raw change for ``s`` this is ``2 F_k - F_(k-1)``, which extrapolates the added-mass part
+    at the frame rate: the staggered coupling's added-mass instability (docs/architecture.md
+    section 4). Through the smoothed change the estimate stays second order for the flight's
+    motions and is damped at the frame rate. The forces and accelerations are (3,) arrays of this
+    frame and the previous one, `increment` (3,) ``s`` and `added_mass_kg` the (9,) rows of
+    ``M_a``. Compiled into :func:`coupled_frame`, plain Python in the reference path
+    (:mod:`cosim.coupling.loop`).
+    """
+    m = added_mass_kg
+    for k in range(3):
+        change = acceleration[k] - previous_acceleration[k]
+        increment[k] = change if first else increment[k] + gain * (change - increment[k])
+    d0 = acceleration[0] - previous_acceleration[0] - increment[0]
+    d1 = acceleration[1] - previous_acceleration[1] - increment[1]
+    d2 = acceleration[2] - previous_acceleration[2] - increment[2]
+    return (
+        force[0] + force[0] - previous_force[0] + (m[0] * d0 + m[1] * d1 + m[2] * d2),
+        force[1] + force[1] - previous_force[1] + (m[3] * d0 + m[4] * d1 + m[5] * d2),
+        force[2] + force[2] - previous_force[2] + (m[6] * d0 + m[7] * d1 + m[8] * d2),
+    )
+
+
+def smoothing_gain(dt_s: float) -> float:
+    """The gain of :func:`compensated_force`'s smoothed change of acceleration at the frame `dt_s` [s]."""
+    return dt_s / (ADDED_MASS_SMOOTHING_S + dt_s)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -103,15 +156,24 @@ def coupled_frame(values, towplane, cable, autopilot, loop):
     min_tension = kernels.host_step(cable, kin[2], kin[3], unknown_acceleration, dt)
     loop[L_CABLE_TIME] += dt
     loop[L_MIN_TENSION] = min_tension
-    force = kernels.buffer_views(cable)[7]
+    views = kernels.buffer_views(cable)
+    force, tow_acceleration = views[7], views[2][2]
     fx, fy, fz = force[0], force[1], force[2]
-    px, py, pz = loop[L_PREVIOUS], loop[L_PREVIOUS + 1], loop[L_PREVIOUS + 2]
-    if loop[L_COMPENSATE] > 0.0:  # the linear extrapolation 2 F_k - F_(k-1)
-        cx, cy, cz = fx + fx - px, fy + fy - py, fz + fz - pz
+    if loop[L_COMPENSATE] > 0.0:
+        if loop[L_FRAME] % loop[L_OUTPUT_EVERY] == 0.0:
+            added_mass.added_mass(cable, loop[L_ADDED_MASS : L_ADDED_MASS + 9])
+        previous_acceleration = loop[L_PREVIOUS_ACCELERATION : L_PREVIOUS_ACCELERATION + 3]
+        increment = loop[L_ACCELERATION_INCREMENT : L_ACCELERATION_INCREMENT + 3]
+        cx, cy, cz = compensated_force(
+            force, loop[L_PREVIOUS : L_PREVIOUS + 3], tow_acceleration, previous_acceleration, increment,
+            loop[L_ADDED_MASS : L_ADDED_MASS + 9], loop[L_SMOOTHING_GAIN], loop[L_FRAME] == 0.0,
+        )  # fmt: skip
     else:
         cx, cy, cz = fx, fy, fz
     loop[L_FORCE], loop[L_FORCE + 1], loop[L_FORCE + 2] = fx, fy, fz
     loop[L_PREVIOUS], loop[L_PREVIOUS + 1], loop[L_PREVIOUS + 2] = fx, fy, fz
+    for k in range(3):
+        loop[L_PREVIOUS_ACCELERATION + k] = tow_acceleration[k]
     loop[L_COMMAND], loop[L_COMMAND + 1], loop[L_COMMAND + 2] = cx, cy, cz
     north, east, down = tow_force_components_lbf(cx, cy, cz)
     g, par, st, inputs, ref, wind, tow, out = autopilot_law.buffer_views(autopilot)
@@ -157,7 +219,7 @@ class CompiledFrames:
     force : numpy.ndarray (3,)
         The loop's force array (the cable's force now), kept up to date by :meth:`sync`.
     compensate : bool
-        Write the extrapolated force ``2 F_k - F_(k-1)`` (else ``F_k``).
+        Write the compensated force (:func:`compensated_force`), else ``F_k``.
     air : cosim.coupling.gusts.GustSampler, optional
         Turbulence, sampled before each frame at the hitch (for JSBSim's wind and the cable's
         top) and along the cable, as the reference path does.
@@ -174,6 +236,7 @@ class CompiledFrames:
         loop[L_DT] = host.dt_s
         loop[L_TOW_ACCELERATION : L_TOW_ACCELERATION + 3] = np.nan
         loop[L_COMPENSATE] = 1.0 if compensate else 0.0
+        loop[L_SMOOTHING_GAIN] = smoothing_gain(host.dt_s)
         loop[L_OBSERVE] = 1.0 if getattr(host.autopilot, "set_tow_force", None) is not None else 0.0
         self.controls: tuple[float, ...] = ()
         #: ``frame() -> int``: one coupled frame (set by :meth:`start`).
@@ -213,6 +276,7 @@ class CompiledFrames:
         loop[L_OUTPUT_EVERY] = output_every
         loop[L_MIN_TENSION] = 0.0
         loop[L_PREVIOUS : L_PREVIOUS + 3] = previous_force
+        loop[L_PREVIOUS_ACCELERATION : L_PREVIOUS_ACCELERATION + 3] = cable.tow_acceleration_m_s2
         # what a frame calls, bound once (a frame's Python is a few attribute-free calls)
         io = towplane.frame_io()
         run, read, kernel = io.run, io.read, _entry_point()

@@ -10,9 +10,13 @@ Each host step of ``dt_s`` (1/120 s by default) does::
 
 **One-frame lag.** JSBSim applies a force written before ``run()`` number k only from step
 k + 1 (docs/architecture.md section 8). With ``force_lag="compensate"`` (the default) the loop writes
-the one-step linear extrapolation ``2 F(t_k) - F(t_{k-1})``, which is a second-order estimate
-of the force at the start of the frame in which JSBSim uses it; the residual force error is
-O(dt^2 F'') instead of O(dt F'). ``force_lag="ignore"`` writes ``F(t_k)`` as it is (a pure
+the one-step linear extrapolation of the part of the force that does not answer the tow point's
+acceleration, the added-mass part (``M_a``, :mod:`cosim.physics.cable.added_mass`, refreshed at
+every output sample) through the smoothed change of the tow point's acceleration
+(:func:`cosim.coupling.frame_kernel.compensated_force`): a second-order estimate of the force
+at the start of the frame in which JSBSim uses it, the residual O(dt^2 F''); extrapolating the
+added-mass part at the frame rate is unstable for a heavy cable or in wind
+(docs/architecture.md section 4). ``force_lag="ignore"`` writes ``F(t_k)`` as it is (a pure
 one-frame delay). A host declares its lag in ``force_lag_steps`` (1 for JSBSim, 0 for
 prescribed motion, which ignores the force anyway).
 
@@ -45,13 +49,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.coupling.frame_kernel import NON_FINITE, SLACK, CompiledFrames
+from cosim.coupling.frame_kernel import NON_FINITE, SLACK, CompiledFrames, compensated_force, smoothing_gain
 from cosim.coupling.gusts import GustSampler
 from cosim.coupling.hosts import Host
 from cosim.coupling.metrics import run_metrics
 from cosim.coupling.runlog import COLUMN_INDEX, TOWPLANE_SLICE, RunLog
 from cosim.coupling.status import RunStatus
 from cosim.physics.cable import CableModel
+from cosim.physics.cable.added_mass import COMPILED as ADDED_MASS
 
 _C = COLUMN_INDEX
 
@@ -263,10 +268,17 @@ class CoSimulation:
         observe = getattr(host, "observe_tow_force", None)  # the cable's force now (not the command)
         force, command = self._force, self._command
         cable_force = cable.tow_force_N  # overwritten by every cable step
-        previous = force.tolist()  # the force of the previous frame, as floats (cheaper at 120 Hz)
+        previous = force.copy()  # the force of the previous frame
+        acceleration = cable.tow_acceleration_m_s2  # a view: the tow point's, of the last step
+        previous_acceleration, increment = acceleration.copy(), np.zeros(3)
+        gain = smoothing_gain(dt)
+        mass = np.zeros(9)  # the added mass M_a, refreshed at every output sample's frame
+        buffer, out_every = cable.host_step_buffer, self.output_every
+        frames = 0
         air = self.air
 
         def frame() -> int:
+            nonlocal frames
             if air is not None:  # the gusts at the step's start: tow point (host and cable) and nodes
                 air.update(host.hitch_state()[0], host.time_s)
             host.advance()
@@ -274,13 +286,18 @@ class CoSimulation:
             slack = cable.advance(cable.time_s, dt, p, v, a)
             fx, fy, fz = cable_force.tolist()
             force[0], force[1], force[2] = fx, fy, fz
-            if compensate:  # the linear extrapolation 2 F_k - F_(k-1)
-                px, py, pz = previous
-                command[0], command[1], command[2] = fx + fx - px, fy + fy - py, fz + fz - pz
+            if compensate:  # the compensated force (frame_kernel.compensated_force)
+                if frames % out_every == 0:
+                    ADDED_MASS.added_mass(buffer, mass)
+                command[:] = compensated_force(
+                    force, previous, acceleration, previous_acceleration, increment, mass, gain, frames == 0
+                )
                 host.set_tow_force(command)
             else:
                 host.set_tow_force(force)
-            previous[0], previous[1], previous[2] = fx, fy, fz
+            previous[:] = force
+            previous_acceleration[:] = acceleration
+            frames += 1
             if observe is not None:
                 observe(force)
             if slack:

@@ -2,7 +2,7 @@
 
 The JSBSim towplane is trimmed on the path's first turn *through the air* and flies the path,
 whatever its timing, in the autopilot's path mode; the prescribed host moves the tow point along
-the path. The coupling uses the plain one-frame force lag (:attr:`PeriodicRun.force_lag`). The
+the path. The coupling compensates the tow force's one-frame lag, as every run does. The
 report says how settled the run is and compares the flown drogue with the prescribed-motion
 prediction.
 """
@@ -40,12 +40,11 @@ __all__ = ["PeriodicRun"]
 class PeriodicRun(PeriodicPlan):
     """A :class:`cosim.planning.periodic_plan.PeriodicPlan` flown as a :class:`RunPlan`."""
 
-    #: In the settled wind states the extrapolated force 2 F_k - F_(k-1) makes the coupled loop
-    #: unstable (a three-frame oscillation of the top tension that grows to a slack cable within
-    #: 1-30 s): it extrapolates the tow force's added-mass part too (docs/architecture.md section 4,
-    #: scripts/force_lag_added_mass.py). The plain one-frame lag is stable, and its error (F' dt,
-    #: about 0.2 N) is negligible.
-    force_lag: ClassVar[str | None] = "ignore"
+    #: The coupling's own force-lag compensation (None). It used to be switched off here: the plain
+    #: extrapolation 2 F_k - F_(k-1) grew a three-frame tension oscillation into a slack cable within
+    #: 1-30 s in the settled wind states, the added-mass instability that the compensation now
+    #: avoids (cosim.coupling.frame_kernel.compensated_force; scripts/force_lag_added_mass.py).
+    force_lag: ClassVar[str | None] = None
     #: How the orbit's radius was chosen (``[towplane] orbit = "tightest"``), for the summary.
     choice: dict[str, object] | None = None
     #: Where the path was placed for ``[drogue] target_m`` (None: no target).

@@ -59,22 +59,23 @@ def _jsbsim_tow_force_enu(fdm) -> np.ndarray:
     return np.array([ned[1], ned[0], -ned[2]])
 
 
-def _paper_orbit(mode: str, duration_s: float, output_dt_s: float = 1.0):
-    """The paper scenario on the JSBSim host; ``mode="default"`` is what ``cosim run`` does."""
+def _paper_orbit(mode: str, duration_s: float, output_dt_s: float = 1.0, name: str = "paper_circle"):
+    """The paper scenario (or `name`) on the JSBSim host; ``mode="default"`` is what ``cosim run`` does."""
     scenario = load_scenario(
-        "paper_circle", [f"simulation.duration_s={duration_s:g}", f"simulation.output_dt_s={output_dt_s:g}"]
+        name, [f"simulation.duration_s={duration_s:g}", f"simulation.output_dt_s={output_dt_s:g}"]
     )
     options = {} if mode == "default" else {"force_lag": mode}
     return build_simulation(scenario, host="jsbsim", **options)
 
 
-def _fly_recording_forces(mode: str, duration_s: float = 6.0):
-    """Fly the paper orbit; per frame k: (JSBSim's applied force at t_k, the cable's force at t_k)."""
-    co, plan = _paper_orbit(mode, duration_s)
+def _fly_recording_forces(mode: str, duration_s: float = 6.0, name: str = "paper_circle"):
+    """Fly the paper orbit (or `name`); per frame k: JSBSim's force at t_k, the cable's, the loop's."""
+    co, plan = _paper_orbit(mode, duration_s, name=name)
     host, cable = co.host, co.cable
     fdm = host.towplane.fdm
     applied, cable_force = [], []
-    advance, step = host.advance, cable.advance
+    written = []
+    advance, step, write = host.advance, cable.advance, host.set_tow_force
 
     def recording_advance():
         advance()  # run() k: derivatives at t_k
@@ -85,13 +86,20 @@ def _fly_recording_forces(mode: str, duration_s: float = 6.0):
         cable_force.append(cable.tow_force_N.copy())
         return slack
 
-    host.advance, cable.advance = recording_advance, recording_step
+    def recording_write(force):
+        written.append(np.array(force, float))
+        write(force)
+
+    host.advance, cable.advance, host.set_tow_force = recording_advance, recording_step, recording_write
     result = co.run(duration_s)
     assert result.status == "completed", result.message
     keep = slice(int(round(SETTLED_S / co.dt_s)), None)
-    eq = plan.equilibrium
+    forces = np.array(applied), np.array(cable_force), np.array(written)
+    eq = getattr(plan, "equilibrium", None)  # a calm orbit's (None for a periodic wind orbit)
+    if eq is None:
+        return (*forces, keep, co.dt_s, math.nan, math.nan)
     horizontal = eq.top_tension_N * math.cos(math.radians(eq.top_tension_elevation_deg))
-    return np.array(applied), np.array(cable_force), keep, co.dt_s, horizontal, abs(eq.omega_rad_s)
+    return (*forces, keep, co.dt_s, horizontal, abs(eq.omega_rad_s))
 
 
 @dataclass(frozen=True)
@@ -100,6 +108,7 @@ class ForceError:
 
     applied: np.ndarray  # JSBSim's, every frame
     cable: np.ndarray  # the cable's, every frame
+    written: np.ndarray  # the loop's, every frame (what JSBSim gets for the next)
     error: np.ndarray  # applied - cable, settled frames
     along_N: float  # time mean of its horizontal part along the force
     across_N: float  # ... across it, positive ahead in the (counter-clockwise) turn
@@ -111,13 +120,14 @@ class ForceError:
 
 
 def force_error(mode: str, duration_s: float = 6.0) -> ForceError:
-    applied, F, keep, dt, F_h, omega = _fly_recording_forces(mode, duration_s)
+    applied, F, written, keep, dt, F_h, omega = _fly_recording_forces(mode, duration_s)
     error = (applied - F)[keep]
     h = F[keep, :2] / np.linalg.norm(F[keep, :2], axis=1)[:, None]
     ahead = np.column_stack([-h[:, 1], h[:, 0]])  # counter-clockwise orbit: the force turns this way
     return ForceError(
         applied=applied,
         cable=F,
+        written=written,
         error=error,
         along_N=float(np.mean(np.sum(error[:, :2] * h, axis=1))),
         across_N=float(np.mean(np.sum(error[:, :2] * ahead, axis=1))),
@@ -132,18 +142,44 @@ def force_error(mode: str, duration_s: float = 6.0) -> ForceError:
 def test_compensated_force_jsbsim_applies_is_off_by_the_second_order_residual_only():
     e = force_error("default")  # compensated
     F = e.cable
-    # What JSBSim uses at t_k is what the loop wrote after step k - 1: 2 F_{k-1} - F_{k-2} ...
-    np.testing.assert_allclose(e.applied[2:], 2 * F[1:-1] - F[:-2], rtol=0, atol=1e-9)
-    # ... so its error against the cable's force at t_k is the extrapolation's residual, exactly.
-    residual = -(F[2:] - 2 * F[1:-1] + F[:-2])[e.settled_from - 2 :]
-    np.testing.assert_allclose(e.error, residual, rtol=0, atol=1e-9)
-    # The systematic part is the turning force's curvature, (omega dt)^2 |F_h| = 4.0e-4 N, pointing
-    # outside the turn (measured 3.8e-4 N); nothing is left across the force (measured 2e-6 N).
-    assert e.along_N == pytest.approx(e.curvature_N, rel=0.15)
+    # What JSBSim uses at t_k is what the loop wrote after step k - 1 ...
+    np.testing.assert_allclose(e.applied[1:], e.written[:-1], rtol=0, atol=1e-9)
+    # ... the extrapolation 2 F_{k-1} - F_{k-2} with the added-mass part through the smoothed change
+    # of the tow point's acceleration: within 0.05 N of the plain extrapolation once settled
+    # (M_a of a few kg times the frame-rate change of the hitch's acceleration), so its error
+    # against the cable's force at t_k is that of a linear extrapolation.
+    plain = (2 * F[1:-1] - F[:-2])[e.settled_from - 2 :]
+    assert np.max(np.linalg.norm(e.applied[2:][e.settled_from - 2 :] - plain, axis=1)) < 0.05
+    # The systematic part is at most the turning force's curvature, (omega dt)^2 |F_h| = 4.0e-4 N,
+    # the residual of a linear extrapolation (measured -4.2e-5 N along the force: the smoothed
+    # added-mass part takes some of it back; 3.8e-4 N with the plain extrapolation); a first-order
+    # scheme leaves F' dt (0.25 N). Nothing is left across the force.
+    assert abs(e.along_N) < 1.15 * e.curvature_N
     assert abs(e.across_N) < 1e-3 * e.delay_N
     # All of it, frame-level jitter of the cable's force included: RMS 8e-4 N, 0.33 % of what a
     # one-frame delay costs (0.246 N).
     assert e.rms_N < 0.01 * e.delay_N
+
+
+@pytest.mark.slow
+def test_compensation_holds_in_the_light_wind_where_the_plain_extrapolation_loses_the_cable(monkeypatch):
+    """The paper's light wind (wind_plain_orbit): the top link's tension answers the hitch's
+    acceleration with an added mass of about 12.7 kg (docs/architecture.md section 4). The
+    compensated force JSBSim applies stays near the cable's force of the same instant (measured
+    RMS 0.026 N over 30 s against 0.50 N for a one-frame delay); the plain extrapolation
+    2 F_k - F_(k-1) (the smoothing's time constant at zero) grows into a slack cable (26.1 s)."""
+    applied, F, written, keep, *_ = _fly_recording_forces("default", 30.0, "wind_plain_orbit")
+    np.testing.assert_allclose(applied[1:], written[:-1], rtol=0, atol=1e-9)
+
+    def rms(error):
+        return math.sqrt(np.mean(np.sum(error[keep] ** 2, axis=1)))
+
+    assert rms(applied[1:] - F[1:]) < 0.1 * rms(F[1:] - F[:-1])  # a one-frame delay's error
+    from cosim.coupling import frame_kernel
+
+    monkeypatch.setattr(frame_kernel, "ADDED_MASS_SMOOTHING_S", 0.0)
+    result = _paper_orbit("default", 40.0, name="wind_plain_orbit")[0].run(40.0)
+    assert result.status == "slack", result.message
 
 
 def test_uncompensated_force_jsbsim_applies_is_one_frame_late():
@@ -189,10 +225,12 @@ COLUMNS = {
 }
 
 
-def closed_loop_gaps(duration_s: float = 64.0) -> dict[str, dict[str, float]]:
+def closed_loop_gaps(duration_s: float = 64.0, name: str = "paper_circle") -> dict[str, dict[str, float]]:
     """Largest difference per column of the compensated and uncompensated runs from the exactly timed one."""
-    reference = _exactly_timed(_paper_orbit("ignore", duration_s)[0]).run(duration_s)
-    runs = {mode: _paper_orbit(mode, duration_s)[0].run(duration_s) for mode in ("default", "ignore")}
+    reference = _exactly_timed(_paper_orbit("ignore", duration_s, name=name)[0]).run(duration_s)
+    runs = {
+        mode: _paper_orbit(mode, duration_s, name=name)[0].run(duration_s) for mode in ("default", "ignore")
+    }
     for result in (reference, *runs.values()):
         assert result.status == "completed", result.message
     ref = reference.log.table()
@@ -206,8 +244,9 @@ def closed_loop_gaps(duration_s: float = 64.0) -> dict[str, dict[str, float]]:
 def test_compensated_closed_loop_follows_the_exactly_timed_coupling():
     """64 s of the paper orbit, closed loop: compensated against exactly timed, column by column.
 
-    Measured: the compensated run is within 1.6e-5 m (towplane), 1.2e-5 m (drogue) and 1.1e-3 N
-    (top tension) of the exactly timed one; the uncompensated run is 2.6e-3 m, 4.6e-4 m and
+    Measured: the compensated run is within 1.5e-5 m (towplane), 1.0e-5 m (drogue) and 7.8e-4 N
+    (top tension) of the exactly timed one (1.6e-5 m, 1.2e-5 m and 1.1e-3 N with the plain
+    extrapolation, before the added-mass part was smoothed); the uncompensated run is 2.6e-3 m, 4.6e-4 m and
     1.0e-2 N away (the autopilot with the 2.5 rad/s roll and 0.55 rad/s guidance loops holds the
     orbit against the lag more tightly than the earlier one: 1.6e-2 m, 2.3e-3 m, 2.2e-2 N). The
     tolerances sit between: at most a quarter of the lag's effect, at least twice what the

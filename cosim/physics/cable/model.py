@@ -259,6 +259,11 @@ class CableModel:
         """Current drogue position (ENU) [m]."""
         return self.positions_m[-1].copy()
 
+    @property
+    def tow_acceleration_m_s2(self) -> np.ndarray:
+        """The tow point's acceleration (ENU) [m/s^2] the last step ended with (its tow force's), a view."""
+        return self._top_start[2]
+
     # ------------------------------------------------------------------ physics
     def accelerations(
         self,
