@@ -26,6 +26,7 @@ from cosim.app.discretisation import (
     converged_links,
     estimate_discretisation,
 )
+from cosim.app.feedback_input import feedback_settings
 from cosim.app.progress import log
 from cosim.app.scenario_schema import (  # noqa: F401  (the schema, re-exported here)
     _TABLE_TYPES,
@@ -56,6 +57,7 @@ from cosim.app.scenario_schema import (  # noqa: F401  (the schema, re-exported 
     up_to,
     zero_up_to,
 )
+from cosim.coupling.drogue_feedback import FeedbackConfig
 from cosim.coupling.plan_kinds import target_problem
 from cosim.coupling.settings import (
     EnvironmentConfig,
@@ -117,6 +119,8 @@ class Scenario:
     discretisation: Discretisation | None = field(default=None, repr=False)
     #: ``[drogue] target_m`` (None: no target).
     drogue_target_m: tuple[float, float] | None = None
+    #: ``[control] drogue_feedback`` (None: open loop).
+    feedback: FeedbackConfig | None = None
 
     def origin(self, *keys: str) -> str:
         """Where `keys` were set, for a message: the first ``--set`` override among them, else the file."""
@@ -136,6 +140,7 @@ class Scenario:
             self.environment, self.cable, self.drogue, self.towplane, self.simulation, source=self.source,
             origin=self.origin, aircraft=point_mass_model(self.towplane.model),
             fingerprint=self.planning_fingerprint(), drogue_target_m=self.drogue_target_m,
+            feedback=self.feedback,
         )  # fmt: skip
 
     def planning_fingerprint(self) -> dict[str, object]:
@@ -365,6 +370,9 @@ def scenario_from_dict(
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))
     _check_orbit_rule(towplane.orbit, path, origin)
     target = _drogue_target(full["drogue"].get("target_m"), path, data, origin)
+    calm = (forecast or wind).is_calm  # the planner's wind
+    feedback = feedback_settings(full["control"], kind=path.kind, target=target, origin=origin,
+                                 dt_s=float(full["simulation"]["dt_s"]), forecast_calm=calm)  # fmt: skip
     if "bank_protection_deg" not in data.get("towplane", {}) and hasattr(path, "bank_protection_rad"):
         towplane = replace(towplane, bank_protection_rad=path.bank_protection_rad)  # the path's own
     if not towplane.bank_protection_rad < towplane.max_bank_rad:  # the autopilot clips inside the limit
@@ -407,6 +415,7 @@ def scenario_from_dict(
         dict(origin.overridden),
         discretisation,
         target,
+        feedback,
     )
 
 

@@ -286,6 +286,18 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "samples_per_period": (integer_at_least(16, 4096), None),
         "iterations": (integer_at_least(1, 10000), None),
     },
+    # [control]: the drogue feedback (cosim.coupling.drogue_feedback, docs/drogue_target.md section 5)
+    "control": {
+        "drogue_feedback": (boolean, False),
+        "drogue_noise_m": (non_negative, 2.0),
+        "drogue_rate_hz": (positive, 1.0),
+        "drogue_seed": (integer_at_least(0, 2**63 - 1), 0),
+        "feedback_gain": (up_to(1.0), 1.0),
+        "feedback_max_speed_m_s": (up_to(10.0, _WIND), 2.0),
+        "feedback_model_lag_s": (zero_up_to(1.0e4, _S), 170.0),
+        "feedback_model_delay_s": (zero_up_to(1.0e4, _S), 45.0),
+        "feedback_response_s": (up_to(1.0e4, _S), 85.0),
+    },
     "simulation": {
         "duration_s": (in_range(MIN_DURATION_S, MAX_TIME_S, _S, closed=True), 180.0),
         "dt_s": (in_range(MIN_DT_S, 0.1, _S, closed=True), 1.0 / 120.0),

@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cosim.coupling.drogue_feedback import DrogueSensor
 from cosim.coupling.gusts import GustSampler
 from cosim.coupling.hosts import Host, JSBSimHost
 from cosim.coupling.loop import CoSimulation, RunResult
@@ -117,10 +118,22 @@ def fly(
     stage: Stage | None = None,
     warn: Warn | None = None,
 ) -> RunResult:
-    """Build the co-simulation of `plan` and run it for `duration_s` (default the set-up's)."""
+    """Build the co-simulation of `plan` and run it for `duration_s` (default the set-up's).
+
+    With a drogue feedback on the plan (:attr:`PeriodicRun.feedback`), a :class:`DrogueSensor` on
+    the cable measures the drogue at the feedback's rate and the controller takes the measurements
+    (:meth:`DrogueFeedback.measure`): the only path from the simulation's state to the controller.
+    """
     co = build_simulation(plan, setup, host=host, force_lag=force_lag, stage=stage, warn=warn)
     duration = setup.simulation.duration_s if duration_s is None else duration_s
-    return co.run(duration, progress=progress, log=log)
+    controller = getattr(plan, "feedback", None)
+    if controller is None:
+        return co.run(duration, progress=progress, log=log)
+    config, cable = controller.config, co.cable
+    sensor = DrogueSensor(lambda: (cable.time_s, cable.positions_m[-1]), config.noise_m, config.seed)
+    every = max(1, int(round(1.0 / (config.rate_hz * co.dt_s))))
+    return co.run(duration, progress=progress, log=log, monitor=lambda: controller.measure(sensor()),
+                  monitor_every=every)  # fmt: skip
 
 
 def warm_up_kernels(setup: FlightSetup) -> None:

@@ -182,6 +182,8 @@ class CoSimulation:
         *,
         progress: Callable[[float, str], None] | None = None,
         log: RunLog | None = None,
+        monitor: Callable[[], None] | None = None,
+        monitor_every: int = 1,
     ) -> RunResult:
         """Co-simulate for `duration_s` from the current state.
 
@@ -192,6 +194,10 @@ class CoSimulation:
             ``progress(fraction, detail)``, called about every simulated second.
         log : RunLog, optional
             Continue an existing log.
+        monitor : callable, optional
+            ``monitor()`` at the start and after every `monitor_every` frames, the Python objects
+            brought up to date first (a sensor reads the cable there: the drogue feedback).
+        monitor_every : int
 
         Returns
         -------
@@ -213,10 +219,16 @@ class CoSimulation:
             frame, sync = self._reference_frames(compensate), None
         status, message = RunStatus.COMPLETED, ""
         self._record(log, shapes=True)
+        if monitor is not None:
+            monitor()
         start = time.perf_counter()
         k = 0
         for k in range(1, steps + 1):
             code = frame()
+            if monitor is not None and k % monitor_every == 0 and not code:
+                if sync is not None:
+                    sync()
+                monitor()
             if code:
                 if code == SLACK:
                     ev = cable.slack_events[-1] if cable.slack_events else None

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from cosim.coupling.drogue_feedback import DrogueFeedback, FeedbackConfig, ShiftedMotion
 from cosim.coupling.hosts import TrajectoryHost
 from cosim.coupling.metrics import PathTracking, mean_offsets, path_tracking, revolution_drift
 from cosim.coupling.path_run import PathPlan
@@ -25,7 +26,7 @@ from cosim.coupling.runlog import RunLog
 from cosim.planning.drogue_target import TargetPlacement, place_on_target
 from cosim.planning.engine_limits import engine_limits
 from cosim.planning.limits import Limits, LimitsReport, check_limits
-from cosim.planning.periodic_plan import PeriodicPlan
+from cosim.planning.periodic_plan import PeriodicPlan, periodic_sample
 from cosim.planning.planned_path import PlannedPath
 
 if TYPE_CHECKING:
@@ -48,6 +49,8 @@ class PeriodicRun(PeriodicPlan):
     choice: dict[str, object] | None = None
     #: Where the path was placed for ``[drogue] target_m`` (None: no target).
     target: TargetPlacement | None = None
+    #: ``[control] drogue_feedback``: the controller that moves the path in flight (None: open loop).
+    feedback: DrogueFeedback | None = None
 
     @classmethod
     def of(cls, plan: PeriodicPlan) -> PeriodicRun:
@@ -61,6 +64,15 @@ class PeriodicRun(PeriodicPlan):
         """
         placed, facts = place_on_target(self, target_m, setup.cable_model)
         return replace(placed, target=facts)
+
+    def with_feedback(self, config: FeedbackConfig, note=None) -> PeriodicRun:
+        """The plan with a drogue feedback on its target (:mod:`cosim.coupling.drogue_feedback`).
+
+        Both hosts fly the path moved by the controller's :class:`PathOffset`.
+        """
+        if self.target is None or self.switch_s is not None:
+            raise ValueError("the drogue feedback needs a target and one periodic path (no switch)")
+        return replace(self, feedback=DrogueFeedback(self.target.target_m, self.period_s, config, note))
 
     @property
     def figures(self) -> tuple[str, ...]:
@@ -95,17 +107,31 @@ class PeriodicRun(PeriodicPlan):
     def reference_path(self, setup: FlightSetup) -> PlannedPath:
         """The path over the set-up's duration (:meth:`PeriodicPlan.planned_path`)."""
         sim = setup.simulation
-        return self.planned_path(sim.duration_s, sim.plan_dt_s)
+        path = self.planned_path(sim.duration_s, sim.plan_dt_s)
+        if self.feedback is None or not self.feedback.offset.steps:
+            return path
+        # the path as the feedback moved it in flight: no longer periodic, over the whole run
+        t = np.arange(0.0, sim.duration_s + self.period_s, sim.plan_dt_s)
+        (p, v, a), (d, dv, da) = self.motion(t), self.feedback.offset.arrays(t)
+        force = periodic_sample(self.state, t, "tow_force_N")
+        return replace(
+            path, time_s=t, tow_position_m=p + d, tow_velocity_m_s=v + dv, tow_acceleration_m_s2=a + da,
+            force_on_towplane_N=force, drogue_m=periodic_sample(self.state, t, "drogue_m") + d,
+            top_tension_N=np.linalg.norm(force, axis=1), period_s=None,
+        )  # fmt: skip
 
     def prescribed_host(self, setup: FlightSetup, start: StartState) -> TrajectoryHost:
-        """The tow point moved exactly along the path."""
-        return TrajectoryHost(self.motion, setup.simulation.dt_s, time_s=0.0, wind=setup.environment.wind)
+        """The tow point moved exactly along the path (as the feedback moves it, if any)."""
+        motion = self.motion if self.feedback is None else ShiftedMotion(self.motion, self.feedback.offset)
+        return TrajectoryHost(motion, setup.simulation.dt_s, time_s=0.0, wind=setup.environment.wind)
 
     def command_autopilot(
         self, autopilot: Autopilot, setup: FlightSetup, start: StartState, trim: TowPointTrim
     ) -> None:
-        """The path mode, whatever the path's timing."""
+        """The path mode, whatever the path's timing (moved by the feedback, if any)."""
         self.path_plan(setup).command_autopilot(autopilot, setup, start, trim)
+        if self.feedback is not None:
+            autopilot.set_path_offset(self.feedback.offset.at)
 
     def limits_report(self, setup: FlightSetup, limits: Limits | None = None) -> LimitsReport:
         """The limits along one period of the path flown from t = 0 (periodic tow force).
@@ -173,6 +199,8 @@ class PeriodicRun(PeriodicPlan):
         }
         if self.choice is not None:
             out["orbit_choice"] = self.choice
+        if self.feedback is not None:
+            out["drogue_feedback"] = self.feedback.report()
         if orbit is not None:
             facts = orbit.to_dict()
             out["wind_orbit"] = {k: v for k, v in facts.items() if k not in ("orbit", "periodic_state")}

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
+from cosim.coupling.drogue_feedback import FeedbackConfig
 from cosim.errors import InputError
 from cosim.physics.atmosphere import Atmosphere, WindField
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
@@ -165,6 +166,9 @@ class FlightSetup:
     drogue_target_m : tuple of float or None
         ``[drogue] target_m``: the ground point (x, y) [m] the drogue's revolution mean is put
         over (:mod:`cosim.planning.drogue_target`); None: the path's own centre.
+    feedback : FeedbackConfig or None
+        ``[control] drogue_feedback``: the path's centre corrected in flight from the measured
+        drogue (:mod:`cosim.coupling.drogue_feedback`); None: open loop.
     """
 
     environment: EnvironmentConfig
@@ -177,6 +181,7 @@ class FlightSetup:
     aircraft: TowplaneModel = field(default_factory=TowplaneModel)
     fingerprint: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
     drogue_target_m: tuple[float, float] | None = None
+    feedback: FeedbackConfig | None = None
 
     def for_planning(self) -> FlightSetup:
         """The set-up as the planner sees it (:meth:`EnvironmentConfig.for_planning`): plans use it."""

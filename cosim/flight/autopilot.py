@@ -203,6 +203,7 @@ class Autopilot:
         self.integrator_zone_along_m = float(integrator_zone_along_m)
         self.wind_time_constant_s = float(wind_time_constant_s)
         self._mode: str | None = None
+        self._path_offset = None  # path mode: the path's move in flight (set_path_offset)
         self._mode_code = _L.MODE_ORBIT
         self._state[_L.S_LAST_TIME] = math.nan  # no call yet
         self._state[_L.S_BANK_FF_LAST] = math.nan  # no feed-forward attitude yet
@@ -420,6 +421,14 @@ class Autopilot:
         self._period = None if period_s is None else float(period_s)
         self._k = 0
 
+    def set_path_offset(self, offset) -> None:
+        """Path mode: move the path by ``offset(t) -> (d, v, a)`` (three lists of 3 floats), or None.
+
+        The reference becomes the planned path plus the move, its velocity and its acceleration
+        (the drogue feedback moves the path's centre in flight: :mod:`cosim.coupling.drogue_feedback`).
+        """
+        self._path_offset = offset
+
     def set_tow_force(self, force_enu_N) -> None:
         """The tow force acting on the aircraft now (ENU) [N], for the feed-forward (the host sets it)."""
         self._tow[:] = force_enu_N
@@ -428,12 +437,17 @@ class Autopilot:
     def path_reference(self, t: float):
         """The planned position, velocity and acceleration at time `t` (three lists of 3 floats)."""
         ts = self._pt
+        t_in = t
         if self._period is not None:
             t = ts[0] + (t - ts[0]) % self._period
         if t <= ts[0]:
+            if self._path_offset is not None:
+                return self._moved(t_in, self._pp[0], self._pv[0], self._pa[0])
             return self._pp[0], self._pv[0], self._pa[0]
         if t >= ts[-1]:
             if self._period is None:
+                if self._path_offset is not None:
+                    return self._moved(t_in, self._pp[-1], self._pv[-1], self._pa[-1])
                 return self._pp[-1], self._pv[-1], self._pa[-1]
             k = len(ts) - 1  # wrap interval: last sample to the first one a period later
             p0, v0, a0 = self._pp[k], self._pv[k], self._pa[k]
@@ -453,7 +467,15 @@ class Autopilot:
         p = [h00 * p0[i] + h * h10 * v0[i] + h01 * p1[i] + h * h11 * v1[i] for i in range(3)]
         v = [v0[i] + s * (v1[i] - v0[i]) for i in range(3)]
         a = [a0[i] + s * (a1[i] - a0[i]) for i in range(3)]
+        if self._path_offset is not None:
+            return self._moved(t_in, p, v, a)
         return p, v, a
+
+    def _moved(self, t, p, v, a):
+        """The reference `p`, `v`, `a` plus the path's move at `t` (:meth:`set_path_offset`)."""
+        d, dv, da = self._path_offset(t)
+        return ([p[i] + d[i] for i in range(3)], [v[i] + dv[i] for i in range(3)],
+                [a[i] + da[i] for i in range(3)])  # fmt: skip
 
     def write_path_reference(self, time_s: float) -> None:
         """Path mode: the reference at `time_s` and ``LEAD_STEP_S`` before and after, into the buffer."""

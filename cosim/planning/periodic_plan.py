@@ -34,6 +34,7 @@ __all__ = [
     "SETTLE_SAMPLES_PER_PERIOD",
     "PeriodicPlan",
     "TowMotion",
+    "periodic_sample",
     "nominal_equilibrium",
     "plain_orbit",
     "plain_plan",
@@ -146,10 +147,10 @@ class PeriodicPlan:
             before = self.state
             early = (t < self.switch_s)[:, None]
             force = np.where(
-                early, _periodic_sample(before, t, "tow_force_N"), _periodic_sample(after, t, "tow_force_N")
+                early, periodic_sample(before, t, "tow_force_N"), periodic_sample(after, t, "tow_force_N")
             )
             drogue = np.where(
-                early, _periodic_sample(before, t, "drogue_m"), _periodic_sample(after, t, "drogue_m")
+                early, periodic_sample(before, t, "drogue_m"), periodic_sample(after, t, "drogue_m")
             )
             period = None
         return PlannedPath(
@@ -180,7 +181,7 @@ class PeriodicPlan:
         return out
 
 
-def _periodic_sample(state: PeriodicState, t: np.ndarray, name: str) -> np.ndarray:
+def periodic_sample(state: PeriodicState, t: np.ndarray, name: str) -> np.ndarray:
     """A periodic state's record `name` (N, 3) at times `t`, wrapped by its period, linear between samples."""
     period = state.orbit.period_s
     grid = np.append(state.time_s, state.time_s[0] + period)

@@ -35,6 +35,9 @@ def _sweep_file(tmp: Path, body: str, name: str = "s.toml") -> str:
     return str(_write(tmp / name, body))
 
 
+#: The shipped feedback scenario, one key to be set after it.
+_FB = ["run", "wind_target_feedback", "--set"]
+
 # (id, command line (a function of the test folder), what the one line must name)
 BAD_INPUTS = [
     ("huge-path-radius", lambda t: ["plan", "--set", "path.radius_m=1e7"], "path.radius_m"),
@@ -126,6 +129,23 @@ BAD_INPUTS = [
                                                    "--set", "drogue.target_m=[5.0, 0.0]"], "drogue.target_m"),
     ("target-and-path-center", lambda t: ["run", "--set", "drogue.target_m=[5.0, 0.0]",
                                           "--set", "path.center_m=[1.0, 1.0]"], "drogue.target_m"),
+    # issue 22 item 4: [control] drogue_feedback (a target, a sensor that can be sampled, a periodic path)
+    ("feedback-without-target",
+     lambda t: ["run", "wind_plain_orbit", "--set", "control.drogue_feedback=true"],
+     "control.drogue_feedback"),
+    ("feedback-negative-noise", lambda t: [*_FB, "control.drogue_noise_m=-1.0"], "control.drogue_noise_m"),
+    ("feedback-rate-zero", lambda t: [*_FB, "control.drogue_rate_hz=0"], "control.drogue_rate_hz"),
+    ("feedback-rate-negative", lambda t: [*_FB, "control.drogue_rate_hz=-2"], "control.drogue_rate_hz"),
+    ("feedback-rate-above-frames", lambda t: [*_FB, "control.drogue_rate_hz=500"], "control.drogue_rate_hz"),
+    ("feedback-seed-not-integer", lambda t: [*_FB, "control.drogue_seed=1.5"], "control.drogue_seed"),
+    ("feedback-not-a-boolean", lambda t: [*_FB, "control.drogue_feedback=1"], "control.drogue_feedback"),
+    ("feedback-gain-above-one", lambda t: [*_FB, "control.feedback_gain=2"], "control.feedback_gain"),
+    ("feedback-unknown-key", lambda t: [*_FB, "control.drogue_gain=0.1"], "control.drogue_gain"),
+    ("feedback-in-calm-air", lambda t: ["run", "--set", "drogue.target_m=[5.0, 0.0]",
+                                        "--set", "control.drogue_feedback=true"], "control.drogue_feedback"),
+    ("feedback-of-a-transition", lambda t: ["run", "fig8_cosine_transition",
+                                            "--set", "drogue.target_m=[5.0, 0.0]",
+                                            "--set", "control.drogue_feedback=true"], "drogue.target_m"),
 ]  # fmt: skip
 
 

@@ -122,7 +122,14 @@ def make_run_plan(
     placed = plan.on_target(target, planning)
     if log is not None:
         log(f"drogue target: {placed.target.how}")
-    return placed
+    if setup.feedback is None:
+        return placed
+    if not hasattr(placed, "with_feedback"):
+        raise InputError(
+            f"{setup.where('control.drogue_feedback', 'path.kind')}: control.drogue_feedback: the "
+            f"{kind} plan flown here ({type(placed).__name__}) has no periodic path to move in flight"
+        )
+    return placed.with_feedback(setup.feedback, log)
 
 
 def target_problem(kind: str, command: object) -> str | None:
