@@ -34,12 +34,14 @@ def main() -> None:
     parser.add_argument("--step-m", type=float, default=50.0)
     parser.add_argument("--duration-s", type=float, default=400.0)
     parser.add_argument("--links", type=int, default=20)
+    parser.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                        help="another scenario override (e.g. cable.length_m=1000)")
     args = parser.parse_args()
     paper = [f"{table}.{key}" for table in ("environment.wind", "planning.wind") for key in (
         "table_east_m_s=[1.52, 5.01, 8.0]", "table_north_m_s=[0.0, 0.0, 0.0]", "scale=1.0")]  # fmt: skip
     scenario = load_scenario("wind_target_feedback", [
         *paper, f"cable.links={args.links}", f"simulation.duration_s={args.duration_s}",
-        "control.drogue_feedback=false",
+        "control.drogue_feedback=false", *args.set,
     ])  # fmt: skip
     plan = choose_plan(scenario)
     # a controller that never corrects (gain 0) carries the one step of the centre

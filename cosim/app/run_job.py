@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from cosim.app.output import FolderLock, JobResult, prepare_output, safe_name, write_json
@@ -135,6 +136,24 @@ def orbit_limits_report(scenario: Scenario, plan: RunPlan, *, strict: bool = Fal
         line = f"{scenario.origin(*_ORBIT_KEYS)}: {limits_line(report, plan.what)}"
         refuse_or_warn(line, strict, say, going_on="; flying it anyway")
     return report
+
+
+def true_wind_excursion(scenario: Scenario, metrics: dict[str, object]) -> dict[str, float]:
+    """The drogue's vertical excursion flown against the plan of the same path kind for the true wind.
+
+    The plan is made as if the forecast had been right (``[environment.wind]`` as the planner's
+    wind, no target, no feedback): the excursion the feedback's flight should show once the centre
+    has moved the drogue back over its target.
+    """
+    setup = scenario.setup
+    truth = replace(setup, environment=replace(setup.environment, forecast=None), feedback=None,
+                    drogue_target_m=None)  # fmt: skip
+    plan = make_run_plan(scenario.path.kind, scenario.path, truth)
+    orbit = getattr(plan, "wind_orbit", None)
+    predicted = orbit.excursion_m if orbit is not None else plan.state.drogue_excursion_m
+    flown = float(metrics.get("drogue_altitude_excursion_m", math.nan))
+    return {"drogue_excursion_predicted_m": float(predicted), "drogue_excursion_flown_m": flown,
+            "relative_difference": flown / float(predicted) - 1.0}  # fmt: skip
 
 
 #: Figures a run plan may add: name -> draw(log, payload, directory, title) -> file.
@@ -271,6 +290,8 @@ def _run_into(
     payload["cable_discretisation"] = discretisation.payload()
     payload["air"] = scenario.setup.environment.air_report()  # the turbulence flown, the forecast
     payload.update(plan.report(result.log, metrics, setup))
+    if getattr(plan, "feedback", None) is not None:  # the excursion the plan for the true wind predicts
+        payload["drogue_feedback"]["true_wind_plan"] = true_wind_excursion(scenario, metrics)
     placement = getattr(plan, "target", None)  # [drogue] target_m: predicted and flown means
     if placement is not None:
         payload["drogue_target"] = target_report(result.log, placement)

@@ -157,6 +157,7 @@ class PathOffset:
         self.blend_s = float(blend_s)
         self.starts: list[float] = []
         self.steps: list[tuple[float, float]] = []
+        self._sums: list[tuple[float, float]] = []  # the steps up to each one, summed
 
     def add(self, start_s: float, step_m: tuple[float, float]) -> None:
         """Blend in a move by `step_m` from `start_s` (after the last step's start)."""
@@ -164,24 +165,26 @@ class PathOffset:
             raise ValueError("steps are added in time order")
         self.starts.append(float(start_s))
         self.steps.append((float(step_m[0]), float(step_m[1])))
+        x, y = self._sums[-1] if self._sums else (0.0, 0.0)
+        self._sums.append((x + self.steps[-1][0], y + self.steps[-1][1]))
 
     @property
     def total_m(self) -> tuple[float, float]:
         """The move once every step has blended in."""
-        return (sum(s[0] for s in self.steps), sum(s[1] for s in self.steps))
+        return self._sums[-1] if self._sums else (0.0, 0.0)
 
     def at(self, t: float) -> tuple[list[float], list[float], list[float]]:
         """The move, its velocity and its acceleration at `t` (three lists of 3 floats; z zero)."""
         T = self.blend_s
         px = py = vx = vy = ax = ay = 0.0
-        for t0, (sx, sy) in zip(reversed(self.starts), reversed(self.steps), strict=True):
-            s = (t - t0) / T
+        for k in range(len(self.starts) - 1, -1, -1):  # the latest first: only a few still blend
+            s = (t - self.starts[k]) / T
             if s <= 0.0:
                 continue
-            if s >= 1.0:
-                px += sx
-                py += sy
-                continue
+            if s >= 1.0:  # this step and (all of one length, in order) every earlier one are in
+                px, py = px + self._sums[k][0], py + self._sums[k][1]
+                break
+            sx, sy = self.steps[k]
             b = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
             db = 30.0 * s * s * (1.0 - s) * (1.0 - s) / T
             ddb = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (T * T)

@@ -35,8 +35,13 @@ from cosim.coupling.drogue_feedback import (
 from cosim.planning.periodic_state import periodic_steady_state
 
 TARGET = np.array([30.0, 40.0])
-#: The short form: 10 links, a faster speed bound (the towplane's limits are the JSBSim run's).
-SHORT = ["cable.links=10", "control.feedback_max_speed_m_s=4.0"]
+#: The short form: a 1000 m cable of 10 links, whose lag (measured by scripts/feedback_step_response.py
+#: --links 10 --duration-s 300 --set cable.length_m=1000: 47 s, 18 s dead time after the blend's
+#: middle) is a quarter of the 2250 m cable's; the internal model set to it, a lead to 35 s, and a
+#: faster speed bound.
+SHORT = ["cable.links=10", "cable.length_m=1000", "control.feedback_max_speed_m_s=4.0",
+         "control.feedback_model_lag_s=47", "control.feedback_model_delay_s=18",
+         "control.feedback_response_s=35"]
 
 
 def test_open_loop_in_the_wrong_wind_settles_hundreds_of_metres_off_by_an_independent_solve():
@@ -47,11 +52,11 @@ def test_open_loop_in_the_wrong_wind_settles_hundreds_of_metres_off_by_an_indepe
     state = periodic_steady_state(true_wind, plan.state.orbit, steps_per_period=plan.state.time_s.size,
                                   initial=None)  # fmt: skip
     assert state.converged
-    assert math.hypot(*(state.drogue_mean_m[:2] - TARGET)) > 300.0
+    assert math.hypot(*(state.drogue_mean_m[:2] - TARGET)) > 150.0
 
 
 def test_feedback_brings_the_true_and_the_estimated_revolution_means_onto_the_target(tmp_path, capsys):
-    keys = [*SHORT, "simulation.host=prescribed", "simulation.duration_s=720"]
+    keys = [*SHORT, "simulation.host=prescribed", "simulation.duration_s=600"]
     sets = [a for key in keys for a in ("--set", key)]
     args = ["run", "wind_target_feedback", *sets, "-o", str(tmp_path), "--json"]
     code = cli.main(args)
@@ -63,11 +68,11 @@ def test_feedback_brings_the_true_and_the_estimated_revolution_means_onto_the_ta
     assert max(true_last) < 3.0, true_last
     feedback = payload["drogue_feedback"]
     corrections = feedback["corrections"]
-    assert corrections[0]["estimated_miss_m"] > 40.0  # the drogue first walks off (the cable's lag)
-    assert max(c["estimated_miss_m"] for c in corrections) > 150.0
+    assert corrections[0]["estimated_miss_m"] > 20.0  # the drogue first walks off (the cable's lag)
+    assert max(c["estimated_miss_m"] for c in corrections) > 100.0
     assert all(c["estimated_miss_m"] < 3.0 for c in corrections[-3:])
     # the centre moved across the wind's error; every move within the speed bound
-    assert math.hypot(*feedback["centre_offset_m"]) > 300.0
+    assert math.hypot(*feedback["centre_offset_m"]) > 150.0
     assert feedback["max_added_speed_m_s"] <= 4.0 + 1e-9
     # the tow point followed the moved path (the report measures it against the moved path)
     assert payload["tracking"]["tow_point"]["max_m"] < 1e-6
@@ -100,10 +105,13 @@ def test_the_controller_sees_only_the_sensor_and_corrects_towards_the_target():
     truth = {"t": 0.0}
     drogue = np.array([130.0, 40.0, 700.0])  # 100 m east of the target, held still
     sensor = DrogueSensor(lambda: (truth["t"], drogue), noise_m=2.0, seed=3)
-    controller = DrogueFeedback(tuple(TARGET), 40.0, FeedbackConfig(model_lag_s=0.0, model_delay_s=0.0))
-    for k in range(42):
-        truth["t"] = float(k)
-        controller.measure(sensor())
-    assert len(controller.corrections) == 1
-    step = controller.corrections[0]["centre_step_m"]
-    assert step[0] < -50.0 and abs(step[1]) < 2.0  # west, towards the target (noise under 1 m)
+    for speed, expected in ((10.0, -100.0), (2.0, -2.0 * 40.0 / BLEND_PEAK_SPEED)):
+        config = FeedbackConfig(model_lag_s=0.0, model_delay_s=0.0, max_shift_speed_m_s=speed)
+        controller = DrogueFeedback(tuple(TARGET), 40.0, config)
+        for k in range(42):
+            truth["t"] = float(k)
+            controller.measure(sensor())
+        assert len(controller.corrections) == 1  # one a revolution, the first after a whole period
+        step = controller.corrections[0]["centre_step_m"]
+        # west, towards the target, by the whole miss (gain 1) or as far as the speed bound lets it
+        assert step[0] == pytest.approx(expected, abs=1.0) and abs(step[1]) < 1.0
