@@ -1,0 +1,67 @@
+"""The drogue feedback in turbulence (issue 22 item 4): the revolution means' RMS distance from the target.
+
+``scenarios/wind_target_feedback.toml`` with the forecast right (the flight's steady wind the
+paper's light profile, as planned) and von Karman turbulence of a severity, on JSBSim, for a few
+seeds, with the feedback on and off. For each run: how it ended, and the RMS over the revolutions
+after the first of the drogue's true revolution mean's distance from the target.
+
+    python scripts/feedback_turbulence.py -o runs/feedback_turbulence            # light, seeds 1-3
+    python scripts/feedback_turbulence.py --severity moderate --duration-s 600
+
+A case whose folder already holds a ``summary.json`` is read, not flown again. About 1.5 min a
+case (900 s) on a shared 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+PAPER = ["environment.wind.table_east_m_s=[1.52,5.01,8.0]", "environment.wind.table_north_m_s=[0.0,0.0,0.0]",
+         "environment.wind.scale=1.0"]  # fmt: skip
+
+
+def main() -> None:
+    """Fly (or read) the cases and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", type=Path, default=Path("runs/feedback_turbulence"))
+    parser.add_argument("--severity", default="light")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    parser.add_argument("--duration-s", type=float, default=900.0)
+    args = parser.parse_args()
+    keys = [*PAPER, "environment.turbulence.model=von_karman",
+            f"environment.turbulence.severity={args.severity}", f"simulation.duration_s={args.duration_s:g}"]
+    rows = []
+    for seed in args.seeds:
+        for feedback in (True, False):
+            on = str(feedback).lower()
+            folder = args.output / f"{args.severity}_{seed}_{on}"
+            if not (folder / "summary.json").is_file():
+                sets = [*keys, f"environment.turbulence.seed={seed}", f"control.drogue_feedback={on}"]
+                scenario = "scenarios/wind_target_feedback.toml"
+                command = [sys.executable, "-m", "cosim.app.cli", "run", scenario,
+                           *[a for key in sets for a in ("--set", key)], "-o", str(folder), "--quiet"]
+                subprocess.run(command, check=False, stdout=subprocess.DEVNULL)
+            payload = json.loads((folder / "summary.json").read_text())
+            distances = payload.get("drogue_target", {}).get("flown_to_target_per_revolution_m", [])[1:]
+            rms = math.sqrt(sum(d * d for d in distances) / len(distances)) if distances else math.nan
+            limits = payload.get("flown_limits", {})
+            rows.append((seed, feedback, payload["status"], len(distances), rms, limits.get("max_bank_deg")))
+    print(f"{args.severity} turbulence, forecast right, {args.duration_s:g} s")
+    print("seed  feedback  status      revolutions  rms distance [m]  max bank [deg]")
+    for seed, feedback, status, count, rms, bank in rows:
+        bank = math.nan if bank is None else bank
+        print(f"{seed:4d}  {str(feedback):8s}  {status:10s}  {count:11d}  {rms:16.2f}  {bank:14.1f}")
+    for feedback in (True, False):
+        values = [r[4] for r in rows if r[1] == feedback and r[2] == "completed"]
+        if values:
+            total = math.sqrt(sum(v * v for v in values) / len(values))
+            print(f"feedback {feedback}: RMS over the completed seeds {total:.2f} m ({len(values)} runs)")
+
+
+if __name__ == "__main__":
+    main()
