@@ -11,8 +11,10 @@ parts, and one narrow interface between the simulation and the controller:
   exactly one period T of the path (:func:`window_mean`): a periodic response has zero mean over a
   whole period at every harmonic, so the boxcar removes the drogue's periodic motion completely,
   whatever its shape, and averages the noise over T times the rate samples. Once a revolution it
-  moves the path's centre by ``gain`` (target - estimate), at most ``max_shift_speed_m_s`` T / 1.875
-  per step: a discrete integral law on the miss.
+  moves the path's centre: an integral law on (target - estimate) with an internal model of the
+  cable's lag (a Smith predictor: the miss less what the model says is still to come of the moves
+  made), aiming at a return with the time constant ``response_s``, a step of at most
+  ``max_shift_speed_m_s`` T / 1.875.
 - :class:`PathOffset`, the path's horizontal move, a sum of C2 quintic blends each lasting one
   revolution (position, velocity and acceleration continuous; a blend of a step s has at most the
   speed 1.875 s / T and the acceleration 5.774 s / T^2, so the bound on a step bounds the added
@@ -21,9 +23,10 @@ parts, and one narrow interface between the simulation and the controller:
 
 In a wind that depends on altitude only, a horizontal move of the periodic path moves the drogue's
 periodic motion with it (:mod:`cosim.planning.drogue_target`); so the plant from the centre to the
-drogue's revolution mean has unit gain, with the cable's lag. The default gain 0.3 per revolution
-is an integrator of time constant T / 0.3 (about 130 s for the 40 s path here): a bandwidth of
-about 0.0075 rad/s, a tenth of the cable's slow modes (80-100 s periods, 0.063-0.079 rad/s).
+drogue's revolution mean has unit gain, with the cable's lag: for the 2250 m cable a first-order
+lag of about 170 s behind about 45 s (``scripts/feedback_step_response.py``), the defaults of the
+model. The default return of 85 s is a bandwidth of about 0.012 rad/s, five to seven times below
+the cable's slow modes (80-100 s periods, 0.063-0.079 rad/s); docs/drogue_target.md section 5.
 """
 
 from __future__ import annotations
