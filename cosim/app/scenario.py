@@ -434,14 +434,26 @@ def warn_discretisation(found: Discretisation) -> None:
 
 
 def _check_orbit_rule(rule: str, path: PathCommand, origin: _Origins) -> None:
-    """``towplane.orbit = "tightest"`` needs a plain orbit (``path.kind = "orbit"``, level, airspeed held)."""
+    """``towplane.orbit = "tightest"``: a plain orbit (``kind = "orbit"``, level, airspeed held) or a wind orbit.
+
+    A ``wind_orbit`` starts its optimiser from the tightest plain orbit, keeps its period and flies
+    from the start (no ``period_s``, ``start_s = 0``).
+    """
     if rule != "tightest":
+        return
+    if path.kind == "wind_orbit":  # the optimiser starts from the tightest plain orbit and keeps its period
+        if path.period_s is not None or path.start_s != 0.0:
+            raise ScenarioError(
+                f"{origin('towplane.orbit', 'path.period_s', 'path.start_s')}: towplane.orbit = 'tightest' "
+                "starts the wind orbit's optimiser from the tightest plain orbit, whose period it keeps and "
+                "which it flies from the start: it needs no path.period_s and path.start_s = 0"
+            )
         return
     where = origin("towplane.orbit", "path.kind", "path.timing", "path.tilt_amplitude_m")
     if path.kind != "orbit":
         raise ScenarioError(
             f"{where}: towplane.orbit = 'tightest' chooses the towplane's plain orbit: it needs "
-            f"path.kind = 'orbit', not {path.kind!r}"
+            f"path.kind = 'orbit' or 'wind_orbit', not {path.kind!r}"
         )
     if path.timing != "airspeed" or path.tilt_amplitude_m != 0.0:
         raise ScenarioError(

@@ -55,9 +55,8 @@ def optimised_orbit(scenario: Scenario, *, use_cache: bool = True) -> tuple[Wind
     setup = scenario.setup.for_planning()
     command = scenario.path
     limits = wind_orbit_kind.optimiser_limits(command, setup)
-    return _optimised_orbit(
-        wind_orbit_kind.nominal_orbit(setup), command, limits, use_cache=use_cache, log=log
-    )
+    nominal, _ = wind_orbit_kind.chosen_nominal(command, setup, log=log)
+    return _optimised_orbit(nominal, command, limits, use_cache=use_cache, log=log)
 
 
 # --------------------------------------------------------------------------- cosim plan

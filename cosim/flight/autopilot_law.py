@@ -301,6 +301,31 @@ def engine_map(par, value, given):
 
 
 @_jit
+def climb_limited_offset(free, limited, margin, k_climb, airspeed, upward):
+    """The pitch offset [rad] of the altitude loop while its climb-rate command is clipped at the limit.
+
+    `free` is the unconstrained PD offset -(k_h e + k_hdot (hdot - hdot_ref)); `limited` the
+    climb-rate loop on the limit, k_hdot (hdot_c - hdot); `margin` = hdot_c - hdot, hdot_c the
+    clipped command (+- the limit). The virtual command hdot_ref - (k_h / k_hdot) e reaches the
+    limit at an altitude error of (k_hdot / k_h) times it: 0.1 m for a design at 45 m/s whose
+    k_hdot is 0.0002 rad s/m. There the climb-rate loop alone would pull only k_hdot (limit - hdot),
+    0.06 deg for 5 m/s, and the aircraft would hold a sink of metres it is nowhere near climbing
+    out of fast. So, while the climb rate is still inside the limit, the loop on the limit gets
+    at least the gain 1 / V (the pitch change that changes the flight-path angle by that climb
+    rate at the airspeed V), and the offset is the unconstrained one unless that asks for more:
+    the law is the unconstrained one until the climb rate nears the limit, and is continuous at
+    the clip. Beyond the limit (or with k_hdot >= 1 / V) it is `limited`, as before. `upward`: the
+    command is clipped at the climb limit (else at the descent limit).
+    """
+    gain = max(k_climb, 1.0 / airspeed)
+    if upward and margin >= 0.0:  # clipped at the climb limit, climbing slower than it
+        return min(free, gain * margin)
+    if not upward and margin <= 0.0:  # clipped at the descent limit, descending slower than it
+        return max(free, gain * margin)
+    return limited
+
+
+@_jit
 def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s, out):
     """The per-frame law: errors at the hitch, feed-forward, outer and inner loops, integrators.
 
@@ -415,8 +440,13 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     if g[G_CLIMB] > 0.0:
         climb_raw = wz - g[G_ALTITUDE] / g[G_CLIMB] * e_alt
         climb_cmd = clip(climb_raw, -par[P_MAX_CLIMB], par[P_MAX_CLIMB])
-        climb_limited = climb_cmd != climb_raw
         theta_off = -g[G_CLIMB] * (hvz - climb_cmd)
+        if climb_cmd != climb_raw:
+            free_off = -(g[G_ALTITUDE] * e_alt + g[G_CLIMB] * (hvz - wz))
+            theta_off = climb_limited_offset(
+                free_off, theta_off, climb_cmd - hvz, g[G_CLIMB], speed_ref, climb_cmd > 0.0
+            )
+            climb_limited = theta_off != free_off
     else:
         theta_off = -(g[G_ALTITUDE] * e_alt + g[G_CLIMB] * (hvz - wz))
     theta_off_c = clip(theta_off, -par[P_MAX_PITCH_OFFSET], par[P_MAX_PITCH_OFFSET])

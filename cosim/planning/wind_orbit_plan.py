@@ -25,7 +25,13 @@ from cosim.physics.equilibrium import RelativeEquilibrium
 from cosim.planning import paths
 from cosim.planning.commands import BLEND_NAMES, WindOrbitCommand, command_table
 from cosim.planning.limits import Limits
-from cosim.planning.periodic_plan import PeriodicPlan, nominal_equilibrium, settled_state, steady_start
+from cosim.planning.periodic_plan import (
+    PeriodicPlan,
+    nominal_equilibrium,
+    plain_orbit,
+    settled_state,
+    steady_start,
+)
 from cosim.planning.periodic_state import FourierOrbit, PeriodicState
 from cosim.planning.wind_orbit import (
     CircleGeometry,
@@ -66,6 +72,10 @@ class NominalOrbit:
         Named in messages.
     fingerprint : mapping
         Plain data identifying the cable, drogue and air (part of the cache key).
+    timing : {"ground", "airspeed"}
+        How the optimiser's starting orbit is timed (:func:`nominal_start`): at a constant angular
+        rate, or at the held airspeed (the plain orbit a pilot flies; ``[towplane] orbit =
+        "tightest"`` starts there).
     """
 
     make_model: Callable[[], CableModel]
@@ -76,6 +86,7 @@ class NominalOrbit:
     direction: int = 1
     source: str = "<setup>"
     fingerprint: Mapping[str, object] = field(default_factory=dict)
+    timing: str = "ground"
 
     def equilibrium(self) -> RelativeEquilibrium:
         """The orbit's calm relative equilibrium (:func:`~.periodic_plan.nominal_equilibrium`)."""
@@ -107,18 +118,26 @@ def cache_file(nominal: NominalOrbit, command: WindOrbitCommand, limits: Limits,
 def nominal_start(
     nominal: NominalOrbit, command: WindOrbitCommand, *, warn: Callable[[str], None] | None = None
 ) -> tuple[FourierOrbit, PeriodicState, RelativeEquilibrium]:
-    """The optimiser's start: the ground-timed nominal orbit, its periodic state, the calm equilibrium.
+    """The optimiser's start: the nominal orbit, its periodic state, the calm equilibrium.
 
     The orbit is the nominal circle (its calm relative equilibrium's radius and tow-point
-    altitude, about the command's ``center_m``) at a constant angular rate over its ``period_s``
-    (default 2 pi R / V); the periodic state is found from the calm equilibrium's cable.
+    altitude, about the command's ``center_m``), timed by ``nominal.timing``: at a constant
+    angular rate over the command's ``period_s`` (default 2 pi R / V), or at the held airspeed in
+    the wind at its altitude (:func:`cosim.planning.periodic_plan.plain_orbit`, whose period is its
+    own). The periodic state, of the orbit cut to the command's harmonics, is found from the calm
+    equilibrium's cable.
     """
     equilibrium = nominal.equilibrium()
     top_p, _, _, q, v = equilibrium.inertial_state(0.0)
     geometry = CircleGeometry(equilibrium.towplane_radius_m, float(top_p[2]), tuple(command.center_m))
-    period = command.period_s or (2 * math.pi * geometry.radius_m / equilibrium.towplane_airspeed_m_s)
     phase = math.atan2(top_p[1], top_p[0])
-    start = ground_timed_circle(geometry, period, direction=nominal.direction, phase_rad=phase)
+    if nominal.timing == "airspeed":
+        wind = nominal.make_model().wind
+        start = plain_orbit(geometry, equilibrium.towplane_airspeed_m_s, "airspeed", wind,
+                            direction=nominal.direction, phase_rad=phase)  # fmt: skip
+    else:
+        period = command.period_s or (2 * math.pi * geometry.radius_m / equilibrium.towplane_airspeed_m_s)
+        start = ground_timed_circle(geometry, period, direction=nominal.direction, phase_rad=phase)
     shift = start(np.zeros(1))[0][0] - top_p
     state = settled_state(
         nominal.make_model(), start.resized(command.harmonics), (q + shift, v), command.samples_per_period,
