@@ -434,7 +434,7 @@ def warn_discretisation(found: Discretisation) -> None:
 
 
 def _check_orbit_rule(rule: str, path: PathCommand, origin: _Origins) -> None:
-    """``towplane.orbit = "tightest"``: a plain orbit (``kind = "orbit"``, level, airspeed held) or a wind orbit.
+    """``towplane.orbit = "tightest"``: a level airspeed-held plain orbit, or a wind orbit.
 
     A ``wind_orbit`` starts its optimiser from the tightest plain orbit, keeps its period and flies
     from the start (no ``period_s``, ``start_s = 0``).

@@ -140,7 +140,8 @@ def plan(
     if not result.feasible:
         violated = ", ".join(result.report.violated) or "cable tension"
         raise InfeasibleError(
-            f"{setup.where('towplane.orbit', 'path.kind')}: the wind orbit's optimiser ({result.message}) found no "
-            f"orbit within the limits from the tightest plain orbit ({choice['radius_m']:.1f} m): violated {violated}"
+            f"{setup.where('towplane.orbit', 'path.kind')}: the wind orbit's optimiser ({result.message}) "
+            f"found no orbit within the limits from the tightest plain orbit ({choice['radius_m']:.1f} m): "
+            f"violated {violated}"
         )
     return dataclasses.replace(run, choice=choice)
