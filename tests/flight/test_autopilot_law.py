@@ -73,3 +73,41 @@ def test_a_flight_on_the_reference_law_flies_the_same_controls():
         controls.append(np.array(record))
     assert controls[0].shape == (240, 4)
     np.testing.assert_allclose(controls[0], controls[1], rtol=0, atol=1e-9)
+
+
+def test_the_climb_limit_leaves_the_altitude_loop_its_authority_until_the_climb_rate_nears_it():
+    """The altitude loop's offset while its virtual climb-rate command is clipped (issue 20).
+
+    A design at 45 m/s has k_h = 0.0093 rad/m and k_hdot = 0.0002 rad s/m: the virtual command
+    hdot_ref - (k_h / k_hdot) e reaches the 5 m/s limit at 0.1 m of altitude error. In a
+    quasi-steady climb a pitch offset d theta changes the climb rate by about V d theta, so the
+    offset may ask for at most the climb rate left below the limit, and otherwise is the
+    unconstrained PD's.
+    """
+    from cosim.flight.autopilot_law import climb_limited_offset
+
+    kp, kd, speed, limit = 0.0093, 0.0002, 45.0, 5.0
+
+    def offset(e, hvz):
+        climb_raw = -kp / kd * e
+        command = min(max(climb_raw, -limit), limit)
+        free = -(kp * e + kd * hvz)
+        return free, climb_limited_offset(free, -kd * (hvz - command), command - hvz, kd, speed, command > 0)
+
+    # 8 m low and level: the PD asks for 0.074 rad (3.3 m/s of climb at 45 m/s, inside the limit)
+    free, got = offset(-8.0, 0.0)
+    assert got == free and speed * got < limit  # not 0.06 deg (k_hdot * 5 m/s)
+    # climbing at 4.9 m/s: only the 0.1 m/s left below the limit
+    free, got = offset(-8.0, 4.9)
+    assert got < free and speed * got == pytest.approx(0.1)
+    # beyond the limit: the climb-rate loop on the limit, k_hdot (limit - hdot) < 0, as before
+    assert offset(-8.0, 6.0)[1] == pytest.approx(-kd * 1.0)
+    # and the same, mirrored, below the descent limit
+    free, got = offset(8.0, 0.0)
+    assert got == free
+    free, got = offset(8.0, -4.9)
+    assert got > free and speed * got == pytest.approx(-0.1)
+    # continuous at the clip: 0.1 m of error, the virtual command just at the limit
+    e = -limit * kd / kp
+    free, got = offset(e * (1 + 1e-9), 1.0)
+    assert got == pytest.approx(free, rel=1e-6) and got == pytest.approx(kd * (limit - 1.0), rel=1e-6)
