@@ -51,3 +51,19 @@ def test_the_wind_map_flies_the_tightest_orbit_and_its_metrics_are_declared():
         assert name in METRICS and "run" in METRICS[name].paths, name
     units = {name: METRICS[name].unit for name in sweep.metrics}
     assert units["drogue_downwind_m"] == "m" and units["planned_max_bank_deg"] == "deg"
+
+
+def test_the_optimised_map_flies_the_wind_orbit_from_the_tightest_plain_orbit_on_the_same_grid():
+    from cosim.app.scenario import load_scenario
+    from cosim.app.sweep_definition import load_sweep
+
+    folder = Path(__file__).parents[2] / "scenarios"
+    optimised = load_sweep(folder / "sweep_bank_airspeed_optimised.toml")
+    plain = load_sweep(folder / "sweep_bank_airspeed_run.toml")
+    assert optimised.grid_keys == plain.grid_keys and len(optimised.cases) == len(plain.cases) == 24
+    spec = optimised.specs(Path("x"))[0]
+    assert 'towplane.orbit="tightest"' in spec.overrides
+    scenario = load_scenario(optimised.scenario, list(spec.overrides))
+    assert scenario.path.kind == "wind_orbit" and scenario.towplane.orbit == "tightest"
+    for name in optimised.metrics:
+        assert name in METRICS and "run" in METRICS[name].paths, name
