@@ -10,8 +10,9 @@ Checked against things the optimiser does not report about itself:
 * the plain orbit at the same limits, built afresh from the ``kind = "orbit"`` scenario at the
   chosen radius (its 16-harmonic airspeed-held periodic state, the orbit the plain map flies):
   the optimised orbit's drogue excursion is no larger than that orbit's;
-* the optimised orbit's worst bank, from an independent limit check of its own path (the fine
-  grid's point-mass towplane, :func:`cosim.planning.limits.check_limits`), is within the case's
+* the optimised orbit's worst bank, from a limit check of the flown plan's own periodic state
+  (the point-mass towplane of :func:`cosim.planning.limits.check_limits` with the periodic tow
+  force, against the scenario's limits, not the optimiser's narrowed ones), is within the case's
   bank limit less its flying margin.
 """
 
