@@ -3,8 +3,9 @@
 The optimiser (:func:`cosim.planning.wind_orbit.optimise_wind_orbit`) starts from the nominal
 orbit, ground-timed or airspeed-held (:func:`nominal_start`, ``NominalOrbit.timing``), and takes
 minutes, so its result is cached on disk, keyed by everything it depends on (the cable, drogue,
-air, wind, limits, the command's optimiser keys, the code and the package versions; :mod:`cosim.planning.wind_orbit_cache`, which checks every
-entry before it is used). ``cosim plan`` fills the cache and ``cosim run`` reuses it.
+air, wind, limits, the command's optimiser keys, the code and the package versions;
+:mod:`cosim.planning.wind_orbit_cache`, which checks every entry before it is used). ``cosim plan``
+fills the cache and ``cosim run`` reuses it.
 :func:`wind_orbit_plan` makes the :class:`~cosim.planning.periodic_plan.PeriodicPlan` flown: the
 optimised orbit from the start, or switched on at ``start_s`` after the plain ground-timed orbit of
 the same period.
