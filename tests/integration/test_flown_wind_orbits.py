@@ -52,11 +52,11 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(plain_
     tracking = path_tracking(result.log, flown_plan(load_scenario("wind_plain_orbit"), plan)).summary()
     assert 4.2 / 2 < tracking["tow_point"]["rms_m"] < 2 * 4.2
     assert tracking["tow_point"]["max_m"] < 2 * 7.2
-    if max(drift["drift_m"]) >= 1.0:
-        # Issue 18's checked linearization changed the gains (k_phi 5.57 -> 15.7) and the first
-        # revolution's drift rose from 0.56 m to 1.6 m; with issue 20's climb-limited altitude loop
-        # (cosim.flight.autopilot_law.climb_limited_offset) it is 0.36 m again. Kept as a guard.
-        pytest.xfail(f"drift per revolution {drift['drift_m']} m: issue 10's 1 m bound not met (issue 18)")
+    # Issue 10's acceptance: settled from the first revolution. Issue 18's checked linearization
+    # changed the gains (k_phi 5.57 -> 15.7) and the first revolution's drift rose from 0.56 m to
+    # 1.6 m (this was an expected failure); with issue 20's climb-limited altitude loop
+    # (cosim.flight.autopilot_law.climb_limited_offset) it is 0.36 m again (README).
+    assert max(drift["drift_m"]) < 1.0, drift["drift_m"]
 
 
 @pytest.mark.slow
