@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -90,9 +90,7 @@ class FeedbackConfig:
 
     def to_dict(self) -> dict[str, float]:
         """Plain data."""
-        return {"noise_m": self.noise_m, "rate_hz": self.rate_hz, "seed": self.seed, "gain": self.gain,
-                "max_shift_speed_m_s": self.max_shift_speed_m_s, "model_lag_s": self.model_lag_s,
-                "model_delay_s": self.model_delay_s, "response_s": self.response_s}  # fmt: skip
+        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -435,19 +435,26 @@ class Autopilot:
 
     # ----- reference --------------------------------------------------------------------------
     def path_reference(self, t: float):
-        """The planned position, velocity and acceleration at time `t` (three lists of 3 floats)."""
+        """The planned position, velocity and acceleration at time `t` (three lists of 3 floats).
+
+        Moved by the path's move in flight, if any (:meth:`set_path_offset`).
+        """
+        p, v, a = self._planned_reference(t)
+        if self._path_offset is None:
+            return p, v, a
+        d, dv, da = self._path_offset(t)
+        return ([p[i] + d[i] for i in range(3)], [v[i] + dv[i] for i in range(3)],
+                [a[i] + da[i] for i in range(3)])  # fmt: skip
+
+    def _planned_reference(self, t: float):
+        """The planned path at `t`: the cubic Hermite of its samples (wrapped when periodic)."""
         ts = self._pt
-        t_in = t
         if self._period is not None:
             t = ts[0] + (t - ts[0]) % self._period
         if t <= ts[0]:
-            if self._path_offset is not None:
-                return self._moved(t_in, self._pp[0], self._pv[0], self._pa[0])
             return self._pp[0], self._pv[0], self._pa[0]
         if t >= ts[-1]:
             if self._period is None:
-                if self._path_offset is not None:
-                    return self._moved(t_in, self._pp[-1], self._pv[-1], self._pa[-1])
                 return self._pp[-1], self._pv[-1], self._pa[-1]
             k = len(ts) - 1  # wrap interval: last sample to the first one a period later
             p0, v0, a0 = self._pp[k], self._pv[k], self._pa[k]
@@ -467,15 +474,7 @@ class Autopilot:
         p = [h00 * p0[i] + h * h10 * v0[i] + h01 * p1[i] + h * h11 * v1[i] for i in range(3)]
         v = [v0[i] + s * (v1[i] - v0[i]) for i in range(3)]
         a = [a0[i] + s * (a1[i] - a0[i]) for i in range(3)]
-        if self._path_offset is not None:
-            return self._moved(t_in, p, v, a)
         return p, v, a
-
-    def _moved(self, t, p, v, a):
-        """The reference `p`, `v`, `a` plus the path's move at `t` (:meth:`set_path_offset`)."""
-        d, dv, da = self._path_offset(t)
-        return ([p[i] + d[i] for i in range(3)], [v[i] + dv[i] for i in range(3)],
-                [a[i] + da[i] for i in range(3)])  # fmt: skip
 
     def write_path_reference(self, time_s: float) -> None:
         """Path mode: the reference at `time_s` and ``LEAD_STEP_S`` before and after, into the buffer."""
