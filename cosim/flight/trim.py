@@ -38,9 +38,12 @@ from cosim.flight.frames import (
 )
 from cosim.physics.atmosphere import GRAVITY_M_S2, WindField, isa_density
 
-#: Engine settling with the airframe frozen: step, frames per convergence check, tolerance.
-_SETTLE_DT_S = 1.0 / 120.0
-_SETTLE_CHUNK = 30
+#: Engine settling with the airframe frozen: the step, frames per convergence check (0.27 s),
+#: tolerance. The engine's steady state does not depend on the step (the same engine speed to
+#: 1e-12 at 1/120 s and 1/15 s), so the settling takes a coarse one: 1/30 s is well inside the
+#: stability of the engine's lags (0.36 s and 1.6 s) and needs a quarter of the frames of 1/120 s.
+_SETTLE_DT_S = 1.0 / 30.0
+_SETTLE_CHUNK = 8
 _SETTLE_MAX_CHUNKS = 200
 _SETTLE_RPM_TOL = 1e-4
 #: Below this engine speed the trim restarts the engine (a trial at idle may have stopped it).
@@ -535,8 +538,8 @@ def _run_ic(aircraft: TrimmableAircraft, wind: WindField | None, altitude_m: flo
 def settle_engine(fdm: Any, dt_s: float, *, rpm_tolerance: float = _SETTLE_RPM_TOL) -> int:
     """Bring the engine and propeller to their steady state at the current flight condition.
 
-    The airframe integrators are frozen and JSBSim is run (with a longer step) until the
-    engine speed stops changing; then the step `dt_s` is restored. ``FGPropulsion.get_steady_state``
+    The airframe integrators are frozen and JSBSim is run at a coarse step (``_SETTLE_DT_S``)
+    until the engine speed stops changing; then the step `dt_s` is restored. ``FGPropulsion.get_steady_state``
     is not used: right after ``run_ic()`` the engine sees a zero time step and it does not converge.
     `rpm_tolerance` is the change of engine speed per chunk of frames that ends the settling.
     Returns the number of frames run.

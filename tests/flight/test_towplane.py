@@ -226,3 +226,33 @@ def test_guidance_inputs_are_the_state_in_the_autopilots_order(new_towplane):
         st.beta_rad,
     )
     assert tp.guidance_inputs() == pytest.approx(expected, rel=0, abs=0)
+
+
+def test_the_engine_settled_by_the_trim_is_steady_at_the_flight_step(towplane):
+    """The trim settles the engine at a coarse step (``cosim.flight.trim._SETTLE_DT_S``, 1/30 s),
+    four times faster than at the flight's 1/120 s: right only if the engine's steady state does
+    not depend on the step. Run on at the flight's step with the airframe frozen, the trimmed
+    engine speed must stay where the trim left it (the settling's own tolerance is 1e-4 rpm per
+    0.27 s; a step-dependent steady state would move it by much more)."""
+    from cosim.flight import trim as trim_module
+
+    assert trim_module._SETTLE_DT_S > towplane.dt_s  # else this checks nothing
+    trim = towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.7, baseline_tow_force(0.7))
+    assert trim.success, trim
+    fdm = towplane.fdm
+    rpm_trimmed = fdm["propulsion/engine/engine-rpm"]
+    saved = [fdm[name] for name in trim_module._INTEGRATORS]
+    try:
+        for name in trim_module._INTEGRATORS:
+            fdm[name] = 0
+        fdm["propulsion/fuel_freeze"] = 1
+        fdm.set_dt(towplane.dt_s)
+        for _ in range(int(4.0 / towplane.dt_s)):
+            fdm.run()
+        rpm_after = fdm["propulsion/engine/engine-rpm"]
+    finally:
+        fdm["propulsion/fuel_freeze"] = 0
+        for name, value in zip(trim_module._INTEGRATORS, saved, strict=True):
+            fdm[name] = value
+    assert 1000.0 < rpm_trimmed < 2800.0
+    assert abs(rpm_after - rpm_trimmed) < 2e-3, (rpm_trimmed, rpm_after)
