@@ -15,6 +15,7 @@ source it compiles in changes.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import astuple
 from pathlib import Path
 
@@ -35,10 +36,17 @@ pytestmark = pytest.mark.jsbsim
 RTOL = 1e-12
 
 
-def _simulation(name: str | None, frames: str):
+@functools.cache
+def _planned(name: str | tuple[str, ...] | None):
+    """The scenario and its plan (data, not changed by a flight): one planning for both paths."""
     name, *overrides = name if isinstance(name, tuple) else (name,)
     scenario = load_scenario(name, overrides)
-    co, _ = build_simulation(scenario, choose_plan(scenario), host="jsbsim")
+    return scenario, choose_plan(scenario)
+
+
+def _simulation(name: str | tuple[str, ...] | None, frames: str):
+    scenario, plan = _planned(name)
+    co, _ = build_simulation(scenario, plan, host="jsbsim")
     co.frames = frames
     co.output_every = 2  # the law runs ahead in every other frame, the checks in the others
     return co

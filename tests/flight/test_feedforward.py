@@ -84,13 +84,13 @@ def test_feedforward_reproduces_the_trim_at_another_flight_condition(airspeed, r
     """
     pytest.importorskip("jsbsim")
     from cosim.flight.autopilot import Autopilot
-    from cosim.flight.autopilot_design import design
+    from cosim.flight.design_cache import design_gains
 
     tp = new_towplane()
     force = BASELINE.tow_force(0.0)
     tp.initialize_tow_point_orbit(BASELINE.radius_m, BASELINE.airspeed_m_s / BASELINE.radius_m,
                                   BASELINE.altitude_m, 0.0, force)  # fmt: skip
-    gains, _ = design()
+    gains = design_gains()  # the baseline design (the session's disk cache: designed once)
     ap = Autopilot(tp, gains=gains)
     rate = airspeed / radius
     trim = tp.initialize_tow_point_orbit(radius, rate, BASELINE.altitude_m, 0.0, force)

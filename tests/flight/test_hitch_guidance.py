@@ -20,7 +20,7 @@ pytestmark = pytest.mark.jsbsim
 jsbsim = pytest.importorskip("jsbsim")
 
 from cosim.flight.autopilot import Autopilot  # noqa: E402
-from cosim.flight.autopilot_design import design  # noqa: E402
+from cosim.flight.design_cache import design_gains  # noqa: E402
 from cosim.flight.towplane import Towplane  # noqa: E402
 
 INCH = 0.0254
@@ -100,7 +100,7 @@ def test_guidance_errors_are_the_hitchs(new_towplane):
     tp = new_towplane()
     rate = AIRSPEED_M_S / RADIUS_M
     trim = tp.initialize_tow_point_orbit(RADIUS_M, rate, ALTITUDE_M, 0.0, baseline_tow_force(0.0))
-    gains, _ = design()
+    gains = design_gains()  # the baseline design (the session's disk cache: designed once)
     ap = Autopilot(tp, gains=gains)
     commanded = RADIUS_M + 3.0
     ap.command_orbit(radius_m=commanded, airspeed_m_s=trim.airspeed_m_s, altitude_m=ALTITUDE_M - 2.0)
