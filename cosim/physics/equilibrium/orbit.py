@@ -8,6 +8,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from cosim.physics.cable import CableModel
+from cosim.physics.equilibrium import orbit_cache
 from cosim.physics.equilibrium.continuum import ContinuumProblem
 from cosim.physics.equilibrium.lumped import LumpedProblem, lumped_solution
 from cosim.physics.equilibrium.solution import RelativeEquilibrium
@@ -81,6 +82,7 @@ def solve_orbit(
     scan_points: int | None = None,
     max_drogue_radius_m: float | None = None,
     stability: bool = True,
+    cache: bool = True,
 ) -> list[RelativeEquilibrium]:
     """Every relative equilibrium whose tow point flies a given circle.
 
@@ -117,6 +119,10 @@ def solve_orbit(
         Upper end of the scan (default R_t + L, the whole range).
     stability : bool
         For lumped solutions, compute eigenvalues and the stability flag.
+    cache : bool
+        For the lumped model, keep the scan's drogue radii on disk and rebuild the equilibria from
+        them when the same orbit of the same cable is solved again (:mod:`.orbit_cache`: the
+        same equilibria, bit for bit, without the scan).
 
     Returns
     -------
@@ -132,7 +138,32 @@ def solve_orbit(
     points = scan_points or (SCAN_POINTS_LUMPED if kind == "lumped" else SCAN_POINTS_CONTINUUM)
     # Scanning with a looser ODE tolerance is enough to bracket; roots are refined tightly.
     scan_rtol = 1e-8 if kind == "continuum" else None
-    residual = _OrbitResidual(problem, kind, omega, z_t, orbit_radius_m, model.cable.length_m)
+    guess = model.cable.length_m
+    key = orbit_cache.orbit_key(model, omega, z_t, r_max, points) if kind == "lumped" and cache else None
+    cached = orbit_cache.read_roots(key) if key else None
+    if cached is not None:
+        roots, height = cached
+        residual = _OrbitResidual(problem, kind, omega, z_t, orbit_radius_m, height)
+        solutions = _equilibria(residual, model, roots, kind, stability)
+        if len(solutions) == len(roots) and all(_on_orbit(s, residual.target2) for s in solutions):
+            return solutions
+        orbit_cache.discard(key, "an equilibrium rebuilt from it is not on the orbit")
+    residual = _OrbitResidual(problem, kind, omega, z_t, orbit_radius_m, guess)
+    roots = _scan_roots(residual, points, r_max, scan_rtol)
+    solutions = _equilibria(residual, model, roots, kind, stability)
+    if key:
+        orbit_cache.write_roots(key, [s.drogue_radius_m for s in solutions], residual.guess)
+    return solutions
+
+
+def _on_orbit(solution: RelativeEquilibrium, target2: float) -> bool:
+    """True when the equilibrium's tow point is on the orbit (radius squared `target2`) to 1e-8."""
+    x, y = float(solution.top_position_m[0]), float(solution.top_position_m[1])
+    return abs(x * x + y * y - target2) <= 1e-8 * target2
+
+
+def _scan_roots(residual: _OrbitResidual, points: int, r_max: float, scan_rtol: float | None) -> list[float]:
+    """The drogue radii in [0, r_max] at which the tow point is on the orbit (the scan and Brent)."""
     target2 = residual.target2
     radii = np.linspace(0.0, r_max, points + 1)
     tops = np.array([residual.top_xy(r, scan_rtol) for r in radii])
@@ -186,8 +217,15 @@ def solve_orbit(
                 continue
         if r > 0 and not any(abs(r - x) <= 1e-9 * max(r_max, 1.0) for x in roots):
             roots.append(r)
+    return sorted(roots)
+
+
+def _equilibria(
+    residual: _OrbitResidual, model: CableModel, roots: list[float], kind: str, stability: bool
+) -> list[RelativeEquilibrium]:
+    """The equilibrium at each drogue radius of `roots` (increasing), with its stability when asked."""
     solutions = []
-    for r in sorted(roots):
+    for r in roots:
         eq = residual.solution(r)
         if eq is None:
             continue

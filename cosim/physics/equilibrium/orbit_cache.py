@@ -1,0 +1,157 @@
+"""A disk cache of where a towplane orbit's relative equilibria are: the drogue radii of the scan.
+
+:func:`cosim.physics.equilibrium.orbit.solve_orbit` finds every equilibrium of an orbit by
+scanning the drogue radius over the whole range the cable allows: about 800 recursions of the
+lumped chain, each in a drogue-altitude search (six seconds at 80 links, most of a warm
+``cosim run``). Its answer is a handful of drogue radii. An entry keeps them, with the starting
+height the recursions had when the scan ended, so that a warm solve rebuilds every equilibrium
+from its radius by the same arithmetic as the cold one: the same equilibria, bit for bit.
+
+An entry is ``orbit-equilibria/<key>.json`` in :func:`cosim.physics.storage.cache_directory`,
+keyed (:func:`orbit_key`) by everything the scan depends on: the cable model (its masses, link
+length, force parameters, air and gravity), the orbit (rate, altitude), the scan's range and
+grid, the source of :mod:`cosim.physics` and the versions of numpy, scipy and numba. It is used
+only when it is whole (:func:`read_roots`: this layout, the key it is stored under, finite
+radii in increasing order, a finite height); the caller also checks every rebuilt equilibrium
+against the orbit. Anything else is reported on stderr in one line, removed and scanned again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from cosim.physics.cable import CableModel
+from cosim.physics.storage import (
+    cache_directory,
+    is_finite_number,
+    json_ready,
+    package_versions,
+    source_digest,
+    to_json,
+    write_text_atomically,
+)
+
+__all__ = ["CACHE_VERSION", "entry_path", "orbit_key", "read_roots", "write_roots"]
+
+#: The layout of an entry.
+CACHE_VERSION = 1
+#: Source files whose content enters the key (globs relative to the package root).
+SOURCE_GLOBS = ("physics/**/*.py",)
+#: Packages whose versions enter the key.
+PACKAGES = ("numpy", "scipy", "numba")
+
+
+def orbit_key(
+    model: CableModel, omega_rad_s: float, altitude_m: float, max_drogue_radius_m: float, scan_points: int
+) -> str:
+    """The key (hex SHA-256) of the lumped scan of one orbit with this cable model.
+
+    Parameters
+    ----------
+    model : CableModel
+        The cable (calm air): its lumping, masses, force parameters, atmosphere and gravity.
+    omega_rad_s, altitude_m : float
+        The orbit's rate and the tow point's altitude.
+    max_drogue_radius_m : float
+        The upper end of the scan.
+    scan_points : int
+        The scan's intervals.
+
+    Returns
+    -------
+    str
+    """
+    identity = {
+        "format": CACHE_VERSION,
+        "model": {
+            "masses_kg": model.masses_kg,
+            "link_length_m": model.link_length_m,
+            "kernel_parameters": model.kernel_parameters,
+            "wind_table": list(model.wind_table),
+            "gravity_m_s2": model.gravity,
+            "cable": repr(model.cable),
+            "drogue": repr(model.drogue),
+            "atmosphere": repr(model.atmosphere),
+        },
+        "orbit": [float(omega_rad_s), float(altitude_m), float(max_drogue_radius_m), int(scan_points)],
+        "code": source_digest(SOURCE_GLOBS),
+        "versions": package_versions(PACKAGES),
+    }
+    text = json.dumps(json_ready(identity), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def entry_path(key: str) -> Path:
+    """Where the entry of `key` is (or would be) stored."""
+    return cache_directory() / "orbit-equilibria" / f"{key[:24]}.json"
+
+
+def read_roots(key: str) -> tuple[list[float], float] | None:
+    """The drogue radii and the recursions' starting height stored under `key`; None if absent or not valid.
+
+    Parameters
+    ----------
+    key : str
+        :func:`orbit_key`.
+
+    Returns
+    -------
+    (list of float, float) or None
+        The radii in increasing order (possibly none: an orbit without an equilibrium) and the
+        height [m] the scan's recursions started from when it ended.
+    """
+    path = entry_path(key)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError) as exc:
+        return discard(key, f"cannot be read ({exc})")
+    try:
+        data = json.loads(text)
+        if not isinstance(data, dict):
+            raise ValueError(f"not a JSON object but {type(data).__name__}")
+        if data.get("format") != CACHE_VERSION:
+            raise ValueError(f"format {data.get('format')!r}, not {CACHE_VERSION}")
+        if data.get("key") != key:
+            raise ValueError("it claims another key than the one it is stored under")
+        roots, guess = data["drogue_radii_m"], data["start_height_m"]
+        if not (isinstance(roots, list) and all(is_finite_number(r) and r > 0.0 for r in roots)):
+            raise ValueError("drogue_radii_m is not a list of positive numbers")
+        if any(b <= a for a, b in zip(roots, roots[1:], strict=False)):
+            raise ValueError("drogue_radii_m is not in increasing order")
+        if not is_finite_number(guess):
+            raise ValueError(f"start_height_m is {guess!r}, not a finite number")
+        return [float(r) for r in roots], float(guess)
+    except (ValueError, TypeError, KeyError) as exc:
+        return discard(key, " ".join(str(exc).split()) or type(exc).__name__)
+
+
+def write_roots(key: str, roots: list[float], start_height_m: float) -> None:
+    """Store the scan's drogue radii under `key` (atomically); a cache that cannot be written is reported."""
+    path = entry_path(key)
+    entry: dict[str, Any] = {"format": CACHE_VERSION, "key": key, "drogue_radii_m": [float(r) for r in roots],
+                             "start_height_m": float(start_height_m)}  # fmt: skip
+    try:
+        write_text_atomically(path, to_json(entry) + "\n")
+    except OSError as exc:
+        _report(f"orbit equilibria: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached")
+
+
+def discard(key: str, why: str) -> None:
+    """Report in one line why the entry of `key` is not used, and remove it."""
+    path = entry_path(key)
+    _report(f"orbit equilibria: cached entry {path.name} is not valid ({why}); removed, scanning again")
+    try:
+        path.unlink()
+    except OSError:
+        pass
+    return None
+
+
+def _report(line: str) -> None:
+    print(line, file=sys.stderr)

@@ -1,0 +1,98 @@
+"""The disk cache of an orbit's equilibria (cosim.physics.equilibrium.orbit_cache).
+
+A warm solve must give the cold scan's equilibria bit for bit (every node, tension and
+eigenvalue), at a small fraction of the recursions; a damaged entry (not JSON, another key, a
+drogue radius that is not an equilibrium of the orbit) is reported, removed and scanned again,
+never trusted. Each test has its own cache folder, so that what it finds is what it wrote.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
+from cosim.physics.equilibrium import lumped as lumped_module
+from cosim.physics.equilibrium import orbit_cache, solve_orbit
+
+SPEED, RADIUS, ALTITUDE = 35.0, 178.25, 2500.0
+
+
+@pytest.fixture
+def model(tmp_path, monkeypatch) -> CableModel:
+    monkeypatch.setenv("COSIM_CACHE_DIR", str(tmp_path))
+    return CableModel(CableParameters(lumping="paper"), DrogueParameters())
+
+
+@pytest.fixture
+def chains(monkeypatch) -> list[int]:
+    """Counts the lumped recursions (from the drogue up) run."""
+    count = [0]
+    original = lumped_module.LumpedProblem.chain
+
+    def counted(self, *args):
+        count[0] += 1
+        return original(self, *args)
+
+    monkeypatch.setattr(lumped_module.LumpedProblem, "chain", counted)
+    return count
+
+
+def _entry(model: CableModel):
+    key = orbit_cache.orbit_key(model, SPEED / RADIUS, ALTITUDE, RADIUS + model.cable.length_m, 800)
+    return orbit_cache.entry_path(key)
+
+
+def _same(a, b) -> None:
+    assert len(a) == len(b) >= 1
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x.positions_m, y.positions_m)
+        np.testing.assert_array_equal(x.tensions_N, y.tensions_N)
+        np.testing.assert_array_equal(x.eigenvalues, y.eigenvalues)
+        assert (x.drogue_radius_m, x.height_m, x.stable) == (y.drogue_radius_m, y.height_m, y.stable)
+
+
+def test_a_warm_solve_gives_the_cold_scans_equilibria_bit_for_bit_with_few_recursions(model, chains):
+    cold = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    cold_chains = chains[0]
+    assert _entry(model).is_file()
+    chains[0] = 0
+    warm = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    _same(warm, cold)
+    uncached = solve_orbit(model, SPEED, RADIUS, ALTITUDE, cache=False)
+    _same(uncached, cold)
+    # the scan: 801 radii, each a drogue-altitude search of a few recursions; warm: one search each
+    assert cold_chains > 2000
+    assert chains[0] - cold_chains < 20 * len(cold)  # (the uncached solve above scanned again)
+
+
+def test_another_orbit_is_another_entry(model):
+    solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    other = solve_orbit(model, SPEED, RADIUS + 20.0, ALTITUDE)
+    assert other[0].drogue_radius_m > 10.5  # a wider towplane orbit, a wider drogue circle
+    assert len(list(_entry(model).parent.glob("*.json"))) == 2
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        lambda data: "{ not json",
+        lambda data: json.dumps({**data, "key": "0" * 64}),
+        lambda data: json.dumps({**data, "drogue_radii_m": ["ten"]}),
+        lambda data: json.dumps({**data, "drogue_radii_m": [r * 1.01 for r in data["drogue_radii_m"]]}),
+    ],
+    ids=["not-json", "other-key", "not-a-number", "not-an-equilibrium"],
+)
+def test_a_damaged_entry_is_reported_removed_and_scanned_again(model, chains, capsys, damage):
+    cold = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    path = _entry(model)
+    path.write_text(damage(json.loads(path.read_text())))
+    chains[0] = 0
+    again = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    _same(again, cold)
+    assert chains[0] > 2000  # scanned again, not rebuilt from the damaged entry
+    err = capsys.readouterr().err
+    assert "orbit equilibria: cached entry" in err and "not valid" in err
+    assert json.loads(path.read_text())["drogue_radii_m"] == [s.drogue_radius_m for s in cold]
