@@ -130,6 +130,9 @@ METRICS: dict[str, Metric] = {
         _metric("target_flown_to_target_max_m", "m",
                 "drogue's flown revolution means from its target, largest after the first revolution",
                 run="drogue_target.flown_to_target_max_m"),
+        _metric("target_flown_to_target_rms_m", "m",
+                "RMS of the drogue's flown revolution means' distances from its target, after the first",
+                run="drogue_target.flown_to_target_rms_m"),
     )
 }  # fmt: skip
 

@@ -468,8 +468,9 @@ def target_report(log: RunLog, placement: TargetPlacement) -> dict[str, object]:
 
     The flown means are those of :func:`revolution_drift` over the plan's period from t = 0 (the
     run starts in the path's periodic state or equilibrium). ``flown_to_target_m`` is the last
-    whole revolution's horizontal distance from the target and ``flown_to_target_max_m`` the
-    largest after the first revolution (the settled ones; NaN with fewer than two).
+    whole revolution's horizontal distance from the target, ``flown_to_target_max_m`` the
+    largest after the first revolution (the settled ones; NaN with fewer than two) and
+    ``flown_to_target_rms_m`` their root mean square (the figure of merit in turbulence).
     """
     target = np.asarray(placement.target_m, float)
     means = revolution_drift(log, placement.period_s)["drogue_mean_m"]
@@ -483,4 +484,6 @@ def target_report(log: RunLog, placement: TargetPlacement) -> dict[str, object]:
         "flown_mean_m": [float(x) for x in last],
         "flown_to_target_m": distances[-1] if distances else nan,
         "flown_to_target_max_m": max(distances[1:]) if len(distances) > 1 else nan,
+        "flown_to_target_rms_m": float(np.sqrt(np.mean(np.square(distances[1:])))) if len(distances) > 1
+        else nan,
     }

@@ -70,6 +70,9 @@ def test_flown_revolution_means_on_the_target_in_wind(tmp_path, capsys):
         assert math.hypot(mean[0] - TARGET[0], mean[1] - TARGET[1]) < 0.1
     assert metric_value(payload, "target_flown_to_target_m", "run") < 0.1
     assert metric_value(payload, "target_predicted_to_target_m", "run") < 0.01
+    # the RMS after the first revolution: here the second revolution's distance, computed again
+    second = math.hypot(target["flown_means_m"][1][0] - TARGET[0], target["flown_means_m"][1][1] - TARGET[1])
+    assert metric_value(payload, "target_flown_to_target_rms_m", "run") == pytest.approx(second, rel=1e-12)
     # the towplane orbit is where the drogue's offset puts it: about 880 m upwind of the target
     assert payload["towplane_center_m"][0] == pytest.approx(TARGET[0] - 880.0, abs=15.0)
     assert (tmp_path / "out" / "drogue_target.png").is_file()
