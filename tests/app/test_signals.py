@@ -15,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+from cosim.planning.wind_orbit_cache import entry_path as wind_orbit_entry_path
+
 
 def _cosim(*args: str, **kwargs) -> subprocess.Popen:
     return subprocess.Popen(
@@ -74,4 +76,7 @@ def test_a_long_optimisation_stops_within_a_second_of_ctrl_c(tmp_path):
     assert os.waitstatus_to_exitcode(status) == 130, err
     assert cpu_after < 1.0, f"{cpu_after:.2f} CPU-s after Ctrl-C"
     assert elapsed < 10.0, f"stopped {elapsed:.2f} s after Ctrl-C"
-    assert not list(Path(tmp_path / "cache").rglob("*.json"))  # no half-made optimum cached
+    # no half-made optimum cached (the orbit's equilibria, found before the optimiser started, are)
+    optimum_folder = wind_orbit_entry_path("0" * 64).parent.name
+    cached = [p.parent.name for p in Path(tmp_path / "cache").rglob("*.json")]
+    assert optimum_folder not in cached, cached
