@@ -7,6 +7,8 @@ after the first of the drogue's true revolution mean's distance from the target.
 
     python scripts/feedback_turbulence.py -o runs/feedback_turbulence            # light, seeds 1-3
     python scripts/feedback_turbulence.py --severity moderate --duration-s 600
+    python scripts/feedback_turbulence.py --severity moderate --seeds 1 --duration-s 600 \
+        --set towplane.airspeed_m_s=45 --set towplane.orbit_radius_m=450   # a wider, faster orbit
 
 A case whose folder already holds a ``summary.json`` is read, not flown again. About 1.5 min a
 case (900 s) on a shared 2-core machine.
@@ -32,14 +34,18 @@ def main() -> None:
     parser.add_argument("--severity", default="light")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--duration-s", type=float, default=900.0)
+    parser.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE",
+                        help="a further scenario key for every case (as cosim run --set); names the folders")
     args = parser.parse_args()
     keys = [*PAPER, "environment.turbulence.model=von_karman",
-            f"environment.turbulence.severity={args.severity}", f"simulation.duration_s={args.duration_s:g}"]
+            f"environment.turbulence.severity={args.severity}", f"simulation.duration_s={args.duration_s:g}",
+            *args.extra]
+    label = "".join(f"_{k.rsplit('.', 1)[-1].replace('=', '-')}" for k in args.extra)
     rows = []
     for seed in args.seeds:
         for feedback in (True, False):
             on = str(feedback).lower()
-            folder = args.output / f"{args.severity}_{seed}_{on}"
+            folder = args.output / f"{args.severity}{label}_{seed}_{on}"
             if not (folder / "summary.json").is_file():
                 sets = [*keys, f"environment.turbulence.seed={seed}", f"control.drogue_feedback={on}"]
                 scenario = "scenarios/wind_target_feedback.toml"
@@ -47,15 +53,20 @@ def main() -> None:
                            *[a for key in sets for a in ("--set", key)], "-o", str(folder), "--quiet"]
                 subprocess.run(command, check=False, stdout=subprocess.DEVNULL)
             payload = json.loads((folder / "summary.json").read_text())
-            distances = payload.get("drogue_target", {}).get("flown_to_target_per_revolution_m", [])[1:]
-            rms = math.sqrt(sum(d * d for d in distances) / len(distances)) if distances else math.nan
+            target = payload.get("drogue_target", {})
+            distances = target.get("flown_to_target_per_revolution_m", [])[1:]
+            rms = target.get("flown_to_target_rms_m")
+            rms = math.nan if rms is None else rms
             limits = payload.get("flown_limits", {})
-            rows.append((seed, feedback, payload["status"], len(distances), rms, limits.get("max_bank_deg")))
+            rows.append((seed, feedback, payload["status"], len(distances), rms, limits.get("max_bank_deg"),
+                         payload.get("duration_s"), payload.get("message", "")))
     print(f"{args.severity} turbulence, forecast right, {args.duration_s:g} s")
-    print("seed  feedback  status      revolutions  rms distance [m]  max bank [deg]")
-    for seed, feedback, status, count, rms, bank in rows:
+    print("seed  feedback  status      flown [s]  revolutions  rms distance [m]  max bank [deg]  why stopped")
+    for seed, feedback, status, count, rms, bank, flown, message in rows:
         bank = math.nan if bank is None else bank
-        print(f"{seed:4d}  {str(feedback):8s}  {status:10s}  {count:11d}  {rms:16.2f}  {bank:14.1f}")
+        why = "" if status == "completed" else message
+        print(f"{seed:4d}  {str(feedback):8s}  {status:10s}  {flown:9.1f}  {count:11d}  {rms:16.2f}"
+              f"  {bank:14.1f}  {why}")
     for feedback in (True, False):
         values = [r[4] for r in rows if r[1] == feedback and r[2] == "completed"]
         if values:
