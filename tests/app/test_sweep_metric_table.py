@@ -67,3 +67,28 @@ def test_the_optimised_map_flies_the_wind_orbit_from_the_tightest_plain_orbit_on
     assert scenario.path.kind == "wind_orbit" and scenario.towplane.orbit == "tightest"
     for name in optimised.metrics:
         assert name in METRICS and "run" in METRICS[name].paths, name
+
+
+def test_the_turbulence_sweep_flies_the_forecast_right_with_the_feedback_on_and_off():
+    """Issue 22 item 5's sweep: every case's scenario has the steady wind the planner believes
+    (the forecast right), a target, von Karman turbulence of its severity and seed, and the
+    feedback as its case says; its metrics are declared run metrics."""
+    from cosim.app.scenario import load_scenario
+    from cosim.app.sweep_definition import load_sweep
+
+    sweep = load_sweep(Path(__file__).parents[2] / "scenarios" / "sweep_turbulence_feedback.toml")
+    assert len(sweep.cases) == 12
+    seen = set()
+    for case, spec in zip(sweep.cases, sweep.specs(Path("x")), strict=True):
+        scenario = load_scenario(sweep.scenario, list(spec.overrides))
+        assert scenario.data["planning"]["wind"]["table_east_m_s"] == scenario.data["environment"]["wind"][
+            "table_east_m_s"] and scenario.data["environment"]["wind"]["scale"] == 1.0  # fmt: skip
+        turbulence = scenario.data["environment"]["turbulence"]
+        assert turbulence["model"] == "von_karman"
+        assert turbulence["seed"] == case["environment.turbulence.seed"]
+        assert (scenario.feedback is not None) == case["control.drogue_feedback"]
+        assert scenario.drogue_target_m == (30.0, 40.0)
+        seen.add((turbulence["severity"], case["control.drogue_feedback"]))
+    assert seen == {(s, f) for s in ("light", "moderate") for f in (True, False)}
+    for name in sweep.metrics:
+        assert name in METRICS and "run" in METRICS[name].paths, name
