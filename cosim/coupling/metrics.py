@@ -475,6 +475,7 @@ def target_report(log: RunLog, placement: TargetPlacement) -> dict[str, object]:
     target = np.asarray(placement.target_m, float)
     means = revolution_drift(log, placement.period_s)["drogue_mean_m"]
     distances = [float(np.hypot(*(np.asarray(m[:2]) - target))) for m in means]
+    settled = distances[1:]
     nan = float("nan")
     last = means[-1] if means else [nan, nan, nan]
     return {
@@ -483,7 +484,6 @@ def target_report(log: RunLog, placement: TargetPlacement) -> dict[str, object]:
         "flown_to_target_per_revolution_m": distances,
         "flown_mean_m": [float(x) for x in last],
         "flown_to_target_m": distances[-1] if distances else nan,
-        "flown_to_target_max_m": max(distances[1:]) if len(distances) > 1 else nan,
-        "flown_to_target_rms_m": float(np.sqrt(np.mean(np.square(distances[1:])))) if len(distances) > 1
-        else nan,
+        "flown_to_target_max_m": max(settled) if settled else nan,
+        "flown_to_target_rms_m": float(np.sqrt(np.mean(np.square(settled)))) if settled else nan,
     }

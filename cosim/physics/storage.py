@@ -31,8 +31,8 @@ from cosim.errors import InputError
 
 __all__ = [
     "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "is_finite_number",
-    "json_ready", "open_for_streaming", "package_versions", "source_digest", "to_json", "write_json",
-    "write_text_atomically",
+    "json_ready", "open_for_streaming", "package_versions", "read_cache_entry", "source_digest", "to_json",
+    "write_cache_entry", "write_json", "write_text_atomically",
 ]  # fmt: skip
 
 #: The package's root folder (source paths in :func:`source_digest` are relative to it).
@@ -171,6 +171,45 @@ def write_json(path: Path, payload: dict[str, Any]) -> None:
     that is killed meanwhile) never sees half a file.
     """
     write_text_atomically(Path(path), to_json(payload) + "\n")
+
+
+def read_cache_entry(path: Path, key: str, version: int) -> dict[str, Any] | None:
+    """A disk-cache entry at `path` of layout `version` that claims `key`; None when there is none.
+
+    The envelope every cache of cosim writes (:func:`write_cache_entry`): a JSON object with its
+    ``format`` and its ``key``; the cache checks the rest.
+
+    Raises
+    ------
+    ValueError
+        Why the entry cannot be used, in one line: it cannot be read, is not a JSON object, has
+        another layout or claims another key.
+    """
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"cannot be read ({exc})") from None
+    data = json.loads(text)
+    if not isinstance(data, dict):
+        raise ValueError(f"not a JSON object but {type(data).__name__}")
+    if data.get("format") != version:
+        raise ValueError(f"format {data.get('format')!r}, not {version}")
+    if data.get("key") != key:
+        raise ValueError("it claims another key than the one it is stored under")
+    return data
+
+
+def write_cache_entry(path: Path, key: str, version: int, entry: dict[str, Any]) -> None:
+    """Store `entry` with its envelope (``format``, ``key``) at `path`, atomically (strict JSON).
+
+    Raises
+    ------
+    OSError
+        When the cache cannot be written (the cache reports it and carries on).
+    """
+    write_text_atomically(Path(path), to_json({"format": version, "key": key, **entry}) + "\n")
 
 
 def write_text_atomically(path: Path, text: str) -> None:

@@ -32,9 +32,9 @@ from cosim.physics.storage import (
     is_finite_number,
     json_ready,
     package_versions,
+    read_cache_entry,
     source_digest,
-    to_json,
-    write_text_atomically,
+    write_cache_entry,
 )
 
 __all__ = ["CACHE_VERSION", "SOURCE_GLOBS", "cache_key", "entry_path", "read_entry", "write_entry"]
@@ -97,13 +97,8 @@ def read_entry(
         (arrays) and the optimiser's counters.
     """
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        return None
-    except (OSError, UnicodeDecodeError) as exc:
-        return _discard(path, f"cannot be read ({exc})", report)
-    try:
-        return _checked(json.loads(text), key, links, harmonics)
+        data = read_cache_entry(path, key, CACHE_VERSION)
+        return None if data is None else _checked(data, links, harmonics)
     except (ValueError, TypeError, KeyError, AttributeError) as exc:
         return _discard(path, " ".join(str(exc).split()) or type(exc).__name__, report)
 
@@ -111,7 +106,7 @@ def read_entry(
 def write_entry(path: Path, key: str, entry: Mapping[str, Any], report: Callable[[str], None]) -> bool:
     """Store `entry` under `key` at `path` atomically; a cache that cannot be written is reported."""
     try:
-        write_text_atomically(path, to_json({"format": CACHE_VERSION, "key": key, **entry}) + "\n")
+        write_cache_entry(path, key, CACHE_VERSION, dict(entry))
         return True
     except OSError as exc:
         report(f"wind orbit: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached")
@@ -119,13 +114,8 @@ def write_entry(path: Path, key: str, entry: Mapping[str, Any], report: Callable
 
 
 # ------------------------------------------------------------------------------------ internals
-def _checked(data: Any, key: str, links: int, harmonics: int) -> dict[str, Any]:
-    if not isinstance(data, dict):
-        raise ValueError(f"not a JSON object but {type(data).__name__}")
-    if data.get("format") != CACHE_VERSION:
-        raise ValueError(f"format {data.get('format')!r}, not {CACHE_VERSION}")
-    if data.get("key") != key:
-        raise ValueError("it claims another key than the one it is stored under")
+def _checked(data: dict[str, Any], links: int, harmonics: int) -> dict[str, Any]:
+    """The entry's orbit, cable state and counters, each checked (the envelope already is)."""
     orbit = data["orbit"]
     if not isinstance(orbit, dict):
         raise ValueError("orbit is not an object")

@@ -60,12 +60,13 @@ def test_a_warm_solve_gives_the_cold_scans_equilibria_bit_for_bit_with_few_recur
     assert _entry(model).is_file()
     chains[0] = 0
     warm = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    warm_chains = chains[0]
     _same(warm, cold)
     uncached = solve_orbit(model, SPEED, RADIUS, ALTITUDE, cache=False)
     _same(uncached, cold)
     # the scan: 801 radii, each a drogue-altitude search of a few recursions; warm: one search each
     assert cold_chains > 2000
-    assert chains[0] - cold_chains < 20 * len(cold)  # (the uncached solve above scanned again)
+    assert warm_chains < 20 * len(cold)
 
 
 def test_another_orbit_is_another_entry(model):

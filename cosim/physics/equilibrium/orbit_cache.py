@@ -22,7 +22,6 @@ import hashlib
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 from cosim.physics.cable import CableModel
 from cosim.physics.storage import (
@@ -30,9 +29,9 @@ from cosim.physics.storage import (
     is_finite_number,
     json_ready,
     package_versions,
+    read_cache_entry,
     source_digest,
-    to_json,
-    write_text_atomically,
+    write_cache_entry,
 )
 
 __all__ = ["CACHE_VERSION", "entry_path", "orbit_key", "read_roots", "write_roots"]
@@ -104,21 +103,10 @@ def read_roots(key: str) -> tuple[list[float], float] | None:
         The radii in increasing order (possibly none: an orbit without an equilibrium) and the
         height [m] the scan's recursions started from when it ended.
     """
-    path = entry_path(key)
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        return None
-    except (OSError, UnicodeDecodeError) as exc:
-        return discard(key, f"cannot be read ({exc})")
-    try:
-        data = json.loads(text)
-        if not isinstance(data, dict):
-            raise ValueError(f"not a JSON object but {type(data).__name__}")
-        if data.get("format") != CACHE_VERSION:
-            raise ValueError(f"format {data.get('format')!r}, not {CACHE_VERSION}")
-        if data.get("key") != key:
-            raise ValueError("it claims another key than the one it is stored under")
+        data = read_cache_entry(entry_path(key), key, CACHE_VERSION)
+        if data is None:
+            return None
         roots, guess = data["drogue_radii_m"], data["start_height_m"]
         if not (isinstance(roots, list) and all(is_finite_number(r) and r > 0.0 for r in roots)):
             raise ValueError("drogue_radii_m is not a list of positive numbers")
@@ -134,10 +122,9 @@ def read_roots(key: str) -> tuple[list[float], float] | None:
 def write_roots(key: str, roots: list[float], start_height_m: float) -> None:
     """Store the scan's drogue radii under `key` (atomically); a cache that cannot be written is reported."""
     path = entry_path(key)
-    entry: dict[str, Any] = {"format": CACHE_VERSION, "key": key, "drogue_radii_m": [float(r) for r in roots],
-                             "start_height_m": float(start_height_m)}  # fmt: skip
+    entry = {"drogue_radii_m": [float(r) for r in roots], "start_height_m": float(start_height_m)}
     try:
-        write_text_atomically(path, to_json(entry) + "\n")
+        write_cache_entry(path, key, CACHE_VERSION, entry)
     except OSError as exc:
         _report(f"orbit equilibria: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached")
 
