@@ -132,6 +132,7 @@ from cosim.app.sweep_plots import plot_sweep
 from cosim.coupling.status import RunStatus
 from cosim.errors import EXIT_INTERRUPTED, InfeasibleError, InputError
 from cosim.physics.atmosphere import GRAVITY_M_S2
+from cosim.physics.processors import cores, set_batch_threads
 from cosim.physics.storage import check_cache_directory
 
 #: Statuses of a case that failed (``--retry-failed`` computes them again).
@@ -253,9 +254,10 @@ def _die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _worker_main(connection, parent_pid: int) -> None:
-    """A local worker: run the cases it is sent until it is sent None."""
+def _worker_main(connection, parent_pid: int, threads: int | None = None) -> None:
+    """A local worker: run the cases it is sent until it is sent None (`threads`: of its batches)."""
     _die_with_parent(parent_pid)
+    set_batch_threads(threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     while True:
         try:
@@ -270,10 +272,10 @@ def _worker_main(connection, parent_pid: int) -> None:
 class _Worker:
     """One local worker process and its pipe."""
 
-    def __init__(self, context) -> None:
+    def __init__(self, context, threads: int | None = None) -> None:
         parent, child = context.Pipe()
         self.connection = parent
-        self.process = context.Process(target=_worker_main, args=(child, os.getpid()), daemon=True)
+        self.process = context.Process(target=_worker_main, args=(child, os.getpid(), threads), daemon=True)
         self.process.start()
         child.close()
         self.spec: CaseSpec | None = None
@@ -303,9 +305,14 @@ class LocalBackend:
 
         self.workers = workers or cores()
         self._context = multiprocessing.get_context("spawn")
-        self._pool = [_Worker(self._context) for _ in range(self.workers)]
+        # several workers share the processors: one thread each for their batches of compiled runs
+        self._threads = 1 if self.workers > 1 else None
+        self._pool = [self._new_worker() for _ in range(self.workers)]
         self._queue: deque[CaseSpec] = deque()
         self._lost = 0
+
+    def _new_worker(self) -> _Worker:
+        return _Worker(self._context, self._threads)
 
     def submit(self, spec: CaseSpec) -> None:
         """Queue a case."""
@@ -318,7 +325,7 @@ class LocalBackend:
                 continue
             if not worker.process.is_alive():  # an idle worker died (killed between cases): replace it
                 worker.stop()
-                worker = self._pool[k] = _Worker(self._context)
+                worker = self._pool[k] = self._new_worker()
             spec = self._queue.popleft()
             try:
                 worker.connection.send(spec)
@@ -326,7 +333,7 @@ class LocalBackend:
             except OSError:  # it died just now: the case waits for the next worker
                 self._queue.appendleft(spec)
                 worker.stop()
-                self._pool[k] = _Worker(self._context)
+                self._pool[k] = self._new_worker()
                 self._lost += 1
                 if self._lost > MAX_LOST_WORKERS:
                     raise RuntimeError("the sweep's worker processes die before they take a case") from None
@@ -361,7 +368,7 @@ class LocalBackend:
                     code = worker.process.exitcode
                     worker.spec = None
                     worker.connection.close()
-                    self._pool[self._pool.index(worker)] = _Worker(self._context)
+                    self._pool[self._pool.index(worker)] = self._new_worker()
                     self._dispatch()
                     yield Outcome(spec, None, f"worker process {worker.process.pid} died (exit code {code})")
 
@@ -420,14 +427,6 @@ class DaskBackend:
 
 
 # --------------------------------------------------------------------------- the folder and the workers
-def cores() -> int:
-    """The processors this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
-
-
 def check_workers(workers: int | None, force: bool = False) -> None:
     """Refuse fewer than one local worker, or more than :func:`cores` unless `force`."""
     if workers is None:

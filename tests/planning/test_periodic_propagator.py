@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from cosim.app.scenario import load_scenario
 from cosim.physics.cable import kernels as K
@@ -46,3 +47,56 @@ def test_compiled_propagator_agrees_with_its_plain_python_reference():
     for a, b in zip(compiled, reference, strict=True):
         assert np.allclose(a, b, rtol=1e-9, atol=1e-9), np.max(np.abs(a - b))
 
+
+
+def test_a_batch_spread_over_threads_equals_the_serial_batch_bit_for_bit(monkeypatch):
+    """The forward model's batch in chunks over threads: each run's rows are its own, whatever the threads.
+
+    Seven runs of the 5-link cable: one thread (one compiled call) against three (chunks of at
+    most three runs each, spread over the threads) give identical arrays, and each run equals the
+    same run made on its own.
+    """
+    from cosim.physics.processors import set_batch_threads
+    from cosim.planning.periodic_state.forward_model import PeriodicForwardModel
+
+    (q0s, v0s, coefs, w, steps, dt, *_), _ = _arguments(7)
+    model = load_scenario("wind_compensated_orbit", ["cable.links=5"]).cable_model()
+    calls = []
+    real = COMPILED.propagate_batch
+
+    def counted(*args):
+        calls.append(args[0].shape[0])
+        return real(*args)
+
+    monkeypatch.setattr(COMPILED, "propagate_batch", counted)
+    runs = {}
+    try:
+        for threads in (1, 3):
+            set_batch_threads(threads)
+            calls.clear()
+            forward = PeriodicForwardModel(model, dt, steps, w)
+            runs[threads] = forward.run_batch(q0s, v0s, coefs)
+            assert sum(calls) == 7 and forward.runs == 7
+            assert len(calls) == (1 if threads == 1 else 3), calls  # at least a chunk per thread
+        single = PeriodicForwardModel(model, dt, steps, w).run(q0s[4], v0s[4], coefs[4])
+    finally:
+        set_batch_threads(None)
+    for serial, threaded in zip(runs[1], runs[3], strict=True):
+        assert np.array_equal(serial, threaded)
+    for whole, alone in zip(runs[3], single, strict=True):
+        assert np.array_equal(np.asarray(whole)[4], alone)
+    assert np.isfinite(runs[3].drogue_m).all()
+
+
+def test_the_threads_come_from_cosim_threads_and_a_bad_value_is_refused(monkeypatch):
+    from cosim.errors import InputError
+    from cosim.physics.processors import THREADS_ENV, batch_threads, cores
+
+    monkeypatch.delenv(THREADS_ENV, raising=False)
+    assert batch_threads() == cores() >= 1
+    monkeypatch.setenv(THREADS_ENV, "2")
+    assert batch_threads() == 2
+    for bad in ("0", "-1", "two", "1.5"):
+        monkeypatch.setenv(THREADS_ENV, bad)
+        with pytest.raises(InputError, match=THREADS_ENV):
+            batch_threads()

@@ -1,18 +1,35 @@
-"""Forward runs of the cable under a Fourier orbit: the model's RK4, compiled and batched."""
+"""Forward runs of the cable under a Fourier orbit: the model's RK4, compiled and batched.
+
+A batch is run in chunks of compiled calls spread over threads
+(:func:`cosim.physics.processors.batch_threads`; the calls release the GIL). Every run writes
+only its own rows, so the result is the same, bit for bit, with any number of threads.
+"""
 
 from __future__ import annotations
 
+import math
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import NamedTuple
 
 import numpy as np
 
 from cosim.physics.cable import CableModel
 from cosim.physics.cable import kernels as K
+from cosim.physics.processors import batch_threads
 from cosim.planning.periodic_state.propagator import COMPILED as _PROPAGATOR
 
 #: Most output steps times links of one compiled call of :meth:`PeriodicForwardModel.run_batch` (each some
 #: microseconds with its RK4 sub-steps: a call of at most a few tenths of a second).
 CHUNK_LINK_STEPS = 100_000
+
+_pools: dict[int, ThreadPoolExecutor] = {}
+
+
+def _pool(threads: int) -> ThreadPoolExecutor:
+    """The process's pool of `threads` threads for the batches (made once)."""
+    if threads not in _pools:
+        _pools[threads] = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="cosim-batch")
+    return _pools[threads]
 
 
 class ForwardRun(NamedTuple):
@@ -65,14 +82,30 @@ class PeriodicForwardModel:
         q0s, v0s = np.ascontiguousarray(q0s, dtype=float), np.ascontiguousarray(v0s, dtype=float)
         coefs = np.ascontiguousarray(coefs, dtype=float)
         # in chunks of a bounded cost, so that Ctrl-C (raised between compiled calls) stops a long
-        # batch within a fraction of a second
-        chunk = max(1, int(CHUNK_LINK_STEPS // (self.steps * n)))
-        for a in range(0, B, chunk):
-            b = min(B, a + chunk)
-            total = _PROPAGATOR.propagate_batch(
+        # batch within a fraction of a second; at least one chunk per thread
+        threads = batch_threads()
+        largest = max(1, int(CHUNK_LINK_STEPS // (self.steps * n)))
+        chunks = threads * math.ceil(math.ceil(B / largest) / threads)  # a multiple of the threads
+        chunk = math.ceil(B / chunks)
+        spans = [(a, min(B, a + chunk)) for a in range(0, B, chunk)]
+
+        def call(span: tuple[int, int]) -> int:
+            a, b = span
+            return int(_PROPAGATOR.propagate_batch(
                 q0s[a:b], v0s[a:b], coefs[a:b], self.omega_rad_s, self.steps, self.dt_s, *self._args,
                 self._rate0, drogues[a:b], forces[a:b], qT[a:b], vT[a:b], min_tau[a:b],
-            )  # fmt: skip
-            self.runs += b - a
-            self.rk4_steps += int(total)
+            ))  # fmt: skip
+
+        if threads == 1 or len(spans) == 1:
+            totals = [call(span) for span in spans]
+        else:
+            futures: list[Future[int]] = [_pool(threads).submit(call, span) for span in spans]
+            try:
+                totals = [future.result() for future in futures]
+            except BaseException:  # Ctrl-C: the queued chunks are not started
+                for future in futures:
+                    future.cancel()
+                raise
+        self.runs += B
+        self.rk4_steps += sum(totals)
         return ForwardRun(drogues, forces, qT, vT, min_tau)

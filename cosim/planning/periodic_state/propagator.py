@@ -36,12 +36,16 @@ if globals().get("_REFERENCE_MODE"):
     def _jit(func):
         return func
 
+    _jit_nogil = _jit
+
 else:
     import numba
 
     from cosim.physics.cable.kernels import COMPILED as _CABLE
 
     _jit = numba.njit(cache=True)
+    # the batch releases the GIL: a batch's runs are spread over threads (forward_model.py)
+    _jit_nogil = numba.njit(cache=True, nogil=True)
 
 rk4 = _CABLE.rk4
 accelerations = _CABLE.accelerations
@@ -123,7 +127,7 @@ def propagate(q0, v0, coef, w, steps, dt, masses, par, tz, te, tn, rate0, drogue
     return min_tau, total
 
 
-@_jit
+@_jit_nogil
 def propagate_batch(
     q0s, v0s, coefs, w, steps, dt, masses, par, tz, te, tn, rate0, drogues, forces, qTs, vTs, min_taus
 ):
