@@ -3,8 +3,10 @@
 The baseline 20-link cable in the paper's light wind (scenarios/wind_plain_orbit.toml). Times:
 the periodic steady state of the ground-timed plain orbit (spin-up, one state Jacobian, chord
 Newton) at 160 and 640 samples per period, one batched Jacobian of the period map (nc + 4n + 1
-one-period runs), and a fixed number of SLSQP iterations of the optimiser (4 harmonics). Prints
-markdown; compare runs on a quiet machine (this one is shared: times vary by up to 2x).
+one-period runs) on one thread and on every core (``COSIM_THREADS``: the batch's runs spread over
+threads, :mod:`cosim.planning.periodic_state.forward_model`), and a fixed number of SLSQP
+iterations of the optimiser (4 harmonics, every core). Prints markdown; compare runs on a quiet
+machine (this one is shared: times vary by up to 2x).
 
 Usage: ``python benchmarks/bench_wind_orbit.py [--iterations 20]``
 """
@@ -16,6 +18,7 @@ import math
 import time
 
 from cosim.app.scenario import limits_from_scenario, load_scenario
+from cosim.physics.processors import cores, set_batch_threads
 from cosim.planning.paths import equilibrium_at_airspeed
 from cosim.planning.periodic_state import ChainCoordinates, PeriodMap, periodic_steady_state
 from cosim.planning.wind_orbit import CircleGeometry, ground_timed_circle, optimise_wind_orbit
@@ -44,12 +47,17 @@ def main() -> None:
     pmap = PeriodMap(model, start.period_s, 4, start.period_s / 160, 160, chain)
     c = state.orbit.coefficients_m.ravel()
     y = pmap.coordinates(c, state.positions_m, state.velocities_m_s)
-    t0 = time.perf_counter()
-    pmap.jacobian(c, y)
-    wall = time.perf_counter() - t0
-    print(
-        f"| period-map Jacobian (4 harmonics) | {wall:.2f} | {pmap.forward.runs} | {pmap.forward.rk4_steps} |"
-    )
+    for threads in sorted({1, cores()}):
+        set_batch_threads(threads)
+        runs, steps_before = pmap.forward.runs, pmap.forward.rk4_steps
+        t0 = time.perf_counter()
+        pmap.jacobian(c, y)
+        wall = time.perf_counter() - t0
+        print(
+            f"| period-map Jacobian (4 harmonics), {threads} thread(s) | {wall:.2f} | "
+            f"{pmap.forward.runs - runs} | {pmap.forward.rk4_steps - steps_before} |"
+        )
+    set_batch_threads(None)
     t0 = time.perf_counter()
     result = optimise_wind_orbit(model, start, limits_from_scenario(scenario), harmonics=4,
                                  maxiter=args.iterations, start_state=state)  # fmt: skip
