@@ -12,6 +12,13 @@ neighbour. Every optimum is checked on a fine grid (1600 samples per period).
 
     python scripts/wind_tradeoff.py -o docs/wind      # about 1-2 h of CPU on this machine
 
+The same trade-off with the engine's limits and the shipped orbit's flying margins is the sweep
+``scenarios/sweep_wind_tradeoff.toml`` (``cosim sweep``: resumable, local workers or Dask);
+``--from-sweep DIR`` draws this script's table and figure from that sweep's ``results.csv``:
+
+    cosim sweep scenarios/sweep_wind_tradeoff.toml -o sweep-wind-tradeoff
+    python scripts/wind_tradeoff.py --from-sweep sweep-wind-tradeoff -o docs/wind
+
 Writes ``tradeoff.csv`` (one row per case) and ``tradeoff.png``; each finished case is kept in
 ``<output>/cases/`` (JSON with the optimised path), so an interrupted run resumes.
 """
@@ -51,7 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--harmonics", type=int, default=4)
     parser.add_argument("--iterations", type=int, default=100)
     parser.add_argument("--state-jacobian-every", type=int, default=3)
+    parser.add_argument("--from-sweep", type=Path, default=None,
+                        help="draw the table and figure from this sweep folder's results.csv")
     args = parser.parse_args(argv)
+    if args.from_sweep is not None:
+        rows = rows_from_sweep(args.from_sweep)
+        write_tradeoff(rows, args.output)
+        return 0
     cases_dir = args.output / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -78,15 +91,60 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"{sweep} {scale:g}x bank {bank:g} climb {climb:g}: excursion "
                           f"{row['excursion_m']:.1f} m (plain {plain['plain_excursion_m']:.1f} m)",
                           file=sys.stderr, flush=True)  # fmt: skip
-    rows.sort(key=lambda r: (r["sweep"], r["wind_scale"], r["bank_limit_deg"], r["climb_limit_m_s"]))
-    with open(args.output / "tradeoff.csv", "w", newline="") as handle:
+    write_tradeoff(rows, args.output)
+    return 0
+
+
+def write_tradeoff(rows: list[dict], output: Path) -> None:
+    """``tradeoff.csv`` (sorted rows of :data:`COLUMNS`) and ``tradeoff.png`` in `output`."""
+    output.mkdir(parents=True, exist_ok=True)
+    order = ("sweep", "wind_scale", "bank_limit_deg", "climb_limit_m_s")
+    rows = sorted(rows, key=lambda r: tuple(r[k] for k in order))
+    with open(output / "tradeoff.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=COLUMNS)
         writer.writeheader()
         for r in rows:
-            writer.writerow({k: r[k] for k in COLUMNS})
-    plot_tradeoff(rows, args.output / "tradeoff.png")
-    print(f"wrote {args.output / 'tradeoff.csv'} and {args.output / 'tradeoff.png'}", file=sys.stderr)
-    return 0
+            writer.writerow({k: r.get(k, "") for k in COLUMNS})
+    plot_tradeoff(rows, output / "tradeoff.png")
+    print(f"wrote {output / 'tradeoff.csv'} and {output / 'tradeoff.png'}", file=sys.stderr)
+
+
+def rows_from_sweep(folder: Path) -> list[dict]:
+    """The trade-off's rows from the ``results.csv`` of ``scenarios/sweep_wind_tradeoff.toml``.
+
+    A case at 5 m/s of climb is a point of the bank sweep, one at 45 deg a point of the climb
+    sweep (45 deg / 5 m/s is both); cases that did not end ``ok`` are left out and named.
+    """
+    rows = []
+    with open(Path(folder) / "results.csv", newline="") as handle:
+        for r in csv.DictReader(handle):
+            bank, climb = float(r["towplane.max_bank_deg"]), float(r["towplane.max_climb_rate_m_s"])
+            if r["status"] != "ok":
+                print(f"left out: bank {bank:g}, climb {climb:g}, {r['environment.wind.scale']} x wind: "
+                      f"{r['status']} {r['error']}", file=sys.stderr)  # fmt: skip
+                continue
+            row = {
+                "wind_scale": float(r["environment.wind.scale"]),
+                "bank_limit_deg": bank,
+                "climb_limit_m_s": climb,
+                "plain_excursion_m": float(r["start_excursion_m"]),
+                "plain_circle_deviation_rms_m": float(r["start_circle_deviation_rms_m"]),
+                "excursion_m": float(r["excursion_m"]),
+                "reduction": float(r["reduction"]),
+                "circle_deviation_rms_m": float(r["circle_deviation_rms_m"]),
+                "feasible": r["feasible"] == "True",
+                "active_limits": r["active_limits"],
+                "max_bank_deg": float(r["limits.bank_deg.worst_value"]),
+                "min_airspeed_m_s": float(r["limits.airspeed_min_m_s.worst_value"]),
+                "max_climb_rate_m_s": float(r["limits.climb_rate_m_s.worst_value"]),
+                "iterations": int(float(r["optimiser_iterations"])),
+                "wall_time_s": float(r["elapsed_s"]),
+            }
+            if climb == 5.0:
+                rows.append({**row, "sweep": "bank"})
+            if bank == 45.0:
+                rows.append({**row, "sweep": "climb"})
+    return rows
 
 
 def case(scenario, model, start_state, warm, sweep, scale, bank, climb, args, cases_dir):

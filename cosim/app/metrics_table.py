@@ -85,6 +85,14 @@ METRICS: dict[str, Metric] = {
         _metric("request_deviation_max_m", "m", "largest deviation of the plan from the request", plan=_TOP),
         _metric("excursion_m", "m", "optimised drogue excursion (wind orbit)", plan=_TOP),
         _metric("reduction", "", "fraction of the plain orbit's excursion removed (wind orbit)", plan=_TOP),
+        _metric("start_excursion_m", "m",
+                "drogue excursion of the orbit the optimiser starts from (wind orbit)", plan=_TOP),
+        _metric("start_circle_deviation_rms_m", "m",
+                "drogue's rms deviation from a circle on the orbit the optimiser starts from", plan=_TOP),
+        _metric("optimiser_iterations", "", "SLSQP iterations of the wind orbit's optimiser",
+                plan="iterations"),
+        _metric("active_limits", "",
+                "the limits at their bounds at the optimum, space-separated (wind orbit)", plan=_TOP),
         _metric("circle_deviation_rms_m", "m", "drogue's rms deviation from a circle",
                 plan=_TOP),
         _metric("first_drift_m", "m", "drift of the drogue's mean position in the first revolution",
@@ -161,11 +169,16 @@ def _at(payload: Mapping[str, object], path: str) -> object:
 
 
 def metric_value(payload: Mapping[str, object], name: str, mode: str) -> Scalar:
-    """The value of metric `name` in a job payload of `mode` (None when absent; tables are not cells)."""
+    """The value of metric `name` in a job payload of `mode` (None when absent).
+
+    A list of names is one cell, its names separated by spaces; other tables are not cells.
+    """
     metric = METRICS.get(name)
     paths = (name,) if metric is None else tuple(p.format(name=name) for p in metric.paths.get(mode, ()))
     for path in paths:
         value = _at(payload, path)
+        if isinstance(value, list) and all(isinstance(item, str) for item in value):
+            return " ".join(value)
         if value is not None:
             return value if isinstance(value, str | int | float | bool) else None
     return None
