@@ -171,7 +171,7 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
             spec.mode == "equilibrium" and not payload.get("solutions")
         )
         status = CaseStatus.INFEASIBLE if infeasible or result.exit_code == 2 else CaseStatus.OK
-        error = ""
+        error = violated_limits(payload) if status == CaseStatus.INFEASIBLE else ""
         stopped = spec.mode == "run" and payload.get("status") not in (None, RunStatus.COMPLETED)
         if stopped:  # the co-simulation ran and stopped early: a failure of the flight, not an answer
             status = CaseStatus.STOPPED
@@ -190,6 +190,21 @@ def run_case(spec: CaseSpec) -> dict[str, Any]:
 
     write_json(out / "case.json", {"row": row, "overrides": list(spec.overrides), "payload": payload})
     return row
+
+
+def violated_limits(payload: Mapping[str, Any]) -> str:
+    """Why a job's answer is infeasible: ``"violated: <limits>"`` from its payload ("" if it names none).
+
+    A flatness plan lists them (``violated_limits``); a wind orbit's plan and a run's limit report
+    mark each check (``limits.<name>.ok``).
+    """
+    names = payload.get("violated_limits")
+    checks = payload.get("limits")
+    if not names and isinstance(checks, Mapping):
+        names = [k for k, c in checks.items() if isinstance(c, Mapping) and c.get("ok") is False]
+    if not isinstance(names, list | tuple) or not names:
+        return ""
+    return "violated: " + ", ".join(str(n) for n in names)
 
 
 def _run_job(scenario, mode: str, options: Mapping[str, Any], output: Path) -> JobResult:

@@ -233,3 +233,26 @@ def test_a_refused_orbit_is_infeasible_and_a_stopped_flight_is_a_failure(tmp_pat
     row = job.run_case(spec)
     assert row["status"] == "stopped" and "16.7" in row["error"]
     assert "stopped" in job.FAILED  # --retry-failed flies it again; the sweep exits 1
+
+
+def test_an_infeasible_plan_names_the_limits_it_violates(tmp_path, monkeypatch):
+    """A plan answered infeasible (a wind orbit's optimum outside its limits) says which limits in the row."""
+    from cosim.app import sweep_job as job
+    from cosim.app.output import JobResult
+    from cosim.app.scenario import resolve_scenario_path
+    from cosim.app.sweep_definition import CaseSpec
+
+    spec = CaseSpec("c1", str(resolve_scenario_path("wind_compensated_orbit")), "plan", (), {}, {}, None,
+                    ("feasible", "excursion_m"), str(tmp_path / "c1"))  # fmt: skip
+    wind_orbit = {"status": "infeasible", "feasible": False, "excursion_m": 226.9, "limits": {
+        "bank_deg": {"ok": False}, "load_factor": {"ok": True}, "climb_rate_m_s": {"ok": False}}}
+    monkeypatch.setattr(job, "_run_job", lambda *args, **kwargs: JobResult(wind_orbit, "", 0))
+    row = job.run_case(spec)
+    assert row["status"] == "infeasible" and row["error"] == "violated: bank_deg, climb_rate_m_s"
+    flatness = {"status": "infeasible", "violated_limits": ["airspeed_max_m_s"]}
+    monkeypatch.setattr(job, "_run_job", lambda *args, **kwargs: JobResult(flatness, "", 0))
+    assert job.run_case(spec)["error"] == "violated: airspeed_max_m_s"
+    feasible = {"status": "feasible", "feasible": True, "limits": {"bank_deg": {"ok": True}}}
+    monkeypatch.setattr(job, "_run_job", lambda *args, **kwargs: JobResult(feasible, "", 0))
+    row = job.run_case(spec)
+    assert row["status"] == "ok" and row["error"] == ""
