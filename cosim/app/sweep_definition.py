@@ -18,7 +18,7 @@ from typing import Any
 from cosim.app.metrics_table import check_metric_names
 from cosim.app.scenario import load_scenario, read_toml, resolve_scenario_path
 from cosim.errors import InputError
-from cosim.physics.storage import is_finite_number
+from cosim.physics.storage import identity_key, is_finite_number
 
 __all__ = [
     "DEFAULT_METRICS", "MAX_CASES", "MODES", "CaseSpec", "Sweep", "case_identifier", "load_sweep",
@@ -129,7 +129,7 @@ class Sweep:
             "cases": sorted(s.case_id for s in self.specs(Path("."))),
             "metrics": list(self.metrics),
         }
-        return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
+        return identity_key(record)
 
     def specs(self, output: Path) -> list[CaseSpec]:
         """The case specifications, with stable ids, writing under `output`/cases (absolute paths)."""

@@ -30,9 +30,9 @@ import numpy as np
 from cosim.errors import InputError
 
 __all__ = [
-    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "is_finite_number",
-    "json_ready", "open_for_streaming", "package_versions", "read_cache_entry", "source_digest", "to_json",
-    "write_cache_entry", "write_json", "write_text_atomically",
+    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "identity_key",
+    "is_finite_number", "json_ready", "open_for_streaming", "package_versions", "read_cache_entry",
+    "source_digest", "to_json", "write_cache_entry", "write_json", "write_text_atomically",
 ]  # fmt: skip
 
 #: The package's root folder (source paths in :func:`source_digest` are relative to it).
@@ -109,6 +109,15 @@ def source_digest(patterns: tuple[str, ...]) -> str:
             relative = path.relative_to(PACKAGE_ROOT).as_posix()
             digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+def identity_key(identity: Any) -> str:
+    """The hex SHA-256 of `identity` (plain data, :func:`json_ready`) as sorted-key JSON: a cache's key.
+
+    The same data gives the same key in every process and on every machine.
+    """
+    text = json.dumps(json_ready(identity), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def package_versions(names: Iterable[str]) -> dict[str, str]:

@@ -19,8 +19,6 @@ interrupted job leaves no half entry.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -29,6 +27,7 @@ import numpy as np
 
 from cosim.physics.storage import (
     cache_directory,
+    identity_key,
     is_finite_number,
     json_ready,
     package_versions,
@@ -65,7 +64,7 @@ def cache_key(inputs: Mapping[str, Any]) -> str:
         "code": source_digest(SOURCE_GLOBS),
         "versions": package_versions(PACKAGES),
     }
-    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
+    return identity_key(identity)
 
 
 def entry_path(key: str) -> Path:

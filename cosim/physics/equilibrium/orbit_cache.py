@@ -18,16 +18,14 @@ against the orbit. Anything else is reported on stderr in one line, removed and 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import sys
 from pathlib import Path
 
 from cosim.physics.cable import CableModel
 from cosim.physics.storage import (
     cache_directory,
+    identity_key,
     is_finite_number,
-    json_ready,
     package_versions,
     read_cache_entry,
     source_digest,
@@ -80,8 +78,7 @@ def orbit_key(
         "code": source_digest(SOURCE_GLOBS),
         "versions": package_versions(PACKAGES),
     }
-    text = json.dumps(json_ready(identity), sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()
+    return identity_key(identity)
 
 
 def entry_path(key: str) -> Path:
