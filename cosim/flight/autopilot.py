@@ -214,18 +214,19 @@ class Autopilot:
     def _calibrate(self, trim_pitch_rad: float | None) -> None:
         """The feed-forward's reference point: the point-mass bank, lift and pull of the trimmed turn.
 
-        A steady turn at the heading rate psi-dot has the acceleration omega z x v (omega =
-        -psi-dot about ENU +z). The differences between the trim's roll and pitch and the
-        coordinated attitude of the point mass in that turn (the full aircraft against the point
-        mass: hundredths of a degree) are kept as biases, so that the feed-forward reproduces the
-        trim exactly at the trim.
+        A steady turn through the air at the heading rate psi-dot has the acceleration omega z x
+        v_air (omega = -psi-dot about ENU +z; the wind is steady along it, and the trim of
+        :func:`cosim.flight.trim.initialize_orbit` is that turn). The differences between the
+        trim's roll and pitch and the coordinated attitude of the point mass in that turn (the full
+        aircraft against the point mass: hundredths of a degree in calm air) are kept as biases, so
+        that the feed-forward reproduces the trim exactly at the trim.
         """
         (_, _, hz, _, _, _, _, _, _, cvx, cvy, cvz, phi, theta, psi, p, q, r, V, alpha, beta) = (
             self.towplane.guidance_inputs()
         )
         turn = -(q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
-        ax, ay = -turn * cvy, turn * cvx
         east, north, up = air_velocity_enu(V, alpha, beta, phi, theta, psi)
+        ax, ay = -turn * north, turn * east
         fx, fy, fz = self._tow.tolist()
         bank, lift, along = point_mass_flight(ax, ay, 0.0, east, north, up, fx, fy, fz, self._mass, self._g)
         self._theta0 = float(theta if trim_pitch_rad is None else trim_pitch_rad)

@@ -104,7 +104,8 @@ class TrimResult:
         Norm of the scaled residual vector (body accelerations in m/s^2, angular accelerations
         in rad/s^2 times 10 m, turn-rate error in rad/s times the airspeed).
     residuals : numpy.ndarray
-        The residuals (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], psidot error [rad/s]).
+        The residuals (udot, vdot, wdot less their steady-turn values [m/s^2], pdot, qdot, rdot
+        [rad/s^2], psidot error [rad/s]).
     success : bool
         True when the residual norm is below ``tolerance`` and no control is saturated.
     evaluations : int
@@ -231,8 +232,9 @@ def initialize_orbit(
     def residual(x: np.ndarray) -> np.ndarray:
         count[0] += 1
         ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
-        _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
+        *_, steady = _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
         d = body_derivatives(aircraft.fdm)
+        d[:3] -= steady
         d[6] -= psidot_target
         return d * scale
 
@@ -265,8 +267,9 @@ def initialize_orbit(
     sol = best
     x = sol.x
     ctl = Controls(throttle=x[2], elevator=x[3], aileron=x[4], rudder=x[5])
-    psi, psidot = _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
+    psi, psidot, steady = _place_on_orbit(aircraft, orbit, x[0], beta_rad, x[1], ctl)
     res = body_derivatives(aircraft.fdm)
+    res[:3] -= steady
     res[6] -= psidot_target
     norm = float(np.linalg.norm(res * scale))
     saturated = bool(
@@ -400,24 +403,87 @@ def initialize_tow_point_orbit(
     force = np.zeros(3) if tow_force_enu_N is None else np.asarray(tow_force_enu_N, dtype=float)
     final_azimuth, azimuth_rad = azimuth_rad, azimuth_rad - lead
     tow_force_enu_N = _turned(force, -lead)
-    target = np.array(
-        [cx + radius_m * math.cos(azimuth_rad), cy + radius_m * math.sin(azimuth_rad), altitude_m]
+    final_target = _circle_point(cx, cy, radius_m, final_azimuth, altitude_m)
+    # The trim's target is moved by the measured miss after the priming, which in wind is the
+    # difference of the ground and the circle's motion over the priming (a few tenths of a metre).
+    shift = np.zeros(3)
+    controls, trims = None, 0
+    for _ in range(_PRIMING_CORRECTIONS if prime_frames > 0 else 1):
+        trim, cg_radius, cg_azimuth, cg_altitude, iteration, controls = _trim_hitch_at(
+            aircraft, radius_m, rate, direction, altitude_m + shift[2], azimuth_rad,
+            tow_force_enu_N, (cx + shift[0], cy + shift[1]), wind, beta_rad, tolerance_m, max_iterations,
+            controls,
+        )  # fmt: skip
+        trims += iteration
+        if prime_frames > 0:
+            for k in range(prime_frames):
+                aircraft.set_tow_force(_turned(force, -lead + (k + 1) * turn_rate_rad_s * aircraft.dt_s))
+                aircraft.fdm.run()
+            aircraft.fdm.set_sim_time(0.0)
+        hitch, hitch_v = aircraft.hitch_state()
+        miss = hitch - final_target
+        error = float(np.linalg.norm(miss))
+        if error < tolerance_m or not trim.success:
+            break
+        shift -= miss
+    rigid = direction * rate * np.array([-(hitch[1] - cy), hitch[0] - cx, 0.0])
+    return TowPointTrim(
+        trim=trim,
+        cg_radius_m=cg_radius,
+        cg_azimuth_rad=cg_azimuth,
+        cg_altitude_m=cg_altitude,
+        airspeed_m_s=rate * cg_radius,
+        hitch_position_enu_m=hitch,
+        hitch_velocity_enu_m_s=hitch_v,
+        hitch_error_m=error,
+        hitch_velocity_error_m_s=float(np.linalg.norm(hitch_v - rigid)),
+        iterations=trims,
     )
+
+
+#: Trims with the priming's miss fed back at most (calm air needs one, wind two or three).
+_PRIMING_CORRECTIONS = 4
+
+
+def _circle_point(cx: float, cy: float, radius_m: float, azimuth_rad: float, altitude_m: float) -> np.ndarray:
+    """The point of a level circle at an azimuth (ENU)."""
+    x, y = cx + radius_m * math.cos(azimuth_rad), cy + radius_m * math.sin(azimuth_rad)
+    return np.array([x, y, altitude_m])
+
+
+def _trim_hitch_at(
+    aircraft: TrimmableAircraft,
+    radius_m: float,
+    rate: float,
+    direction: int,
+    altitude_m: float,
+    azimuth_rad: float,
+    tow_force_enu_N: np.ndarray,
+    center: tuple[float, float],
+    wind: WindField | None,
+    beta_rad: float,
+    tolerance_m: float,
+    max_iterations: int,
+    controls: Controls | None,
+) -> tuple[TrimResult, float, float, float, int, Controls]:
+    """The steady-turn trims of :func:`initialize_tow_point_orbit` that put the hitch on a circle's point.
+
+    Returns the last trim, the CG's orbit (radius, azimuth, altitude), the trims run and the controls.
+    """
+    target = _circle_point(center[0], center[1], radius_m, azimuth_rad, altitude_m)
     cg_radius, cg_azimuth, cg_altitude = float(radius_m), float(azimuth_rad), float(altitude_m)
-    controls = None
     for iteration in range(1, max_iterations + 1):
         radial = np.array([math.cos(cg_azimuth), math.sin(cg_azimuth), 0.0])
         tangent = direction * np.array([-radial[1], radial[0], 0.0])
-        airspeed = rate * cg_radius
         trim = initialize_orbit(
-            aircraft, cg_radius, airspeed, cg_altitude, cg_azimuth, tow_force_enu_N, (cx, cy), direction,
-            wind, beta_rad=beta_rad, initial_controls=controls,
+            aircraft, cg_radius, rate * cg_radius, cg_altitude, cg_azimuth, tow_force_enu_N, center,
+            direction, wind, beta_rad=beta_rad, initial_controls=controls,
         )  # fmt: skip
         controls = trim.controls
         cg, _ = aircraft.cg_state()
-        hitch, hitch_v = aircraft.hitch_state()
-        error = float(np.linalg.norm(hitch - target))
-        if error < tolerance_m or iteration == max_iterations or not trim.success:
+        hitch, _ = aircraft.hitch_state()
+        close = float(np.linalg.norm(hitch - target)) < tolerance_m
+        if close or iteration == max_iterations or not trim.success:
             break  # (a CG that cannot be trimmed gives no offset to iterate on)
         # The hitch's offset from the CG in the CG's radial, tangential (direction of flight) and
         # vertical axes; put the CG where that offset lands on the target.
@@ -428,28 +494,7 @@ def initialize_tow_point_orbit(
         # The altitude by the measured miss: JSBSim's IC altitude and the ENU one differ by a
         # constant centimetre or so (its sea-level reference against the tangent plane).
         cg_altitude += altitude_m - float(hitch[2])
-    if prime_frames > 0:
-        for k in range(prime_frames):
-            aircraft.set_tow_force(_turned(force, -lead + (k + 1) * turn_rate_rad_s * aircraft.dt_s))
-            aircraft.fdm.run()
-        aircraft.fdm.set_sim_time(0.0)
-        hitch, hitch_v = aircraft.hitch_state()
-        target = np.array([cx + radius_m * math.cos(final_azimuth), cy + radius_m * math.sin(final_azimuth),
-                           altitude_m])  # fmt: skip
-        error = float(np.linalg.norm(hitch - target))
-    rigid = direction * rate * np.array([-(hitch[1] - cy), hitch[0] - cx, 0.0])
-    return TowPointTrim(
-        trim=trim,
-        cg_radius_m=cg_radius,
-        cg_azimuth_rad=cg_azimuth,
-        cg_altitude_m=cg_altitude,
-        airspeed_m_s=airspeed,
-        hitch_position_enu_m=hitch,
-        hitch_velocity_enu_m_s=hitch_v,
-        hitch_error_m=error,
-        hitch_velocity_error_m_s=float(np.linalg.norm(hitch_v - rigid)),
-        iterations=iteration,
-    )
+    return trim, cg_radius, cg_azimuth, cg_altitude, iteration, controls
 
 
 #: JSBSim frames the coupled start primes the integrators with (:func:`initialize_tow_point_orbit`).
@@ -477,8 +522,14 @@ def _initial_guess(fdm: Any, orbit: _Orbit, force: np.ndarray) -> tuple[float, f
 
 def _place_on_orbit(
     aircraft: TrimmableAircraft, orbit: _Orbit, alpha: float, beta: float, bank: float, controls: Controls
-) -> tuple[float, float]:
-    """Write the IC for the orbit point and angles, run_ic, settle the engine, return (psi, psidot)."""
+) -> tuple[float, float, np.ndarray]:
+    """Write the IC for the orbit point and angles, run_ic, settle the engine.
+
+    Returns psi, psi-dot and the body-axis derivative of the ground velocity [m/s^2] in the steady
+    turn through the air: the air velocity is fixed in the body, so ``d/dt|_body v_ground =
+    -omega_body x wind_body`` (zero in calm air). Trimming that derivative to zero instead would fly
+    a turn whose ground acceleration is omega x v_ground: downwind, more bank than the path asks.
+    """
     f = aircraft.fdm
     theta_pos = orbit.azimuth_rad
     radial = np.array([math.cos(theta_pos), math.sin(theta_pos), 0.0])
@@ -514,6 +565,9 @@ def _place_on_orbit(
     f["ic/p-rad_sec"] = -psidot * math.sin(theta)
     f["ic/q-rad_sec"] = psidot * math.cos(theta) * math.sin(bank)
     f["ic/r-rad_sec"] = psidot * math.cos(theta) * math.cos(bank)
+    body_rates = psidot * np.array([-math.sin(theta), math.cos(theta) * math.sin(bank),
+                                    math.cos(theta) * math.cos(bank)])  # fmt: skip
+    steady_derivative = -np.cross(body_rates, local_to_body(bank, theta, psi) @ enu_to_ned(wind))
     aircraft.set_controls(controls)
     _run_ic(aircraft, orbit.wind, pos[2])
     if not f["propulsion/engine/set-running"] or f["propulsion/engine/engine-rpm"] < _RESTART_RPM:
@@ -525,7 +579,7 @@ def _place_on_orbit(
     # beneath it: apply the IC again (the engine state is kept) and restart the clock.
     _run_ic(aircraft, orbit.wind, pos[2])
     f.set_sim_time(0.0)
-    return psi, psidot
+    return psi, psidot, steady_derivative
 
 
 def _run_ic(aircraft: TrimmableAircraft, wind: WindField | None, altitude_m: float) -> None:

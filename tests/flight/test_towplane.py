@@ -182,6 +182,53 @@ def test_set_wind_sets_airspeed_relative_to_the_field(towplane):
     assert towplane.state().airspeed_m_s == pytest.approx(np.linalg.norm(s.velocity_enu_m_s), abs=0.05)
 
 
+def test_trim_in_wind_is_a_steady_turn_through_the_air(new_towplane):
+    """Trimmed in a crosswind and flown 2 s with the controls held, the aircraft stays in its turn.
+
+    In a steady turn through a steady wind the air velocity v_air turns at the rate omega, so the
+    ground acceleration is omega z x v_air (not omega z x v_ground: that turn needs more bank
+    downwind and does not stay trimmed). Checked against the finite-difference ground acceleration
+    and the constancy of airspeed, bank and angle of attack.
+    """
+    towplane = new_towplane()
+    wind = WindField(model="uniform", east_m_s=6.0, north_m_s=-4.0)
+    trim = towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, wind=wind)
+    assert trim.success
+    w = np.asarray(wind.velocity(ALTITUDE_M))
+    first = towplane.state()
+    # (the first frames carry the multistep integrators' start-up: measure from 1/6 s on)
+    states = []
+    for _ in range(3):
+        towplane.run(20 if not states else 30)
+        states.append(towplane.state())
+    acceleration = (states[2].velocity_enu_m_s - states[0].velocity_enu_m_s) / (60 * towplane.dt_s)
+    v_air = states[1].velocity_enu_m_s - w
+    expected = trim.turn_rate_rad_s * np.array([-v_air[1], v_air[0], 0.0])
+    # omega |w| = 1.4 m/s^2 of the 6.9 m/s^2 separates the two turns.
+    assert np.linalg.norm(acceleration - expected) < 0.02 * np.linalg.norm(expected)
+    towplane.run(160)
+    last = towplane.state()
+    assert last.airspeed_m_s == pytest.approx(first.airspeed_m_s, abs=0.05)
+    assert math.degrees(abs(last.roll_rad - first.roll_rad)) < 0.3
+    assert math.degrees(abs(last.alpha_rad - first.alpha_rad)) < 0.1
+
+
+def test_primed_tow_point_trim_lands_the_hitch_in_wind(new_towplane):
+    """Primed in wind, the hitch ends within a millimetre of the requested point (ground drift fed back)."""
+    from cosim.flight.trim import PRIMING_FRAMES
+
+    towplane = new_towplane()
+    wind = WindField(model="uniform", east_m_s=6.0, north_m_s=-4.0)
+    rate = AIRSPEED_M_S / RADIUS_M
+    trim = towplane.initialize_tow_point_orbit(
+        RADIUS_M, rate, ALTITUDE_M, 0.7, tow_force_enu_N=baseline_tow_force(0.7), center_enu_m=(50.0, -20.0),
+        wind=wind, prime_frames=PRIMING_FRAMES,
+    )  # fmt: skip
+    assert trim.success, trim.hitch_error_m
+    target = np.array([50.0 + RADIUS_M * math.cos(0.7), -20.0 + RADIUS_M * math.sin(0.7), ALTITUDE_M])
+    assert np.linalg.norm(trim.hitch_position_enu_m - target) < 1e-3
+
+
 def test_linearization_in_si(towplane):
     towplane.initialize_orbit(RADIUS_M, AIRSPEED_M_S, ALTITUDE_M, 0.0, baseline_tow_force(0.0))
     before = towplane.state()
