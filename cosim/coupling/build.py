@@ -181,7 +181,8 @@ def jsbsim_host(
             f"hitch {trim.hitch_error_m:.3g} m off the tow point"
         )
     stage("autopilot design")
-    gains = design_gains(start.operating_point(), tp_cfg.model, setup.simulation.dt_s, warn)
+    gains = design_gains(start.operating_point(), tp_cfg.model, setup.simulation.dt_s, warn,
+                         fallback=start.design_fallback)  # fmt: skip
     autopilot = Autopilot(
         towplane,
         max_bank_rad=tp_cfg.max_bank_rad,
@@ -195,18 +196,34 @@ def jsbsim_host(
     return JSBSimHost(towplane, autopilot, wind=wind, air=air, min_airspeed_m_s=0.8 * tp_cfg.min_airspeed_m_s)
 
 
-def design_gains(point: OperatingPoint, model: str, dt_s: float, warn: Warn | None = None) -> AutopilotTuning:
+def design_gains(
+    point: OperatingPoint,
+    model: str,
+    dt_s: float,
+    warn: Warn | None = None,
+    *,
+    fallback: OperatingPoint | None = None,
+) -> AutopilotTuning:
     """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there.
 
     From the design cache when it holds them (:mod:`cosim.flight.design_cache`; ``COSIM_FRESH_DESIGN=1``
     or ``cosim run --fresh-design`` designs afresh), without the margin analysis. A design refused
-    by its stability verdict (:class:`cosim.flight.design_verdict.DesignRejectedError`) is not
-    replaced by the baseline's: it stops the run.
+    by its stability verdict (:class:`cosim.flight.design_verdict.DesignRejectedError`) is designed
+    again at `fallback`, another operating point of the same path (a periodic path's mean orbit),
+    when there is one, and says so; it is never replaced by the baseline's (which would fly
+    another orbit): with no fallback, or a fallback refused too, it stops the run.
     """
     try:
         return design_gains_at(point, model, dt_s)
-    except DesignRejectedError:
-        raise  # a design that must not fly stops the run (the baseline's would fly another orbit)
+    except DesignRejectedError as refused:
+        if fallback is None:
+            raise
+        (warn or stderr_line)(
+            f"warning: {refused} at the start's operating point ({point.radius_m:.1f} m at "
+            f"{point.airspeed_m_s:.1f} m/s); designing at the path's mean orbit ({fallback.radius_m:.1f} m "
+            f"at {fallback.airspeed_m_s:.1f} m/s)"
+        )
+        return design_gains_at(fallback, model, dt_s)
     except RuntimeError as exc:
         (warn or stderr_line)(
             f"warning: autopilot design at the start's operating point failed ({exc}); "

@@ -23,6 +23,7 @@ from cosim.coupling.metrics import PathTracking, mean_offsets, path_tracking, re
 from cosim.coupling.path_run import PathPlan
 from cosim.coupling.run_plan import StartState, turn_from_curvature
 from cosim.coupling.runlog import RunLog
+from cosim.flight.design_point import OperatingPoint
 from cosim.planning.drogue_target import TargetPlacement, place_on_target
 from cosim.planning.engine_limits import engine_limits
 from cosim.planning.limits import Limits, LimitsReport, check_limits
@@ -103,7 +104,34 @@ class PeriodicRun(PeriodicPlan):
         left = np.array([-track[1], track[0]])
         center = p[:2] + math.copysign(radius, rate) * left
         return replace(start, center_m=(float(center[0]), float(center[1])), turn_rate_rad_s=rate,
-                       wind_m_s=wind)  # fmt: skip
+                       wind_m_s=wind, design_fallback=self.mean_operating_point(setup))  # fmt: skip
+
+    def mean_operating_point(self, setup: FlightSetup) -> OperatingPoint:
+        """The path's mean orbit: the autopilot's design point if the start's design is refused.
+
+        A level orbit at the mean airspeed V over one period of the periodic state, with the radius
+        V T / (2 pi) at which that airspeed turns once per period T (the air-relative heading turns
+        once per period, as the ground track does), at the mean altitude, pulled by the mean tow
+        force in the axes of the path (aft along the air velocity, inward, down). For an orbit's
+        relative equilibrium in calm air it is that orbit's own operating point.
+        """
+        state = self.state
+        p, v, _ = state.orbit(state.time_s)
+        force = np.asarray(state.tow_force_N, float)
+        wind = setup.environment.wind
+        v_air = v - np.array([wind.velocity(float(z)) for z in p[:, 2]], float)
+        forward = v_air[:, :2] / np.linalg.norm(v_air[:, :2], axis=1)[:, None]
+        inward = self.direction * np.column_stack([-forward[:, 1], forward[:, 0]])
+        aft = float(np.mean(-np.sum(force[:, :2] * forward, axis=1)))
+        side = float(np.mean(np.sum(force[:, :2] * inward, axis=1)))
+        down = float(np.mean(-force[:, 2]))
+        tension = math.sqrt(aft * aft + side * side + down * down)
+        airspeed = float(np.mean(np.linalg.norm(v_air, axis=1)))
+        return OperatingPoint(
+            radius_m=airspeed * self.period_s / (2.0 * math.pi), airspeed_m_s=airspeed,
+            altitude_m=float(np.mean(p[:, 2])), tow_tension_N=tension,
+            tow_depression_rad=math.asin(down / tension), tow_inward_rad=math.atan2(side, aft),
+        )  # fmt: skip
 
     def reference_path(self, setup: FlightSetup) -> PlannedPath:
         """The path over the set-up's duration (:meth:`PeriodicPlan.planned_path`)."""

@@ -51,6 +51,11 @@ class StartState:
         The tow point's rate of turn about +z.
     wind_m_s : numpy.ndarray (3,)
         The wind at the tow point (zero in calm air).
+    design_fallback : OperatingPoint or None
+        Where the autopilot is designed if its design at the start (:meth:`operating_point`) is
+        refused as unstable: another operating point of the same path (a periodic path's mean
+        orbit, :meth:`cosim.coupling.periodic_run.PeriodicRun.mean_operating_point`). None: no
+        other; a refused design stops the run.
     """
 
     tow_position_m: np.ndarray
@@ -62,6 +67,7 @@ class StartState:
     center_m: tuple[float, float]
     turn_rate_rad_s: float
     wind_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    design_fallback: OperatingPoint | None = None
 
     @property
     def azimuth_rad(self) -> float:
