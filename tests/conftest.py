@@ -11,6 +11,7 @@
 * **Long runs.** ``COSIM_LONG=1`` selects the full form of the long physics runs. It is read
   here only: tests ask the session fixture ``long_run``, and a case that exists only in the long
   form carries the marker ``long`` (skipped unless ``COSIM_LONG=1``).
+* **Threads.** Under pytest-xdist, ``COSIM_THREADS`` is 1 unless set: the workers share the cores.
 * **The towplane.** ``new_towplane(**kwargs)`` builds a fresh JSBSim towplane
   (``cosim.flight.towplane.Towplane``), for tests and their module fixtures.
 
@@ -32,6 +33,8 @@ import pytest
 LONG_ENV = "COSIM_LONG"
 #: The environment variable naming cosim's cache folder (read by the package).
 CACHE_ENV = "COSIM_CACHE_DIR"
+#: The environment variable of the compiled batches' thread count (cosim.physics.processors).
+THREADS_ENV = "COSIM_THREADS"
 
 _LONG = os.environ.get(LONG_ENV) == "1"
 _CACHE_KEY = pytest.StashKey[str]()
@@ -45,6 +48,10 @@ def pytest_configure(config: pytest.Config) -> None:
     folder = tempfile.mkdtemp(prefix="cosim-test-cache-")
     os.environ[CACHE_ENV] = folder
     config.stash[_CACHE_KEY] = folder
+    if getattr(config.option, "numprocesses", None):
+        # The xdist workers already use every core: one thread each for the compiled batches
+        # (cosim.physics.processors), not as many threads as cores in every worker.
+        os.environ.setdefault(THREADS_ENV, "1")
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
