@@ -11,7 +11,8 @@
 * **Long runs.** ``COSIM_LONG=1`` selects the full form of the long physics runs. It is read
   here only: tests ask the session fixture ``long_run``, and a case that exists only in the long
   form carries the marker ``long`` (skipped unless ``COSIM_LONG=1``).
-* **Threads.** Under pytest-xdist, ``COSIM_THREADS`` is 1 unless set: the workers share the cores.
+* **Threads.** Under pytest-xdist, ``COSIM_THREADS`` and the BLAS libraries' thread counts are 1
+  unless set: the workers share the cores.
 * **The towplane.** ``new_towplane(**kwargs)`` builds a fresh JSBSim towplane
   (``cosim.flight.towplane.Towplane``), for tests and their module fixtures.
 
@@ -35,6 +36,8 @@ LONG_ENV = "COSIM_LONG"
 CACHE_ENV = "COSIM_CACHE_DIR"
 #: The environment variable of the compiled batches' thread count (cosim.physics.processors).
 THREADS_ENV = "COSIM_THREADS"
+#: The linear-algebra libraries' thread counts, read when they are loaded.
+BLAS_THREADS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 _LONG = os.environ.get(LONG_ENV) == "1"
 _CACHE_KEY = pytest.StashKey[str]()
@@ -49,9 +52,11 @@ def pytest_configure(config: pytest.Config) -> None:
     os.environ[CACHE_ENV] = folder
     config.stash[_CACHE_KEY] = folder
     if getattr(config.option, "numprocesses", None):
-        # The xdist workers already use every core: one thread each for the compiled batches
-        # (cosim.physics.processors), not as many threads as cores in every worker.
-        os.environ.setdefault(THREADS_ENV, "1")
+        # The xdist workers already use every core: one thread each for the compiled batches and
+        # the linear algebra (cosim.physics.processors.share_processors, here by the environment
+        # the workers and their subprocesses inherit), not as many threads as cores in every worker.
+        for name in (THREADS_ENV, *BLAS_THREADS_ENV):
+            os.environ.setdefault(name, "1")
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:

@@ -132,7 +132,7 @@ from cosim.app.sweep_plots import plot_sweep
 from cosim.coupling.status import RunStatus
 from cosim.errors import EXIT_INTERRUPTED, InfeasibleError, InputError
 from cosim.physics.atmosphere import GRAVITY_M_S2
-from cosim.physics.processors import cores, set_batch_threads
+from cosim.physics.processors import cores, share_processors
 from cosim.physics.storage import check_cache_directory
 
 #: Statuses of a case that failed (``--retry-failed`` computes them again).
@@ -272,7 +272,8 @@ def _die_with_parent(parent_pid: int) -> None:
 def _worker_main(connection, parent_pid: int, threads: int | None = None) -> None:
     """A local worker: run the cases it is sent until it is sent None (`threads`: of its batches)."""
     _die_with_parent(parent_pid)
-    set_batch_threads(threads)
+    if threads is not None:
+        share_processors(threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     while True:
         try:
