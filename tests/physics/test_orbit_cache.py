@@ -54,16 +54,37 @@ def _same(a, b) -> None:
         assert (x.drogue_radius_m, x.height_m, x.stable) == (y.drogue_radius_m, y.height_m, y.stable)
 
 
-def test_a_warm_solve_gives_the_cold_scans_equilibria_bit_for_bit_with_few_recursions(model, chains):
+@pytest.fixture
+def stability_solves(monkeypatch) -> list[int]:
+    """Counts the eigenvalue problems solved (lumped_stability)."""
+    from cosim.physics.equilibrium import orbit as orbit_module
+
+    count = [0]
+    original = orbit_module.lumped_stability
+
+    def counted(*args):
+        count[0] += 1
+        return original(*args)
+
+    monkeypatch.setattr(orbit_module, "lumped_stability", counted)
+    return count
+
+
+def test_a_warm_solve_gives_the_cold_scans_equilibria_bit_for_bit_with_few_recursions(
+    model, chains, stability_solves
+):
     cold = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
     cold_chains = chains[0]
     assert _entry(model).is_file()
+    assert stability_solves[0] == len(cold)
     chains[0] = 0
     warm = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
     warm_chains = chains[0]
     _same(warm, cold)
+    assert stability_solves[0] == len(cold)  # the eigenvalues read back, not solved again
     uncached = solve_orbit(model, SPEED, RADIUS, ALTITUDE, cache=False)
     _same(uncached, cold)
+    assert stability_solves[0] == 2 * len(cold)
     # the scan: 801 radii, each a drogue-altitude search of a few recursions; warm: one search each
     assert cold_chains > 2000
     assert warm_chains < 20 * len(cold)
@@ -83,8 +104,11 @@ def test_another_orbit_is_another_entry(model):
         lambda data: json.dumps({**data, "key": "0" * 64}),
         lambda data: json.dumps({**data, "drogue_radii_m": ["ten"]}),
         lambda data: json.dumps({**data, "drogue_radii_m": [r * 1.01 for r in data["drogue_radii_m"]]}),
+        lambda data: json.dumps({**data, "eigenvalues": [[[1, "x"], [0, 0]] for _ in data["eigenvalues"]]}),
+        lambda data: json.dumps({**data, "eigenvalues": data["eigenvalues"][:-1] + [None]}),
     ],
-    ids=["not-json", "other-key", "not-a-number", "not-an-equilibrium"],
+    ids=["not-json", "other-key", "not-a-number", "not-an-equilibrium", "eigenvalue-not-a-number",
+         "eigenvalues-missing-one"],
 )
 def test_a_damaged_entry_is_reported_removed_and_scanned_again(model, chains, capsys, damage):
     cold = solve_orbit(model, SPEED, RADIUS, ALTITUDE)

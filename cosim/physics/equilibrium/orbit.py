@@ -142,17 +142,20 @@ def solve_orbit(
     key = orbit_cache.orbit_key(model, omega, z_t, r_max, points) if kind == "lumped" and cache else None
     cached = orbit_cache.read_roots(key) if key else None
     if cached is not None:
-        roots, height = cached
+        roots, height, eigenvalues = cached
         residual = _OrbitResidual(problem, kind, omega, z_t, orbit_radius_m, height)
-        solutions = _equilibria(residual, model, roots, kind, stability)
+        solutions = _equilibria(residual, model, roots, kind, stability, eigenvalues)
         if len(solutions) == len(roots) and all(_on_orbit(s, residual.target2) for s in solutions):
+            if stability and eigenvalues is None and solutions:  # computed now: kept from now on
+                orbit_cache.write_roots(key, roots, height, [s.eigenvalues for s in solutions])
             return solutions
         orbit_cache.discard(key, "an equilibrium rebuilt from it is not on the orbit")
     residual = _OrbitResidual(problem, kind, omega, z_t, orbit_radius_m, guess)
     roots = _scan_roots(residual, points, r_max, scan_rtol)
     solutions = _equilibria(residual, model, roots, kind, stability)
     if key:
-        orbit_cache.write_roots(key, [s.drogue_radius_m for s in solutions], residual.guess)
+        computed = [s.eigenvalues for s in solutions] if stability and kind == "lumped" else None
+        orbit_cache.write_roots(key, [s.drogue_radius_m for s in solutions], residual.guess, computed)
     return solutions
 
 
@@ -221,16 +224,24 @@ def _scan_roots(residual: _OrbitResidual, points: int, r_max: float, scan_rtol: 
 
 
 def _equilibria(
-    residual: _OrbitResidual, model: CableModel, roots: list[float], kind: str, stability: bool
+    residual: _OrbitResidual,
+    model: CableModel,
+    roots: list[float],
+    kind: str,
+    stability: bool,
+    eigenvalues: list[np.ndarray] | None = None,
 ) -> list[RelativeEquilibrium]:
-    """The equilibrium at each drogue radius of `roots` (increasing), with its stability when asked."""
+    """The equilibrium at each drogue radius of `roots` (increasing), with its stability when asked.
+
+    `eigenvalues`: each root's, known (from the cache), instead of computed.
+    """
     solutions = []
-    for r in roots:
+    for k, r in enumerate(roots):
         eq = residual.solution(r)
         if eq is None:
             continue
         if kind == "lumped" and stability:
-            eq.eigenvalues = lumped_stability(model, eq)
+            eq.eigenvalues = lumped_stability(model, eq) if eigenvalues is None else eigenvalues[k]
             eq.stable = is_stable(eq.eigenvalues)
         solutions.append(eq)
     return solutions
