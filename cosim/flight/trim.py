@@ -387,7 +387,9 @@ def initialize_tow_point_orbit(
         integrators (Adams-Bashforth for the translational state) start from a history filled with
         the derivatives at ``run_ic()``: without priming, the first two frames move the position off
         the velocity by up to 1e-2 m/s, and a cable coupled from the first frame feels it as a
-        +-50 N jolt of its stiff top link. Primed, the hitch is on the target to about 1e-4 m.
+        +-50 N jolt of its stiff top link. Primed, the hitch is on the target to about 1e-4 m. In
+        wind the ground track over the priming is not the circle's arc (a few tenths of a metre
+        off): the miss after the priming is fed back into the trim's target, a trim or two more.
 
     Returns
     -------
@@ -410,9 +412,10 @@ def initialize_tow_point_orbit(
     controls, trims = None, 0
     for _ in range(_PRIMING_CORRECTIONS if prime_frames > 0 else 1):
         trim, cg_radius, cg_azimuth, cg_altitude, iteration, controls = _trim_hitch_at(
-            aircraft, radius_m, rate, direction, altitude_m + shift[2], azimuth_rad,
-            tow_force_enu_N, (cx + shift[0], cy + shift[1]), wind, beta_rad, tolerance_m, max_iterations,
-            controls,
+            aircraft, radius_m=radius_m, rate=rate, direction=direction, altitude_m=altitude_m + shift[2],
+            azimuth_rad=azimuth_rad, tow_force_enu_N=tow_force_enu_N, center=(cx + shift[0], cy + shift[1]),
+            wind=wind, beta_rad=beta_rad, tolerance_m=tolerance_m, max_iterations=max_iterations,
+            controls=controls,
         )  # fmt: skip
         trims += iteration
         if prime_frames > 0:
@@ -453,6 +456,7 @@ def _circle_point(cx: float, cy: float, radius_m: float, azimuth_rad: float, alt
 
 def _trim_hitch_at(
     aircraft: TrimmableAircraft,
+    *,
     radius_m: float,
     rate: float,
     direction: int,
