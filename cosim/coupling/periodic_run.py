@@ -119,7 +119,7 @@ class PeriodicRun(PeriodicPlan):
         p, v, _ = state.orbit(state.time_s)
         force = np.asarray(state.tow_force_N, float)
         wind = setup.environment.wind
-        v_air = v - np.array([wind.velocity(float(z)) for z in p[:, 2]], float)
+        v_air = v - wind.velocity(p[:, 2])
         forward = v_air[:, :2] / np.linalg.norm(v_air[:, :2], axis=1)[:, None]
         inward = self.direction * np.column_stack([-forward[:, 1], forward[:, 0]])
         aft = float(np.mean(-np.sum(force[:, :2] * forward, axis=1)))

@@ -221,7 +221,7 @@ class Autopilot:
         aircraft against the point mass: hundredths of a degree in calm air) are kept as biases, so
         that the feed-forward reproduces the trim exactly at the trim.
         """
-        (_, _, hz, _, _, _, _, _, _, cvx, cvy, cvz, phi, theta, psi, p, q, r, V, alpha, beta) = (
+        (_, _, hz, _, _, _, _, _, _, _, _, _, phi, theta, psi, p, q, r, V, alpha, beta) = (
             self.towplane.guidance_inputs()
         )
         turn = -(q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)

@@ -566,11 +566,9 @@ def _place_on_orbit(
     f["ic/v-fps"] = v_body[1] / M_PER_FT
     f["ic/w-fps"] = v_body[2] / M_PER_FT
     # The body rates of a steady turn at psi-dot (theta-dot = phi-dot = 0).
-    f["ic/p-rad_sec"] = -psidot * math.sin(theta)
-    f["ic/q-rad_sec"] = psidot * math.cos(theta) * math.sin(bank)
-    f["ic/r-rad_sec"] = psidot * math.cos(theta) * math.cos(bank)
-    body_rates = psidot * np.array([-math.sin(theta), math.cos(theta) * math.sin(bank),
-                                    math.cos(theta) * math.cos(bank)])  # fmt: skip
+    body_rates = np.array([-psidot * math.sin(theta), psidot * math.cos(theta) * math.sin(bank),
+                           psidot * math.cos(theta) * math.cos(bank)])  # fmt: skip
+    f["ic/p-rad_sec"], f["ic/q-rad_sec"], f["ic/r-rad_sec"] = (float(w) for w in body_rates)
     steady_derivative = -np.cross(body_rates, local_to_body(bank, theta, psi) @ enu_to_ned(wind))
     aircraft.set_controls(controls)
     _run_ic(aircraft, orbit.wind, pos[2])

@@ -9,7 +9,8 @@ process runs each worker with one thread (:func:`share_processors`), the process
 workers': its batches, and its linear algebra too. OpenBLAS spreads a dense eigenvalue problem or
 a factorisation over every core by default, and on cores that another worker keeps busy its
 threads wait for each other: the 320 x 320 eigenvalues of an 80-link equilibrium's stability
-took 2.6 s on two busy cores against 0.1 s on one thread (``benchmarks/bench_blas_threads.py``).
+took 0.12 s on one thread against 0.29 s on two busy cores, and 2.6 s in one run under a sweep
+(``benchmarks/bench_blas_threads.py``).
 threadpoolctl sets the linear-algebra libraries' threads after they are loaded.
 """
 
