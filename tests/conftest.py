@@ -13,6 +13,11 @@
   form carries the marker ``long`` (skipped unless ``COSIM_LONG=1``).
 * **Threads.** Under pytest-xdist, ``COSIM_THREADS`` and the BLAS libraries' thread counts are 1
   unless set: the workers share the cores.
+* **numba's kernels.** Under pytest-xdist the controller compiles them once, in two processes side
+  by side, before the workers start (``tests/kernel_warmup.py``), unless numba's cache holds them:
+  on a fresh clone every worker would otherwise compile the same kernels at the same time.
+* **Order.** The files that cost the most run first (``HEAVY_FILES``), so that no worker is left
+  with one of them at the end while the other idles (pytest-xdist hands files out in order).
 * **The towplane.** ``new_towplane(**kwargs)`` builds a fresh JSBSim towplane
   (``cosim.flight.towplane.Towplane``), for tests and their module fixtures.
 
@@ -24,8 +29,10 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -39,8 +46,28 @@ THREADS_ENV = "COSIM_THREADS"
 #: The linear-algebra libraries' thread counts, read when they are loaded.
 BLAS_THREADS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
+#: The costliest test files, heaviest first: their CPU seconds on a fresh clone (2-core AMD EPYC,
+#: `.ci/run` at a467f7c, `--durations`): 136, 101, 87, 83, 68, 63, 61, 60, 60, 55, 52, 52, 49.
+#: Only the order of the run depends on this list; a file missing from it runs after them.
+HEAVY_FILES = (
+    "integration/test_flown_wind_orbits.py",
+    "integration/test_flown_transitions.py",
+    "planning/test_periodic_fit.py",
+    "coupling/test_frame_kernel.py",
+    "planning/test_flatness.py",
+    "flight/test_design_continuity.py",
+    "planning/test_wind_orbit.py",
+    "physics/test_equilibrium.py",
+    "app/test_bad_input.py",
+    "coupling/test_drogue_feedback.py",
+    "app/test_faults.py",
+    "integration/test_tightest_orbit_flights.py",
+    "app/test_plan_folder_and_animate.py",
+)
+
 _LONG = os.environ.get(LONG_ENV) == "1"
 _CACHE_KEY = pytest.StashKey[str]()
+_TESTS = Path(__file__).resolve().parent
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -57,6 +84,10 @@ def pytest_configure(config: pytest.Config) -> None:
         # the workers and their subprocesses inherit), not as many threads as cores in every worker.
         for name in (THREADS_ENV, *BLAS_THREADS_ENV):
             os.environ.setdefault(name, "1")
+        if not hasattr(config, "workerinput"):
+            from kernel_warmup import warm_up
+
+            warm_up(lambda line: print(line, file=sys.stderr))
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
@@ -66,13 +97,22 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Skip the cases marked ``long`` unless ``COSIM_LONG=1``; mark ``jsbsim`` what flies a towplane."""
+    """Skip the cases marked ``long`` unless ``COSIM_LONG=1``; mark ``jsbsim`` what flies a towplane;
+    the files of ``HEAVY_FILES`` first (in every worker alike: the order is the files' paths only)."""
     skip = pytest.mark.skip(reason=f"long form: {LONG_ENV}=1 runs it")
     for item in items:
         if not _LONG and item.get_closest_marker("long"):
             item.add_marker(skip)
         if "new_towplane" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("jsbsim"):
             item.add_marker(pytest.mark.jsbsim)
+    rank = {name: index for index, name in enumerate(HEAVY_FILES)}
+
+    def heaviness(item: pytest.Item) -> int:
+        path = Path(str(item.path)).resolve()
+        relative = path.relative_to(_TESTS).as_posix() if path.is_relative_to(_TESTS) else str(path)
+        return rank.get(relative, len(rank))
+
+    items.sort(key=heaviness)  # stable: each file's tests keep their order
 
 
 @pytest.fixture(scope="session")
