@@ -92,7 +92,7 @@ def _run_group(index: int) -> int:
     from cosim.app.cli import main
 
     for number, command in enumerate(GROUPS[index]):
-        code = main([*command, "-o", f"out{number}"])
+        code = main([*command, "-o", f"group{index}-out{number}"])
         if code:
             return code
     return 0
