@@ -1,11 +1,13 @@
-"""What numba's cold compile costs one process: the test suite's kernel warm-up groups, cold and warm.
+"""What numba's cold compile costs one process: short production commands, cold and warm.
 
-The suite's controller compiles numba's kernels once before the pytest-xdist workers start
-(``tests/kernel_warmup.py``); without it, each worker compiles every kernel it meets. This runs
-each warm-up group in a fresh interpreter twice, one after the other, with numba's cache in an
-empty folder of its own (``NUMBA_CACHE_DIR``; the package's own cache is not touched): the first
-run compiles, the second loads. The difference of their CPU times is what one worker spends
-compiling those kernels on a fresh clone.
+numba compiles a kernel on its first call in a process and keeps it in its disk cache
+(``cache=True``). This runs two groups of short commands (a 1 s default ``cosim run``, which
+reaches the flight kernels; a 2-iteration wind-orbit plan, the band-limited transition plan and
+``cosim equilibrium paper_circle``, which reach the planning kernels), each in a fresh interpreter
+twice, one after the other, with numba's cache in an empty folder of its own (``NUMBA_CACHE_DIR``;
+the package's own cache is not touched): the first run compiles, the second loads. The difference
+of their CPU times is what a process spends compiling those kernels on a fresh clone (a user's
+first run; each pytest-xdist worker of the suite).
 
     python benchmarks/bench_kernel_warmup.py
 """
@@ -21,15 +23,23 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-WARMUP = ROOT / "tests" / "kernel_warmup.py"
+#: The commands of each group, run in one interpreter; short forms of production jobs.
+GROUPS: tuple[tuple[tuple[str, ...], ...], ...] = (
+    (("run", "--set", "simulation.duration_s=1", "--quiet"),),
+    (
+        ("plan", "wind_compensated_orbit", "--set", "path.harmonics=1", "--set", "path.iterations=2",
+         "--set", "path.samples_per_period=40"),  # fmt: skip
+        ("plan", "fig8_band_limited_transition"),
+        ("equilibrium", "paper_circle"),
+    ),
+)
 
 
 def _run(group: int, env: dict[str, str], folder: Path) -> tuple[float, float]:
     """(wall, CPU) seconds of one group in a fresh interpreter."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run([sys.executable, str(WARMUP), str(group)], cwd=folder, env=env, check=True,
+    subprocess.run([sys.executable, __file__, "--group", str(group)], cwd=folder, env=env, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -38,9 +48,6 @@ def _run(group: int, env: dict[str, str], folder: Path) -> tuple[float, float]:
 
 def main() -> int:
     """Print each group's cold and warm times and their difference; exit code 0."""
-    sys.path.insert(0, str(WARMUP.parent))
-    from kernel_warmup import GROUPS
-
     machine = platform.processor() or platform.machine()
     print(f"{machine}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}")
     total = 0.0
@@ -60,5 +67,18 @@ def main() -> int:
     return 0
 
 
+def _run_group(index: int) -> int:
+    """Run one group's commands in this interpreter (each into its own output folder)."""
+    from cosim.app.cli import main as cosim
+
+    for number, command in enumerate(GROUPS[index]):
+        code = cosim([*command, "-o", f"group{index}-out{number}"])
+        if code:
+            return code
+    return 0
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--group":
+        sys.exit(_run_group(int(sys.argv[2])))
     sys.exit(main())

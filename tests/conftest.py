@@ -13,9 +13,6 @@
   form carries the marker ``long`` (skipped unless ``COSIM_LONG=1``).
 * **Threads.** Under pytest-xdist, ``COSIM_THREADS`` and the BLAS libraries' thread counts are 1
   unless set: the workers share the cores.
-* **numba's kernels.** Under pytest-xdist the controller compiles them once, in two processes side
-  by side, before the workers start (``tests/kernel_warmup.py``), unless numba's cache holds them:
-  on a fresh clone every worker would otherwise compile the same kernels at the same time.
 * **Order.** The files that cost the most run first (``HEAVY_FILES``), so that no worker is left
   with one of them at the end while the other idles (pytest-xdist hands files out in order).
 * **The towplane.** ``new_towplane(**kwargs)`` builds a fresh JSBSim towplane
@@ -29,7 +26,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -84,10 +80,6 @@ def pytest_configure(config: pytest.Config) -> None:
         # the workers and their subprocesses inherit), not as many threads as cores in every worker.
         for name in (THREADS_ENV, *BLAS_THREADS_ENV):
             os.environ.setdefault(name, "1")
-        if not hasattr(config, "workerinput"):
-            from kernel_warmup import warm_up
-
-            warm_up(lambda line: print(line, file=sys.stderr))
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
