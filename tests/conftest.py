@@ -42,8 +42,9 @@ THREADS_ENV = "COSIM_THREADS"
 #: The linear-algebra libraries' thread counts, read when they are loaded.
 BLAS_THREADS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-#: The costliest test files, heaviest first: their CPU seconds on a fresh clone (2-core AMD EPYC,
-#: `.ci/run` at a467f7c, `--durations`): 136, 101, 87, 83, 68, 63, 61, 60, 60, 55, 52, 52, 49.
+#: The costliest test files, heaviest first: the seconds of their tests among the slowest 120 of
+#: `python -m pytest --durations=120` on a fresh clone (2-core AMD EPYC, a467f7c, 2026-12-24):
+#: 136, 101, 87, 83, 68, 63, 61, 60, 60, 55, 52, 52, 49.
 #: Only the order of the run depends on this list; a file missing from it runs after them.
 HEAVY_FILES = (
     "integration/test_flown_wind_orbits.py",
@@ -100,7 +101,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     rank = {name: index for index, name in enumerate(HEAVY_FILES)}
 
     def heaviness(item: pytest.Item) -> int:
-        path = Path(str(item.path)).resolve()
+        path = item.path.resolve()
         relative = path.relative_to(_TESTS).as_posix() if path.is_relative_to(_TESTS) else str(path)
         return rank.get(relative, len(rank))
 
