@@ -159,10 +159,11 @@ def jsbsim_host(
 ) -> JSBSimHost:
     """The JSBSim towplane with its hitch trimmed on the start state's turn, and its autopilot.
 
-    The trim puts the hitch at the start's tow point, turning at its rate about its centre, with
-    the start's tow force, in the flight's steady wind (``setup.environment.wind``; the gusts of
-    `air` start with the run); the autopilot is designed at that operating point and the plan
-    gives it its command (:meth:`RunPlan.command_autopilot`, with the planner's set-up).
+    The trim puts the hitch at the start's tow point, turning at its rate about its centre and
+    climbing at its vertical speed, with the start's tow force, in the flight's steady wind
+    (``setup.environment.wind``; the gusts of `air` start with the run); the autopilot is
+    designed at that operating point and the plan gives it its command
+    (:meth:`RunPlan.command_autopilot`, with the planner's set-up).
     """
     stage = stage or (lambda name: None)
     warn = warn or stderr_line
@@ -173,7 +174,7 @@ def jsbsim_host(
     trim = towplane.initialize_tow_point_orbit(
         start.turn_radius_m, start.turn_rate_rad_s, float(start.tow_position_m[2]), start.azimuth_rad,
         tow_force_enu_N=start.tow_force_N, center_enu_m=start.center_m, wind=None if wind.is_calm else wind,
-        prime_frames=PRIMING_FRAMES,
+        prime_frames=PRIMING_FRAMES, climb_rate_m_s=float(start.tow_velocity_m_s[2]),
     )  # fmt: skip
     if not trim.success:
         warn(

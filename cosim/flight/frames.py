@@ -200,18 +200,33 @@ def air_velocity_enu(
     return east, north, -down
 
 
-def level_flight_attitude(
-    alpha_rad: float, beta_rad: float, roll_rad: float, track_rad: float
+def steady_flight_attitude(
+    alpha_rad: float, beta_rad: float, roll_rad: float, track_rad: float, flight_path_rad: float = 0.0
 ) -> tuple[float, float]:
-    """Pitch and heading [rad] for level flight (gamma = 0) along an air-relative track.
+    """Pitch and heading [rad] for flight along an air-relative track, level or climbing.
 
     The air velocity in body axes is V (cos a cos b, sin b, sin a cos b). Its vertical NED
-    component vanishes for tan(theta) = (sin(phi) sin(b) + cos(phi) sin(a) cos(b)) / (cos a cos b);
-    the heading then rotates its horizontal direction onto `track_rad` (from north, clockwise).
+    component is -V sin(gamma) for A sin(theta) - B cos(theta) = sin(gamma), with A = cos a cos b
+    and B = sin(phi) sin(b) + cos(phi) sin(a) cos(b): theta = atan2(B, A) + asin(sin(gamma) / |(A, B)|)
+    (level flight, gamma = 0: tan(theta) = B / A). The heading then rotates the air velocity's
+    horizontal direction onto `track_rad` (from north, clockwise).
+
+    Parameters
+    ----------
+    alpha_rad, beta_rad, roll_rad : float
+        Angle of attack, side-slip and roll.
+    track_rad : float
+        Air-relative track, from north, clockwise.
+    flight_path_rad : float
+        Air-relative flight-path angle gamma, positive climbing (default level).
     """
     ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
     cb, sb = math.cos(beta_rad), math.sin(beta_rad)
-    theta = math.atan2(math.sin(roll_rad) * sb + math.cos(roll_rad) * sa * cb, ca * cb)
+    a = ca * cb
+    b = math.sin(roll_rad) * sb + math.cos(roll_rad) * sa * cb
+    theta = math.atan2(b, a)
+    if flight_path_rad != 0.0:
+        theta += math.asin(math.sin(flight_path_rad) / math.hypot(a, b))
     d = local_to_body(roll_rad, theta, 0.0).T @ air_velocity_body(1.0, alpha_rad, beta_rad)
     psi = (track_rad - math.atan2(d[1], d[0])) % (2.0 * math.pi)
     return theta, psi

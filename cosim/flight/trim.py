@@ -33,8 +33,8 @@ from cosim.flight.frames import (
     air_velocity_body,
     ecef_to_enu_matrix,
     enu_to_ned,
-    level_flight_attitude,
     local_to_body,
+    steady_flight_attitude,
 )
 from cosim.physics.atmosphere import GRAVITY_M_S2, WindField, isa_density
 
@@ -140,6 +140,13 @@ class _Orbit:
     center_enu_m: np.ndarray
     direction: int
     wind: WindField | None
+    climb_rate_m_s: float = 0.0
+
+    @property
+    def horizontal_airspeed_m_s(self) -> float:
+        """The airspeed's horizontal part (calm-air climb; the airspeed itself when level)."""
+        c = self.climb_rate_m_s
+        return math.sqrt(self.airspeed_m_s**2 - c * c) if c else self.airspeed_m_s
 
 
 def initialize_orbit(
@@ -157,8 +164,9 @@ def initialize_orbit(
     tolerance: float = 1e-3,
     initial_controls: Controls | None = None,
     fallback_guesses: bool = True,
+    climb_rate_m_s: float = 0.0,
 ) -> TrimResult:
-    """Place the aircraft on a level circular orbit and trim it there with the tow force applied.
+    """Place the aircraft on a circular orbit, level or climbing, and trim it there, the tow force applied.
 
     Parameters
     ----------
@@ -190,6 +198,10 @@ def initialize_orbit(
         If the trim from `initial_controls` does not converge, try again from a few throttle
         settings (the default). False: `initial_controls` only (a scan whose neighbouring trim
         is a good guess, and where a failure means the engine is at its end).
+    climb_rate_m_s : float
+        Vertical speed through the air [m/s] (default 0: level): a steady climbing turn, a helix,
+        at the flight-path angle asin(climb / airspeed); the turn rate is the airspeed's
+        horizontal part over the radius.
 
     Returns
     -------
@@ -198,8 +210,8 @@ def initialize_orbit(
     Raises
     ------
     ValueError
-        For a direction other than +-1, a non-positive radius or airspeed, or a wind too strong
-        for the airspeed.
+        For a direction other than +-1, a non-positive radius or airspeed, a climb rate not
+        below the airspeed, or a wind too strong for the airspeed.
 
     Notes
     -----
@@ -211,6 +223,8 @@ def initialize_orbit(
         raise ValueError("direction must be +1 (counter-clockwise) or -1 (clockwise)")
     if not radius_m > 0 or not airspeed_m_s > 0:
         raise ValueError("radius_m and airspeed_m_s must be positive")
+    if not abs(climb_rate_m_s) < airspeed_m_s:
+        raise ValueError("climb_rate_m_s must be below the airspeed")
     force = np.zeros(3) if tow_force_enu_N is None else np.asarray(tow_force_enu_N, dtype=float)
     orbit = _Orbit(
         radius_m=float(radius_m),
@@ -220,13 +234,14 @@ def initialize_orbit(
         center_enu_m=np.asarray(center_enu_m, dtype=float),
         direction=int(direction),
         wind=wind,
+        climb_rate_m_s=float(climb_rate_m_s),
     )
     aircraft.set_tow_force(force)
     alpha0, bank0, elevator0 = _initial_guess(aircraft.fdm, orbit, force)
     lower = np.array([-0.2, -1.3, 0.0, -1.0, -1.0, -1.0])
     upper = np.array([0.35, 1.3, 1.0, 1.0, 1.0, 1.0])
     scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0, airspeed_m_s])
-    psidot_target = -direction * airspeed_m_s / radius_m
+    psidot_target = -direction * orbit.horizontal_airspeed_m_s / radius_m
     count = [0]
 
     def residual(x: np.ndarray) -> np.ndarray:
@@ -345,8 +360,9 @@ def initialize_tow_point_orbit(
     max_iterations: int = 8,
     beta_rad: float = 0.0,
     prime_frames: int = 0,
+    climb_rate_m_s: float = 0.0,
 ) -> TowPointTrim:
-    """Trim the aircraft in a steady turn that puts its *tow hitch* on a given level orbit.
+    """Trim the aircraft in a steady turn that puts its *tow hitch* on a given orbit's point.
 
     The hitch sits 3.8 m aft of and 0.3 m below the CG of the project's towplane (aircraft
     XML); in a steady turn at rate omega every point of the aircraft turns rigidly about the
@@ -390,6 +406,10 @@ def initialize_tow_point_orbit(
         +-50 N jolt of its stiff top link. Primed, the hitch is on the target to about 1e-4 m. In
         wind the ground track over the priming is not the circle's arc (a few tenths of a metre
         off): the miss after the priming is fed back into the trim's target, a trim or two more.
+    climb_rate_m_s : float
+        Vertical speed [m/s] of the turn (default 0: level; :func:`initialize_orbit`): the start
+        of a path that climbs there is trimmed climbing, so that its feed-forward, which flies the
+        path's flight-path angle from the first frame, starts from the trimmed pitch.
 
     Returns
     -------
@@ -415,7 +435,7 @@ def initialize_tow_point_orbit(
             aircraft, radius_m=radius_m, rate=rate, direction=direction, altitude_m=altitude_m + shift[2],
             azimuth_rad=azimuth_rad, tow_force_enu_N=tow_force_enu_N, center=(cx + shift[0], cy + shift[1]),
             wind=wind, beta_rad=beta_rad, tolerance_m=tolerance_m, max_iterations=max_iterations,
-            controls=controls,
+            controls=controls, climb_rate_m_s=float(climb_rate_m_s),
         )  # fmt: skip
         trims += iteration
         if prime_frames > 0:
@@ -430,12 +450,13 @@ def initialize_tow_point_orbit(
             break
         shift -= miss
     rigid = direction * rate * np.array([-(hitch[1] - cy), hitch[0] - cx, 0.0])
+    rigid[2] = climb_rate_m_s
     return TowPointTrim(
         trim=trim,
         cg_radius_m=cg_radius,
         cg_azimuth_rad=cg_azimuth,
         cg_altitude_m=cg_altitude,
-        airspeed_m_s=rate * cg_radius,
+        airspeed_m_s=math.hypot(rate * cg_radius, climb_rate_m_s),
         hitch_position_enu_m=hitch,
         hitch_velocity_enu_m_s=hitch_v,
         hitch_error_m=error,
@@ -469,6 +490,7 @@ def _trim_hitch_at(
     tolerance_m: float,
     max_iterations: int,
     controls: Controls | None,
+    climb_rate_m_s: float = 0.0,
 ) -> tuple[TrimResult, float, float, float, int, Controls]:
     """The steady-turn trims of :func:`initialize_tow_point_orbit` that put the hitch on a circle's point.
 
@@ -480,8 +502,9 @@ def _trim_hitch_at(
         radial = np.array([math.cos(cg_azimuth), math.sin(cg_azimuth), 0.0])
         tangent = direction * np.array([-radial[1], radial[0], 0.0])
         trim = initialize_orbit(
-            aircraft, cg_radius, rate * cg_radius, cg_altitude, cg_azimuth, tow_force_enu_N, center,
-            direction, wind, beta_rad=beta_rad, initial_controls=controls,
+            aircraft, cg_radius, math.hypot(rate * cg_radius, climb_rate_m_s), cg_altitude, cg_azimuth,
+            tow_force_enu_N, center, direction, wind, beta_rad=beta_rad, initial_controls=controls,
+            climb_rate_m_s=climb_rate_m_s,
         )  # fmt: skip
         controls = trim.controls
         cg, _ = aircraft.cg_state()
@@ -546,10 +569,11 @@ def _place_on_orbit(
     t_local = ecef_to_enu_matrix(lat, lon) @ aircraft.frame.vector_to_ecef(tangent)
     wind = np.zeros(3) if orbit.wind is None else np.asarray(orbit.wind.velocity(pos[2]))
     # Air-relative velocity direction: ground velocity V_g t minus wind with |v_air| = V.
-    v_air_dir = _air_direction(t_local, wind, orbit.airspeed_m_s)
+    v_air_dir = _air_direction(t_local, wind, orbit.horizontal_airspeed_m_s)
     chi_air = math.atan2(v_air_dir[0], v_air_dir[1])
-    psidot = -orbit.direction * orbit.airspeed_m_s / orbit.radius_m
-    theta, psi = level_flight_attitude(alpha, beta, bank, chi_air)
+    psidot = -orbit.direction * orbit.horizontal_airspeed_m_s / orbit.radius_m
+    gamma = math.asin(orbit.climb_rate_m_s / orbit.airspeed_m_s) if orbit.climb_rate_m_s else 0.0
+    theta, psi = steady_flight_attitude(alpha, beta, bank, chi_air, gamma)
     # Ground velocity in body axes: air velocity plus wind (the propagated state is
     # earth-relative; JSBSim's airspeed is that minus the atmosphere's wind).
     v_body_air = air_velocity_body(orbit.airspeed_m_s, alpha, beta)

@@ -240,8 +240,10 @@ def steady_start(state: PeriodicState, wind: WindField) -> int:
     (a_t / 0.5)^2 + (w_c / 2)^2 + ((V_max - V) / 5)^2``, a_t the horizontal acceleration along the
     track, w_c the wind across it, V the airspeed: of the upwind and the downwind point of a
     ground-timed circle, the upwind one, far from the stall).
-    The towplane is trimmed in a steady level turn at the run's start; started there, the
-    autopilot's start-up transient (which the slow cable keeps for many revolutions) is least.
+    The towplane is trimmed in a steady turn at the run's start, climbing at the path's vertical
+    speed there (:func:`cosim.flight.trim.initialize_tow_point_orbit`); started where the path is
+    nearest a steady level turn, the autopilot's start-up transient (which the slow cable keeps for
+    many revolutions) is least.
     """
     p, v, a = state.orbit(state.time_s)
     speed = np.hypot(v[:, 0], v[:, 1])

@@ -82,6 +82,11 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter(plain_orb
     assert metrics["max_bank_deg"] <= 45.0
     assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
     assert abs(result.log.column("vz_m_s")).max() <= 5.0
+    # The start is the plan's: the towplane trimmed in the path's climb there (0.9 m/s), the cable's
+    # top tension at t = 0 within 10 % of the periodic state's (221 N; flown 231 N). Trimmed level,
+    # the cable met a tow point that did not climb with its state and started at 165 N (-25 %).
+    planned_tension = float(np.linalg.norm(plan.state.tow_force_N[0]))
+    assert result.log.column("tension_top_N")[0] == pytest.approx(planned_tension, rel=0.10)
 
 
 @pytest.mark.slow
