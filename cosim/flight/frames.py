@@ -224,9 +224,7 @@ def steady_flight_attitude(
     cb, sb = math.cos(beta_rad), math.sin(beta_rad)
     a = ca * cb
     b = math.sin(roll_rad) * sb + math.cos(roll_rad) * sa * cb
-    theta = math.atan2(b, a)
-    if flight_path_rad != 0.0:
-        theta += math.asin(math.sin(flight_path_rad) / math.hypot(a, b))
+    theta = math.atan2(b, a) + math.asin(math.sin(flight_path_rad) / math.hypot(a, b))
     d = local_to_body(roll_rad, theta, 0.0).T @ air_velocity_body(1.0, alpha_rad, beta_rad)
     psi = (track_rad - math.atan2(d[1], d[0])) % (2.0 * math.pi)
     return theta, psi

@@ -144,9 +144,18 @@ class _Orbit:
 
     @property
     def horizontal_airspeed_m_s(self) -> float:
-        """The airspeed's horizontal part (calm-air climb; the airspeed itself when level)."""
-        c = self.climb_rate_m_s
-        return math.sqrt(self.airspeed_m_s**2 - c * c) if c else self.airspeed_m_s
+        """The airspeed's horizontal part (calm-air climb; exactly the airspeed when level)."""
+        return math.sqrt(self.airspeed_m_s**2 - self.climb_rate_m_s**2)
+
+    @property
+    def flight_path_rad(self) -> float:
+        """The air-relative flight-path angle (exactly 0 when level)."""
+        return math.asin(self.climb_rate_m_s / self.airspeed_m_s)
+
+
+def _helix_airspeed(turn_rate_rad_s: float, radius_m: float, climb_rate_m_s: float) -> float:
+    """The airspeed of a calm-air helix: omega R along the circle and the climb rate up it."""
+    return math.hypot(turn_rate_rad_s * radius_m, climb_rate_m_s)
 
 
 def initialize_orbit(
@@ -456,7 +465,7 @@ def initialize_tow_point_orbit(
         cg_radius_m=cg_radius,
         cg_azimuth_rad=cg_azimuth,
         cg_altitude_m=cg_altitude,
-        airspeed_m_s=math.hypot(rate * cg_radius, climb_rate_m_s),
+        airspeed_m_s=_helix_airspeed(rate, cg_radius, climb_rate_m_s),
         hitch_position_enu_m=hitch,
         hitch_velocity_enu_m_s=hitch_v,
         hitch_error_m=error,
@@ -502,7 +511,7 @@ def _trim_hitch_at(
         radial = np.array([math.cos(cg_azimuth), math.sin(cg_azimuth), 0.0])
         tangent = direction * np.array([-radial[1], radial[0], 0.0])
         trim = initialize_orbit(
-            aircraft, cg_radius, math.hypot(rate * cg_radius, climb_rate_m_s), cg_altitude, cg_azimuth,
+            aircraft, cg_radius, _helix_airspeed(rate, cg_radius, climb_rate_m_s), cg_altitude, cg_azimuth,
             tow_force_enu_N, center, direction, wind, beta_rad=beta_rad, initial_controls=controls,
             climb_rate_m_s=climb_rate_m_s,
         )  # fmt: skip
@@ -572,8 +581,7 @@ def _place_on_orbit(
     v_air_dir = _air_direction(t_local, wind, orbit.horizontal_airspeed_m_s)
     chi_air = math.atan2(v_air_dir[0], v_air_dir[1])
     psidot = -orbit.direction * orbit.horizontal_airspeed_m_s / orbit.radius_m
-    gamma = math.asin(orbit.climb_rate_m_s / orbit.airspeed_m_s) if orbit.climb_rate_m_s else 0.0
-    theta, psi = steady_flight_attitude(alpha, beta, bank, chi_air, gamma)
+    theta, psi = steady_flight_attitude(alpha, beta, bank, chi_air, orbit.flight_path_rad)
     # Ground velocity in body axes: air velocity plus wind (the propagated state is
     # earth-relative; JSBSim's airspeed is that minus the atmosphere's wind).
     v_body_air = air_velocity_body(orbit.airspeed_m_s, alpha, beta)

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, fly_open_loop
 
 from cosim.flight.frames import air_velocity_body, local_to_body, steady_flight_attitude
 
@@ -67,18 +67,10 @@ def test_a_climbing_tow_point_trim_is_a_helix_that_jsbsim_flies_open_loop(new_to
     assert math.degrees(pitch_rise) == pytest.approx(math.degrees(gamma), abs=0.4)
     assert trim.trim.throttle > level.trim.throttle  # the climb's power
 
-    _, v0 = tp.cg_state()
-    chi0 = math.atan2(v0[1], v0[0])
-    climbs, speeds, xy = [], [], []
-    for k in range(int(10.0 / tp.dt_s)):
-        _, v = tp.cg_state()
-        tp.set_tow_force(rotate_z(force0, math.atan2(v[1], v[0]) - chi0))
-        tp.run()
-        if k % 12 == 0:
-            s = tp.state()
-            climbs.append(s.velocity_enu_m_s[2])
-            speeds.append(s.airspeed_m_s)
-            xy.append(s.position_enu_m[:2])
+    states = fly_open_loop(tp, force0, 10.0)
+    climbs = [s.velocity_enu_m_s[2] for s in states]
+    speeds = [s.airspeed_m_s for s in states]
+    xy = [s.position_enu_m[:2] for s in states]
     assert np.max(np.abs(np.array(climbs) - climb)) < 0.1
     assert np.max(np.abs(np.array(speeds) - trim.airspeed_m_s)) < 0.3
     _, radius = fit_circle(np.array(xy))

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, rotate_z
+from towplane_helpers import AIRSPEED_M_S, ALTITUDE_M, RADIUS_M, baseline_tow_force, fit_circle, fly_open_loop
 
 from cosim.flight.frames import M_PER_FT, enu_to_ned
 from cosim.flight.towplane import TOW_FORCE_LAG_FRAMES, Towplane
@@ -118,19 +118,11 @@ def test_trimmed_turn_holds_open_loop(towplane, case, force_of_azimuth):
     assert math.degrees(trim.bank_rad) == pytest.approx(math.degrees(expected_bank), abs=tol)
 
     # Fly 25 s open loop with the trimmed controls; the tow force turns with the track.
-    p0, v0 = towplane.cg_state()
-    chi0 = math.atan2(v0[1], v0[0])
-    xy, banks, speeds, alts = [], [], [], []
-    for k in range(int(25.0 / towplane.dt_s)):
-        _, v = towplane.cg_state()
-        towplane.set_tow_force(rotate_z(force0, math.atan2(v[1], v[0]) - chi0))
-        towplane.run()
-        if k % 12 == 0:
-            s = towplane.state()
-            xy.append(s.position_enu_m[:2])
-            banks.append(s.roll_rad)
-            speeds.append(s.airspeed_m_s)
-            alts.append(s.altitude_m)
+    states = fly_open_loop(towplane, force0, 25.0)
+    xy = [s.position_enu_m[:2] for s in states]
+    banks = [s.roll_rad for s in states]
+    speeds = [s.airspeed_m_s for s in states]
+    alts = [s.altitude_m for s in states]
     centre, radius = fit_circle(np.array(xy))
     assert radius == pytest.approx(RADIUS_M, rel=0.01)
     assert np.linalg.norm(centre) < 2.0

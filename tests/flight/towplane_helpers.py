@@ -43,6 +43,23 @@ def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
     return np.array([cx, cy]), math.sqrt(c + cx**2 + cy**2)
 
 
+def fly_open_loop(towplane, force0: np.ndarray, seconds: float, every: int = 12) -> list:
+    """Fly `seconds` with the controls held, the tow force `force0` turning with the CG's track.
+
+    Returns the towplane's state (:meth:`cosim.flight.towplane.Towplane.state`) every `every` frames.
+    """
+    _, v0 = towplane.cg_state()
+    chi0 = math.atan2(v0[1], v0[0])
+    states = []
+    for k in range(int(seconds / towplane.dt_s)):
+        _, v = towplane.cg_state()
+        towplane.set_tow_force(rotate_z(force0, math.atan2(v[1], v[0]) - chi0))
+        towplane.run()
+        if k % every == 0:
+            states.append(towplane.state())
+    return states
+
+
 def trimmed_at(point, new_towplane):
     """A towplane trimmed with its hitch on an operating point's orbit, as the autopilot design trims it.
 
