@@ -365,6 +365,7 @@ def scenario_from_dict(
         max_climb_rate_m_s=float(tp["max_climb_rate_m_s"]),
         direction=1 if tp["direction"] == "ccw" else -1,
         bank_protection_rad=math.radians(tp["bank_protection_deg"]),
+        bank_lead_s=float(tp["bank_lead_s"]),
         orbit=tp["orbit"],
     )
     path = path_command(full["path"], origin(*(f"path.{k}" for k in full["path"])))

@@ -244,6 +244,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, Any]]] = {
         "orbit_radius_m": (up_to(MAX_LENGTH_M, _M), 178.25),
         "max_bank_deg": (in_range(2.0, 90.0, DEG), 45.0),
         "bank_protection_deg": (zero_up_to(10.0, " (degrees)"), 0.0),
+        "bank_lead_s": (zero_up_to(5.0, " (seconds)"), 0.5),
         "min_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 28.0),
         "max_airspeed_m_s": (in_range(0.0, MAX_SPEED_M_S, _WIND), 60.0),
         "max_acceleration_m_s2": (up_to(100.0, " (m/s^2)"), 3.0),

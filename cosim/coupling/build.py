@@ -191,6 +191,7 @@ def jsbsim_host(
         max_airspeed_m_s=tp_cfg.max_airspeed_m_s,
         max_climb_rate_m_s=tp_cfg.max_climb_rate_m_s,
         bank_protection_rad=tp_cfg.bank_protection_rad,
+        bank_lead_s=tp_cfg.bank_lead_s,
         gains=gains,
     )
     plan.command_autopilot(autopilot, setup.for_planning(), start, trim)

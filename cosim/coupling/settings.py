@@ -99,6 +99,9 @@ class TowplaneConfig:
     #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
     #: overshoot past a clipped command stays inside the limit).
     bank_protection_rad: float = 0.0
+    #: The bank clip's lead on the roll [s] (:class:`cosim.flight.autopilot.Autopilot`): rolling
+    #: towards the clip, the command stops this many seconds of roll short of it.
+    bank_lead_s: float = 0.5
     #: How the orbit's radius is chosen: ``"nominal"`` (``orbit_radius_m``) or ``"tightest"`` (the
     #: tightest plain orbit within the limits in the wind, :mod:`cosim.planning.tightest_orbit`).
     orbit: str = "nominal"

@@ -102,10 +102,15 @@ class Autopilot:
         Limit of the vertical rate the altitude loop asks for (climb and descent) [m/s]: the
         reference's climb rate plus the altitude error's correction is clipped to it.
     bank_protection_rad : float
-        How far inside ``max_bank_rad`` the bank command is clipped [rad], room for the roll
-        loop's overshoot past a clipped command (flown on the optimised wind orbit, the roll runs
-        up to 1.9 deg past a command clipped at 44 deg when it ramps into the clip at 5 deg/s).
-        0: the command goes up to the limit.
+        How far inside ``max_bank_rad`` the bank command is clipped [rad]. 0: the command goes up
+        to the limit.
+    bank_lead_s : float
+        The bank protection's look-ahead [s]: the bank predicted this far ahead at the present
+        roll rate is held 0.2 deg inside the clipped limit, by taking its excess (twice it, and
+        its integral over 0.1 s) off the command (:func:`cosim.flight.autopilot_law.control_law`).
+        Without it the roll runs past a limit ahead of a command inside it (on the optimised wind
+        orbits up to 1.1 deg past, from the roll loop's own 2 deg error in a steep turn). 0: no
+        protection beyond the clip.
     gains : AutopilotTuning, optional
         The loop gains and the feed-forward's aircraft model. Default: the design at the baseline
         design point (:func:`cosim.flight.autopilot_design.design`), through the disk cache of
@@ -158,6 +163,7 @@ class Autopilot:
         *,
         max_climb_rate_m_s: float = math.inf,
         bank_protection_rad: float = 0.0,
+        bank_lead_s: float = 0.5,
         gains: AutopilotTuning | None = None,
         trim_controls: Controls | None = None,
         trim_pitch_rad: float | None = None,
@@ -176,6 +182,8 @@ class Autopilot:
             raise ValueError("max_climb_rate_m_s must be positive")
         if not 0.0 <= bank_protection_rad < max_bank_rad:
             raise ValueError("bank_protection_rad must be in [0, max_bank_rad)")
+        if not 0.0 <= bank_lead_s <= 5.0:
+            raise ValueError("bank_lead_s must be in [0, 5] s")
         if law not in ("compiled", "reference"):
             raise ValueError(f"law must be 'compiled' or 'reference', not {law!r}")
         self.towplane = towplane
@@ -185,6 +193,7 @@ class Autopilot:
         self.max_airspeed_m_s = float(max_airspeed_m_s)
         self.max_climb_rate_m_s = float(max_climb_rate_m_s)
         self.bank_protection_rad = float(bank_protection_rad)
+        self.bank_lead_s = float(bank_lead_s)
         self.gains = gains if gains is not None else cached_design_gains(towplane.model, dt_s=towplane.dt_s)
         # Everything the law works on is one buffer (autopilot_law.buffer_views); these are views of it.
         self._buffer = np.zeros(_L.BUFFER_SIZE)
@@ -254,6 +263,7 @@ class Autopilot:
         par[_L.P_MASS], par[_L.P_GRAVITY] = self._mass, self._g
         par[_L.P_MAX_BANK] = self.max_bank_rad - self.bank_protection_rad
         par[_L.P_MAX_CLIMB] = self.max_climb_rate_m_s
+        par[_L.P_BANK_LEAD] = self.bank_lead_s
         par[_L.P_MIN_AIRSPEED], par[_L.P_MAX_AIRSPEED] = self.min_airspeed_m_s, self.max_airspeed_m_s
         par[_L.P_MAX_PITCH_OFFSET] = self.max_pitch_offset_rad
         par[_L.P_MAX_ALTITUDE_ERROR] = self.max_altitude_error_m

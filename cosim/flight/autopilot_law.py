@@ -54,6 +54,14 @@ else:
 
 #: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
 ALTITUDE_INTEGRAL_BLEED_S = 10.0
+#: The bank protection of :func:`control_law` (``P_BANK_LEAD`` > 0): the bank predicted ``P_BANK_LEAD``
+#: seconds ahead at the present roll rate is held BANK_GUARD_MARGIN_RAD inside the limit. Degrees of
+#: bank command taken off per degree of that prediction's excess, and the time constant [s] of the
+#: excess's integral, which takes out the roll loop's own error (in the optimised orbits' steepest
+#: turns the roll runs about 2 deg past its command), so that the bank settles inside the limit.
+BANK_GUARD_GAIN = 2.0
+BANK_GUARD_S = 0.1
+BANK_GUARD_MARGIN_RAD = math.radians(0.2)
 #: Low-pass time constant [s] of the feed-forward roll and pitch rates in orbit mode (differences of the
 #: feed-forward attitude between frames).
 RATE_FILTER_S = 0.5
@@ -103,9 +111,9 @@ N_GAINS = len(GAIN_NAMES)
     P_AIRSPEED0, P_ALPHA0, P_LIFT0, P_LIFT_PER_RAD, P_THRUST0, P_ROLL_BIAS, P_PITCH_BIAS, P_SIDE0,
     P_DENSITY,
     P_ORBIT_RADIUS, P_ORBIT_CX, P_ORBIT_CY, P_ORBIT_DIRECTION, P_ORBIT_ALTITUDE,
-    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED, P_MAX_CLIMB,
+    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED, P_MAX_CLIMB, P_BANK_LEAD,
     P_MAP_COUNT, P_MAP_THRUST0, P_MAP,
-) = range(35)  # fmt: skip
+) = range(36)  # fmt: skip
 #: Most knots of the engine's static map (thrust against throttle) in the parameters: the
 #: (throttle, thrust) pairs from ``P_MAP`` on, ``P_MAP_COUNT`` of them; ``P_MAP_THRUST0`` is the
 #: map's thrust at the trim's throttle.
@@ -116,9 +124,9 @@ N_PARAMS = P_MAP + 2 * N_MAP_MAX
 (
     S_I_ROLL, S_I_BETA, S_I_SPEED, S_I_ALTITUDE, S_I_CROSS, S_I_ALONG, S_I_PITCH,
     S_BANK_FF_LAST, S_PITCH_FF_LAST, S_BANK_RATE_FF, S_PITCH_RATE_FF,
-    S_WIND_EAST, S_WIND_NORTH, S_WIND_UP, S_WIND_INITIALIZED, S_LAST_TIME,
+    S_WIND_EAST, S_WIND_NORTH, S_WIND_UP, S_WIND_INITIALIZED, S_LAST_TIME, S_BANK_GUARD,
     N_STATE,
-) = range(17)  # fmt: skip
+) = range(18)  # fmt: skip
 
 #: Length of the frame's inputs (``towplane.guidance_inputs()``) and of the reference: position,
 #: velocity and acceleration now, then (path mode) the same LEAD_STEP_S before and after.
@@ -413,10 +421,32 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     mu = point_mass_flight(acx + a_fb * nx, acy + a_fb * ny, az, vax, vay, vaz, fx, fy, fz, m, grav)[0]
     bank_raw = coordinated_attitude(mu, alpha_ff, gamma_ref)[0] + bank_side
     max_bank = par[P_MAX_BANK]
+    # bank protection: the bank predicted P_BANK_LEAD seconds ahead at the present roll rate is
+    # held inside the limit. Its excess (proportional and integral) comes off the command, and the
+    # planned roll rate's aileron and the roll integrator stop while it does (issue 20: on the
+    # optimised orbits the roll ran up to 1.1 deg past the limit, ahead of a command inside it)
+    phidot = euler_roll_rate(p, q, r, phi, theta)
     bank_cmd = clip(bank_raw, -max_bank, max_bank)
-    if bank_cmd != bank_raw:
+    protected = False
+    if par[P_BANK_LEAD] > 0.0:
+        predicted = phi + par[P_BANK_LEAD] * phidot
+        guarded = max_bank - BANK_GUARD_MARGIN_RAD
+        over_left, over_right = predicted - guarded, predicted + guarded
+        excess = max(over_left, 0.0) + min(over_right, 0.0)
+        # the integral: one-sided, it grows while the predicted bank is past a limit and unwinds
+        # to zero as fast once it is inside
+        guard = st[S_BANK_GUARD]
+        if guard > 0.0 or over_left > 0.0:
+            guard = max(0.0, guard + over_left * dt / BANK_GUARD_S)
+        elif guard < 0.0 or over_right < 0.0:
+            guard = min(0.0, guard + over_right * dt / BANK_GUARD_S)
+        st[S_BANK_GUARD] = guard
+        if excess != 0.0 or guard != 0.0:
+            bank_cmd -= BANK_GUARD_GAIN * excess + guard
+            protected = True
+    if bank_raw > max_bank or bank_raw < -max_bank:
         saturated = True
-    elif abs(e_left) < par[P_ZONE_CROSS]:
+    if bank_cmd == bank_raw and abs(e_left) < par[P_ZONE_CROSS]:
         st[S_I_CROSS] += e_left * dt
 
     # --- along track -> airspeed command
@@ -460,7 +490,6 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     # (docs/autopilot.md).
     trim_scale = (airspeed0 / speed_ref) ** 2
     effectiveness = (g[G_DESIGN_AIRSPEED] / speed_ref) ** 2
-    phidot = euler_roll_rate(p, q, r, phi, theta)
     thetadot = euler_pitch_rate(q, r, phi)
     r_dev = r - turn_yaw_rate(turn, phi, theta)  # the yaw rate of the reference's turn
     e_phi = phi - bank_cmd
@@ -498,7 +527,7 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
 
     # --- integrators, conditional (no integration while the output is at a stop and the error
     # would push it further)
-    if ail == ail_raw or (ail_raw > ail) == (e_phi > 0.0):
+    if not protected and (ail == ail_raw or (ail_raw > ail) == (e_phi > 0.0)):
         st[S_I_ROLL] += e_phi * dt
     if rud == rud_raw or (rud_raw > rud) == (beta > 0.0):
         st[S_I_BETA] += beta * dt
