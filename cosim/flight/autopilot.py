@@ -106,7 +106,7 @@ class Autopilot:
         to the limit.
     bank_lead_s : float
         The bank protection's look-ahead [s]: the bank predicted this far ahead at the present
-        roll rate is held 0.2 deg inside the clipped limit, by taking its excess (twice it, and
+        roll rate is held 0.2 deg inside ``max_bank_rad`` (not the clip), by taking its excess (twice it, and
         its integral over 0.1 s) off the command (:func:`cosim.flight.autopilot_law.control_law`).
         Without it the roll runs past a limit ahead of a command inside it (on the optimised wind
         orbits up to 1.1 deg past, from the roll loop's own 2 deg error in a steep turn). 0: no
@@ -263,7 +263,7 @@ class Autopilot:
         par[_L.P_MASS], par[_L.P_GRAVITY] = self._mass, self._g
         par[_L.P_MAX_BANK] = self.max_bank_rad - self.bank_protection_rad
         par[_L.P_MAX_CLIMB] = self.max_climb_rate_m_s
-        par[_L.P_BANK_LEAD] = self.bank_lead_s
+        par[_L.P_BANK_LEAD], par[_L.P_BANK_LIMIT] = self.bank_lead_s, self.max_bank_rad
         par[_L.P_MIN_AIRSPEED], par[_L.P_MAX_AIRSPEED] = self.min_airspeed_m_s, self.max_airspeed_m_s
         par[_L.P_MAX_PITCH_OFFSET] = self.max_pitch_offset_rad
         par[_L.P_MAX_ALTITUDE_ERROR] = self.max_altitude_error_m

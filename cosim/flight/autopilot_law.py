@@ -55,7 +55,8 @@ else:
 #: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
 ALTITUDE_INTEGRAL_BLEED_S = 10.0
 #: The bank protection of :func:`control_law` (``P_BANK_LEAD`` > 0): the bank predicted ``P_BANK_LEAD``
-#: seconds ahead at the present roll rate is held BANK_GUARD_MARGIN_RAD inside the limit. Degrees of
+#: seconds ahead at the present roll rate is held BANK_GUARD_MARGIN_RAD inside the limit (``P_BANK_LIMIT``;
+#: the command's clip ``P_MAX_BANK`` may be inside it). Degrees of
 #: bank command taken off per degree of that prediction's excess, and the time constant [s] of the
 #: excess's integral, which takes out the roll loop's own error (in the optimised orbits' steepest
 #: turns the roll runs about 2 deg past its command), so that the bank settles inside the limit.
@@ -111,9 +112,9 @@ N_GAINS = len(GAIN_NAMES)
     P_AIRSPEED0, P_ALPHA0, P_LIFT0, P_LIFT_PER_RAD, P_THRUST0, P_ROLL_BIAS, P_PITCH_BIAS, P_SIDE0,
     P_DENSITY,
     P_ORBIT_RADIUS, P_ORBIT_CX, P_ORBIT_CY, P_ORBIT_DIRECTION, P_ORBIT_ALTITUDE,
-    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED, P_MAX_CLIMB, P_BANK_LEAD,
+    P_TILT_AMPLITUDE, P_TILT_PHASE, P_ORBIT_AIRSPEED, P_MAX_CLIMB, P_BANK_LEAD, P_BANK_LIMIT,
     P_MAP_COUNT, P_MAP_THRUST0, P_MAP,
-) = range(36)  # fmt: skip
+) = range(37)  # fmt: skip
 #: Most knots of the engine's static map (thrust against throttle) in the parameters: the
 #: (throttle, thrust) pairs from ``P_MAP`` on, ``P_MAP_COUNT`` of them; ``P_MAP_THRUST0`` is the
 #: map's thrust at the trim's throttle.
@@ -430,7 +431,7 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
     protected = False
     if par[P_BANK_LEAD] > 0.0:
         predicted = phi + par[P_BANK_LEAD] * phidot
-        guarded = max_bank - BANK_GUARD_MARGIN_RAD
+        guarded = par[P_BANK_LIMIT] - BANK_GUARD_MARGIN_RAD  # the limit itself, not the clip
         over_left, over_right = predicted - guarded, predicted + guarded
         excess = max(over_left, 0.0) + min(over_right, 0.0)
         # the integral: one-sided, it grows while the predicted bank is past a limit and unwinds

@@ -148,6 +148,31 @@ def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed, new
     assert radius == pytest.approx(expected, rel=0.03)
 
 
+@pytest.mark.parametrize("lead_s", [0.0, 0.5])
+def test_bank_protection_keeps_a_roll_into_the_limit_inside_it(designed, new_towplane, lead_s):
+    """A step into the bank clip: from a 400 m orbit (13 deg) to the 35 deg one under a 30 deg
+    limit. The roll loop alone rolls in at about 40 deg/s and overshoots the clipped command by
+    3 deg (measured 3.0 deg); the bank protection (look-ahead 0.5 s) holds the predicted bank
+    0.2 deg inside the limit, and the turn then still uses the limit (measured: at most
+    29.80 deg, 29.74 deg mean after 15 s)."""
+    limit = math.radians(30.0)
+    start_r = 400.0
+    tp = new_towplane()
+    force0 = baseline_tow_force(0.0)
+    tp.initialize_orbit(start_r, AIRSPEED_M_S, ALTITUDE_M, 0.0, force0)
+    ap = Autopilot(tp, max_bank_rad=limit, bank_lead_s=lead_s, gains=designed[0])
+    ap.command_orbit(radius_m=RADIUS_M, airspeed_m_s=AIRSPEED_M_S, altitude_m=ALTITUDE_M,
+                     center_enu_m=(start_r - RADIUS_M, 0.0))  # fmt: skip
+    log = fly(tp, ap, 30.0, force0, every=2)
+    bank = np.abs(log["bank"])
+    if lead_s == 0.0:  # the overshoot the protection is for
+        assert bank.max() > limit + math.radians(2.0)
+        return
+    assert bank.max() <= limit
+    late = log["t"] > 15.0
+    assert np.mean(bank[late]) > limit - math.radians(0.5)
+
+
 def test_recovers_from_cross_track_and_altitude_offsets(designed, new_towplane):
     """Start 20 m outside the circle and 10 m high (the hitch trimmed there): the altitude is
     within 0.3 m after 30 s, the radius within 1.5 m after 40 s (measured 0.09 m and 0.7 m; the
