@@ -36,7 +36,7 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(plain_
     drift = revolution_drift(result.log, plan.period_s)
     # README (the 320 s `cosim run scenarios/wind_plain_orbit.toml`): drift at most 0.56 m per
     # revolution, 215.0 m of bobbing against 218.5 m predicted (-1.6 %), the drogue's mean 879 m
-    # downwind, 77 m crosswind, at 516 m, 45.6 deg of bank. Asserted within 2x of those figures
+    # downwind, 77 m crosswind, at 516 m. Asserted within 2x of those figures
     # (issue 13): drift below 1 m (issue 10's acceptance; checked last, below), the prediction
     # within 4 %.
     assert drift["drogue_excursion_m"][-1] == pytest.approx(plan.state.drogue_excursion_m, rel=0.04)
@@ -44,7 +44,9 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(plain_
     east, north, up = drift["drogue_mean_m"][-1]
     assert 441.0 < east < 1764.0 and 40.0 < north < 160.0
     assert 306.5 + 209.0 / 2 < up < 306.5 + 2 * 209.0  # 209 m above the calm equilibrium's 306.5 m
-    assert result.metrics()["max_bank_deg"] == pytest.approx(45.6, abs=0.5)
+    # the orbit needs the whole 45 deg limit on its downwind side: the roll loop alone ran to
+    # 45.6 deg (towplane.bank_lead_s = 0); the bank protection holds it inside the limit
+    assert 44.0 < result.metrics()["max_bank_deg"] <= 45.0
     # the tow point against the periodic path it flies: README 4.2 m RMS, 7.2 m at most
     from cosim.app.run_job import flown_plan
     from cosim.coupling.metrics import path_tracking
