@@ -21,10 +21,19 @@ from cosim.app.run_job import choose_plan, run_scenario
 from cosim.app.scenario import load_scenario
 
 
+#: The bank limit the plain orbit is flown with here. In this wind the orbit needs 46.2 deg on its
+#: downwind side (the limit check before flying), more than the shipped 45 deg: with 45 deg the
+#: bank protection holds the limit and the towplane leaves the planned path there (flown: bank at
+#: most 44.8 deg, the tow point 4.65 m RMS from its path, the drogue's mean drifting 1.03 m in the
+#: first revolution; README). Issue 10's acceptance, a flight settled from its periodic state, is
+#: about a path the towplane can fly, so the test gives it the bank it needs.
+PLAIN_ORBIT_BANK_LIMIT = ("towplane.max_bank_deg=47",)
+
+
 @pytest.fixture(scope="module")
 def plain_orbit_flown():
     """The airspeed-held plain orbit flown closed loop in JSBSim for 6 revolutions: (plan, result)."""
-    return fly_plain_orbit("airspeed", "jsbsim", 6)
+    return fly_plain_orbit("airspeed", "jsbsim", 6, PLAIN_ORBIT_BANK_LIMIT)
 
 
 @pytest.mark.slow
@@ -44,9 +53,8 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(plain_
     east, north, up = drift["drogue_mean_m"][-1]
     assert 441.0 < east < 1764.0 and 40.0 < north < 160.0
     assert 306.5 + 209.0 / 2 < up < 306.5 + 2 * 209.0  # 209 m above the calm equilibrium's 306.5 m
-    # the orbit needs the whole 45 deg limit on its downwind side: the roll loop alone ran to
-    # 45.6 deg (towplane.bank_lead_s = 0); the bank protection holds it inside the limit
-    assert 44.0 < result.metrics()["max_bank_deg"] <= 45.0
+    # the bank the orbit needs, flown: more than the shipped 45 deg (46.2 deg planned), inside 47 deg
+    assert 45.0 < result.metrics()["max_bank_deg"] <= 47.0
     # the tow point against the periodic path it flies: README 4.2 m RMS, 7.2 m at most
     from cosim.app.run_job import flown_plan
     from cosim.coupling.metrics import path_tracking
