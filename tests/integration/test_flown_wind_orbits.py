@@ -20,7 +20,6 @@ from light_wind import fly_plain_orbit
 from cosim.app.run_job import choose_plan, run_scenario
 from cosim.app.scenario import load_scenario
 
-
 #: The bank limit the plain orbit is flown with here. In this wind the orbit needs 46.2 deg on its
 #: downwind side (the limit check before flying), more than the shipped 45 deg: with 45 deg the
 #: bank protection holds the limit and the towplane leaves the planned path there (flown: bank at
