@@ -96,11 +96,10 @@ class TowplaneConfig:
     max_acceleration_m_s2: float = 3.0
     max_climb_rate_m_s: float = 5.0
     direction: int = 1  # +1 counter-clockwise seen from above, -1 clockwise
-    #: How far inside max_bank_rad the autopilot clips its bank command [rad] (its roll loop's
-    #: overshoot past a clipped command stays inside the limit).
+    #: How far inside max_bank_rad the autopilot clips its bank command [rad].
     bank_protection_rad: float = 0.0
-    #: The bank clip's lead on the roll [s] (:class:`cosim.flight.autopilot.Autopilot`): rolling
-    #: towards the clip, the command stops this many seconds of roll short of it.
+    #: The bank protection's look-ahead [s] (:class:`cosim.flight.autopilot.Autopilot`): the bank
+    #: predicted this far ahead at the present roll rate is held inside max_bank_rad; 0: off.
     bank_lead_s: float = 0.5
     #: How the orbit's radius is chosen: ``"nominal"`` (``orbit_radius_m``) or ``"tightest"`` (the
     #: tightest plain orbit within the limits in the wind, :mod:`cosim.planning.tightest_orbit`).

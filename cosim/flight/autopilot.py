@@ -106,8 +106,9 @@ class Autopilot:
         to the limit.
     bank_lead_s : float
         The bank protection's look-ahead [s]: the bank predicted this far ahead at the present
-        roll rate is held 0.2 deg inside ``max_bank_rad`` (not the clip), by taking its excess (twice it, and
-        its integral over 0.1 s) off the command (:func:`cosim.flight.autopilot_law.control_law`).
+        roll rate is held 0.2 deg inside ``max_bank_rad`` (not inside the clip), by taking its
+        excess (twice it, and its integral over 0.1 s) off the command
+        (:func:`cosim.flight.autopilot_law.control_law`).
         Without it the roll runs past a limit ahead of a command inside it (on the optimised wind
         orbits up to 1.1 deg past, from the roll loop's own 2 deg error in a steep turn). 0: no
         protection beyond the clip.

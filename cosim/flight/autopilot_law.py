@@ -55,11 +55,11 @@ else:
 #: Time constant [s] with which the altitude integrator bleeds while the error is outside the band.
 ALTITUDE_INTEGRAL_BLEED_S = 10.0
 #: The bank protection of :func:`control_law` (``P_BANK_LEAD`` > 0): the bank predicted ``P_BANK_LEAD``
-#: seconds ahead at the present roll rate is held BANK_GUARD_MARGIN_RAD inside the limit (``P_BANK_LIMIT``;
-#: the command's clip ``P_MAX_BANK`` may be inside it). Degrees of
-#: bank command taken off per degree of that prediction's excess, and the time constant [s] of the
-#: excess's integral, which takes out the roll loop's own error (in the optimised orbits' steepest
-#: turns the roll runs about 2 deg past its command), so that the bank settles inside the limit.
+#: seconds ahead at the present roll rate is held BANK_GUARD_MARGIN_RAD inside the limit
+#: ``P_BANK_LIMIT`` (the command's clip ``P_MAX_BANK`` may be inside it). BANK_GUARD_GAIN: the
+#: command's reduction per unit of the prediction's excess; BANK_GUARD_S: the time constant [s] of
+#: the excess's integral, which takes out the roll loop's own error (in the optimised orbits'
+#: steepest turns the roll holds about 2 deg past its command), so the bank settles inside the limit.
 BANK_GUARD_GAIN = 2.0
 BANK_GUARD_S = 0.1
 BANK_GUARD_MARGIN_RAD = math.radians(0.2)
@@ -434,8 +434,8 @@ def control_law(g, par, st, inp, ref, wind, tow, dt, path_mode, orbit_speed_m_s,
         guarded = par[P_BANK_LIMIT] - BANK_GUARD_MARGIN_RAD  # the limit itself, not the clip
         over_left, over_right = predicted - guarded, predicted + guarded
         excess = max(over_left, 0.0) + min(over_right, 0.0)
-        # the integral: one-sided, it grows while the predicted bank is past a limit and unwinds
-        # to zero as fast once it is inside
+        # the integral, one-sided: it grows while the prediction is past a limit, and once the
+        # prediction is back inside it unwinds at the same rate per unit of margin, down to zero
         guard = st[S_BANK_GUARD]
         if guard > 0.0 or over_left > 0.0:
             guard = max(0.0, guard + over_left * dt / BANK_GUARD_S)

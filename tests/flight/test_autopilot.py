@@ -150,7 +150,7 @@ def test_tight_bank_limit_clips_the_command_and_reports_saturation(designed, new
 
 @pytest.mark.parametrize("lead_s", [0.0, 0.5])
 def test_bank_protection_keeps_a_roll_into_the_limit_inside_it(designed, new_towplane, lead_s):
-    """A step into the bank clip: from a 400 m orbit (13 deg) to the 35 deg one under a 30 deg
+    """A step into the bank clip: from a 400 m orbit (17 deg) to the 35 deg one under a 30 deg
     limit. The roll loop alone rolls in at about 40 deg/s and overshoots the clipped command by
     3 deg (measured 3.0 deg); the bank protection (look-ahead 0.5 s) holds the predicted bank
     0.2 deg inside the limit, and the turn then still uses the limit (measured: at most
