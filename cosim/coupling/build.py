@@ -14,7 +14,7 @@ A steady orbit is steady from t = 0.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from cosim.coupling.drogue_feedback import DrogueSensor
 from cosim.coupling.gusts import GustSampler
 from cosim.coupling.hosts import Host, JSBSimHost
 from cosim.coupling.loop import CoSimulation, RunResult
-from cosim.coupling.run_plan import RunPlan, StartState
+from cosim.coupling.run_plan import DesignFallback, RunPlan, StartState
 from cosim.coupling.runlog import RunLog
 from cosim.coupling.settings import FlightSetup
 from cosim.errors import InputError, stderr_line
@@ -183,7 +183,7 @@ def jsbsim_host(
         )
     stage("autopilot design")
     gains = design_gains(start.operating_point(), tp_cfg.model, setup.simulation.dt_s, warn,
-                         fallback=start.design_fallback)  # fmt: skip
+                         fallbacks=start.design_fallbacks)  # fmt: skip
     autopilot = Autopilot(
         towplane,
         max_bank_rad=tp_cfg.max_bank_rad,
@@ -204,31 +204,36 @@ def design_gains(
     dt_s: float,
     warn: Warn | None = None,
     *,
-    fallback: OperatingPoint | None = None,
+    fallbacks: Sequence[DesignFallback] = (),
 ) -> AutopilotTuning:
     """The autopilot designed at the start's operating point, or at the baseline's if it cannot trim there.
 
     From the design cache when it holds them (:mod:`cosim.flight.design_cache`; ``COSIM_FRESH_DESIGN=1``
     or ``cosim run --fresh-design`` designs afresh), without the margin analysis. A design refused
     by its stability verdict (:class:`cosim.flight.design_verdict.DesignRejectedError`) is designed
-    again at `fallback`, another operating point of the same path (a periodic path's mean orbit),
-    when there is one, and says so; it is never replaced by the baseline's (which would fly
-    another orbit): with no fallback, or a fallback refused too, it stops the run.
+    again at each of `fallbacks` in turn, other operating points of the same path (a periodic
+    path's mean orbit, an optimised orbit's plain start), and says so; it is never replaced by the
+    baseline's (which would fly another orbit): with no fallback, or every fallback refused too,
+    the last refusal stops the run.
     """
+    say = warn or stderr_line
     try:
         return design_gains_at(point, model, dt_s)
     except DesignRejectedError as refused:
-        if fallback is None:
-            raise
-        (warn or stderr_line)(
-            f"warning: {refused} at the start's operating point ({point.radius_m:.1f} m at "
-            f"{point.airspeed_m_s:.1f} m/s); designing at the path's mean orbit ({fallback.radius_m:.1f} m "
-            f"at {fallback.airspeed_m_s:.1f} m/s)"
-        )
-        return design_gains_at(fallback, model, dt_s)
+        where = f"the start's operating point ({_point_words(point)})"
+        for fallback in fallbacks:
+            say(f"warning: {refused} at {where}; designing at {fallback.what} "
+                f"({_point_words(fallback.point)})")  # fmt: skip
+            try:
+                return design_gains_at(fallback.point, model, dt_s)
+            except DesignRejectedError as again:
+                refused, where = again, fallback.what
+        raise refused from None
     except RuntimeError as exc:
-        (warn or stderr_line)(
-            f"warning: autopilot design at the start's operating point failed ({exc}); "
-            "using the baseline design"
-        )
+        say(f"warning: autopilot design at the start's operating point failed ({exc}); "
+            "using the baseline design")  # fmt: skip
         return design_gains_at(BASELINE, model, dt_s)
+
+
+def _point_words(point: OperatingPoint) -> str:
+    return f"{point.radius_m:.1f} m at {point.airspeed_m_s:.1f} m/s"

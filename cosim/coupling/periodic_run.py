@@ -21,13 +21,15 @@ from cosim.coupling.drogue_feedback import DrogueFeedback, FeedbackConfig, Shift
 from cosim.coupling.hosts import TrajectoryHost
 from cosim.coupling.metrics import PathTracking, mean_offsets, path_tracking, revolution_drift
 from cosim.coupling.path_run import PathPlan
-from cosim.coupling.run_plan import StartState, turn_from_curvature
+from cosim.coupling.run_plan import DesignFallback, StartState, turn_from_curvature
 from cosim.coupling.runlog import RunLog
 from cosim.flight.design_point import OperatingPoint
+from cosim.physics.atmosphere import WindField
 from cosim.planning.drogue_target import TargetPlacement, place_on_target
 from cosim.planning.engine_limits import engine_limits
 from cosim.planning.limits import Limits, LimitsReport, check_limits
 from cosim.planning.periodic_plan import PeriodicPlan, periodic_sample
+from cosim.planning.periodic_state import PeriodicState
 from cosim.planning.planned_path import PlannedPath
 
 if TYPE_CHECKING:
@@ -104,7 +106,25 @@ class PeriodicRun(PeriodicPlan):
         left = np.array([-track[1], track[0]])
         center = p[:2] + math.copysign(radius, rate) * left
         return replace(start, center_m=(float(center[0]), float(center[1])), turn_rate_rad_s=rate,
-                       wind_m_s=wind, design_fallback=self.mean_operating_point(setup))  # fmt: skip
+                       wind_m_s=wind, design_fallbacks=self.design_fallbacks(setup))  # fmt: skip
+
+    def design_fallbacks(self, setup: FlightSetup) -> tuple[DesignFallback, ...]:
+        """Where the autopilot is designed if the start's design is refused, in turn.
+
+        The path's mean orbit (:meth:`mean_operating_point`); for an optimised orbit flown from
+        the start, then the mean orbit of the plain orbit the optimiser started from, whose
+        periodic state it kept. The optimum's start and mean can bank and pull harder than the
+        plain orbit does, and be refused where the plain orbit's is not. (A run switched on
+        part-way starts on the plain orbit already.)
+        """
+        wind = setup.environment.wind
+        points = [DesignFallback("the path's mean orbit", self.mean_operating_point(setup))]
+        if self.wind_orbit is not None and self.switch_s is None:  # a switched run starts on the plain orbit
+            start = self.wind_orbit.start_state
+            points.append(DesignFallback(
+                "the optimiser's plain start orbit", mean_orbit_point(start, self.direction, wind)
+            ))  # fmt: skip
+        return tuple(points)
 
     def mean_operating_point(self, setup: FlightSetup) -> OperatingPoint:
         """The path's mean orbit: the autopilot's design point if the start's design is refused.
@@ -115,23 +135,7 @@ class PeriodicRun(PeriodicPlan):
         force in the axes of the path (aft along the air velocity, inward, down). For an orbit's
         relative equilibrium in calm air it is that orbit's own operating point.
         """
-        state = self.state
-        p, v, _ = state.orbit(state.time_s)
-        force = np.asarray(state.tow_force_N, float)
-        wind = setup.environment.wind
-        v_air = v - wind.velocity(p[:, 2])
-        forward = v_air[:, :2] / np.linalg.norm(v_air[:, :2], axis=1)[:, None]
-        inward = self.direction * np.column_stack([-forward[:, 1], forward[:, 0]])
-        aft = float(np.mean(-np.sum(force[:, :2] * forward, axis=1)))
-        side = float(np.mean(np.sum(force[:, :2] * inward, axis=1)))
-        down = float(np.mean(-force[:, 2]))
-        tension = math.sqrt(aft * aft + side * side + down * down)
-        airspeed = float(np.mean(np.linalg.norm(v_air, axis=1)))
-        return OperatingPoint(
-            radius_m=airspeed * self.period_s / (2.0 * math.pi), airspeed_m_s=airspeed,
-            altitude_m=float(np.mean(p[:, 2])), tow_tension_N=tension,
-            tow_depression_rad=math.asin(down / tension), tow_inward_rad=math.atan2(side, aft),
-        )  # fmt: skip
+        return mean_orbit_point(self.state, self.direction, setup.environment.wind)
 
     def reference_path(self, setup: FlightSetup) -> PlannedPath:
         """The path over the set-up's duration (:meth:`PeriodicPlan.planned_path`)."""
@@ -258,3 +262,27 @@ class PeriodicRun(PeriodicPlan):
             f"  flown vs predicted  drogue excursion {f['drogue_excursion_flown_m']:.1f} m flown, "
             f"{f['drogue_excursion_predicted_m']:.1f} m predicted (prescribed motion)"
         )
+
+
+def mean_orbit_point(state: PeriodicState, direction: int, wind: WindField) -> OperatingPoint:
+    """The mean orbit of a periodic state in `wind` (:meth:`PeriodicRun.mean_operating_point`).
+
+    A level orbit at the mean airspeed V over one period T of the state's path (``orbit.period_s``),
+    with the radius V T / (2 pi), at the mean altitude, pulled by the mean tow force in the axes
+    of the path (aft along the air velocity, inward for the turn's `direction`, down).
+    """
+    p, v, _ = state.orbit(state.time_s)
+    force = np.asarray(state.tow_force_N, float)
+    v_air = v - wind.velocity(p[:, 2])
+    forward = v_air[:, :2] / np.linalg.norm(v_air[:, :2], axis=1)[:, None]
+    inward = direction * np.column_stack([-forward[:, 1], forward[:, 0]])
+    aft = float(np.mean(-np.sum(force[:, :2] * forward, axis=1)))
+    side = float(np.mean(np.sum(force[:, :2] * inward, axis=1)))
+    down = float(np.mean(-force[:, 2]))
+    tension = math.sqrt(aft * aft + side * side + down * down)
+    airspeed = float(np.mean(np.linalg.norm(v_air, axis=1)))
+    return OperatingPoint(
+        radius_m=airspeed * state.orbit.period_s / (2.0 * math.pi), airspeed_m_s=airspeed,
+        altitude_m=float(np.mean(p[:, 2])), tow_tension_N=tension,
+        tow_depression_rad=math.asin(down / tension), tow_inward_rad=math.atan2(side, aft),
+    )  # fmt: skip

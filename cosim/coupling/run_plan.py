@@ -31,7 +31,22 @@ if TYPE_CHECKING:
     from cosim.flight.autopilot import Autopilot
     from cosim.flight.trim import TowPointTrim
 
-__all__ = ["RunPlan", "StartState", "tow_force", "turn_from_curvature"]
+__all__ = ["DesignFallback", "RunPlan", "StartState", "tow_force", "turn_from_curvature"]
+
+
+@dataclass(frozen=True)
+class DesignFallback:
+    """Another operating point of a run's path, where its autopilot is designed if the start's is refused.
+
+    Attributes
+    ----------
+    what : str
+        The point in a few words, for the warning (for example "the path's mean orbit").
+    point : OperatingPoint
+    """
+
+    what: str
+    point: OperatingPoint
 
 
 @dataclass(frozen=True)
@@ -51,11 +66,11 @@ class StartState:
         The tow point's rate of turn about +z.
     wind_m_s : numpy.ndarray (3,)
         The wind at the tow point (zero in calm air).
-    design_fallback : OperatingPoint or None
-        Where the autopilot is designed if its design at the start (:meth:`operating_point`) is
-        refused as unstable: another operating point of the same path (a periodic path's mean
-        orbit, :meth:`cosim.coupling.periodic_run.PeriodicRun.mean_operating_point`). None: no
-        other; a refused design stops the run.
+    design_fallbacks : tuple of DesignFallback
+        Where the autopilot is designed, in turn, if its design at the start (:meth:`operating_point`)
+        is refused as unstable: other operating points of the same path (a periodic path's mean
+        orbit, :meth:`cosim.coupling.periodic_run.PeriodicRun.mean_operating_point`; an optimised
+        orbit's plain start orbit). Empty: no other; a refused design stops the run.
     """
 
     tow_position_m: np.ndarray
@@ -67,7 +82,7 @@ class StartState:
     center_m: tuple[float, float]
     turn_rate_rad_s: float
     wind_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    design_fallback: OperatingPoint | None = None
+    design_fallbacks: tuple[DesignFallback, ...] = ()
 
     @property
     def azimuth_rad(self) -> float:
