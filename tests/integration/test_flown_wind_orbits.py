@@ -3,10 +3,13 @@
 * The airspeed-held plain orbit starts in its periodic state: its drogue's mean position drifts by
   less than 1 m per revolution from the first revolution flown in JSBSim (issue 10's
   acceptance), its drogue bobs about 215 m (docs/architecture.md section 7: about 214 m JSBSim).
-* The shipped optimised orbit (wind_compensated_orbit.toml; its optimisation takes about 1.5 min
-  on a cold cache) flown in JSBSim cuts the plain orbit's excursion by at least 25 % within 45 deg
-  of bank, 28-60 m/s and 5 m/s of climb, and agrees with its prescribed-motion prediction within
-  15 % (the issue's acceptance); its thrust command stays above idle with the shipped margins.
+* The shipped optimised orbit (wind_compensated_orbit.toml) flown in JSBSim cuts the plain
+  orbit's excursion within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and agrees with its
+  prescribed-motion prediction within 15 %; its thrust command stays above idle with the shipped
+  margins. The long form (``COSIM_LONG=1``) optimises to the end (63 SLSQP iterations, 30-55 s on
+  a cold cache) and asks for issue 10's cut of at least 25 %; the short form stops SLSQP at
+  20 iterations (a third of the cost; the best feasible iterate: 170 m predicted against the
+  optimum's 159 m) and asks for at least 15 %.
 
 The plain orbit is flown once for the module (6 revolutions) and serves both comparisons.
 """
@@ -27,6 +30,19 @@ from cosim.app.scenario import load_scenario
 #: first revolution; README). Issue 10's acceptance, a flight settled from its periodic state, is
 #: about a path the towplane can fly, so the test gives it the bank it needs.
 PLAIN_ORBIT_BANK_LIMIT = ("towplane.max_bank_deg=47",)
+
+
+#: The short form's SLSQP iteration cap on the shipped optimised orbit, and the cut of the plain
+#: orbit's excursion asked of it (the optimiser's log of the full run: 211 m predicted after 5
+#: iterations, 190 m after 10, 170 m after 20, 159 m at the optimum after 63; the plain orbit flown
+#: bobs 215 m). The long form optimises to the end and asks for issue 10's quarter.
+SHORT_ITERATIONS = ("path.iterations=20",)
+SHORT_CUT, LONG_CUT = 0.15, 0.25
+
+
+def shipped_optimised_orbit(long_run: bool):
+    """The shipped optimised-orbit scenario: in full (long form) or with SLSQP stopped early."""
+    return load_scenario("wind_compensated_orbit", [] if long_run else list(SHORT_ITERATIONS))
 
 
 @pytest.fixture(scope="module")
@@ -70,15 +86,15 @@ def test_plain_orbit_flown_in_jsbsim_is_settled_from_the_first_revolution(plain_
 
 @pytest.mark.slow
 @pytest.mark.jsbsim
-def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter(plain_orbit_flown):
+def test_shipped_optimised_orbit_flown_cuts_the_plain_orbit_s_excursion(plain_orbit_flown, long_run):
     """Issue 10's acceptance, flown: the shipped optimised orbit against the airspeed-held plain orbit.
 
     Both flown closed loop in JSBSim from their periodic states (the optimisation runs on a cold
-    cache: about 1.5 min). The optimised orbit's drogue bobs at least 25 % less than the plain
-    orbit's, within 45 deg of bank, 28-60 m/s and 5 m/s of climb, and within 15 % of its
-    prescribed-motion prediction.
+    cache). The optimised orbit's drogue bobs at least 25 % less than the plain orbit's (long form;
+    the short form's early-stopped optimum at least 15 % less), within 45 deg of bank, 28-60 m/s and
+    5 m/s of climb, and within 15 % of its prescribed-motion prediction.
     """
-    scenario = load_scenario("wind_compensated_orbit")
+    scenario = shipped_optimised_orbit(long_run)
     plan = choose_plan(scenario)
     result, _ = run_scenario(scenario, plan=plan)
     assert result.completed, result.message
@@ -86,7 +102,7 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter(plain_orb
     _, plain = plain_orbit_flown
     plain_excursion = plain.metrics()["drogue_altitude_excursion_m"]
     flown = metrics["drogue_altitude_excursion_m"]
-    assert flown < 0.75 * plain_excursion
+    assert flown < (1.0 - (LONG_CUT if long_run else SHORT_CUT)) * plain_excursion
     assert flown == pytest.approx(plan.wind_orbit.excursion_m, rel=0.15)
     assert metrics["max_bank_deg"] <= 45.0
     assert 28.0 <= metrics["min_airspeed_m_s"] and metrics["max_airspeed_m_s"] <= 60.0
@@ -99,7 +115,7 @@ def test_shipped_optimised_orbit_flown_cuts_the_excursion_by_a_quarter(plain_orb
 
 
 @pytest.mark.slow
-def test_the_shipped_wind_orbit_s_thrust_command_stays_above_idle_with_the_shipped_limits():
+def test_the_shipped_wind_orbit_s_thrust_command_stays_above_idle_with_the_shipped_limits(long_run):
     """The shipped optimum (scenarios/wind_compensated_orbit.toml, its own margins) asks the engine
     for a thrust command (the thrust led by the engine's two lags) that stays above the idle floor
     plus the thrust margin everywhere on the fine grid, recomputed here from the aircraft model:
@@ -108,7 +124,7 @@ def test_the_shipped_wind_orbit_s_thrust_command_stays_above_idle_with_the_shipp
     from cosim.app.wind_plan import optimised_orbit
     from cosim.planning.limits import thrust_command
 
-    scenario = load_scenario("wind_compensated_orbit")
+    scenario = shipped_optimised_orbit(long_run)
     result, _ = optimised_orbit(scenario)
     state = result.report.state
     aircraft = scenario.setup.aircraft

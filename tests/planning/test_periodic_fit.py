@@ -166,10 +166,12 @@ def test_wind_forward_truth_fit(e10, scale, per_orbit, capsys, long_run):
     record's own departure from periodicity after the settling time (micrometres to tens of
     micrometres at the drogue, the drogue residual, times the ~85x leverage). Asserted: 0.3 m
     median (goal 1 m), 2 m max. 1x is a report only: the fit does not converge there.
+    The long form fits 4 harmonics, the short form 2 (the flown orbit is one circle, so both hold
+    it and more; 2 cost half: 0.25x at T/320, 4.0 cm median, 8.3 cm max, 7 Jacobians).
     """
     settle = 1800.0 if long_run else 900.0
     model, tow, t, d = _wind_record(e10, scale, per_orbit, settle)
-    fit = fit_periodic_towplane(t, d, model, period_s=e10.period_s, harmonics=4)
+    fit = fit_periodic_towplane(t, d, model, period_s=e10.period_s, harmonics=4 if long_run else 2)
     err = np.linalg.norm(fit.tow_position_m - tow.position(t), axis=1)
     with capsys.disabled():
         print(
