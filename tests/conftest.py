@@ -14,7 +14,10 @@
 * **Threads.** Under pytest-xdist, ``COSIM_THREADS`` and the BLAS libraries' thread counts are 1
   unless set: the workers share the cores.
 * **Order.** The files that cost the most run first (``HEAVY_FILES``), so that no worker is left
-  with one of them at the end while the other idles (pytest-xdist hands files out in order).
+  with one of them at the end while the other idles. pytest-xdist hands the files out in the
+  collection's order only with ``--no-loadscope-reorder`` (``pyproject.toml``): by default
+  (xdist 3.9) it sorts them by their number of tests, and this list was ignored (a fresh clone's
+  suite: 6:03 min with the sort, 5:07 min without, on the same machine).
 * **The towplane.** ``new_towplane(**kwargs)`` builds a fresh JSBSim towplane
   (``cosim.flight.towplane.Towplane``), for tests and their module fixtures.
 
