@@ -6,7 +6,6 @@ import math
 
 import numba
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from cosim.physics.atmosphere import GRAVITY_M_S2, Atmosphere
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
@@ -137,6 +136,8 @@ class ContinuumProblem:
             return y[5]
 
         slack.terminal = True
+        from scipy.integrate import solve_ivp  # here: its 0.3 s import is not every command's
+
         sol = solve_ivp(
             self.rhs, (s0, self.length), y0, method="DOP853", rtol=rtol, atol=rtol * 1e-3,
             args=(omega,), t_eval=s_eval, events=slack,

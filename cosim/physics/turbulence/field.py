@@ -43,7 +43,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.integrate import quad
 
 from cosim.physics.turbulence.scales import SEVERITIES, TURBULENCE_MODELS, TurbulenceScales, mil_scales
 from cosim.physics.turbulence.spectra import energy_spectrum
@@ -160,6 +159,8 @@ def _mode_set(model: str, sigma: float, length: float, k_max: float, rng: np.ran
     shells = max(1, math.ceil(decades * SHELLS_PER_DECADE))
     edges = k_min * (k_max / k_min) ** (np.arange(shells + 1) / shells)
     total = 1.5 * sigma * sigma
+    from scipy.integrate import quad  # here: its 0.3 s import is not every command's
+
     energy = np.array([quad(lambda k: float(energy_spectrum(model, k, length, sigma)), a, b, limit=200)[0]
                        for a, b in zip(edges[:-1], edges[1:], strict=True)])  # fmt: skip
     kv, av, ph = [], [], []
