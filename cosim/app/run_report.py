@@ -82,18 +82,25 @@ def limits_payload(report: LimitsReport) -> dict[str, object]:
 
 
 def flown_limits(metrics: Mapping[str, object], towplane: TowplaneConfig) -> dict[str, object]:
-    """The flight's own bank and airspeed extremes against the towplane's limits (``flown_limits``)."""
+    """The flight's bank, airspeed and climb-rate extremes against the towplane's limits (``flown_limits``).
+
+    ``within`` is true only if each extreme is known and inside its limit (a NaN fails).
+    """
     bank = float(metrics.get("max_bank_deg", math.nan))
     low = float(metrics.get("min_airspeed_m_s", math.nan))
     high = float(metrics.get("max_airspeed_m_s", math.nan))
+    climb = float(metrics.get("max_climb_rate_m_s", math.nan))
     bank_limit = math.degrees(towplane.max_bank_rad)
     return {
         "max_bank_deg": bank,
         "max_bank_limit_deg": bank_limit,
         "airspeed_range_m_s": [low, high],
         "airspeed_band_m_s": [towplane.min_airspeed_m_s, towplane.max_airspeed_m_s],
+        "max_climb_rate_m_s": climb,
+        "max_climb_rate_limit_m_s": towplane.max_climb_rate_m_s,
         "within": bool(
             bank <= bank_limit and towplane.min_airspeed_m_s <= low and high <= towplane.max_airspeed_m_s
+            and climb <= towplane.max_climb_rate_m_s
         ),
     }
 

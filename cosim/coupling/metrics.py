@@ -194,8 +194,8 @@ def run_metrics(
         [x, y], ``drogue_circle`` (:meth:`CircleJudgement.to_dict`),
         ``drogue_altitude_excursion_m``, ``drogue_mean_altitude_m``, ``window_s`` [start, end],
         ``revolutions``, ``towplane_radius_m``, ``towplane_center_m``, ``max_bank_deg``,
-        ``min_airspeed_m_s``, ``max_airspeed_m_s``, ``initial_tension_N``, ``max_tension_N``,
-        ``realtime_factor``.
+        ``min_airspeed_m_s``, ``max_airspeed_m_s``, ``max_climb_rate_m_s`` (the towplane's largest
+        vertical speed, climb or sink), ``initial_tension_N``, ``max_tension_N``, ``realtime_factor``.
     """
     t = log.column("t_s")
     out: dict[str, object] = {"status": status, "duration_s": float(t[-1] - t[0]) if len(t) else 0.0}
@@ -242,6 +242,7 @@ def run_metrics(
     out["max_bank_deg"] = finite_extreme("bank_deg", lambda c: np.max(np.abs(c)))
     out["min_airspeed_m_s"] = finite_extreme("airspeed_m_s", np.min)
     out["max_airspeed_m_s"] = finite_extreme("airspeed_m_s", np.max)
+    out["max_climb_rate_m_s"] = finite_extreme("vz_m_s", lambda c: np.max(np.abs(c)))
     out["max_tension_N"] = finite_extreme("tension_top_N", np.max)
     out["initial_tension_N"] = float(log.column("tension_top_N")[0]) if len(t) else nan
     duration = float(out["duration_s"])

@@ -200,7 +200,6 @@ class PeriodicRun(PeriodicPlan):
         and after the optimised orbit is switched on.
         """
         settled = revolution_drift(log, self.period_s, end_s=self.switch_s)
-        vz = log.column("vz_m_s")
         out: dict[str, object] = {
             "path": {
                 "source": self.source,
@@ -220,7 +219,6 @@ class PeriodicRun(PeriodicPlan):
                 settled["drogue_mean_m"][-1] if settled["drogue_mean_m"] else [math.nan] * 3,
                 self.geometry.center_m, setup.environment.wind,
             ),
-            "max_climb_rate_m_s": float(np.nanmax(np.abs(vz))) if len(vz) else math.nan,
         }
         flown = float(metrics.get("drogue_altitude_excursion_m", math.nan))
         orbit = self.wind_orbit

@@ -34,8 +34,13 @@ PLAIN_ORBIT_BANK_LIMIT = ("towplane.max_bank_deg=47",)
 
 #: The short form's SLSQP iteration cap on the shipped optimised orbit, and the cut of the plain
 #: orbit's excursion asked of it (the optimiser's log of the full run: 211 m predicted after 5
-#: iterations, 190 m after 10, 170 m after 20, 159 m at the optimum after 63; the plain orbit flown
-#: bobs 215 m). The long form optimises to the end and asks for issue 10's quarter.
+#: iterations, 190 m after 10, 170 m after 20, 165 m after 25, 159 m at the optimum after 63; the
+#: plain orbit flown bobs 215 m, so 15 % is 183 m: a margin for another machine's round-off, which
+#: moves SLSQP's iterates). The long form optimises to the end and asks for issue 10's quarter.
+#: An intermediate iterate is inside the optimiser's limits, not always flown inside the towplane's:
+#: stopped at 25 iterations the orbit is flown with 5.33 m/s of climb at t = 16.6 s (5.08 m/s after
+#: 40 s) against the 5 m/s limit (planned to 4.5 m/s); at 20 iterations 4.78 m/s, at the optimum
+#: inside the limit too.
 SHORT_ITERATIONS = ("path.iterations=20",)
 SHORT_CUT, LONG_CUT = 0.15, 0.25
 
