@@ -35,6 +35,16 @@ ALTITUDE_BOUND_SCALE_M = 10.0
 #: Finite-difference step of the limit margins in the orbit's coefficients [m].
 MARGIN_FD_STEP_M = 1e-3
 
+#: New points (each a periodic solve) one SLSQP iteration may evaluate before the optimiser stops
+#: and returns the best feasible iterate: an iteration of a healthy run evaluates one to a few (its
+#: line search); the optimised map's 45 deg / 40 m/s case, its 57th iterate outside the limits,
+#: spent over 30 min in the 58th, one periodic solve after another.
+MAX_POINTS_PER_ITERATION = 200
+
+
+class _IterationBudgetError(Exception):
+    """One SLSQP iteration evaluated more than :data:`MAX_POINTS_PER_ITERATION` new points."""
+
 
 @dataclass
 class _Point:
@@ -148,7 +158,7 @@ def optimise_wind_orbit(
     t = start.t0_s + dt * np.arange(steps)
     B, dB, ddB = orbit0.basis(t)
     names = tuple(_check_names(limits))
-    count = {"jacobians": 0, "since_state": 0}
+    count = {"jacobians": 0, "since_state": 0, "points": 0, "budget": MAX_POINTS_PER_ITERATION}
 
     def margins_of(c: np.ndarray, force: np.ndarray) -> np.ndarray:
         C = c.reshape(shape)
@@ -171,6 +181,9 @@ def optimise_wind_orbit(
         key = x.tobytes()
         if key in cache:
             return cache[key]
+        count["points"] += 1
+        if count["points"] > count["budget"]:
+            raise _IterationBudgetError
         c = coef0.copy()
         c[index] = x[: index.size]
         y_guess = reference["y"] + reference["sensitivity"] @ (c - reference["c"])
@@ -304,8 +317,11 @@ def optimise_wind_orbit(
 
     history: list[dict[str, float]] = []
     best: dict[str, Any] = {"value": math.inf, "z": None}
+    last: dict[str, Any] = {"z": None}
 
     def record(z):
+        count["points"] = 0  # a new iteration: its budget of new points starts here
+        last["z"] = z.copy()
         pt = point(z[:nx])
         worst = float(pt.margins.min() + safety) if pt.finite else -math.inf
         value = float(np.ptp(pt.drogue[:, 2])) if pt.finite else math.nan
@@ -324,16 +340,23 @@ def optimise_wind_orbit(
     harmonic = np.repeat(np.r_[0, np.repeat(np.arange(1, harmonics + 1), 2)], 3)[index]
     scales = np.concatenate([variable_scale_m / np.maximum(harmonic, 1), np.full(extra0.size, scale)])
     record(z0)
-    result = minimize(
-        lambda u: fun(z0 + scales * u), np.zeros(z0.size), jac=lambda u: fun_grad(z0 + scales * u) * scales,
-        method="SLSQP", callback=lambda u: record(z0 + scales * u),
-        constraints=[{"type": "ineq", "fun": lambda u: constraints(z0 + scales * u),
-                      "jac": lambda u: constraints_jac(z0 + scales * u) * scales}],
-        options={"maxiter": maxiter, "ftol": ftol},
-    )  # fmt: skip
-    z = z0 + scales * result.x
+    try:
+        result = minimize(
+            lambda u: fun(z0 + scales * u), np.zeros(z0.size),
+            jac=lambda u: fun_grad(z0 + scales * u) * scales, method="SLSQP",
+            callback=lambda u: record(z0 + scales * u),
+            constraints=[{"type": "ineq", "fun": lambda u: constraints(z0 + scales * u),
+                          "jac": lambda u: constraints_jac(z0 + scales * u) * scales}],
+            options={"maxiter": maxiter, "ftol": ftol},
+        )  # fmt: skip
+        z, success, iterations, message = z0 + scales * result.x, bool(result.success), int(result.nit), \
+            str(result.message)  # fmt: skip
+    except _IterationBudgetError:
+        z, success, iterations = last["z"], False, len(history) - 1
+        message = (f"SLSQP's iteration {len(history)} evaluated more than {MAX_POINTS_PER_ITERATION} "
+                   "new points: stopped at the last iterate")  # fmt: skip
+    count["budget"] = math.inf  # what follows evaluates freely
     pt = point(z[:nx])
-    message = str(result.message)
     if not (pt.finite and pt.margins.min() + safety >= 0.0) and best["z"] is not None:
         z = best["z"]  # SLSQP ended outside the limits: the best feasible iterate it visited
         pt = point(z[:nx])
@@ -344,7 +367,7 @@ def optimise_wind_orbit(
         model, orbit, limits, start_state=start_state, initial=(q, v), objective=objective,
         steps_per_period=steps, fine_steps_per_period=fine_steps_per_period, aircraft=aircraft,
         active_tolerance=active_tolerance, periodic_tolerance_m=periodic_tolerance_m,
-        success=bool(result.success), message=message, iterations=int(result.nit),
+        success=success, message=message, iterations=iterations,
         jacobians=count["jacobians"], forward_runs=pmap.forward.runs + start_state.forward_runs,
         wall_time_s=time.perf_counter() - begin, history=history,
     )  # fmt: skip
