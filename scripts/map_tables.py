@@ -67,6 +67,20 @@ def counts_line(rows: dict) -> str:
     return ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) + f"; {within} within every limit"
 
 
+def flight_cells(key: tuple[float, float], row: dict[str, str]) -> str:
+    """The cells both tables open with: the limits, the status, the orbit radius."""
+    return f"| {key[0]:.0f} | {key[1]:.0f} | {status_text(row)} | {fmt(number(row, 'orbit_radius_m'))} "
+
+
+def flown_cells(row: dict[str, str]) -> str:
+    """The cells of the flight's extremes: planned and flown bank, flown airspeed, flown climb rate."""
+    return (
+        f"| {fmt(number(row, 'planned_max_bank_deg'))} / {fmt(number(row, 'max_bank_deg'))} "
+        f"| {fmt(number(row, 'min_airspeed_m_s'))}–{fmt(number(row, 'max_airspeed_m_s'))} "
+        f"| {fmt(number(row, 'max_climb_rate_m_s'), 2)} "
+    )
+
+
 def plain_table(plain: dict) -> list[str]:
     """The plain map's Markdown table and a closing line of counts."""
     columns = [
@@ -79,12 +93,8 @@ def plain_table(plain: dict) -> list[str]:
     for key in sorted(plain):
         row = plain[key]
         lines.append(
-            f"| {key[0]:.0f} | {key[1]:.0f} | {status_text(row)} | {fmt(number(row, 'orbit_radius_m'))} "
-            f"| {row.get('active_limit') or '–'} "
-            f"| {fmt(number(row, 'planned_max_bank_deg'))} / {fmt(number(row, 'max_bank_deg'))} "
-            f"| {fmt(number(row, 'min_airspeed_m_s'))}–{fmt(number(row, 'max_airspeed_m_s'))} "
-            f"| {fmt(number(row, 'max_climb_rate_m_s'), 2)} "
-            f"| {fmt(number(row, 'drogue_altitude_excursion_m'))} / "
+            flight_cells(key, row) + f"| {row.get('active_limit') or '–'} " + flown_cells(row)
+            + f"| {fmt(number(row, 'drogue_altitude_excursion_m'))} / "
             f"{fmt(number(row, 'predicted_excursion_m'))} "
             f"| {fmt(number(row, 'drogue_downwind_m'), 0)} / {fmt(number(row, 'drogue_crosswind_m'), 0)} / "
             f"{fmt(number(row, 'drogue_mean_altitude_m'), 0)} "
@@ -108,11 +118,8 @@ def table(optimised: dict, plain: dict) -> list[str]:
         both = math.isfinite(flown) and math.isfinite(plain_flown)
         change = flown / plain_flown - 1.0 if both else math.nan
         lines.append(
-            f"| {key[0]:.0f} | {key[1]:.0f} | {status_text(row)} | {fmt(number(row, 'orbit_radius_m'))} "
-            f"| {fmt(number(row, 'start_worst_margin'), 3)} "
-            f"| {fmt(number(row, 'planned_max_bank_deg'))} / {fmt(number(row, 'max_bank_deg'))} "
-            f"| {fmt(number(row, 'min_airspeed_m_s'))}–{fmt(number(row, 'max_airspeed_m_s'))} "
-            f"| {fmt(number(row, 'max_climb_rate_m_s'), 2)} | {row.get('flown_within_limits') or '–'} "
+            flight_cells(key, row) + f"| {fmt(number(row, 'start_worst_margin'), 3)} " + flown_cells(row)
+            + f"| {row.get('flown_within_limits') or '–'} "
             f"| {fmt(flown)} / {fmt(number(row, 'predicted_excursion_m'))} | {fmt(plain_flown)} "
             f"| {'–' if not math.isfinite(change) else f'{100 * change:+.0f} %'} "
             f"| {fmt(number(row, 'max_drift_m'), 2)} | {fmt(number(row, 'cpu_s'), 0)} |"

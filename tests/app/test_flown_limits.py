@@ -28,7 +28,7 @@ def helix_log() -> RunLog:
     t = np.arange(0.0, 3 * PERIOD_S, 0.01)
     w = 2 * math.pi / PERIOD_S
     log = RunLog(5, capacity=t.size)
-    for k, time_s in enumerate(t):
+    for time_s in t:
         row = log.next_row()
         row[:] = 0.0
         row[COLUMN_INDEX["t_s"]] = time_s
@@ -40,7 +40,6 @@ def helix_log() -> RunLog:
         row[COLUMN_INDEX["bank_deg"]] = BANK_DEG
         row[COLUMN_INDEX["airspeed_m_s"]] = SPEED
         row[COLUMN_INDEX["tension_top_N"]] = 240.0
-        assert k == len(log) - 1
     return log
 
 

@@ -349,8 +349,8 @@ def optimise_wind_orbit(
                           "jac": lambda u: constraints_jac(z0 + scales * u) * scales}],
             options={"maxiter": maxiter, "ftol": ftol},
         )  # fmt: skip
-        z, success, iterations, message = z0 + scales * result.x, bool(result.success), int(result.nit), \
-            str(result.message)  # fmt: skip
+        z, success, iterations = z0 + scales * result.x, bool(result.success), int(result.nit)
+        message = str(result.message)
     except _IterationBudgetError:
         z, success, iterations = last["z"], False, len(history) - 1
         message = (f"SLSQP's iteration {len(history)} evaluated more than {MAX_POINTS_PER_ITERATION} "
