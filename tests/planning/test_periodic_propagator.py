@@ -31,7 +31,9 @@ def _arguments(batch):
     q0s = q[None] + 0.1 * rng.standard_normal((batch, n, 3))
     v0s = np.repeat(v[None], batch, axis=0)
     coefs = coef[None] + 0.5 * rng.standard_normal((batch, 5, 3))
-    fixed = (w, steps, 0.2, np.array(model.masses_kg), model.kernel_parameters, *model.wind_table,
+    # writable copies, as the forward model passes them: a read-only array is another numba type,
+    # and its compilation would cost this test as much again as the kernel's first one
+    fixed = (w, steps, 0.2, np.array(model.masses_kg), np.array(model.kernel_parameters), *model.wind_table,
              2.0 * model.kernel_parameters[K.P_BAUMGARTE_OMEGA])  # fmt: skip
     outputs = (np.empty((batch, steps, 3)), np.empty((batch, steps, 3)), np.empty((batch, n, 3)),
                np.empty((batch, n, 3)), np.empty(batch))  # fmt: skip
