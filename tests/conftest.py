@@ -49,31 +49,19 @@ BLAS_THREADS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"
 #: `python -m pytest --durations=120` on a fresh clone (2-core AMD EPYC, a467f7c, 2026-12-24):
 #: 136, 101, 87, 83, 68, 63, 61, 60, 60, 55, 52, 52, 49.
 #: Only the order of the run depends on this list; a file missing from it runs after them.
-#:
-#: The first four are the workers' first two files each (pytest-xdist's loadfile hands them out in
-#: turn: 0 and 2 to the first worker, 1 and 3 to the second). On a fresh clone both workers start
-#: with numba's disk cache empty and would compile the same cable, frame and autopilot kernels at
-#: the same time (about 20 s of CPU each: the numba event log of a fresh clone's run). So the
-#: second worker starts with files that compile almost nothing (the design's continuity: JSBSim
-#: trims and python-control; the flatness inverse's own force loop) while the first compiles the
-#: kernels of the flown orbits and writes them to the cache, and finds them there when it reaches
-#: the flown transitions.
 HEAVY_FILES = (
     "integration/test_flown_wind_orbits.py",
-    "flight/test_design_continuity.py",
-    "planning/test_periodic_fit.py",
-    "planning/test_flatness.py",
     "integration/test_flown_transitions.py",
+    "planning/test_periodic_fit.py",
     "coupling/test_frame_kernel.py",
+    "planning/test_flatness.py",
+    "flight/test_design_continuity.py",
     "planning/test_wind_orbit.py",
     "physics/test_equilibrium.py",
-    "integration/test_tightest_orbit_flights.py",
-    "app/test_faults.py",
-    "app/test_sweep.py",
-    "coupling/test_drogue_feedback.py",
-    "physics/test_orbit_cache.py",
-    "physics/test_turbulence_field.py",
     "app/test_bad_input.py",
+    "coupling/test_drogue_feedback.py",
+    "app/test_faults.py",
+    "integration/test_tightest_orbit_flights.py",
     "app/test_plan_folder_and_animate.py",
 )
 

@@ -18,12 +18,16 @@ from cosim.physics.equilibrium import lumped as lumped_module
 from cosim.physics.equilibrium import orbit_cache, solve_orbit
 
 SPEED, RADIUS, ALTITUDE = 35.0, 178.25, 2500.0
+#: A short chain: what is cached, read back and refused does not depend on the number of links,
+#: and each test scans the orbit cold at least once (801 radii; at 8 links a third of the paper's
+#: 20 links' cost).
+LINKS = 8
 
 
 @pytest.fixture
 def model(tmp_path, monkeypatch) -> CableModel:
     monkeypatch.setenv("COSIM_CACHE_DIR", str(tmp_path))
-    return CableModel(CableParameters(lumping="paper"), DrogueParameters())
+    return CableModel(CableParameters(links=LINKS, lumping="paper"), DrogueParameters())
 
 
 @pytest.fixture
@@ -91,9 +95,10 @@ def test_a_warm_solve_gives_the_cold_scans_equilibria_bit_for_bit_with_few_recur
 
 
 def test_another_orbit_is_another_entry(model):
-    solve_orbit(model, SPEED, RADIUS, ALTITUDE)
+    first = solve_orbit(model, SPEED, RADIUS, ALTITUDE)
     other = solve_orbit(model, SPEED, RADIUS + 20.0, ALTITUDE)
-    assert other[0].drogue_radius_m > 10.5  # a wider towplane orbit, a wider drogue circle
+    # a wider towplane orbit at the same speed, a wider drogue circle
+    assert other[0].drogue_radius_m > first[0].drogue_radius_m + 0.5
     assert len(list(_entry(model).parent.glob("*.json"))) == 2
 
 

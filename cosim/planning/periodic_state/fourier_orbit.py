@@ -107,16 +107,20 @@ def fourier_basis(K: int, w: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarr
     Columns ``1, cos(w s), sin(w s), ..., cos(K w s), sin(K w s)`` at the times `s` (N,) from the
     series' origin; a series' position is ``basis @ coefficients``.
     """
+    s = np.asarray(s, float).reshape(-1)
+    # every harmonic at once (a flight evaluates its path one frame at a time: a loop over the
+    # harmonics cost about 100 us a call there); the same products as harmonic by harmonic
+    kw = w * np.arange(1, K + 1)
+    angle = np.multiply.outer(s, kw)
+    c, sn = np.cos(angle), np.sin(angle)
     B = np.empty((s.size, 2 * K + 1))
     dB = np.empty_like(B)
     ddB = np.empty_like(B)
     B[:, 0], dB[:, 0], ddB[:, 0] = 1.0, 0.0, 0.0
-    for k in range(1, K + 1):
-        kw = k * w
-        c, sn = np.cos(kw * s), np.sin(kw * s)
-        B[:, 2 * k - 1], B[:, 2 * k] = c, sn
-        dB[:, 2 * k - 1], dB[:, 2 * k] = -kw * sn, kw * c
-        ddB[:, 2 * k - 1], ddB[:, 2 * k] = -kw * kw * c, -kw * kw * sn
+    B[:, 1::2], B[:, 2::2] = c, sn
+    dB[:, 1::2], dB[:, 2::2] = -kw * sn, kw * c
+    kw2 = -kw * kw
+    ddB[:, 1::2], ddB[:, 2::2] = kw2 * c, kw2 * sn
     return B, dB, ddB
 
 
