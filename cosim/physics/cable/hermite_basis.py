@@ -11,7 +11,9 @@ def quintic_basis_formula(s, T):
     """Quintic Hermite basis on an interval of length T at fraction `s` (scalar or array).
 
     Returns (b, db, ddb): the weights of (p0, v0, a0, p1, v1, a1) for the position, velocity and
-    acceleration. Plain arithmetic, so it serves numpy arrays and compiles under numba.
+    acceleration. Plain arithmetic, so it serves numpy arrays and compiles under numba. T squared
+    is ``T * T``, not ``T**2``: on numpy arrays the two are the same, on a Python float ``**`` calls
+    ``pow``, which may differ in the last bit, and a float and an array must give the same numbers.
     """
     s2 = s * s
     s3 = s2 * s
@@ -34,10 +36,10 @@ def quintic_basis_formula(s, T):
         (1.5 * s2 - 4 * s3 + 2.5 * s4) * T,
     )
     ddb = (
-        (-60 * s + 180 * s2 - 120 * s3) / T**2,
+        (-60 * s + 180 * s2 - 120 * s3) / (T * T),
         (-36 * s + 96 * s2 - 60 * s3) / T,
         1 - 9 * s + 18 * s2 - 10 * s3,
-        (60 * s - 180 * s2 + 120 * s3) / T**2,
+        (60 * s - 180 * s2 + 120 * s3) / (T * T),
         (-24 * s + 84 * s2 - 60 * s3) / T,
         3 * s - 12 * s2 + 10 * s3,
     )

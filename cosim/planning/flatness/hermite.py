@@ -33,14 +33,32 @@ class HermiteTrajectory:
         if self.period_s is not None:
             t = self.t[0] + np.mod(t - self.t[0], self.period_s)
         self.calls += 1
+        if t.size == 1:
+            return self._at_one(t)
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
         t0 = self.t[k]
         T = (self.t[k + 1] - t0)[:, None]
         s = ((t - t0)[:, None]) / T
         y0, y1 = self.data[k], self.data[k + 1]
-        b, db, ddb = quintic_basis_formula(s, T)
         coef = (y0[:, 0], y0[:, 1], y0[:, 2], y1[:, 0], y1[:, 1], y1[:, 2])
-        p = sum(bi * ci for bi, ci in zip(b, coef, strict=True))
-        v = sum(bi * ci for bi, ci in zip(db, coef, strict=True))
-        a = sum(bi * ci for bi, ci in zip(ddb, coef, strict=True))
-        return p, v, a
+        return _weighted(quintic_basis_formula(s, T), coef)
+
+    def _at_one(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`__call__` at one time (1,), in Python floats: the same numbers, a fifth of the cost.
+
+        A flight or a replay asks for one time per step; on arrays of one element every operation
+        of the basis is a numpy call (about 70 us in all).
+        """
+        k = min(max(int(np.searchsorted(self.t, t[0], side="right")) - 1, 0), self.t.size - 2)
+        t0 = float(self.t[k])
+        T = float(self.t[k + 1]) - t0
+        y0, y1 = self.data[k], self.data[k + 1]
+        coef = (y0[0], y0[1], y0[2], y1[0], y1[1], y1[2])
+        p, v, a = _weighted(quintic_basis_formula((float(t[0]) - t0) / T, T), coef)
+        return p[None], v[None], a[None]
+
+
+def _weighted(basis: tuple, coef: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration: each basis's weights times (p0, v0, a0, p1, v1, a1), in order."""
+    p, v, a = (sum(bi * ci for bi, ci in zip(weights, coef, strict=True)) for weights in basis)
+    return p, v, a
