@@ -33,8 +33,10 @@ class HermiteTrajectory:
         if self.period_s is not None:
             t = self.t[0] + np.mod(t - self.t[0], self.period_s)
         self.calls += 1
-        if t.size == 1:
-            return self._at_one(t)
+        return self._at_one(t) if t.size == 1 else self._at_many(t)
+
+    def _at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`__call__` at the (wrapped) times `t` (k,), on arrays."""
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
         t0 = self.t[k]
         T = (self.t[k + 1] - t0)[:, None]
