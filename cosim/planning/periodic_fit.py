@@ -341,15 +341,17 @@ def fit_periodic_towplane(
     iterations, status, message = 0, 0, "maximum number of Jacobian evaluations reached"
     cost = None
     for _ in range(max_iterations):
+        if cost is None:  # first pass: make the initial state periodic (its coefficient columns unused)
+            jac = pmap.jacobian(c, y, coefficients=False)
+            iterations += 1
+            gap, y, drogue = periodic_state(c, y, np.linalg.inv(jac.state_y))
+            r = misfit(c, drogue)
+            cost = 0.5 * float(r @ r)
+            continue
         jac = pmap.jacobian(c, y)
         Dc, Dy, Pc, Py = w_d * jac.drogue_c, w_d * jac.drogue_y, jac.state_c, jac.state_y
         iterations += 1
         Py_inv = np.linalg.inv(Py)
-        if cost is None:  # first pass: make the initial state periodic
-            gap, y, drogue = periodic_state(c, y, Py_inv)
-            r = misfit(c, drogue)
-            cost = 0.5 * float(r @ r)
-            continue
         # reduced Jacobian of the drogue rows with the periodic state eliminated: dy = -Py^-1 Pc dc
         J = np.vstack([Dc - Dy @ (Py_inv @ Pc), np.diag(reg_w)])
         d = np.linalg.norm(J, axis=0)
