@@ -136,9 +136,15 @@ def test_wind_is_rejected():
 
 
 def test_lumped_converges_monotonically_to_continuum():
-    """Fixed towplane orbit (35 m/s, 178.25 m): the drogue radius as n grows."""
+    """Fixed towplane orbit (35 m/s, 178.25 m): the drogue radius as n grows.
+
+    The continuum's equilibrium is searched for drogue radii up to 60 m on a 2 m grid (the lumped
+    ones lie at 10-11.4 m): the scan of the whole range, R_t + L, costs five times as much and finds
+    the same single root (11.33815648579 m, to 3e-11 m).
+    """
     cable, drogue = CableParameters(lumping="paper"), DrogueParameters()
-    (continuum,) = solve_orbit((cable, drogue), SPEED, RADIUS, ALTITUDE, kind="continuum")
+    (continuum,) = solve_orbit((cable, drogue), SPEED, RADIUS, ALTITUDE, kind="continuum",
+                               max_drogue_radius_m=60.0, scan_points=30)  # fmt: skip
     assert continuum.stable is None
     eq = {}
     for n in (5, 10, 20, 50, 100):
