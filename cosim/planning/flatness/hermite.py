@@ -46,10 +46,10 @@ class HermiteTrajectory:
         return _weighted(quintic_basis_formula(s, T), coef)
 
     def _at_one(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`__call__` at one time (1,), in Python floats: the same numbers, a fifth of the cost.
+        """:meth:`__call__` at one time (1,), in Python floats: the same numbers, a quarter of the cost.
 
         A flight or a replay asks for one time per step; on arrays of one element every operation
-        of the basis is a numpy call (about 70 us in all).
+        of the basis is a numpy call (``benchmarks/bench_path_evaluation.py`` times both paths).
         """
         k = min(max(int(np.searchsorted(self.t, t[0], side="right")) - 1, 0), self.t.size - 2)
         t0 = float(self.t[k])

@@ -108,8 +108,8 @@ def fourier_basis(K: int, w: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarr
     series' origin; a series' position is ``basis @ coefficients``.
     """
     s = np.asarray(s, float).reshape(-1)
-    # every harmonic at once (a flight evaluates its path one frame at a time: a loop over the
-    # harmonics cost 28 us a call at 4 harmonics, this 12 us); the same products, bit for bit
+    # every harmonic at once, not one by one (a flight evaluates its path one frame at a time:
+    # benchmarks/bench_path_evaluation.py); the same products as harmonic by harmonic, bit for bit
     kw = w * np.arange(1, K + 1)
     angle = np.multiply.outer(s, kw)
     c, sn = np.cos(angle), np.sin(angle)
