@@ -35,12 +35,20 @@ def optimum(long_run):
     top_p, _, _, q, v = eq.inertial_state(0.0)
     geometry = CircleGeometry(eq.towplane_radius_m, float(top_p[2]))
     start = ground_timed_circle(geometry, eq.period_s, phase_rad=math.atan2(top_p[1], top_p[0]))
-    # flying margins like the shipped scenario's: 2 deg of bank, 3 m/s of airspeed, 1 m/s of climb,
-    # 0.3 of C_L, 15 % of thrust at both ends of the engine's range
-    limits = engine_limits(
-        scenario, 0.15, max_bank_rad=math.radians(43.0), max_climb_rate_m_s=4.0, min_airspeed_m_s=31.0,
-        max_lift_coefficient=1.3,
-    )
+    # flying margins: in the short form 2 deg of bank, 3 m/s of airspeed, 1 m/s of climb, 0.3 of
+    # C_L and 15 % of thrust at both ends of the engine's range; in the long form the shipped
+    # scenario's (2 deg, 2 m/s, 0.5 m/s, 0.25, 20 %). With the short form's margins the long form's
+    # flight completed or saturated for 10 s depending on which of two optima it flew, 0.11 m apart
+    # in every coefficient and the same excursion to 1 mm: a knife edge, not a test. (The shipped
+    # margins on the short form's two-harmonic optimum stall at 55 s)
+    if long_run:
+        margins = {"max_bank_rad": math.radians(43.0), "max_climb_rate_m_s": 4.5, "min_airspeed_m_s": 30.0,
+                   "max_lift_coefficient": 1.35}  # fmt: skip
+        limits = engine_limits(scenario, 0.2, **margins)
+    else:
+        margins = {"max_bank_rad": math.radians(43.0), "max_climb_rate_m_s": 4.0, "min_airspeed_m_s": 31.0,
+                   "max_lift_coefficient": 1.3}  # fmt: skip
+        limits = engine_limits(scenario, 0.15, **margins)
     result = optimise_wind_orbit(
         scenario.cable_model(), start, limits, harmonics=4 if long_run else 2,
         steps_per_period=160 if long_run else 80, maxiter=100 if long_run else 12, start_state=(q, v),
@@ -59,13 +67,15 @@ def test_optimum_respects_every_limit_on_a_fine_grid(optimum):
                tow_acceleration=a0[0])  # fmt: skip
     hist = model.simulate(orbit, orbit.period_s, orbit.period_s / fine, stop_on_slack=False)
     assert hist.status == "ok"
-    t = hist.time_s
-    up = hist.top_position_m - hist.positions_m[:, 0]
-    force = -hist.tensions_N[:, :1] * up / np.linalg.norm(up, axis=1)[:, None]
+    # one period without its last sample (the first again): the thrust command's derivatives wrap
+    # around the period, as they do in flight, instead of being held within 0.25 s of the ends
+    t = hist.time_s[:-1]
+    up = hist.top_position_m[:-1] - hist.positions_m[:-1, 0]
+    force = -hist.tensions_N[:-1, :1] * up / np.linalg.norm(up, axis=1)[:, None]
     p, v, a = orbit(t)
     report = check_limits(
         t, p, v, a, force, limits=result.limits, wind=model.wind, atmosphere=model.atmosphere,
-        gravity=model.gravity,
+        gravity=model.gravity, periodic=True,
     )  # fmt: skip
     assert set(report.checks) == set(MARGIN_SCALES)  # every limit of cosim.planning.limits is checked
     assert report.feasible, report.text()

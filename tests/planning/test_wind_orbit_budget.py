@@ -43,3 +43,40 @@ def test_an_iteration_over_its_budget_of_new_points_stops_at_the_last_iterate(mo
     # the last iterate is the start: the returned path is the start's circle, to round-off
     t = np.linspace(start.t0_s, start.t0_s + start.period_s, 50)
     assert np.allclose(result.orbit(t)[0], start(t)[0], atol=1e-6)
+
+
+
+def test_an_end_where_the_cable_run_is_not_finite_returns_the_least_violating_iterate(monkeypatch):
+    """SLSQP's last iterate where the cable's run blows up, and no iterate within the limits: the
+    least violating finite iterate (here the start, the only one) comes back, checked and said to
+    be infeasible, instead of an error (the trade-off's 35 deg case in the full wind ended so).
+    SLSQP is replaced by a stand-in that evaluates the start and ends far from it."""
+    import scipy.optimize
+
+    model, start, limits, state = _short_problem()
+    limits = engine_limits(load_scenario("wind_compensated_orbit", ["cable.links=5"]), 0.15,
+                           max_bank_rad=math.radians(20.0), max_climb_rate_m_s=4.0)  # fmt: skip
+    original = optimiser_module.PeriodMap.periodic
+    seen: list[np.ndarray] = []
+
+    def blows_up_off_the_start(self, c, *args, **kwargs):
+        seen.append(np.array(c))
+        if not np.array_equal(c, seen[0]):
+            raise FloatingPointError("not finite")
+        return original(self, c, *args, **kwargs)
+
+    def ends_far_away(fun, x0, jac, callback, constraints, **_):
+        fun(x0), jac(x0), constraints[0]["fun"](x0), constraints[0]["jac"](x0)
+        far = x0 + 5.0
+        callback(far)
+        return scipy.optimize.OptimizeResult(x=far, success=False, nit=1, message="stand-in")
+
+    monkeypatch.setattr(optimiser_module.PeriodMap, "periodic", blows_up_off_the_start)
+    monkeypatch.setattr(scipy.optimize, "minimize", ends_far_away)
+    result = optimise_wind_orbit(model, start, limits, harmonics=1, steps_per_period=40, maxiter=3,
+                                 start_state=state, fine_steps_per_period=200)  # fmt: skip
+    assert len(seen) > 1 and math.isnan(result.history[-1]["excursion_m"])  # the end was not finite
+    assert result.message == "stand-in; no iterate was within the limits: the least violating one is returned"
+    assert not result.success and not result.report.feasible
+    t = np.linspace(start.t0_s, start.t0_s + start.period_s, 50)
+    assert np.allclose(result.orbit(t)[0], start(t)[0], atol=1e-6)

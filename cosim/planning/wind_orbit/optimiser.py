@@ -78,7 +78,7 @@ def optimise_wind_orbit(
     fine_steps_per_period: int = 1600,
     active_tolerance: float = 0.05,
     periodic_tolerance_m: float = 1e-7,
-    variable_scale_m: float = 10.0,
+    variable_scale_m: float = 50.0,
     state_jacobian_every: int = 3,
     log: Callable[[str], None] | None = None,
 ) -> WindOrbit:
@@ -107,7 +107,8 @@ def optimise_wind_orbit(
     start_state : PeriodicState or (positions, velocities), optional
         The periodic state of `start` (or a cable state to spin up from) if known.
     maxiter, ftol : int, float
-        SLSQP's iteration limit and its tolerance on the scaled objective.
+        SLSQP's iteration limit and its tolerance on the scaled objective (the objective over the
+        starting orbit's).
     safety : float
         Each scaled margin must exceed this (0.05 deg of bank with the default scales), so that the
         fine-grid check between the optimiser's samples holds.
@@ -118,7 +119,10 @@ def optimise_wind_orbit(
     periodic_tolerance_m : float
         Tolerance of the periodic state at each evaluated orbit (chain coordinates) [m].
     variable_scale_m : float
-        SLSQP's unit step in a first-harmonic coefficient (harmonic k: this over k) [m].
+        SLSQP's unit step in a first-harmonic coefficient (harmonic k: this over k) [m]. SLSQP
+        starts from an identity Hessian in these units, so this sets its first steps: at 10 m
+        the shipped orbit's optimisation took 63 iterations, at 50 m 26 (the excursion 0.04 %
+        higher, the climb rate no longer at its limit).
     state_jacobian_every : int
         The state columns of the Jacobian (4n of the nc + 4n runs) are recomputed every this
         many gradients and kept in between (1: always fresh, exact reduced gradients).
@@ -317,6 +321,7 @@ def optimise_wind_orbit(
 
     history: list[dict[str, float]] = []
     best: dict[str, Any] = {"value": math.inf, "z": None}
+    least_violating: dict[str, Any] = {"worst": -math.inf, "z": None}  # when no iterate is feasible
     last: dict[str, Any] = {"z": None}
 
     def record(z):
@@ -329,6 +334,8 @@ def optimise_wind_orbit(
         history.append({"excursion_m": value, "circle_deviation_rms_m": deviation, "worst_margin": worst})
         if pt.finite and worst >= 0.0 and fun(z) < best["value"]:
             best.update(value=fun(z), z=z.copy())
+        if pt.finite and worst > least_violating["worst"]:
+            least_violating.update(worst=worst, z=z.copy())
         say(
             f"wind orbit: iteration {len(history)}: drogue excursion {value:.2f} m, circle deviation "
             f"{deviation:.2f} m rms, worst limit margin {worst:+.3f} ({count['jacobians']} Jacobians)"
@@ -361,6 +368,10 @@ def optimise_wind_orbit(
         z = best["z"]  # SLSQP ended outside the limits: the best feasible iterate it visited
         pt = point(z[:nx])
         message += "; the best feasible iterate is returned"
+    elif not pt.finite and least_violating["z"] is not None:
+        z = least_violating["z"]  # SLSQP ended where the cable's run is not finite, none feasible
+        pt = point(z[:nx])
+        message += "; no iterate was within the limits: the least violating one is returned"
     orbit = FourierOrbit(start.t0_s, period, pt.c.reshape(shape))
     q, v = (a[0] for a in pmap.state(pt.c[None], pt.y[None]))
     return evaluate_wind_orbit(
