@@ -16,10 +16,11 @@ estimate is at most ``cable.tolerance``. A tolerance that would need more than
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Collection, Mapping
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
+from cosim.app.discretisation_cache import discretisation_key, read_discretisation, write_discretisation
 from cosim.errors import InputError
 from cosim.physics.atmosphere import Atmosphere
 from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
@@ -160,6 +161,27 @@ class _Ladder:
         return Discretisation(links, lumping, setting, tolerance, coarse, fine, extrapolated, relative)
 
 
+def _cached(
+    solve: Callable[[], Discretisation],
+    cable: CableParameters,
+    drogue: DrogueParameters,
+    atmosphere: Atmosphere,
+    orbit: NominalOrbit,
+    tolerance: float,
+    request: tuple[str, int],
+    allowed_links: Collection[int],
+) -> Discretisation:
+    """`solve()`'s answer, read from the disk cache if it is there (:mod:`cosim.app.discretisation_cache`)."""
+    key = discretisation_key(cable, drogue, atmosphere, orbit, tolerance, request)
+    stored = read_discretisation(key, cable.lumping, request[0], tolerance, allowed_links)
+    if stored is not None:
+        return Discretisation(**stored)
+    found = solve()
+    if found.relative_error_estimate is not None:
+        write_discretisation(key, asdict(found))
+    return found
+
+
 def estimate_discretisation(
     cable: CableParameters,
     drogue: DrogueParameters,
@@ -167,8 +189,13 @@ def estimate_discretisation(
     orbit: NominalOrbit,
     tolerance: float,
 ) -> Discretisation:
-    """The error estimate of a given n (``cable.links`` fixed)."""
-    return _Ladder(cable, drogue, atmosphere, orbit).estimate(cable.links, "fixed", tolerance)
+    """The error estimate of a given n (``cable.links`` fixed; cached on disk)."""
+
+    def solve() -> Discretisation:
+        return _Ladder(cable, drogue, atmosphere, orbit).estimate(cable.links, "fixed", tolerance)
+
+    request = ("fixed", cable.links)
+    return _cached(solve, cable, drogue, atmosphere, orbit, tolerance, request, (cable.links,))
 
 
 def converged_links(
@@ -180,7 +207,7 @@ def converged_links(
     max_links: int,
     origin: Callable[..., str],
 ) -> Discretisation:
-    """The smallest n of 10, 20, 40, ... whose error estimate is at most `tolerance` (``links = "auto"``).
+    """The least n of 10, 20, 40, ... whose error estimate is within `tolerance` (``links = "auto"``, cached).
 
     Raises
     ------
@@ -188,23 +215,28 @@ def converged_links(
         Naming ``cable.tolerance`` when n would exceed `max_links`, or when the nominal orbit has
         no equilibrium to converge.
     """
-    ladder = _Ladder(cable, drogue, atmosphere, orbit)
-    links = AUTO_START_LINKS
-    while True:
-        found = ladder.estimate(links, "auto", tolerance)
-        if found.relative_error_estimate is None:
-            raise InputError(
-                f"{origin('cable.links', 'cable.tolerance')}: cable.links = \"auto\" needs an equilibrium of "
-                "the "
-                f"nominal [towplane] orbit ({orbit.radius_m:g} m at {orbit.airspeed_m_s:g} m/s) to converge, "
-                f"and there is none at {links} links; give cable.links as a number"
-            )
-        if not found.exceeds_tolerance:
-            return found
-        if 2 * links > max_links:
-            raise InputError(
-                f"{origin('cable.tolerance', 'cable.links')}: cable.tolerance = {tolerance:g} would need "
-                f"more than {max_links} links (the model's most): the estimate at {links} links is "
-                f"{100 * found.relative_error_estimate:.2g} % ({cable.lumping} lumping)"
-            )
-        links *= 2
+    ladder = [n for n in (AUTO_START_LINKS << k for k in range(max_links.bit_length())) if n <= max_links]
+
+    def solve() -> Discretisation:
+        radii = _Ladder(cable, drogue, atmosphere, orbit)
+        links = AUTO_START_LINKS
+        while True:
+            found = radii.estimate(links, "auto", tolerance)
+            if found.relative_error_estimate is None:
+                where = origin("cable.links", "cable.tolerance")
+                raise InputError(
+                    f'{where}: cable.links = "auto" needs an equilibrium of the nominal [towplane] orbit '
+                    f"({orbit.radius_m:g} m at {orbit.airspeed_m_s:g} m/s) to converge, and there is none "
+                    f"at {links} links; give cable.links as a number"
+                )
+            if not found.exceeds_tolerance:
+                return found
+            if 2 * links > max_links:
+                raise InputError(
+                    f"{origin('cable.tolerance', 'cable.links')}: cable.tolerance = {tolerance:g} would need "
+                    f"more than {max_links} links (the model's most): the estimate at {links} links is "
+                    f"{100 * found.relative_error_estimate:.2g} % ({cable.lumping} lumping)"
+                )
+            links *= 2
+
+    return _cached(solve, cable, drogue, atmosphere, orbit, tolerance, ("auto", max_links), ladder)

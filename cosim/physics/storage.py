@@ -20,8 +20,9 @@ import importlib.metadata
 import json
 import math
 import os
+import sys
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -30,9 +31,10 @@ import numpy as np
 from cosim.errors import InputError
 
 __all__ = [
-    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "identity_key",
-    "is_finite_number", "json_ready", "open_for_streaming", "package_versions", "read_cache_entry",
-    "source_digest", "to_json", "write_cache_entry", "write_json", "write_text_atomically",
+    "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "discard_entry",
+    "identity_key", "is_finite_number", "json_ready", "open_for_streaming", "package_versions",
+    "read_cache_entry", "source_digest", "to_json", "write_cache_entry", "write_json",
+    "write_text_atomically",
 ]  # fmt: skip
 
 #: The package's root folder (source paths in :func:`source_digest` are relative to it).
@@ -219,6 +221,30 @@ def write_cache_entry(path: Path, key: str, version: int, entry: dict[str, Any])
         When the cache cannot be written (the cache reports it and carries on).
     """
     write_text_atomically(Path(path), to_json({"format": version, "key": key, **entry}) + "\n")
+
+
+def discard_entry(
+    path: Path, what: str, why: str, retry: str, report: Callable[[str], None] | None = None
+) -> None:
+    """Say in one line why a cache entry is not used, and remove it (one rule for every cache).
+
+    Parameters
+    ----------
+    path : Path
+        The entry.
+    what, why, retry : str
+        The cache's name (``"wind orbit"``), the reason, and what is done instead
+        (``"optimising again"``).
+    report : callable, optional
+        Where the line goes (default: stderr).
+    """
+    line = f"{what}: cached entry {path.name} is not valid ({why}); removed, {retry}"
+    if report is None:
+        print(line, file=sys.stderr)
+    else:
+        report(line)
+    with contextlib.suppress(OSError):
+        path.unlink()
 
 
 def write_text_atomically(path: Path, text: str) -> None:

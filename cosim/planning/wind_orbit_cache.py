@@ -27,6 +27,7 @@ import numpy as np
 
 from cosim.physics.storage import (
     cache_directory,
+    discard_entry,
     identity_key,
     is_finite_number,
     json_ready,
@@ -151,9 +152,4 @@ def _is_count(value: Any) -> bool:
 
 
 def _discard(path: Path, why: str, report: Callable[[str], None]) -> None:
-    report(f"wind orbit: cached entry {path.name} is not valid ({why}); removed, optimising again")
-    try:
-        path.unlink()
-    except OSError:
-        pass
-    return None
+    discard_entry(path, "wind orbit", why, "optimising again", report)

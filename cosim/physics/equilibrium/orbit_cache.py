@@ -30,6 +30,7 @@ import numpy as np
 from cosim.physics.cable import CableModel
 from cosim.physics.storage import (
     cache_directory,
+    discard_entry,
     identity_key,
     is_finite_number,
     package_versions,
@@ -161,13 +162,7 @@ def write_roots(
 
 def discard(key: str, why: str) -> None:
     """Report in one line why the entry of `key` is not used, and remove it."""
-    path = entry_path(key)
-    _report(f"orbit equilibria: cached entry {path.name} is not valid ({why}); removed, scanning again")
-    try:
-        path.unlink()
-    except OSError:
-        pass
-    return None
+    discard_entry(entry_path(key), "orbit equilibria", why, "scanning again")
 
 
 def _report(line: str) -> None:
