@@ -27,6 +27,7 @@ from cosim.physics.cable import CableModel, CableParameters, DrogueParameters
 from cosim.physics.cable.lumping import CONVERGENCE_ORDER
 from cosim.physics.equilibrium import nearest_orbit_solution, solve_orbit
 from cosim.physics.equilibrium.convergence import richardson
+from cosim.physics.storage import cache_directory
 
 #: The first n that ``cable.links = "auto"`` tries.
 AUTO_START_LINKS = 10
@@ -172,6 +173,8 @@ def _cached(
     allowed_links: Collection[int],
 ) -> Discretisation:
     """`solve()`'s answer, read from the disk cache if it is there (:mod:`cosim.app.discretisation_cache`)."""
+    if cache_directory().exists() and not cache_directory().is_dir():
+        return solve()  # no cache to use: the job refuses the folder (check_cache_directory), naming it
     key = discretisation_key(cable, drogue, atmosphere, orbit, tolerance, request)
     stored = read_discretisation(key, cable.lumping, request[0], tolerance, allowed_links)
     if stored is not None:

@@ -104,3 +104,14 @@ def test_a_damaged_entry_is_reported_removed_and_solved_again(problem, solves, d
     err = capsys.readouterr().err
     assert "discretisation: cached entry" in err and "not valid" in err and len(err.splitlines()) == 1
     assert json.loads(entry.read_text())["links"] == cold.links  # rewritten whole
+
+
+def test_a_cache_folder_that_is_a_file_is_not_used_nor_reported_here(problem, tmp_path, monkeypatch, capsys):
+    """The job refuses such a folder in one line naming COSIM_CACHE_DIR (tests/app/test_bad_input.py);
+    the discretisation, worked out when the scenario is loaded before that, neither reads nor
+    writes it, and says nothing."""
+    not_a_folder = tmp_path / "file"
+    not_a_folder.write_text("")
+    monkeypatch.setenv("COSIM_CACHE_DIR", str(not_a_folder))
+    assert _auto(problem).links == 20 and capsys.readouterr().err == ""
+    assert not_a_folder.read_text() == ""
