@@ -11,6 +11,9 @@ With ``cable.links = "auto"`` n is raised from :data:`AUTO_START_LINKS`, doublin
 estimate is at most ``cable.tolerance``. A tolerance that would need more than
 :data:`cosim.app.scenario_schema.MAX_LINKS` links is refused (exit code 2, naming
 ``cable.tolerance``) when the scenario is loaded, before any work.
+
+An answer with an estimate is kept on disk (:mod:`cosim.app.discretisation_cache`) and read back
+bit for bit by the next load of the same cable, orbit and request.
 """
 
 from __future__ import annotations
