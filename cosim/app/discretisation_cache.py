@@ -18,7 +18,6 @@ solved again.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Collection
 from dataclasses import asdict
 from pathlib import Path
@@ -34,7 +33,7 @@ from cosim.physics.storage import (
     package_versions,
     read_cache_entry,
     source_digest,
-    write_cache_entry,
+    store_entry,
 )
 
 __all__ = ["CACHE_VERSION", "discretisation_key", "entry_path", "read_discretisation", "write_discretisation"]
@@ -45,7 +44,7 @@ CACHE_VERSION = 1
 SOURCE_GLOBS = ("physics/**/*.py", "app/discretisation.py")
 #: Packages whose versions enter the key.
 PACKAGES = ("numpy", "scipy", "numba")
-#: The fields of an entry that are radii or the estimate (positive, finite).
+#: The fields of an entry that are radii or the estimate (finite, not negative).
 NUMBERS = (
     "drogue_radius_m", "refined_drogue_radius_m", "extrapolated_drogue_radius_m", "relative_error_estimate",
 )
@@ -115,7 +114,7 @@ def read_discretisation(
     -------
     dict or None
         ``links``, ``lumping``, ``setting``, ``tolerance`` and the radii and estimate (finite,
-        positive); None if there is no entry or it is not valid (reported and removed).
+        not negative); None if there is no entry or it is not valid (reported and removed).
     """
     try:
         data = read_cache_entry(entry_path(key), key, CACHE_VERSION)
@@ -130,7 +129,7 @@ def read_discretisation(
                 raise ValueError(f"{name} is {data[name]!r}, not {value!r}")
         for name in NUMBERS:
             if not (is_finite_number(data[name]) and data[name] >= 0.0):
-                raise ValueError(f"{name} is {data[name]!r}, not a finite number")
+                raise ValueError(f"{name} is {data[name]!r}, not a finite number at or above zero")
         if setting == "auto" and data["relative_error_estimate"] > tolerance:
             raise ValueError("its estimate exceeds the tolerance it claims to meet")
         return {"links": links, **claims, **{name: float(data[name]) for name in NUMBERS}}
@@ -143,12 +142,7 @@ def write_discretisation(key: str, fields: dict[str, Any]) -> None:
 
     A cache that cannot be written is reported on stderr.
     """
-    path = entry_path(key)
-    try:
-        write_cache_entry(path, key, CACHE_VERSION, fields)
-    except OSError as exc:
-        print(f"discretisation: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached",
-              file=sys.stderr)  # fmt: skip
+    store_entry(entry_path(key), key, CACHE_VERSION, fields, "discretisation")
 
 
 def _discard(key: str, why: str) -> None:

@@ -33,7 +33,7 @@ from cosim.errors import InputError
 __all__ = [
     "CACHE_DIRECTORY_ENV", "atomic_open", "cache_directory", "check_cache_directory", "discard_entry",
     "identity_key", "is_finite_number", "json_ready", "open_for_streaming", "package_versions",
-    "read_cache_entry", "source_digest", "to_json", "write_cache_entry", "write_json",
+    "read_cache_entry", "source_digest", "store_entry", "to_json", "write_cache_entry", "write_json",
     "write_text_atomically",
 ]  # fmt: skip
 
@@ -223,6 +223,39 @@ def write_cache_entry(path: Path, key: str, version: int, entry: dict[str, Any])
     write_text_atomically(Path(path), to_json({"format": version, "key": key, **entry}) + "\n")
 
 
+def store_entry(
+    path: Path,
+    key: str,
+    version: int,
+    entry: dict[str, Any],
+    what: str,
+    report: Callable[[str], None] | None = None,
+) -> bool:
+    """:func:`write_cache_entry`, and a cache that cannot be written said in one line (one rule).
+
+    Parameters
+    ----------
+    path, key, version, entry
+        As :func:`write_cache_entry`.
+    what : str
+        The cache's name (``"wind orbit"``).
+    report : callable, optional
+        Where the line goes (default: stderr).
+
+    Returns
+    -------
+    bool
+        Whether the entry was written.
+    """
+    try:
+        write_cache_entry(path, key, version, entry)
+        return True
+    except OSError as exc:
+        why = exc.strerror or exc
+        _say(f"{what}: cannot write the cache {Path(path).parent} ({why}); not cached", report)
+        return False
+
+
 def discard_entry(
     path: Path, what: str, why: str, retry: str, report: Callable[[str], None] | None = None
 ) -> None:
@@ -238,13 +271,17 @@ def discard_entry(
     report : callable, optional
         Where the line goes (default: stderr).
     """
-    line = f"{what}: cached entry {path.name} is not valid ({why}); removed, {retry}"
+    _say(f"{what}: cached entry {path.name} is not valid ({why}); removed, {retry}", report)
+    with contextlib.suppress(OSError):
+        path.unlink()
+
+
+def _say(line: str, report: Callable[[str], None] | None) -> None:
+    """`line` to `report`, or to stderr when there is none."""
     if report is None:
         print(line, file=sys.stderr)
     else:
         report(line)
-    with contextlib.suppress(OSError):
-        path.unlink()
 
 
 def write_text_atomically(path: Path, text: str) -> None:

@@ -34,7 +34,7 @@ from cosim.physics.storage import (
     package_versions,
     read_cache_entry,
     source_digest,
-    write_cache_entry,
+    store_entry,
 )
 
 __all__ = ["CACHE_VERSION", "SOURCE_GLOBS", "cache_key", "entry_path", "read_entry", "write_entry"]
@@ -105,12 +105,7 @@ def read_entry(
 
 def write_entry(path: Path, key: str, entry: Mapping[str, Any], report: Callable[[str], None]) -> bool:
     """Store `entry` under `key` at `path` atomically; a cache that cannot be written is reported."""
-    try:
-        write_cache_entry(path, key, CACHE_VERSION, dict(entry))
-        return True
-    except OSError as exc:
-        report(f"wind orbit: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached")
-        return False
+    return store_entry(path, key, CACHE_VERSION, dict(entry), "wind orbit", report)
 
 
 # ------------------------------------------------------------------------------------ internals

@@ -115,3 +115,12 @@ def test_a_cache_folder_that_is_a_file_is_not_used_nor_reported_here(problem, tm
     monkeypatch.setenv("COSIM_CACHE_DIR", str(not_a_folder))
     assert _auto(problem).links == 20 and capsys.readouterr().err == ""
     assert not_a_folder.read_text() == ""
+
+
+def test_a_cache_that_cannot_be_written_is_said_in_one_line_and_the_answer_kept(problem, tmp_path, capsys):
+    (tmp_path / "discretisation").write_text("")  # the entries' folder is a file: no entry can be written
+    found = _auto(problem)
+    assert found.links == 20
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2  # reading the entry fails, then writing it: each said in one line
+    assert err[1].startswith("discretisation: cannot write the cache") and err[1].endswith("not cached")

@@ -22,7 +22,6 @@ stderr in one line, removed and scanned again.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +35,7 @@ from cosim.physics.storage import (
     package_versions,
     read_cache_entry,
     source_digest,
-    write_cache_entry,
+    store_entry,
 )
 
 __all__ = ["CACHE_VERSION", "entry_path", "orbit_key", "read_roots", "write_roots"]
@@ -154,16 +153,10 @@ def write_roots(
     }
     if eigenvalues is not None:
         entry["eigenvalues"] = [[np.real(e).tolist(), np.imag(e).tolist()] for e in eigenvalues]
-    try:
-        write_cache_entry(path, key, CACHE_VERSION, entry)
-    except OSError as exc:
-        _report(f"orbit equilibria: cannot write the cache {path.parent} ({exc.strerror or exc}); not cached")
+    store_entry(path, key, CACHE_VERSION, entry, "orbit equilibria")
 
 
 def discard(key: str, why: str) -> None:
     """Report in one line why the entry of `key` is not used, and remove it."""
     discard_entry(entry_path(key), "orbit equilibria", why, "scanning again")
 
-
-def _report(line: str) -> None:
-    print(line, file=sys.stderr)
